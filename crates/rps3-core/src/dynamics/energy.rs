@@ -1,0 +1,53 @@
+//! Kinetic and potential energy of the platform and the six link bodies.
+//!
+//! Used to check the dynamics (`Σ fᵢ l̇ᵢ + external power = dE/dt`) and to
+//! monitor the simulator's integrator. Link centre-of-mass velocities:
+//! `v_id = r_id ṅᵢ`, `v_iu = l̇ᵢ nᵢ + (lᵢ − r_iu) ṅᵢ`, `ṅᵢ = wᵢ × nᵢ`.
+
+use crate::kinematics::{leg_motion, Pose};
+use crate::machine::Machine;
+use nalgebra::Vector3;
+
+/// Energy split, J.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Energy {
+    /// Kinetic energy, J.
+    pub kinetic: f64,
+    /// Gravitational potential energy (zero at the base plane), J.
+    pub potential: f64,
+}
+
+impl Energy {
+    /// Kinetic plus potential, J.
+    pub fn total(&self) -> f64 {
+        self.kinetic + self.potential
+    }
+}
+
+/// Energy of the machine at pose `q` with rates `qd`.
+pub fn total_energy(machine: &Machine, q: &Pose, qd: &Pose) -> Energy {
+    let mass = &machine.mass;
+    let motion = leg_motion(machine, q, qd, &Vector3::zeros());
+    let geo = &motion.geometry;
+    let p = &motion.platform;
+    let g = machine.gravity;
+    let inertia = geo.rotation * mass.platform_inertia * geo.rotation.transpose();
+    let mut kinetic = 0.5 * mass.platform_mass * p.velocity.norm_squared()
+        + 0.5 * p.angular_velocity.dot(&(inertia * p.angular_velocity));
+    let mut potential = -mass.platform_mass * g.dot(&geo.centre);
+    for i in 0..3 {
+        let n = geo.unit[i];
+        let l = geo.length[i];
+        let w = motion.angular_velocity[i];
+        let n_dot = w.cross(&n);
+        let v_d = n_dot * mass.lower_com;
+        let v_u = n * motion.length_rate[i] + n_dot * (l - mass.upper_com);
+        kinetic += 0.5 * mass.lower_mass * v_d.norm_squared()
+            + 0.5 * mass.upper_mass * v_u.norm_squared()
+            + 0.5 * (mass.lower_inertia + mass.upper_inertia) * w.norm_squared();
+        let b = machine.base_joint[i];
+        potential -= mass.lower_mass * g.dot(&(b + n * mass.lower_com));
+        potential -= mass.upper_mass * g.dot(&(b + n * (l - mass.upper_com)));
+    }
+    Energy { kinetic, potential }
+}

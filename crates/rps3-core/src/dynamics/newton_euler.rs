@@ -1,0 +1,102 @@
+//! Newton-Euler inverse dynamics, thesis (2.27)–(2.43), in base axes.
+//!
+//! Per leg (2.27)–(2.34): the link accelerations
+//! `a_iu = (lᵢ − r_iu)n̈ᵢ + 2 l̇ᵢ ṅᵢ + l̈ᵢ nᵢ` and `a_id = r_id n̈ᵢ`, with
+//! `n̈ᵢ = αᵢ×nᵢ + wᵢ×(wᵢ×nᵢ)`, give the moment balance of the whole leg about
+//! its base joint, `lᵢ nᵢ × Fᵢ = Nᵢ` with
+//! `Nᵢ = m_iu(lᵢ − r_iu)nᵢ×(a_iu − G) + m_id r_id nᵢ×(a_id − G) + (I_u + I_d)αᵢ`.
+//! Its transverse part fixes the ball-joint force component normal to the
+//! leg, `Fᵢⁿ = Nᵢ×nᵢ/lᵢ` (2.34). The universal-joint moment `Mᵢ = mᵢcᵢ` of
+//! (2.31)–(2.33) vanishes for slender links: `Nᵢ·nᵢ = 0` because every term of
+//! `Nᵢ` is normal to `nᵢ`. The thesis's `(I_u+I_d)wᵢ×wᵢ` is zero as written;
+//! the correct gyroscopic term `wᵢ×(I wᵢ)` is also zero here (`wᵢ ⊥ nᵢ`, equal
+//! transverse inertias).
+//!
+//! Platform (2.36)–(2.39): the Newton and Euler equations of the platform,
+//! with the legs' forces `−Fᵢ` at the ball joints and `I_p ω̇ + ω×(I_p ω)`
+//! (not the thesis's `I_p w×w`), projected on the platform's admissible
+//! motions `(e_z; E(β))` so that the workless constraint wrench drops out.
+//! The unknown axial components `sᵢ = Fᵢ·nᵢ` then solve
+//! `(∂l/∂q)ᵀ s = J_Pᵀ C` ((2.38) with the exact Jacobian), and the axial
+//! balance of the upper link gives the actuator force
+//! `fᵢ = m_iu(a_iu − G)·nᵢ − sᵢ` (2.40)–(2.41).
+
+use super::{ActuatorForces, Wrench};
+use crate::error::{ensure_finite, Error, Result};
+use crate::kinematics::{angular_velocity_map, jacobian::length_jacobian_from, leg_motion, Pose};
+use crate::machine::Machine;
+use nalgebra::Vector3;
+
+/// Actuator forces for motion `(q, q̇, q̈)` under an external platform wrench,
+/// by Newton-Euler. Errors: non-finite input, singular Jacobian.
+pub fn inverse_dynamics(
+    machine: &Machine,
+    q: &Pose,
+    qd: &Pose,
+    qdd: &Pose,
+    wrench: &Wrench,
+) -> Result<ActuatorForces> {
+    ensure_finite(q, "pose")?;
+    ensure_finite(qd, "velocity")?;
+    ensure_finite(qdd, "acceleration")?;
+    if !wrench.is_finite() {
+        return Err(Error::NonFinite { input: "wrench" });
+    }
+    let mass = &machine.mass;
+    let g = machine.gravity;
+    let motion = leg_motion(machine, q, qd, qdd);
+    let geo = &motion.geometry;
+
+    let mut normal_force = [Vector3::zeros(); 3];
+    let mut upper_axial = Vector3::zeros();
+    for i in 0..3 {
+        let n = geo.unit[i];
+        let l = geo.length[i];
+        let w = motion.angular_velocity[i];
+        let alpha = motion.angular_acceleration[i];
+        let ld = motion.length_rate[i];
+        let ldd = motion.length_acceleration[i];
+        let n_dot = w.cross(&n);
+        let n_ddot = alpha.cross(&n) + w.cross(&n_dot);
+        let d_u = l - mass.upper_com;
+        let d_d = mass.lower_com;
+        let a_u = n_ddot * d_u + n_dot * (2.0 * ld) + n * ldd; // (2.27)
+        let a_d = n_ddot * d_d; // (2.28)
+        let moment = n.cross(&(a_u - g)) * (mass.upper_mass * d_u)
+            + n.cross(&(a_d - g)) * (mass.lower_mass * d_d)
+            + alpha * (mass.upper_inertia + mass.lower_inertia); // (2.30)
+        normal_force[i] = moment.cross(&n) / l; // (2.34) with Mᵢ = 0
+        upper_axial[i] = mass.upper_mass * (a_u - g).dot(&n);
+    }
+
+    // Platform Newton-Euler (2.36)–(2.37); C of (2.39) with the exact gyroscopic term.
+    let p = &motion.platform;
+    let inertia = geo.rotation * mass.platform_inertia * geo.rotation.transpose();
+    let mut force = (g - p.acceleration) * mass.platform_mass + wrench.force;
+    let mut moment = wrench.moment
+        - inertia * p.angular_acceleration
+        - p.angular_velocity.cross(&(inertia * p.angular_velocity));
+    for (arm, f_n) in geo.arm.iter().zip(normal_force.iter()) {
+        force -= f_n;
+        moment -= arm.cross(f_n);
+    }
+    // Project on admissible motions (z translation, E(β) rotations).
+    let e = angular_velocity_map(q[2]);
+    let mut projected = e.transpose() * moment;
+    projected[0] += force.z;
+
+    let j = length_jacobian_from(geo, q[2]);
+    let axial = match j.transpose().lu().solve(&projected) {
+        Some(s) if s.iter().all(|x| x.is_finite()) => s,
+        _ => {
+            return Err(Error::Singular {
+                determinant: j.determinant(),
+            })
+        }
+    };
+    let leg = upper_axial - axial; // (2.40)–(2.41)
+    Ok(ActuatorForces {
+        leg,
+        workspace: j.transpose() * leg,
+    })
+}

@@ -1,0 +1,146 @@
+//! Inverse kinematics of the thesis model, (2.5)–(2.6):
+//! `qᵢ = R·aᵢ`, `Lᵢ = qᵢ + t − bᵢ`, `lᵢ = |Lᵢ|`, `nᵢ = Lᵢ/lᵢ`,
+//! with `t = (0, 0, z)` and `R = R_y(β)·R_x(α)`.
+//!
+//! [`inverse_kinematics`] is the checked form (stroke and TOW limits, typed
+//! error naming the leg or coordinate); [`LegGeometry::at`] and
+//! [`leg_lengths`] are pure geometry.
+
+use super::{LegLengths, Pose};
+use crate::error::{ensure_finite, Bound, Error, PoseCoordinate, Result};
+use crate::machine::{Machine, Range};
+use nalgebra::{Matrix3, Vector3};
+
+/// Platform orientation `R = R_y(β)·R_x(α)` (thesis (2.2)–(2.5), θ = 0).
+pub fn rotation(alpha: f64, beta: f64) -> Matrix3<f64> {
+    let (sa, ca) = libm::sincos(alpha);
+    let (sb, cb) = libm::sincos(beta);
+    // R_y(β)·R_x(α) multiplied out.
+    Matrix3::new(cb, sb * sa, sb * ca, 0.0, ca, -sa, -sb, cb * sa, cb * ca)
+}
+
+/// Leg geometry at one pose: everything (2.6) defines.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LegGeometry {
+    /// Platform orientation R.
+    pub rotation: Matrix3<f64>,
+    /// Platform centre `t = (0, 0, z)`, m.
+    pub centre: Vector3<f64>,
+    /// Ball joints relative to the platform centre in base axes, `qᵢ = R·aᵢ`, m.
+    pub arm: [Vector3<f64>; 3],
+    /// Leg vectors `Lᵢ = qᵢ + t − bᵢ`, m.
+    pub leg: [Vector3<f64>; 3],
+    /// Leg lengths `lᵢ`, m.
+    pub length: LegLengths,
+    /// Leg unit vectors `nᵢ` (base joint → ball joint).
+    pub unit: [Vector3<f64>; 3],
+}
+
+impl LegGeometry {
+    /// Geometry at pose `q` without any check. A leg of zero length (not
+    /// reachable by any real machine) gets a zero unit vector, never NaN.
+    pub fn at(machine: &Machine, q: &Pose) -> Self {
+        let rotation = rotation(q[1], q[2]);
+        let centre = Vector3::new(0.0, 0.0, q[0]);
+        let mut arm = [Vector3::zeros(); 3];
+        let mut leg = [Vector3::zeros(); 3];
+        let mut unit = [Vector3::zeros(); 3];
+        let mut length = Vector3::zeros();
+        for i in 0..3 {
+            arm[i] = rotation * machine.platform_joint[i];
+            leg[i] = arm[i] + centre - machine.base_joint[i];
+            length[i] = leg[i].norm();
+            if length[i] > 0.0 {
+                unit[i] = leg[i] / length[i];
+            }
+        }
+        Self {
+            rotation,
+            centre,
+            arm,
+            leg,
+            length,
+            unit,
+        }
+    }
+
+    /// Ball-joint positions `Sᵢ = t + qᵢ` (2.7), m.
+    pub fn ball_joint(&self, i: usize) -> Vector3<f64> {
+        self.centre + self.arm[i]
+    }
+}
+
+/// Leg lengths at `q` (pure geometry, no checks), m.
+pub fn leg_lengths(machine: &Machine, q: &Pose) -> LegLengths {
+    LegGeometry::at(machine, q).length
+}
+
+fn range_violation(r: &Range, x: f64) -> Option<(Bound, f64)> {
+    if x <= r.min {
+        Some((Bound::Min, r.min))
+    } else if x >= r.max {
+        Some((Bound::Max, r.max))
+    } else {
+        None
+    }
+}
+
+/// `Ok` if `q` is finite and inside the total orientation workspace (TOW,
+/// strict limits as in the thesis); otherwise the first coordinate at fault.
+pub fn check_pose(machine: &Machine, q: &Pose) -> Result<()> {
+    ensure_finite(q, "pose")?;
+    let l = &machine.limits;
+    let ranges = [
+        (PoseCoordinate::Z, &l.z),
+        (PoseCoordinate::Alpha, &l.alpha),
+        (PoseCoordinate::Beta, &l.beta),
+    ];
+    for (coordinate, range) in ranges {
+        let value = q[coordinate.index()];
+        if let Some((bound, limit)) = range_violation(range, value) {
+            return Err(Error::WorkspaceLimit {
+                coordinate,
+                value,
+                bound,
+                limit,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// `Ok` if every length is finite and strictly inside the stroke; otherwise
+/// the first leg at fault.
+pub fn check_lengths(machine: &Machine, lengths: &LegLengths) -> Result<()> {
+    ensure_finite(lengths, "lengths")?;
+    for i in 0..3 {
+        if let Some((bound, limit)) = range_violation(&machine.limits.stroke, lengths[i]) {
+            return Err(Error::StrokeLimit {
+                leg: i + 1,
+                length: lengths[i],
+                bound,
+                limit,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Checked inverse kinematics: the leg geometry at `q`, or a typed error if
+/// `q` is non-finite, outside the TOW, or needs a leg outside its stroke.
+///
+/// ```
+/// use rps3_core::{Machine, kinematics::inverse_kinematics};
+/// use nalgebra::Vector3;
+/// let m = Machine::thesis();
+/// let q = Vector3::new(0.270, core::f64::consts::PI / 18.0, core::f64::consts::PI / 20.0);
+/// let legs = inverse_kinematics(&m, &q).unwrap();
+/// // The thesis's forward-kinematics example: (256.28, 268.60, 297.07) mm.
+/// assert!((legs.length[0] - 0.25628).abs() < 5e-6);
+/// ```
+pub fn inverse_kinematics(machine: &Machine, q: &Pose) -> Result<LegGeometry> {
+    check_pose(machine, q)?;
+    let geometry = LegGeometry::at(machine, q);
+    check_lengths(machine, &geometry.length)?;
+    Ok(geometry)
+}

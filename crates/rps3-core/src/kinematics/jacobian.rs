@@ -1,0 +1,149 @@
+//! Jacobians of the thesis model (2.14)–(2.20), (2.55)–(2.62).
+//!
+//! The exact length Jacobian `J = ∂l/∂q` follows from `l̇ᵢ = nᵢ·Ṡᵢ` with
+//! `Ṡᵢ = ṫ + ω × qᵢ` (2.8), (2.10) and the Euler-rate map of
+//! `R = R_y(β)·R_x(α)`:
+//!
+//! `ω = α̇·(cos β, 0, −sin β) + β̇·(0, 1, 0)`,
+//!
+//! so row i is `(n_{i,z}, (qᵢ×nᵢ)·(cos β, 0, −sin β), (qᵢ×nᵢ)_y)`.
+//! The thesis's (2.20) takes `ω = (α̇, β̇, 0)`, i.e. its rows are
+//! `(n_{i,z}, (qᵢ×nᵢ)_x, (qᵢ×nᵢ)_y)`: that is the β = 0 special case of the
+//! exact Jacobian, and the error grows like `1 − cos β` (and `sin β` in z).
+//! Note also that the thesis calls the *inverse* of `∂l/∂q` "J"; here
+//! [`length_jacobian`] is `∂l/∂q` itself and the thesis's J is its inverse.
+//!
+//! The link Jacobians of (2.55)–(2.62) are given in each leg's own frame
+//! (z along the leg, (2.44)); they map `q̇` to the link twists used by the
+//! virtual-work dynamics.
+
+use super::inverse::LegGeometry;
+use super::Pose;
+use crate::machine::Machine;
+use nalgebra::{Matrix3, Matrix6x3, Vector3};
+
+/// The Euler-rate map `E(β)`: `ω = E·q̇` for `q̇ = (ż, α̇, β̇)` (first column zero).
+pub fn angular_velocity_map(beta: f64) -> Matrix3<f64> {
+    let (sb, cb) = libm::sincos(beta);
+    Matrix3::new(0.0, cb, 0.0, 0.0, 0.0, 1.0, 0.0, -sb, 0.0)
+}
+
+/// `∂Ṡᵢ/∂q̇`: ball-joint velocity per unit pose rate (columns z, α, β).
+pub fn ball_joint_jacobian(geometry: &LegGeometry, beta: f64, leg: usize) -> Matrix3<f64> {
+    let e = angular_velocity_map(beta);
+    // Ṡ = ṫ + ω × q = e_z ż − [q]× E q̇
+    let mut js = -geometry.arm[leg].cross_matrix() * e;
+    js[(2, 0)] += 1.0;
+    js
+}
+
+/// Exact `∂l/∂q` from precomputed geometry at a pose with tilt `beta`.
+pub fn length_jacobian_from(geometry: &LegGeometry, beta: f64) -> Matrix3<f64> {
+    let (sb, cb) = libm::sincos(beta);
+    let mut j = Matrix3::zeros();
+    for i in 0..3 {
+        let n = &geometry.unit[i];
+        let m = geometry.arm[i].cross(n);
+        j[(i, 0)] = n.z;
+        j[(i, 1)] = m.x * cb - m.z * sb;
+        j[(i, 2)] = m.y;
+    }
+    j
+}
+
+/// Exact `∂l/∂q` at pose `q` (rows: legs; columns: z, α, β).
+///
+/// ```
+/// use rps3_core::{Machine, kinematics::{length_jacobian, leg_lengths}};
+/// use nalgebra::Vector3;
+/// let m = Machine::thesis();
+/// let q = Vector3::new(0.27, 0.1, -0.2);
+/// let dq = Vector3::new(0.0, 0.0, 1e-6);
+/// let fd = (leg_lengths(&m, &(q + dq)) - leg_lengths(&m, &(q - dq))) / 2e-6;
+/// assert!((length_jacobian(&m, &q).column(2) - fd).norm() < 1e-8);
+/// ```
+pub fn length_jacobian(machine: &Machine, q: &Pose) -> Matrix3<f64> {
+    length_jacobian_from(&LegGeometry::at(machine, q), q[2])
+}
+
+/// 2-norm condition number of a 3×3 matrix (σ_max/σ_min); ∞ when singular.
+pub fn condition_number(j: &Matrix3<f64>) -> f64 {
+    let sv = j.singular_values();
+    let max = sv.max();
+    let min = sv.min();
+    if min > 0.0 && min.is_finite() {
+        max / min
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Rotation from base axes to leg `i`'s frame, `ⁱR` of (2.44)–(2.46): the leg
+/// frame's z axis is `nᵢ = (cos φ sin θ, sin φ sin θ, cos θ)` (2.45).
+pub fn leg_frame(unit: &Vector3<f64>) -> Matrix3<f64> {
+    let theta = libm::acos(unit.z.clamp(-1.0, 1.0));
+    let phi = libm::atan2(unit.y, unit.x);
+    let (st, ct) = libm::sincos(theta);
+    let (sp, cp) = libm::sincos(phi);
+    // Columns of (2.44) are the leg axes in base coordinates; ⁱR is its transpose.
+    Matrix3::new(cp * ct, -sp, cp * st, sp * ct, cp, sp * st, -st, 0.0, ct).transpose()
+}
+
+/// The link Jacobians of (2.55)–(2.62) at one pose.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinkJacobians {
+    /// `ⁱR`: base axes → leg frame, per leg.
+    pub leg_frame: [Matrix3<f64>; 3],
+    /// `ⁱJᵢ = ⁱR·∂Ṡᵢ/∂q̇` (2.55)–(2.56): ball-joint velocity in the leg frame.
+    pub ball: [Matrix3<f64>; 3],
+    /// Platform Jacobian `J_p` (2.58)–(2.59): rows `ⁱJ_{i,z}`; equals `∂l/∂q`.
+    pub platform: Matrix3<f64>,
+    /// Lower link twist `(ⁱv_id, ⁱwᵢ)` per unit `q̇`, leg frame (2.60)–(2.62).
+    pub lower: [Matrix6x3<f64>; 3],
+    /// Upper link twist `(ⁱv_iu, ⁱwᵢ)` per unit `q̇`, leg frame (2.60)–(2.62).
+    pub upper: [Matrix6x3<f64>; 3],
+}
+
+/// Link Jacobians (2.55)–(2.62) from geometry at a pose with tilt `beta`.
+///
+/// The thesis's (2.60) prints `lᵢ ⁱJ_{i,y}` in the third row of `ⁱv_iu`; the
+/// derivation (2.53) gives `lᵢ ⁱJ_{i,z}`, used here.
+pub fn link_jacobians(machine: &Machine, geometry: &LegGeometry, beta: f64) -> LinkJacobians {
+    let mut out = LinkJacobians {
+        leg_frame: [Matrix3::zeros(); 3],
+        ball: [Matrix3::zeros(); 3],
+        platform: Matrix3::zeros(),
+        lower: [Matrix6x3::zeros(); 3],
+        upper: [Matrix6x3::zeros(); 3],
+    };
+    let r_d = machine.mass.lower_com;
+    let r_u = machine.mass.upper_com;
+    for i in 0..3 {
+        let ir = leg_frame(&geometry.unit[i]);
+        let ij = ir * ball_joint_jacobian(geometry, beta, i);
+        let l = geometry.length[i];
+        let jx = ij.row(0);
+        let jy = ij.row(1);
+        let jz = ij.row(2);
+        out.platform.set_row(i, &jz);
+        let mut lower = Matrix6x3::zeros();
+        let mut upper = Matrix6x3::zeros();
+        // ⁱw = (−J_y, J_x, 0)/l  (2.50), (2.60)
+        let wx = -jy / l;
+        let wy = jx / l;
+        lower.set_row(0, &(jx * (r_d / l)));
+        lower.set_row(1, &(jy * (r_d / l)));
+        lower.set_row(3, &wx);
+        lower.set_row(4, &wy);
+        upper.set_row(0, &(jx * ((l - r_u) / l)));
+        upper.set_row(1, &(jy * ((l - r_u) / l)));
+        upper.set_row(2, &jz);
+        upper.set_row(3, &wx);
+        upper.set_row(4, &wy);
+        out.leg_frame[i] = ir;
+        out.ball[i] = ij;
+        out.lower[i] = lower;
+        out.upper[i] = upper;
+    }
+    out
+}

@@ -1,0 +1,79 @@
+//! Kinematics of the 3RPS machine (thesis §2.2–2.3, §2.6).
+//!
+//! * [`inverse`]: pose → leg vectors, lengths, unit vectors (2.5)–(2.6), with a
+//!   checked form against the stroke and TOW limits.
+//! * [`jacobian`]: the exact length Jacobian dl/dq with the Euler-rate map,
+//!   its determinant and condition number, and the platform and link
+//!   Jacobians of (2.55)–(2.62).
+//! * [`motion`]: ball-joint and leg velocity/acceleration kinematics (2.7)–(2.13).
+//! * [`forward`]: Newton-Raphson forward kinematics (2.21)–(2.26).
+//! * [`workspace`]: the z range reachable for each (α, β) (2.6, Fig. 2.22).
+//!
+//! Controllers and the simulator only need "pose → lengths, Jacobian, forward
+//! kinematics"; they see it through [`KinematicModel`], so another mechanism
+//! model can take the thesis model's place without touching them.
+//!
+//! Pose `q = (z, α, β)`: z in m, α and β in rad; the platform centre is at
+//! `t = (0, 0, z)` and its orientation is `R = R_y(β)·R_x(α)` (thesis (2.5)
+//! with the z-rotation θ = 0).
+
+pub mod forward;
+pub mod inverse;
+pub mod jacobian;
+pub mod motion;
+pub mod workspace;
+
+pub use forward::{forward_kinematics, ForwardOptions, ForwardSolution};
+pub use inverse::{check_lengths, check_pose, inverse_kinematics, leg_lengths, LegGeometry};
+pub use jacobian::{
+    angular_velocity_map, condition_number, length_jacobian, link_jacobians, LinkJacobians,
+};
+pub use motion::{leg_motion, LegMotion, PlatformMotion};
+pub use workspace::{z_range, ZRange};
+
+use crate::machine::Machine;
+use nalgebra::{Matrix3, Vector3};
+
+/// Pose `q = (z, α, β)`: z in m, α (about x) and β (about y) in rad.
+pub type Pose = Vector3<f64>;
+/// Leg lengths `(l₁, l₂, l₃)` in m.
+pub type LegLengths = Vector3<f64>;
+
+/// What controllers and simulators need of a mechanism model.
+///
+/// The model carries no state of its own beyond its parameters; the
+/// [`Machine`] is passed in so that one model value serves many machines.
+pub trait KinematicModel {
+    /// Leg lengths at pose `q`, m (pure geometry, no limit checks).
+    fn lengths(&self, machine: &Machine, q: &Pose) -> LegLengths;
+
+    /// Exact Jacobian `∂l/∂q` at `q` (rows: legs; columns: z, α, β).
+    fn jacobian(&self, machine: &Machine, q: &Pose) -> Matrix3<f64>;
+
+    /// Forward kinematics: the pose with leg lengths `lengths`, by
+    /// Newton-Raphson from `guess` (see [`forward_kinematics`]).
+    fn forward(
+        &self,
+        machine: &Machine,
+        lengths: &LegLengths,
+        guess: &Pose,
+        options: &ForwardOptions,
+    ) -> crate::Result<ForwardSolution> {
+        forward_kinematics(self, machine, lengths, guess, options)
+    }
+}
+
+/// The thesis's model: the platform centre moves along z only and the
+/// orientation is `R_y(β)·R_x(α)`; parasitic x, y, γ motion is neglected.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ThesisModel;
+
+impl KinematicModel for ThesisModel {
+    fn lengths(&self, machine: &Machine, q: &Pose) -> LegLengths {
+        leg_lengths(machine, q)
+    }
+
+    fn jacobian(&self, machine: &Machine, q: &Pose) -> Matrix3<f64> {
+        length_jacobian(machine, q)
+    }
+}

@@ -1,0 +1,97 @@
+//! Velocity and acceleration kinematics, thesis (2.7)–(2.13), in base axes.
+//!
+//! Platform: `ω = E(β)·q̇` (see [`super::jacobian`]) and
+//! `ω̇ = E(β)·q̈ + α̇β̇·∂e_α/∂β` with `e_α = (cos β, 0, −sin β)`.
+//! Ball joints: `Ṡᵢ = ṫ + ω×qᵢ` (2.8), `S̈ᵢ = ẗ + ω̇×qᵢ + ω×(ω×qᵢ)` (2.9).
+//! Legs: `l̇ᵢ = nᵢ·Ṡᵢ` (2.10), `wᵢ = nᵢ×Ṡᵢ/lᵢ` (2.11),
+//! `l̈ᵢ = nᵢ·S̈ᵢ + (|Ṡᵢ|² − l̇ᵢ²)/lᵢ` (2.12, with `ṅᵢ = wᵢ×nᵢ`),
+//! `αᵢ = (nᵢ×S̈ᵢ − 2 l̇ᵢ wᵢ)/lᵢ` (2.13). Legs do not spin: `wᵢ·nᵢ = αᵢ·nᵢ = 0`.
+
+use super::inverse::LegGeometry;
+use super::jacobian::angular_velocity_map;
+use super::Pose;
+use crate::machine::Machine;
+use nalgebra::Vector3;
+
+/// Platform velocity and acceleration in base axes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlatformMotion {
+    /// Centre velocity `ṫ`, m/s.
+    pub velocity: Vector3<f64>,
+    /// Centre acceleration `ẗ`, m/s².
+    pub acceleration: Vector3<f64>,
+    /// Angular velocity `ω`, rad/s.
+    pub angular_velocity: Vector3<f64>,
+    /// Angular acceleration `ω̇`, rad/s².
+    pub angular_acceleration: Vector3<f64>,
+}
+
+impl PlatformMotion {
+    /// Platform motion for pose `q` with rates `qd` and accelerations `qdd`.
+    pub fn at(q: &Pose, qd: &Pose, qdd: &Pose) -> Self {
+        let e = angular_velocity_map(q[2]);
+        let (sb, cb) = libm::sincos(q[2]);
+        let de_alpha = Vector3::new(-sb, 0.0, -cb);
+        Self {
+            velocity: Vector3::new(0.0, 0.0, qd[0]),
+            acceleration: Vector3::new(0.0, 0.0, qdd[0]),
+            angular_velocity: e * qd,
+            angular_acceleration: e * qdd + de_alpha * (qd[1] * qd[2]),
+        }
+    }
+}
+
+/// Everything (2.7)–(2.13) gives at one state `(q, q̇, q̈)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LegMotion {
+    /// The leg geometry at `q`.
+    pub geometry: LegGeometry,
+    /// The platform's motion.
+    pub platform: PlatformMotion,
+    /// Ball-joint velocities `Ṡᵢ`, m/s.
+    pub ball_velocity: [Vector3<f64>; 3],
+    /// Ball-joint accelerations `S̈ᵢ`, m/s².
+    pub ball_acceleration: [Vector3<f64>; 3],
+    /// Leg axial velocities `l̇ᵢ`, m/s.
+    pub length_rate: Vector3<f64>,
+    /// Leg axial accelerations `l̈ᵢ`, m/s².
+    pub length_acceleration: Vector3<f64>,
+    /// Leg angular velocities `wᵢ`, rad/s.
+    pub angular_velocity: [Vector3<f64>; 3],
+    /// Leg angular accelerations `αᵢ`, rad/s².
+    pub angular_acceleration: [Vector3<f64>; 3],
+}
+
+/// Velocity and acceleration kinematics of platform, ball joints and legs.
+pub fn leg_motion(machine: &Machine, q: &Pose, qd: &Pose, qdd: &Pose) -> LegMotion {
+    let geometry = LegGeometry::at(machine, q);
+    let platform = PlatformMotion::at(q, qd, qdd);
+    let w = platform.angular_velocity;
+    let wd = platform.angular_acceleration;
+    let mut out = LegMotion {
+        geometry,
+        platform,
+        ball_velocity: [Vector3::zeros(); 3],
+        ball_acceleration: [Vector3::zeros(); 3],
+        length_rate: Vector3::zeros(),
+        length_acceleration: Vector3::zeros(),
+        angular_velocity: [Vector3::zeros(); 3],
+        angular_acceleration: [Vector3::zeros(); 3],
+    };
+    for i in 0..3 {
+        let arm = geometry.arm[i];
+        let n = geometry.unit[i];
+        let l = geometry.length[i];
+        let sd = platform.velocity + w.cross(&arm);
+        let sdd = platform.acceleration + wd.cross(&arm) + w.cross(&w.cross(&arm));
+        let ld = n.dot(&sd);
+        let wi = n.cross(&sd) / l;
+        out.ball_velocity[i] = sd;
+        out.ball_acceleration[i] = sdd;
+        out.length_rate[i] = ld;
+        out.length_acceleration[i] = n.dot(&sdd) + (sd.norm_squared() - ld * ld) / l;
+        out.angular_velocity[i] = wi;
+        out.angular_acceleration[i] = (n.cross(&sdd) - wi * (2.0 * ld)) / l;
+    }
+    out
+}

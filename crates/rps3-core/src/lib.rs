@@ -1,0 +1,61 @@
+//! # rps3-core
+//!
+//! Motion-control core for the 3RPS parallel machine tool of the thesis *The
+//! Development and Experiments of Continuous Path Contour Control on a 3RPS
+//! Parallel Machine Tool*: kinematics, Newton-Raphson forward kinematics,
+//! Newton-Euler and virtual-work dynamics, written to run on a servo
+//! controller — `no_std`, no heap, no `unsafe`, no panics.
+//!
+//! ## Units and conventions
+//!
+//! * SI everywhere: m, rad, s, kg, N. The thesis's mm-based constants are
+//!   converted once, in [`machine`].
+//! * Pose `q = (z, α, β)` as a `Vector3<f64>`: platform centre at
+//!   `t = (0, 0, z)`, orientation `R = R_y(β)·R_x(α)` (thesis (2.5), θ = 0).
+//! * Leg i = 1, 2, 3 at θᵢ = −90°, 30°, 150°; leg lengths as `Vector3<f64>`.
+//! * The Jacobian is the exact `∂l/∂q`, including the Euler-rate map
+//!   `ω = α̇(cos β, 0, −sin β) + β̇(0, 1, 0)`; the thesis's (2.20) is its
+//!   β = 0 special case (see [`kinematics::jacobian`]).
+//! * Actuator forces are along the legs, positive extending.
+//!
+//! ## Thesis map
+//!
+//! | thesis | module |
+//! |---|---|
+//! | §2.1, Table 2.1 | [`machine`] |
+//! | (2.5)–(2.6) | [`kinematics::inverse`] |
+//! | (2.7)–(2.13) | [`kinematics::motion`] |
+//! | (2.14)–(2.20), (2.55)–(2.62) | [`kinematics::jacobian`] |
+//! | (2.21)–(2.26) | [`kinematics::forward`] |
+//! | §2.6, Fig. 2.22 | [`kinematics::workspace`] |
+//! | (2.27)–(2.43) | [`dynamics::newton_euler`] |
+//! | (2.44)–(2.74) | [`dynamics::virtual_work`] |
+//! | (3.44), (3.46)–(3.49) | [`dynamics::model`] |
+//!
+//! ## Example
+//!
+//! ```
+//! use rps3_core::{Machine, kinematics::{self, KinematicModel, ThesisModel, ForwardOptions}};
+//! use nalgebra::Vector3;
+//!
+//! let machine = Machine::thesis();
+//! let q = Vector3::new(0.270, 0.10, -0.05); // z = 270 mm, α = 0.1 rad, β = −0.05 rad
+//! let legs = kinematics::inverse_kinematics(&machine, &q)?;
+//! let fk = ThesisModel.forward(&machine, &legs.length, &machine.home_pose(), &ForwardOptions::default())?;
+//! assert!((fk.pose - q).norm() < 1e-12);
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
+#![no_std]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+#[cfg(feature = "std")]
+extern crate std;
+
+pub mod dynamics;
+pub mod error;
+pub mod kinematics;
+pub mod machine;
+
+pub use error::{Bound, Error, PoseCoordinate, Result};
+pub use machine::Machine;

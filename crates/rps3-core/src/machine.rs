@@ -1,0 +1,153 @@
+//! The immutable machine description: geometry, joint layout, limits, masses,
+//! inertias and gravity (thesis §2.1, Table 2.1, §2.6).
+//!
+//! Everything else in the crate borrows a [`Machine`]; nothing mutates it. The
+//! thesis works in mm, kg, s; its constants are converted to SI here, once.
+//!
+//! Symbol map (thesis → field):
+//! `b_i` → [`Machine::base_joint`], `a_i` → [`Machine::platform_joint`],
+//! `m_p`, `I_p` → [`MassProperties::platform_mass`], [`MassProperties::platform_inertia`],
+//! `m_iu`, `I_u` → upper link, `m_id`, `I_d` → lower link,
+//! `r_id` (universal joint → lower-link centre of mass), `r_iu` (ball joint →
+//! upper-link centre of mass), `G` → [`Machine::gravity`].
+
+use nalgebra::{Matrix3, Vector3};
+
+/// Joint angles θᵢ about z of the three legs, thesis Fig. 2.3: −90°, 30°, 150°.
+pub const THESIS_JOINT_ANGLES_DEG: [f64; 3] = [-90.0, 30.0, 150.0];
+/// Base (universal) joint circle radius, 150 mm (thesis §2.1), in m.
+pub const THESIS_BASE_RADIUS: f64 = 0.150;
+/// Platform (ball) joint circle radius, 105 mm (thesis §2.1), in m.
+pub const THESIS_PLATFORM_RADIUS: f64 = 0.105;
+
+/// Closed interval `[min, max]` with a unit documented where it is used.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Range {
+    /// Lower bound.
+    pub min: f64,
+    /// Upper bound.
+    pub max: f64,
+}
+
+impl Range {
+    /// A range from its bounds.
+    pub const fn new(min: f64, max: f64) -> Self {
+        Self { min, max }
+    }
+
+    /// Whether `x` lies strictly inside (the thesis states the limits as strict).
+    pub fn contains(&self, x: f64) -> bool {
+        x > self.min && x < self.max
+    }
+
+    /// Whether `x` lies inside or on the bounds.
+    pub fn contains_closed(&self, x: f64) -> bool {
+        x >= self.min && x <= self.max
+    }
+}
+
+/// Stroke and total-orientation-workspace (TOW) limits (thesis §2.6).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Limits {
+    /// Leg length range, m (thesis: 250 < lᵢ < 315 mm).
+    pub stroke: Range,
+    /// Platform height range of the TOW, m (thesis: 246 < z < 310 mm).
+    pub z: Range,
+    /// Rotation about x, rad (|α| < 0.38).
+    pub alpha: Range,
+    /// Rotation about y, rad (|β| < 0.38).
+    pub beta: Range,
+}
+
+/// Masses (kg) and inertias (kg·m²) of the moving bodies (thesis Table 2.1).
+///
+/// The platform inertia is given in platform coordinates (body frame) about its
+/// centre of mass, which sits at the platform centre `t`. The links are slender
+/// and do not spin about their own axis, so only their transverse inertia matters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MassProperties {
+    /// Platform mass `m_p`, kg.
+    pub platform_mass: f64,
+    /// Platform inertia about its centre of mass in platform coordinates, kg·m².
+    pub platform_inertia: Matrix3<f64>,
+    /// Upper (sliding) link mass `m_iu`, kg.
+    pub upper_mass: f64,
+    /// Upper link transverse inertia about its centre of mass `I_u`, kg·m².
+    pub upper_inertia: f64,
+    /// Lower (cylinder) link mass `m_id`, kg.
+    pub lower_mass: f64,
+    /// Lower link transverse inertia about its centre of mass `I_d`, kg·m².
+    pub lower_inertia: f64,
+    /// Distance universal joint → lower-link centre of mass `r_id`, m.
+    pub lower_com: f64,
+    /// Distance ball joint → upper-link centre of mass `r_iu`, m.
+    pub upper_com: f64,
+}
+
+/// The machine: constant parameters of the 3RPS mechanism.
+///
+/// Build the thesis's instance with [`Machine::thesis`]; change any field of a
+/// copy to study another machine (all fields are public and plain data).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Machine {
+    /// Base joint positions `bᵢ` in base coordinates, m (columns are legs 1..3).
+    pub base_joint: [Vector3<f64>; 3],
+    /// Platform joint positions `aᵢ` in platform coordinates, m.
+    pub platform_joint: [Vector3<f64>; 3],
+    /// Stroke and workspace limits.
+    pub limits: Limits,
+    /// Masses and inertias.
+    pub mass: MassProperties,
+    /// Gravity acceleration vector in base coordinates, m/s² (thesis: 9.8 along −z).
+    pub gravity: Vector3<f64>,
+}
+
+impl Machine {
+    /// The thesis's machine: joint circles 150/105 mm at −90°, 30°, 150°,
+    /// stroke 250–315 mm, TOW 246–310 mm and |α|, |β| < 0.38 rad, Table 2.1
+    /// masses, g = 9.8 m/s².
+    pub fn thesis() -> Self {
+        let mut base_joint = [Vector3::zeros(); 3];
+        let mut platform_joint = [Vector3::zeros(); 3];
+        for (i, deg) in THESIS_JOINT_ANGLES_DEG.iter().enumerate() {
+            let th = deg.to_radians();
+            let (s, c) = libm::sincos(th);
+            base_joint[i] = Vector3::new(THESIS_BASE_RADIUS * c, THESIS_BASE_RADIUS * s, 0.0);
+            platform_joint[i] =
+                Vector3::new(THESIS_PLATFORM_RADIUS * c, THESIS_PLATFORM_RADIUS * s, 0.0);
+        }
+        Self {
+            base_joint,
+            platform_joint,
+            limits: Limits {
+                stroke: Range::new(0.250, 0.315),
+                z: Range::new(0.246, 0.310),
+                alpha: Range::new(-0.38, 0.38),
+                beta: Range::new(-0.38, 0.38),
+            },
+            mass: MassProperties {
+                platform_mass: 1.44,
+                platform_inertia: Matrix3::from_diagonal_element(0.02086),
+                upper_mass: 0.838,
+                upper_inertia: 9.43e-5,
+                lower_mass: 0.985,
+                lower_inertia: 1.108e-4,
+                lower_com: 0.110,
+                upper_com: 0.045,
+            },
+            gravity: Vector3::new(0.0, 0.0, -9.8),
+        }
+    }
+
+    /// A pose in the middle of the workspace, (z mid-range, 0, 0): a safe
+    /// default start and forward-kinematics guess.
+    pub fn home_pose(&self) -> Vector3<f64> {
+        Vector3::new(0.5 * (self.limits.z.min + self.limits.z.max), 0.0, 0.0)
+    }
+}
+
+impl Default for Machine {
+    fn default() -> Self {
+        Self::thesis()
+    }
+}

@@ -1,0 +1,83 @@
+//! A counting global allocator proves the per-call functions never touch the heap.
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: defers to the system allocator, only counting calls.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(ptr, layout, new) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Heap allocations made by `f` (tests in this binary run one at a time via a lock).
+pub fn allocations_in<F: FnOnce()>(f: F) -> usize {
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _g = LOCK.lock().unwrap_or_else(|e| e.into_inner());
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    f();
+    ALLOCATIONS.load(Ordering::SeqCst) - before
+}
+
+use nalgebra::Vector3;
+use rps3_core::dynamics::{
+    forward_dynamics, joint_space_model, newton_euler, virtual_work, Wrench,
+};
+use rps3_core::kinematics::{
+    condition_number, forward_kinematics, inverse_kinematics, leg_lengths, leg_motion,
+    length_jacobian, z_range, ForwardOptions, ThesisModel,
+};
+use rps3_core::Machine;
+
+#[test]
+fn kinematics_and_dynamics_do_not_allocate() {
+    let m = Machine::thesis();
+    let mut sink = 0.0;
+    let n = allocations_in(|| {
+        for k in 0..1000 {
+            let s = k as f64 * 1e-3;
+            let q = Vector3::new(0.27 + 0.01 * s, 0.2 * s, -0.1 * s);
+            let qd = Vector3::new(0.01, 0.1, 0.2);
+            let qdd = Vector3::new(0.1, 1.0, -1.0);
+            let legs = inverse_kinematics(&m, &q)
+                .map(|g| g.length)
+                .unwrap_or_default();
+            let j = length_jacobian(&m, &q);
+            sink += condition_number(&j);
+            let fk = forward_kinematics(
+                &ThesisModel,
+                &m,
+                &legs,
+                &m.home_pose(),
+                &ForwardOptions::default(),
+            );
+            sink += fk.map(|s| s.pose.x).unwrap_or(0.0);
+            let ne = newton_euler::inverse_dynamics(&m, &q, &qd, &qdd, &Wrench::zero());
+            let vw = virtual_work::inverse_dynamics(&m, &q, &qd, &qdd, &Wrench::zero());
+            sink += ne.map(|f| f.leg.x).unwrap_or(0.0) + vw.map(|f| f.leg.x).unwrap_or(0.0);
+            sink += forward_dynamics(&m, &q, &qd, &legs, &Wrench::zero())
+                .map(|a| a.x)
+                .unwrap_or(0.0);
+            sink += joint_space_model(&m, &q, &qd).map(|a| a.g.x).unwrap_or(0.0);
+            sink += leg_motion(&m, &q, &qd, &qdd).length_rate.x + leg_lengths(&m, &q).x;
+            sink += z_range(&m, q.y, q.z).map(|r| r.min).unwrap_or(0.0);
+            // Error paths must not allocate either.
+            let _ = inverse_kinematics(&m, &Vector3::new(f64::NAN, 0.0, 0.0));
+        }
+    });
+    assert!(sink.is_finite());
+    assert_eq!(n, 0, "{n} heap allocations");
+}
