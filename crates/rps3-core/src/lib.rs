@@ -31,6 +31,13 @@
 //! | (2.27)–(2.43) | [`dynamics::newton_euler`] |
 //! | (2.44)–(2.74) | [`dynamics::virtual_work`] |
 //! | (3.44), (3.46)–(3.49) | [`dynamics::model`] |
+//! | (3.26) | [`actuator::leg`] |
+//! | (4.2) | [`control::pid`] |
+//! | (3.1)–(3.14) | [`control::contour`] |
+//! | Fig. 3.3, 3.4, 4.16, (3.15)–(3.24) | [`control::position`] |
+//! | Tables 3.1, 3.3, 3.5, 4.4, 4.5, 4.11 | [`control::presets`] |
+//! | §2.2, §3.4, §4.2–4.4 trajectories | [`trajectory`] |
+//! | §3.4 IAE, closed loop | [`sim`] |
 //!
 //! ## Example
 //!
@@ -52,10 +59,14 @@
 #[cfg(feature = "std")]
 extern crate std;
 
+pub mod actuator;
+pub mod control;
 pub mod dynamics;
 pub mod error;
 pub mod kinematics;
 pub mod machine;
+pub mod sim;
+pub mod trajectory;
 
 pub use error::{Bound, Error, PoseCoordinate, Result};
 pub use machine::Machine;

@@ -1,21 +1,29 @@
 //! A counting global allocator proves the per-call functions never touch the heap.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests may panic
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    // Per thread, so tests running in parallel do not count each other.
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
 
 // SAFETY: defers to the system allocator, only counting calls.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.realloc(ptr, layout, new) }
     }
 }
@@ -23,13 +31,11 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-/// Heap allocations made by `f` (tests in this binary run one at a time via a lock).
+/// Heap allocations made by `f` on this thread.
 pub fn allocations_in<F: FnOnce()>(f: F) -> usize {
-    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    let _g = LOCK.lock().unwrap_or_else(|e| e.into_inner());
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = ALLOCATIONS.with(|c| c.get());
     f();
-    ALLOCATIONS.load(Ordering::SeqCst) - before
+    ALLOCATIONS.with(|c| c.get()) - before
 }
 
 use nalgebra::Vector3;
@@ -80,4 +86,43 @@ fn kinematics_and_dynamics_do_not_allocate() {
     });
     assert!(sink.is_finite());
     assert_eq!(n, 0, "{n} heap allocations");
+}
+
+#[test]
+fn ten_thousand_control_steps_of_every_law_do_not_allocate() {
+    use rps3_core::control::{presets, PositionConfig, PositionController, PositionLaw};
+    use rps3_core::sim::{ArxPlant, IaeAccumulator, Sensor, SimulationOptions, Simulator};
+    use rps3_core::trajectory::ThesisTrajectory;
+    let m = Machine::thesis();
+    for law in [
+        PositionLaw::OpenLoop,
+        PositionLaw::Uncoupled,
+        PositionLaw::Ccs,
+        PositionLaw::Ccpm,
+    ] {
+        let mut cfg = PositionConfig::new(law, presets::TABLE_3_1_CCPM);
+        cfg.dt = 0.001;
+        let c = PositionController::new(ThesisModel, cfg).unwrap();
+        let plant = ArxPlant::thesis(0.001).unwrap();
+        let options = SimulationOptions {
+            dt: 0.001,
+            sensor: Sensor::new(Some(1e-6), 1e-6, 3),
+            delay: 1,
+        };
+        let mut sim = Simulator::new(
+            &m,
+            ThesisModel,
+            c,
+            plant,
+            ThesisTrajectory::Validation,
+            options,
+        )
+        .unwrap();
+        let mut acc = IaeAccumulator::new();
+        let n = allocations_in(|| {
+            let s = sim.run(&mut acc);
+            assert!(s.cycles >= 10_000 && s.fault.is_none());
+        });
+        assert_eq!(n, 0, "{law:?}: {n} heap allocations");
+    }
 }

@@ -1,5 +1,6 @@
 //! Dynamics physics: the two formulations agree, power equals the rate of
 //! change of energy, statics balance gravity, forward inverts inverse dynamics.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests may panic
 mod common;
 
 use common::{random_feasible_pose, random_vec, rng};

@@ -1,4 +1,5 @@
 //! Every error path fires with the variant that names the fault.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests may panic
 use nalgebra::Vector3;
 use rps3_core::dynamics::{forward_dynamics, newton_euler, virtual_work, Wrench};
 use rps3_core::kinematics::{

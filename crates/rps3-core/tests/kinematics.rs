@@ -1,5 +1,6 @@
 //! Kinematics properties: thesis example, FK∘IK, Jacobians against finite
 //! differences, acceleration against differentiated velocity, workspace.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests may panic
 mod common;
 
 use common::{random_feasible_pose, random_vec, rng};

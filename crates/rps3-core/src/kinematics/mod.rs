@@ -63,6 +63,19 @@ pub trait KinematicModel {
     }
 }
 
+/// Checked inverse kinematics for any model: `Ok(lengths)` if `q` is finite,
+/// inside the TOW, and every leg inside its stroke; otherwise the first fault.
+pub fn checked_lengths<K: KinematicModel + ?Sized>(
+    model: &K,
+    machine: &Machine,
+    q: &Pose,
+) -> crate::Result<LegLengths> {
+    check_pose(machine, q)?;
+    let lengths = model.lengths(machine, q);
+    check_lengths(machine, &lengths)?;
+    Ok(lengths)
+}
+
 /// The thesis's model: the platform centre moves along z only and the
 /// orientation is `R_y(β)·R_x(α)`; parasitic x, y, γ motion is neglected.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

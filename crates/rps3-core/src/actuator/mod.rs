@@ -1,0 +1,12 @@
+//! Actuator models (thesis §3.3, §3.5.1).
+//!
+//! * [`leg`]: the identified leg model L(s) (3.26) from control signal to leg
+//!   displacement, discretized exactly by zero-order hold.
+//! * [`expm`](mod@expm): a `no_std` matrix exponential for fixed-size matrices, which the
+//!   zero-order hold needs (nalgebra's own needs `std`).
+
+pub mod expm;
+pub mod leg;
+
+pub use expm::expm;
+pub use leg::{DiscreteLeg, LegTransferFunction};

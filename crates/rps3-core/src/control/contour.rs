@@ -1,0 +1,172 @@
+//! Contour error, thesis (3.1)–(3.14).
+//!
+//! Path part (3.1)–(3.6): `E = P_d − P_a`, average unit velocity
+//! `V̄ = (Ṗ_a + Ṗ_d)/|Ṗ_a + Ṗ_d|` (3.3), contour error
+//! `E_r = E − (E·V̄)V̄` (3.5): the part of the error normal to the path.
+//! Orientation part (3.7)–(3.12): the same with `O = (α, β, γ)`.
+//! Reduced to the machine's coordinates (3.13): `(E_rz, E_orα, E_orβ)`.
+//!
+//! In the thesis model the platform centre moves on the z axis only, so the
+//! path is one-dimensional and, whenever it moves, `E_rz = 0` exactly: all of
+//! the z error is along the path. The contour terms then act on orientation.
+//!
+//! **Standstill fallback.** `V̄` is undefined when `|Ṗ_a + Ṗ_d|` is below
+//! [`ContourOptions::min_speed`] (every start from rest, every stationary
+//! coordinate group such as z on trajectory 2). There the desired path is
+//! locally a single point, the nearest path point to `P_a` is `P_d`, and the
+//! contour error is the whole error: `V̄ = 0`, `E_r = E`. This is continuous
+//! with the moving case in the limit of a path that reverses, and never NaN.
+//!
+//! Leg contour error by vector synthesis (3.14): `E_rL = IK(P_a + E_r) − L`,
+//! the leg lengths that would put the platform on the path minus the measured.
+
+use crate::kinematics::{KinematicModel, LegLengths, Pose};
+use crate::machine::Machine;
+use nalgebra::Vector3;
+
+/// Thresholds of the contour-error computation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContourOptions {
+    /// Below this `|Ṗ_a + Ṗ_d|` (m/s for the path, rad/s for orientation) the
+    /// direction is undefined and the standstill fallback applies.
+    pub min_speed: f64,
+}
+
+impl Default for ContourOptions {
+    fn default() -> Self {
+        Self { min_speed: 1e-9 }
+    }
+}
+
+/// Tracking and contour error at one instant, in pose coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContourError {
+    /// Tracking error `q_d − q_a = (E_z, E_α, E_β)`.
+    pub tracking: Pose,
+    /// Contour error `(E_rz, E_orα, E_orβ)` (3.13).
+    pub contour: Pose,
+    /// Whether the path direction V̄ was defined (false: fallback used).
+    pub path_direction_defined: bool,
+    /// Whether the orientation direction V̄_o was defined.
+    pub orientation_direction_defined: bool,
+}
+
+/// `E − (E·V̄)V̄` with `V̄` from `rate_sum`, or `E` at standstill (3.5), (3.11).
+/// Returns the contour vector and whether V̄ was defined.
+pub fn normal_component(
+    error: &Vector3<f64>,
+    rate_sum: &Vector3<f64>,
+    min_speed: f64,
+) -> (Vector3<f64>, bool) {
+    let speed = rate_sum.norm();
+    if speed.is_finite() && speed > min_speed {
+        let v = rate_sum / speed;
+        (error - v * error.dot(&v), true)
+    } else {
+        (*error, false)
+    }
+}
+
+/// Contour error of the thesis model, whose path is `P = (0, 0, z)` and
+/// orientation `O = (α, β, 0)`.
+pub fn contour_error(
+    desired: &Pose,
+    desired_rate: &Pose,
+    actual: &Pose,
+    actual_rate: &Pose,
+    options: &ContourOptions,
+) -> ContourError {
+    let tracking = desired - actual;
+    let e_path = Vector3::new(0.0, 0.0, tracking[0]);
+    let v_path = Vector3::new(0.0, 0.0, desired_rate[0] + actual_rate[0]);
+    let e_or = Vector3::new(tracking[1], tracking[2], 0.0);
+    let v_or = Vector3::new(
+        desired_rate[1] + actual_rate[1],
+        desired_rate[2] + actual_rate[2],
+        0.0,
+    );
+    let (er, path_ok) = normal_component(&e_path, &v_path, options.min_speed);
+    let (eo, or_ok) = normal_component(&e_or, &v_or, options.min_speed);
+    ContourError {
+        tracking,
+        contour: Vector3::new(er.z, eo.x, eo.y),
+        path_direction_defined: path_ok,
+        orientation_direction_defined: or_ok,
+    }
+}
+
+/// Leg contour error (3.14): `model.lengths(q_a + E_r) − measured`.
+pub fn leg_contour_error<K: KinematicModel + ?Sized>(
+    model: &K,
+    machine: &Machine,
+    actual: &Pose,
+    contour: &Pose,
+    measured: &LegLengths,
+) -> LegLengths {
+    model.lengths(machine, &(actual + contour)) - measured
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::{leg_lengths, ThesisModel};
+
+    #[test]
+    fn zero_on_the_path_and_orthogonal_to_the_direction() {
+        let o = ContourOptions::default();
+        let q = Vector3::new(0.27, 0.1, 0.2);
+        let v = Vector3::new(0.0, 0.3, -0.1);
+        let c = contour_error(&q, &v, &q, &v, &o);
+        assert_eq!(c.contour, Vector3::zeros());
+        // A lag along the path gives no orientation contour error.
+        let lagging = q - v * 0.01;
+        let c = contour_error(&q, &v, &lagging, &v, &o);
+        assert!(c.contour.amax() < 1e-15);
+        assert!(c.tracking.amax() > 1e-3);
+        // A general error: the contour part is orthogonal to V̄ and no longer than E.
+        let actual = q + Vector3::new(1e-4, 0.002, 0.003);
+        let c = contour_error(&q, &v, &actual, &(v * 0.9), &o);
+        let vbar = Vector3::new(v[1], v[2], 0.0).normalize();
+        let eo = Vector3::new(c.contour[1], c.contour[2], 0.0);
+        assert!(eo.dot(&vbar).abs() < 1e-16);
+        assert!(eo.norm() <= Vector3::new(c.tracking[1], c.tracking[2], 0.0).norm());
+        // z moves: the 1-D path part vanishes.
+        let vz = Vector3::new(0.003, 0.3, -0.1);
+        let c = contour_error(&q, &vz, &actual, &vz, &o);
+        assert_eq!(c.contour[0], 0.0);
+        assert!(c.path_direction_defined);
+    }
+
+    #[test]
+    fn standstill_falls_back_to_the_whole_error() {
+        let o = ContourOptions::default();
+        let q = Vector3::new(0.27, 0.0, 0.0);
+        let a = q + Vector3::new(1e-5, 1e-3, -2e-3);
+        let z = Vector3::zeros();
+        let c = contour_error(&q, &z, &a, &z, &o);
+        assert!(!c.path_direction_defined && !c.orientation_direction_defined);
+        assert_eq!(c.contour, c.tracking);
+        assert!(c.contour.iter().all(|x| x.is_finite()));
+        // Opposite rates cancelling: still finite.
+        let v = Vector3::new(0.01, 0.1, 0.1);
+        let c = contour_error(&q, &v, &a, &(-v), &o);
+        assert!(c.contour.iter().all(|x| x.is_finite()));
+    }
+
+    #[test]
+    fn leg_contour_error_is_ik_of_the_corrected_pose_minus_measured() {
+        let m = Machine::thesis();
+        let qa = Vector3::new(0.27, 0.05, -0.02);
+        let ec = Vector3::new(0.0, 1e-3, 2e-3);
+        let measured = leg_lengths(&m, &qa);
+        let e = leg_contour_error(&ThesisModel, &m, &qa, &ec, &measured);
+        assert!((e - (leg_lengths(&m, &(qa + ec)) - measured)).amax() < 1e-17);
+        // To first order it is J·E_r.
+        let j = crate::kinematics::length_jacobian(&m, &qa);
+        assert!((e - j * ec).amax() < 0.02 * (j * ec).amax());
+        assert_eq!(
+            leg_contour_error(&ThesisModel, &m, &qa, &Vector3::zeros(), &measured),
+            Vector3::zeros()
+        );
+    }
+}

@@ -1,0 +1,44 @@
+//! The fault state. A controller that meets a non-finite or out-of-stroke
+//! measurement, a forward-kinematics failure, a reference outside the limits
+//! or a non-finite intermediate result enters its fault state in the same
+//! cycle, reports the [`Fault`], and outputs its safe command — the last good
+//! command, held — until it is explicitly reset.
+
+use crate::error::Error;
+
+/// Where the fault arose.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FaultCause {
+    /// Measured leg lengths non-finite or outside the stroke.
+    Measurement,
+    /// Forward kinematics failed (diverged, singular, not converged).
+    ForwardKinematics,
+    /// The reference pose is non-finite or outside the stroke/TOW limits.
+    Reference,
+    /// A computed command was non-finite.
+    Command,
+    /// The plant or its integrator failed (simulation only).
+    Plant,
+}
+
+impl FaultCause {
+    /// Short name for logs.
+    pub const fn name(self) -> &'static str {
+        match self {
+            FaultCause::Measurement => "measurement",
+            FaultCause::ForwardKinematics => "forward_kinematics",
+            FaultCause::Reference => "reference",
+            FaultCause::Command => "command",
+            FaultCause::Plant => "plant",
+        }
+    }
+}
+
+/// A latched fault: its cause and the error that names what is at fault.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fault {
+    /// Where it arose.
+    pub cause: FaultCause,
+    /// The typed error (leg, limit, coordinate, iterations…).
+    pub error: Error,
+}

@@ -1,0 +1,103 @@
+//! Discrete control laws (thesis §2.7, §3.1–3.4, §4.2–4.4).
+//!
+//! * [`pid`]: incremental PID (4.2) with limits and anti-windup.
+//! * [`contour`]: contour error (3.1)–(3.13) and leg contour error (3.14).
+//! * [`position`]: the position controllers — open loop, uncoupled PID
+//!   (Fig. 4.16), cross-coupled control CCS (Fig. 3.3) and cross-coupled
+//!   precompensation CCPM (Fig. 3.4, (3.15)–(3.24)).
+//! * [`fault`]: the fault state every controller reports.
+//! * [`presets`]: the thesis's gain tables.
+//!
+//! A controller is a small `Copy` struct: configuration plus state. Its
+//! [`Controller::step`] is a fixed-size, allocation-free function of the
+//! reference and the measured leg lengths that always returns a finite,
+//! bounded command.
+
+pub mod contour;
+pub mod fault;
+pub mod pid;
+pub mod position;
+pub mod presets;
+
+pub use contour::{contour_error, leg_contour_error, ContourError, ContourOptions};
+pub use fault::{Fault, FaultCause};
+pub use pid::{IncrementalPid, PidGains};
+pub use position::{
+    ContourGains, PositionConfig, PositionController, PositionLaw, Precompensation,
+};
+
+use crate::kinematics::{LegLengths, Pose};
+use crate::machine::Machine;
+use crate::trajectory::TrajectorySample;
+use nalgebra::Vector3;
+
+/// What a controller reports besides its command, for logging and metrics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Diagnostics {
+    /// Pose estimated from the measurement by forward kinematics.
+    pub pose: Pose,
+    /// Its rate, by backward difference, m/s and rad/s.
+    pub pose_rate: Pose,
+    /// Tracking and contour error.
+    pub error: ContourError,
+    /// Leg lengths of the desired pose, `IK(q_d)`, m.
+    pub lengths_reference: LegLengths,
+    /// The leg reference the position loop follows (CCPM: precompensated `L_f`), m.
+    pub lengths_target: LegLengths,
+    /// Leg position error `IK(q_d) − L`, m.
+    pub leg_position_error: LegLengths,
+    /// Leg contour error (3.14), m.
+    pub leg_contour_error: LegLengths,
+    /// Forward-kinematics iterations this cycle.
+    pub fk_iterations: u32,
+}
+
+impl Diagnostics {
+    /// Diagnostics of a cycle that could not be evaluated (all zero but the pose).
+    pub fn empty(pose: Pose) -> Self {
+        let z = Vector3::zeros();
+        Self {
+            pose,
+            pose_rate: z,
+            error: ContourError {
+                tracking: z,
+                contour: z,
+                path_direction_defined: false,
+                orientation_direction_defined: false,
+            },
+            lengths_reference: z,
+            lengths_target: z,
+            leg_position_error: z,
+            leg_contour_error: z,
+            fk_iterations: 0,
+        }
+    }
+}
+
+/// Result of one control cycle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepOutput {
+    /// Command to the three legs (control units of the actuator model, or N
+    /// for force laws); always finite and within the configured limit.
+    pub command: Vector3<f64>,
+    /// Set when the controller is in its fault state.
+    pub fault: Option<Fault>,
+    /// Values computed on the way.
+    pub diagnostics: Diagnostics,
+}
+
+/// A discrete controller of the machine.
+pub trait Controller {
+    /// Prepare for a run that starts at rest at pose `start` with leg lengths
+    /// `start_lengths`; clears any fault.
+    fn reset(&mut self, machine: &Machine, start: &Pose, start_lengths: &LegLengths);
+    /// One cycle: reference at this instant, measured leg lengths.
+    fn step(
+        &mut self,
+        machine: &Machine,
+        reference: &TrajectorySample,
+        measured: &LegLengths,
+    ) -> StepOutput;
+    /// The current fault, if any.
+    fn fault(&self) -> Option<Fault>;
+}

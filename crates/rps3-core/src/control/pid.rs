@@ -1,0 +1,202 @@
+//! Incremental discrete PID, thesis (4.2):
+//!
+//! `Uₙ = Uₙ₋₁ + k_p(eₙ − eₙ₋₁) + k_i eₙ T + (k_d/T)(eₙ − 2eₙ₋₁ + eₙ₋₂)`
+//!
+//! with what a machinist expects of a servo PID (names after LinuxCNC's `pid`
+//! component): `max_error` clamps the error, `deadband` zeroes small errors,
+//! `max_output` limits the output with anti-windup (the stored output, which
+//! in this form is the integrator, is clamped, so it holds at the limit and
+//! leaves saturation as soon as the error reverses), `ff1` feeds the reference velocity forward (added to the
+//! output, not accumulated), and `enable`/`reset`.
+//!
+//! State is three numbers and two flags; the struct is `Copy`.
+
+/// PID gains and limits. Units: output per unit error (k_p), per unit error
+/// and second (k_i), per unit error rate (k_d, s); `ff1` output per unit
+/// reference velocity.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PidGains {
+    /// Proportional gain k_p.
+    pub kp: f64,
+    /// Integral gain k_i (per second).
+    pub ki: f64,
+    /// Derivative gain k_d (seconds).
+    pub kd: f64,
+    /// Velocity feed-forward gain.
+    pub ff1: f64,
+    /// Largest magnitude of the output (> 0; ∞ for none).
+    pub max_output: f64,
+    /// Largest magnitude of the error used (> 0; ∞ for none).
+    pub max_error: f64,
+    /// Errors with magnitude below this count as zero (≥ 0).
+    pub deadband: f64,
+}
+
+impl PidGains {
+    /// P, I, D gains without limits, deadband or feed-forward.
+    pub const fn new(kp: f64, ki: f64, kd: f64) -> Self {
+        Self {
+            kp,
+            ki,
+            kd,
+            ff1: 0.0,
+            max_output: f64::INFINITY,
+            max_error: f64::INFINITY,
+            deadband: 0.0,
+        }
+    }
+
+    /// The same gains with an output limit.
+    pub const fn with_max_output(mut self, max_output: f64) -> Self {
+        self.max_output = max_output;
+        self
+    }
+
+    /// All gains scaled by `k` (limits unchanged); used to convert the
+    /// thesis's per-mm gains to per-m.
+    pub fn scaled(mut self, k: f64) -> Self {
+        self.kp *= k;
+        self.ki *= k;
+        self.kd *= k;
+        self.ff1 *= k;
+        self
+    }
+
+    /// Whether gains are finite and limits admissible.
+    pub fn is_valid(&self) -> bool {
+        [self.kp, self.ki, self.kd, self.ff1]
+            .iter()
+            .all(|x| x.is_finite())
+            && self.max_output > 0.0
+            && self.max_error > 0.0
+            && self.deadband >= 0.0
+            && self.deadband.is_finite()
+    }
+}
+
+/// State of one incremental PID.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct IncrementalPid {
+    /// Accumulated output `Uₙ₋₁` (without feed-forward).
+    pub output: f64,
+    /// Previous error `eₙ₋₁`.
+    pub e1: f64,
+    /// Error before that `eₙ₋₂`.
+    pub e2: f64,
+    /// Whether the last output was limited.
+    pub saturated: bool,
+    /// Disabled controllers output zero and keep their state cleared.
+    pub disabled: bool,
+}
+
+impl IncrementalPid {
+    /// A fresh, enabled controller.
+    pub const fn new() -> Self {
+        Self {
+            output: 0.0,
+            e1: 0.0,
+            e2: 0.0,
+            saturated: false,
+            disabled: false,
+        }
+    }
+
+    /// Clear the state (output, error history, saturation).
+    pub fn reset(&mut self) {
+        let disabled = self.disabled;
+        *self = Self::new();
+        self.disabled = disabled;
+    }
+
+    /// Enable or disable; disabling resets.
+    pub fn enable(&mut self, on: bool) {
+        if !on {
+            self.reset();
+        }
+        self.disabled = !on;
+    }
+
+    /// One step with error `error`, reference velocity `velocity` (for `ff1`)
+    /// and period `dt` (s, > 0). Non-finite inputs leave the state unchanged
+    /// and return the previous output, so the result is always finite.
+    pub fn step(&mut self, gains: &PidGains, error: f64, velocity: f64, dt: f64) -> f64 {
+        if self.disabled {
+            return 0.0;
+        }
+        if !(error.is_finite() && velocity.is_finite() && dt.is_finite() && dt > 0.0) {
+            return self.output;
+        }
+        let mut e = error.clamp(-gains.max_error, gains.max_error);
+        if e.abs() < gains.deadband {
+            e = 0.0;
+        }
+        let proportional = gains.kp * (e - self.e1);
+        let integral = gains.ki * e * dt;
+        let derivative = gains.kd / dt * (e - 2.0 * self.e1 + self.e2);
+        let limit = gains.max_output;
+        let mut u = self.output + proportional + integral + derivative;
+        // Anti-windup: in the incremental form the stored output is the
+        // integrator, so clamping it holds the integral at the limit.
+        self.saturated = u.abs() > limit;
+        u = u.clamp(-limit, limit);
+        if u.is_finite() {
+            self.output = u;
+        }
+        self.e2 = self.e1;
+        self.e1 = e;
+        (self.output + gains.ff1 * velocity).clamp(-limit, limit)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sequence worked by hand from (4.2) with k_p = 2, k_i = 10, k_d = 0.1, T = 0.1.
+    #[test]
+    fn follows_the_hand_worked_incremental_form() {
+        let g = PidGains::new(2.0, 10.0, 0.1);
+        let mut pid = IncrementalPid::new();
+        // e = 1: U = 0 + 2·1 + 10·1·0.1 + 1·(1) = 4
+        assert!((pid.step(&g, 1.0, 0.0, 0.1) - 4.0).abs() < 1e-12);
+        // e = 1: U = 4 + 0 + 1 + 1·(1 − 2) = 4
+        assert!((pid.step(&g, 1.0, 0.0, 0.1) - 4.0).abs() < 1e-12);
+        // e = 0.5: U = 4 + 2·(−0.5) + 0.5 + 1·(0.5 − 2 + 1) = 3
+        assert!((pid.step(&g, 0.5, 0.0, 0.1) - 3.0).abs() < 1e-12);
+        // e = 0: U = 3 − 1 + 0 + (0 − 1 + 1) = 2
+        assert!((pid.step(&g, 0.0, 0.0, 0.1) - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn saturates_and_holds_the_integrator() {
+        let g = PidGains::new(1.0, 10.0, 0.0).with_max_output(5.0);
+        let mut pid = IncrementalPid::new();
+        for _ in 0..100 {
+            assert!(pid.step(&g, 2.0, 0.0, 0.1) <= 5.0);
+        }
+        assert!(pid.saturated);
+        assert_eq!(pid.output, 5.0);
+        // Error reverses: the output leaves saturation at once (no wound-up integral).
+        let u = pid.step(&g, -2.0, 0.0, 0.1);
+        assert!(u < 5.0 - 3.9, "{u}");
+    }
+
+    #[test]
+    fn deadband_clamp_feedforward_enable() {
+        let mut g = PidGains::new(1.0, 0.0, 0.0);
+        g.deadband = 0.1;
+        g.max_error = 1.0;
+        g.ff1 = 2.0;
+        let mut pid = IncrementalPid::new();
+        assert_eq!(pid.step(&g, 0.05, 0.0, 0.01), 0.0);
+        assert_eq!(pid.step(&g, 7.0, 0.0, 0.01), 1.0);
+        assert_eq!(pid.step(&g, 7.0, 0.5, 0.01), 2.0);
+        assert_eq!(pid.step(&g, f64::NAN, 0.0, 0.01), 1.0);
+        pid.enable(false);
+        assert_eq!(pid.step(&g, 7.0, 0.0, 0.01), 0.0);
+        pid.enable(true);
+        assert_eq!(pid.step(&g, 0.5, 0.0, 0.01), 0.5);
+        assert!(g.is_valid());
+        assert!(!PidGains::new(f64::NAN, 0.0, 0.0).is_valid());
+    }
+}

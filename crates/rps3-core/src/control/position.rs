@@ -1,0 +1,364 @@
+//! Position controllers: open loop, uncoupled PID, CCS and CCPM.
+//!
+//! One cycle (Fig. 3.3, 3.4):
+//! 1. check the measured lengths `L` (finite, inside the stroke);
+//! 2. forward kinematics warm-started from the last pose → `q_a`, and
+//!    `q̇_a` by backward difference;
+//! 3. reference `q_d`, `q̇_d` → `IK(q_d)` (checked against the limits);
+//! 4. tracking and contour error `E_c = (E_rz, E_orα, E_orβ)` (3.13), leg
+//!    contour error `E_rL = IK(q_a + E_c) − L` (3.14);
+//! 5. the law:
+//!    * open loop: `u = (IK(q_d) − L₀)/g₀`, the reference displacement over
+//!      the leg's DC gain (what the thesis's rig did with pulse commands);
+//!    * uncoupled PID (Fig. 4.16): `u = PID(IK(q_d) − L)`;
+//!    * CCS (Fig. 3.3): `u = PID(IK(q_d) − L) + PI(E_rL)`;
+//!    * CCPM (Fig. 3.4): the workspace velocity command (3.21)
+//!      `V = q̇_d + K_v E_c + K_i ∫E_c dt` is mapped to leg velocities by the
+//!      exact Jacobian and integrated (3.22) into the precompensated leg
+//!      reference `L_f`, then `u = PID(L_f − L) + PI(E_rL)` (3.24).
+//!
+//! **How (3.22)–(3.23) are read.** (3.22) integrates the leg velocities
+//! `L̇ = J·V`. The feed part `q̇_d` of `V` integrates exactly to `IK(q_d)`.
+//! For the correction, [`Precompensation::Pose`] (default) integrates it in
+//! pose space, `q_f = q_d + ∫(K_v E_c + K_i∫E_c)dt`, and takes
+//! `L_f = IK(q_f)` — the exact integral of `L̇ = J(q_f)·V`, with no
+//! path-dependent error; [`Precompensation::LegEuler`] is the thesis's
+//! literal Euler sum `Δₙ = Δₙ₋₁ + T·J(q_a)·(K_v E_c + K_i∫E_c)`,
+//! `L_f = IK(q_d) + Δ`, kept for comparison. (3.23), `E_L(n) = E_L(n−1) + [L_f(n) − L_t(n)]`
+//! read literally sums position errors, which would make the PID's P gain an
+//! integrator and its I gain a double integrator; its symbols are the
+//! increments of reference and measurement, so `E_L(n) = L_f(n) − L_t(n)`,
+//! the feed position error, is used and the PID supplies the integral.
+//!
+//! Units: lengths in m, so the thesis's per-mm PID gains are multiplied by
+//! 1000 (see [`super::presets`]); the precompensation gains are per second
+//! and carry over unchanged.
+
+use super::contour::{contour_error, leg_contour_error, ContourOptions};
+use super::fault::{Fault, FaultCause};
+use super::pid::{IncrementalPid, PidGains};
+use super::{Controller, Diagnostics, StepOutput};
+use crate::error::{Error, Result};
+use crate::kinematics::{
+    check_lengths, checked_lengths, ForwardOptions, KinematicModel, LegLengths, Pose,
+};
+use crate::machine::Machine;
+use crate::trajectory::TrajectorySample;
+use nalgebra::Vector3;
+
+/// Which position law runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum PositionLaw {
+    /// Reference displacement over the leg's DC gain, no feedback.
+    OpenLoop,
+    /// Independent PID per leg (Fig. 4.16).
+    Uncoupled,
+    /// Cross-coupled control (Fig. 3.3).
+    Ccs,
+    /// Cross-coupled precompensation (Fig. 3.4).
+    Ccpm,
+}
+
+impl PositionLaw {
+    /// Name used by the Python API.
+    pub const fn name(self) -> &'static str {
+        match self {
+            PositionLaw::OpenLoop => "open_loop",
+            PositionLaw::Uncoupled => "pid",
+            PositionLaw::Ccs => "ccs",
+            PositionLaw::Ccpm => "ccpm",
+        }
+    }
+}
+
+/// How CCPM turns the workspace velocity command into the leg reference.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Precompensation {
+    /// Integrate the correction in pose space, `q_f = q_d + ∫(K_v E_c + K_i∫E_c)`,
+    /// and take `L_f = IK(q_f)`: the exact integral of `L̇ = J(q_f)·V` (default).
+    Pose,
+    /// The thesis's (3.22) literally: `Δ += T·J(q_a)·(K_v E_c + K_i∫E_c)`,
+    /// `L_f = IK(q_d) + Δ`. Path-dependent: the Jacobian changes while Δ
+    /// accumulates, which leaks orientation corrections into z.
+    LegEuler,
+}
+
+/// Gains of the position laws.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContourGains {
+    /// PID on the leg position error (control units per m).
+    pub position: PidGains,
+    /// PI on the leg contour error (control units per m; k_d unused by the thesis).
+    pub contour: PidGains,
+    /// Precompensation proportional gain K_v = K_ov, 1/s.
+    pub precompensation_p: f64,
+    /// Precompensation integral gain K_i = K_oi, 1/s².
+    pub precompensation_i: f64,
+}
+
+impl ContourGains {
+    /// Whether all gains are finite and limits admissible.
+    pub fn is_valid(&self) -> bool {
+        self.position.is_valid()
+            && self.contour.is_valid()
+            && self.precompensation_p.is_finite()
+            && self.precompensation_i.is_finite()
+    }
+}
+
+/// Configuration of a position controller (constant during a run).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PositionConfig {
+    /// The law.
+    pub law: PositionLaw,
+    /// Its gains.
+    pub gains: ContourGains,
+    /// Control period T, s (thesis: 0.01 s on the PCI-8134).
+    pub dt: f64,
+    /// Largest command magnitude, control units (bounds every law's output).
+    pub max_command: f64,
+    /// Open-loop gain per leg: control units per m of displacement (the
+    /// inverse DC gain of the leg model).
+    pub open_loop_gain: Vector3<f64>,
+    /// Contour-error thresholds.
+    pub contour: ContourOptions,
+    /// Forward-kinematics settings.
+    pub forward: ForwardOptions,
+    /// CCPM integration of the precompensation.
+    pub precompensation: Precompensation,
+}
+
+impl PositionConfig {
+    /// A configuration with the thesis's defaults for `law` and `gains`:
+    /// T = 0.01 s, command limit 1000 u, open-loop gain 1/DC gain of (3.26).
+    pub fn new(law: PositionLaw, gains: ContourGains) -> Self {
+        let g = 1.0 / crate::actuator::LegTransferFunction::thesis().dc_gain();
+        Self {
+            law,
+            gains,
+            dt: 0.01,
+            max_command: 1000.0,
+            open_loop_gain: Vector3::new(g, g, g),
+            contour: ContourOptions::default(),
+            forward: ForwardOptions::default(),
+            precompensation: Precompensation::Pose,
+        }
+    }
+
+    /// Errors: non-positive period or limit, non-finite gains.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.dt.is_finite() && self.dt > 0.0) {
+            return Err(Error::InvalidParameter { name: "dt" });
+        }
+        if self.max_command.is_nan() || self.max_command <= 0.0 {
+            return Err(Error::InvalidParameter {
+                name: "max_command",
+            });
+        }
+        if !self.gains.is_valid() || !self.open_loop_gain.iter().all(|x| x.is_finite()) {
+            return Err(Error::InvalidParameter { name: "gains" });
+        }
+        Ok(())
+    }
+}
+
+/// A position controller: configuration, kinematic model and state.
+#[derive(Clone, Copy, Debug)]
+pub struct PositionController<K: KinematicModel> {
+    /// Constant configuration.
+    pub config: PositionConfig,
+    /// The kinematic model the controller believes in.
+    pub model: K,
+    position_pid: [IncrementalPid; 3],
+    contour_pid: [IncrementalPid; 3],
+    pose: Pose,
+    start_lengths: LegLengths,
+    cycles: u64,
+    contour_integral: Vector3<f64>,
+    /// CCPM accumulator: pose offset (`Pose`) or leg offset (`LegEuler`).
+    precompensation: Vector3<f64>,
+    last_command: Vector3<f64>,
+    fault: Option<Fault>,
+}
+
+impl<K: KinematicModel> PositionController<K> {
+    /// A controller in its initial state. Errors: invalid configuration.
+    pub fn new(model: K, config: PositionConfig) -> Result<Self> {
+        config.validate()?;
+        Ok(Self {
+            config,
+            model,
+            position_pid: [IncrementalPid::new(); 3],
+            contour_pid: [IncrementalPid::new(); 3],
+            pose: Vector3::zeros(),
+            start_lengths: Vector3::zeros(),
+            cycles: 0,
+            contour_integral: Vector3::zeros(),
+            precompensation: Vector3::zeros(),
+            last_command: Vector3::zeros(),
+            fault: None,
+        })
+    }
+
+    fn enter_fault(
+        &mut self,
+        cause: FaultCause,
+        error: Error,
+        diagnostics: Diagnostics,
+    ) -> StepOutput {
+        let fault = Fault { cause, error };
+        self.fault = Some(fault);
+        StepOutput {
+            command: self.last_command,
+            fault: Some(fault),
+            diagnostics,
+        }
+    }
+}
+
+impl<K: KinematicModel> Controller for PositionController<K> {
+    fn reset(&mut self, _machine: &Machine, start: &Pose, start_lengths: &LegLengths) {
+        self.position_pid = [IncrementalPid::new(); 3];
+        self.contour_pid = [IncrementalPid::new(); 3];
+        self.pose = *start;
+        self.start_lengths = *start_lengths;
+        self.cycles = 0;
+        self.contour_integral = Vector3::zeros();
+        self.precompensation = Vector3::zeros();
+        self.last_command = Vector3::zeros();
+        self.fault = None;
+    }
+
+    fn fault(&self) -> Option<Fault> {
+        self.fault
+    }
+
+    fn step(
+        &mut self,
+        machine: &Machine,
+        reference: &TrajectorySample,
+        measured: &LegLengths,
+    ) -> StepOutput {
+        let previous = self.pose;
+        if let Some(f) = self.fault {
+            return StepOutput {
+                command: self.last_command,
+                fault: Some(f),
+                diagnostics: Diagnostics::empty(previous),
+            };
+        }
+        let cfg = self.config;
+        let dt = cfg.dt;
+        // 1. Measurement.
+        if let Err(e) = check_lengths(machine, measured) {
+            return self.enter_fault(FaultCause::Measurement, e, Diagnostics::empty(previous));
+        }
+        // 2. Forward kinematics, warm-started.
+        let fk = match self
+            .model
+            .forward(machine, measured, &previous, &cfg.forward)
+        {
+            Ok(s) => s,
+            Err(e) => {
+                return self.enter_fault(
+                    FaultCause::ForwardKinematics,
+                    e,
+                    Diagnostics::empty(previous),
+                )
+            }
+        };
+        let qa = fk.pose;
+        let qa_rate = if self.cycles == 0 {
+            Vector3::zeros()
+        } else {
+            (qa - previous) / dt
+        };
+        // 3. Reference.
+        let mut diag = Diagnostics::empty(qa);
+        diag.pose_rate = qa_rate;
+        diag.fk_iterations = fk.iterations;
+        if !(reference
+            .q
+            .iter()
+            .chain(reference.qd.iter())
+            .all(|x| x.is_finite()))
+        {
+            return self.enter_fault(
+                FaultCause::Reference,
+                Error::NonFinite { input: "reference" },
+                diag,
+            );
+        }
+        let l_ref = match checked_lengths(&self.model, machine, &reference.q) {
+            Ok(l) => l,
+            Err(e) => return self.enter_fault(FaultCause::Reference, e, diag),
+        };
+        // 4. Errors.
+        let err = contour_error(&reference.q, &reference.qd, &qa, &qa_rate, &cfg.contour);
+        let e_rl = leg_contour_error(&self.model, machine, &qa, &err.contour, measured);
+        diag.error = err;
+        diag.lengths_reference = l_ref;
+        diag.leg_position_error = l_ref - measured;
+        diag.leg_contour_error = e_rl;
+        // 5. The law.
+        let g = &cfg.gains;
+        let leg_rate_ref = self.model.jacobian(machine, &reference.q) * reference.qd;
+        let mut target = l_ref;
+        if cfg.law == PositionLaw::Ccpm {
+            self.contour_integral += err.contour * dt;
+            let correction =
+                err.contour * g.precompensation_p + self.contour_integral * g.precompensation_i;
+            match cfg.precompensation {
+                Precompensation::Pose => {
+                    self.precompensation += correction * dt;
+                    target = self
+                        .model
+                        .lengths(machine, &(reference.q + self.precompensation));
+                }
+                Precompensation::LegEuler => {
+                    let j = self.model.jacobian(machine, &qa);
+                    self.precompensation += j * correction * dt;
+                    target += self.precompensation;
+                }
+            }
+        }
+        diag.lengths_target = target;
+        let mut u = Vector3::zeros();
+        for i in 0..3 {
+            u[i] = match cfg.law {
+                PositionLaw::OpenLoop => (l_ref[i] - self.start_lengths[i]) * cfg.open_loop_gain[i],
+                PositionLaw::Uncoupled => self.position_pid[i].step(
+                    &g.position,
+                    target[i] - measured[i],
+                    leg_rate_ref[i],
+                    dt,
+                ),
+                PositionLaw::Ccs | PositionLaw::Ccpm => {
+                    self.position_pid[i].step(
+                        &g.position,
+                        target[i] - measured[i],
+                        leg_rate_ref[i],
+                        dt,
+                    ) + self.contour_pid[i].step(&g.contour, e_rl[i], 0.0, dt)
+                }
+            };
+        }
+        if !u.iter().all(|x| x.is_finite()) {
+            return self.enter_fault(
+                FaultCause::Command,
+                Error::NonFinite { input: "command" },
+                diag,
+            );
+        }
+        let limit = cfg.max_command;
+        let u = u.map(|x| x.clamp(-limit, limit));
+        self.pose = qa;
+        self.cycles += 1;
+        self.last_command = u;
+        StepOutput {
+            command: u,
+            fault: None,
+            diagnostics: diag,
+        }
+    }
+}

@@ -1,0 +1,135 @@
+//! Error metrics of a run, streaming (no buffers).
+//!
+//! IAE exactly as the thesis defines it (§3.4): `IAE = (1/N) Σ |ε(i)|`, the
+//! mean absolute error; for (α, β) the sum of the two means; the leg columns
+//! sum the three legs' means. The same convention (sum over the grouped
+//! coordinates) gives the max and RMS variants, which the thesis lacks.
+//! Values are SI (m, rad); [`IaeColumns::in_thesis_units`] gives mm and rad
+//! as the thesis prints them. Cycles in the fault state are not counted.
+
+use super::simulator::CycleRecord;
+use super::sink::Sink;
+
+/// One value per thesis column.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct IaeColumns {
+    /// Workspace tracking error, z.
+    pub tracking_z: f64,
+    /// Workspace tracking error, α + β.
+    pub tracking_ab: f64,
+    /// Workspace contour error, z.
+    pub contour_z: f64,
+    /// Workspace contour error, α + β.
+    pub contour_ab: f64,
+    /// Leg position error, legs 1 + 2 + 3.
+    pub leg_position: f64,
+    /// Leg contour error, legs 1 + 2 + 3.
+    pub leg_contour: f64,
+}
+
+impl IaeColumns {
+    /// Lengths in mm (z and leg columns), angles in rad: the thesis's units.
+    pub fn in_thesis_units(&self) -> Self {
+        Self {
+            tracking_z: self.tracking_z * 1e3,
+            tracking_ab: self.tracking_ab,
+            contour_z: self.contour_z * 1e3,
+            contour_ab: self.contour_ab,
+            leg_position: self.leg_position * 1e3,
+            leg_contour: self.leg_contour * 1e3,
+        }
+    }
+}
+
+/// Mean (the IAE), max and RMS of each column.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct IaeSummary {
+    /// Mean absolute error (the thesis's IAE).
+    pub iae: IaeColumns,
+    /// Largest absolute error.
+    pub max: IaeColumns,
+    /// Root mean square.
+    pub rms: IaeColumns,
+    /// Cycles counted.
+    pub samples: u64,
+}
+
+const COLUMNS: usize = 12;
+
+/// Accumulates the metrics over the records it is fed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IaeAccumulator {
+    n: u64,
+    sum_abs: [f64; COLUMNS],
+    sum_sq: [f64; COLUMNS],
+    max: [f64; COLUMNS],
+}
+
+impl Default for IaeAccumulator {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl IaeAccumulator {
+    /// Empty.
+    pub const fn new() -> Self {
+        Self {
+            n: 0,
+            sum_abs: [0.0; COLUMNS],
+            sum_sq: [0.0; COLUMNS],
+            max: [0.0; COLUMNS],
+        }
+    }
+
+    /// Add one record's errors.
+    pub fn add(&mut self, r: &CycleRecord) {
+        if r.fault.is_some() {
+            return;
+        }
+        let v = [
+            r.tracking_error,
+            r.contour_error,
+            r.leg_position_error,
+            r.leg_contour_error,
+        ];
+        for (g, vec) in v.iter().enumerate() {
+            for k in 0..3 {
+                let c = 3 * g + k;
+                let a = vec[k].abs();
+                self.sum_abs[c] += a;
+                self.sum_sq[c] += a * a;
+                self.max[c] = self.max[c].max(a);
+            }
+        }
+        self.n += 1;
+    }
+
+    /// The metrics so far (zeros before any record).
+    pub fn summary(&self) -> IaeSummary {
+        let n = self.n.max(1) as f64;
+        let mean: [f64; COLUMNS] = core::array::from_fn(|c| self.sum_abs[c] / n);
+        let rms: [f64; COLUMNS] = core::array::from_fn(|c| libm::sqrt(self.sum_sq[c] / n));
+        let group = |x: &[f64; COLUMNS]| IaeColumns {
+            tracking_z: x[0],
+            tracking_ab: x[1] + x[2],
+            contour_z: x[3],
+            contour_ab: x[4] + x[5],
+            leg_position: x[6] + x[7] + x[8],
+            leg_contour: x[9] + x[10] + x[11],
+        };
+        IaeSummary {
+            iae: group(&mean),
+            max: group(&self.max),
+            rms: group(&rms),
+            samples: self.n,
+        }
+    }
+}
+
+impl Sink for IaeAccumulator {
+    fn record(&mut self, record: &CycleRecord) -> bool {
+        self.add(record);
+        true
+    }
+}

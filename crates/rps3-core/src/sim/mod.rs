@@ -1,0 +1,24 @@
+//! Closed-loop simulation (thesis §3.4, §4.2–4.4).
+//!
+//! `trajectory → controller → (command delay) → plant → sensor → controller`,
+//! one control period per [`Simulator::step`], allocation-free. A run writes
+//! one [`CycleRecord`] per cycle into a [`Sink`]: the no-op [`NullSink`], a
+//! caller-provided [`SliceSink`], the streaming [`metrics::IaeAccumulator`],
+//! or anything a `std` user or the Python crate writes.
+//!
+//! * [`plant`]: the plant interface and the ARX leg plant (3.26).
+//! * [`sensor`]: optical-scale quantization and seeded measurement noise.
+//! * [`simulator`]: the loop.
+//! * [`metrics`]: IAE as the thesis defines it, plus max and RMS.
+
+pub mod metrics;
+pub mod plant;
+pub mod sensor;
+pub mod simulator;
+pub mod sink;
+
+pub use metrics::{IaeAccumulator, IaeSummary};
+pub use plant::{ArxPlant, Plant};
+pub use sensor::{Sensor, SplitMix64};
+pub use simulator::{CycleRecord, RunSummary, SimulationOptions, Simulator};
+pub use sink::{NullSink, Sink, SliceSink};

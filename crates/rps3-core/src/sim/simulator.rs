@@ -1,0 +1,280 @@
+//! The closed loop, one control period per step.
+//!
+//! Cycle k at `t = k·T`: sample the reference, measure the plant through the
+//! sensor, run the controller, push its command through the delay line (the
+//! thesis's rig lagged by whole periods), advance the plant one period, and
+//! emit a [`CycleRecord`]. The run stops at the end of the trajectory, on the
+//! first fault (after recording it), or when the sink asks to stop.
+
+use super::plant::Plant;
+use super::sensor::Sensor;
+use super::sink::Sink;
+use crate::control::{Controller, Fault, FaultCause};
+use crate::error::{Error, Result};
+use crate::kinematics::{checked_lengths, KinematicModel, LegLengths, Pose};
+use crate::machine::Machine;
+use crate::trajectory::Trajectory;
+use nalgebra::Vector3;
+
+/// Longest command delay, in control periods.
+pub const MAX_DELAY: usize = 16;
+
+/// Settings of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimulationOptions {
+    /// Control period T, s (default 0.01 s; down to 1e-4 s).
+    pub dt: f64,
+    /// The leg-length sensor.
+    pub sensor: Sensor,
+    /// Command delay in whole periods, 0..=[`MAX_DELAY`].
+    pub delay: usize,
+}
+
+impl Default for SimulationOptions {
+    fn default() -> Self {
+        Self {
+            dt: 0.01,
+            sensor: Sensor::ideal(),
+            delay: 0,
+        }
+    }
+}
+
+/// Everything about one cycle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CycleRecord {
+    /// Cycle index.
+    pub index: u64,
+    /// Time, s.
+    pub t: f64,
+    /// Desired pose `q_d`.
+    pub pose_desired: Pose,
+    /// Desired rate `q̇_d`.
+    pub velocity_desired: Pose,
+    /// Pose from forward kinematics of the measurement.
+    pub pose_actual: Pose,
+    /// `IK(q_d)`, m.
+    pub lengths_reference: LegLengths,
+    /// Reference the position loop follows (CCPM: `L_f`), m.
+    pub lengths_target: LegLengths,
+    /// Measured lengths, m.
+    pub lengths: LegLengths,
+    /// True lengths, m.
+    pub lengths_true: LegLengths,
+    /// Command sent this cycle (before the delay line).
+    pub command: Vector3<f64>,
+    /// Tracking error `q_d − q_a`.
+    pub tracking_error: Pose,
+    /// Contour error `(E_rz, E_orα, E_orβ)`.
+    pub contour_error: Pose,
+    /// Leg position error `IK(q_d) − L`, m.
+    pub leg_position_error: LegLengths,
+    /// Leg contour error (3.14), m.
+    pub leg_contour_error: LegLengths,
+    /// Actuator forces, N (zero where the plant has none; see `has_forces`).
+    pub forces: Vector3<f64>,
+    /// Whether `forces` holds plant forces.
+    pub has_forces: bool,
+    /// Forward-kinematics iterations.
+    pub fk_iterations: u32,
+    /// The fault, when this cycle is in the fault state.
+    pub fault: Option<Fault>,
+}
+
+impl Default for CycleRecord {
+    fn default() -> Self {
+        let z = Vector3::zeros();
+        Self {
+            index: 0,
+            t: 0.0,
+            pose_desired: z,
+            velocity_desired: z,
+            pose_actual: z,
+            lengths_reference: z,
+            lengths_target: z,
+            lengths: z,
+            lengths_true: z,
+            command: z,
+            tracking_error: z,
+            contour_error: z,
+            leg_position_error: z,
+            leg_contour_error: z,
+            forces: z,
+            has_forces: false,
+            fk_iterations: 0,
+            fault: None,
+        }
+    }
+}
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunSummary {
+    /// Cycles recorded.
+    pub cycles: u64,
+    /// The fault that stopped it, if any.
+    pub fault: Option<Fault>,
+    /// Whether the sink stopped it.
+    pub stopped_by_sink: bool,
+}
+
+/// A closed-loop simulation. Borrows the machine; owns small `Copy` parts.
+#[derive(Clone, Copy, Debug)]
+pub struct Simulator<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> {
+    machine: &'m Machine,
+    /// The controller (inspect its state between steps).
+    pub controller: C,
+    /// The plant.
+    pub plant: P,
+    trajectory: T,
+    model: K,
+    options: SimulationOptions,
+    sensor: Sensor,
+    index: u64,
+    cycles: u64,
+    delay_line: [Vector3<f64>; MAX_DELAY],
+    fault: Option<Fault>,
+}
+
+impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m, K, C, P, T> {
+    /// A simulation at rest at the trajectory's start. Errors: invalid period
+    /// or delay, a trajectory of non-positive or non-finite duration, a start
+    /// pose outside the limits (named by the error).
+    pub fn new(
+        machine: &'m Machine,
+        model: K,
+        controller: C,
+        plant: P,
+        trajectory: T,
+        options: SimulationOptions,
+    ) -> Result<Self> {
+        if !(options.dt.is_finite() && options.dt >= 1e-5) {
+            return Err(Error::InvalidParameter { name: "dt" });
+        }
+        if options.delay > MAX_DELAY {
+            return Err(Error::InvalidParameter { name: "delay" });
+        }
+        let duration = trajectory.duration();
+        if !(duration.is_finite() && duration > 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "trajectory duration",
+            });
+        }
+        let cycles = libm::floor(duration / options.dt + 1e-9) as u64 + 1;
+        let mut sim = Self {
+            machine,
+            controller,
+            plant,
+            trajectory,
+            model,
+            options,
+            sensor: options.sensor,
+            index: 0,
+            cycles,
+            delay_line: [Vector3::zeros(); MAX_DELAY],
+            fault: None,
+        };
+        sim.reset()?;
+        Ok(sim)
+    }
+
+    /// Back to the start (controller, plant, sensor noise, delay line).
+    pub fn reset(&mut self) -> Result<()> {
+        let start = self.trajectory.sample(0.0).q;
+        let lengths = checked_lengths(&self.model, self.machine, &start)?;
+        self.controller.reset(self.machine, &start, &lengths);
+        self.plant.reset(self.machine, &start, &lengths);
+        self.sensor = self.options.sensor;
+        self.index = 0;
+        self.delay_line = [Vector3::zeros(); MAX_DELAY];
+        self.fault = None;
+        Ok(())
+    }
+
+    /// Number of cycles a full run has.
+    pub fn cycles(&self) -> u64 {
+        self.cycles
+    }
+
+    /// Whether the run is over (end of trajectory or fault).
+    pub fn finished(&self) -> bool {
+        self.index >= self.cycles || self.fault.is_some()
+    }
+
+    /// One control period; `None` once finished.
+    pub fn step(&mut self) -> Option<CycleRecord> {
+        if self.finished() {
+            return None;
+        }
+        let dt = self.options.dt;
+        let t = self.index as f64 * dt;
+        let reference = self.trajectory.sample(t);
+        let lengths_true = self.plant.lengths();
+        let measured = self.sensor.measure(&lengths_true);
+        let out = self.controller.step(self.machine, &reference, &measured);
+        // Delay line: the command computed now is applied `delay` periods later.
+        let applied = if self.options.delay == 0 {
+            out.command
+        } else {
+            let d = self.options.delay;
+            let slot = (self.index as usize) % d;
+            let old = self.delay_line[slot];
+            self.delay_line[slot] = out.command;
+            old
+        };
+        let mut fault = out.fault;
+        if fault.is_none() {
+            if let Err(error) = self.plant.step(self.machine, &applied, dt) {
+                fault = Some(Fault {
+                    cause: FaultCause::Plant,
+                    error,
+                });
+            }
+        }
+        self.fault = fault;
+        let d = out.diagnostics;
+        let forces = self.plant.forces();
+        let record = CycleRecord {
+            index: self.index,
+            t,
+            pose_desired: reference.q,
+            velocity_desired: reference.qd,
+            pose_actual: d.pose,
+            lengths_reference: d.lengths_reference,
+            lengths_target: d.lengths_target,
+            lengths: measured,
+            lengths_true,
+            command: out.command,
+            tracking_error: d.error.tracking,
+            contour_error: d.error.contour,
+            leg_position_error: d.leg_position_error,
+            leg_contour_error: d.leg_contour_error,
+            forces: forces.unwrap_or_else(Vector3::zeros),
+            has_forces: forces.is_some(),
+            fk_iterations: d.fk_iterations,
+            fault,
+        };
+        self.index += 1;
+        Some(record)
+    }
+
+    /// Run to the end (or the first fault) into `sink`.
+    pub fn run<S: Sink + ?Sized>(&mut self, sink: &mut S) -> RunSummary {
+        let mut cycles = 0;
+        while let Some(record) = self.step() {
+            cycles += 1;
+            if !sink.record(&record) {
+                return RunSummary {
+                    cycles,
+                    fault: self.fault,
+                    stopped_by_sink: true,
+                };
+            }
+        }
+        RunSummary {
+            cycles,
+            fault: self.fault,
+            stopped_by_sink: false,
+        }
+    }
+}

@@ -1,0 +1,60 @@
+//! Reference trajectories in pose space `q = (z, α, β)` with analytic
+//! velocity and acceleration (SI; t in s).
+//!
+//! * [`thesis`]: the ten trajectories of the thesis (§2.2, §2.6, §3.4, §4.2–4.4).
+//! * [`samples`]: user trajectories from samples (t, q, q̇, q̈).
+//! * [`waypoints`]: straight lines between waypoints at a feed rate.
+//! * [`feasibility`]: the first stroke or TOW violation along a trajectory.
+//!
+//! Every trajectory is sampled on `[0, duration]`; a time outside is clamped.
+
+pub mod feasibility;
+pub mod samples;
+pub mod thesis;
+pub mod waypoints;
+
+pub use feasibility::{first_violation, Violation};
+pub use samples::SampledTrajectory;
+pub use thesis::ThesisTrajectory;
+pub use waypoints::WaypointTrajectory;
+
+use crate::kinematics::Pose;
+
+/// Desired pose, velocity and acceleration at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrajectorySample {
+    /// Pose `(z, α, β)`, m and rad.
+    pub q: Pose,
+    /// Rate `(ż, α̇, β̇)`, m/s and rad/s.
+    pub qd: Pose,
+    /// Acceleration `(z̈, α̈, β̈)`, m/s² and rad/s².
+    pub qdd: Pose,
+}
+
+/// A reference trajectory.
+pub trait Trajectory {
+    /// Length in time, s (positive).
+    fn duration(&self) -> f64;
+    /// Sample at time `t` (clamped to `[0, duration]`).
+    fn sample(&self, t: f64) -> TrajectorySample;
+}
+
+impl<T: Trajectory + ?Sized> Trajectory for &T {
+    fn duration(&self) -> f64 {
+        (**self).duration()
+    }
+    fn sample(&self, t: f64) -> TrajectorySample {
+        (**self).sample(t)
+    }
+}
+
+/// `t` clamped to `[0, duration]`; NaN maps to 0.
+pub(crate) fn clamp_time(t: f64, duration: f64) -> f64 {
+    if t.is_nan() || t <= 0.0 {
+        0.0
+    } else if t >= duration {
+        duration
+    } else {
+        t
+    }
+}
