@@ -146,6 +146,17 @@ impl Machine {
     }
 }
 
+impl Machine {
+    /// The same machine carrying a payload of `mass` (kg) with inertia
+    /// `inertia` (kg·m², platform axes) at the platform centre — the usual
+    /// way to build a plant that differs from the controller's model.
+    pub fn with_payload(mut self, mass: f64, inertia: Matrix3<f64>) -> Self {
+        self.mass.platform_mass += mass;
+        self.mass.platform_inertia += inertia;
+        self
+    }
+}
+
 impl Default for Machine {
     fn default() -> Self {
         Self::thesis()

@@ -126,3 +126,69 @@ fn ten_thousand_control_steps_of_every_law_do_not_allocate() {
         assert_eq!(n, 0, "{law:?}: {n} heap allocations");
     }
 }
+
+#[test]
+fn ten_thousand_force_and_hybrid_steps_do_not_allocate() {
+    use rps3_core::control::{
+        presets, ComputedTorqueController, ForceConfig, ForceLaw, ForceProfile, HybridConfig,
+        HybridController, HybridGains,
+    };
+    use rps3_core::dynamics::ContactSurface;
+    use rps3_core::kinematics::pose_z_axis;
+    use rps3_core::sim::{
+        IaeAccumulator, RigidBodyPlant, RigidPlantOptions, SimulationOptions, Simulator,
+    };
+    use rps3_core::trajectory::{ThesisTrajectory, Trajectory};
+    let m = Machine::thesis();
+    let traj = ThesisTrajectory::Validation;
+    let options = SimulationOptions {
+        dt: 0.001,
+        ..Default::default()
+    };
+    let mut po = RigidPlantOptions::ideal(m);
+    po.max_step = 1e-3;
+    for law in [ForceLaw::Fc, ForceLaw::FcCcs, ForceLaw::FcCcpm] {
+        let mut cfg = ForceConfig::new(law, presets::TABLE_3_7_FC_CCPM);
+        cfg.dt = 0.001;
+        let c = ComputedTorqueController::new(ThesisModel, cfg).unwrap();
+        let mut sim = Simulator::new(
+            &m,
+            ThesisModel,
+            c,
+            RigidBodyPlant::new(po).unwrap(),
+            traj,
+            options,
+        )
+        .unwrap();
+        let mut acc = IaeAccumulator::new();
+        let n = allocations_in(|| {
+            let s = sim.run(&mut acc);
+            assert!(s.cycles >= 10_000 && s.fault.is_none(), "{s:?}");
+        });
+        assert_eq!(n, 0, "{law:?}");
+    }
+    let mut contact = po;
+    contact.contact = Some(ContactSurface::new(pose_z_axis(), traj.sample(0.0).q, 2e4).unwrap());
+    let mut cfg = HybridConfig::new(
+        HybridGains::default(),
+        pose_z_axis(),
+        ForceProfile::Constant(10.0),
+    );
+    cfg.dt = 0.001;
+    let c = HybridController::new(ThesisModel, cfg).unwrap();
+    let mut sim = Simulator::new(
+        &m,
+        ThesisModel,
+        c,
+        RigidBodyPlant::new(contact).unwrap(),
+        traj,
+        options,
+    )
+    .unwrap();
+    let mut acc = IaeAccumulator::new();
+    let n = allocations_in(|| {
+        let s = sim.run(&mut acc);
+        assert!(s.cycles >= 10_000 && s.fault.is_none(), "{s:?}");
+    });
+    assert_eq!(n, 0, "hybrid");
+}

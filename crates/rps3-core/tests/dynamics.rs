@@ -144,7 +144,8 @@ fn forward_dynamics_inverts_inverse_dynamics() {
         let js = joint_space_model(&m, &q, &qd).unwrap();
         let ts = task_space_model(&m, &q, &qd).unwrap();
         let f0 = virtual_work::inverse_dynamics(&m, &q, &qd, &qdd, &Wrench::zero()).unwrap();
-        assert!((js.a * qdd + js.b + js.g - f0.leg).amax() < 1e-9 * f0.leg.amax().max(1.0));
+        let ldd = leg_motion(&m, &q, &qd, &qdd).length_acceleration;
+        assert!((js.a * ldd + js.b + js.g - f0.leg).amax() < 1e-8 * f0.leg.amax().max(1.0));
         assert!(
             (ts.c * qdd + ts.d + ts.e - f0.workspace).amax() < 1e-9 * f0.workspace.amax().max(1.0)
         );

@@ -3,7 +3,7 @@
 use nalgebra::Vector3;
 use rps3_core::actuator::LegTransferFunction;
 use rps3_core::control::{
-    presets, Controller, FaultCause, PositionConfig, PositionController, PositionLaw,
+    presets, Controller, FaultCause, Measurement, PositionConfig, PositionController, PositionLaw,
     Precompensation,
 };
 use rps3_core::kinematics::{leg_lengths, ForwardOptions, ThesisModel};
@@ -205,21 +205,21 @@ fn every_fault_path_reaches_the_fault_state_with_a_safe_command() {
         ] {
             let mut c = controller(law);
             let r1 = ThesisTrajectory::Trajectory2.sample(0.01);
-            let ok = c.step(&m, &r1, &good);
+            let ok = c.step(&m, &r1, &Measurement::lengths(good));
             assert!(ok.fault.is_none());
-            let out = c.step(&m, &r1, &bad);
+            let out = c.step(&m, &r1, &Measurement::lengths(bad));
             assert_eq!(out.fault.map(|f| f.cause), Some(cause), "{law:?}");
             assert_eq!(out.command, ok.command, "holds the last good command");
             // Latched until reset, even with good data.
-            assert!(c.step(&m, &r1, &good).fault.is_some());
+            assert!(c.step(&m, &r1, &Measurement::lengths(good)).fault.is_some());
             c.reset(&m, &r0.q, &good);
-            assert!(c.step(&m, &r0, &good).fault.is_none());
+            assert!(c.step(&m, &r0, &Measurement::lengths(good)).fault.is_none());
         }
         // Reference outside the limits.
         let mut c = controller(law);
         let mut bad_ref = r0;
         bad_ref.q.x = 0.5;
-        let out = c.step(&m, &bad_ref, &good);
+        let out = c.step(&m, &bad_ref, &Measurement::lengths(good));
         assert!(matches!(
             out.fault.map(|f| (f.cause, f.error)),
             Some((FaultCause::Reference, Error::WorkspaceLimit { .. }))
@@ -229,7 +229,9 @@ fn every_fault_path_reaches_the_fault_state_with_a_safe_command() {
         nan_ref.qd.y = f64::NAN;
         let mut c = controller(law);
         assert_eq!(
-            c.step(&m, &nan_ref, &good).fault.map(|f| f.cause),
+            c.step(&m, &nan_ref, &Measurement::lengths(good))
+                .fault
+                .map(|f| f.cause),
             Some(FaultCause::Reference)
         );
         // Forward kinematics failure (no iterations allowed, measurement off the warm start).
@@ -240,7 +242,11 @@ fn every_fault_path_reaches_the_fault_state_with_a_safe_command() {
         };
         let mut c = PositionController::new(ThesisModel, cfg).unwrap();
         c.reset(&m, &r0.q, &good);
-        let out = c.step(&m, &r0, &(good + Vector3::new(1e-3, 0.0, 0.0)));
+        let out = c.step(
+            &m,
+            &r0,
+            &Measurement::lengths(good + Vector3::new(1e-3, 0.0, 0.0)),
+        );
         assert!(matches!(
             out.fault.map(|f| (f.cause, f.error)),
             Some((FaultCause::ForwardKinematics, Error::NotConverged { .. }))
@@ -274,7 +280,7 @@ fn commands_stay_finite_and_bounded_under_garbage_measurements() {
                 0.24 + 0.08 * next(),
                 0.24 + 0.08 * next(),
             );
-            let out = c.step(&m, &r, &l);
+            let out = c.step(&m, &r, &Measurement::lengths(l));
             assert!(out
                 .command
                 .iter()

@@ -4,9 +4,12 @@
 //!   displacement, discretized exactly by zero-order hold.
 //! * [`expm`](mod@expm): a `no_std` matrix exponential for fixed-size matrices, which the
 //!   zero-order hold needs (nalgebra's own needs `std`).
+//! * [`motor`]: the motor and ball-screw model (3.27)–(3.43) for force control.
 
 pub mod expm;
 pub mod leg;
+pub mod motor;
 
 pub use expm::expm;
 pub use leg::{DiscreteLeg, LegTransferFunction};
+pub use motor::{MotorScrewParams, MotorState};

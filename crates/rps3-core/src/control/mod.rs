@@ -5,6 +5,10 @@
 //! * [`position`]: the position controllers — open loop, uncoupled PID
 //!   (Fig. 4.16), cross-coupled control CCS (Fig. 3.3) and cross-coupled
 //!   precompensation CCPM (Fig. 3.4, (3.15)–(3.24)).
+//! * [`force`]: computed-torque force control (3.44)–(3.45) with CCS and CCPM
+//!   (Fig. 3.23, 3.24).
+//! * [`hybrid`]: hybrid position/force control (3.46)–(3.58), with CCS (Fig. 3.32).
+//! * [`estimator`]: the measurement half of every cycle (checks, FK, rates).
 //! * [`fault`]: the fault state every controller reports.
 //! * [`presets`]: the thesis's gain tables.
 //!
@@ -14,13 +18,18 @@
 //! bounded command.
 
 pub mod contour;
+pub mod estimator;
 pub mod fault;
+pub mod force;
+pub mod hybrid;
 pub mod pid;
 pub mod position;
 pub mod presets;
 
 pub use contour::{contour_error, leg_contour_error, ContourError, ContourOptions};
 pub use fault::{Fault, FaultCause};
+pub use force::{ComputedTorqueController, ForceConfig, ForceGains, ForceLaw};
+pub use hybrid::{ForceProfile, HybridConfig, HybridController, HybridGains};
 pub use pid::{IncrementalPid, PidGains};
 pub use position::{
     ContourGains, PositionConfig, PositionController, PositionLaw, Precompensation,
@@ -50,6 +59,8 @@ pub struct Diagnostics {
     pub leg_contour_error: LegLengths,
     /// Forward-kinematics iterations this cycle.
     pub fk_iterations: u32,
+    /// Desired contact force (hybrid laws), pose coordinates.
+    pub contact_force_desired: Vector3<f64>,
 }
 
 impl Diagnostics {
@@ -70,6 +81,7 @@ impl Diagnostics {
             leg_position_error: z,
             leg_contour_error: z,
             fk_iterations: 0,
+            contact_force_desired: z,
         }
     }
 }
@@ -82,8 +94,30 @@ pub struct StepOutput {
     pub command: Vector3<f64>,
     /// Set when the controller is in its fault state.
     pub fault: Option<Fault>,
+    /// Whether the command was limited this cycle (force saturation for force laws).
+    pub saturated: bool,
     /// Values computed on the way.
     pub diagnostics: Diagnostics,
+}
+
+/// What the controller is given each cycle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measurement {
+    /// Measured leg lengths, m.
+    pub lengths: LegLengths,
+    /// Measured contact force on the environment, generalized in pose
+    /// coordinates (N for z, N·m for α, β), where a force sensor exists.
+    pub contact_force: Option<Vector3<f64>>,
+}
+
+impl Measurement {
+    /// Leg lengths only.
+    pub const fn lengths(lengths: LegLengths) -> Self {
+        Self {
+            lengths,
+            contact_force: None,
+        }
+    }
 }
 
 /// A discrete controller of the machine.
@@ -91,12 +125,12 @@ pub trait Controller {
     /// Prepare for a run that starts at rest at pose `start` with leg lengths
     /// `start_lengths`; clears any fault.
     fn reset(&mut self, machine: &Machine, start: &Pose, start_lengths: &LegLengths);
-    /// One cycle: reference at this instant, measured leg lengths.
+    /// One cycle: reference at this instant and the measurement.
     fn step(
         &mut self,
         machine: &Machine,
         reference: &TrajectorySample,
-        measured: &LegLengths,
+        measurement: &Measurement,
     ) -> StepOutput;
     /// The current fault, if any.
     fn fault(&self) -> Option<Fault>;

@@ -35,13 +35,12 @@
 //! and carry over unchanged.
 
 use super::contour::{contour_error, leg_contour_error, ContourOptions};
+use super::estimator::PoseEstimator;
 use super::fault::{Fault, FaultCause};
 use super::pid::{IncrementalPid, PidGains};
-use super::{Controller, Diagnostics, StepOutput};
+use super::{Controller, Diagnostics, Measurement, StepOutput};
 use crate::error::{Error, Result};
-use crate::kinematics::{
-    check_lengths, checked_lengths, ForwardOptions, KinematicModel, LegLengths, Pose,
-};
+use crate::kinematics::{checked_lengths, ForwardOptions, KinematicModel, LegLengths, Pose};
 use crate::machine::Machine;
 use crate::trajectory::TrajectorySample;
 use nalgebra::Vector3;
@@ -171,9 +170,8 @@ pub struct PositionController<K: KinematicModel> {
     pub model: K,
     position_pid: [IncrementalPid; 3],
     contour_pid: [IncrementalPid; 3],
-    pose: Pose,
+    estimator: PoseEstimator,
     start_lengths: LegLengths,
-    cycles: u64,
     contour_integral: Vector3<f64>,
     /// CCPM accumulator: pose offset (`Pose`) or leg offset (`LegEuler`).
     precompensation: Vector3<f64>,
@@ -190,9 +188,8 @@ impl<K: KinematicModel> PositionController<K> {
             model,
             position_pid: [IncrementalPid::new(); 3],
             contour_pid: [IncrementalPid::new(); 3],
-            pose: Vector3::zeros(),
+            estimator: PoseEstimator::new(Vector3::zeros(), Vector3::zeros()),
             start_lengths: Vector3::zeros(),
-            cycles: 0,
             contour_integral: Vector3::zeros(),
             precompensation: Vector3::zeros(),
             last_command: Vector3::zeros(),
@@ -200,17 +197,12 @@ impl<K: KinematicModel> PositionController<K> {
         })
     }
 
-    fn enter_fault(
-        &mut self,
-        cause: FaultCause,
-        error: Error,
-        diagnostics: Diagnostics,
-    ) -> StepOutput {
-        let fault = Fault { cause, error };
+    fn enter_fault(&mut self, fault: Fault, diagnostics: Diagnostics) -> StepOutput {
         self.fault = Some(fault);
         StepOutput {
             command: self.last_command,
             fault: Some(fault),
+            saturated: false,
             diagnostics,
         }
     }
@@ -220,9 +212,8 @@ impl<K: KinematicModel> Controller for PositionController<K> {
     fn reset(&mut self, _machine: &Machine, start: &Pose, start_lengths: &LegLengths) {
         self.position_pid = [IncrementalPid::new(); 3];
         self.contour_pid = [IncrementalPid::new(); 3];
-        self.pose = *start;
+        self.estimator = PoseEstimator::new(*start, *start_lengths);
         self.start_lengths = *start_lengths;
-        self.cycles = 0;
         self.contour_integral = Vector3::zeros();
         self.precompensation = Vector3::zeros();
         self.last_command = Vector3::zeros();
@@ -237,64 +228,51 @@ impl<K: KinematicModel> Controller for PositionController<K> {
         &mut self,
         machine: &Machine,
         reference: &TrajectorySample,
-        measured: &LegLengths,
+        measurement: &Measurement,
     ) -> StepOutput {
-        let previous = self.pose;
+        let measured = &measurement.lengths;
+        let previous = self.estimator.pose;
         if let Some(f) = self.fault {
             return StepOutput {
                 command: self.last_command,
                 fault: Some(f),
+                saturated: false,
                 diagnostics: Diagnostics::empty(previous),
             };
         }
         let cfg = self.config;
         let dt = cfg.dt;
-        // 1. Measurement.
-        if let Err(e) = check_lengths(machine, measured) {
-            return self.enter_fault(FaultCause::Measurement, e, Diagnostics::empty(previous));
-        }
-        // 2. Forward kinematics, warm-started.
-        let fk = match self
-            .model
-            .forward(machine, measured, &previous, &cfg.forward)
+        // 1.–2. Measurement and forward kinematics.
+        let est = match self
+            .estimator
+            .update(&self.model, machine, measured, &cfg.forward, dt)
         {
-            Ok(s) => s,
-            Err(e) => {
-                return self.enter_fault(
-                    FaultCause::ForwardKinematics,
-                    e,
-                    Diagnostics::empty(previous),
-                )
+            Ok(e) => e,
+            Err(f) => return self.enter_fault(f, Diagnostics::empty(previous)),
+        };
+        let qa = est.pose;
+        let mut diag = Diagnostics::empty(qa);
+        diag.pose_rate = est.pose_rate;
+        diag.fk_iterations = est.iterations;
+        // 3. Reference.
+        let l_ref = match reference_lengths(&self.model, machine, reference) {
+            Ok(l) => l,
+            Err(error) => {
+                let fault = Fault {
+                    cause: FaultCause::Reference,
+                    error,
+                };
+                return self.enter_fault(fault, diag);
             }
         };
-        let qa = fk.pose;
-        let qa_rate = if self.cycles == 0 {
-            Vector3::zeros()
-        } else {
-            (qa - previous) / dt
-        };
-        // 3. Reference.
-        let mut diag = Diagnostics::empty(qa);
-        diag.pose_rate = qa_rate;
-        diag.fk_iterations = fk.iterations;
-        if !(reference
-            .q
-            .iter()
-            .chain(reference.qd.iter())
-            .all(|x| x.is_finite()))
-        {
-            return self.enter_fault(
-                FaultCause::Reference,
-                Error::NonFinite { input: "reference" },
-                diag,
-            );
-        }
-        let l_ref = match checked_lengths(&self.model, machine, &reference.q) {
-            Ok(l) => l,
-            Err(e) => return self.enter_fault(FaultCause::Reference, e, diag),
-        };
         // 4. Errors.
-        let err = contour_error(&reference.q, &reference.qd, &qa, &qa_rate, &cfg.contour);
+        let err = contour_error(
+            &reference.q,
+            &reference.qd,
+            &qa,
+            &est.pose_rate,
+            &cfg.contour,
+        );
         let e_rl = leg_contour_error(&self.model, machine, &qa, &err.contour, measured);
         diag.error = err;
         diag.lengths_reference = l_ref;
@@ -325,40 +303,53 @@ impl<K: KinematicModel> Controller for PositionController<K> {
         diag.lengths_target = target;
         let mut u = Vector3::zeros();
         for i in 0..3 {
+            let e = target[i] - measured[i];
             u[i] = match cfg.law {
                 PositionLaw::OpenLoop => (l_ref[i] - self.start_lengths[i]) * cfg.open_loop_gain[i],
-                PositionLaw::Uncoupled => self.position_pid[i].step(
-                    &g.position,
-                    target[i] - measured[i],
-                    leg_rate_ref[i],
-                    dt,
-                ),
+                PositionLaw::Uncoupled => {
+                    self.position_pid[i].step(&g.position, e, leg_rate_ref[i], dt)
+                }
                 PositionLaw::Ccs | PositionLaw::Ccpm => {
-                    self.position_pid[i].step(
-                        &g.position,
-                        target[i] - measured[i],
-                        leg_rate_ref[i],
-                        dt,
-                    ) + self.contour_pid[i].step(&g.contour, e_rl[i], 0.0, dt)
+                    self.position_pid[i].step(&g.position, e, leg_rate_ref[i], dt)
+                        + self.contour_pid[i].step(&g.contour, e_rl[i], 0.0, dt)
                 }
             };
         }
         if !u.iter().all(|x| x.is_finite()) {
-            return self.enter_fault(
-                FaultCause::Command,
-                Error::NonFinite { input: "command" },
-                diag,
-            );
+            let fault = Fault {
+                cause: FaultCause::Command,
+                error: Error::NonFinite { input: "command" },
+            };
+            return self.enter_fault(fault, diag);
         }
         let limit = cfg.max_command;
+        let saturated = u.amax() > limit;
         let u = u.map(|x| x.clamp(-limit, limit));
-        self.pose = qa;
-        self.cycles += 1;
         self.last_command = u;
         StepOutput {
             command: u,
             fault: None,
+            saturated,
             diagnostics: diag,
         }
     }
+}
+
+/// Leg lengths of the reference pose, checked: finite reference (pose and
+/// rate) inside the stroke and TOW limits. Shared by every law.
+pub fn reference_lengths<K: KinematicModel + ?Sized>(
+    model: &K,
+    machine: &Machine,
+    reference: &TrajectorySample,
+) -> Result<LegLengths> {
+    let finite = reference
+        .q
+        .iter()
+        .chain(reference.qd.iter())
+        .chain(reference.qdd.iter())
+        .all(|x| x.is_finite());
+    if !finite {
+        return Err(Error::NonFinite { input: "reference" });
+    }
+    checked_lengths(model, machine, &reference.q)
 }

@@ -6,6 +6,7 @@
 //! The PID tables of chapter 4 (4.4, 4.5) were tuned on the rig for the
 //! uncoupled loop.
 
+use super::force::{ForceGains, ForceLaw};
 use super::pid::PidGains;
 use super::position::ContourGains;
 use crate::trajectory::ThesisTrajectory;
@@ -75,5 +76,47 @@ pub fn position_preset(trajectory: ThesisTrajectory, law: super::PositionLaw) ->
         ("4.11", _) => TABLE_4_11_CCS,
         (_, Ccpm) => TABLE_3_1_CCPM,
         _ => TABLE_3_1_CCS,
+    }
+}
+
+const fn force_table(pd: [f64; 2], c: [f64; 2], pre: [f64; 2]) -> ForceGains {
+    ForceGains {
+        kp: pd[0],
+        kv: pd[1],
+        contour_p: c[0],
+        contour_i: c[1],
+        precompensation_p: pre[0],
+        precompensation_i: pre[1],
+    }
+}
+
+/// Table 3.7, trajectory 2, FC+CCS: PD 180/80, contour PI 60/40.
+pub const TABLE_3_7_FC_CCS: ForceGains = force_table([180.0, 80.0], [60.0, 40.0], [0.0, 0.0]);
+/// Table 3.7, trajectory 2, FC+CCPM: precompensation PI 35/20.
+pub const TABLE_3_7_FC_CCPM: ForceGains = force_table([180.0, 80.0], [60.0, 40.0], [35.0, 20.0]);
+/// Table 3.9, trajectory 4, FC+CCS: PD 260/90, contour PI 40/30.
+pub const TABLE_3_9_FC_CCS: ForceGains = force_table([260.0, 90.0], [40.0, 30.0], [0.0, 0.0]);
+/// Table 3.9, trajectory 4, FC+CCPM: precompensation PI 4.2/0.08.
+pub const TABLE_3_9_FC_CCPM: ForceGains = force_table([260.0, 90.0], [40.0, 30.0], [4.2, 0.08]);
+
+/// The thesis's force-control gains for a trajectory and law (Table 3.9 for
+/// trajectory 4, Table 3.7 otherwise; plain FC uses the table's PD only).
+pub fn force_preset(trajectory: ThesisTrajectory, law: ForceLaw) -> ForceGains {
+    let (ccs, ccpm) = match trajectory {
+        ThesisTrajectory::Trajectory4 => (TABLE_3_9_FC_CCS, TABLE_3_9_FC_CCPM),
+        _ => (TABLE_3_7_FC_CCS, TABLE_3_7_FC_CCPM),
+    };
+    match law {
+        ForceLaw::Fc => force_table([ccs.kp, ccs.kv], [0.0, 0.0], [0.0, 0.0]),
+        ForceLaw::FcCcs => ccs,
+        ForceLaw::FcCcpm => ccpm,
+    }
+}
+
+/// Name of the force-control table used for a trajectory.
+pub fn force_table_name(trajectory: ThesisTrajectory) -> &'static str {
+    match trajectory {
+        ThesisTrajectory::Trajectory4 => "3.9",
+        _ => "3.7",
     }
 }

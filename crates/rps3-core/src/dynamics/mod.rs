@@ -7,6 +7,7 @@
 //! * [`model`]: the joint-space model `f = A(q)q̈ + B(q,q̇) + G(q)` (3.44), the
 //!   task-space model `F = C(r)r̈ + D(r,ṙ) + E(r)` (3.46)–(3.49) and forward
 //!   dynamics (accelerations from actuator forces).
+//! * [`contact`]: the compliant contact model (3.55)–(3.58).
 //! * [`energy`]: kinetic and potential energy of the seven bodies, for
 //!   physics checks and the simulator's energy monitor.
 //!
@@ -23,6 +24,7 @@
 //!
 //! Units: forces N, moments N·m, workspace forces (N, N·m, N·m).
 
+pub mod contact;
 pub mod energy;
 pub mod model;
 pub mod newton_euler;
@@ -30,6 +32,7 @@ pub mod virtual_work;
 
 use nalgebra::Vector3;
 
+pub use contact::ContactSurface;
 pub use energy::{total_energy, Energy};
 pub use model::{
     forward_dynamics, joint_space_model, task_space_model, JointSpaceModel, TaskSpaceModel,

@@ -1,7 +1,9 @@
 //! The dynamic model in the forms control needs (thesis §3.5–3.6).
 //!
-//! * Joint space (3.44): `f = A(q)·q̈ + B(q, q̇) + G(q)` with `f` the actuator
-//!   forces along the legs.
+//! * Joint space (3.44): `f = A·l̈ + B + G` with `f` the actuator forces and
+//!   `l̈` the leg accelerations (the thesis's joint coordinates are the leg
+//!   lengths): `A = J_l⁻ᵀ C J_l⁻¹`, `B = J_l⁻ᵀ(D − C J_l⁻¹ J̇_l q̇)`,
+//!   `G = J_l⁻ᵀ E` — (3.47)–(3.49) read backwards.
 //! * Task space (3.46)–(3.49): `F = C(r)·r̈ + D(r, ṙ) + E(r)` with `r = q` and
 //!   `F = (∂l/∂q)ᵀ f` the workspace force (2.42).
 //! * Forward dynamics: `q̈ = C⁻¹·((∂l/∂q)ᵀ f + J_Pᵀ w − D − E)`.
@@ -9,12 +11,11 @@
 //! All are built from the virtual-work formulation (one source of truth):
 //! `C` column k is the generalized force for `q̈ = e_k` without velocity and
 //! gravity, `D` the one for `q̇` alone, `E` the one for gravity alone.
-//! `A = J_l⁻ᵀ C`, `B = J_l⁻ᵀ D`, `G = J_l⁻ᵀ E`.
 
 use super::virtual_work::generalized_actuator_force;
 use super::Wrench;
 use crate::error::{ensure_finite, Error, Result};
-use crate::kinematics::Pose;
+use crate::kinematics::{leg_motion, Pose};
 use crate::machine::Machine;
 use nalgebra::{Matrix3, Vector3};
 
@@ -31,14 +32,14 @@ pub struct TaskSpaceModel {
     pub jacobian: Matrix3<f64>,
 }
 
-/// Joint-space model `f = A·q̈ + B + G` (3.44).
+/// Joint-space model `f = A·l̈ + B + G` (3.44), joint coordinates = leg lengths.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointSpaceModel {
-    /// `A(q) = J_l⁻ᵀ C(q)`.
+    /// `A = J_l⁻ᵀ C J_l⁻¹`, kg.
     pub a: Matrix3<f64>,
-    /// `B(q, q̇) = J_l⁻ᵀ D(q, q̇)`, N.
+    /// `B = J_l⁻ᵀ (D − C J_l⁻¹ J̇_l q̇)`, N.
     pub b: Vector3<f64>,
-    /// `G(q) = J_l⁻ᵀ E(q)`, N.
+    /// `G = J_l⁻ᵀ E`, N.
     pub g: Vector3<f64>,
 }
 
@@ -67,14 +68,16 @@ pub fn task_space_model(machine: &Machine, q: &Pose, qd: &Pose) -> Result<TaskSp
 /// The joint-space model at `(q, q̇)`. Errors: non-finite input, singular Jacobian.
 pub fn joint_space_model(machine: &Machine, q: &Pose, qd: &Pose) -> Result<JointSpaceModel> {
     let t = task_space_model(machine, q, qd)?;
-    let jt = t.jacobian.transpose();
-    let lu = jt.lu();
     let singular = Error::Singular {
         determinant: t.jacobian.determinant(),
     };
-    let a = lu.solve(&t.c).ok_or(singular)?;
-    let b = lu.solve(&t.d).ok_or(singular)?;
-    let g = lu.solve(&t.e).ok_or(singular)?;
+    let j_inv = t.jacobian.try_inverse().ok_or(singular)?;
+    let j_inv_t = j_inv.transpose();
+    // J̇_l q̇ is the leg acceleration at zero pose acceleration.
+    let jdot_qd = leg_motion(machine, q, qd, &Vector3::zeros()).length_acceleration;
+    let a = j_inv_t * t.c * j_inv;
+    let b = j_inv_t * (t.d - t.c * (j_inv * jdot_qd));
+    let g = j_inv_t * t.e;
     if a.iter()
         .chain(b.iter())
         .chain(g.iter())
@@ -96,12 +99,22 @@ impl TaskSpaceModel {
         wrench: &Wrench,
         beta: f64,
     ) -> Result<Pose> {
-        ensure_finite(leg_force, "forces")?;
         if !wrench.is_finite() {
             return Err(Error::NonFinite { input: "wrench" });
         }
-        let rhs =
-            self.jacobian.transpose() * leg_force + wrench.generalized(beta) - self.d - self.e;
+        self.acceleration_generalized(leg_force, &wrench.generalized(beta))
+    }
+
+    /// Accelerations under actuator forces and an external generalized force
+    /// on `q` (e.g. a contact modelled in pose space, (3.55)).
+    pub fn acceleration_generalized(
+        &self,
+        leg_force: &Vector3<f64>,
+        external: &Vector3<f64>,
+    ) -> Result<Pose> {
+        ensure_finite(leg_force, "forces")?;
+        ensure_finite(external, "external force")?;
+        let rhs = self.jacobian.transpose() * leg_force + external - self.d - self.e;
         let chol = self.c.cholesky().ok_or(Error::Singular {
             determinant: self.c.determinant(),
         })?;

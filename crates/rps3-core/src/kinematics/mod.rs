@@ -39,6 +39,12 @@ pub type Pose = Vector3<f64>;
 /// Leg lengths `(l₁, l₂, l₃)` in m.
 pub type LegLengths = Vector3<f64>;
 
+/// The unit vector of the z coordinate in pose space, `(1, 0, 0)` — beware:
+/// in `q = (z, α, β)` z is the *first* component, so `Vector3::z()` is β.
+pub const fn pose_z_axis() -> Pose {
+    Vector3::new(1.0, 0.0, 0.0)
+}
+
 /// What controllers and simulators need of a mechanism model.
 ///
 /// The model carries no state of its own beyond its parameters; the

@@ -7,18 +7,21 @@
 //! or anything a `std` user or the Python crate writes.
 //!
 //! * [`plant`]: the plant interface and the ARX leg plant (3.26).
+//! * [`rigid`]: the rigid-body plant with ideal or motor/ball-screw drive and contact.
 //! * [`sensor`]: optical-scale quantization and seeded measurement noise.
 //! * [`simulator`]: the loop.
 //! * [`metrics`]: IAE as the thesis defines it, plus max and RMS.
 
 pub mod metrics;
 pub mod plant;
+pub mod rigid;
 pub mod sensor;
 pub mod simulator;
 pub mod sink;
 
 pub use metrics::{IaeAccumulator, IaeSummary};
 pub use plant::{ArxPlant, Plant};
+pub use rigid::{Drive, RigidBodyPlant, RigidPlantOptions};
 pub use sensor::{Sensor, SplitMix64};
 pub use simulator::{CycleRecord, RunSummary, SimulationOptions, Simulator};
 pub use sink::{NullSink, Sink, SliceSink};

@@ -25,6 +25,11 @@ pub trait Plant {
     fn forces(&self) -> Option<Vector3<f64>> {
         None
     }
+    /// Contact force on the environment in pose coordinates, where the plant
+    /// models contact.
+    fn contact_force(&self) -> Option<Vector3<f64>> {
+        None
+    }
 }
 
 /// Three ARX legs (3.26), each with its own transfer function.

@@ -9,7 +9,7 @@
 use super::plant::Plant;
 use super::sensor::Sensor;
 use super::sink::Sink;
-use crate::control::{Controller, Fault, FaultCause};
+use crate::control::{Controller, Fault, FaultCause, Measurement};
 use crate::error::{Error, Result};
 use crate::kinematics::{checked_lengths, KinematicModel, LegLengths, Pose};
 use crate::machine::Machine;
@@ -75,6 +75,12 @@ pub struct CycleRecord {
     pub forces: Vector3<f64>,
     /// Whether `forces` holds plant forces.
     pub has_forces: bool,
+    /// Contact force on the environment (pose coordinates), zero without contact model.
+    pub contact_force: Vector3<f64>,
+    /// Desired contact force (hybrid control), zero otherwise.
+    pub contact_force_desired: Vector3<f64>,
+    /// Whether the command was limited this cycle.
+    pub saturated: bool,
     /// Forward-kinematics iterations.
     pub fk_iterations: u32,
     /// The fault, when this cycle is in the fault state.
@@ -101,6 +107,9 @@ impl Default for CycleRecord {
             leg_contour_error: z,
             forces: z,
             has_forces: false,
+            contact_force: z,
+            contact_force_desired: z,
+            saturated: false,
             fk_iterations: 0,
             fault: None,
         }
@@ -211,7 +220,11 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
         let reference = self.trajectory.sample(t);
         let lengths_true = self.plant.lengths();
         let measured = self.sensor.measure(&lengths_true);
-        let out = self.controller.step(self.machine, &reference, &measured);
+        let measurement = Measurement {
+            lengths: measured,
+            contact_force: self.plant.contact_force(),
+        };
+        let out = self.controller.step(self.machine, &reference, &measurement);
         // Delay line: the command computed now is applied `delay` periods later.
         let applied = if self.options.delay == 0 {
             out.command
@@ -251,6 +264,9 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
             leg_contour_error: d.leg_contour_error,
             forces: forces.unwrap_or_else(Vector3::zeros),
             has_forces: forces.is_some(),
+            contact_force: measurement.contact_force.unwrap_or_else(Vector3::zeros),
+            contact_force_desired: d.contact_force_desired,
+            saturated: out.saturated,
             fk_iterations: d.fk_iterations,
             fault,
         };

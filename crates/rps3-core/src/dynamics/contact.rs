@@ -1,0 +1,89 @@
+//! The compliant contact model, thesis (3.55)–(3.58).
+//!
+//! A frictionless elastic surface in pose space: normal `n_c` (unit), rest
+//! point `r_o`, stiffness `k_f`, `K_f = k_f n_c n_cᵀ`. The environment lies on
+//! the side `n_c` points to; with penetration `δ = n_c·(r − r_o) > 0` the
+//! machine presses on it with `f = K_f (r − r_o) = k_f δ n_c` (3.55), and
+//! feels `−f`. Away from the surface (`δ ≤ 0`) there is no force: contact is
+//! one-sided. As in the thesis, `r = (z, α, β)`, so for a normal with α or β
+//! components the force has N·m parts; the common case is `n_c = e_z`.
+
+use crate::error::{Error, Result};
+use crate::kinematics::Pose;
+use nalgebra::Vector3;
+
+/// An elastic surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactSurface {
+    /// Unit normal `n_c` in pose coordinates, pointing into the environment.
+    pub normal: Vector3<f64>,
+    /// Rest (undeformed) point `r_o`.
+    pub rest: Pose,
+    /// Stiffness `k_f` (N/m along z).
+    pub stiffness: f64,
+}
+
+impl ContactSurface {
+    /// A surface; the normal is normalized. Errors: non-finite values, a zero
+    /// normal, non-positive stiffness.
+    pub fn new(normal: Vector3<f64>, rest: Pose, stiffness: f64) -> Result<Self> {
+        let finite =
+            normal.iter().chain(rest.iter()).all(|x| x.is_finite()) && stiffness.is_finite();
+        if !finite {
+            return Err(Error::NonFinite {
+                input: "contact surface",
+            });
+        }
+        let n = normal.norm();
+        if n <= 0.0 {
+            return Err(Error::InvalidParameter {
+                name: "contact normal",
+            });
+        }
+        if stiffness <= 0.0 {
+            return Err(Error::InvalidParameter {
+                name: "contact stiffness",
+            });
+        }
+        Ok(Self {
+            normal: normal / n,
+            rest,
+            stiffness,
+        })
+    }
+
+    /// Penetration `δ = n_c·(r − r_o)` (negative: free).
+    pub fn penetration(&self, r: &Pose) -> f64 {
+        self.normal.dot(&(r - self.rest))
+    }
+
+    /// Force the machine exerts on the environment at `r` (zero when free).
+    pub fn force(&self, r: &Pose) -> Vector3<f64> {
+        let d = self.penetration(r);
+        if d > 0.0 {
+            self.normal * (self.stiffness * d)
+        } else {
+            Vector3::zeros()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hooke_law_along_the_normal_and_one_sided() {
+        let s = ContactSurface::new(
+            Vector3::new(2.0, 0.0, 0.0),
+            Vector3::new(0.27, 0.0, 0.0),
+            1e4,
+        )
+        .unwrap();
+        let f = s.force(&Vector3::new(0.271, 0.1, -0.1));
+        assert!((f - Vector3::new(10.0, 0.0, 0.0)).amax() < 1e-9);
+        assert_eq!(s.force(&Vector3::new(0.269, 0.0, 0.0)), Vector3::zeros());
+        assert!(ContactSurface::new(Vector3::zeros(), Vector3::zeros(), 1.0).is_err());
+        assert!(ContactSurface::new(Vector3::z(), Vector3::zeros(), -1.0).is_err());
+    }
+}
