@@ -65,6 +65,8 @@ pub mod dynamics;
 pub mod error;
 pub mod kinematics;
 pub mod machine;
+#[cfg(feature = "std")]
+pub mod record;
 pub mod sim;
 pub mod trajectory;
 

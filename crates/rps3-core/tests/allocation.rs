@@ -192,3 +192,26 @@ fn ten_thousand_force_and_hybrid_steps_do_not_allocate() {
     });
     assert_eq!(n, 0, "hybrid");
 }
+
+#[test]
+fn exact_model_does_not_allocate() {
+    use rps3_core::kinematics::exact::ExactModel;
+    use rps3_core::kinematics::KinematicModel;
+    let m = Machine::thesis();
+    let e = ExactModel::default();
+    let mut sink = 0.0;
+    let n = allocations_in(|| {
+        for k in 0..1000 {
+            let s = k as f64 * 1e-3;
+            let q = Vector3::new(0.27 + 0.01 * s, 0.2 * s, -0.1 * s);
+            let l = e.lengths(&m, &q);
+            sink += e.jacobian(&m, &q)[(0, 1)]
+                + e.full_pose(&m, &q).map(|p| p.position.x).unwrap_or(0.0);
+            sink += forward_kinematics(&e, &m, &l, &m.home_pose(), &ForwardOptions::default())
+                .map(|s| s.pose.x)
+                .unwrap_or(0.0);
+        }
+    });
+    assert!(sink.is_finite());
+    assert_eq!(n, 0);
+}

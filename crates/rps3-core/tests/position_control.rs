@@ -322,3 +322,42 @@ fn infeasible_start_is_a_typed_error() {
     );
     assert!(matches!(r.err(), Some(Error::InvalidParameter { .. })));
 }
+
+/// The precompensation is a contour correction only: over two laps of the
+/// circle its contour error does not grow from the first lap to the second.
+#[test]
+fn ccpm_does_not_drift_over_two_laps() {
+    let m = Machine::thesis();
+    let law = PositionLaw::Ccpm;
+    let c = PositionController::new(
+        ThesisModel,
+        PositionConfig::new(law, presets::TABLE_3_1_CCPM),
+    )
+    .unwrap();
+    let traj = ThesisTrajectory::Validation;
+    let mut sim = Simulator::new(
+        &m,
+        ThesisModel,
+        c,
+        ArxPlant::thesis(0.01).unwrap(),
+        traj,
+        SimulationOptions::default(),
+    )
+    .unwrap();
+    let mut buf = vec![Default::default(); sim.cycles() as usize];
+    let mut sink = SliceSink::new(&mut buf);
+    sim.run(&mut sink);
+    let lap = |from: f64, to: f64| {
+        let r: Vec<_> = sink
+            .records()
+            .iter()
+            .filter(|r| r.t >= from && r.t < to)
+            .collect();
+        r.iter()
+            .map(|r| r.contour_error.y.abs() + r.contour_error.z.abs())
+            .sum::<f64>()
+            / r.len() as f64
+    };
+    let (first, second) = (lap(1.0, 7.0), lap(8.0, 14.0));
+    assert!(second <= first, "lap 2 {second:e} > lap 1 {first:e}");
+}

@@ -49,21 +49,40 @@ pub struct ContourError {
     pub path_direction_defined: bool,
     /// Whether the orientation direction V̄_o was defined.
     pub orientation_direction_defined: bool,
+    /// V̄ of the path part (unit, or zero when undefined), `(x, y, z)`.
+    pub path_direction: Vector3<f64>,
+    /// V̄_o of the orientation part (unit, or zero when undefined), `(α, β, γ)`.
+    pub orientation_direction: Vector3<f64>,
+}
+
+impl ContourError {
+    /// The part of a pose-space vector `v = (z, α, β)` normal to the path:
+    /// `(I − V̄V̄ᵀ)` applied to the path and orientation parts separately
+    /// (identity where a direction is undefined). CCPM keeps its accumulated
+    /// precompensation in this space: a component along the path is a lead or
+    /// lag that the contour error cannot see, so it would drift unobserved.
+    pub fn normal_part(&self, v: &Pose) -> Pose {
+        let p = Vector3::new(0.0, 0.0, v[0]);
+        let o = Vector3::new(v[1], v[2], 0.0);
+        let pn = p - self.path_direction * p.dot(&self.path_direction);
+        let on = o - self.orientation_direction * o.dot(&self.orientation_direction);
+        Vector3::new(pn.z, on.x, on.y)
+    }
 }
 
 /// `E − (E·V̄)V̄` with `V̄` from `rate_sum`, or `E` at standstill (3.5), (3.11).
-/// Returns the contour vector and whether V̄ was defined.
+/// Returns the contour vector and V̄ (zero when undefined).
 pub fn normal_component(
     error: &Vector3<f64>,
     rate_sum: &Vector3<f64>,
     min_speed: f64,
-) -> (Vector3<f64>, bool) {
+) -> (Vector3<f64>, Vector3<f64>) {
     let speed = rate_sum.norm();
     if speed.is_finite() && speed > min_speed {
         let v = rate_sum / speed;
-        (error - v * error.dot(&v), true)
+        (error - v * error.dot(&v), v)
     } else {
-        (*error, false)
+        (*error, Vector3::zeros())
     }
 }
 
@@ -85,13 +104,15 @@ pub fn contour_error(
         desired_rate[2] + actual_rate[2],
         0.0,
     );
-    let (er, path_ok) = normal_component(&e_path, &v_path, options.min_speed);
-    let (eo, or_ok) = normal_component(&e_or, &v_or, options.min_speed);
+    let (er, vp) = normal_component(&e_path, &v_path, options.min_speed);
+    let (eo, vo) = normal_component(&e_or, &v_or, options.min_speed);
     ContourError {
         tracking,
         contour: Vector3::new(er.z, eo.x, eo.y),
-        path_direction_defined: path_ok,
-        orientation_direction_defined: or_ok,
+        path_direction_defined: vp != Vector3::zeros(),
+        orientation_direction_defined: vo != Vector3::zeros(),
+        path_direction: vp,
+        orientation_direction: vo,
     }
 }
 

@@ -10,7 +10,8 @@
 //! * FC+CCS: the leg contour error (3.14) enters through a PI into the
 //!   acceleration command.
 //! * FC+CCPM: additionally the reference is precompensated in pose space as in
-//!   [`super::position`]: `q_f = q_d + ∫V_c`, `V_c = K_v E_c + K_i ∫E_c`, and
+//!   [`super::position`] (accumulators kept normal to the path):
+//!   `q_f = q_d + ∫V_c`, `V_c = K_v E_c + K_i ∫E_c`, and
 //!   `l_d = IK(q_f)`, `l̇_d = J(q_f)(q̇_d + V_c)`,
 //!   `l̈_d = J(q_f) q̈_d + J̇(q_f) q̇_f`.
 //!
@@ -239,9 +240,9 @@ impl<K: KinematicModel> Controller for ComputedTorqueController<K> {
         let mut qf = reference.q;
         let mut qf_rate = reference.qd;
         if cfg.law == ForceLaw::FcCcpm {
-            self.contour_integral += err.contour * dt;
+            self.contour_integral = err.normal_part(&(self.contour_integral + err.contour * dt));
             let v = err.contour * g.precompensation_p + self.contour_integral * g.precompensation_i;
-            self.precompensation += v * dt;
+            self.precompensation = err.normal_part(&(self.precompensation + v * dt));
             qf += self.precompensation;
             qf_rate += v;
         }

@@ -75,6 +75,8 @@ impl Diagnostics {
                 contour: z,
                 path_direction_defined: false,
                 orientation_direction_defined: false,
+                path_direction: z,
+                orientation_direction: z,
             },
             lengths_reference: z,
             lengths_target: z,

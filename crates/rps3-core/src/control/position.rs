@@ -24,7 +24,19 @@
 //! `L_f = IK(q_f)` — the exact integral of `L̇ = J(q_f)·V`, with no
 //! path-dependent error; [`Precompensation::LegEuler`] is the thesis's
 //! literal Euler sum `Δₙ = Δₙ₋₁ + T·J(q_a)·(K_v E_c + K_i∫E_c)`,
-//! `L_f = IK(q_d) + Δ`, kept for comparison. (3.23), `E_L(n) = E_L(n−1) + [L_f(n) − L_t(n)]`
+//! `L_f = IK(q_d) + Δ`, kept for comparison.
+//!
+//! **Keeping the precompensation normal to the path.** Both accumulators
+//! (`∫E_c` and the pose offset) are projected onto the plane normal to the
+//! current average direction V̄ every cycle ([`ContourError::normal_part`]).
+//! On a curved path a correction accumulated while the path pointed one way
+//! turns, as the path turns, into a component *along* the path: a lead or
+//! lag the contour error cannot observe and so never removes. Left alone it
+//! drifts — on the two-lap validation circle the unprojected contour error
+//! grew tenfold per lap. The projection keeps CCPM what (3.17)–(3.18) mean it
+//! to be, a correction of the contour error only.
+//!
+//! [`ContourError::normal_part`]: super::contour::ContourError::normal_part (3.23), `E_L(n) = E_L(n−1) + [L_f(n) − L_t(n)]`
 //! read literally sums position errors, which would make the PID's P gain an
 //! integrator and its I gain a double integrator; its symbols are the
 //! increments of reference and measurement, so `E_L(n) = L_f(n) − L_t(n)`,
@@ -283,12 +295,13 @@ impl<K: KinematicModel> Controller for PositionController<K> {
         let leg_rate_ref = self.model.jacobian(machine, &reference.q) * reference.qd;
         let mut target = l_ref;
         if cfg.law == PositionLaw::Ccpm {
-            self.contour_integral += err.contour * dt;
+            self.contour_integral = err.normal_part(&(self.contour_integral + err.contour * dt));
             let correction =
                 err.contour * g.precompensation_p + self.contour_integral * g.precompensation_i;
             match cfg.precompensation {
                 Precompensation::Pose => {
-                    self.precompensation += correction * dt;
+                    self.precompensation =
+                        err.normal_part(&(self.precompensation + correction * dt));
                     target = self
                         .model
                         .lengths(machine, &(reference.q + self.precompensation));

@@ -68,6 +68,7 @@ pub fn task_space_model(machine: &Machine, q: &Pose, qd: &Pose) -> Result<TaskSp
 /// The joint-space model at `(q, q̇)`. Errors: non-finite input, singular Jacobian.
 pub fn joint_space_model(machine: &Machine, q: &Pose, qd: &Pose) -> Result<JointSpaceModel> {
     let t = task_space_model(machine, q, qd)?;
+    crate::kinematics::jacobian::check_regular(&t.jacobian)?;
     let singular = Error::Singular {
         determinant: t.jacobian.determinant(),
     };

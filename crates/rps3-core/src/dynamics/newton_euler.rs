@@ -86,6 +86,7 @@ pub fn inverse_dynamics(
     projected[0] += force.z;
 
     let j = length_jacobian_from(geo, q[2]);
+    crate::kinematics::jacobian::check_regular(&j)?;
     let axial = match j.transpose().lu().solve(&projected) {
         Some(s) if s.iter().all(|x| x.is_finite()) => s,
         _ => {

@@ -126,6 +126,7 @@ pub fn inverse_dynamics(
         return Err(Error::NonFinite { input: "wrench" });
     }
     let (workspace, j) = generalized_actuator_force(machine, q, qd, qdd, &machine.gravity, wrench);
+    crate::kinematics::jacobian::check_regular(&j)?;
     match j.transpose().lu().solve(&workspace) {
         Some(leg) if leg.iter().all(|x| x.is_finite()) => Ok(ActuatorForces { leg, workspace }),
         _ => Err(Error::Singular {

@@ -38,7 +38,7 @@ impl Default for ForwardOptions {
             max_iterations: 120,
             check_stroke: true,
             divergence_factor: 1e3,
-            min_determinant: 1e-9,
+            min_determinant: super::jacobian::MIN_DETERMINANT,
         }
     }
 }

@@ -22,6 +22,20 @@ use super::Pose;
 use crate::machine::Machine;
 use nalgebra::{Matrix3, Matrix6x3, Vector3};
 
+/// Below this `|det ∂l/∂q|` the configuration counts as singular (the
+/// thesis machine has |det| ≈ 1e-2 in its workspace; units m²/rad²).
+pub const MIN_DETERMINANT: f64 = 1e-9;
+
+/// `Err(Singular)` when `|det j|` is below [`MIN_DETERMINANT`] or not finite.
+pub fn check_regular(j: &Matrix3<f64>) -> crate::Result<()> {
+    let determinant = j.determinant();
+    if determinant.is_finite() && determinant.abs() > MIN_DETERMINANT {
+        Ok(())
+    } else {
+        Err(crate::Error::Singular { determinant })
+    }
+}
+
 /// The Euler-rate map `E(β)`: `ω = E·q̇` for `q̇ = (ż, α̇, β̇)` (first column zero).
 pub fn angular_velocity_map(beta: f64) -> Matrix3<f64> {
     let (sb, cb) = libm::sincos(beta);
@@ -80,11 +94,17 @@ pub fn condition_number(j: &Matrix3<f64>) -> f64 {
 
 /// Rotation from base axes to leg `i`'s frame, `ⁱR` of (2.44)–(2.46): the leg
 /// frame's z axis is `nᵢ = (cos φ sin θ, sin φ sin θ, cos θ)` (2.45).
+///
+/// The angles are not needed explicitly: `cos θ = n_z`, `sin θ = |n_xy|`,
+/// `(cos φ, sin φ) = n_xy/|n_xy|` (φ = 0 for a vertical leg).
 pub fn leg_frame(unit: &Vector3<f64>) -> Matrix3<f64> {
-    let theta = libm::acos(unit.z.clamp(-1.0, 1.0));
-    let phi = libm::atan2(unit.y, unit.x);
-    let (st, ct) = libm::sincos(theta);
-    let (sp, cp) = libm::sincos(phi);
+    let ct = unit.z;
+    let st = libm::sqrt(unit.x * unit.x + unit.y * unit.y);
+    let (cp, sp) = if st > 0.0 {
+        (unit.x / st, unit.y / st)
+    } else {
+        (1.0, 0.0)
+    };
     // Columns of (2.44) are the leg axes in base coordinates; ⁱR is its transpose.
     Matrix3::new(cp * ct, -sp, cp * st, sp * ct, cp, sp * st, -st, 0.0, ct).transpose()
 }

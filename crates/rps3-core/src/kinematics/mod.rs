@@ -8,6 +8,8 @@
 //! * [`motion`]: ball-joint and leg velocity/acceleration kinematics (2.7)–(2.13).
 //! * [`forward`]: Newton-Raphson forward kinematics (2.21)–(2.26).
 //! * [`workspace`]: the z range reachable for each (α, β) (2.6, Fig. 2.22).
+//! * [`exact`]: the exact 3-RPS model with parasitic x, y, γ motion, behind
+//!   the same [`KinematicModel`] interface.
 //!
 //! Controllers and the simulator only need "pose → lengths, Jacobian, forward
 //! kinematics"; they see it through [`KinematicModel`], so another mechanism
@@ -17,6 +19,7 @@
 //! `t = (0, 0, z)` and its orientation is `R = R_y(β)·R_x(α)` (thesis (2.5)
 //! with the z-rotation θ = 0).
 
+pub mod exact;
 pub mod forward;
 pub mod inverse;
 pub mod jacobian;

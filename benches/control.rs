@@ -1,0 +1,142 @@
+//! One control cycle of every law (as a servo would run it: FK warm-started,
+//! errors, law, command), and whole 7 s runs at 1 kHz with a plant.
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use nalgebra::Vector3;
+use rps3_core::control::{
+    presets, ComputedTorqueController, Controller, ForceConfig, ForceLaw, ForceProfile,
+    HybridConfig, HybridController, HybridGains, Measurement, PositionConfig, PositionController,
+    PositionLaw,
+};
+use rps3_core::dynamics::ContactSurface;
+use rps3_core::kinematics::{leg_lengths, pose_z_axis, ThesisModel};
+use rps3_core::sim::{
+    ArxPlant, NullSink, RigidBodyPlant, RigidPlantOptions, SimulationOptions, Simulator,
+};
+use rps3_core::trajectory::{ThesisTrajectory, Trajectory};
+use rps3_core::Machine;
+use std::hint::black_box;
+
+/// A controller reset at t = 0.5 s of trajectory 2 and stepped once so its
+/// estimator is warm; the benchmark times the next cycle.
+fn bench_cycle<C: Controller + Copy>(c: &mut Criterion, name: &str, mut ctrl: C) {
+    let m = Machine::thesis();
+    let t = ThesisTrajectory::Trajectory2;
+    let (r0, r1) = (t.sample(0.5), t.sample(0.51));
+    let l0 = leg_lengths(&m, &r0.q);
+    // Measured lengths slightly off the reference, as while tracking.
+    let l1 = leg_lengths(&m, &(r1.q - Vector3::new(1e-6, 2e-4, 1e-4)));
+    ctrl.reset(&m, &r0.q, &l0);
+    ctrl.step(
+        &m,
+        &r0,
+        &Measurement {
+            lengths: l0,
+            contact_force: Some(Vector3::zeros()),
+        },
+    );
+    let meas = Measurement {
+        lengths: l1,
+        contact_force: Some(Vector3::new(5.0, 0.0, 0.0)),
+    };
+    c.bench_function(&format!("cycle/{name}"), |b| {
+        b.iter_batched_ref(
+            || ctrl,
+            |k| black_box(k.step(&m, &r1, &meas)),
+            BatchSize::SmallInput,
+        )
+    });
+}
+
+fn cycles(c: &mut Criterion) {
+    let t = ThesisTrajectory::Trajectory2;
+    for (name, law) in [
+        ("open_loop", PositionLaw::OpenLoop),
+        ("pid", PositionLaw::Uncoupled),
+        ("ccs", PositionLaw::Ccs),
+        ("ccpm", PositionLaw::Ccpm),
+    ] {
+        if let Ok(ctrl) = PositionController::new(
+            ThesisModel,
+            PositionConfig::new(law, presets::position_preset(t, law)),
+        ) {
+            bench_cycle(c, name, ctrl);
+        }
+    }
+    for (name, law) in [("fc_ccs", ForceLaw::FcCcs), ("fc_ccpm", ForceLaw::FcCcpm)] {
+        if let Ok(ctrl) = ComputedTorqueController::new(
+            ThesisModel,
+            ForceConfig::new(law, presets::force_preset(t, law)),
+        ) {
+            bench_cycle(c, name, ctrl);
+        }
+    }
+    let h = HybridConfig::new(
+        HybridGains::default(),
+        pose_z_axis(),
+        ForceProfile::Constant(10.0),
+    );
+    if let Ok(ctrl) = HybridController::new(ThesisModel, h) {
+        bench_cycle(c, "hybrid", ctrl);
+    }
+}
+
+fn runs(c: &mut Criterion) {
+    let m = Machine::thesis();
+    let t = ThesisTrajectory::Trajectory2;
+    let options = SimulationOptions {
+        dt: 1e-3,
+        ..Default::default()
+    };
+    let mut g = c.benchmark_group("run_7s_1khz");
+    g.sample_size(20);
+    let mut cfg = PositionConfig::new(PositionLaw::Ccpm, presets::TABLE_3_1_CCPM);
+    cfg.dt = 1e-3;
+    if let (Ok(ctrl), Ok(plant)) = (
+        PositionController::new(ThesisModel, cfg),
+        ArxPlant::thesis(1e-3),
+    ) {
+        g.bench_function("ccpm_arx", |b| {
+            b.iter(|| {
+                Simulator::new(&m, ThesisModel, ctrl, plant, t, options)
+                    .map(|mut s| s.run(&mut NullSink))
+            })
+        });
+    }
+    let mut fcfg = ForceConfig::new(ForceLaw::FcCcpm, presets::TABLE_3_7_FC_CCPM);
+    fcfg.dt = 1e-3;
+    let mut po = RigidPlantOptions::ideal(m);
+    po.max_step = 1e-3;
+    if let (Ok(ctrl), Ok(plant)) = (
+        ComputedTorqueController::new(ThesisModel, fcfg),
+        RigidBodyPlant::new(po),
+    ) {
+        g.bench_function("fc_ccpm_rigid", |b| {
+            b.iter(|| {
+                Simulator::new(&m, ThesisModel, ctrl, plant, t, options)
+                    .map(|mut s| s.run(&mut NullSink))
+            })
+        });
+    }
+    po.contact = ContactSurface::new(pose_z_axis(), t.sample(0.0).q, 2e4).ok();
+    let mut hcfg = HybridConfig::new(
+        HybridGains::default(),
+        pose_z_axis(),
+        ForceProfile::Constant(10.0),
+    );
+    hcfg.dt = 1e-3;
+    if let (Ok(ctrl), Ok(plant)) = (
+        HybridController::new(ThesisModel, hcfg),
+        RigidBodyPlant::new(po),
+    ) {
+        g.bench_function("hybrid_rigid_contact", |b| {
+            b.iter(|| {
+                Simulator::new(&m, ThesisModel, ctrl, plant, t, options)
+                    .map(|mut s| s.run(&mut NullSink))
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, cycles, runs);
+criterion_main!(benches);

@@ -1,0 +1,115 @@
+#!/usr/bin/env python3
+"""Collect criterion's estimates into benches/REPORT.md.
+
+Run after `cargo bench -p rps3-benches` (or use `make bench`, which runs
+both). Reads target/criterion/**/new/{benchmark,estimates}.json and writes a
+table per benchmark group (median, its 95% interval, MAD), the Table 2.2
+reproduction (both formulations measured in the same run) beside the
+thesis's MATLAB seconds and VW/NE ratio, the headroom against a 1 ms servo
+period, and the targets of the benchmark issue.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import subprocess
+import sys
+from typing import Dict, Tuple
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CRITERION = os.path.join(ROOT, "target", "criterion")
+OUT = os.path.join(ROOT, "benches", "REPORT.md")
+
+THESIS_2_2 = {"trajectory1": (0.9690, 0.5620), "trajectory2": (1.1250, 0.5940),
+              "trajectory3": (1.3600, 0.7500), "trajectory4": (1.0160, 0.5620)}
+
+TARGETS = [  # (benchmark id, target in ns, label)
+    ("cycle/ccpm", 1000.0, "full CCPM cycle ≤ 1 µs"),
+    ("dynamics/virtual_work", 200.0, "virtual-work inverse dynamics ≤ 0.2 µs"),
+    ("kinematics/forward_kinematics_warm", 300.0, "warm forward kinematics ≤ 0.3 µs"),
+    ("run_7s_1khz/ccpm_arx", 5e6, "7 s, 1 kHz simulation with (ARX) plant ≤ 5 ms"),
+    ("run_7s_1khz/fc_ccpm_rigid", 5e6, "7 s, 1 kHz simulation with rigid-body plant ≤ 5 ms"),
+]
+
+
+def load() -> Dict[str, Tuple[float, float, float, float]]:
+    """full_id -> (median, lower, upper, MAD) in ns."""
+    out = {}
+    for dirpath, _dirs, files in os.walk(CRITERION):
+        if os.path.basename(dirpath) != "new" or "estimates.json" not in files:
+            continue
+        with open(os.path.join(dirpath, "benchmark.json")) as f:
+            bench = json.load(f)
+        with open(os.path.join(dirpath, "estimates.json")) as f:
+            est = json.load(f)
+        med = est["median"]
+        out[bench["full_id"]] = (med["point_estimate"], med["confidence_interval"]["lower_bound"],
+                                 med["confidence_interval"]["upper_bound"], est["median_abs_dev"]["point_estimate"])
+    return out
+
+
+def fmt(ns: float) -> str:
+    if ns < 1e3:
+        return f"{ns:.1f} ns"
+    if ns < 1e6:
+        return f"{ns / 1e3:.3f} µs"
+    return f"{ns / 1e6:.3f} ms"
+
+
+def main() -> int:
+    data = load()
+    if not data:
+        print("no criterion results under target/criterion: run `cargo bench -p rps3-benches` first", file=sys.stderr)
+        return 1
+    try:
+        cpu = subprocess.run(["sh", "-c", "grep -m1 'model name' /proc/cpuinfo | cut -d: -f2"],
+                             capture_output=True, text=True).stdout.strip()
+    except OSError:
+        cpu = ""
+    lines = ["# rps3 benchmark report", "",
+             f"Criterion medians (95% interval of the median, median absolute deviation). Machine: "
+             f"{cpu or platform.processor()} ({os.cpu_count()} cores, shared, noisy), {platform.system()}. "
+             "Regenerate with `make bench`.", ""]
+    groups: Dict[str, list] = {}
+    for full_id in sorted(data):
+        groups.setdefault(full_id.split("/")[0], []).append(full_id)
+    for g, ids in groups.items():
+        lines += [f"## {g}", "", "| benchmark | median | 95% interval | MAD | share of a 1 ms period |", "|---|---|---|---|---|"]
+        for i in ids:
+            med, lo, hi, mad = data[i]
+            lines.append(f"| {i[len(g) + 1:]} | {fmt(med)} | {fmt(lo)} – {fmt(hi)} | {fmt(mad)} | {med / 1e6 * 100:.3g}% |")
+        lines.append("")
+    # Table 2.2
+    lines += ["## Table 2.2 — Newton-Euler vs virtual work over trajectories 1–4", "",
+              "Both formulations over each trajectory sampled every 10 ms (701 calls), in one benchmark group so "
+              "the ratio is measured in the same run. The thesis timed MATLAB (seconds).", "",
+              "| trajectory | NE (µs) | VW (µs) | VW/NE | thesis NE (s) | thesis VW (s) | thesis VW/NE |",
+              "|---|---|---|---|---|---|---|"]
+    ratios = []
+    for t, (tne, tvw) in THESIS_2_2.items():
+        ne = data.get(f"table_2_2/newton_euler/{t}")
+        vw = data.get(f"table_2_2/virtual_work/{t}")
+        if ne and vw:
+            ratios.append(vw[0] / ne[0])
+            lines.append(f"| {t} | {ne[0] / 1e3:.1f} | {vw[0] / 1e3:.1f} | {vw[0] / ne[0]:.2f} | {tne} | {tvw} | {tvw / tne:.2f} |")
+    if ratios:
+        lines += ["", f"Mean VW/NE here: {sum(ratios) / len(ratios):.2f}; thesis: 0.58 (MATLAB)."]
+    lines += ["", "## Targets (medians on this machine; goals, not tests)", "", "| target | measured | met |", "|---|---|---|"]
+    for bid, target, label in TARGETS:
+        if bid in data:
+            lines.append(f"| {label} | {fmt(data[bid][0])} | {'yes' if data[bid][0] <= target else 'no'} |")
+    cyc = [(k, v[0]) for k, v in data.items() if k.startswith("cycle/")]
+    if cyc:
+        worst = max(cyc, key=lambda kv: kv[1])
+        lines += ["", f"Headroom against a 1 ms servo period: the slowest control cycle ({worst[0]}, {fmt(worst[1])}) "
+                  f"uses {worst[1] / 1e6 * 100:.2g}% of it."]
+    with open(OUT, "w", encoding="utf-8") as f:
+        f.write("\n".join(lines) + "\n")
+    print(f"wrote {OUT}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

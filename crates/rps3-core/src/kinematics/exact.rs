@@ -1,0 +1,311 @@
+//! The exact 3-RPS model with parasitic motion.
+//!
+//! The thesis's model moves the platform centre along z only and ignores the
+//! revolute base joints. On the real 3-RPS each base joint is a revolute
+//! joint whose axis `uᵢ` lies in the base plane (tangent to the base circle by
+//! default), so the leg — and its ball joint — stays in the plane through
+//! `bᵢ` normal to `uᵢ`:
+//!
+//! `gᵢ = uᵢ · (t + R aᵢ − bᵢ) = 0`,  i = 1, 2, 3,
+//!
+//! with `t = (x, y, z)` and the full orientation of (2.5),
+//! `R = R_z(γ) R_y(β) R_x(α)`. For given independent coordinates
+//! `q = (z, α, β)` the three constraints fix the dependent, parasitic
+//! coordinates `s = (x, y, γ)`; they are solved by Newton's method from
+//! `s = 0` (the exact answer at zero tilt).
+//!
+//! The length Jacobian with respect to `q` goes through the constraint
+//! solution (implicit function theorem):
+//! `dl/dq = ∂l/∂q + ∂l/∂s · ds/dq`, `ds/dq = −(∂g/∂s)⁻¹ ∂g/∂q`.
+//! Forward kinematics is the same Newton-Raphson on `q` as for the thesis
+//! model ([`super::forward_kinematics`]), with this model's lengths and Jacobian.
+//!
+//! A convention-free check: for tangent axes the parasitic displacement has
+//! magnitude `|(x, y)| = (h/2)(1 − cos α cos β)`, h the platform joint radius.
+
+use super::{KinematicModel, LegLengths, Pose};
+use crate::error::{ensure_finite, Error, Result};
+use crate::machine::Machine;
+use nalgebra::{Matrix3, Vector3};
+
+/// Direction of each base joint's revolute axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RevoluteAxes {
+    /// Tangent to the base circle at each joint, `e_z × bᵢ/|bᵢ|` (the 3-RPS design).
+    Tangent,
+    /// Given directions in base coordinates (normalized when used).
+    Custom([Vector3<f64>; 3]),
+}
+
+/// The exact 3-RPS kinematic model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ExactModel {
+    /// Revolute axis directions.
+    pub axes: RevoluteAxes,
+    /// Constraint residual tolerance of the inner Newton solve (m).
+    pub tolerance: f64,
+    /// Iteration cap of the inner solve.
+    pub max_iterations: u32,
+}
+
+impl Default for ExactModel {
+    fn default() -> Self {
+        Self {
+            axes: RevoluteAxes::Tangent,
+            tolerance: 1e-15,
+            max_iterations: 30,
+        }
+    }
+}
+
+/// Full pose of the exact model at independent coordinates `q`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FullPose {
+    /// Platform centre `t = (x, y, z)`, m.
+    pub position: Vector3<f64>,
+    /// `(α, β, γ)`, rad: `R = R_z(γ) R_y(β) R_x(α)`.
+    pub orientation: Vector3<f64>,
+    /// The rotation matrix.
+    pub rotation: Matrix3<f64>,
+    /// Largest constraint residual `|gᵢ|` at the solution, m.
+    pub residual: f64,
+    /// Inner Newton iterations used.
+    pub iterations: u32,
+}
+
+impl FullPose {
+    /// `(x, y, z, α, β, γ)`.
+    pub fn as_array(&self) -> [f64; 6] {
+        let (p, o) = (self.position, self.orientation);
+        [p.x, p.y, p.z, o.x, o.y, o.z]
+    }
+
+    /// A point fixed to the platform at `offset` (platform coordinates), in base coordinates.
+    pub fn point(&self, offset: &Vector3<f64>) -> Vector3<f64> {
+        self.position + self.rotation * offset
+    }
+}
+
+fn rx(a: f64) -> Matrix3<f64> {
+    let (s, c) = libm::sincos(a);
+    Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+}
+
+fn ry(b: f64) -> Matrix3<f64> {
+    let (s, c) = libm::sincos(b);
+    Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+}
+
+fn rz(g: f64) -> Matrix3<f64> {
+    let (s, c) = libm::sincos(g);
+    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
+/// Per-leg quantities at a full pose: ball-joint position derivatives.
+struct Partials {
+    /// `∂Sᵢ/∂(z, α, β)` as columns.
+    dq: [Matrix3<f64>; 3],
+    /// `∂Sᵢ/∂(x, y, γ)` as columns.
+    ds: [Matrix3<f64>; 3],
+    /// Leg vectors `Sᵢ − bᵢ`.
+    leg: [Vector3<f64>; 3],
+}
+
+impl ExactModel {
+    fn axis(&self, machine: &Machine, i: usize) -> Vector3<f64> {
+        let u = match self.axes {
+            RevoluteAxes::Tangent => Vector3::z().cross(&machine.base_joint[i]),
+            RevoluteAxes::Custom(a) => a[i],
+        };
+        let n = u.norm();
+        if n > 0.0 {
+            u / n
+        } else {
+            u
+        }
+    }
+
+    fn partials(machine: &Machine, q: &Pose, s: &Vector3<f64>) -> Partials {
+        let (a, b, g) = (q[1], q[2], s[2]);
+        let (mx, my, mz) = (rx(a), ry(b), rz(g));
+        let r = mz * my * mx;
+        let t = Vector3::new(s[0], s[1], q[0]);
+        let ex = Vector3::<f64>::x().cross_matrix();
+        let ey = Vector3::<f64>::y().cross_matrix();
+        let ez = Vector3::<f64>::z().cross_matrix();
+        let d_alpha = mz * my * mx * ex;
+        let d_beta = mz * my * ey * mx;
+        let d_gamma = ez * r;
+        let mut p = Partials {
+            dq: [Matrix3::zeros(); 3],
+            ds: [Matrix3::zeros(); 3],
+            leg: [Vector3::zeros(); 3],
+        };
+        for i in 0..3 {
+            let ai = machine.platform_joint[i];
+            p.leg[i] = t + r * ai - machine.base_joint[i];
+            p.dq[i] = Matrix3::from_columns(&[Vector3::z(), d_alpha * ai, d_beta * ai]);
+            p.ds[i] = Matrix3::from_columns(&[Vector3::x(), Vector3::y(), d_gamma * ai]);
+        }
+        p
+    }
+
+    /// Solve the constraints for the parasitic coordinates at `q`.
+    /// Errors: non-finite `q`, a singular constraint Jacobian, no convergence.
+    pub fn solve(&self, machine: &Machine, q: &Pose) -> Result<FullPose> {
+        ensure_finite(q, "pose")?;
+        let u = [
+            self.axis(machine, 0),
+            self.axis(machine, 1),
+            self.axis(machine, 2),
+        ];
+        let mut s = Vector3::zeros();
+        let mut iterations = 0;
+        loop {
+            let p = Self::partials(machine, q, &s);
+            let g = Vector3::from_fn(|i, _| u[i].dot(&p.leg[i]));
+            let residual = g.amax();
+            if !residual.is_finite() {
+                return Err(Error::Diverged {
+                    iterations,
+                    residual,
+                });
+            }
+            if residual <= self.tolerance || (iterations > 0 && iterations >= self.max_iterations) {
+                if residual > 1e3 * self.tolerance.max(1e-15) {
+                    return Err(Error::NotConverged {
+                        iterations,
+                        residual,
+                    });
+                }
+                let rotation = rz(s[2]) * ry(q[2]) * rx(q[1]);
+                return Ok(FullPose {
+                    position: Vector3::new(s[0], s[1], q[0]),
+                    orientation: Vector3::new(q[1], q[2], s[2]),
+                    rotation,
+                    residual,
+                    iterations,
+                });
+            }
+            let gs = Matrix3::from_fn(|i, k| u[i].dot(&p.ds[i].column(k)));
+            let step = gs.lu().solve(&g).ok_or(Error::Singular {
+                determinant: gs.determinant(),
+            })?;
+            s -= step;
+            iterations += 1;
+        }
+    }
+
+    /// Full pose `(x, y, z, α, β, γ)` at `q`.
+    pub fn full_pose(&self, machine: &Machine, q: &Pose) -> Result<FullPose> {
+        self.solve(machine, q)
+    }
+
+    /// Leg lengths and exact `dl/dq` at `q`.
+    pub fn lengths_and_jacobian(
+        &self,
+        machine: &Machine,
+        q: &Pose,
+    ) -> Result<(LegLengths, Matrix3<f64>)> {
+        let fp = self.solve(machine, q)?;
+        let s = Vector3::new(fp.position.x, fp.position.y, fp.orientation.z);
+        let p = Self::partials(machine, q, &s);
+        let u = [
+            self.axis(machine, 0),
+            self.axis(machine, 1),
+            self.axis(machine, 2),
+        ];
+        let mut lengths = Vector3::zeros();
+        let mut lq = Matrix3::zeros();
+        let mut ls = Matrix3::zeros();
+        let mut gq = Matrix3::zeros();
+        let mut gs = Matrix3::zeros();
+        for i in 0..3 {
+            let l = p.leg[i].norm();
+            lengths[i] = l;
+            let n = if l > 0.0 {
+                p.leg[i] / l
+            } else {
+                Vector3::zeros()
+            };
+            lq.set_row(i, &(n.transpose() * p.dq[i]));
+            ls.set_row(i, &(n.transpose() * p.ds[i]));
+            gq.set_row(i, &(u[i].transpose() * p.dq[i]));
+            gs.set_row(i, &(u[i].transpose() * p.ds[i]));
+        }
+        let ds_dq = gs.lu().solve(&gq).ok_or(Error::Singular {
+            determinant: gs.determinant(),
+        })?;
+        Ok((lengths, lq - ls * ds_dq))
+    }
+}
+
+impl KinematicModel for ExactModel {
+    /// Leg lengths; NaN if the constraints cannot be solved at `q` (callers
+    /// that check lengths — the controllers, forward kinematics — turn that
+    /// into a typed error).
+    fn lengths(&self, machine: &Machine, q: &Pose) -> LegLengths {
+        match self.lengths_and_jacobian(machine, q) {
+            Ok((l, _)) => l,
+            Err(_) => Vector3::repeat(f64::NAN),
+        }
+    }
+
+    fn jacobian(&self, machine: &Machine, q: &Pose) -> Matrix3<f64> {
+        match self.lengths_and_jacobian(machine, q) {
+            Ok((_, j)) => j,
+            Err(_) => Matrix3::repeat(f64::NAN),
+        }
+    }
+}
+
+/// Either kinematic model, chosen at run time (the Python layer's `model=`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AnyModel {
+    /// The thesis's model (default everywhere).
+    Thesis(super::ThesisModel),
+    /// The exact 3-RPS model.
+    Exact(ExactModel),
+}
+
+impl Default for AnyModel {
+    fn default() -> Self {
+        AnyModel::Thesis(super::ThesisModel)
+    }
+}
+
+impl AnyModel {
+    /// Full pose `(x, y, z, α, β, γ)` of either model (the thesis model's
+    /// parasitic part is zero).
+    pub fn full_pose(&self, machine: &Machine, q: &Pose) -> Result<FullPose> {
+        match self {
+            AnyModel::Exact(e) => e.full_pose(machine, q),
+            AnyModel::Thesis(_) => {
+                ensure_finite(q, "pose")?;
+                Ok(FullPose {
+                    position: Vector3::new(0.0, 0.0, q[0]),
+                    orientation: Vector3::new(q[1], q[2], 0.0),
+                    rotation: super::inverse::rotation(q[1], q[2]),
+                    residual: 0.0,
+                    iterations: 0,
+                })
+            }
+        }
+    }
+}
+
+impl KinematicModel for AnyModel {
+    fn lengths(&self, machine: &Machine, q: &Pose) -> LegLengths {
+        match self {
+            AnyModel::Thesis(m) => m.lengths(machine, q),
+            AnyModel::Exact(m) => m.lengths(machine, q),
+        }
+    }
+
+    fn jacobian(&self, machine: &Machine, q: &Pose) -> Matrix3<f64> {
+        match self {
+            AnyModel::Thesis(m) => m.jacobian(machine, q),
+            AnyModel::Exact(m) => m.jacobian(machine, q),
+        }
+    }
+}

@@ -1,0 +1,40 @@
+//! numpy ↔ nalgebra conversion helpers. Shapes are checked by the Python
+//! layer before the call; these re-check and answer with ValueError.
+
+use nalgebra::Matrix3;
+use nalgebra::Vector3;
+use numpy::ndarray::{Array2, ArrayView2};
+use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+/// Rows of an (N, 3) array as vectors.
+pub fn rows(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Vector3<f64>>> {
+    let v: ArrayView2<'_, f64> = a.as_array();
+    if v.ncols() != 3 {
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape (N, 3), got {:?}",
+            v.shape()
+        )));
+    }
+    Ok(v.rows()
+        .into_iter()
+        .map(|r| Vector3::new(r[0], r[1], r[2]))
+        .collect())
+}
+
+/// Vectors as an (N, 3) array.
+pub fn to_array2<'py>(py: Python<'py>, v: &[Vector3<f64>]) -> Bound<'py, PyArray2<f64>> {
+    let mut a = Array2::<f64>::zeros((v.len(), 3));
+    for (i, x) in v.iter().enumerate() {
+        for k in 0..3 {
+            a[(i, k)] = x[k];
+        }
+    }
+    a.into_pyarray(py)
+}
+
+/// A 3×3 matrix as a (3, 3) array.
+pub fn matrix(m: &Matrix3<f64>) -> Array2<f64> {
+    Array2::from_shape_fn((3, 3), |(r, c)| m[(r, c)])
+}

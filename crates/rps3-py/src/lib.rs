@@ -1,0 +1,41 @@
+//! Python bindings of `rps3-core` (import name `rps3`, native module
+//! `rps3._rps3`). Thin by design: conversion, GIL release, exceptions; the
+//! user-facing API, shapes and docs live in the pure-Python layer
+//! `python/rps3/`.
+
+mod convert;
+mod errors;
+mod machine;
+mod simulate;
+mod timing;
+mod trajectory;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+fn _rps3(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("Rps3Error", py.get_type::<errors::Rps3Error>())?;
+    m.add("LimitError", py.get_type::<errors::LimitError>())?;
+    m.add("SingularError", py.get_type::<errors::SingularError>())?;
+    m.add(
+        "ConvergenceError",
+        py.get_type::<errors::ConvergenceError>(),
+    )?;
+    m.add_class::<machine::PyMachine>()?;
+    m.add_class::<trajectory::PyTrajectory>()?;
+    m.add_function(wrap_pyfunction!(simulate::_simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate::_preset, m)?)?;
+    m.add_function(wrap_pyfunction!(timing::_time_dynamics, m)?)?;
+    m.add_function(wrap_pyfunction!(timing::_leg_model_zoh, m)?)?;
+    m.add("CONTROLLERS", simulate::CONTROLLERS.to_vec())?;
+    m.add("OPTIONS", simulate::OPTIONS.to_vec())?;
+    m.add(
+        "TRAJECTORIES",
+        rps3_core::trajectory::ThesisTrajectory::ALL
+            .iter()
+            .map(|t| t.name())
+            .collect::<Vec<_>>(),
+    )?;
+    Ok(())
+}

@@ -1,0 +1,434 @@
+//! `rps3._rps3.Machine`: the immutable machine and the vectorized kinematics
+//! and dynamics calls. The pure-Python `rps3.Machine` subclasses it and adds
+//! input checking, shapes and docstrings.
+
+use crate::convert::{rows, to_array2};
+use crate::errors::{py_err, to_py};
+use nalgebra::{Matrix3, Vector3};
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rps3_core::dynamics::{self, newton_euler, virtual_work, Wrench};
+use rps3_core::kinematics::{self, ForwardOptions, KinematicModel, ThesisModel};
+use rps3_core::machine::{Range, THESIS_JOINT_ANGLES_DEG};
+use rps3_core::Machine;
+
+/// The machine's constant parameters (SI).
+#[pyclass(subclass, frozen, module = "rps3._rps3", name = "Machine")]
+#[derive(Clone)]
+pub struct PyMachine {
+    pub inner: Machine,
+}
+
+fn range(name: &str, v: Option<(f64, f64)>, default: Range) -> PyResult<Range> {
+    match v {
+        None => Ok(default),
+        Some((lo, hi)) if lo.is_finite() && hi.is_finite() && lo < hi => Ok(Range::new(lo, hi)),
+        Some(_) => Err(PyValueError::new_err(format!(
+            "{name} must be a finite (min, max) with min < max"
+        ))),
+    }
+}
+
+fn positive(name: &str, v: Option<f64>, default: f64) -> PyResult<f64> {
+    match v {
+        None => Ok(default),
+        Some(x) if x.is_finite() && x > 0.0 => Ok(x),
+        Some(x) => Err(PyValueError::new_err(format!(
+            "{name} must be positive and finite, got {x}"
+        ))),
+    }
+}
+
+#[pymethods]
+impl PyMachine {
+    #[new]
+    #[pyo3(signature = (*, base_radius=None, platform_radius=None, joint_angles=None, stroke=None,
+        z_range=None, alpha_range=None, beta_range=None, platform_mass=None, platform_inertia=None,
+        upper_mass=None, upper_inertia=None, lower_mass=None, lower_inertia=None, lower_com=None,
+        upper_com=None, gravity=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        base_radius: Option<f64>,
+        platform_radius: Option<f64>,
+        joint_angles: Option<(f64, f64, f64)>,
+        stroke: Option<(f64, f64)>,
+        z_range: Option<(f64, f64)>,
+        alpha_range: Option<(f64, f64)>,
+        beta_range: Option<(f64, f64)>,
+        platform_mass: Option<f64>,
+        platform_inertia: Option<(f64, f64, f64)>,
+        upper_mass: Option<f64>,
+        upper_inertia: Option<f64>,
+        lower_mass: Option<f64>,
+        lower_inertia: Option<f64>,
+        lower_com: Option<f64>,
+        upper_com: Option<f64>,
+        gravity: Option<f64>,
+    ) -> PyResult<Self> {
+        let mut m = Machine::thesis();
+        let rb = positive(
+            "base_radius",
+            base_radius,
+            rps3_core::machine::THESIS_BASE_RADIUS,
+        )?;
+        let rp = positive(
+            "platform_radius",
+            platform_radius,
+            rps3_core::machine::THESIS_PLATFORM_RADIUS,
+        )?;
+        let angles = joint_angles.unwrap_or((
+            THESIS_JOINT_ANGLES_DEG[0],
+            THESIS_JOINT_ANGLES_DEG[1],
+            THESIS_JOINT_ANGLES_DEG[2],
+        ));
+        let angles = [angles.0, angles.1, angles.2];
+        if !angles.iter().all(|a| a.is_finite()) {
+            return Err(PyValueError::new_err(
+                "joint_angles must be finite (degrees)",
+            ));
+        }
+        for (i, deg) in angles.iter().enumerate() {
+            let (s, c) = deg.to_radians().sin_cos();
+            m.base_joint[i] = Vector3::new(rb * c, rb * s, 0.0);
+            m.platform_joint[i] = Vector3::new(rp * c, rp * s, 0.0);
+        }
+        m.limits.stroke = range("stroke", stroke, m.limits.stroke)?;
+        m.limits.z = range("z_range", z_range, m.limits.z)?;
+        m.limits.alpha = range("alpha_range", alpha_range, m.limits.alpha)?;
+        m.limits.beta = range("beta_range", beta_range, m.limits.beta)?;
+        let ms = &mut m.mass;
+        ms.platform_mass = positive("platform_mass", platform_mass, ms.platform_mass)?;
+        if let Some((a, b, c)) = platform_inertia {
+            for (n, x) in [("Ixx", a), ("Iyy", b), ("Izz", c)] {
+                positive(&format!("platform_inertia {n}"), Some(x), 1.0)?;
+            }
+            ms.platform_inertia = Matrix3::from_diagonal(&Vector3::new(a, b, c));
+        }
+        ms.upper_mass = positive("upper_mass", upper_mass, ms.upper_mass)?;
+        ms.upper_inertia = positive("upper_inertia", upper_inertia, ms.upper_inertia)?;
+        ms.lower_mass = positive("lower_mass", lower_mass, ms.lower_mass)?;
+        ms.lower_inertia = positive("lower_inertia", lower_inertia, ms.lower_inertia)?;
+        ms.lower_com = positive("lower_com", lower_com, ms.lower_com)?;
+        ms.upper_com = positive("upper_com", upper_com, ms.upper_com)?;
+        if let Some(g) = gravity {
+            if !g.is_finite() || g < 0.0 {
+                return Err(PyValueError::new_err(
+                    "gravity must be finite and non-negative (m/s², along -z)",
+                ));
+            }
+            m.gravity = Vector3::new(0.0, 0.0, -g);
+        }
+        Ok(Self { inner: m })
+    }
+
+    /// All parameters as a dict (SI units).
+    fn parameters<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let m = &self.inner;
+        let d = PyDict::new(py);
+        d.set_item("base_radius", m.base_joint[0].xy().norm())?;
+        d.set_item("platform_radius", m.platform_joint[0].xy().norm())?;
+        let ang: Vec<f64> = m
+            .base_joint
+            .iter()
+            .map(|b| b.y.atan2(b.x).to_degrees())
+            .collect();
+        d.set_item("joint_angles", (ang[0], ang[1], ang[2]))?;
+        let l = &m.limits;
+        d.set_item("stroke", (l.stroke.min, l.stroke.max))?;
+        d.set_item("z_range", (l.z.min, l.z.max))?;
+        d.set_item("alpha_range", (l.alpha.min, l.alpha.max))?;
+        d.set_item("beta_range", (l.beta.min, l.beta.max))?;
+        let s = &m.mass;
+        d.set_item("platform_mass", s.platform_mass)?;
+        let i = s.platform_inertia;
+        d.set_item("platform_inertia", (i[(0, 0)], i[(1, 1)], i[(2, 2)]))?;
+        d.set_item("upper_mass", s.upper_mass)?;
+        d.set_item("upper_inertia", s.upper_inertia)?;
+        d.set_item("lower_mass", s.lower_mass)?;
+        d.set_item("lower_inertia", s.lower_inertia)?;
+        d.set_item("lower_com", s.lower_com)?;
+        d.set_item("upper_com", s.upper_com)?;
+        d.set_item("gravity", -m.gravity.z)?;
+        Ok(d)
+    }
+
+    /// Base joint positions, (3, 3), rows are legs, m.
+    #[getter]
+    fn base_joints<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        to_array2(py, &self.inner.base_joint)
+    }
+
+    /// Platform joint positions in platform coordinates, (3, 3), m.
+    #[getter]
+    fn platform_joints<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        to_array2(py, &self.inner.platform_joint)
+    }
+
+    fn _ik<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray2<'py, f64>,
+        check: bool,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let poses = rows("q", &q)?;
+        let m = self.inner;
+        let out: Result<Vec<Vector3<f64>>, (usize, rps3_core::Error)> = py.detach(|| {
+            poses
+                .iter()
+                .enumerate()
+                .map(|(i, p)| {
+                    if check {
+                        kinematics::checked_lengths(&ThesisModel, &m, p).map_err(|e| (i, e))
+                    } else {
+                        Ok(kinematics::leg_lengths(&m, p))
+                    }
+                })
+                .collect()
+        });
+        match out {
+            Ok(v) => Ok(to_array2(py, &v)),
+            Err((i, e)) => Err(to_py(e, Some(&format!("pose {i}")))),
+        }
+    }
+
+    fn _jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let poses = rows("q", &q)?;
+        let m = self.inner;
+        let js: Vec<Matrix3<f64>> =
+            py.detach(|| poses.iter().map(|p| ThesisModel.jacobian(&m, p)).collect());
+        let a = Array3::<f64>::from_shape_fn((js.len(), 3, 3), |(n, r, c)| js[n][(r, c)]);
+        Ok(a.into_pyarray(py))
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn _fk<'py>(
+        &self,
+        py: Python<'py>,
+        lengths: PyReadonlyArray2<'py, f64>,
+        guess: PyReadonlyArray1<'py, f64>,
+        tol: f64,
+        max_iter: u32,
+        check_stroke: bool,
+    ) -> PyResult<(
+        Bound<'py, PyArray2<f64>>,
+        Bound<'py, PyArray1<u32>>,
+        Bound<'py, PyArray1<f64>>,
+    )> {
+        let ls = rows("lengths", &lengths)?;
+        let g = guess.as_array();
+        if g.len() != 3 {
+            return Err(PyValueError::new_err("guess must have shape (3,)"));
+        }
+        let mut q = Vector3::new(g[0], g[1], g[2]);
+        let m = self.inner;
+        let options = ForwardOptions {
+            tolerance: tol,
+            max_iterations: max_iter,
+            check_stroke,
+            ..Default::default()
+        };
+        let out = py.detach(|| {
+            let mut poses = Vec::with_capacity(ls.len());
+            let mut iters = Vec::with_capacity(ls.len());
+            let mut res = Vec::with_capacity(ls.len());
+            for (i, l) in ls.iter().enumerate() {
+                let s = ThesisModel
+                    .forward(&m, l, &q, &options)
+                    .map_err(|e| (i, e))?;
+                q = s.pose;
+                poses.push(s.pose);
+                iters.push(s.iterations);
+                res.push(s.residual);
+            }
+            Ok::<_, (usize, rps3_core::Error)>((poses, iters, res))
+        });
+        match out {
+            Ok((p, i, r)) => Ok((
+                to_array2(py, &p),
+                Array1::from(i).into_pyarray(py),
+                Array1::from(r).into_pyarray(py),
+            )),
+            Err((i, e)) => Err(to_py(e, Some(&format!("lengths {i}")))),
+        }
+    }
+
+    #[allow(clippy::type_complexity)]
+    #[pyo3(signature = (q, qd, qdd, method, wrench=None))]
+    fn _inverse_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray2<'py, f64>,
+        qd: PyReadonlyArray2<'py, f64>,
+        qdd: PyReadonlyArray2<'py, f64>,
+        method: &str,
+        wrench: Option<PyReadonlyArray2<'py, f64>>,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+        let (q, qd, qdd) = (rows("q", &q)?, rows("qd", &qd)?, rows("qdd", &qdd)?);
+        if qd.len() != q.len() || qdd.len() != q.len() {
+            return Err(PyValueError::new_err(
+                "q, qd and qdd must have the same number of rows",
+            ));
+        }
+        let wrenches: Vec<Wrench> = match wrench {
+            None => vec![Wrench::zero(); q.len()],
+            Some(w) => {
+                let v = w.as_array();
+                if v.ncols() != 6 || v.nrows() != q.len() {
+                    return Err(PyValueError::new_err(
+                        "wrench must have shape (6,) or (N, 6): force (N) then moment (N·m)",
+                    ));
+                }
+                v.rows()
+                    .into_iter()
+                    .map(|r| Wrench {
+                        force: Vector3::new(r[0], r[1], r[2]),
+                        moment: Vector3::new(r[3], r[4], r[5]),
+                    })
+                    .collect()
+            }
+        };
+        let f = match method {
+            "virtual_work" => virtual_work::inverse_dynamics,
+            "newton_euler" => newton_euler::inverse_dynamics,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "unknown method {other:?}: use 'virtual_work' or 'newton_euler'"
+                )))
+            }
+        };
+        let m = self.inner;
+        let out = py.detach(|| {
+            (0..q.len())
+                .map(|i| f(&m, &q[i], &qd[i], &qdd[i], &wrenches[i]).map_err(|e| (i, e)))
+                .collect::<Result<Vec<_>, _>>()
+        });
+        match out {
+            Ok(v) => {
+                let legs: Vec<_> = v.iter().map(|a| a.leg).collect();
+                let ws: Vec<_> = v.iter().map(|a| a.workspace).collect();
+                Ok((to_array2(py, &legs), to_array2(py, &ws)))
+            }
+            Err((i, e)) => Err(to_py(e, Some(&format!("state {i}")))),
+        }
+    }
+
+    fn _forward_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray2<'py, f64>,
+        qd: PyReadonlyArray2<'py, f64>,
+        forces: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (q, qd, f) = (rows("q", &q)?, rows("qd", &qd)?, rows("forces", &forces)?);
+        if qd.len() != q.len() || f.len() != q.len() {
+            return Err(PyValueError::new_err(
+                "q, qd and forces must have the same number of rows",
+            ));
+        }
+        let m = self.inner;
+        let out = py.detach(|| {
+            (0..q.len())
+                .map(|i| {
+                    dynamics::forward_dynamics(&m, &q[i], &qd[i], &f[i], &Wrench::zero())
+                        .map_err(|e| (i, e))
+                })
+                .collect::<Result<Vec<_>, _>>()
+        });
+        match out {
+            Ok(v) => Ok(to_array2(py, &v)),
+            Err((i, e)) => Err(to_py(e, Some(&format!("state {i}")))),
+        }
+    }
+
+    fn _energy<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray2<'py, f64>,
+        qd: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (q, qd) = (rows("q", &q)?, rows("qd", &qd)?);
+        if qd.len() != q.len() {
+            return Err(PyValueError::new_err(
+                "q and qd must have the same number of rows",
+            ));
+        }
+        let mut a = Array2::<f64>::zeros((q.len(), 2));
+        for i in 0..q.len() {
+            let e = dynamics::total_energy(&self.inner, &q[i], &qd[i]);
+            a[(i, 0)] = e.kinetic;
+            a[(i, 1)] = e.potential;
+        }
+        Ok(a.into_pyarray(py))
+    }
+
+    /// (A, B, G, C, D, E) at one state.
+    #[allow(clippy::type_complexity)]
+    fn _dynamic_model<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray1<'py, f64>,
+        qd: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let v = |a: &PyReadonlyArray1<'py, f64>, n: &str| -> PyResult<Vector3<f64>> {
+            let x = a.as_array();
+            if x.len() != 3 {
+                return Err(PyValueError::new_err(format!("{n} must have shape (3,)")));
+            }
+            Ok(Vector3::new(x[0], x[1], x[2]))
+        };
+        let (q, qd) = (v(&q, "q")?, v(&qd, "qd")?);
+        let js = dynamics::joint_space_model(&self.inner, &q, &qd).map_err(py_err)?;
+        let ts = dynamics::task_space_model(&self.inner, &q, &qd).map_err(py_err)?;
+        let mat = |m: &Matrix3<f64>| crate::convert::matrix(m).into_pyarray(py);
+        let vec = |x: &Vector3<f64>| Array1::from(vec![x[0], x[1], x[2]]).into_pyarray(py);
+        let d = PyDict::new(py);
+        d.set_item("A", mat(&js.a))?;
+        d.set_item("B", vec(&js.b))?;
+        d.set_item("G", vec(&js.g))?;
+        d.set_item("C", mat(&ts.c))?;
+        d.set_item("D", vec(&ts.d))?;
+        d.set_item("E", vec(&ts.e))?;
+        d.set_item("jacobian", mat(&ts.jacobian))?;
+        Ok(d)
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn _workspace<'py>(
+        &self,
+        py: Python<'py>,
+        alphas: PyReadonlyArray1<'py, f64>,
+        betas: PyReadonlyArray1<'py, f64>,
+    ) -> (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>) {
+        let (a, b) = (alphas.as_array(), betas.as_array());
+        let mut lo = Array2::<f64>::from_elem((a.len(), b.len()), f64::NAN);
+        let mut hi = lo.clone();
+        for (i, x) in a.iter().enumerate() {
+            for (j, y) in b.iter().enumerate() {
+                if let Some(r) = kinematics::z_range(&self.inner, *x, *y) {
+                    lo[(i, j)] = r.min;
+                    hi[(i, j)] = r.max;
+                }
+            }
+        }
+        (lo.into_pyarray(py), hi.into_pyarray(py))
+    }
+
+    fn __repr__(&self) -> String {
+        let m = &self.inner;
+        format!(
+            "Machine(base_radius={:.4}, platform_radius={:.4}, platform_mass={}, stroke=({}, {}))",
+            m.base_joint[0].xy().norm(),
+            m.platform_joint[0].xy().norm(),
+            m.mass.platform_mass,
+            m.limits.stroke.min,
+            m.limits.stroke.max
+        )
+    }
+}

@@ -1,0 +1,217 @@
+//! `rps3._rps3.Trajectory`: the thesis's trajectories and user trajectories
+//! (samples, waypoints), owned here and viewed through the core's borrowing
+//! types when sampled or simulated.
+
+use crate::convert::{rows, to_array2};
+use crate::errors::{py_err, to_py};
+use crate::machine::PyMachine;
+use nalgebra::Vector3;
+use numpy::{PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rps3_core::kinematics::ThesisModel;
+use rps3_core::trajectory::{
+    first_violation, SampledTrajectory, ThesisTrajectory, Trajectory, WaypointTrajectory,
+};
+use rps3_core::Error;
+
+#[derive(Clone, Debug)]
+pub enum Kind {
+    Thesis(ThesisTrajectory),
+    Samples {
+        t: Vec<f64>,
+        q: Vec<Vector3<f64>>,
+        qd: Vec<Vector3<f64>>,
+        qdd: Vec<Vector3<f64>>,
+    },
+    Waypoints {
+        points: Vec<Vector3<f64>>,
+        feed: Vector3<f64>,
+    },
+}
+
+/// A reference trajectory in pose space.
+#[pyclass(subclass, frozen, module = "rps3._rps3", name = "Trajectory")]
+#[derive(Clone, Debug)]
+pub struct PyTrajectory {
+    pub kind: Kind,
+    pub name: String,
+}
+
+impl PyTrajectory {
+    /// Run `f` with a core view of this trajectory.
+    pub fn with<R>(&self, f: impl FnOnce(&(dyn Trajectory + Sync)) -> R) -> Result<R, Error> {
+        match &self.kind {
+            Kind::Thesis(t) => Ok(f(t)),
+            Kind::Samples { t, q, qd, qdd } => {
+                let view = SampledTrajectory::new(t, q, qd, qdd)?;
+                Ok(f(&view))
+            }
+            Kind::Waypoints { points, feed } => {
+                let view = WaypointTrajectory::new(points, *feed)?;
+                Ok(f(&view))
+            }
+        }
+    }
+
+    /// The thesis trajectory this is, if any.
+    pub fn thesis(&self) -> Option<ThesisTrajectory> {
+        match self.kind {
+            Kind::Thesis(t) => Some(t),
+            _ => None,
+        }
+    }
+}
+
+fn vec3(name: &str, a: &PyReadonlyArray1<'_, f64>) -> PyResult<Vector3<f64>> {
+    let v = a.as_array();
+    if v.len() != 3 {
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape (3,)"
+        )));
+    }
+    Ok(Vector3::new(v[0], v[1], v[2]))
+}
+
+#[pymethods]
+impl PyTrajectory {
+    #[staticmethod]
+    fn _thesis(name: &str) -> PyResult<Self> {
+        match ThesisTrajectory::from_name(name) {
+            Some(t) => Ok(Self {
+                kind: Kind::Thesis(t),
+                name: name.to_string(),
+            }),
+            None => {
+                let names: Vec<&str> = ThesisTrajectory::ALL.iter().map(|t| t.name()).collect();
+                Err(PyValueError::new_err(format!(
+                    "unknown trajectory {name:?}; known: {}",
+                    names.join(", ")
+                )))
+            }
+        }
+    }
+
+    #[staticmethod]
+    fn _from_samples(
+        t: PyReadonlyArray1<'_, f64>,
+        q: PyReadonlyArray2<'_, f64>,
+        qd: PyReadonlyArray2<'_, f64>,
+        qdd: PyReadonlyArray2<'_, f64>,
+        name: String,
+    ) -> PyResult<Self> {
+        let t: Vec<f64> = t.as_array().to_vec();
+        let (q, qd, qdd) = (rows("q", &q)?, rows("qd", &qd)?, rows("qdd", &qdd)?);
+        SampledTrajectory::new(&t, &q, &qd, &qdd).map_err(py_err)?;
+        Ok(Self {
+            kind: Kind::Samples { t, q, qd, qdd },
+            name,
+        })
+    }
+
+    #[staticmethod]
+    fn _from_waypoints(
+        points: PyReadonlyArray2<'_, f64>,
+        feed: PyReadonlyArray1<'_, f64>,
+        name: String,
+    ) -> PyResult<Self> {
+        let points = rows("points", &points)?;
+        let feed = vec3("feed", &feed)?;
+        WaypointTrajectory::new(&points, feed).map_err(py_err)?;
+        Ok(Self {
+            kind: Kind::Waypoints { points, feed },
+            name,
+        })
+    }
+
+    /// Name ("trajectory2", or the name given to a user trajectory).
+    #[getter]
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Duration, s.
+    #[getter]
+    fn duration(&self) -> PyResult<f64> {
+        self.with(|t| t.duration()).map_err(py_err)
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn _sample<'py>(
+        &self,
+        py: Python<'py>,
+        t: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<(
+        Bound<'py, PyArray2<f64>>,
+        Bound<'py, PyArray2<f64>>,
+        Bound<'py, PyArray2<f64>>,
+    )> {
+        let times = t.as_array().to_vec();
+        let (q, qd, qdd) = self
+            .with(|tr| {
+                let s: Vec<_> = times.iter().map(|x| tr.sample(*x)).collect();
+                (
+                    s.iter().map(|x| x.q).collect::<Vec<_>>(),
+                    s.iter().map(|x| x.qd).collect::<Vec<_>>(),
+                    s.iter().map(|x| x.qdd).collect::<Vec<_>>(),
+                )
+            })
+            .map_err(py_err)?;
+        Ok((to_array2(py, &q), to_array2(py, &qd), to_array2(py, &qdd)))
+    }
+
+    /// First limit violation as a dict (time, kind, leg/coordinate, message), or None.
+    fn _check<'py>(
+        &self,
+        py: Python<'py>,
+        machine: &PyMachine,
+        dt: f64,
+    ) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let v = self
+            .with(|t| first_violation(t, &ThesisModel, &machine.inner, dt))
+            .map_err(py_err)?
+            .map_err(|e| to_py(e, Some("check")))?;
+        match v {
+            None => Ok(None),
+            Some(v) => {
+                let d = PyDict::new(py);
+                d.set_item("time", v.time)?;
+                d.set_item("message", v.error.to_string())?;
+                match v.error {
+                    Error::StrokeLimit {
+                        leg,
+                        length,
+                        bound,
+                        limit,
+                    } => {
+                        d.set_item("kind", "stroke")?;
+                        d.set_item("leg", leg)?;
+                        d.set_item("value", length)?;
+                        d.set_item("bound", bound.to_string())?;
+                        d.set_item("limit", limit)?;
+                    }
+                    Error::WorkspaceLimit {
+                        coordinate,
+                        value,
+                        bound,
+                        limit,
+                    } => {
+                        d.set_item("kind", "workspace")?;
+                        d.set_item("coordinate", coordinate.name())?;
+                        d.set_item("value", value)?;
+                        d.set_item("bound", bound.to_string())?;
+                        d.set_item("limit", limit)?;
+                    }
+                    _ => d.set_item("kind", "non_finite")?,
+                }
+                Ok(Some(d))
+            }
+        }
+    }
+
+    fn __repr__(&self) -> String {
+        let d = self.with(|t| t.duration()).unwrap_or(f64::NAN);
+        format!("Trajectory({:?}, duration={d} s)", self.name)
+    }
+}

@@ -1,0 +1,94 @@
+"""The ``rps3`` command line: ``rps3 report``, ``rps3 simulate``, ``rps3 workspace``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from typing import List, Optional
+
+from . import CONTROLLERS, TRAJECTORIES, Machine, Rps3Error, simulate
+
+
+def _report(args: argparse.Namespace) -> int:
+    from .report import run_report
+
+    try:
+        os.makedirs(args.out, exist_ok=True)
+        probe = os.path.join(args.out, ".rps3-write-test")
+        with open(probe, "w") as f:
+            f.write("")
+        os.remove(probe)
+    except OSError as exc:
+        print(f"rps3 report: cannot write to {args.out!r}: {exc}", file=sys.stderr)
+        return 2
+    run_report(args.out, mcap=not args.no_mcap)
+    return 0
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    run = simulate(args.trajectory, args.controller, dt=args.dt, **({"mcap": args.mcap} if args.mcap else {}))
+    iae = run.iae("thesis")
+    print(f"{run!r}")
+    print(json.dumps({k: iae[k] for k in ("tracking_z", "tracking_ab", "contour_z", "contour_ab",
+                                          "leg_position", "leg_contour")}, indent=1))
+    if run.fault is not None:
+        print(f"fault: {run.fault['message']} at t = {run.fault['time']:.3f} s")
+    if args.out:
+        from . import plots
+
+        plots.plot_errors(run, path=args.out)
+        print(f"wrote {args.out}")
+    return 0 if run.fault is None else 1
+
+
+def _workspace(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    m = Machine.thesis()
+    a = np.linspace(-0.38, 0.38, args.n)
+    zmin, zmax = m.workspace(a, a)
+    print("z range (mm) over alpha (rows) and beta (columns), rad")
+    print("        " + " ".join(f"{b:+11.2f}" for b in a))
+    for i, al in enumerate(a):
+        cells = [("    --     " if np.isnan(zmin[i, j]) else f"{zmin[i, j] * 1e3:5.1f}-{zmax[i, j] * 1e3:5.1f}")
+                 for j in range(len(a))]
+        print(f"{al:+7.2f} " + " ".join(cells))
+    if args.out:
+        from . import plots
+
+        plots.plot_workspace(m, path=args.out)
+        print(f"wrote {args.out}")
+    return 0
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    """Entry point of the ``rps3`` console script."""
+    p = argparse.ArgumentParser(prog="rps3", description="3RPS contour control: the thesis's study and single runs.")
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("report", help="run the reproduced study into a folder")
+    r.add_argument("--out", required=True, help="output folder (created)")
+    r.add_argument("--no-mcap", action="store_true", help="skip the MCAP logs")
+    r.set_defaults(func=_report)
+    s = sub.add_parser("simulate", help="one closed-loop run")
+    s.add_argument("--trajectory", required=True, choices=TRAJECTORIES)
+    s.add_argument("--controller", required=True, choices=CONTROLLERS)
+    s.add_argument("--dt", type=float, default=0.01, help="control period, s")
+    s.add_argument("--out", help="write the error figure to this PNG")
+    s.add_argument("--mcap", help="write the run to this MCAP file")
+    s.set_defaults(func=_simulate)
+    w = sub.add_parser("workspace", help="print the workspace table (Fig. 2.22)")
+    w.add_argument("--n", type=int, default=9, help="grid points per axis")
+    w.add_argument("--out", help="write the workspace figure to this PNG")
+    w.set_defaults(func=_workspace)
+    args = p.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except Rps3Error as exc:
+        print(f"rps3: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

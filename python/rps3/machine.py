@@ -1,0 +1,199 @@
+"""The machine: parameters, kinematics and dynamics, vectorized over poses."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Dict, Optional, Tuple
+
+import numpy as np
+
+from . import _rps3
+from ._validate import as_1d, as_rows, as_vector
+
+__all__ = ["Machine", "ForwardSolution"]
+
+
+@dataclass(frozen=True)
+class ForwardSolution:
+    """Result of :meth:`Machine.forward_kinematics`.
+
+    ``pose`` is (3,) or (N, 3) as (z [m], alpha [rad], beta [rad]);
+    ``iterations`` the Newton-Raphson updates taken (int or (N,) array);
+    ``residual`` the final leg-length residual norm in m.
+    """
+
+    pose: np.ndarray
+    iterations: Any
+    residual: Any
+
+
+class Machine(_rps3.Machine):
+    """The 3RPS machine (immutable), in SI units.
+
+    ``Machine()`` and :meth:`Machine.thesis` give the thesis's machine; keyword
+    arguments override any parameter: ``base_radius``, ``platform_radius`` (m),
+    ``joint_angles`` (deg), ``stroke``, ``z_range`` (m), ``alpha_range``,
+    ``beta_range`` (rad) as (min, max), ``platform_mass`` (kg),
+    ``platform_inertia`` (kg·m², diagonal), ``upper_mass``, ``lower_mass`` (kg),
+    ``upper_inertia``, ``lower_inertia`` (kg·m², transverse), ``lower_com``
+    (universal joint to lower-link centre of mass, m), ``upper_com`` (ball
+    joint to upper-link centre of mass, m), ``gravity`` (m/s², along −z).
+
+    Poses are ``q = (z, alpha, beta)``: platform centre at (0, 0, z),
+    orientation ``R_y(beta) @ R_x(alpha)``.
+    """
+
+    @classmethod
+    def thesis(cls) -> "Machine":
+        """The thesis's machine (Table 2.1, §2.1, §2.6)."""
+        return cls()
+
+    # -- read-only parameters ------------------------------------------------
+    def _p(self, key: str) -> Any:
+        return self.parameters()[key]
+
+    base_radius = property(lambda self: self._p("base_radius"), doc="Base joint circle radius, m.")
+    platform_radius = property(lambda self: self._p("platform_radius"), doc="Platform joint circle radius, m.")
+    joint_angles = property(lambda self: self._p("joint_angles"), doc="Leg angles about z, degrees.")
+    stroke = property(lambda self: self._p("stroke"), doc="Leg length range (min, max), m.")
+    z_range = property(lambda self: self._p("z_range"), doc="TOW platform height range, m.")
+    alpha_range = property(lambda self: self._p("alpha_range"), doc="TOW alpha range, rad.")
+    beta_range = property(lambda self: self._p("beta_range"), doc="TOW beta range, rad.")
+    platform_mass = property(lambda self: self._p("platform_mass"), doc="Platform mass, kg.")
+    platform_inertia = property(lambda self: self._p("platform_inertia"), doc="Platform inertia diagonal, kg·m².")
+    upper_mass = property(lambda self: self._p("upper_mass"), doc="Upper link mass, kg.")
+    upper_inertia = property(lambda self: self._p("upper_inertia"), doc="Upper link transverse inertia, kg·m².")
+    lower_mass = property(lambda self: self._p("lower_mass"), doc="Lower link mass, kg.")
+    lower_inertia = property(lambda self: self._p("lower_inertia"), doc="Lower link transverse inertia, kg·m².")
+    lower_com = property(lambda self: self._p("lower_com"), doc="Universal joint to lower-link centre of mass, m.")
+    upper_com = property(lambda self: self._p("upper_com"), doc="Ball joint to upper-link centre of mass, m.")
+    gravity = property(lambda self: self._p("gravity"), doc="Gravity magnitude along −z, m/s².")
+
+    # -- kinematics ------------------------------------------------------------
+    def inverse_kinematics(self, q: Any, check: bool = True) -> np.ndarray:
+        """Leg lengths (m) of poses ``q`` of shape (3,) or (N, 3), same shape.
+
+        With ``check=True`` a pose outside the TOW or needing a leg outside its
+        stroke raises :class:`rps3.LimitError` naming the pose index and the leg
+        or coordinate; ``check=False`` is pure geometry.
+        """
+        arr, single = as_rows(q, "q")
+        out = self._ik(arr, bool(check))
+        return out[0] if single else out
+
+    def jacobian(self, q: Any) -> np.ndarray:
+        """Exact ``dl/dq`` (rows legs, columns z, alpha, beta): (3, 3) or (N, 3, 3).
+
+        Includes the Euler-rate map; the thesis's (2.20) is its beta = 0 case.
+        """
+        arr, single = as_rows(q, "q")
+        out = self._jacobian(arr)
+        return out[0] if single else out
+
+    def forward_kinematics(
+        self,
+        lengths: Any,
+        guess: Optional[Any] = None,
+        tol: float = 1e-14,
+        max_iter: int = 120,
+        check_stroke: bool = True,
+    ) -> ForwardSolution:
+        """Pose(s) with leg lengths ``lengths`` (m), by Newton-Raphson (2.26).
+
+        ``lengths`` of shape (3,) or (N, 3); (N, 3) rows are solved in order,
+        each warm-started from the previous solution. ``guess`` defaults to the
+        middle of the workspace. ``tol`` is the leg-length residual (m).
+        Raises :class:`rps3.ConvergenceError` (diverged or cap reached),
+        :class:`rps3.SingularError`, :class:`rps3.LimitError` (out-of-stroke
+        lengths with ``check_stroke``), :class:`rps3.Rps3Error` (bad input).
+        """
+        arr, single = as_rows(lengths, "lengths")
+        if guess is None:
+            zr = self.z_range
+            g = np.array([0.5 * (zr[0] + zr[1]), 0.0, 0.0])
+        else:
+            g = as_vector(guess, "guess", 3)
+        tol = float(tol)
+        if not np.isfinite(tol) or tol < 0:
+            raise _rps3.Rps3Error(f"tol must be finite and non-negative, got {tol}")
+        if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 0:
+            raise TypeError("max_iter must be a non-negative int")
+        poses, iters, res = self._fk(arr, g, tol, int(max_iter), bool(check_stroke))
+        if single:
+            return ForwardSolution(poses[0], int(iters[0]), float(res[0]))
+        return ForwardSolution(poses, iters, res)
+
+    def workspace(self, alphas: Any, betas: Any) -> Tuple[np.ndarray, np.ndarray]:
+        """Reachable z range over a tilt grid (thesis Fig. 2.22).
+
+        Returns ``(z_min, z_max)`` of shape (len(alphas), len(betas)) in m, under
+        the stroke and TOW limits; NaN where no z is reachable (tilt outside
+        the TOW or legs too short/long for every z).
+        """
+        a, _ = as_1d(alphas, "alphas")
+        b, _ = as_1d(betas, "betas")
+        return self._workspace(a, b)
+
+    # -- dynamics ----------------------------------------------------------------
+    def inverse_dynamics(
+        self,
+        q: Any,
+        qd: Any,
+        qdd: Any,
+        method: str = "virtual_work",
+        wrench: Optional[Any] = None,
+    ) -> np.ndarray:
+        """Actuator forces along the legs (N, positive extending) for motion
+        (q, qd, qdd) of shape (3,) or (N, 3) (m, rad; per s; per s²).
+
+        ``method`` is ``"virtual_work"`` (2.44–2.74) or ``"newton_euler"``
+        (2.27–2.43), two independent formulations. ``wrench`` is an external
+        load on the platform (force N, moment N·m about the platform centre, base
+        axes) of shape (6,) or (N, 6).
+        """
+        if method not in ("virtual_work", "newton_euler"):
+            raise ValueError(f"method must be 'virtual_work' or 'newton_euler', got {method!r}")
+        q2, single = as_rows(q, "q")
+        qd2, _ = as_rows(qd, "qd")
+        qdd2, _ = as_rows(qdd, "qdd")
+        if not (q2.shape == qd2.shape == qdd2.shape):
+            raise ValueError(f"q, qd, qdd must have the same shape, got {q2.shape}, {qd2.shape}, {qdd2.shape}")
+        w = None
+        if wrench is not None:
+            w, _ = as_rows(wrench, "wrench", width=6)
+            if w.shape[0] == 1 and q2.shape[0] > 1:
+                w = np.repeat(w, q2.shape[0], axis=0)
+            if w.shape[0] != q2.shape[0]:
+                raise ValueError(f"wrench must have shape (6,) or ({q2.shape[0]}, 6), got {w.shape}")
+        legs, _workspace = self._inverse_dynamics(q2, qd2, qdd2, method, w)
+        return legs[0] if single else legs
+
+    def forward_dynamics(self, q: Any, qd: Any, forces: Any) -> np.ndarray:
+        """Pose accelerations (3,) or (N, 3) produced by leg forces (N)."""
+        q2, single = as_rows(q, "q")
+        qd2, _ = as_rows(qd, "qd")
+        f2, _ = as_rows(forces, "forces")
+        if not (q2.shape == qd2.shape == f2.shape):
+            raise ValueError("q, qd, forces must have the same shape")
+        out = self._forward_dynamics(q2, qd2, f2)
+        return out[0] if single else out
+
+    def dynamic_model(self, q: Any, qd: Any) -> Dict[str, np.ndarray]:
+        """Joint-space ``f = A l̈ + B + G`` (3.44) and task-space
+        ``F = C q̈ + D + E`` (3.46) at one state: dict with A, B, G, C, D, E and
+        the Jacobian."""
+        return self._dynamic_model(as_vector(q, "q", 3), as_vector(qd, "qd", 3))
+
+    def energy(self, q: Any, qd: Any) -> np.ndarray:
+        """(kinetic, potential) energy in J, shape (2,) or (N, 2)."""
+        q2, single = as_rows(q, "q")
+        qd2, _ = as_rows(qd, "qd")
+        if q2.shape != qd2.shape:
+            raise ValueError("q and qd must have the same shape")
+        out = self._energy(q2, qd2)
+        return out[0] if single else out
+
+    def home_pose(self) -> np.ndarray:
+        """Middle of the workspace, (z_mid, 0, 0)."""
+        zr = self.z_range
+        return np.array([0.5 * (zr[0] + zr[1]), 0.0, 0.0])

@@ -1,0 +1,148 @@
+"""Figures in the thesis's style: desired vs actual path, tracking and contour
+errors over time, leg lengths and forces, and the workspace surfaces.
+
+Every function returns a matplotlib Figure; pass ``path`` to save it as PNG.
+Matplotlib is imported lazily with the non-interactive Agg backend when no
+backend has been chosen.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Optional, Sequence
+
+import numpy as np
+
+__all__ = ["plot_path", "plot_errors", "plot_legs", "plot_workspace", "plot_force"]
+
+
+def _plt() -> Any:
+    import matplotlib
+
+    if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
+        try:
+            matplotlib.use("Agg")
+        except Exception:  # pragma: no cover - backend already fixed by the user
+            pass
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _finish(fig: Any, path: Optional[str]) -> Any:
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=110)
+        _plt().close(fig)
+    return fig
+
+
+def plot_path(run: Any, path: Optional[str] = None, title: Optional[str] = None) -> Any:
+    """Desired and actual path: (alpha, beta) plane and z over time."""
+    plt = _plt()
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4.2))
+    a.plot(run.pose_desired[:, 1], run.pose_desired[:, 2], "k--", lw=1.2, label="desired")
+    a.plot(run.pose_actual[:, 1], run.pose_actual[:, 2], "r-", lw=0.9, label="actual")
+    a.set_xlabel("α (rad)")
+    a.set_ylabel("β (rad)")
+    a.set_aspect("equal", adjustable="datalim")
+    a.legend()
+    a.grid(alpha=0.3)
+    b.plot(run.t, run.pose_desired[:, 0] * 1e3, "k--", lw=1.2, label="desired")
+    b.plot(run.t, run.pose_actual[:, 0] * 1e3, "r-", lw=0.9, label="actual")
+    b.set_xlabel("t (s)")
+    b.set_ylabel("z (mm)")
+    b.legend()
+    b.grid(alpha=0.3)
+    fig.suptitle(title or f"{run.trajectory.name} — {run.controller}: desired vs actual")
+    return _finish(fig, path)
+
+
+def plot_errors(run: Any, path: Optional[str] = None, title: Optional[str] = None) -> Any:
+    """Workspace tracking and contour errors over time (z in mm, α, β in rad)."""
+    plt = _plt()
+    fig, axes = plt.subplots(2, 2, figsize=(10, 6), sharex=True)
+    for row, (arr, name) in enumerate([(run.tracking_error, "tracking"), (run.contour_error, "contour")]):
+        axes[row, 0].plot(run.t, arr[:, 0] * 1e3, "b-", lw=0.9)
+        axes[row, 0].set_ylabel(f"{name} z (mm)")
+        axes[row, 1].plot(run.t, arr[:, 1], "r-", lw=0.9, label="α")
+        axes[row, 1].plot(run.t, arr[:, 2], "g-", lw=0.9, label="β")
+        axes[row, 1].set_ylabel(f"{name} α, β (rad)")
+        axes[row, 1].legend()
+        for ax in axes[row]:
+            ax.grid(alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel("t (s)")
+    fig.suptitle(title or f"{run.trajectory.name} — {run.controller}: workspace errors")
+    return _finish(fig, path)
+
+
+def plot_legs(run: Any, path: Optional[str] = None, title: Optional[str] = None) -> Any:
+    """Leg position and contour errors (mm), and leg forces (N) where the run has them."""
+    plt = _plt()
+    rows = 3 if run.forces is not None else 2
+    fig, axes = plt.subplots(rows, 1, figsize=(9, 2.6 * rows), sharex=True)
+    colors = ["tab:blue", "tab:orange", "tab:green"]
+    for i in range(3):
+        axes[0].plot(run.t, run.leg_position_error[:, i] * 1e3, color=colors[i], lw=0.9, label=f"leg {i + 1}")
+        axes[1].plot(run.t, run.leg_contour_error[:, i] * 1e3, color=colors[i], lw=0.9, label=f"leg {i + 1}")
+        if run.forces is not None:
+            axes[2].plot(run.t, run.forces[:, i], color=colors[i], lw=0.9, label=f"leg {i + 1}")
+    axes[0].set_ylabel("leg position error (mm)")
+    axes[1].set_ylabel("leg contour error (mm)")
+    if run.forces is not None:
+        axes[2].set_ylabel("leg force (N)")
+    axes[-1].set_xlabel("t (s)")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+    fig.suptitle(title or f"{run.trajectory.name} — {run.controller}: legs")
+    return _finish(fig, path)
+
+
+def plot_force(run: Any, path: Optional[str] = None, title: Optional[str] = None) -> Any:
+    """Contact force vs desired and the z penetration (hybrid runs)."""
+    if run.contact_force is None:
+        raise ValueError("this run has no contact force (use a hybrid controller)")
+    plt = _plt()
+    fig, (a, b) = plt.subplots(2, 1, figsize=(9, 5), sharex=True)
+    a.plot(run.t, run.contact_force_desired[:, 0], "k--", label="desired")
+    a.plot(run.t, run.contact_force[:, 0], "r-", lw=0.9, label="measured")
+    a.set_ylabel("normal force (N)")
+    a.legend()
+    b.plot(run.t, run.tracking_error[:, 0] * 1e3, "b-", lw=0.9)
+    b.set_ylabel("z tracking error (mm)")
+    b.set_xlabel("t (s)")
+    for ax in (a, b):
+        ax.grid(alpha=0.3)
+    fig.suptitle(title or f"{run.trajectory.name} — {run.controller}: contact force")
+    return _finish(fig, path)
+
+
+def plot_workspace(
+    machine: Any,
+    alphas: Optional[Sequence[float]] = None,
+    betas: Optional[Sequence[float]] = None,
+    path: Optional[str] = None,
+) -> Any:
+    """Thesis Fig. 2.22: the z_min and z_max surfaces over the tilt grid."""
+    plt = _plt()
+    a = np.linspace(-0.38, 0.38, 61) if alphas is None else np.asarray(alphas, dtype=float)
+    b = np.linspace(-0.38, 0.38, 61) if betas is None else np.asarray(betas, dtype=float)
+    zmin, zmax = machine.workspace(a, b)
+    A, B = np.meshgrid(a, b, indexing="ij")
+    fig = plt.figure(figsize=(11, 4.5))
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    ax.plot_surface(A, B, np.where(np.isnan(zmin), np.nan, zmin * 1e3), cmap="viridis", alpha=0.85)
+    ax.plot_surface(A, B, np.where(np.isnan(zmax), np.nan, zmax * 1e3), cmap="plasma", alpha=0.6)
+    ax.set_xlabel("α (rad)")
+    ax.set_ylabel("β (rad)")
+    ax.set_zlabel("z (mm)")
+    ax.set_title("reachable z: lower and upper surfaces")
+    ax2 = fig.add_subplot(1, 2, 2)
+    im = ax2.pcolormesh(A, B, (zmax - zmin) * 1e3, shading="auto", cmap="viridis")
+    fig.colorbar(im, ax=ax2, label="z range (mm)")
+    ax2.set_xlabel("α (rad)")
+    ax2.set_ylabel("β (rad)")
+    ax2.set_title("height of the workspace (blank: unreachable)")
+    ax2.set_aspect("equal")
+    return _finish(fig, path)

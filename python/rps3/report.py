@@ -1,0 +1,281 @@
+"""The reproduced simulation study of the thesis: ``rps3 report --out DIR``.
+
+Writes ``DIR/report.md`` (every table with the thesis's numbers beside ours
+and the CCPM/CCS ratios), ``DIR/tables.json``, PNG figures and one MCAP log
+per run. Units in the tables are the thesis's: mm for z and legs, rad for
+alpha and beta.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from . import _rps3
+from .machine import Machine
+from .simulation import Run, preset, simulate
+from .trajectory import trajectory
+
+__all__ = ["run_report", "THESIS"]
+
+COLUMNS = ["tracking_z", "tracking_ab", "contour_z", "contour_ab", "leg_position", "leg_contour"]
+HEADERS = ["track z (mm)", "track α+β (rad)", "contour z (mm)", "contour α+β (rad)", "legs (mm)", "leg contour (mm)"]
+
+#: The thesis's printed numbers (IAE in mm and rad; Table 2.2 in MATLAB seconds).
+THESIS: Dict[str, Dict[str, Any]] = {
+    "2.2": {"trajectory1": (0.9690, 0.5620), "trajectory2": (1.1250, 0.5940),
+            "trajectory3": (1.3600, 0.7500), "trajectory4": (1.0160, 0.5620)},
+    "3.2": {"ccs": [0.0013, 0.0096, 5.704e-6, 5.106e-4, 1.4697, 0.0772],
+            "ccpm": [0.0013, 0.0073, 5.7944e-6, 2.8084e-4, 1.4863, 0.0426]},
+    "3.4": {"ccs": [0.0629, 0.0025, 1.248e-5, 4.657e-4, 0.43, 0.0772],
+            "ccpm": [0.0635, 0.0021, 1.1811e-5, 1.956e-4, 0.4524, 0.0304]},
+    "3.6": {"ccs": [8.4988e-4, 0.0036, 1.2359e-6, 2.3021e-4, 0.4892, 0.0351],
+            "ccpm": [8.4417e-4, 0.0035, 1.1986e-6, 1.0773e-4, 0.5019, 0.0175]},
+    "3.8": {"fc_ccs": [0.5317, 0.0865, 0.0102, 0.0152], "fc_ccpm": [0.5137, 0.0934, 0.0184, 0.0054]},
+    "3.10": {"fc_ccs": [0.4843, 0.0217, 6.6913e-4, 0.0024], "fc_ccpm": [0.4825, 0.0277, 6.6263e-4, 0.0014]},
+    "4.6": {"open_loop": [1.1717, 1.1901, 1.1733], "pid": [0.6311, 0.686, 0.6704]},
+    "4.7": {"open_loop": [0.343, 0.4, 0.34], "pid": [0.142, 0.152, 0.142]},
+    "4.8": {"ccs": [0.037326, 0.020889, 2.7e-8, 0.0026498, 3.2247, 6.2458],
+            "ccpm": [0.033585, 0.013257, 3e-8, 0.0017019, 2.0485, 2.2471]},
+    "4.9": {"ccs": [0.1905, 0.0071266, 1.2e-9, 0.0012953, 1.2721, 1.928],
+            "ccpm": [0.18945, 0.0049557, 1.1e-9, 0.0010713, 0.94861, 1.285]},
+    "4.10": {"ccs": [0.011934, 0.0082209, 4.33e-10, 0.0010897, 1.1415, 2.4547],
+             "ccpm": [0.013032, 0.0051493, 2.3e-10, 0.0005801, 0.7006, 0.63756]},
+    "4.12": {"ccs": [0.17659, 0.022514, 3.33e-10, 0.0053944, 3.5047, 3.8985],
+             "ccpm": [0.094731, 0.02124, 2.6e-10, 0.0036894, 3.2998, 3.1963]},
+    "4.13": {"ccs": [0.038978, 0.021193, 1.3e-6, 0.0025128, 3.2696, 6.9528],
+             "ccpm": [0.033402, 0.023059, 2.78e-7, 0.0014145, 3.5559, 2.8153]},
+}
+
+#: Simulation stand-in for the rig of chapter 4: 1 µm optical scale, 1 µm
+#: noise, one period of command delay, leg 2 twice as slow (Table 4.1).
+RIG = dict(quantization=1e-6, noise_std=1e-6, seed=4, delay=1, leg_slowdown=[1.0, 2.0, 1.0])
+
+
+def _fmt(x: Optional[float]) -> str:
+    if x is None or (isinstance(x, float) and np.isnan(x)):
+        return "—"
+    if x == 0:
+        return "0"
+    return f"{x:.4g}"
+
+
+def _ratio(a: float, b: float) -> Optional[float]:
+    return a / b if b not in (0, 0.0) else None
+
+
+class _Study:
+    def __init__(self, out: str, progress: Callable[[str], None], mcap: bool) -> None:
+        self.out = out
+        self.progress = progress
+        self.mcap = mcap
+        self.md: List[str] = []
+        self.tables: Dict[str, Dict[str, Any]] = {}
+        self.files: List[str] = []
+        self.machine = Machine.thesis()
+        os.makedirs(os.path.join(out, "figures"), exist_ok=True)
+        if mcap:
+            os.makedirs(os.path.join(out, "mcap"), exist_ok=True)
+
+    def sim(self, table: str, traj: str, controller: str, figures: bool = True, **options: Any) -> Run:
+        tag = f"{table}_{traj}_{controller}".replace(".", "_")
+        if options.get("gains"):
+            tag += "_" + "_".join(f"{k}{v:g}" for k, v in options["gains"].items())
+        if self.mcap:
+            path = os.path.join(self.out, "mcap", f"{tag}.mcap")
+            options["mcap"] = path
+            options["metadata"] = {"table": table}
+            self.files.append(path)
+        t0 = time.perf_counter()
+        run = simulate(traj, controller, **options)
+        self.progress(f"  table {table}: {traj} / {controller} ({len(run)} cycles, {time.perf_counter() - t0:.2f} s)"
+                      + ("" if run.fault is None else f" — FAULT: {run.fault['message']}"))
+        if figures:
+            from . import plots
+
+            for kind, fn in (("path", plots.plot_path), ("errors", plots.plot_errors), ("legs", plots.plot_legs)):
+                p = os.path.join(self.out, "figures", f"{tag}_{kind}.png")
+                fn(run, path=p)
+                self.files.append(p)
+        return run
+
+    def contour_table(self, key: str, title: str, traj: str, controllers: Sequence[str], note: str,
+                      figures: bool = True, **options: Any) -> Dict[str, Run]:
+        self.progress(f"Table {key}: {title}")
+        runs = {c: self.sim(key, traj, c, figures=figures, **options) for c in controllers}
+        thesis = THESIS.get(key, {})
+        ncol = len(next(iter(thesis.values()))) if thesis else len(COLUMNS)
+        cols, heads = COLUMNS[:ncol], HEADERS[:ncol]
+        self.md.append(f"\n## Table {key} — {title}\n\n{note}\n")
+        self.md.append("| controller | source | " + " | ".join(heads) + " |")
+        self.md.append("|---|---|" + "---|" * len(heads))
+        entry: Dict[str, Any] = {}
+        for c, run in runs.items():
+            iae = run.iae("thesis")
+            entry[c] = {k: iae[k] for k in iae}
+            entry[c]["fault"] = None if run.fault is None else run.fault["message"]
+            entry[c]["gains"] = {k: v for k, v in preset(traj, c).items()}
+            self.md.append(f"| {c} | ours | " + " | ".join(_fmt(iae[k]) for k in cols) + " |")
+            if c in thesis:
+                self.md.append(f"| {c} | thesis | " + " | ".join(_fmt(v) for v in thesis[c]) + " |")
+        pairs = [(a, b) for a, b in (("ccpm", "ccs"), ("fc_ccpm", "fc_ccs")) if a in runs and b in runs]
+        for a, b in pairs:
+            ours = [_ratio(entry[a][k], entry[b][k]) for k in cols]
+            self.md.append(f"| {a}/{b} | ours | " + " | ".join(_fmt(r) for r in ours) + " |")
+            entry[f"{a}/{b}"] = dict(zip(cols, ours))
+            if a in thesis and b in thesis:
+                th = [_ratio(x, y) for x, y in zip(thesis[a], thesis[b])]
+                self.md.append(f"| {a}/{b} | thesis | " + " | ".join(_fmt(r) for r in th) + " |")
+                entry[f"{a}/{b} (thesis)"] = dict(zip(cols, th))
+        self.tables[key] = entry
+        return runs
+
+    def leg_table(self, key: str, title: str, traj: str, note: str, **options: Any) -> None:
+        self.progress(f"Table {key}: {title}")
+        self.md.append(f"\n## Table {key} — {title}\n\n{note}\n")
+        self.md.append("| controller | source | leg 1 (mm) | leg 2 (mm) | leg 3 (mm) |")
+        self.md.append("|---|---|---|---|---|")
+        entry: Dict[str, Any] = {}
+        variants = [("open_loop", "open_loop", None), ("pid", "pid", None)]
+        kd = preset(traj, "pid")["kd"]
+        if kd > 1e3:
+            variants.append(("pid (k_d = 0.5/mm)", "pid", {"kd": 0.5e3}))
+        for label, c, gains in variants:
+            run = self.sim(key, traj, c, figures=(label == "pid"), gains=gains, **options)
+            legs = np.mean(np.abs(run.leg_position_error), axis=0) * 1e3
+            entry[label] = {"leg1": legs[0], "leg2": legs[1], "leg3": legs[2], **run.iae("thesis")}
+            self.md.append(f"| {label} | ours | " + " | ".join(_fmt(x) for x in legs) + " |")
+            if gains is None:
+                self.md.append(f"| {c} | thesis (rig) | " + " | ".join(_fmt(x) for x in THESIS[key][c]) + " |")
+        if kd > 1e3:
+            self.md.append(f"\nTable {key}'s k_d = {kd / 1e3:g}/mm was tuned on the rig, whose drives take pulse-train "
+                           "commands; on the identified model (3.26) at T = 10 ms that derivative gain makes the loop "
+                           "sluggish. The extra row keeps its P and I gains with chapter 3's k_d = 0.5/mm.\n")
+        self.tables[key] = entry
+
+    def timing(self) -> None:
+        self.progress("Table 2.2: Newton-Euler vs virtual work timing")
+        dt, repeats = 1e-3, 7
+        self.md.append("\n## Table 2.2 — inverse dynamics timing, Newton-Euler vs virtual work\n")
+        self.md.append(f"Each trajectory sampled every {dt * 1e3:g} ms; median of {repeats} passes timed in the "
+                       "report's process (the criterion benchmarks in `benches/REPORT.md` are the measurement of "
+                       "record). The thesis timed MATLAB; compare ratios, not seconds.\n")
+        self.md.append("| trajectory | samples | NE (ms) | VW (ms) | VW/NE | thesis NE (s) | thesis VW (s) | thesis VW/NE |")
+        self.md.append("|---|---|---|---|---|---|---|---|")
+        entry: Dict[str, Any] = {}
+        for name in ("trajectory1", "trajectory2", "trajectory3", "trajectory4"):
+            ne, vw, n = _rps3._time_dynamics(self.machine, trajectory(name)._native, dt, repeats)
+            tne, tvw = THESIS["2.2"][name]
+            entry[name] = {"newton_euler_s": ne, "virtual_work_s": vw, "ratio": vw / ne, "samples": n,
+                           "thesis_newton_euler_s": tne, "thesis_virtual_work_s": tvw, "thesis_ratio": tvw / tne}
+            self.md.append(f"| {name} | {n} | {ne * 1e3:.3f} | {vw * 1e3:.3f} | {vw / ne:.2f} | {tne} | {tvw} | "
+                           f"{tvw / tne:.2f} |")
+        self.tables["2.2"] = entry
+
+    def workspace(self) -> None:
+        from . import plots
+
+        self.progress("Fig. 2.22: workspace")
+        a = np.linspace(-0.38, 0.38, 61)
+        zmin, zmax = self.machine.workspace(a, a)
+        p = os.path.join(self.out, "figures", "fig_2_22_workspace.png")
+        plots.plot_workspace(self.machine, a, a, path=p)
+        self.files.append(p)
+        reach = np.isfinite(zmin)
+        self.md.append("\n## Fig. 2.22 — workspace\n")
+        self.md.append(f"Reachable z range over a 61×61 (α, β) grid in ±0.38 rad under the stroke and TOW limits "
+                       f"(closed form per tilt): {reach.mean() * 100:.1f}% of the tilts are reachable; at zero tilt "
+                       f"z ∈ [{zmin[30, 30] * 1e3:.1f}, {zmax[30, 30] * 1e3:.1f}] mm; the largest z span is "
+                       f"{np.nanmax(zmax - zmin) * 1e3:.1f} mm. Figure: `figures/fig_2_22_workspace.png`.\n")
+        v = trajectory("trajectory3").check(self.machine)
+        self.md.append(f"Feasibility: trajectory 3 is **infeasible** — {v.message} at t = {v.time:.3f} s; "
+                       "the study uses trajectories 2, 4 and the corner.\n" if v else "Trajectory 3: feasible.\n")
+        self.tables["2.22"] = {"reachable_fraction": float(reach.mean()),
+                               "zero_tilt": [float(zmin[30, 30]), float(zmax[30, 30])],
+                               "trajectory3_violation": None if v is None else v.message}
+
+    def hybrid(self) -> None:
+        from . import plots
+
+        self.progress("Hybrid position/force control (§3.7)")
+        self.md.append("\n## Hybrid position/force control (§3.7, Fig. 3.32)\n")
+        self.md.append("Trajectory 2's tilt circle while pressing along +z on a surface at the start height "
+                       "(ramp to 20 N in 0.5 s); rigid-body plant, ideal drive. The thesis prints no hybrid table; "
+                       "gains are this project's (`rps3.preset('trajectory2', 'hybrid')`).\n")
+        self.md.append("| controller | k_f (N/m) | final force error (N) | force settling, 2% (s) | max |α|,|β| error after 1 s (rad) | contour α+β IAE (rad) |")
+        self.md.append("|---|---|---|---|---|---|")
+        entry: Dict[str, Any] = {}
+        for c in ("hybrid", "hybrid_ccs"):
+            for kf in (2e4, 1e5):
+                run = self.sim("hybrid", "trajectory2", c, figures=False, contact_stiffness=kf)
+                if kf == 2e4:
+                    p = os.path.join(self.out, "figures", f"hybrid_{c}_force.png")
+                    plots.plot_force(run, path=p)
+                    self.files.append(p)
+                ef = run.contact_force_desired[:, 0] - run.contact_force[:, 0]
+                outside = np.nonzero(np.abs(ef) > 0.02 * 20.0)[0]
+                settle = float(run.t[outside[-1]]) if len(outside) else 0.0
+                late = run.t >= 1.0
+                ab = float(np.max(np.abs(run.tracking_error[late, 1:])))
+                iae = run.iae("thesis")
+                entry[f"{c}@{kf:g}"] = {"final_force_error": float(ef[-1]), "settling_s": settle,
+                                        "max_ab_error": ab, **iae}
+                self.md.append(f"| {c} | {kf:g} | {ef[-1]:.2e} | {settle:.2f} | {ab:.2e} | {_fmt(iae['contour_ab'])} |")
+        self.tables["hybrid"] = entry
+
+
+def run_report(out: str, progress: Callable[[str], None] = print, mcap: bool = True) -> Dict[str, Any]:
+    """Run the whole study into folder ``out``; returns the tables dict."""
+    t0 = time.perf_counter()
+    s = _Study(out, progress, mcap)
+    s.md.append("# rps3 — the thesis's simulation study, reproduced\n")
+    s.md.append("IAE as the thesis defines it (mean absolute error; α and β summed; the leg columns sum the "
+                "three legs), in its units: mm for z and legs, rad for α, β. Position laws run on the identified "
+                "ARX legs (3.26), ZOH at T = 10 ms; force laws on the rigid-body model. “ours” is this library, "
+                "“thesis” the printed value. Ratios compare CCPM with CCS in the same run set.\n")
+    s.md.append("Note on the z contour column: the thesis model's path is the z axis itself, so whenever z moves "
+                "the z contour error is exactly zero (all of the z error lies along the path); it is nonzero only "
+                "in cycles where the rate sum vanishes (standstill fallback: contour error = whole error).\n")
+    s.timing()
+    s.workspace()
+    note = ("Gains from Table {g}. CCPM integrates its precompensation in pose space with the exact Jacobian "
+            "(see `rps3_core::control::position`).")
+    s.contour_table("3.2", "trajectory 2, CCS vs CCPM", "trajectory2", ["ccs", "ccpm"], note.format(g="3.1"))
+    s.contour_table("3.4", "trajectory 4, CCS vs CCPM", "trajectory4", ["ccs", "ccpm"], note.format(g="3.3"))
+    s.contour_table("3.6", "sharp corner, CCS vs CCPM", "corner", ["ccs", "ccpm"],
+                    note.format(g="3.5") + " The corner's geometry is this project's definition "
+                    "((−0.2, 0) → (0, 0.2) → (0.2, 0) rad, 3.5 s per leg); the thesis's figure is not recoverable.")
+    fc_note = ("Gains from Table {g}. Plant: rigid-body model driven through the motor and ball-screw model "
+               "(3.27)–(3.43) (K_R = 0.637 mm/rad, η = 0.9, rotor inertia unknown to the controller); the "
+               "controller's computed torque uses the rigid-body model only.")
+    s.contour_table("3.8", "trajectory 2, FC+CCS vs FC+CCPM", "trajectory2", ["fc", "fc_ccs", "fc_ccpm"],
+                    fc_note.format(g="3.7"), drive="motor")
+    s.contour_table("3.10", "trajectory 4, FC+CCS vs FC+CCPM", "trajectory4", ["fc", "fc_ccs", "fc_ccpm"],
+                    fc_note.format(g="3.9"), drive="motor")
+    ideal_note = ("Same laws with an ideal drive and a plant heavier than the model (+0.1 kg payload, 5 N·s/m "
+                  "leg friction): what remains when the actuator dynamics are removed.")
+    s.contour_table("3.8-ideal", "trajectory 2, force control, ideal drive with model mismatch", "trajectory2",
+                    ["fc", "fc_ccs", "fc_ccpm"], ideal_note, figures=False,
+                    payload_mass=0.1, payload_inertia=5e-4, leg_friction=5.0)
+    rig = ("Chapter 4 in simulation: rig-like options (1 µm scale, 1 µm noise, one period of command delay, "
+           "leg 2 twice as slow). The thesis's numbers are measurements on the rig.")
+    s.leg_table("4.6", "uncoupled PID vs open loop, trajectory 2 (Table 4.4 gains)", "trajectory2", rig, **RIG)
+    s.leg_table("4.7", "uncoupled PID vs open loop, straight line (Table 4.5 gains)", "line", rig, **RIG)
+    for key, traj, title in (("4.8", "trajectory2", "trajectory 2"), ("4.9", "trajectory4", "trajectory 4"),
+                             ("4.10", "corner", "sharp corner"), ("4.12", "spiral", "spiral (Table 4.11 gains)"),
+                             ("4.13", "validation", "validation, two laps")):
+        s.contour_table(key, f"{title}, CCS vs CCPM, rig-like", traj, ["ccs", "ccpm"], rig, figures=False, **RIG)
+    s.hybrid()
+    elapsed = time.perf_counter() - t0
+    s.md.append(f"\n---\nGenerated by `rps3 report` in {elapsed:.1f} s. Figures in `figures/`"
+                + (", MCAP logs (open in Foxglove) in `mcap/`." if mcap else "."))
+    with open(os.path.join(out, "report.md"), "w", encoding="utf-8") as f:
+        f.write("\n".join(s.md) + "\n")
+    with open(os.path.join(out, "tables.json"), "w", encoding="utf-8") as f:
+        json.dump(s.tables, f, indent=1, default=float)
+    progress(f"wrote {os.path.join(out, 'report.md')}, tables.json, {len(s.files)} figure/log files in {elapsed:.1f} s")
+    return s.tables

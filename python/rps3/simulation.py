@@ -1,0 +1,187 @@
+"""Closed-loop simulation: :func:`simulate` and the :class:`Run` it returns."""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Any, Dict, Optional, Union
+
+import numpy as np
+
+from . import _rps3
+
+from .machine import Machine
+from .trajectory import Trajectory, trajectory as _named
+
+__all__ = ["simulate", "Run", "preset", "CONTROLLERS"]
+
+CONTROLLERS = tuple(_rps3.CONTROLLERS)
+
+_METRICS = ("tracking_z", "tracking_ab", "contour_z", "contour_ab", "leg_position", "leg_contour")
+
+
+def _as_trajectory(t: Union[str, Trajectory]) -> Trajectory:
+    if isinstance(t, str):
+        return _named(t)
+    if isinstance(t, Trajectory):
+        return t
+    raise TypeError(f"trajectory must be a name or a Trajectory, got {type(t).__name__}")
+
+
+def preset(trajectory: Union[str, Trajectory], controller: str) -> Dict[str, Any]:
+    """The gains :func:`simulate` uses for ``gains=None`` (SI), with the thesis
+    table they come from under ``"table"``. Position PID and contour-PI gains
+    are per metre (the thesis's per-mm gains × 1000); force-control gains are
+    per second powers and carry over unchanged."""
+    if controller not in CONTROLLERS:
+        raise ValueError(f"unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}")
+    return dict(_rps3._preset(_as_trajectory(trajectory)._native, controller))
+
+
+class Run:
+    """One simulated run: numpy arrays over the N control cycles.
+
+    Arrays (N, 3) unless noted, SI units: ``t`` (N,) s; ``pose_desired``,
+    ``pose_actual`` (from forward kinematics of the measured lengths),
+    ``velocity_desired``; ``lengths_reference`` (IK of the desired pose),
+    ``lengths_target`` (what the loop follows; CCPM: precompensated),
+    ``lengths`` (measured), ``lengths_true``; ``command`` (control units for
+    position laws, N for force laws); ``tracking_error`` (q_d − q_a),
+    ``contour_error`` (E_rz, E_or_alpha, E_or_beta), ``leg_position_error``,
+    ``leg_contour_error``; for force laws ``forces`` (leg forces, N),
+    ``contact_force`` and ``contact_force_desired`` (pose coordinates, N);
+    ``saturated`` (N,) bool; ``fk_iterations`` (N,). ``fault`` is None or a
+    dict (cause, message, time, index) — a run stops at its first fault.
+    """
+
+    def __init__(self, data: Dict[str, Any], trajectory: Trajectory, controller: str, dt: float,
+                 gains: Dict[str, Any], options: Dict[str, Any], machine: Machine) -> None:
+        self._metrics = dict(data.pop("metrics"))
+        self.fault: Optional[Dict[str, Any]] = data.pop("fault")
+        self.trajectory = trajectory
+        self.controller = controller
+        self.dt = dt
+        self.gains = gains
+        self.options = options
+        self.machine = machine
+        self.t: np.ndarray = data.pop("t")
+        self.pose_desired: np.ndarray = data.pop("pose_desired")
+        self.velocity_desired: np.ndarray = data.pop("velocity_desired")
+        self.pose_actual: np.ndarray = data.pop("pose_actual")
+        self.lengths_reference: np.ndarray = data.pop("lengths_reference")
+        self.lengths_target: np.ndarray = data.pop("lengths_target")
+        self.lengths: np.ndarray = data.pop("lengths")
+        self.lengths_true: np.ndarray = data.pop("lengths_true")
+        self.command: np.ndarray = data.pop("command")
+        self.tracking_error: np.ndarray = data.pop("tracking_error")
+        self.contour_error: np.ndarray = data.pop("contour_error")
+        self.leg_position_error: np.ndarray = data.pop("leg_position_error")
+        self.leg_contour_error: np.ndarray = data.pop("leg_contour_error")
+        self.saturated: np.ndarray = data.pop("saturated")
+        self.fk_iterations: np.ndarray = data.pop("fk_iterations")
+        self.forces: Optional[np.ndarray] = data.pop("forces", None)
+        self.contact_force: Optional[np.ndarray] = data.pop("contact_force", None)
+        self.contact_force_desired: Optional[np.ndarray] = data.pop("contact_force_desired", None)
+        self.mcap_path: Optional[str] = None
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    def __repr__(self) -> str:
+        f = "" if self.fault is None else f", fault={self.fault['cause']}"
+        return f"Run({self.trajectory.name!r}, {self.controller!r}, {len(self)} cycles, dt={self.dt}{f})"
+
+    def iae(self, units: str = "si") -> Dict[str, float]:
+        """IAE as the thesis defines it (mean absolute error; alpha and beta
+        summed; the leg columns sum the three legs), plus ``_max`` and ``_rms``
+        variants. Keys: tracking_z, tracking_ab, contour_z, contour_ab,
+        leg_position, leg_contour. ``units="si"`` (m, rad) or ``"thesis"``
+        (mm for z and legs, rad)."""
+        if units not in ("si", "thesis"):
+            raise ValueError("units must be 'si' or 'thesis'")
+        out = dict(self._metrics)
+        if units == "thesis":
+            for k in list(out):
+                if k.startswith(("tracking_z", "contour_z", "leg_")):
+                    out[k] *= 1e3
+        return out
+
+    def arrays(self) -> Dict[str, np.ndarray]:
+        """Every array of the run by name."""
+        names = ["t", "pose_desired", "velocity_desired", "pose_actual", "lengths_reference", "lengths_target",
+                 "lengths", "lengths_true", "command", "tracking_error", "contour_error", "leg_position_error",
+                 "leg_contour_error", "saturated", "fk_iterations", "forces", "contact_force",
+                 "contact_force_desired"]
+        return {n: getattr(self, n) for n in names if getattr(self, n) is not None}
+
+
+def simulate(
+    trajectory: Union[str, Trajectory],
+    controller: str,
+    gains: Optional[Dict[str, Any]] = None,
+    dt: float = 0.01,
+    machine: Optional[Machine] = None,
+    **options: Any,
+) -> Run:
+    """Simulate ``controller`` following ``trajectory``.
+
+    Controllers: ``open_loop``, ``pid`` (uncoupled, Fig. 4.16), ``ccs``
+    (Fig. 3.3), ``ccpm`` (Fig. 3.4) on the identified ARX legs (3.26);
+    ``fc``, ``fc_ccs``, ``fc_ccpm`` (computed torque, Fig. 3.23/3.24) and
+    ``hybrid``, ``hybrid_ccs`` (3.50–3.58, Fig. 3.32) on the rigid-body plant.
+    ``gains=None`` takes the thesis's preset for the trajectory and controller
+    (see :func:`preset`); a dict overrides single gains. ``dt`` is the control
+    period in s (1e-4 … 0.1; thesis 0.01).
+
+    Options: ``quantization`` (m, e.g. 1e-6 for the optical scale),
+    ``noise_std`` (m), ``seed``, ``delay`` (whole periods), ``fk_tolerance``,
+    ``fk_max_iterations``, ``leg_slowdown`` (3 factors, ARX legs),
+    ``precompensation`` ('pose' or 'leg_euler'), ``max_command``; rigid plant:
+    ``drive`` ('ideal' or 'motor'), ``payload_mass`` (kg), ``payload_inertia``
+    (kg·m²), ``leg_friction`` (N·s/m), ``max_force`` (N), ``max_step`` (s);
+    hybrid: ``contact_stiffness`` (N/m), ``contact_force`` (N),
+    ``force_ramp`` (s), ``contact_offset`` (m, surface above the start z);
+    ``mcap`` (path: write the run as an MCAP log), ``metadata`` (dict stored
+    in the MCAP metadata).
+
+    The GIL is released while it runs; Ctrl-C raises KeyboardInterrupt.
+    Raises :class:`rps3.LimitError` if the trajectory starts outside the
+    limits, :class:`rps3.Rps3Error` for bad arguments.
+    """
+    traj = _as_trajectory(trajectory)
+    if not isinstance(controller, str):
+        raise TypeError(f"controller must be a str, got {type(controller).__name__}")
+    if controller not in CONTROLLERS:
+        raise ValueError(f"unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}")
+    if isinstance(dt, bool) or not isinstance(dt, (int, float, np.integer, np.floating)):
+        raise TypeError(f"dt must be a number, got {type(dt).__name__}")
+    dt = float(dt)
+    if not np.isfinite(dt) or dt <= 0:
+        raise _rps3.Rps3Error(f"dt must be positive and finite, got {dt} s")
+    m = machine if machine is not None else Machine.thesis()
+    if not isinstance(m, _rps3.Machine):
+        raise TypeError(f"machine must be an rps3.Machine, got {type(m).__name__}")
+    if gains is not None and not isinstance(gains, dict):
+        raise TypeError(f"gains must be a dict or None, got {type(gains).__name__}")
+    unknown = sorted(set(options) - set(_rps3.OPTIONS))
+    if unknown:
+        raise TypeError(f"unexpected option(s) {unknown}; accepted: {', '.join(_rps3.OPTIONS)}")
+    mcap_path = options.pop("mcap", None)
+    metadata = options.pop("metadata", None)
+    used = preset(traj, controller)
+    used.update(gains or {})
+    native_options = dict(options)
+    if mcap_path is not None:
+        if not isinstance(mcap_path, (str, os.PathLike)):
+            raise TypeError(f"mcap must be a path, got {type(mcap_path).__name__}")
+        if metadata is not None and not isinstance(metadata, dict):
+            raise TypeError("metadata must be a dict")
+        native_options["mcap"] = os.fspath(mcap_path)
+        native_options["metadata"] = json.dumps(
+            {"gains": used, "options": options, "machine": m.parameters(), "user": metadata or {}}, default=str)
+    data = _rps3._simulate(m, traj._native, controller, dt, gains, native_options)
+    run = Run(dict(data), traj, controller, dt, used, dict(options), m)
+    run.mcap_path = None if mcap_path is None else os.fspath(mcap_path)
+    return run
+
+

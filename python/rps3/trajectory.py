@@ -1,0 +1,157 @@
+"""Reference trajectories in pose space (z [m], alpha [rad], beta [rad])."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, NamedTuple, Optional
+
+import numpy as np
+
+from . import _rps3
+from ._validate import as_1d, as_rows, as_vector, positive
+from .machine import Machine
+
+__all__ = ["Trajectory", "TrajectorySample", "Violation", "trajectory", "TRAJECTORIES"]
+
+TRAJECTORIES = tuple(_rps3.TRAJECTORIES)
+
+
+class TrajectorySample(NamedTuple):
+    """Desired pose, rate and acceleration: each (3,) or (N, 3)."""
+
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+
+
+@dataclass(frozen=True)
+class Violation:
+    """The first limit violation along a trajectory.
+
+    ``kind`` is "stroke" (then ``leg`` is 1..3) or "workspace" (then
+    ``coordinate`` is "z", "alpha" or "beta"); ``bound`` "minimum"/"maximum";
+    ``value`` and ``limit`` in m or rad; ``time`` in s.
+    """
+
+    time: float
+    kind: str
+    message: str
+    leg: Optional[int] = None
+    coordinate: Optional[str] = None
+    value: Optional[float] = None
+    bound: Optional[str] = None
+    limit: Optional[float] = None
+
+
+class Trajectory:
+    """A reference trajectory. Build one with :func:`trajectory` (the thesis's
+    ten), :meth:`from_samples` or :meth:`from_waypoints`. Times outside
+    ``[0, duration]`` are clamped."""
+
+    __slots__ = ("_native",)
+
+    def __init__(self, native: "_rps3.Trajectory") -> None:
+        if not isinstance(native, _rps3.Trajectory):
+            raise TypeError("use rps3.trajectory(name), Trajectory.from_samples or Trajectory.from_waypoints")
+        self._native = native
+
+    @property
+    def name(self) -> str:
+        """Name of the trajectory."""
+        return self._native.name
+
+    @property
+    def duration(self) -> float:
+        """Duration, s."""
+        return self._native.duration
+
+    def __repr__(self) -> str:
+        return repr(self._native)
+
+    @classmethod
+    def thesis(cls, name: str) -> "Trajectory":
+        """One of the thesis's trajectories by name (see ``rps3.TRAJECTORIES``)."""
+        if not isinstance(name, str):
+            raise TypeError(f"trajectory name must be a str, got {type(name).__name__}")
+        return cls(_rps3.Trajectory._thesis(name))
+
+    @classmethod
+    def from_samples(
+        cls,
+        t: Any,
+        q: Any,
+        qd: Optional[Any] = None,
+        qdd: Optional[Any] = None,
+        name: str = "samples",
+    ) -> "Trajectory":
+        """Interpolate samples: times ``t`` (N,) strictly increasing (s), poses
+        ``q`` (N, 3). ``qd``/``qdd`` (N, 3) default to numerical derivatives
+        (``numpy.gradient``). Pose is cubic Hermite in (q, qd), acceleration
+        linear. Raises :class:`rps3.Rps3Error` for fewer than two samples,
+        non-finite values or non-monotonic times."""
+        tt, _ = as_1d(t, "t")
+        qq, _ = as_rows(q, "q")
+        if qq.shape[0] != tt.shape[0]:
+            raise ValueError(f"q must have {tt.shape[0]} rows (one per time), got {qq.shape[0]}")
+        if tt.shape[0] < 2:
+            raise _rps3.Rps3Error(f"samples need at least 2 times, got {tt.shape[0]}")
+        steps = np.diff(tt)
+        if np.any(steps <= 0):
+            i = int(np.argmax(steps <= 0)) + 1
+            raise _rps3.Rps3Error(f"sample times are not strictly increasing at index {i}")
+        if qd is None:
+            qd_arr = np.gradient(qq, tt, axis=0)
+        else:
+            qd_arr, _ = as_rows(qd, "qd")
+        if qdd is None:
+            qdd_arr = np.gradient(qd_arr, tt, axis=0)
+        else:
+            qdd_arr, _ = as_rows(qdd, "qdd")
+        if not (qd_arr.shape == qdd_arr.shape == qq.shape):
+            raise ValueError("q, qd and qdd must have the same shape")
+        return cls(_rps3.Trajectory._from_samples(tt, qq, np.ascontiguousarray(qd_arr), np.ascontiguousarray(qdd_arr), str(name)))
+
+    @classmethod
+    def from_waypoints(cls, points: Any, feed: Any, name: str = "waypoints") -> "Trajectory":
+        """Straight lines through ``points`` (N, 3) at a feed rate: ``feed`` is
+        the largest speed per coordinate (m/s, rad/s, rad/s), a scalar or (3,);
+        each segment takes the time its slowest coordinate needs and runs at
+        constant velocity."""
+        pts, _ = as_rows(points, "points")
+        f = np.asarray(feed, dtype=float) if not isinstance(feed, (str, bytes)) else None
+        if f is None:
+            raise TypeError("feed must be a number or 3 numbers")
+        if f.ndim == 0:
+            f = np.full(3, positive(float(f), "feed"))
+        f = as_vector(f, "feed", 3)
+        return cls(_rps3.Trajectory._from_waypoints(pts, f, str(name)))
+
+    def sample(self, t: Any) -> TrajectorySample:
+        """Pose, rate and acceleration at time(s) ``t`` (s): (3,) each for a
+        scalar, (N, 3) for an array."""
+        tt, single = as_1d(t, "t")
+        q, qd, qdd = self._native._sample(tt)
+        if single:
+            return TrajectorySample(q[0], qd[0], qdd[0])
+        return TrajectorySample(q, qd, qdd)
+
+    def times(self, dt: float = 0.01) -> np.ndarray:
+        """Sample times 0, dt, … up to the duration, s."""
+        dt = positive(dt, "dt")
+        n = int(np.floor(self.duration / dt + 1e-9)) + 1
+        return np.arange(n) * dt
+
+    def check(self, machine: Optional[Machine] = None, dt: float = 1e-3) -> Optional[Violation]:
+        """The first stroke or TOW violation (sampled every ``dt`` s), or None."""
+        m = machine if machine is not None else Machine.thesis()
+        d = self._native._check(m, positive(dt, "dt"))
+        if d is None:
+            return None
+        return Violation(**d)
+
+
+def trajectory(name: str) -> Trajectory:
+    """The thesis trajectory ``name``: one of ``rps3.TRAJECTORIES``
+    (workspace_sample, trajectory1 … trajectory4, fast_circle, line, spiral,
+    corner, validation)."""
+    return Trajectory.thesis(name)

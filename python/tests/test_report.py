@@ -1,0 +1,53 @@
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from rps3.cli import main
+from rps3.report import run_report
+
+
+def test_report_writes_every_promised_file(tmp_path):
+    out = tmp_path / "study"
+    lines = []
+    tables = run_report(str(out), progress=lines.append)
+    assert lines, "prints progress"
+    assert (out / "report.md").exists() and (out / "tables.json").exists()
+    data = json.loads((out / "tables.json").read_text())
+    for key in ("2.2", "3.2", "3.4", "3.6", "3.8", "3.10"):
+        assert key in data, key
+    for key in ("3.2", "3.4", "3.6"):
+        assert {"ccs", "ccpm"} <= set(data[key])
+        assert data[key]["ccpm"]["contour_ab"] < data[key]["ccs"]["contour_ab"]
+        assert {"tracking_z", "tracking_ab", "contour_z", "contour_ab", "leg_position", "leg_contour"} <= set(data[key]["ccs"])
+    for key in ("3.8", "3.10"):
+        assert {"fc_ccs", "fc_ccpm"} <= set(data[key])
+    text = (out / "report.md").read_text()
+    for key in ("2.2", "3.2", "3.4", "3.6", "3.8", "3.10", "4.6", "4.13", "Fig. 2.22", "Hybrid"):
+        assert key in text
+    assert "infeasible" in text
+    figures = os.listdir(out / "figures")
+    assert "fig_2_22_workspace.png" in figures and any(f.endswith("_path.png") for f in figures)
+    assert len(os.listdir(out / "mcap")) >= 20
+    assert tables["3.2"]["ccs"]["gains"]["table"] == "3.1"
+
+
+def test_cli_simulate_and_workspace(tmp_path, capsys):
+    png = tmp_path / "e.png"
+    assert main(["simulate", "--trajectory", "trajectory2", "--controller", "ccpm", "--out", str(png)]) == 0
+    assert png.exists() and "contour_ab" in capsys.readouterr().out
+    assert main(["workspace", "--n", "5"]) == 0
+    assert "z range" in capsys.readouterr().out
+
+
+def test_cli_report_refuses_an_unwritable_folder(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert main(["report", "--out", str(blocker / "sub")]) == 2
+
+
+def test_console_script_is_installed():
+    r = subprocess.run([sys.executable, "-m", "rps3.cli", "--help"], capture_output=True, text=True)
+    assert r.returncode == 0 and "report" in r.stdout

@@ -1,0 +1,95 @@
+import os
+import signal
+import threading
+
+import numpy as np
+import pytest
+
+import rps3
+
+KEYS = {"tracking_z", "tracking_ab", "contour_z", "contour_ab", "leg_position", "leg_contour"}
+
+
+@pytest.mark.parametrize("controller", rps3.CONTROLLERS)
+def test_every_controller_runs(controller):
+    run = rps3.simulate("trajectory2", controller)
+    assert run.fault is None, run.fault
+    n = len(run)
+    assert n == 701
+    for name, arr in run.arrays().items():
+        assert arr.shape[0] == n, name
+        assert np.isfinite(arr.astype(float)).all(), name
+    assert run.pose_desired.shape == (n, 3)
+    iae = run.iae()
+    assert KEYS <= set(iae) and {k + "_max" for k in KEYS} <= set(iae) and {k + "_rms" for k in KEYS} <= set(iae)
+    thesis = run.iae("thesis")
+    assert thesis["tracking_z"] == pytest.approx(iae["tracking_z"] * 1e3)
+    assert thesis["tracking_ab"] == iae["tracking_ab"]
+    # IAE is the mean absolute error, alpha and beta summed.
+    assert iae["tracking_ab"] == pytest.approx(np.abs(run.tracking_error[:, 1:]).mean(axis=0).sum())
+    assert iae["leg_contour"] == pytest.approx(np.abs(run.leg_contour_error).mean(axis=0).sum())
+    if controller.startswith(("fc", "hybrid")):
+        assert run.forces is not None and run.forces.shape == (n, 3)
+    else:
+        assert run.forces is None
+
+
+def test_ccpm_beats_ccs_on_orientation_contour_error():
+    for traj in ("trajectory2", "trajectory4", "corner"):
+        ccs = rps3.simulate(traj, "ccs").iae()
+        ccpm = rps3.simulate(traj, "ccpm").iae()
+        assert ccpm["contour_ab"] < 0.8 * ccs["contour_ab"], traj
+        assert ccpm["tracking_ab"] <= 1.05 * ccs["tracking_ab"], traj
+
+
+def test_gains_presets_and_overrides():
+    p = rps3.preset("trajectory2", "ccpm")
+    assert p["table"] == "3.1" and p["kp"] == pytest.approx(80e3) and p["precomp_kp"] == 25
+    assert rps3.preset("trajectory4", "fc_ccpm")["table"] == "3.9"
+    slow = rps3.simulate("trajectory2", "ccs", gains={"kp": 20e3})
+    base = rps3.simulate("trajectory2", "ccs")
+    assert slow.gains["kp"] == 20e3
+    assert slow.iae()["leg_position"] > base.iae()["leg_position"]
+    with pytest.raises(TypeError, match="unexpected gain"):
+        rps3.simulate("trajectory2", "ccs", gains={"kq": 1.0})
+
+
+def test_options_and_bad_arguments():
+    run = rps3.simulate("trajectory2", "ccs", dt=0.001, quantization=1e-6, noise_std=1e-6, seed=3, delay=2)
+    assert len(run) == 7001
+    again = rps3.simulate("trajectory2", "ccs", dt=0.001, quantization=1e-6, noise_std=1e-6, seed=3, delay=2)
+    np.testing.assert_array_equal(run.lengths, again.lengths)
+    with pytest.raises(rps3.Rps3Error, match="dt"):
+        rps3.simulate("trajectory2", "ccs", dt=0.0)
+    with pytest.raises(rps3.Rps3Error, match="dt"):
+        rps3.simulate("trajectory2", "ccs", dt=-0.01)
+    with pytest.raises(TypeError):
+        rps3.simulate("trajectory2", "ccs", dt="fast")
+    with pytest.raises(ValueError, match="unknown controller"):
+        rps3.simulate("trajectory2", "pidd")
+    with pytest.raises(TypeError, match="unexpected option"):
+        rps3.simulate("trajectory2", "ccs", quantisation=1e-6)
+    with pytest.raises(rps3.LimitError, match="leg"):
+        rps3.simulate("trajectory3", "ccs")
+    with pytest.raises(ValueError):
+        rps3.simulate("trajectory2", "fc", drive="hydraulic")
+
+
+def test_a_fault_stops_the_run_and_is_reported():
+    # A trajectory that leaves the workspace mid-way: the controller faults on the reference.
+    t = np.linspace(0, 2, 201)
+    q = np.column_stack([0.27 + 0.03 * t, 0 * t, 0 * t])
+    run = rps3.simulate(rps3.Trajectory.from_samples(t, q), "ccs")
+    assert run.fault is not None and run.fault["cause"] == "reference"
+    assert "z" in run.fault["message"]
+    assert len(run) < 201 and np.isfinite(run.command).all()
+
+
+def test_simulation_can_be_interrupted():
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            rps3.simulate("validation", "fc_ccs", dt=1e-4, drive="motor")
+    finally:
+        timer.cancel()
