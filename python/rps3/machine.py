@@ -44,9 +44,40 @@ class Machine(_rps3.Machine):
     """
 
     @classmethod
-    def thesis(cls) -> "Machine":
-        """The thesis's machine (Table 2.1, §2.1, §2.6)."""
-        return cls()
+    def thesis(cls, model: str = "thesis") -> "Machine":
+        """The thesis's machine (Table 2.1, §2.1, §2.6).
+
+        ``model="thesis"`` (default) is the thesis's kinematics: the platform
+        centre moves along z only. ``model="exact"`` is the exact 3-RPS: the
+        revolute base joints keep each ball joint in its leg's plane, which
+        adds parasitic x, y and gamma (see :meth:`full_pose`). Kinematics and
+        controllers follow the model; the dynamics are the thesis model's.
+        """
+        return cls(model=model)
+
+    @property
+    def model(self) -> str:
+        """Kinematic model: "thesis" or "exact"."""
+        return self._p("model")
+
+    def full_pose(self, q: Any) -> np.ndarray:
+        """(x, y, z, alpha, beta, gamma) for poses q (3,) or (N, 3): (6,) or (N, 6).
+
+        The exact model solves the parasitic x, y (m) and gamma (rad), with
+        ``R = R_z(gamma) R_y(beta) R_x(alpha)``; the thesis model's are zero.
+        """
+        arr, single = as_rows(q, "q")
+        out = self._full_pose(arr)
+        return out[0] if single else out
+
+    @staticmethod
+    def platform_points(full_pose: Any, offset: Any) -> np.ndarray:
+        """Base-frame positions (N, 3) of a point fixed to the platform at
+        ``offset`` (platform axes, m) — e.g. a tool tip ``(0, 0, -L)`` — for
+        full poses (6,) or (N, 6)."""
+        arr, single = as_rows(full_pose, "full_pose", width=6)
+        out = _rps3.Machine._platform_points(arr, as_vector(offset, "offset", 3))
+        return out[0] if single else out
 
     # -- read-only parameters ------------------------------------------------
     def _p(self, key: str) -> Any:

@@ -12,7 +12,7 @@ from typing import Any, Optional, Sequence
 
 import numpy as np
 
-__all__ = ["plot_path", "plot_errors", "plot_legs", "plot_workspace", "plot_force"]
+__all__ = ["plot_path", "plot_errors", "plot_legs", "plot_workspace", "plot_force", "plot_parasitic"]
 
 
 def _plt() -> Any:
@@ -145,4 +145,27 @@ def plot_workspace(
     ax2.set_ylabel("β (rad)")
     ax2.set_title("height of the workspace (blank: unreachable)")
     ax2.set_aspect("equal")
+    return _finish(fig, path)
+
+
+def plot_parasitic(t: Any, full_pose: Any, tool_error: Any, title: str = "", path: Optional[str] = None) -> Any:
+    """Parasitic motion of the exact 3-RPS (x, y in mm, γ in rad) and the
+    tool-point error of the thesis's model (mm) over time."""
+    plt = _plt()
+    full = np.asarray(full_pose)
+    fig, (a, b) = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True)
+    a.plot(t, full[:, 0] * 1e3, label="x (mm)")
+    a.plot(t, full[:, 1] * 1e3, label="y (mm)")
+    a2 = a.twinx()
+    a2.plot(t, full[:, 5], "k--", lw=0.9, label="γ (rad)")
+    a2.set_ylabel("γ (rad)")
+    a.set_ylabel("parasitic x, y (mm)")
+    a.legend(loc="upper left")
+    a2.legend(loc="upper right")
+    b.plot(t, np.asarray(tool_error) * 1e3, "r-")
+    b.set_ylabel("tool-point error (mm)")
+    b.set_xlabel("t (s)")
+    for ax in (a, b):
+        ax.grid(alpha=0.3)
+    fig.suptitle(title or "exact 3-RPS: parasitic motion and tool-point error of the thesis model")
     return _finish(fig, path)

@@ -198,6 +198,88 @@ class _Study:
                                "zero_tilt": [float(zmin[30, 30]), float(zmax[30, 30])],
                                "trajectory3_violation": None if v is None else v.message}
 
+    def model_error(self, tool_length: float = 0.1) -> None:
+        """What the thesis's kinematic model costs at the tool point (exact 3-RPS)."""
+        self.progress("Model error: exact 3-RPS vs the thesis's model")
+        exact = Machine.thesis(model="exact")
+        thesis = self.machine
+        h = exact.platform_radius
+        self.md.append("\n## Model error — the exact 3-RPS and what the thesis's model costs at the tool\n")
+        self.md.append(f"The thesis's model moves the platform centre along z only. On the real 3-RPS the revolute "
+                       f"base joints keep each ball joint in its leg's plane, which adds parasitic x, y and γ "
+                       f"(`rps3.Machine.thesis(model='exact')`). Tool tip {tool_length * 1e3:g} mm below the platform "
+                       "centre.\n")
+        a = np.linspace(-0.38, 0.38, 39)
+        A, B = np.meshgrid(a, a, indexing="ij")
+        q = np.column_stack([np.full(A.size, 0.28), A.ravel(), B.ravel()])
+        full = exact.full_pose(q)
+        xy = np.hypot(full[:, 0], full[:, 1])
+        closed_form = h / 2 * (1 - np.cos(q[:, 1]) * np.cos(q[:, 2]))
+        self.md.append(f"Over the TOW tilts (39×39 grid, z = 280 mm): parasitic |(x, y)| up to "
+                       f"{xy.max() * 1e3:.3f} mm, |γ| up to {np.abs(full[:, 5]).max():.4f} rad; the closed form "
+                       f"(h/2)(1 − cos α cos β) matches to {np.abs(xy - closed_form).max():.1e} m.\n")
+        self.md.append("Along the thesis's trajectories, legs set by the thesis's inverse kinematics, pose from the "
+                       "exact forward kinematics (what a thesis-model controller gets even with perfect legs):\n")
+        self.md.append("| trajectory | max \\|(x, y)\\| (mm) | RMS \\|(x, y)\\| (mm) | max \\|γ\\| (rad) | max tool error (mm) | RMS tool error (mm) |")
+        self.md.append("|---|---|---|---|---|---|")
+        entry: Dict[str, Any] = {}
+        offset = np.array([0.0, 0.0, -tool_length])
+        for name in self.tables_trajectories():
+            tr = trajectory(name)
+            qd = tr.sample(tr.times(0.01)).q
+            lengths = thesis.inverse_kinematics(qd, check=False)
+            fk = exact.forward_kinematics(lengths, guess=qd[0], check_stroke=False).pose
+            true_full = exact.full_pose(fk)
+            par = exact.full_pose(qd)
+            desired_full = np.column_stack([np.zeros(len(qd)), np.zeros(len(qd)), qd, np.zeros(len(qd))])
+            err = np.linalg.norm(Machine.platform_points(true_full, offset) - Machine.platform_points(desired_full, offset), axis=1)
+            pxy = np.hypot(par[:, 0], par[:, 1])
+            if name in ("trajectory2", "trajectory4", "corner", "spiral"):
+                from . import plots
+
+                fig = os.path.join(self.out, "figures", f"model_error_{name}.png")
+                plots.plot_parasitic(tr.times(0.01), par, err, title=f"{name}: parasitic motion and tool error", path=fig)
+                self.files.append(fig)
+            row = {"max_xy": float(pxy.max()), "rms_xy": float(np.sqrt(np.mean(pxy ** 2))),
+                   "max_gamma": float(np.abs(par[:, 5]).max()), "max_tool": float(err.max()),
+                   "rms_tool": float(np.sqrt(np.mean(err ** 2)))}
+            entry[name] = row
+            self.md.append(f"| {name} | {row['max_xy'] * 1e3:.3f} | {row['rms_xy'] * 1e3:.3f} | {row['max_gamma']:.4f} | "
+                           f"{row['max_tool'] * 1e3:.3f} | {row['rms_tool'] * 1e3:.3f} |")
+        worst = max(entry.items(), key=lambda kv: kv[1]["max_tool"])
+        self.md.append(f"\nLargest on the thesis's trajectories: parasitic {max(r['max_xy'] for r in entry.values()) * 1e3:.3f} mm, "
+                       f"tool-point error {worst[1]['max_tool'] * 1e3:.3f} mm ({worst[0]}).\n")
+        self.md.append("Closed loop: ARX legs, true pose from the exact model; the controller believes the thesis's "
+                       "model or the exact one. Tool contour error = distance of the true tool tip from the desired "
+                       "tool path; the joint-space contour IAE is what the thesis reports.\n")
+        self.md.append("| trajectory | controller | controller's model | joint contour α+β IAE (rad) | mean tool error (mm) | max tool error (mm) | mean tool contour error (µm) | max tool contour error (µm) |")
+        self.md.append("|---|---|---|---|---|---|---|---|")
+        closed: Dict[str, Any] = {}
+        for name in ("trajectory2", "trajectory4", "corner"):
+            for c in ("ccs", "ccpm"):
+                for model in ("thesis", "exact"):
+                    run = simulate(name, c, machine=Machine.thesis(model=model), truth="exact")
+                    e = np.linalg.norm(run.tool_points(tool_length)["error"], axis=1)
+                    ce = run.tool_contour_error(tool_length)
+                    key = f"{name}/{c}/{model}"
+                    closed[key] = {"contour_ab": run.iae()["contour_ab"], "tool_mean": float(e.mean()),
+                                   "tool_max": float(e.max()), "tool_contour_mean": float(ce.mean()),
+                                   "tool_contour_max": float(ce.max())}
+                    r = closed[key]
+                    self.md.append(f"| {name} | {c} | {model} | {_fmt(r['contour_ab'])} | {r['tool_mean'] * 1e3:.3f} | "
+                                   f"{r['tool_max'] * 1e3:.3f} | {r['tool_contour_mean'] * 1e6:.1f} | {r['tool_contour_max'] * 1e6:.1f} |")
+        self.md.append("\nThe joint-space contour errors are micro-radians; the tool sees the parasitic motion, "
+                       "hundreds of micrometres, which no 3-DOF controller can remove (x, y, γ are not actuated): "
+                       "the exact model removes only the part of the tool error due to mis-set legs. Compensation "
+                       "belongs in path planning (plan the tool path through the exact model).\n")
+        self.tables["model_error"] = {"tow": {"max_xy": float(xy.max()), "max_gamma": float(np.abs(full[:, 5]).max()),
+                                              "closed_form_error": float(np.abs(xy - closed_form).max())},
+                                      "trajectories": entry, "closed_loop": closed}
+
+    @staticmethod
+    def tables_trajectories() -> Sequence[str]:
+        return tuple(_rps3.TRAJECTORIES)
+
     def hybrid(self) -> None:
         from . import plots
 
@@ -270,6 +352,7 @@ def run_report(out: str, progress: Callable[[str], None] = print, mcap: bool = T
                              ("4.13", "validation", "validation, two laps")):
         s.contour_table(key, f"{title}, CCS vs CCPM, rig-like", traj, ["ccs", "ccpm"], rig, figures=False, **RIG)
     s.hybrid()
+    s.model_error()
     elapsed = time.perf_counter() - t0
     s.md.append(f"\n---\nGenerated by `rps3 report` in {elapsed:.1f} s. Figures in `figures/`"
                 + (", MCAP logs (open in Foxglove) in `mcap/`." if mcap else "."))

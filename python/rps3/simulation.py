@@ -82,6 +82,10 @@ class Run:
         self.forces: Optional[np.ndarray] = data.pop("forces", None)
         self.contact_force: Optional[np.ndarray] = data.pop("contact_force", None)
         self.contact_force_desired: Optional[np.ndarray] = data.pop("contact_force_desired", None)
+        #: True full pose (x, y, z, alpha, beta, gamma) of the plant's leg lengths
+        #: under the ``truth`` model (N, 6).
+        self.pose_true: np.ndarray = data.pop("pose_true")
+        self.truth: str = data.pop("truth")
         self.mcap_path: Optional[str] = None
 
     def __len__(self) -> int:
@@ -106,13 +110,46 @@ class Run:
                     out[k] *= 1e3
         return out
 
+    def tool_points(self, tool_length: float = 0.1) -> Dict[str, np.ndarray]:
+        """Tool tip ``tool_length`` m below the platform centre (platform axes):
+        ``desired`` — where the thesis's pose (z, alpha, beta) puts it —, ``actual``
+        — where the true pose puts it —, and their difference ``error``; (N, 3) m."""
+        from .machine import Machine
+
+        offset = np.array([0.0, 0.0, -float(tool_length)])
+        qd = self.pose_desired
+        desired_full = np.column_stack([np.zeros(len(qd)), np.zeros(len(qd)), qd, np.zeros(len(qd))])
+        desired = Machine.platform_points(desired_full, offset)
+        actual = Machine.platform_points(self.pose_true, offset)
+        return {"desired": desired, "actual": actual, "error": actual - desired}
+
+    def tool_contour_error(self, tool_length: float = 0.1) -> np.ndarray:
+        """Distance (N,) in m from the true tool tip to the desired tool path
+        (the polyline of desired tool points): the contour error a workpiece sees."""
+        pts = self.tool_points(tool_length)
+        return _distance_to_polyline(pts["actual"], pts["desired"])
+
     def arrays(self) -> Dict[str, np.ndarray]:
         """Every array of the run by name."""
-        names = ["t", "pose_desired", "velocity_desired", "pose_actual", "lengths_reference", "lengths_target",
+        names = ["t", "pose_desired", "velocity_desired", "pose_actual", "pose_true", "lengths_reference", "lengths_target",
                  "lengths", "lengths_true", "command", "tracking_error", "contour_error", "leg_position_error",
                  "leg_contour_error", "saturated", "fk_iterations", "forces", "contact_force",
                  "contact_force_desired"]
         return {n: getattr(self, n) for n in names if getattr(self, n) is not None}
+
+
+def _distance_to_polyline(points: np.ndarray, path: np.ndarray) -> np.ndarray:
+    """Shortest distance from each point to the polyline through ``path``."""
+    a, b = path[:-1], path[1:]
+    ab = b - a
+    den = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
+    out = np.empty(len(points))
+    for k in range(0, len(points), 256):  # bounded memory
+        p = points[k:k + 256, None, :]
+        s = np.clip(np.einsum("nij,ij->ni", p - a[None], ab) / den, 0.0, 1.0)
+        d = p - (a[None] + s[..., None] * ab[None])
+        out[k:k + 256] = np.sqrt(np.einsum("nij,nij->ni", d, d).min(axis=1))
+    return out
 
 
 def simulate(
@@ -142,7 +179,9 @@ def simulate(
     hybrid: ``contact_stiffness`` (N/m), ``contact_force`` (N),
     ``force_ramp`` (s), ``contact_offset`` (m, surface above the start z);
     ``mcap`` (path: write the run as an MCAP log), ``metadata`` (dict stored
-    in the MCAP metadata).
+    in the MCAP metadata); ``truth`` ('thesis' or 'exact', default: the
+    machine's model) — the model that turns the plant's true leg lengths into
+    ``run.pose_true``. The controller uses ``machine.model``.
 
     The GIL is released while it runs; Ctrl-C raises KeyboardInterrupt.
     Raises :class:`rps3.LimitError` if the trajectory starts outside the

@@ -38,3 +38,12 @@ pub fn to_array2<'py>(py: Python<'py>, v: &[Vector3<f64>]) -> Bound<'py, PyArray
 pub fn matrix(m: &Matrix3<f64>) -> Array2<f64> {
     Array2::from_shape_fn((3, 3), |(r, c)| m[(r, c)])
 }
+
+/// Fixed-width rows as an (N, W) array.
+pub fn to_array2_rows<'py, const W: usize>(
+    py: Python<'py>,
+    v: &[[f64; W]],
+    _width: usize,
+) -> Bound<'py, PyArray2<f64>> {
+    Array2::from_shape_fn((v.len(), W), |(i, k)| v[i][k]).into_pyarray(py)
+}

@@ -11,6 +11,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rps3_core::dynamics::{self, newton_euler, virtual_work, Wrench};
+use rps3_core::kinematics::exact::{AnyModel, ExactModel};
 use rps3_core::kinematics::{self, ForwardOptions, KinematicModel, ThesisModel};
 use rps3_core::machine::{Range, THESIS_JOINT_ANGLES_DEG};
 use rps3_core::Machine;
@@ -20,6 +21,27 @@ use rps3_core::Machine;
 #[derive(Clone)]
 pub struct PyMachine {
     pub inner: Machine,
+    /// The kinematic model (thesis by default; "exact" adds parasitic motion).
+    pub model: AnyModel,
+}
+
+/// A model by name.
+pub fn model_by_name(name: Option<&str>) -> PyResult<AnyModel> {
+    match name {
+        None | Some("thesis") => Ok(AnyModel::Thesis(ThesisModel)),
+        Some("exact") => Ok(AnyModel::Exact(ExactModel::default())),
+        Some(other) => Err(PyValueError::new_err(format!(
+            "model must be 'thesis' or 'exact', got {other:?}"
+        ))),
+    }
+}
+
+/// The model's name.
+pub fn model_name(m: &AnyModel) -> &'static str {
+    match m {
+        AnyModel::Thesis(_) => "thesis",
+        AnyModel::Exact(_) => "exact",
+    }
 }
 
 fn range(name: &str, v: Option<(f64, f64)>, default: Range) -> PyResult<Range> {
@@ -48,7 +70,7 @@ impl PyMachine {
     #[pyo3(signature = (*, base_radius=None, platform_radius=None, joint_angles=None, stroke=None,
         z_range=None, alpha_range=None, beta_range=None, platform_mass=None, platform_inertia=None,
         upper_mass=None, upper_inertia=None, lower_mass=None, lower_inertia=None, lower_com=None,
-        upper_com=None, gravity=None))]
+        upper_com=None, gravity=None, model=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         base_radius: Option<f64>,
@@ -67,7 +89,9 @@ impl PyMachine {
         lower_com: Option<f64>,
         upper_com: Option<f64>,
         gravity: Option<f64>,
+        model: Option<&str>,
     ) -> PyResult<Self> {
+        let model = model_by_name(model)?;
         let mut m = Machine::thesis();
         let rb = positive(
             "base_radius",
@@ -121,7 +145,7 @@ impl PyMachine {
             }
             m.gravity = Vector3::new(0.0, 0.0, -g);
         }
-        Ok(Self { inner: m })
+        Ok(Self { inner: m, model })
     }
 
     /// All parameters as a dict (SI units).
@@ -152,6 +176,7 @@ impl PyMachine {
         d.set_item("lower_com", s.lower_com)?;
         d.set_item("upper_com", s.upper_com)?;
         d.set_item("gravity", -m.gravity.z)?;
+        d.set_item("model", model_name(&self.model))?;
         Ok(d)
     }
 
@@ -174,16 +199,28 @@ impl PyMachine {
         check: bool,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let poses = rows("q", &q)?;
-        let m = self.inner;
+        let (m, model) = (self.inner, self.model);
         let out: Result<Vec<Vector3<f64>>, (usize, rps3_core::Error)> = py.detach(|| {
             poses
                 .iter()
                 .enumerate()
                 .map(|(i, p)| {
                     if check {
-                        kinematics::checked_lengths(&ThesisModel, &m, p).map_err(|e| (i, e))
+                        kinematics::checked_lengths(&model, &m, p).map_err(|e| (i, e))
                     } else {
-                        Ok(kinematics::leg_lengths(&m, p))
+                        {
+                            let l = model.lengths(&m, p);
+                            if l.iter().all(|x| x.is_finite()) {
+                                Ok(l)
+                            } else {
+                                Err((
+                                    i,
+                                    rps3_core::Error::NonFinite {
+                                        input: "lengths (constraint solve failed)",
+                                    },
+                                ))
+                            }
+                        }
                     }
                 })
                 .collect()
@@ -200,9 +237,9 @@ impl PyMachine {
         q: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray3<f64>>> {
         let poses = rows("q", &q)?;
-        let m = self.inner;
+        let (m, model) = (self.inner, self.model);
         let js: Vec<Matrix3<f64>> =
-            py.detach(|| poses.iter().map(|p| ThesisModel.jacobian(&m, p)).collect());
+            py.detach(|| poses.iter().map(|p| model.jacobian(&m, p)).collect());
         let a = Array3::<f64>::from_shape_fn((js.len(), 3, 3), |(n, r, c)| js[n][(r, c)]);
         Ok(a.into_pyarray(py))
     }
@@ -227,7 +264,7 @@ impl PyMachine {
             return Err(PyValueError::new_err("guess must have shape (3,)"));
         }
         let mut q = Vector3::new(g[0], g[1], g[2]);
-        let m = self.inner;
+        let (m, model) = (self.inner, self.model);
         let options = ForwardOptions {
             tolerance: tol,
             max_iterations: max_iter,
@@ -239,9 +276,7 @@ impl PyMachine {
             let mut iters = Vec::with_capacity(ls.len());
             let mut res = Vec::with_capacity(ls.len());
             for (i, l) in ls.iter().enumerate() {
-                let s = ThesisModel
-                    .forward(&m, l, &q, &options)
-                    .map_err(|e| (i, e))?;
+                let s = model.forward(&m, l, &q, &options).map_err(|e| (i, e))?;
                 q = s.pose;
                 poses.push(s.pose);
                 iters.push(s.iterations);
@@ -420,10 +455,59 @@ impl PyMachine {
         (lo.into_pyarray(py), hi.into_pyarray(py))
     }
 
+    /// Full poses (N, 6): (x, y, z, alpha, beta, gamma) of the model at q.
+    fn _full_pose<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let poses = rows("q", &q)?;
+        let mut a = Array2::<f64>::zeros((poses.len(), 6));
+        for (i, p) in poses.iter().enumerate() {
+            let fp = self
+                .model
+                .full_pose(&self.inner, p)
+                .map_err(|e| to_py(e, Some(&format!("pose {i}"))))?;
+            for (k, v) in fp.as_array().iter().enumerate() {
+                a[(i, k)] = *v;
+            }
+        }
+        Ok(a.into_pyarray(py))
+    }
+
+    /// Points fixed to the platform at `offset` (platform axes, m) for full poses (N, 6).
+    #[staticmethod]
+    fn _platform_points<'py>(
+        py: Python<'py>,
+        full: PyReadonlyArray2<'py, f64>,
+        offset: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let f = full.as_array();
+        let o = offset.as_array();
+        if f.ncols() != 6 || o.len() != 3 {
+            return Err(PyValueError::new_err(
+                "full poses must be (N, 6) and offset (3,)",
+            ));
+        }
+        let off = Vector3::new(o[0], o[1], o[2]);
+        let pts: Vec<Vector3<f64>> = f
+            .rows()
+            .into_iter()
+            .map(|r| {
+                let rot = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), r[5])
+                    * nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), r[4])
+                    * nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), r[3]);
+                Vector3::new(r[0], r[1], r[2]) + rot * off
+            })
+            .collect();
+        Ok(to_array2(py, &pts))
+    }
+
     fn __repr__(&self) -> String {
         let m = &self.inner;
         format!(
-            "Machine(base_radius={:.4}, platform_radius={:.4}, platform_mass={}, stroke=({}, {}))",
+            "Machine(model={:?}, base_radius={:.4}, platform_radius={:.4}, platform_mass={}, stroke=({}, {}))",
+            model_name(&self.model),
             m.base_joint[0].xy().norm(),
             m.platform_joint[0].xy().norm(),
             m.mass.platform_mass,

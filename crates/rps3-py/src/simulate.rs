@@ -19,7 +19,8 @@ use rps3_core::control::{
     PositionController, PositionLaw, Precompensation,
 };
 use rps3_core::dynamics::ContactSurface;
-use rps3_core::kinematics::{pose_z_axis, ForwardOptions, ThesisModel};
+use rps3_core::kinematics::exact::AnyModel;
+use rps3_core::kinematics::{pose_z_axis, ForwardOptions, KinematicModel, ThesisModel};
 use rps3_core::record::{McapRecorder, RunInfo};
 use rps3_core::sim::{
     ArxPlant, CycleRecord, IaeAccumulator, Plant, RigidBodyPlant, RigidPlantOptions, RunSummary,
@@ -43,7 +44,8 @@ pub const CONTROLLERS: [&str; 9] = [
 ];
 
 /// Options `simulate` accepts (keyword arguments), with their meaning.
-pub const OPTIONS: [&str; 22] = [
+pub const OPTIONS: [&str; 23] = [
+    "truth",
     "quantization",
     "noise_std",
     "seed",
@@ -77,7 +79,9 @@ struct Recorder {
 impl Sink for Recorder {
     fn record(&mut self, record: &CycleRecord) -> bool {
         self.records.push(*record);
-        if self.records.len().is_multiple_of(256) && Python::attach(|py| py.check_signals()).is_err() {
+        if self.records.len().is_multiple_of(256)
+            && Python::attach(|py| py.check_signals()).is_err()
+        {
             self.interrupted = true;
             return false;
         }
@@ -339,6 +343,7 @@ fn run<C: Controller + Send, P: Plant + Send>(
     options: SimulationOptions,
     log: Option<&LogRequest>,
     forces: bool,
+    model: AnyModel,
 ) -> PyResult<RunOutput> {
     // Open the log first: an unwritable path fails before any work.
     let mut recorder = match log {
@@ -365,7 +370,7 @@ fn run<C: Controller + Send, P: Plant + Send>(
                 .saturating_add(2)
                 .min(50_000_000);
             py.detach(|| {
-                let mut sim = Simulator::new(machine, ThesisModel, controller, plant, t, options)?;
+                let mut sim = Simulator::new(machine, model, controller, plant, t, options)?;
                 let mut rec = Recorder {
                     records: Vec::with_capacity(cycles),
                     interrupted: false,
@@ -481,7 +486,7 @@ pub fn _simulate<'py>(
                 )))
             }
         };
-        let c = PositionController::new(ThesisModel, cfg).map_err(py_err)?;
+        let c = PositionController::new(machine.model, cfg).map_err(py_err)?;
         let slow = vec3_opt(
             o.get("leg_slowdown")?,
             "leg_slowdown",
@@ -507,8 +512,14 @@ pub fn _simulate<'py>(
             sim_options,
             log.as_ref(),
             false,
+            machine.model,
         )?
     } else {
+        if !matches!(machine.model, AnyModel::Thesis(_)) {
+            return Err(PyValueError::new_err(
+                "force and hybrid control use the thesis model's dynamics: use a machine with model='thesis'",
+            ));
+        }
         let drive = o.get::<String>("drive")?;
         let mut plant_opts = match drive.as_deref() {
             None | Some("ideal") => RigidPlantOptions::ideal(m),
@@ -543,6 +554,7 @@ pub fn _simulate<'py>(
                 sim_options,
                 log.as_ref(),
                 true,
+                AnyModel::Thesis(ThesisModel),
             )?
         } else if controller == "hybrid" || controller == "hybrid_ccs" {
             let start = trajectory.with(|t| t.sample(0.0).q).map_err(py_err)?;
@@ -577,6 +589,7 @@ pub fn _simulate<'py>(
                 sim_options,
                 log.as_ref(),
                 true,
+                AnyModel::Thesis(ThesisModel),
             )?
         } else {
             return Err(unknown_controller(controller));
@@ -585,7 +598,45 @@ pub fn _simulate<'py>(
     if out.interrupted {
         return Err(PyKeyboardInterrupt::new_err("simulation interrupted"));
     }
-    records_to_dict(py, &out)
+    let truth = crate::machine::model_by_name(
+        o.get::<String>("truth")?
+            .as_deref()
+            .or(Some(crate::machine::model_name(&machine.model))),
+    )?;
+    let d = records_to_dict(py, &out)?;
+    d.set_item(
+        "pose_true",
+        crate::convert::to_array2_rows(py, &true_poses(&m, &truth, &out.records), 6),
+    )?;
+    d.set_item("truth", crate::machine::model_name(&truth))?;
+    Ok(d)
+}
+
+/// Full poses (x, y, z, α, β, γ) of the true leg lengths under `truth`, by
+/// warm-started forward kinematics; a sample where it fails repeats the last
+/// good pose (it never happens for lengths a plant produced from a feasible start).
+fn true_poses(m: &Machine, truth: &AnyModel, records: &[CycleRecord]) -> Vec<[f64; 6]> {
+    let opts = ForwardOptions {
+        check_stroke: false,
+        ..Default::default()
+    };
+    let mut guess = records
+        .first()
+        .map(|r| r.pose_desired)
+        .unwrap_or_else(|| m.home_pose());
+    let mut last = [0.0; 6];
+    records
+        .iter()
+        .map(|r| {
+            if let Ok(s) = truth.forward(m, &r.lengths_true, &guess, &opts) {
+                guess = s.pose;
+                if let Ok(fp) = truth.full_pose(m, &s.pose) {
+                    last = fp.as_array();
+                }
+            }
+            last
+        })
+        .collect()
 }
 
 pub fn records_to_dict<'py>(py: Python<'py>, out: &RunOutput) -> PyResult<Bound<'py, PyDict>> {
