@@ -9,10 +9,10 @@
 //! * Forward dynamics: `q̈ = C⁻¹·((∂l/∂q)ᵀ f + J_Pᵀ w − D − E)`.
 //!
 //! All are built from the virtual-work formulation (one source of truth):
-//! `C` column k is the generalized force for `q̈ = e_k` without velocity and
-//! gravity, `D` the one for `q̇` alone, `E` the one for gravity alone.
+//! [`super::virtual_work::model_terms`] splits its sum (2.68) by linearity
+//! into the mass matrix `C`, the velocity term `D` and the gravity term `E`.
 
-use super::virtual_work::generalized_actuator_force;
+use super::virtual_work::model_terms;
 use super::Wrench;
 use crate::error::{ensure_finite, Error, Result};
 use crate::kinematics::{leg_motion, Pose};
@@ -47,21 +47,9 @@ pub struct JointSpaceModel {
 pub fn task_space_model(machine: &Machine, q: &Pose, qd: &Pose) -> Result<TaskSpaceModel> {
     ensure_finite(q, "pose")?;
     ensure_finite(qd, "velocity")?;
-    let zero = Vector3::zeros();
-    let none = Wrench::zero();
-    let mut c = Matrix3::zeros();
-    let mut jacobian = Matrix3::zeros();
-    for k in 0..3 {
-        let mut unit = Vector3::zeros();
-        unit[k] = 1.0;
-        let (col, j) = generalized_actuator_force(machine, q, &zero, &unit, &zero, &none);
-        c.set_column(k, &col);
-        jacobian = j;
-    }
+    let (c, d, e, jacobian) = model_terms(machine, q, qd);
     // Symmetrize away rounding so that Cholesky sees an exactly symmetric matrix.
     let c = (c + c.transpose()) * 0.5;
-    let (d, _) = generalized_actuator_force(machine, q, qd, &zero, &zero, &none);
-    let (e, _) = generalized_actuator_force(machine, q, &zero, &zero, &machine.gravity, &none);
     Ok(TaskSpaceModel { c, d, e, jacobian })
 }
 

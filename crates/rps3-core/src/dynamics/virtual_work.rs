@@ -134,3 +134,39 @@ pub fn inverse_dynamics(
         }),
     }
 }
+
+/// The terms of `τ_q = C q̈ + D + E` straight from the link Jacobians
+/// (2.58)–(2.62): the virtual-work sum (2.68) is linear in `q̈` and in `g`,
+/// so `C = Σ Jᵀ M J` over the seven bodies, `E = −Σ J_vᵀ m g`, and `D` is one
+/// pass at `q̈ = 0` without gravity. Returns `(C, D, E, ∂l/∂q)`.
+pub fn model_terms(
+    machine: &Machine,
+    q: &Pose,
+    qd: &Pose,
+) -> (Matrix3<f64>, Vector3<f64>, Vector3<f64>, Matrix3<f64>) {
+    let mass = &machine.mass;
+    let g = machine.gravity;
+    let geo = LegGeometry::at(machine, q);
+    let jac = link_jacobians(machine, &geo, q[2]);
+    let e_map = crate::kinematics::angular_velocity_map(q[2]);
+    let inertia = geo.rotation * mass.platform_inertia * geo.rotation.transpose();
+    // Platform: v = e_z ż, ω = E(β) q̇.
+    let mut c = e_map.transpose() * inertia * e_map;
+    c[(0, 0)] += mass.platform_mass;
+    let mut e = Vector3::new(-mass.platform_mass * g.z, 0.0, 0.0);
+    for i in 0..3 {
+        let g_leg = jac.leg_frame[i] * g;
+        for (link, m_link, i_link) in [
+            (&jac.lower[i], mass.lower_mass, mass.lower_inertia),
+            (&jac.upper[i], mass.upper_mass, mass.upper_inertia),
+        ] {
+            let jv = link.fixed_rows::<3>(0);
+            let jw = link.fixed_rows::<3>(3);
+            c += jv.transpose() * jv * m_link + jw.transpose() * jw * i_link;
+            e -= jv.transpose() * g_leg * m_link;
+        }
+    }
+    let zero = Vector3::zeros();
+    let (d, _) = generalized_actuator_force(machine, q, qd, &zero, &zero, &Wrench::zero());
+    (c, d, e, jac.platform)
+}

@@ -202,7 +202,7 @@ impl ExactModel {
     }
 
     /// Leg lengths and exact `dl/dq` at `q`.
-    pub fn lengths_and_jacobian(
+    pub fn try_lengths_and_jacobian(
         &self,
         machine: &Machine,
         q: &Pose,
@@ -245,17 +245,26 @@ impl KinematicModel for ExactModel {
     /// that check lengths — the controllers, forward kinematics — turn that
     /// into a typed error).
     fn lengths(&self, machine: &Machine, q: &Pose) -> LegLengths {
-        match self.lengths_and_jacobian(machine, q) {
-            Ok((l, _)) => l,
-            Err(_) => Vector3::repeat(f64::NAN),
-        }
+        self.lengths_and_jacobian_or_nan(machine, q).0
     }
 
     fn jacobian(&self, machine: &Machine, q: &Pose) -> Matrix3<f64> {
-        match self.lengths_and_jacobian(machine, q) {
-            Ok((_, j)) => j,
-            Err(_) => Matrix3::repeat(f64::NAN),
-        }
+        self.lengths_and_jacobian_or_nan(machine, q).1
+    }
+
+    fn lengths_and_jacobian(&self, machine: &Machine, q: &Pose) -> (LegLengths, Matrix3<f64>) {
+        self.lengths_and_jacobian_or_nan(machine, q)
+    }
+}
+
+impl ExactModel {
+    fn lengths_and_jacobian_or_nan(
+        &self,
+        machine: &Machine,
+        q: &Pose,
+    ) -> (LegLengths, Matrix3<f64>) {
+        self.try_lengths_and_jacobian(machine, q)
+            .unwrap_or((Vector3::repeat(f64::NAN), Matrix3::repeat(f64::NAN)))
     }
 }
 
@@ -306,6 +315,13 @@ impl KinematicModel for AnyModel {
         match self {
             AnyModel::Thesis(m) => m.jacobian(machine, q),
             AnyModel::Exact(m) => m.jacobian(machine, q),
+        }
+    }
+
+    fn lengths_and_jacobian(&self, machine: &Machine, q: &Pose) -> (LegLengths, Matrix3<f64>) {
+        match self {
+            AnyModel::Thesis(m) => m.lengths_and_jacobian(machine, q),
+            AnyModel::Exact(m) => KinematicModel::lengths_and_jacobian(m, machine, q),
         }
     }
 }

@@ -112,7 +112,8 @@ pub fn forward_kinematics<K: KinematicModel + ?Sized>(
     let mut first_residual = f64::NAN;
     let mut iterations = 0;
     loop {
-        let r = model.lengths(machine, &q) - lengths;
+        let (current, j) = model.lengths_and_jacobian(machine, &q);
+        let r = current - lengths;
         let residual = r.norm();
         if !residual.is_finite() {
             return Err(Error::Diverged {
@@ -141,13 +142,13 @@ pub fn forward_kinematics<K: KinematicModel + ?Sized>(
                 residual,
             });
         }
-        let j = model.jacobian(machine, &q);
         let determinant = j.determinant();
         if determinant.is_nan() || determinant.abs() <= options.min_determinant {
             return Err(Error::Singular { determinant });
         }
-        let step = match j.lu().solve(&r) {
-            Some(s) => s,
+        // Closed-form 3×3 inverse (cofactors): cheaper than LU here.
+        let step = match j.try_inverse() {
+            Some(inv) => inv * r,
             None => return Err(Error::Singular { determinant }),
         };
         q -= step;

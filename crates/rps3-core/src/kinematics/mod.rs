@@ -59,6 +59,12 @@ pub trait KinematicModel {
     /// Exact Jacobian `∂l/∂q` at `q` (rows: legs; columns: z, α, β).
     fn jacobian(&self, machine: &Machine, q: &Pose) -> Matrix3<f64>;
 
+    /// Both at once; models override it to share the geometry (forward
+    /// kinematics needs both every iteration).
+    fn lengths_and_jacobian(&self, machine: &Machine, q: &Pose) -> (LegLengths, Matrix3<f64>) {
+        (self.lengths(machine, q), self.jacobian(machine, q))
+    }
+
     /// Forward kinematics: the pose with leg lengths `lengths`, by
     /// Newton-Raphson from `guess` (see [`forward_kinematics`]).
     fn forward(
@@ -97,5 +103,13 @@ impl KinematicModel for ThesisModel {
 
     fn jacobian(&self, machine: &Machine, q: &Pose) -> Matrix3<f64> {
         length_jacobian(machine, q)
+    }
+
+    fn lengths_and_jacobian(&self, machine: &Machine, q: &Pose) -> (LegLengths, Matrix3<f64>) {
+        let geometry = LegGeometry::at(machine, q);
+        (
+            geometry.length,
+            jacobian::length_jacobian_from(&geometry, q[2]),
+        )
     }
 }
