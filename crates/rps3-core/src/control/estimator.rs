@@ -3,9 +3,13 @@
 //! pose rate by backward difference. A failure comes back as the [`Fault`]
 //! the controller must enter.
 
+use super::contour::{contour_error, leg_contour_error, ContourError, ContourOptions};
 use super::fault::{Fault, FaultCause};
+use super::position::reference_lengths;
+use super::Diagnostics;
 use crate::kinematics::{check_lengths, ForwardOptions, KinematicModel, LegLengths, Pose};
 use crate::machine::Machine;
+use crate::trajectory::TrajectorySample;
 use nalgebra::Vector3;
 
 /// Pose estimate carried from cycle to cycle.
@@ -75,6 +79,72 @@ impl PoseEstimator {
             pose_rate,
             length_rate,
             iterations: fk.iterations,
+        })
+    }
+}
+
+/// What every law computes before its own part of the cycle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CycleFront {
+    /// Pose estimate and rates.
+    pub estimate: Estimate,
+    /// Checked `IK(q_d)`, m.
+    pub reference_lengths: LegLengths,
+    /// Tracking and contour error.
+    pub error: ContourError,
+    /// Diagnostics filled so far (target = reference until the law changes it).
+    pub diagnostics: Diagnostics,
+}
+
+impl PoseEstimator {
+    /// The shared front half of a control cycle: measurement checks, forward
+    /// kinematics, the checked reference, tracking and contour error (3.13)
+    /// and leg contour error (3.14). A failure comes back with the fault to
+    /// enter and the diagnostics computed up to it.
+    // No heap to box into: the error carries the diagnostics by value.
+    #[allow(clippy::too_many_arguments, clippy::result_large_err)]
+    pub fn front<K: KinematicModel + ?Sized>(
+        &mut self,
+        model: &K,
+        machine: &Machine,
+        reference: &TrajectorySample,
+        measured: &LegLengths,
+        forward: &ForwardOptions,
+        contour: &ContourOptions,
+        dt: f64,
+    ) -> Result<CycleFront, (Fault, Diagnostics)> {
+        let previous = self.pose;
+        let est = self
+            .update(model, machine, measured, forward, dt)
+            .map_err(|f| (f, Diagnostics::empty(previous)))?;
+        let mut diag = Diagnostics::empty(est.pose);
+        diag.pose_rate = est.pose_rate;
+        diag.fk_iterations = est.iterations;
+        let l_ref = reference_lengths(model, machine, reference).map_err(|error| {
+            let fault = Fault {
+                cause: FaultCause::Reference,
+                error,
+            };
+            (fault, diag)
+        })?;
+        let err = contour_error(
+            &reference.q,
+            &reference.qd,
+            &est.pose,
+            &est.pose_rate,
+            contour,
+        );
+        diag.error = err;
+        diag.lengths_reference = l_ref;
+        diag.lengths_target = l_ref;
+        diag.leg_position_error = l_ref - measured;
+        diag.leg_contour_error =
+            leg_contour_error(model, machine, &est.pose, &err.contour, measured);
+        Ok(CycleFront {
+            estimate: est,
+            reference_lengths: l_ref,
+            error: err,
+            diagnostics: diag,
         })
     }
 }

@@ -42,3 +42,17 @@ pub struct Fault {
     /// The typed error (leg, limit, coordinate, iterations…).
     pub error: Error,
 }
+
+/// The output of a controller in its (latched) fault state: the held command.
+pub(crate) fn held(
+    command: nalgebra::Vector3<f64>,
+    fault: Fault,
+    diagnostics: super::Diagnostics,
+) -> super::StepOutput {
+    super::StepOutput {
+        command,
+        fault: Some(fault),
+        saturated: false,
+        diagnostics,
+    }
+}

@@ -19,10 +19,9 @@
 //! Tables 3.7 and 3.9 carry over as printed. The command is the three leg
 //! forces in N, limited to `±max_force` (saturation is reported).
 
-use super::contour::{contour_error, leg_contour_error, ContourOptions};
+use super::contour::ContourOptions;
 use super::estimator::PoseEstimator;
-use super::fault::{Fault, FaultCause};
-use super::position::reference_lengths;
+use super::fault::{held, Fault, FaultCause};
 use super::{Controller, Diagnostics, Measurement, StepOutput};
 use crate::dynamics::joint_space_model;
 use crate::error::{Error, Result};
@@ -157,12 +156,7 @@ impl<K: KinematicModel> ComputedTorqueController<K> {
 
     fn enter_fault(&mut self, fault: Fault, diagnostics: Diagnostics) -> StepOutput {
         self.fault = Some(fault);
-        StepOutput {
-            command: self.last_command,
-            fault: Some(fault),
-            saturated: false,
-            diagnostics,
-        }
+        held(self.last_command, fault, diagnostics)
     }
 }
 
@@ -192,49 +186,29 @@ impl<K: KinematicModel> Controller for ComputedTorqueController<K> {
     ) -> StepOutput {
         let previous = self.estimator.pose;
         if let Some(f) = self.fault {
-            return StepOutput {
-                command: self.last_command,
-                fault: Some(f),
-                saturated: false,
-                diagnostics: Diagnostics::empty(previous),
-            };
+            return held(self.last_command, f, Diagnostics::empty(previous));
         }
         let cfg = self.config;
         let dt = cfg.dt;
         let measured = &measurement.lengths;
-        let est = match self
-            .estimator
-            .update(&self.model, machine, measured, &cfg.forward, dt)
-        {
-            Ok(e) => e,
-            Err(f) => return self.enter_fault(f, Diagnostics::empty(previous)),
-        };
-        let qa = est.pose;
-        let mut diag = Diagnostics::empty(qa);
-        diag.pose_rate = est.pose_rate;
-        diag.fk_iterations = est.iterations;
-        let l_ref = match reference_lengths(&self.model, machine, reference) {
-            Ok(l) => l,
-            Err(error) => {
-                let fault = Fault {
-                    cause: FaultCause::Reference,
-                    error,
-                };
-                return self.enter_fault(fault, diag);
-            }
-        };
-        let err = contour_error(
-            &reference.q,
-            &reference.qd,
-            &qa,
-            &est.pose_rate,
+        let front = match self.estimator.front(
+            &self.model,
+            machine,
+            reference,
+            measured,
+            &cfg.forward,
             &cfg.contour,
-        );
-        let e_rl = leg_contour_error(&self.model, machine, &qa, &err.contour, measured);
-        diag.error = err;
-        diag.lengths_reference = l_ref;
-        diag.leg_position_error = l_ref - measured;
-        diag.leg_contour_error = e_rl;
+            dt,
+        ) {
+            Ok(f) => f,
+            Err((fault, diag)) => return self.enter_fault(fault, diag),
+        };
+        let est = front.estimate;
+        let qa = est.pose;
+        let l_ref = front.reference_lengths;
+        let err = front.error;
+        let e_rl = front.diagnostics.leg_contour_error;
+        let mut diag = front.diagnostics;
         let g = &cfg.gains;
         // Reference in leg space (precompensated for FC+CCPM).
         let mut qf = reference.q;

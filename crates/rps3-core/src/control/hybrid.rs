@@ -21,10 +21,9 @@
 //! is this project's choice, documented there. Loss of contact (desired force
 //! but no measured force) is reported, not a fault.
 
-use super::contour::{contour_error, leg_contour_error, ContourOptions};
+use super::contour::ContourOptions;
 use super::estimator::PoseEstimator;
-use super::fault::{Fault, FaultCause};
-use super::position::reference_lengths;
+use super::fault::{held, Fault, FaultCause};
 use super::{Controller, Diagnostics, Measurement, StepOutput};
 use crate::dynamics::task_space_model;
 use crate::error::{Error, Result};
@@ -226,12 +225,7 @@ impl<K: KinematicModel> HybridController<K> {
 
     fn enter_fault(&mut self, fault: Fault, diagnostics: Diagnostics) -> StepOutput {
         self.fault = Some(fault);
-        StepOutput {
-            command: self.last_command,
-            fault: Some(fault),
-            saturated: false,
-            diagnostics,
-        }
+        held(self.last_command, fault, diagnostics)
     }
 }
 
@@ -261,37 +255,27 @@ impl<K: KinematicModel> Controller for HybridController<K> {
     ) -> StepOutput {
         let previous = self.estimator.pose;
         if let Some(f) = self.fault {
-            return StepOutput {
-                command: self.last_command,
-                fault: Some(f),
-                saturated: false,
-                diagnostics: Diagnostics::empty(previous),
-            };
+            return held(self.last_command, f, Diagnostics::empty(previous));
         }
         let cfg = self.config;
         let dt = cfg.dt;
         let measured = &measurement.lengths;
-        let est = match self
-            .estimator
-            .update(&self.model, machine, measured, &cfg.forward, dt)
-        {
-            Ok(e) => e,
-            Err(f) => return self.enter_fault(f, Diagnostics::empty(previous)),
+        let front = match self.estimator.front(
+            &self.model,
+            machine,
+            reference,
+            measured,
+            &cfg.forward,
+            &cfg.contour,
+            dt,
+        ) {
+            Ok(f) => f,
+            Err((fault, diag)) => return self.enter_fault(fault, diag),
         };
+        let est = front.estimate;
         let r = est.pose;
-        let mut diag = Diagnostics::empty(r);
-        diag.pose_rate = est.pose_rate;
-        diag.fk_iterations = est.iterations;
-        let l_ref = match reference_lengths(&self.model, machine, reference) {
-            Ok(l) => l,
-            Err(error) => {
-                let fault = Fault {
-                    cause: FaultCause::Reference,
-                    error,
-                };
-                return self.enter_fault(fault, diag);
-            }
-        };
+        let err = front.error;
+        let mut diag = front.diagnostics;
         let contact = measurement.contact_force.unwrap_or_else(Vector3::zeros);
         if !contact.iter().all(|x| x.is_finite()) {
             let fault = Fault {
@@ -302,19 +286,6 @@ impl<K: KinematicModel> Controller for HybridController<K> {
             };
             return self.enter_fault(fault, diag);
         }
-        let err = contour_error(
-            &reference.q,
-            &reference.qd,
-            &r,
-            &est.pose_rate,
-            &cfg.contour,
-        );
-        diag.error = err;
-        diag.lengths_reference = l_ref;
-        diag.lengths_target = l_ref;
-        diag.leg_position_error = l_ref - measured;
-        diag.leg_contour_error =
-            leg_contour_error(&self.model, machine, &r, &err.contour, measured);
         let g = &cfg.gains;
         let t = self.cycles as f64 * dt;
         let f_desired = cfg.normal * cfg.force.at(t);

@@ -46,9 +46,9 @@
 //! 1000 (see [`super::presets`]); the precompensation gains are per second
 //! and carry over unchanged.
 
-use super::contour::{contour_error, leg_contour_error, ContourOptions};
+use super::contour::ContourOptions;
 use super::estimator::PoseEstimator;
-use super::fault::{Fault, FaultCause};
+use super::fault::{held, Fault, FaultCause};
 use super::pid::{IncrementalPid, PidGains};
 use super::{Controller, Diagnostics, Measurement, StepOutput};
 use crate::error::{Error, Result};
@@ -211,12 +211,7 @@ impl<K: KinematicModel> PositionController<K> {
 
     fn enter_fault(&mut self, fault: Fault, diagnostics: Diagnostics) -> StepOutput {
         self.fault = Some(fault);
-        StepOutput {
-            command: self.last_command,
-            fault: Some(fault),
-            saturated: false,
-            diagnostics,
-        }
+        held(self.last_command, fault, diagnostics)
     }
 }
 
@@ -245,51 +240,28 @@ impl<K: KinematicModel> Controller for PositionController<K> {
         let measured = &measurement.lengths;
         let previous = self.estimator.pose;
         if let Some(f) = self.fault {
-            return StepOutput {
-                command: self.last_command,
-                fault: Some(f),
-                saturated: false,
-                diagnostics: Diagnostics::empty(previous),
-            };
+            return held(self.last_command, f, Diagnostics::empty(previous));
         }
         let cfg = self.config;
         let dt = cfg.dt;
-        // 1.–2. Measurement and forward kinematics.
-        let est = match self
-            .estimator
-            .update(&self.model, machine, measured, &cfg.forward, dt)
-        {
-            Ok(e) => e,
-            Err(f) => return self.enter_fault(f, Diagnostics::empty(previous)),
-        };
-        let qa = est.pose;
-        let mut diag = Diagnostics::empty(qa);
-        diag.pose_rate = est.pose_rate;
-        diag.fk_iterations = est.iterations;
-        // 3. Reference.
-        let l_ref = match reference_lengths(&self.model, machine, reference) {
-            Ok(l) => l,
-            Err(error) => {
-                let fault = Fault {
-                    cause: FaultCause::Reference,
-                    error,
-                };
-                return self.enter_fault(fault, diag);
-            }
-        };
-        // 4. Errors.
-        let err = contour_error(
-            &reference.q,
-            &reference.qd,
-            &qa,
-            &est.pose_rate,
+        // 1.–4. Measurement, forward kinematics, reference, errors.
+        let front = match self.estimator.front(
+            &self.model,
+            machine,
+            reference,
+            measured,
+            &cfg.forward,
             &cfg.contour,
-        );
-        let e_rl = leg_contour_error(&self.model, machine, &qa, &err.contour, measured);
-        diag.error = err;
-        diag.lengths_reference = l_ref;
-        diag.leg_position_error = l_ref - measured;
-        diag.leg_contour_error = e_rl;
+            dt,
+        ) {
+            Ok(f) => f,
+            Err((fault, diag)) => return self.enter_fault(fault, diag),
+        };
+        let qa = front.estimate.pose;
+        let l_ref = front.reference_lengths;
+        let err = front.error;
+        let e_rl = front.diagnostics.leg_contour_error;
+        let mut diag = front.diagnostics;
         // 5. The law.
         let g = &cfg.gains;
         let leg_rate_ref = self.model.jacobian(machine, &reference.q) * reference.qd;
