@@ -24,23 +24,23 @@
 //! `L_f = IK(q_f)` — the exact integral of `L̇ = J(q_f)·V`, with no
 //! path-dependent error; [`Precompensation::LegEuler`] is the thesis's
 //! literal Euler sum `Δₙ = Δₙ₋₁ + T·J(q_a)·(K_v E_c + K_i∫E_c)`,
-//! `L_f = IK(q_d) + Δ`, kept for comparison.
+//! `L_f = IK(q_d) + Δ`, kept for comparison. (3.23),
+//! `E_L(n) = E_L(n−1) + [L_f(n) − L_t(n)]`, read literally sums position
+//! errors, which would make the PID's P gain an integrator and its I gain a
+//! double integrator; its symbols are the increments of reference and
+//! measurement, so `E_L(n) = L_f(n) − L_t(n)`, the feed position error, is
+//! used and the PID supplies the integral.
 //!
 //! **Keeping the precompensation normal to the path.** Both accumulators
 //! (`∫E_c` and the pose offset) are projected onto the plane normal to the
-//! current average direction V̄ every cycle ([`ContourError::normal_part`]).
+//! current average direction V̄ every cycle
+//! ([`ContourError::normal_part`](super::contour::ContourError::normal_part)).
 //! On a curved path a correction accumulated while the path pointed one way
 //! turns, as the path turns, into a component *along* the path: a lead or
 //! lag the contour error cannot observe and so never removes. Left alone it
 //! drifts — on the two-lap validation circle the unprojected contour error
 //! grew tenfold per lap. The projection keeps CCPM what (3.17)–(3.18) mean it
 //! to be, a correction of the contour error only.
-//!
-//! [`ContourError::normal_part`]: super::contour::ContourError::normal_part (3.23), `E_L(n) = E_L(n−1) + [L_f(n) − L_t(n)]`
-//! read literally sums position errors, which would make the PID's P gain an
-//! integrator and its I gain a double integrator; its symbols are the
-//! increments of reference and measurement, so `E_L(n) = L_f(n) − L_t(n)`,
-//! the feed position error, is used and the PID supplies the integral.
 //!
 //! Units: lengths in m, so the thesis's per-mm PID gains are multiplied by
 //! 1000 (see [`super::presets`]); the precompensation gains are per second
