@@ -43,16 +43,59 @@ pub struct Fault {
     pub error: Error,
 }
 
-/// The output of a controller in its (latched) fault state: the held command.
-pub(crate) fn held(
-    command: nalgebra::Vector3<f64>,
-    fault: Fault,
-    diagnostics: super::Diagnostics,
-) -> super::StepOutput {
-    super::StepOutput {
-        command,
-        fault: Some(fault),
-        saturated: false,
-        diagnostics,
+/// The fault latch every controller carries: the latched fault and the last
+/// good command, which is the safe command held while the fault stands.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FaultLatch {
+    /// The latched fault, if any.
+    pub fault: Option<Fault>,
+    /// The last good command.
+    pub command: nalgebra::Vector3<f64>,
+}
+
+impl FaultLatch {
+    /// Clear the fault; `safe` is the command held if the first cycle faults.
+    pub fn reset(&mut self, safe: nalgebra::Vector3<f64>) {
+        *self = Self {
+            fault: None,
+            command: safe,
+        };
+    }
+
+    /// The fault-state output (held command) if a fault is latched.
+    pub fn held(&self, pose: crate::kinematics::Pose) -> Option<super::StepOutput> {
+        self.fault
+            .map(|f| self.output(f, super::Diagnostics::empty(pose)))
+    }
+
+    /// Latch `fault` and return the fault-state output.
+    pub fn trip(&mut self, fault: Fault, diagnostics: super::Diagnostics) -> super::StepOutput {
+        self.fault = Some(fault);
+        self.output(fault, diagnostics)
+    }
+
+    /// Record a good command and return it as this cycle's output.
+    pub fn accept(
+        &mut self,
+        command: nalgebra::Vector3<f64>,
+        saturated: bool,
+        diagnostics: super::Diagnostics,
+    ) -> super::StepOutput {
+        self.command = command;
+        super::StepOutput {
+            command,
+            fault: None,
+            saturated,
+            diagnostics,
+        }
+    }
+
+    fn output(&self, fault: Fault, diagnostics: super::Diagnostics) -> super::StepOutput {
+        super::StepOutput {
+            command: self.command,
+            fault: Some(fault),
+            saturated: false,
+            diagnostics,
+        }
     }
 }

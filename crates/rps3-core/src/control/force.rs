@@ -21,8 +21,8 @@
 
 use super::contour::ContourOptions;
 use super::estimator::PoseEstimator;
-use super::fault::{held, Fault, FaultCause};
-use super::{Controller, Diagnostics, Measurement, StepOutput};
+use super::fault::{Fault, FaultCause, FaultLatch};
+use super::{Controller, Measurement, StepOutput};
 use crate::dynamics::joint_space_model;
 use crate::error::{Error, Result};
 use crate::kinematics::{leg_motion, ForwardOptions, KinematicModel, LegLengths, Pose};
@@ -134,8 +134,7 @@ pub struct ComputedTorqueController<K: KinematicModel> {
     leg_contour_integral: LegLengths,
     contour_integral: Pose,
     precompensation: Pose,
-    last_command: Vector3<f64>,
-    fault: Option<Fault>,
+    latch: FaultLatch,
 }
 
 impl<K: KinematicModel> ComputedTorqueController<K> {
@@ -149,14 +148,8 @@ impl<K: KinematicModel> ComputedTorqueController<K> {
             leg_contour_integral: Vector3::zeros(),
             contour_integral: Vector3::zeros(),
             precompensation: Vector3::zeros(),
-            last_command: Vector3::zeros(),
-            fault: None,
+            latch: FaultLatch::default(),
         })
-    }
-
-    fn enter_fault(&mut self, fault: Fault, diagnostics: Diagnostics) -> StepOutput {
-        self.fault = Some(fault);
-        held(self.last_command, fault, diagnostics)
     }
 }
 
@@ -168,14 +161,15 @@ impl<K: KinematicModel> Controller for ComputedTorqueController<K> {
         self.precompensation = Vector3::zeros();
         // Safe command before the first cycle: hold the machine against gravity.
         let z = Vector3::zeros();
-        self.last_command = joint_space_model(machine, start, &z)
-            .map(|m| m.g)
-            .unwrap_or(z);
-        self.fault = None;
+        self.latch.reset(
+            joint_space_model(machine, start, &z)
+                .map(|m| m.g)
+                .unwrap_or(z),
+        );
     }
 
     fn fault(&self) -> Option<Fault> {
-        self.fault
+        self.latch.fault
     }
 
     fn step(
@@ -185,8 +179,8 @@ impl<K: KinematicModel> Controller for ComputedTorqueController<K> {
         measurement: &Measurement,
     ) -> StepOutput {
         let previous = self.estimator.pose;
-        if let Some(f) = self.fault {
-            return held(self.last_command, f, Diagnostics::empty(previous));
+        if let Some(out) = self.latch.held(previous) {
+            return out;
         }
         let cfg = self.config;
         let dt = cfg.dt;
@@ -201,7 +195,7 @@ impl<K: KinematicModel> Controller for ComputedTorqueController<K> {
             dt,
         ) {
             Ok(f) => f,
-            Err((fault, diag)) => return self.enter_fault(fault, diag),
+            Err((fault, diag)) => return self.latch.trip(fault, diag),
         };
         let est = front.estimate;
         let qa = est.pose;
@@ -241,7 +235,7 @@ impl<K: KinematicModel> Controller for ComputedTorqueController<K> {
                     cause: FaultCause::Command,
                     error,
                 };
-                return self.enter_fault(fault, diag);
+                return self.latch.trip(fault, diag);
             }
         };
         let f = model.a * a_cmd + model.b + model.g;
@@ -252,17 +246,11 @@ impl<K: KinematicModel> Controller for ComputedTorqueController<K> {
                     input: "force command",
                 },
             };
-            return self.enter_fault(fault, diag);
+            return self.latch.trip(fault, diag);
         }
         let limit = cfg.max_force;
         let saturated = f.amax() > limit;
         let f = f.map(|x| x.clamp(-limit, limit));
-        self.last_command = f;
-        StepOutput {
-            command: f,
-            fault: None,
-            saturated,
-            diagnostics: diag,
-        }
+        self.latch.accept(f, saturated, diag)
     }
 }

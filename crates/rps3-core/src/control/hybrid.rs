@@ -23,8 +23,8 @@
 
 use super::contour::ContourOptions;
 use super::estimator::PoseEstimator;
-use super::fault::{held, Fault, FaultCause};
-use super::{Controller, Diagnostics, Measurement, StepOutput};
+use super::fault::{Fault, FaultCause, FaultLatch};
+use super::{Controller, Measurement, StepOutput};
 use crate::dynamics::task_space_model;
 use crate::error::{Error, Result};
 use crate::kinematics::{ForwardOptions, KinematicModel, LegLengths, Pose};
@@ -200,8 +200,7 @@ pub struct HybridController<K: KinematicModel> {
     force_integral: Vector3<f64>,
     contour_integral: Vector3<f64>,
     cycles: u64,
-    last_command: Vector3<f64>,
-    fault: Option<Fault>,
+    latch: FaultLatch,
     /// Whether the last cycle wanted contact but measured none.
     pub contact_lost: bool,
 }
@@ -217,15 +216,9 @@ impl<K: KinematicModel> HybridController<K> {
             force_integral: Vector3::zeros(),
             contour_integral: Vector3::zeros(),
             cycles: 0,
-            last_command: Vector3::zeros(),
-            fault: None,
+            latch: FaultLatch::default(),
             contact_lost: false,
         })
-    }
-
-    fn enter_fault(&mut self, fault: Fault, diagnostics: Diagnostics) -> StepOutput {
-        self.fault = Some(fault);
-        held(self.last_command, fault, diagnostics)
     }
 }
 
@@ -236,15 +229,13 @@ impl<K: KinematicModel> Controller for HybridController<K> {
         self.contour_integral = Vector3::zeros();
         self.cycles = 0;
         let z = Vector3::zeros();
-        self.last_command = crate::dynamics::joint_space_model(machine, start, &z)
-            .map(|m| m.g)
-            .unwrap_or(z);
-        self.fault = None;
+        let safe = crate::dynamics::joint_space_model(machine, start, &z).map(|m| m.g);
+        self.latch.reset(safe.unwrap_or(z));
         self.contact_lost = false;
     }
 
     fn fault(&self) -> Option<Fault> {
-        self.fault
+        self.latch.fault
     }
 
     fn step(
@@ -254,8 +245,8 @@ impl<K: KinematicModel> Controller for HybridController<K> {
         measurement: &Measurement,
     ) -> StepOutput {
         let previous = self.estimator.pose;
-        if let Some(f) = self.fault {
-            return held(self.last_command, f, Diagnostics::empty(previous));
+        if let Some(out) = self.latch.held(previous) {
+            return out;
         }
         let cfg = self.config;
         let dt = cfg.dt;
@@ -270,7 +261,7 @@ impl<K: KinematicModel> Controller for HybridController<K> {
             dt,
         ) {
             Ok(f) => f,
-            Err((fault, diag)) => return self.enter_fault(fault, diag),
+            Err((fault, diag)) => return self.latch.trip(fault, diag),
         };
         let est = front.estimate;
         let r = est.pose;
@@ -284,7 +275,7 @@ impl<K: KinematicModel> Controller for HybridController<K> {
                     input: "contact force",
                 },
             };
-            return self.enter_fault(fault, diag);
+            return self.latch.trip(fault, diag);
         }
         let g = &cfg.gains;
         let t = self.cycles as f64 * dt;
@@ -312,7 +303,7 @@ impl<K: KinematicModel> Controller for HybridController<K> {
                     cause: FaultCause::Command,
                     error,
                 };
-                return self.enter_fault(fault, diag);
+                return self.latch.trip(fault, diag);
             }
         };
         let md_inv = Matrix3::from_diagonal(&g.md.map(|x| 1.0 / x));
@@ -327,19 +318,13 @@ impl<K: KinematicModel> Controller for HybridController<K> {
                         determinant: model.jacobian.determinant(),
                     },
                 };
-                return self.enter_fault(fault, diag);
+                return self.latch.trip(fault, diag);
             }
         };
         let limit = cfg.max_force;
         let saturated = tau.amax() > limit;
         let tau = tau.map(|x| x.clamp(-limit, limit));
         self.cycles += 1;
-        self.last_command = tau;
-        StepOutput {
-            command: tau,
-            fault: None,
-            saturated,
-            diagnostics: diag,
-        }
+        self.latch.accept(tau, saturated, diag)
     }
 }

@@ -48,9 +48,9 @@
 
 use super::contour::ContourOptions;
 use super::estimator::PoseEstimator;
-use super::fault::{held, Fault, FaultCause};
+use super::fault::{Fault, FaultCause, FaultLatch};
 use super::pid::{IncrementalPid, PidGains};
-use super::{Controller, Diagnostics, Measurement, StepOutput};
+use super::{Controller, Measurement, StepOutput};
 use crate::error::{Error, Result};
 use crate::kinematics::{checked_lengths, ForwardOptions, KinematicModel, LegLengths, Pose};
 use crate::machine::Machine;
@@ -187,8 +187,7 @@ pub struct PositionController<K: KinematicModel> {
     contour_integral: Vector3<f64>,
     /// CCPM accumulator: pose offset (`Pose`) or leg offset (`LegEuler`).
     precompensation: Vector3<f64>,
-    last_command: Vector3<f64>,
-    fault: Option<Fault>,
+    latch: FaultLatch,
 }
 
 impl<K: KinematicModel> PositionController<K> {
@@ -204,14 +203,8 @@ impl<K: KinematicModel> PositionController<K> {
             start_lengths: Vector3::zeros(),
             contour_integral: Vector3::zeros(),
             precompensation: Vector3::zeros(),
-            last_command: Vector3::zeros(),
-            fault: None,
+            latch: FaultLatch::default(),
         })
-    }
-
-    fn enter_fault(&mut self, fault: Fault, diagnostics: Diagnostics) -> StepOutput {
-        self.fault = Some(fault);
-        held(self.last_command, fault, diagnostics)
     }
 }
 
@@ -223,12 +216,11 @@ impl<K: KinematicModel> Controller for PositionController<K> {
         self.start_lengths = *start_lengths;
         self.contour_integral = Vector3::zeros();
         self.precompensation = Vector3::zeros();
-        self.last_command = Vector3::zeros();
-        self.fault = None;
+        self.latch.reset(Vector3::zeros());
     }
 
     fn fault(&self) -> Option<Fault> {
-        self.fault
+        self.latch.fault
     }
 
     fn step(
@@ -239,8 +231,8 @@ impl<K: KinematicModel> Controller for PositionController<K> {
     ) -> StepOutput {
         let measured = &measurement.lengths;
         let previous = self.estimator.pose;
-        if let Some(f) = self.fault {
-            return held(self.last_command, f, Diagnostics::empty(previous));
+        if let Some(out) = self.latch.held(previous) {
+            return out;
         }
         let cfg = self.config;
         let dt = cfg.dt;
@@ -255,7 +247,7 @@ impl<K: KinematicModel> Controller for PositionController<K> {
             dt,
         ) {
             Ok(f) => f,
-            Err((fault, diag)) => return self.enter_fault(fault, diag),
+            Err((fault, diag)) => return self.latch.trip(fault, diag),
         };
         let qa = front.estimate.pose;
         let l_ref = front.reference_lengths;
@@ -264,7 +256,12 @@ impl<K: KinematicModel> Controller for PositionController<K> {
         let mut diag = front.diagnostics;
         // 5. The law.
         let g = &cfg.gains;
-        let leg_rate_ref = self.model.jacobian(machine, &reference.q) * reference.qd;
+        // The reference leg rate only feeds ff1; skip the Jacobian when it is off.
+        let leg_rate_ref = if g.position.ff1 != 0.0 {
+            self.model.jacobian(machine, &reference.q) * reference.qd
+        } else {
+            Vector3::zeros()
+        };
         let mut target = l_ref;
         if cfg.law == PositionLaw::Ccpm {
             self.contour_integral = err.normal_part(&(self.contour_integral + err.contour * dt));
@@ -305,18 +302,12 @@ impl<K: KinematicModel> Controller for PositionController<K> {
                 cause: FaultCause::Command,
                 error: Error::NonFinite { input: "command" },
             };
-            return self.enter_fault(fault, diag);
+            return self.latch.trip(fault, diag);
         }
         let limit = cfg.max_command;
         let saturated = u.amax() > limit;
         let u = u.map(|x| x.clamp(-limit, limit));
-        self.last_command = u;
-        StepOutput {
-            command: u,
-            fault: None,
-            saturated,
-            diagnostics: diag,
-        }
+        self.latch.accept(u, saturated, diag)
     }
 }
 
