@@ -108,9 +108,10 @@ fn stack(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector6<f64> {
 /// use nalgebra::Vector3;
 /// let m = Machine::thesis();
 /// let (q, qd, qdd) = (Vector3::new(0.27, 0.1, 0.05), Vector3::new(0.01, 0.2, -0.1), Vector3::new(0.1, -1.0, 0.5));
-/// let vw = virtual_work::inverse_dynamics(&m, &q, &qd, &qdd, &Wrench::zero()).unwrap();
-/// let ne = newton_euler::inverse_dynamics(&m, &q, &qd, &qdd, &Wrench::zero()).unwrap();
+/// let vw = virtual_work::inverse_dynamics(&m, &q, &qd, &qdd, &Wrench::zero())?;
+/// let ne = newton_euler::inverse_dynamics(&m, &q, &qd, &qdd, &Wrench::zero())?;
 /// assert!((vw.leg - ne.leg).norm() < 1e-9 * vw.leg.norm());
+/// # Ok::<(), rps3_core::Error>(())
 /// ```
 pub fn inverse_dynamics(
     machine: &Machine,

@@ -76,8 +76,9 @@ fn plausible(q: &Pose) -> bool {
 /// let m = Machine::thesis();
 /// let q = Vector3::new(0.27, 0.1, -0.05);
 /// let l = leg_lengths(&m, &q);
-/// let sol = forward_kinematics(&ThesisModel, &m, &l, &m.home_pose(), &ForwardOptions::default()).unwrap();
+/// let sol = forward_kinematics(&ThesisModel, &m, &l, &m.home_pose(), &ForwardOptions::default())?;
 /// assert!((sol.pose - q).norm() < 1e-12);
+/// # Ok::<(), rps3_core::Error>(())
 /// ```
 pub fn forward_kinematics<K: KinematicModel + ?Sized>(
     model: &K,

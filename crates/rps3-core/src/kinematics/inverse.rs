@@ -134,9 +134,10 @@ pub fn check_lengths(machine: &Machine, lengths: &LegLengths) -> Result<()> {
 /// use nalgebra::Vector3;
 /// let m = Machine::thesis();
 /// let q = Vector3::new(0.270, core::f64::consts::PI / 18.0, core::f64::consts::PI / 20.0);
-/// let legs = inverse_kinematics(&m, &q).unwrap();
+/// let legs = inverse_kinematics(&m, &q)?;
 /// // The thesis's forward-kinematics example: (256.28, 268.60, 297.07) mm.
 /// assert!((legs.length[0] - 0.25628).abs() < 5e-6);
+/// # Ok::<(), rps3_core::Error>(())
 /// ```
 pub fn inverse_kinematics(machine: &Machine, q: &Pose) -> Result<LegGeometry> {
     check_pose(machine, q)?;
