@@ -108,6 +108,9 @@ fn ten_thousand_control_steps_of_every_law_do_not_allocate() {
             dt: 0.001,
             sensor: Sensor::new(Some(1e-6), 1e-6, 3),
             delay: 1,
+            read_every: 2,
+            update_every: 2,
+            ..Default::default()
         };
         let mut sim = Simulator::new(
             &m,
@@ -204,8 +207,8 @@ fn exact_model_does_not_allocate() {
         for k in 0..1000 {
             let s = k as f64 * 1e-3;
             let q = Vector3::new(0.27 + 0.01 * s, 0.2 * s, -0.1 * s);
-            let l = e.lengths(&m, &q);
-            sink += e.jacobian(&m, &q)[(0, 1)]
+            let l = e.lengths(&m, &q).unwrap();
+            sink += e.jacobian(&m, &q).unwrap()[(0, 1)]
                 + e.full_pose(&m, &q).map(|p| p.position.x).unwrap_or(0.0);
             sink += forward_kinematics(&e, &m, &l, &m.home_pose(), &ForwardOptions::default())
                 .map(|s| s.pose.x)

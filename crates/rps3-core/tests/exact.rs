@@ -41,7 +41,7 @@ fn zero_tilt_agrees_with_the_thesis_model_exactly() {
     let e = ExactModel::default();
     for z in [0.25, 0.27, 0.30] {
         let q = Vector3::new(z, 0.0, 0.0);
-        assert_eq!(e.lengths(&m, &q), leg_lengths(&m, &q));
+        assert_eq!(e.lengths(&m, &q).unwrap(), leg_lengths(&m, &q));
         let fp = e.full_pose(&m, &q).unwrap();
         assert_eq!(fp.position.xy().norm(), 0.0);
         assert_eq!(fp.orientation.z, 0.0);
@@ -56,11 +56,12 @@ fn exact_jacobian_equals_finite_differences() {
     let h = 1e-6;
     for _ in 0..300 {
         let q = random_feasible_pose(&m, &mut r);
-        let j = e.jacobian(&m, &q);
+        let j = e.jacobian(&m, &q).unwrap();
         for k in 0..3 {
             let mut dq = Vector3::zeros();
             dq[k] = h;
-            let fd = (e.lengths(&m, &(q + dq)) - e.lengths(&m, &(q - dq))) / (2.0 * h);
+            let fd =
+                (e.lengths(&m, &(q + dq)).unwrap() - e.lengths(&m, &(q - dq)).unwrap()) / (2.0 * h);
             assert!((j.column(k) - fd).amax() < 1e-8, "column {k} at {q:?}");
         }
     }
@@ -74,7 +75,7 @@ fn forward_kinematics_inverts_the_exact_model() {
     let mut worst: f64 = 0.0;
     for _ in 0..500 {
         let q = random_feasible_pose(&m, &mut r);
-        let l = e.lengths(&m, &q);
+        let l = e.lengths(&m, &q).unwrap();
         let opts = ForwardOptions {
             check_stroke: false,
             ..Default::default()
@@ -100,7 +101,7 @@ fn the_models_differ_by_the_parasitic_motion_and_axes_are_a_parameter() {
     let q = Vector3::new(0.27, 0.2, 0.0);
     let thesis = AnyModel::Thesis(ThesisModel);
     let exact = AnyModel::Exact(ExactModel::default());
-    let d = (thesis.lengths(&m, &q) - exact.lengths(&m, &q)).amax();
+    let d = (thesis.lengths(&m, &q).unwrap() - exact.lengths(&m, &q).unwrap()).amax();
     assert!(d > 1e-5, "a 0.2 rad tilt moves the legs by {d:e} m");
     assert_eq!(thesis.full_pose(&m, &q).unwrap().position.xy().norm(), 0.0);
     // Radial axes (not a 3-RPS) give another answer: the parameter is used.

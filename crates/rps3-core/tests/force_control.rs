@@ -282,7 +282,7 @@ fn force_law_faults_and_saturation_are_reported() {
         },
     );
     assert!(
-        free.fault.is_none() && h.contact_lost,
+        free.fault.is_none() && h.law.contact_lost,
         "loss of contact is reported"
     );
     let nan = h.step(

@@ -11,7 +11,7 @@
 //! the z error is along the path. The contour terms then act on orientation.
 //!
 //! **Standstill fallback.** `V̄` is undefined when `|Ṗ_a + Ṗ_d|` is below
-//! [`ContourOptions::min_speed`] (every start from rest, every stationary
+//! the threshold of [`ContourOptions`] (derived from the sensor: [`ContourOptions::for_sensor`]) (every start from rest, every stationary
 //! coordinate group such as z on trajectory 2). There the desired path is
 //! locally a single point, the nearest path point to `P_a` is `P_d`, and the
 //! contour error is the whole error: `V̄ = 0`, `E_r = E`. This is continuous
@@ -25,16 +25,84 @@ use crate::machine::Machine;
 use nalgebra::Vector3;
 
 /// Thresholds of the contour-error computation.
+///
+/// Below a threshold the rate sum `Ṗ_a + Ṗ_d` is treated as zero and the
+/// standstill fallback applies. The actual rate comes from differencing
+/// measured lengths, so the threshold must sit above the rate noise of the
+/// sensor, or at standstill V̄ follows quantization noise
+/// ([`ContourOptions::for_sensor`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContourOptions {
-    /// Below this `|Ṗ_a + Ṗ_d|` (m/s for the path, rad/s for orientation) the
-    /// direction is undefined and the standstill fallback applies.
-    pub min_speed: f64,
+    /// Threshold on `|ż_a + ż_d|` for the path (z) part, m/s.
+    pub min_speed_path: f64,
+    /// Threshold on `|(α̇, β̇)_a + (α̇, β̇)_d|` for the orientation part, rad/s.
+    pub min_speed_orientation: f64,
 }
 
+/// Floor of both thresholds with an ideal sensor (m/s and rad/s): rates
+/// below 1e-9 are floating-point residue of forward kinematics, not motion.
+pub const IDEAL_SENSOR_MIN_SPEED: f64 = 1e-9;
+
 impl Default for ContourOptions {
+    /// The ideal-sensor floor for both parts.
     fn default() -> Self {
-        Self { min_speed: 1e-9 }
+        Self {
+            min_speed_path: IDEAL_SENSOR_MIN_SPEED,
+            min_speed_orientation: IDEAL_SENSOR_MIN_SPEED,
+        }
+    }
+}
+
+impl ContourOptions {
+    /// Thresholds above the rate noise of a leg sensor with `resolution`
+    /// (m, quantization step; 0 for none) and Gaussian noise `noise_std` (m),
+    /// differenced every `dt` s, on a platform whose joint circle has radius
+    /// `platform_radius` (m):
+    ///
+    /// * leg-rate noise bound `ε_l = (r + 3·√2·σ)/dt` — two quantized readings
+    ///   differ by up to one step `r` at rest, and the difference of two noisy
+    ///   readings has standard deviation `√2·σ` (3σ bound);
+    /// * z moves every leg by about `dz` (`∂l/∂z ≈ 1` near home), so the path
+    ///   threshold is `2·ε_l` (the factor 2: V̄ must be dominated by motion,
+    ///   not noise);
+    /// * a tilt `dα` moves a ball joint by about `ρ·dα`, so the orientation
+    ///   threshold is `2·ε_l/ρ`.
+    ///
+    /// Never below [`IDEAL_SENSOR_MIN_SPEED`]. With the thesis's 1 µm scale at
+    /// T = 10 ms: 2e-4 m/s and 1.9e-3 rad/s, well below the trajectories'
+    /// 0.18 rad/s tilt rate and above the standstill noise.
+    pub fn for_sensor(resolution: f64, noise_std: f64, dt: f64, platform_radius: f64) -> Self {
+        let r = if resolution.is_finite() && resolution > 0.0 {
+            resolution
+        } else {
+            0.0
+        };
+        let s = if noise_std.is_finite() && noise_std > 0.0 {
+            noise_std
+        } else {
+            0.0
+        };
+        let eps = if dt.is_finite() && dt > 0.0 {
+            (r + 3.0 * core::f64::consts::SQRT_2 * s) / dt
+        } else {
+            0.0
+        };
+        let rho = if platform_radius.is_finite() && platform_radius > 0.0 {
+            platform_radius
+        } else {
+            1.0
+        };
+        Self {
+            min_speed_path: (2.0 * eps).max(IDEAL_SENSOR_MIN_SPEED),
+            min_speed_orientation: (2.0 * eps / rho).max(IDEAL_SENSOR_MIN_SPEED),
+        }
+    }
+
+    /// Whether both thresholds are finite and non-negative.
+    pub fn is_valid(&self) -> bool {
+        [self.min_speed_path, self.min_speed_orientation]
+            .iter()
+            .all(|x| x.is_finite() && *x >= 0.0)
     }
 }
 
@@ -104,8 +172,8 @@ pub fn contour_error(
         desired_rate[2] + actual_rate[2],
         0.0,
     );
-    let (er, vp) = normal_component(&e_path, &v_path, options.min_speed);
-    let (eo, vo) = normal_component(&e_or, &v_or, options.min_speed);
+    let (er, vp) = normal_component(&e_path, &v_path, options.min_speed_path);
+    let (eo, vo) = normal_component(&e_or, &v_or, options.min_speed_orientation);
     ContourError {
         tracking,
         contour: Vector3::new(er.z, eo.x, eo.y),
@@ -123,8 +191,8 @@ pub fn leg_contour_error<K: KinematicModel + ?Sized>(
     actual: &Pose,
     contour: &Pose,
     measured: &LegLengths,
-) -> LegLengths {
-    model.lengths(machine, &(actual + contour)) - measured
+) -> crate::Result<LegLengths> {
+    Ok(model.lengths(machine, &(actual + contour))? - measured)
 }
 
 #[cfg(test)]
@@ -175,18 +243,48 @@ mod tests {
     }
 
     #[test]
+    fn sensor_thresholds_sit_above_quantization_rate_noise() {
+        let m = Machine::thesis();
+        let (r, dt) = (1e-6, 0.01);
+        let o = ContourOptions::for_sensor(r, 0.0, dt, 0.105);
+        assert!((o.min_speed_path - 2e-4).abs() < 1e-12);
+        // Rest at a pose, measurements quantized: the pose rate from
+        // differencing two quantized readings one step apart stays below.
+        let q = Vector3::new(0.27, 0.05, -0.03);
+        let l = leg_lengths(&m, &q);
+        let quant = |x: f64| libm::round(x / r) * r;
+        let l0 = l.map(quant);
+        let mut worst: f64 = 0.0;
+        for k in 0..8 {
+            let d = Vector3::new((k & 1) as f64, ((k >> 1) & 1) as f64, ((k >> 2) & 1) as f64) * r;
+            let j = crate::kinematics::length_jacobian(&m, &q);
+            let rate = j.try_inverse().unwrap() * (d / dt);
+            let o_rate = Vector3::new(rate[1], rate[2], 0.0).norm();
+            worst = worst.max(o_rate / o.min_speed_orientation);
+            assert!(rate[0].abs() < o.min_speed_path, "{rate}");
+        }
+        assert!(worst < 1.0, "{worst}");
+        let _ = l0;
+        // Ideal sensor: the floor.
+        let ideal = ContourOptions::for_sensor(0.0, 0.0, dt, 0.105);
+        assert_eq!(ideal, ContourOptions::default());
+        // A trajectory's tilt rate (0.18 rad/s on trajectory 2) is far above.
+        assert!(o.min_speed_orientation < 0.01);
+    }
+
+    #[test]
     fn leg_contour_error_is_ik_of_the_corrected_pose_minus_measured() {
         let m = Machine::thesis();
         let qa = Vector3::new(0.27, 0.05, -0.02);
         let ec = Vector3::new(0.0, 1e-3, 2e-3);
         let measured = leg_lengths(&m, &qa);
-        let e = leg_contour_error(&ThesisModel, &m, &qa, &ec, &measured);
+        let e = leg_contour_error(&ThesisModel, &m, &qa, &ec, &measured).unwrap();
         assert!((e - (leg_lengths(&m, &(qa + ec)) - measured)).amax() < 1e-17);
         // To first order it is J·E_r.
         let j = crate::kinematics::length_jacobian(&m, &qa);
         assert!((e - j * ec).amax() < 0.02 * (j * ec).amax());
         assert_eq!(
-            leg_contour_error(&ThesisModel, &m, &qa, &Vector3::zeros(), &measured),
+            leg_contour_error(&ThesisModel, &m, &qa, &Vector3::zeros(), &measured).unwrap(),
             Vector3::zeros()
         );
     }

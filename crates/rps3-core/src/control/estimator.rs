@@ -5,9 +5,11 @@
 
 use super::contour::{contour_error, leg_contour_error, ContourError, ContourOptions};
 use super::fault::{Fault, FaultCause};
-use super::position::reference_lengths;
 use super::Diagnostics;
-use crate::kinematics::{check_lengths, ForwardOptions, KinematicModel, LegLengths, Pose};
+use crate::error::{Error, Result as CoreResult};
+use crate::kinematics::{
+    check_lengths, checked_lengths, ForwardOptions, KinematicModel, LegLengths, Pose,
+};
 use crate::machine::Machine;
 use crate::trajectory::TrajectorySample;
 use nalgebra::Vector3;
@@ -139,7 +141,15 @@ impl PoseEstimator {
         diag.lengths_target = l_ref;
         diag.leg_position_error = l_ref - measured;
         diag.leg_contour_error =
-            leg_contour_error(model, machine, &est.pose, &err.contour, measured);
+            leg_contour_error(model, machine, &est.pose, &err.contour, measured).map_err(
+                |error| {
+                    let fault = Fault {
+                        cause: FaultCause::Command,
+                        error,
+                    };
+                    (fault, diag)
+                },
+            )?;
         Ok(CycleFront {
             estimate: est,
             reference_lengths: l_ref,
@@ -147,4 +157,23 @@ impl PoseEstimator {
             diagnostics: diag,
         })
     }
+}
+
+/// Leg lengths of the reference pose, checked: finite reference (pose, rate
+/// and acceleration) inside the stroke and TOW limits. Shared by every law.
+pub fn reference_lengths<K: KinematicModel + ?Sized>(
+    model: &K,
+    machine: &Machine,
+    reference: &TrajectorySample,
+) -> CoreResult<LegLengths> {
+    let finite = reference
+        .q
+        .iter()
+        .chain(reference.qd.iter())
+        .chain(reference.qdd.iter())
+        .all(|x| x.is_finite());
+    if !finite {
+        return Err(Error::NonFinite { input: "reference" });
+    }
+    checked_lengths(model, machine, &reference.q)
 }

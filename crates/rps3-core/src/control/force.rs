@@ -17,18 +17,21 @@
 //!
 //! Gains act on accelerations (1/s², 1/s, 1/s³): unit-free, so the thesis's
 //! Tables 3.7 and 3.9 carry over as printed. The command is the three leg
-//! forces in N, limited to `±max_force` (saturation is reported).
+//! forces in N, limited to `±max_force` (saturation is reported; the clamp
+//! excess is taken back out of the contour integral, [`super::servo`]).
+//! After a fault the law ramps to the gravity-holding forces (or zero).
 
 use super::contour::ContourOptions;
-use super::estimator::PoseEstimator;
-use super::fault::{Fault, FaultCause, FaultLatch};
-use super::{Controller, Measurement, StepOutput};
+use super::fault::{Fault, FaultCause};
+use super::servo::{
+    ForceStopTarget, Law, LawCommand, LawInput, SafeStop, Servo, ServoConfig, StopInput,
+};
+use super::Diagnostics;
 use crate::dynamics::joint_space_model;
 use crate::error::{Error, Result};
 use crate::kinematics::{leg_motion, ForwardOptions, KinematicModel, LegLengths, Pose};
 use crate::machine::Machine;
-use crate::trajectory::TrajectorySample;
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 /// Which force law.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -69,6 +72,25 @@ pub struct ForceGains {
     pub precompensation_i: f64,
 }
 
+impl ForceGains {
+    /// Whether every gain is finite.
+    pub fn is_valid(&self) -> bool {
+        [
+            self.kp,
+            self.kv,
+            self.contour_p,
+            self.contour_i,
+            self.precompensation_p,
+            self.precompensation_i,
+        ]
+        .iter()
+        .all(|x| x.is_finite())
+    }
+}
+
+/// Default leg force limit of the force and hybrid laws, N.
+pub const MAX_FORCE: f64 = 500.0;
+
 /// Configuration of a computed-torque controller.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ForceConfig {
@@ -78,136 +100,146 @@ pub struct ForceConfig {
     pub gains: ForceGains,
     /// Control period, s.
     pub dt: f64,
-    /// Leg force limit, N.
+    /// Leg force limit, N (the final clamp).
     pub max_force: f64,
     /// Contour-error thresholds.
     pub contour: ContourOptions,
-    /// Forward-kinematics settings.
+    /// Forward-kinematics settings (servo default: cap 8).
     pub forward: ForwardOptions,
+    /// Safe stop after a fault (ramp to the gravity forces by default).
+    pub safe_stop: SafeStop,
+    /// Back-calculation gain of the anti-windup, `[0, 1]`.
+    pub anti_windup: f64,
 }
 
 impl ForceConfig {
     /// Defaults: T = 0.01 s, force limit 500 N.
     pub fn new(law: ForceLaw, gains: ForceGains) -> Self {
+        let servo = ServoConfig::new(0.01, MAX_FORCE);
         Self {
             law,
             gains,
-            dt: 0.01,
-            max_force: 500.0,
-            contour: ContourOptions::default(),
-            forward: ForwardOptions::default(),
+            dt: servo.dt,
+            max_force: servo.max_command,
+            contour: servo.contour,
+            forward: servo.forward,
+            safe_stop: servo.safe_stop,
+            anti_windup: servo.anti_windup,
+        }
+    }
+
+    /// The shared part.
+    pub fn servo(&self) -> ServoConfig {
+        ServoConfig {
+            dt: self.dt,
+            max_command: self.max_force,
+            forward: self.forward,
+            contour: self.contour,
+            safe_stop: self.safe_stop,
+            anti_windup: self.anti_windup,
         }
     }
 
     /// Errors: non-positive period or limit, non-finite gains.
     pub fn validate(&self) -> Result<()> {
-        if !(self.dt.is_finite() && self.dt > 0.0) {
-            return Err(Error::InvalidParameter { name: "dt" });
+        self.servo().validate()?;
+        ComputedTorque::new(self).validate()
+    }
+}
+
+/// The computed-torque laws as a [`Law`]: gains and state.
+#[derive(Clone, Copy, Debug)]
+pub struct ComputedTorque {
+    /// The law.
+    pub law: ForceLaw,
+    /// Gains.
+    pub gains: ForceGains,
+    leg_contour_integral: LegLengths,
+    contour_integral: Vector3<f64>,
+    precompensation: Vector3<f64>,
+    /// The joint-space inertia of the last cycle (maps a force excess back
+    /// to the acceleration command for the anti-windup).
+    inertia: Matrix3<f64>,
+}
+
+impl ComputedTorque {
+    /// The law part of `config`, in its initial state.
+    pub fn new(config: &ForceConfig) -> Self {
+        Self {
+            law: config.law,
+            gains: config.gains,
+            leg_contour_integral: Vector3::zeros(),
+            contour_integral: Vector3::zeros(),
+            precompensation: Vector3::zeros(),
+            inertia: Matrix3::identity(),
         }
-        if self.max_force.is_nan() || self.max_force <= 0.0 {
-            return Err(Error::InvalidParameter { name: "max_force" });
-        }
-        let g = &self.gains;
-        let gains = [
-            g.kp,
-            g.kv,
-            g.contour_p,
-            g.contour_i,
-            g.precompensation_p,
-            g.precompensation_i,
-        ];
-        if !gains.iter().all(|x| x.is_finite()) {
+    }
+}
+
+/// The force a force law ramps to after a fault.
+pub(crate) fn stop_force(machine: &Machine, pose: &Pose, target: ForceStopTarget) -> Vector3<f64> {
+    let z = Vector3::zeros();
+    match target {
+        ForceStopTarget::Zero => z,
+        ForceStopTarget::Gravity => joint_space_model(machine, pose, &z)
+            .map(|m| m.g)
+            .unwrap_or(z),
+    }
+}
+
+/// The force-law stop: a ramp from the last command to the stop force.
+pub(crate) fn ramp_stop<K>(input: &StopInput<'_, K>) -> Vector3<f64> {
+    let target = stop_force(input.machine, &input.hold_pose, input.stop.force_target);
+    let s = input.stop.fraction(input.since_fault);
+    input.fault_command + (target - input.fault_command) * s
+}
+
+impl Law for ComputedTorque {
+    fn name(&self) -> &'static str {
+        self.law.name()
+    }
+
+    fn validate(&self) -> Result<()> {
+        if !self.gains.is_valid() {
             return Err(Error::InvalidParameter { name: "gains" });
         }
         Ok(())
     }
-}
 
-/// A computed-torque controller.
-#[derive(Clone, Copy, Debug)]
-pub struct ComputedTorqueController<K: KinematicModel> {
-    /// Constant configuration.
-    pub config: ForceConfig,
-    /// The kinematic model.
-    pub model: K,
-    estimator: PoseEstimator,
-    leg_contour_integral: LegLengths,
-    contour_integral: Pose,
-    precompensation: Pose,
-    latch: FaultLatch,
-}
-
-impl<K: KinematicModel> ComputedTorqueController<K> {
-    /// A controller in its initial state. Errors: invalid configuration.
-    pub fn new(model: K, config: ForceConfig) -> Result<Self> {
-        config.validate()?;
-        Ok(Self {
-            config,
-            model,
-            estimator: PoseEstimator::new(Vector3::zeros(), Vector3::zeros()),
-            leg_contour_integral: Vector3::zeros(),
-            contour_integral: Vector3::zeros(),
-            precompensation: Vector3::zeros(),
-            latch: FaultLatch::default(),
-        })
-    }
-}
-
-impl<K: KinematicModel> Controller for ComputedTorqueController<K> {
-    fn reset(&mut self, machine: &Machine, start: &Pose, start_lengths: &LegLengths) {
-        self.estimator = PoseEstimator::new(*start, *start_lengths);
+    fn reset<K: KinematicModel>(
+        &mut self,
+        _model: &K,
+        _machine: &Machine,
+        _start: &Pose,
+        _start_lengths: &LegLengths,
+    ) {
         self.leg_contour_integral = Vector3::zeros();
         self.contour_integral = Vector3::zeros();
         self.precompensation = Vector3::zeros();
-        // Safe command before the first cycle: hold the machine against gravity.
-        let z = Vector3::zeros();
-        self.latch.reset(
-            joint_space_model(machine, start, &z)
-                .map(|m| m.g)
-                .unwrap_or(z),
-        );
+        self.inertia = Matrix3::identity();
     }
 
-    fn fault(&self) -> Option<Fault> {
-        self.latch.fault
+    fn initial_command(&self, machine: &Machine, start: &Pose) -> Vector3<f64> {
+        // Hold the machine against gravity until the first good cycle.
+        stop_force(machine, start, ForceStopTarget::Gravity)
     }
 
-    fn step(
+    fn command<K: KinematicModel>(
         &mut self,
-        machine: &Machine,
-        reference: &TrajectorySample,
-        measurement: &Measurement,
-    ) -> StepOutput {
-        let previous = self.estimator.pose;
-        if let Some(out) = self.latch.held(previous) {
-            return out;
-        }
-        let cfg = self.config;
-        let dt = cfg.dt;
-        let measured = &measurement.lengths;
-        let front = match self.estimator.front(
-            &self.model,
-            machine,
-            reference,
-            measured,
-            &cfg.forward,
-            &cfg.contour,
-            dt,
-        ) {
-            Ok(f) => f,
-            Err((fault, diag)) => return self.latch.trip(fault, diag),
-        };
+        input: &LawInput<'_, K>,
+        diag: &mut Diagnostics,
+    ) -> core::result::Result<LawCommand, Fault> {
+        let (machine, reference, dt) = (input.machine, input.reference, input.dt);
+        let front = input.front;
         let est = front.estimate;
-        let qa = est.pose;
-        let l_ref = front.reference_lengths;
+        let measured = &input.measurement.lengths;
         let err = front.error;
         let e_rl = front.diagnostics.leg_contour_error;
-        let mut diag = front.diagnostics;
-        let g = &cfg.gains;
+        let g = self.gains;
         // Reference in leg space (precompensated for FC+CCPM).
         let mut qf = reference.q;
         let mut qf_rate = reference.qd;
-        if cfg.law == ForceLaw::FcCcpm {
+        if self.law == ForceLaw::FcCcpm {
             self.contour_integral = err.normal_part(&(self.contour_integral + err.contour * dt));
             let v = err.contour * g.precompensation_p + self.contour_integral * g.precompensation_i;
             self.precompensation = err.normal_part(&(self.precompensation + v * dt));
@@ -215,42 +247,56 @@ impl<K: KinematicModel> Controller for ComputedTorqueController<K> {
             qf_rate += v;
         }
         let lm = leg_motion(machine, &qf, &qf_rate, &reference.qdd);
-        let ld = if cfg.law == ForceLaw::FcCcpm {
+        let ld = if self.law == ForceLaw::FcCcpm {
             lm.geometry.length
         } else {
-            l_ref
+            front.reference_lengths
         };
         diag.lengths_target = ld;
         let mut a_cmd = lm.length_acceleration
             + (lm.length_rate - est.length_rate) * g.kv
             + (ld - measured) * g.kp;
-        if cfg.law != ForceLaw::Fc {
+        if self.law != ForceLaw::Fc {
             self.leg_contour_integral += e_rl * dt;
             a_cmd += e_rl * g.contour_p + self.leg_contour_integral * g.contour_i;
         }
-        let model = match joint_space_model(machine, &qa, &est.pose_rate) {
-            Ok(m) => m,
-            Err(error) => {
-                let fault = Fault {
-                    cause: FaultCause::Command,
-                    error,
-                };
-                return self.latch.trip(fault, diag);
-            }
-        };
-        let f = model.a * a_cmd + model.b + model.g;
-        if !f.iter().all(|x| x.is_finite()) {
-            let fault = Fault {
+        let model =
+            joint_space_model(machine, &est.pose, &est.pose_rate).map_err(|error| Fault {
                 cause: FaultCause::Command,
-                error: Error::NonFinite {
-                    input: "force command",
-                },
-            };
-            return self.latch.trip(fault, diag);
+                error,
+            })?;
+        self.inertia = model.a;
+        Ok(LawCommand {
+            command: model.a * a_cmd + model.b + model.g,
+            saturated: false,
+        })
+    }
+
+    fn unwind(&mut self, excess: &Vector3<f64>, gain: f64) {
+        // f = A·a + …: a force excess is an acceleration excess A⁻¹·Δf, of
+        // which the contour integral's part is taken back.
+        if self.law == ForceLaw::Fc || self.gains.contour_i == 0.0 {
+            return;
         }
-        let limit = cfg.max_force;
-        let saturated = f.amax() > limit;
-        let f = f.map(|x| x.clamp(-limit, limit));
-        self.latch.accept(f, saturated, diag)
+        if let Some(inv) = self.inertia.try_inverse() {
+            let da = inv * excess;
+            if da.iter().all(|x| x.is_finite()) {
+                self.leg_contour_integral -= da * (gain / self.gains.contour_i);
+            }
+        }
+    }
+
+    fn safe_stop<K: KinematicModel>(&mut self, input: &StopInput<'_, K>) -> Vector3<f64> {
+        ramp_stop(input)
+    }
+}
+
+/// A computed-torque controller: [`ComputedTorque`] in the [`Servo`] skeleton.
+pub type ComputedTorqueController<K> = Servo<ComputedTorque, K>;
+
+impl<K: KinematicModel> Servo<ComputedTorque, K> {
+    /// A controller in its initial state. Errors: invalid configuration.
+    pub fn new(model: K, config: ForceConfig) -> Result<Self> {
+        Servo::from_parts(model, ComputedTorque::new(&config), config.servo())
     }
 }

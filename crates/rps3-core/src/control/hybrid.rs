@@ -19,17 +19,19 @@
 //!
 //! The thesis prints no gain table for hybrid control; [`HybridGains::default`]
 //! is this project's choice, documented there. Loss of contact (desired force
-//! but no measured force) is reported, not a fault.
+//! but no measured force) is reported, not a fault. After a fault the law
+//! drops its force loop and withdraws along the normal under its position PD
+//! ([`super::servo`]).
 
 use super::contour::ContourOptions;
-use super::estimator::PoseEstimator;
-use super::fault::{Fault, FaultCause, FaultLatch};
-use super::{Controller, Measurement, StepOutput};
+use super::fault::{Fault, FaultCause};
+use super::force::{ramp_stop, MAX_FORCE};
+use super::servo::{Law, LawCommand, LawInput, SafeStop, Servo, ServoConfig, StopInput};
+use super::Diagnostics;
 use crate::dynamics::task_space_model;
 use crate::error::{Error, Result};
 use crate::kinematics::{ForwardOptions, KinematicModel, LegLengths, Pose};
 use crate::machine::Machine;
-use crate::trajectory::TrajectorySample;
 use nalgebra::{Matrix3, Vector3};
 
 /// A desired contact-force magnitude over time (N along the surface normal).
@@ -136,36 +138,101 @@ pub struct HybridConfig {
     pub force: ForceProfile,
     /// Control period, s.
     pub dt: f64,
-    /// Leg force limit, N.
+    /// Leg force limit, N (the final clamp).
     pub max_force: f64,
     /// Contour-error thresholds.
     pub contour: ContourOptions,
-    /// Forward-kinematics settings.
+    /// Forward-kinematics settings (servo default: cap 8).
     pub forward: ForwardOptions,
+    /// Safe stop after a fault (withdraw along the normal).
+    pub safe_stop: SafeStop,
+    /// Back-calculation gain of the anti-windup, `[0, 1]`.
+    pub anti_windup: f64,
 }
 
 impl HybridConfig {
     /// Hybrid control pressing along `normal` with `force`; T = 0.01 s, 500 N limit.
     pub fn new(gains: HybridGains, normal: Vector3<f64>, force: ForceProfile) -> Self {
+        let servo = ServoConfig::new(0.01, MAX_FORCE);
         Self {
             gains,
             normal,
             force,
-            dt: 0.01,
-            max_force: 500.0,
-            contour: ContourOptions::default(),
-            forward: ForwardOptions::default(),
+            dt: servo.dt,
+            max_force: servo.max_command,
+            contour: servo.contour,
+            forward: servo.forward,
+            safe_stop: servo.safe_stop,
+            anti_windup: servo.anti_windup,
+        }
+    }
+
+    /// The shared part.
+    pub fn servo(&self) -> ServoConfig {
+        ServoConfig {
+            dt: self.dt,
+            max_command: self.max_force,
+            forward: self.forward,
+            contour: self.contour,
+            safe_stop: self.safe_stop,
+            anti_windup: self.anti_windup,
         }
     }
 
     /// Errors: invalid period, limit, gains, normal or profile.
     pub fn validate(&self) -> Result<()> {
-        if !(self.dt.is_finite() && self.dt > 0.0) {
-            return Err(Error::InvalidParameter { name: "dt" });
+        self.servo().validate()?;
+        HybridControl::new(self).validate()
+    }
+}
+
+/// Hybrid position/force control (± CCS) as a [`Law`]: gains and state.
+#[derive(Clone, Copy, Debug)]
+pub struct HybridControl {
+    /// Gains.
+    pub gains: HybridGains,
+    /// Contact normal (unit, pose coordinates).
+    pub normal: Vector3<f64>,
+    /// Desired force profile.
+    pub force: ForceProfile,
+    force_integral: Vector3<f64>,
+    contour_integral: Vector3<f64>,
+    /// `(M_d C⁻¹ J^T)` of the last cycle: maps a leg-force excess back to the
+    /// regulator's `f̃` for the anti-windup.
+    excess_map: Matrix3<f64>,
+    /// Whether the last cycle wanted contact but measured none.
+    pub contact_lost: bool,
+}
+
+impl HybridControl {
+    /// The law part of `config`, in its initial state.
+    pub fn new(config: &HybridConfig) -> Self {
+        Self {
+            gains: config.gains,
+            normal: config.normal,
+            force: config.force,
+            force_integral: Vector3::zeros(),
+            contour_integral: Vector3::zeros(),
+            excess_map: Matrix3::zeros(),
+            contact_lost: false,
         }
-        if self.max_force.is_nan() || self.max_force <= 0.0 {
-            return Err(Error::InvalidParameter { name: "max_force" });
+    }
+
+    fn uses_contour(&self) -> bool {
+        self.gains.contour_p != Vector3::zeros() || self.gains.contour_i != Vector3::zeros()
+    }
+}
+
+impl Law for HybridControl {
+    fn name(&self) -> &'static str {
+        if self.uses_contour() {
+            "hybrid_ccs"
+        } else {
+            "hybrid"
         }
+    }
+
+    fn validate(&self) -> Result<()> {
         let g = &self.gains;
         let vectors = [g.md, g.kp, g.kv, g.contour_p, g.contour_i];
         let finite = vectors.iter().all(|v| v.iter().all(|x| x.is_finite()))
@@ -187,99 +254,47 @@ impl HybridConfig {
         }
         Ok(())
     }
-}
 
-/// A hybrid position/force controller.
-#[derive(Clone, Copy, Debug)]
-pub struct HybridController<K: KinematicModel> {
-    /// Constant configuration.
-    pub config: HybridConfig,
-    /// The kinematic model.
-    pub model: K,
-    estimator: PoseEstimator,
-    force_integral: Vector3<f64>,
-    contour_integral: Vector3<f64>,
-    cycles: u64,
-    latch: FaultLatch,
-    /// Whether the last cycle wanted contact but measured none.
-    pub contact_lost: bool,
-}
-
-impl<K: KinematicModel> HybridController<K> {
-    /// A controller in its initial state. Errors: invalid configuration.
-    pub fn new(model: K, config: HybridConfig) -> Result<Self> {
-        config.validate()?;
-        Ok(Self {
-            config,
-            model,
-            estimator: PoseEstimator::new(Vector3::zeros(), Vector3::zeros()),
-            force_integral: Vector3::zeros(),
-            contour_integral: Vector3::zeros(),
-            cycles: 0,
-            latch: FaultLatch::default(),
-            contact_lost: false,
-        })
-    }
-}
-
-impl<K: KinematicModel> Controller for HybridController<K> {
-    fn reset(&mut self, machine: &Machine, start: &Pose, start_lengths: &LegLengths) {
-        self.estimator = PoseEstimator::new(*start, *start_lengths);
+    fn reset<K: KinematicModel>(
+        &mut self,
+        _model: &K,
+        _machine: &Machine,
+        _start: &Pose,
+        _start_lengths: &LegLengths,
+    ) {
         self.force_integral = Vector3::zeros();
         self.contour_integral = Vector3::zeros();
-        self.cycles = 0;
-        let z = Vector3::zeros();
-        let safe = crate::dynamics::joint_space_model(machine, start, &z).map(|m| m.g);
-        self.latch.reset(safe.unwrap_or(z));
+        self.excess_map = Matrix3::zeros();
         self.contact_lost = false;
     }
 
-    fn fault(&self) -> Option<Fault> {
-        self.latch.fault
+    fn initial_command(&self, machine: &Machine, start: &Pose) -> Vector3<f64> {
+        super::force::stop_force(machine, start, super::ForceStopTarget::Gravity)
     }
 
-    fn step(
+    fn command<K: KinematicModel>(
         &mut self,
-        machine: &Machine,
-        reference: &TrajectorySample,
-        measurement: &Measurement,
-    ) -> StepOutput {
-        let previous = self.estimator.pose;
-        if let Some(out) = self.latch.held(previous) {
-            return out;
-        }
-        let cfg = self.config;
-        let dt = cfg.dt;
-        let measured = &measurement.lengths;
-        let front = match self.estimator.front(
-            &self.model,
-            machine,
-            reference,
-            measured,
-            &cfg.forward,
-            &cfg.contour,
-            dt,
-        ) {
-            Ok(f) => f,
-            Err((fault, diag)) => return self.latch.trip(fault, diag),
-        };
-        let est = front.estimate;
+        input: &LawInput<'_, K>,
+        diag: &mut Diagnostics,
+    ) -> core::result::Result<LawCommand, Fault> {
+        let (machine, reference, dt) = (input.machine, input.reference, input.dt);
+        let est = input.front.estimate;
         let r = est.pose;
-        let err = front.error;
-        let mut diag = front.diagnostics;
-        let contact = measurement.contact_force.unwrap_or_else(Vector3::zeros);
+        let err = input.front.error;
+        let contact = input
+            .measurement
+            .contact_force
+            .unwrap_or_else(Vector3::zeros);
         if !contact.iter().all(|x| x.is_finite()) {
-            let fault = Fault {
+            return Err(Fault {
                 cause: FaultCause::Measurement,
                 error: Error::NonFinite {
                     input: "contact force",
                 },
-            };
-            return self.latch.trip(fault, diag);
+            });
         }
-        let g = &cfg.gains;
-        let t = self.cycles as f64 * dt;
-        let f_desired = cfg.normal * cfg.force.at(t);
+        let g = self.gains;
+        let f_desired = self.normal * self.force.at(input.time);
         diag.contact_force_desired = f_desired;
         self.contact_lost = f_desired.norm() > 0.0 && contact.norm() == 0.0;
         // (3.52) position part, with the CCS contour PI of Fig. 3.32.
@@ -296,35 +311,85 @@ impl<K: KinematicModel> Controller for HybridController<K> {
         self.force_integral += e_f * dt;
         let f_f = e_f * g.kw + self.force_integral * g.ki;
         // (3.50) with the model at the measured pose.
-        let model = match task_space_model(machine, &r, &est.pose_rate) {
-            Ok(m) => m,
-            Err(error) => {
-                let fault = Fault {
-                    cause: FaultCause::Command,
-                    error,
-                };
-                return self.latch.trip(fault, diag);
-            }
-        };
+        let model = task_space_model(machine, &r, &est.pose_rate).map_err(|error| Fault {
+            cause: FaultCause::Command,
+            error,
+        })?;
         let md_inv = Matrix3::from_diagonal(&g.md.map(|x| 1.0 / x));
         let f_e = model.c * (md_inv * (f_p + f_f)) + model.d + model.e + contact;
-        let tau = model.jacobian.transpose().lu().solve(&f_e);
-        let tau = match tau {
-            Some(t) if t.iter().all(|x| x.is_finite()) => t,
-            _ => {
-                let fault = Fault {
-                    cause: FaultCause::Command,
-                    error: Error::Singular {
-                        determinant: model.jacobian.determinant(),
-                    },
-                };
-                return self.latch.trip(fault, diag);
-            }
+        let singular = || Fault {
+            cause: FaultCause::Command,
+            error: Error::Singular {
+                determinant: model.jacobian.determinant(),
+            },
         };
-        let limit = cfg.max_force;
-        let saturated = tau.amax() > limit;
-        let tau = tau.map(|x| x.clamp(-limit, limit));
-        self.cycles += 1;
-        self.latch.accept(tau, saturated, diag)
+        let tau = model
+            .jacobian
+            .transpose()
+            .lu()
+            .solve(&f_e)
+            .ok_or_else(singular)?;
+        if !tau.iter().all(|x| x.is_finite()) {
+            return Err(singular());
+        }
+        self.excess_map = model
+            .c
+            .try_inverse()
+            .map(|ci| Matrix3::from_diagonal(&g.md) * ci * model.jacobian.transpose())
+            .unwrap_or_else(Matrix3::zeros);
+        Ok(LawCommand {
+            command: tau,
+            saturated: false,
+        })
+    }
+
+    fn unwind(&mut self, excess: &Vector3<f64>, gain: f64) {
+        // τ excess → f̃ excess; the force integral's part is taken back.
+        if self.gains.ki == 0.0 {
+            return;
+        }
+        let df = self.excess_map * excess;
+        if df.iter().all(|x| x.is_finite()) {
+            // Only along the normal does the force integral act at steady state.
+            let along = self.normal * self.normal.dot(&df);
+            self.force_integral -= along * (gain / self.gains.ki);
+        }
+    }
+
+    fn safe_stop<K: KinematicModel>(&mut self, input: &StopInput<'_, K>) -> Vector3<f64> {
+        let Some(est) = input.estimate else {
+            return ramp_stop(input);
+        };
+        // Withdraw: the position PD moves the platform from the fault pose
+        // back along −normal; the force loop is off, the contact force is
+        // still compensated while it lasts.
+        let g = self.gains;
+        let s = input.stop.fraction(input.since_fault);
+        let target = input.hold_pose - self.normal * (input.stop.withdraw_distance * s);
+        let f_p = g.kv.component_mul(&(-est.pose_rate)) + g.kp.component_mul(&(target - est.pose));
+        let contact = input
+            .measurement
+            .contact_force
+            .filter(|c| c.iter().all(|x| x.is_finite()))
+            .unwrap_or_else(Vector3::zeros);
+        let Ok(model) = task_space_model(input.machine, &est.pose, &est.pose_rate) else {
+            return ramp_stop(input);
+        };
+        let md_inv = Matrix3::from_diagonal(&g.md.map(|x| 1.0 / x));
+        let f_e = model.c * (md_inv * f_p) + model.d + model.e + contact;
+        match model.jacobian.transpose().lu().solve(&f_e) {
+            Some(t) if t.iter().all(|x| x.is_finite()) => t,
+            _ => ramp_stop(input),
+        }
+    }
+}
+
+/// A hybrid controller: [`HybridControl`] in the [`Servo`] skeleton.
+pub type HybridController<K> = Servo<HybridControl, K>;
+
+impl<K: KinematicModel> Servo<HybridControl, K> {
+    /// A controller in its initial state. Errors: invalid configuration.
+    pub fn new(model: K, config: HybridConfig) -> Result<Self> {
+        Servo::from_parts(model, HybridControl::new(&config), config.servo())
     }
 }

@@ -8,6 +8,8 @@
 //! * [`force`]: computed-torque force control (3.44)–(3.45) with CCS and CCPM
 //!   (Fig. 3.23, 3.24).
 //! * [`hybrid`]: hybrid position/force control (3.46)–(3.58), with CCS (Fig. 3.32).
+//! * [`servo`]: the skeleton every law runs in ([`Servo`] over a [`Law`]):
+//!   estimator, fault latch, final clamp with anti-windup, safe stop.
 //! * [`estimator`]: the measurement half of every cycle (checks, FK, rates).
 //! * [`fault`]: the fault state every controller reports.
 //! * [`presets`]: the thesis's gain tables.
@@ -25,8 +27,10 @@ pub mod hybrid;
 pub mod pid;
 pub mod position;
 pub mod presets;
+pub mod servo;
 
 pub use contour::{contour_error, leg_contour_error, ContourError, ContourOptions};
+pub use estimator::reference_lengths;
 pub use fault::{Fault, FaultCause};
 pub use force::{ComputedTorqueController, ForceConfig, ForceGains, ForceLaw};
 pub use hybrid::{ForceProfile, HybridConfig, HybridController, HybridGains};
@@ -34,6 +38,7 @@ pub use pid::{IncrementalPid, PidGains};
 pub use position::{
     ContourGains, PositionConfig, PositionController, PositionLaw, Precompensation,
 };
+pub use servo::{ForceStopTarget, Law, SafeStop, Servo, ServoConfig};
 
 use crate::kinematics::{LegLengths, Pose};
 use crate::machine::Machine;
@@ -136,4 +141,7 @@ pub trait Controller {
     ) -> StepOutput;
     /// The current fault, if any.
     fn fault(&self) -> Option<Fault>;
+    /// The control period the controller was built for, s. A simulator or
+    /// scenario with another period refuses it.
+    fn period(&self) -> f64;
 }

@@ -4,12 +4,20 @@
 //!
 //! with what a machinist expects of a servo PID (names after LinuxCNC's `pid`
 //! component): `max_error` clamps the error, `deadband` zeroes small errors,
-//! `max_output` limits the output with anti-windup (the stored output, which
-//! in this form is the integrator, is clamped, so it holds at the limit and
-//! leaves saturation as soon as the error reverses), `ff1` feeds the reference velocity forward (added to the
-//! output, not accumulated), and `enable`/`reset`.
+//! `max_output` limits the output with anti-windup, `ff1` feeds the reference
+//! velocity forward (added to the output, not accumulated), and `enable`/`reset`.
 //!
-//! State is three numbers and two flags; the struct is `Copy`.
+//! Started from rest, (4.2) sums to the positional form
+//! `Uₙ = k_p eₙ + k_i T Σe + (k_d/T)(eₙ − eₙ₋₁)`; the state keeps its integral
+//! term `k_i T Σe` apart, so anti-windup acts on the integrator alone: at the
+//! output limit the integral is backed off until the output sits on the limit
+//! (and the caller's final clamp can take more back with [`IncrementalPid::unwind`]),
+//! while the proportional and derivative terms stay what they are. Clamping
+//! the stored output of the incremental form instead would also discard the
+//! P and D increments, and the next cycle's derivative reversal would throw
+//! the output to the other side.
+//!
+//! State is four numbers and two flags; the struct is `Copy`.
 
 /// PID gains and limits. Units: output per unit error (k_p), per unit error
 /// and second (k_i), per unit error rate (k_d, s); `ff1` output per unit
@@ -77,8 +85,10 @@ impl PidGains {
 /// State of one incremental PID.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct IncrementalPid {
-    /// Accumulated output `Uₙ₋₁` (without feed-forward).
+    /// Last output `Uₙ₋₁` (without feed-forward), after the output limit.
     pub output: f64,
+    /// Integral term `k_i T Σe` (after anti-windup).
+    pub integral: f64,
     /// Previous error `eₙ₋₁`.
     pub e1: f64,
     /// Error before that `eₙ₋₂`.
@@ -94,6 +104,7 @@ impl IncrementalPid {
     pub const fn new() -> Self {
         Self {
             output: 0.0,
+            integral: 0.0,
             e1: 0.0,
             e2: 0.0,
             saturated: false,
@@ -130,21 +141,46 @@ impl IncrementalPid {
         if e.abs() < gains.deadband {
             e = 0.0;
         }
-        let proportional = gains.kp * (e - self.e1);
-        let integral = gains.ki * e * dt;
-        let derivative = gains.kd / dt * (e - 2.0 * self.e1 + self.e2);
+        let proportional = gains.kp * e;
+        let integral = self.integral + gains.ki * e * dt;
+        let derivative = gains.kd / dt * (e - self.e1);
         let limit = gains.max_output;
-        let mut u = self.output + proportional + integral + derivative;
-        // Anti-windup: in the incremental form the stored output is the
-        // integrator, so clamping it holds the integral at the limit.
-        self.saturated = u.abs() > limit;
-        u = u.clamp(-limit, limit);
-        if u.is_finite() {
+        let u = proportional + integral + derivative;
+        let clamped = u.clamp(-limit, limit);
+        self.saturated = clamped != u;
+        if clamped.is_finite() {
+            self.integral = integral;
             self.output = u;
+            // Anti-windup: back the integral off by what the limit cut.
+            self.unwind(u - clamped);
+            self.output = clamped;
         }
         self.e2 = self.e1;
         self.e1 = e;
-        (self.output + gains.ff1 * velocity).clamp(-limit, limit)
+        let out = self.output + gains.ff1 * velocity;
+        let limited = out.clamp(-limit, limit);
+        self.saturated |= limited != out;
+        limited
+    }
+
+    /// Back-calculation from a clamp: take up to `amount` (output units,
+    /// the part of the output the clamp cut) out of the integral, and out of
+    /// the last output. Only windup is removed: the integral is backed off
+    /// towards zero and never past it, since what P and D alone put beyond
+    /// the limit is not stored anywhere.
+    pub fn unwind(&mut self, amount: f64) {
+        if !amount.is_finite() {
+            return;
+        }
+        let cut = if amount > 0.0 && self.integral > 0.0 {
+            amount.min(self.integral)
+        } else if amount < 0.0 && self.integral < 0.0 {
+            amount.max(self.integral)
+        } else {
+            0.0
+        };
+        self.integral -= cut;
+        self.output -= cut;
     }
 }
 

@@ -42,19 +42,26 @@
 //! grew tenfold per lap. The projection keeps CCPM what (3.17)–(3.18) mean it
 //! to be, a correction of the contour error only.
 //!
+//! **Limits.** The CCPM target `L_f` is checked against the stroke every
+//! cycle: a target outside is clamped to the stroke and the cycle flagged
+//! `saturated` (not a fault: the precompensation only shapes the reference,
+//! the reference itself was checked). The final command clamp and its
+//! back-calculation anti-windup live in [`super::servo`]; the presets set no
+//! separate PID output limits, so the only clamp the integrators see is the
+//! actuator's.
+//!
 //! Units: lengths in m, so the thesis's per-mm PID gains are multiplied by
 //! 1000 (see [`super::presets`]); the precompensation gains are per second
 //! and carry over unchanged.
 
 use super::contour::ContourOptions;
-use super::estimator::PoseEstimator;
-use super::fault::{Fault, FaultCause, FaultLatch};
+use super::fault::{Fault, FaultCause};
 use super::pid::{IncrementalPid, PidGains};
-use super::{Controller, Measurement, StepOutput};
+use super::servo::{Law, LawCommand, LawInput, SafeStop, Servo, ServoConfig, StopInput};
+use super::Diagnostics;
 use crate::error::{Error, Result};
-use crate::kinematics::{checked_lengths, ForwardOptions, KinematicModel, LegLengths, Pose};
+use crate::kinematics::{ForwardOptions, KinematicModel, LegLengths, Pose};
 use crate::machine::Machine;
-use crate::trajectory::TrajectorySample;
 use nalgebra::Vector3;
 
 /// Which position law runs.
@@ -94,6 +101,16 @@ pub enum Precompensation {
     LegEuler,
 }
 
+impl Precompensation {
+    /// Name used by the Python API: "pose" or "leg_euler".
+    pub const fn name(self) -> &'static str {
+        match self {
+            Precompensation::Pose => "pose",
+            Precompensation::LegEuler => "leg_euler",
+        }
+    }
+}
+
 /// Gains of the position laws.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContourGains {
@@ -126,17 +143,21 @@ pub struct PositionConfig {
     pub gains: ContourGains,
     /// Control period T, s (thesis: 0.01 s on the PCI-8134).
     pub dt: f64,
-    /// Largest command magnitude, control units (bounds every law's output).
+    /// Largest command magnitude, control units (the final clamp).
     pub max_command: f64,
     /// Open-loop gain per leg: control units per m of displacement (the
     /// inverse DC gain of the leg model).
     pub open_loop_gain: Vector3<f64>,
     /// Contour-error thresholds.
     pub contour: ContourOptions,
-    /// Forward-kinematics settings.
+    /// Forward-kinematics settings (servo default: cap 8).
     pub forward: ForwardOptions,
     /// CCPM integration of the precompensation.
     pub precompensation: Precompensation,
+    /// Safe stop after a fault (position laws hold the measured position).
+    pub safe_stop: SafeStop,
+    /// Back-calculation gain of the anti-windup, `[0, 1]` (see [`ServoConfig`]).
+    pub anti_windup: f64,
 }
 
 impl PositionConfig {
@@ -144,150 +165,177 @@ impl PositionConfig {
     /// T = 0.01 s, command limit 1000 u, open-loop gain 1/DC gain of (3.26).
     pub fn new(law: PositionLaw, gains: ContourGains) -> Self {
         let g = 1.0 / crate::actuator::LegTransferFunction::thesis().dc_gain();
+        let servo = ServoConfig::new(0.01, super::presets::MAX_COMMAND);
         Self {
             law,
             gains,
-            dt: 0.01,
-            max_command: 1000.0,
+            dt: servo.dt,
+            max_command: servo.max_command,
             open_loop_gain: Vector3::new(g, g, g),
-            contour: ContourOptions::default(),
-            forward: ForwardOptions::default(),
+            contour: servo.contour,
+            forward: servo.forward,
             precompensation: Precompensation::Pose,
+            safe_stop: servo.safe_stop,
+            anti_windup: servo.anti_windup,
+        }
+    }
+
+    /// The shared part.
+    pub fn servo(&self) -> ServoConfig {
+        ServoConfig {
+            dt: self.dt,
+            max_command: self.max_command,
+            forward: self.forward,
+            contour: self.contour,
+            safe_stop: self.safe_stop,
+            anti_windup: self.anti_windup,
         }
     }
 
     /// Errors: non-positive period or limit, non-finite gains.
     pub fn validate(&self) -> Result<()> {
-        if !(self.dt.is_finite() && self.dt > 0.0) {
-            return Err(Error::InvalidParameter { name: "dt" });
+        self.servo().validate()?;
+        PositionControl::new(self).validate()
+    }
+}
+
+/// The position laws (open loop, PID, CCS, CCPM) as a [`Law`]: gains and state.
+#[derive(Clone, Copy, Debug)]
+pub struct PositionControl {
+    /// The law.
+    pub law: PositionLaw,
+    /// Its gains.
+    pub gains: ContourGains,
+    /// CCPM integration.
+    pub precompensation: Precompensation,
+    /// Open-loop gain per leg, control units per m.
+    pub open_loop_gain: Vector3<f64>,
+    position_pid: [IncrementalPid; 3],
+    contour_pid: [IncrementalPid; 3],
+    start_lengths: LegLengths,
+    contour_integral: Vector3<f64>,
+    /// CCPM accumulator: pose offset (`Pose`) or leg offset (`LegEuler`).
+    offset: Vector3<f64>,
+}
+
+impl PositionControl {
+    /// The law part of `config`, in its initial state.
+    pub fn new(config: &PositionConfig) -> Self {
+        Self {
+            law: config.law,
+            gains: config.gains,
+            precompensation: config.precompensation,
+            open_loop_gain: config.open_loop_gain,
+            position_pid: [IncrementalPid::new(); 3],
+            contour_pid: [IncrementalPid::new(); 3],
+            start_lengths: Vector3::zeros(),
+            contour_integral: Vector3::zeros(),
+            offset: Vector3::zeros(),
         }
-        if self.max_command.is_nan() || self.max_command <= 0.0 {
-            return Err(Error::InvalidParameter {
-                name: "max_command",
-            });
+    }
+
+    fn uses_contour(&self) -> bool {
+        matches!(self.law, PositionLaw::Ccs | PositionLaw::Ccpm)
+    }
+}
+
+/// Clamp `target` into the stroke; whether it had to be.
+fn clamp_to_stroke(machine: &Machine, target: &mut LegLengths) -> bool {
+    let s = machine.limits.stroke;
+    let mut clamped = false;
+    for x in target.iter_mut() {
+        let c = x.clamp(s.min, s.max);
+        if c != *x {
+            clamped = true;
+            *x = c;
         }
+    }
+    clamped
+}
+
+impl Law for PositionControl {
+    fn name(&self) -> &'static str {
+        self.law.name()
+    }
+
+    fn validate(&self) -> Result<()> {
         if !self.gains.is_valid() || !self.open_loop_gain.iter().all(|x| x.is_finite()) {
             return Err(Error::InvalidParameter { name: "gains" });
         }
         Ok(())
     }
-}
 
-/// A position controller: configuration, kinematic model and state.
-#[derive(Clone, Copy, Debug)]
-pub struct PositionController<K: KinematicModel> {
-    /// Constant configuration.
-    pub config: PositionConfig,
-    /// The kinematic model the controller believes in.
-    pub model: K,
-    position_pid: [IncrementalPid; 3],
-    contour_pid: [IncrementalPid; 3],
-    estimator: PoseEstimator,
-    start_lengths: LegLengths,
-    contour_integral: Vector3<f64>,
-    /// CCPM accumulator: pose offset (`Pose`) or leg offset (`LegEuler`).
-    precompensation: Vector3<f64>,
-    latch: FaultLatch,
-}
-
-impl<K: KinematicModel> PositionController<K> {
-    /// A controller in its initial state. Errors: invalid configuration.
-    pub fn new(model: K, config: PositionConfig) -> Result<Self> {
-        config.validate()?;
-        Ok(Self {
-            config,
-            model,
-            position_pid: [IncrementalPid::new(); 3],
-            contour_pid: [IncrementalPid::new(); 3],
-            estimator: PoseEstimator::new(Vector3::zeros(), Vector3::zeros()),
-            start_lengths: Vector3::zeros(),
-            contour_integral: Vector3::zeros(),
-            precompensation: Vector3::zeros(),
-            latch: FaultLatch::default(),
-        })
-    }
-}
-
-impl<K: KinematicModel> Controller for PositionController<K> {
-    fn reset(&mut self, _machine: &Machine, start: &Pose, start_lengths: &LegLengths) {
+    fn reset<K: KinematicModel>(
+        &mut self,
+        _model: &K,
+        _machine: &Machine,
+        _start: &Pose,
+        start_lengths: &LegLengths,
+    ) {
         self.position_pid = [IncrementalPid::new(); 3];
         self.contour_pid = [IncrementalPid::new(); 3];
-        self.estimator = PoseEstimator::new(*start, *start_lengths);
         self.start_lengths = *start_lengths;
         self.contour_integral = Vector3::zeros();
-        self.precompensation = Vector3::zeros();
-        self.latch.reset(Vector3::zeros());
+        self.offset = Vector3::zeros();
     }
 
-    fn fault(&self) -> Option<Fault> {
-        self.latch.fault
-    }
-
-    fn step(
+    fn command<K: KinematicModel>(
         &mut self,
-        machine: &Machine,
-        reference: &TrajectorySample,
-        measurement: &Measurement,
-    ) -> StepOutput {
-        let measured = &measurement.lengths;
-        let previous = self.estimator.pose;
-        if let Some(out) = self.latch.held(previous) {
-            return out;
-        }
-        let cfg = self.config;
-        let dt = cfg.dt;
-        // 1.–4. Measurement, forward kinematics, reference, errors.
-        let front = match self.estimator.front(
-            &self.model,
-            machine,
-            reference,
-            measured,
-            &cfg.forward,
-            &cfg.contour,
-            dt,
-        ) {
-            Ok(f) => f,
-            Err((fault, diag)) => return self.latch.trip(fault, diag),
-        };
-        let qa = front.estimate.pose;
+        input: &LawInput<'_, K>,
+        diag: &mut Diagnostics,
+    ) -> core::result::Result<LawCommand, Fault> {
+        let (machine, model, reference, dt) =
+            (input.machine, input.model, input.reference, input.dt);
+        let front = input.front;
+        let measured = &input.measurement.lengths;
         let l_ref = front.reference_lengths;
         let err = front.error;
         let e_rl = front.diagnostics.leg_contour_error;
-        let mut diag = front.diagnostics;
-        // 5. The law.
-        let g = &cfg.gains;
+        let command_fault = |error| Fault {
+            cause: FaultCause::Command,
+            error,
+        };
+        let g = self.gains;
         // The reference leg rate only feeds ff1; skip the Jacobian when it is off.
         let leg_rate_ref = if g.position.ff1 != 0.0 {
-            self.model.jacobian(machine, &reference.q) * reference.qd
+            model
+                .jacobian(machine, &reference.q)
+                .map_err(command_fault)?
+                * reference.qd
         } else {
             Vector3::zeros()
         };
         let mut target = l_ref;
-        if cfg.law == PositionLaw::Ccpm {
+        let mut saturated = false;
+        if self.law == PositionLaw::Ccpm {
             self.contour_integral = err.normal_part(&(self.contour_integral + err.contour * dt));
             let correction =
                 err.contour * g.precompensation_p + self.contour_integral * g.precompensation_i;
-            match cfg.precompensation {
+            match self.precompensation {
                 Precompensation::Pose => {
-                    self.precompensation =
-                        err.normal_part(&(self.precompensation + correction * dt));
-                    target = self
-                        .model
-                        .lengths(machine, &(reference.q + self.precompensation));
+                    self.offset = err.normal_part(&(self.offset + correction * dt));
+                    target = model
+                        .lengths(machine, &(reference.q + self.offset))
+                        .map_err(command_fault)?;
                 }
                 Precompensation::LegEuler => {
-                    let j = self.model.jacobian(machine, &qa);
-                    self.precompensation += j * correction * dt;
-                    target += self.precompensation;
+                    let j = model
+                        .jacobian(machine, &front.estimate.pose)
+                        .map_err(command_fault)?;
+                    self.offset += j * correction * dt;
+                    target += self.offset;
                 }
             }
+            saturated |= clamp_to_stroke(machine, &mut target);
         }
         diag.lengths_target = target;
         let mut u = Vector3::zeros();
         for i in 0..3 {
             let e = target[i] - measured[i];
-            u[i] = match cfg.law {
-                PositionLaw::OpenLoop => (l_ref[i] - self.start_lengths[i]) * cfg.open_loop_gain[i],
+            u[i] = match self.law {
+                PositionLaw::OpenLoop => {
+                    (l_ref[i] - self.start_lengths[i]) * self.open_loop_gain[i]
+                }
                 PositionLaw::Uncoupled => {
                     self.position_pid[i].step(&g.position, e, leg_rate_ref[i], dt)
                 }
@@ -296,36 +344,86 @@ impl<K: KinematicModel> Controller for PositionController<K> {
                         + self.contour_pid[i].step(&g.contour, e_rl[i], 0.0, dt)
                 }
             };
+            saturated |= self.position_pid[i].saturated || self.contour_pid[i].saturated;
         }
-        if !u.iter().all(|x| x.is_finite()) {
-            let fault = Fault {
-                cause: FaultCause::Command,
-                error: Error::NonFinite { input: "command" },
+        Ok(LawCommand {
+            command: u,
+            saturated,
+        })
+    }
+
+    fn unwind(&mut self, excess: &Vector3<f64>, gain: f64) {
+        if self.law == PositionLaw::OpenLoop {
+            return;
+        }
+        // Only integrators that exist (k_i ≠ 0) are backed off.
+        let pos = self.gains.position.ki != 0.0;
+        let contour = self.uses_contour() && self.gains.contour.ki != 0.0;
+        if !pos && !contour {
+            return;
+        }
+        for i in 0..3 {
+            let p = if pos {
+                self.position_pid[i].integral.abs()
+            } else {
+                0.0
             };
-            return self.latch.trip(fault, diag);
+            let c = if contour {
+                self.contour_pid[i].integral.abs()
+            } else {
+                0.0
+            };
+            // Share the excess between the two integrators by their size.
+            let share = if p + c > 0.0 {
+                p / (p + c)
+            } else if pos {
+                1.0
+            } else {
+                0.0
+            };
+            let cut = gain * excess[i];
+            if pos {
+                self.position_pid[i].unwind(cut * share);
+            }
+            if contour {
+                self.contour_pid[i].unwind(cut * (1.0 - share));
+            }
         }
-        let limit = cfg.max_command;
-        let saturated = u.amax() > limit;
-        let u = u.map(|x| x.clamp(-limit, limit));
-        self.latch.accept(u, saturated, diag)
+    }
+
+    fn enter_safe_stop(&mut self) {
+        // Bumpless: the contour PI's last output moves into the position
+        // PID's integral, which alone holds the position from here on.
+        for i in 0..3 {
+            self.position_pid[i].integral += self.contour_pid[i].output;
+            self.position_pid[i].output += self.contour_pid[i].output;
+            self.contour_pid[i] = IncrementalPid::new();
+        }
+    }
+
+    fn safe_stop<K: KinematicModel>(&mut self, input: &StopInput<'_, K>) -> Vector3<f64> {
+        if self.law == PositionLaw::OpenLoop {
+            // Open loop holds by commanding the held displacement.
+            return (input.hold_lengths - self.start_lengths).component_mul(&self.open_loop_gain);
+        }
+        if input.estimate.is_none() {
+            return input.fault_command;
+        }
+        let measured = input.measurement.lengths;
+        let mut gains = self.gains.position;
+        gains.ff1 = 0.0;
+        Vector3::from_fn(|i, _| {
+            self.position_pid[i].step(&gains, input.hold_lengths[i] - measured[i], 0.0, input.dt)
+        })
     }
 }
 
-/// Leg lengths of the reference pose, checked: finite reference (pose and
-/// rate) inside the stroke and TOW limits. Shared by every law.
-pub fn reference_lengths<K: KinematicModel + ?Sized>(
-    model: &K,
-    machine: &Machine,
-    reference: &TrajectorySample,
-) -> Result<LegLengths> {
-    let finite = reference
-        .q
-        .iter()
-        .chain(reference.qd.iter())
-        .chain(reference.qdd.iter())
-        .all(|x| x.is_finite());
-    if !finite {
-        return Err(Error::NonFinite { input: "reference" });
+/// A position controller: [`PositionControl`] in the [`Servo`] skeleton.
+pub type PositionController<K> = Servo<PositionControl, K>;
+
+impl<K: KinematicModel> Servo<PositionControl, K> {
+    /// A controller in its initial state. Errors: invalid configuration.
+    pub fn new(model: K, config: PositionConfig) -> Result<Self> {
+        Servo::from_parts(model, PositionControl::new(&config), config.servo())
     }
-    checked_lengths(model, machine, &reference.q)
 }

@@ -16,11 +16,12 @@ pub const PER_MM: f64 = 1000.0;
 /// Default command limit, control units.
 pub const MAX_COMMAND: f64 = 1000.0;
 
+// No separate PID output limits: the controller's final clamp
+// (`max_command`) is the only one, with back-calculation anti-windup.
 const fn table(p: [f64; 3], c: [f64; 2], pre: [f64; 2]) -> ContourGains {
     ContourGains {
-        position: PidGains::new(p[0] * PER_MM, p[1] * PER_MM, p[2] * PER_MM)
-            .with_max_output(MAX_COMMAND),
-        contour: PidGains::new(c[0] * PER_MM, c[1] * PER_MM, 0.0).with_max_output(MAX_COMMAND),
+        position: PidGains::new(p[0] * PER_MM, p[1] * PER_MM, p[2] * PER_MM),
+        contour: PidGains::new(c[0] * PER_MM, c[1] * PER_MM, 0.0),
         precompensation_p: pre[0],
         precompensation_i: pre[1],
     }
@@ -47,39 +48,96 @@ pub const TABLE_4_11_CCS: ContourGains = table([60.0, 30.0, 0.8], [10.0, 5.0], [
 /// Table 4.11, spiral on the rig, CCPM: PID 60/60/0.8, contour PI 10/5, precompensation 0.5/0.3.
 pub const TABLE_4_11_CCPM: ContourGains = table([60.0, 60.0, 0.8], [10.0, 5.0], [0.5, 0.3]);
 
-/// Name of a position-law preset table, e.g. "3.1".
-pub fn table_name(trajectory: ThesisTrajectory, law: super::PositionLaw) -> &'static str {
+/// A gain table of the thesis (or this project's defaults where it printed none).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum GainTable {
+    /// Table 3.1, trajectory 2 (and every trajectory without a table of its own).
+    T3_1,
+    /// Table 3.3, trajectory 4.
+    T3_3,
+    /// Table 3.5, sharp corner.
+    T3_5,
+    /// Table 3.7, force control on trajectory 2 (and others).
+    T3_7,
+    /// Table 3.9, force control on trajectory 4.
+    T3_9,
+    /// Table 4.4, uncoupled PID on trajectory 2 on the rig.
+    T4_4,
+    /// Table 4.5, uncoupled PID on the straight line on the rig.
+    T4_5,
+    /// Table 4.11, the spiral on the rig.
+    T4_11,
+    /// Hybrid control: this project's defaults ([`hybrid_preset`]).
+    Hybrid,
+}
+
+impl GainTable {
+    /// The table's number as printed, e.g. "3.1".
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::T3_1 => "3.1",
+            Self::T3_3 => "3.3",
+            Self::T3_5 => "3.5",
+            Self::T3_7 => "3.7",
+            Self::T3_9 => "3.9",
+            Self::T4_4 => "4.4",
+            Self::T4_5 => "4.5",
+            Self::T4_11 => "4.11",
+            Self::Hybrid => "none (project defaults)",
+        }
+    }
+}
+
+/// The position-law table the thesis used for a trajectory and law.
+pub fn position_table(trajectory: ThesisTrajectory, law: super::PositionLaw) -> GainTable {
     use super::PositionLaw::*;
     use ThesisTrajectory::*;
     match (trajectory, law) {
-        (Line, Uncoupled | OpenLoop) => "4.5",
-        (_, Uncoupled | OpenLoop) => "4.4",
-        (Trajectory4, _) => "3.3",
-        (Corner, _) => "3.5",
-        (Spiral, _) => "4.11",
-        _ => "3.1",
+        (Line, Uncoupled | OpenLoop) => GainTable::T4_5,
+        (_, Uncoupled | OpenLoop) => GainTable::T4_4,
+        (Trajectory4, _) => GainTable::T3_3,
+        (Corner, _) => GainTable::T3_5,
+        (Spiral, _) => GainTable::T4_11,
+        _ => GainTable::T3_1,
     }
+}
+
+/// Name of a position-law preset table, e.g. "3.1".
+pub fn table_name(trajectory: ThesisTrajectory, law: super::PositionLaw) -> &'static str {
+    position_table(trajectory, law).name()
 }
 
 /// The thesis's gains for a trajectory and law: the table it used for that
 /// trajectory, or Table 3.1 (the circle) for trajectories it gave no table.
 pub fn position_preset(trajectory: ThesisTrajectory, law: super::PositionLaw) -> ContourGains {
-    use super::PositionLaw::*;
-    match (table_name(trajectory, law), law) {
-        ("4.5", _) => TABLE_4_5_PID,
-        ("4.4", _) => TABLE_4_4_PID,
-        ("3.3", Ccpm) => TABLE_3_3_CCPM,
-        ("3.3", _) => TABLE_3_3_CCS,
-        ("3.5", Ccpm) => TABLE_3_5_CCPM,
-        ("3.5", _) => TABLE_3_5_CCS,
-        ("4.11", Ccpm) => TABLE_4_11_CCPM,
-        ("4.11", _) => TABLE_4_11_CCS,
-        (_, Ccpm) => TABLE_3_1_CCPM,
+    let ccpm = law == super::PositionLaw::Ccpm;
+    match position_table(trajectory, law) {
+        GainTable::T4_5 => TABLE_4_5_PID,
+        GainTable::T4_4 => TABLE_4_4_PID,
+        GainTable::T3_3 if ccpm => TABLE_3_3_CCPM,
+        GainTable::T3_3 => TABLE_3_3_CCS,
+        GainTable::T3_5 if ccpm => TABLE_3_5_CCPM,
+        GainTable::T3_5 => TABLE_3_5_CCS,
+        GainTable::T4_11 if ccpm => TABLE_4_11_CCPM,
+        GainTable::T4_11 => TABLE_4_11_CCS,
+        _ if ccpm => TABLE_3_1_CCPM,
         _ => TABLE_3_1_CCS,
     }
 }
 
-const fn force_table(pd: [f64; 2], c: [f64; 2], pre: [f64; 2]) -> ForceGains {
+/// Hybrid gains: [`super::HybridGains::default`]; with CCS (Fig. 3.32) a
+/// contour PI of 200 N·m/rad and 100 N·m/(rad·s) on α and β (this project's
+/// choice; the thesis prints no hybrid table).
+pub fn hybrid_preset(ccs: bool) -> super::HybridGains {
+    let mut g = super::HybridGains::default();
+    if ccs {
+        g.contour_p = nalgebra::Vector3::new(0.0, 200.0, 200.0);
+        g.contour_i = nalgebra::Vector3::new(0.0, 100.0, 100.0);
+    }
+    g
+}
+
+const fn force_gains(pd: [f64; 2], c: [f64; 2], pre: [f64; 2]) -> ForceGains {
     ForceGains {
         kp: pd[0],
         kv: pd[1],
@@ -91,32 +149,37 @@ const fn force_table(pd: [f64; 2], c: [f64; 2], pre: [f64; 2]) -> ForceGains {
 }
 
 /// Table 3.7, trajectory 2, FC+CCS: PD 180/80, contour PI 60/40.
-pub const TABLE_3_7_FC_CCS: ForceGains = force_table([180.0, 80.0], [60.0, 40.0], [0.0, 0.0]);
+pub const TABLE_3_7_FC_CCS: ForceGains = force_gains([180.0, 80.0], [60.0, 40.0], [0.0, 0.0]);
 /// Table 3.7, trajectory 2, FC+CCPM: precompensation PI 35/20.
-pub const TABLE_3_7_FC_CCPM: ForceGains = force_table([180.0, 80.0], [60.0, 40.0], [35.0, 20.0]);
+pub const TABLE_3_7_FC_CCPM: ForceGains = force_gains([180.0, 80.0], [60.0, 40.0], [35.0, 20.0]);
 /// Table 3.9, trajectory 4, FC+CCS: PD 260/90, contour PI 40/30.
-pub const TABLE_3_9_FC_CCS: ForceGains = force_table([260.0, 90.0], [40.0, 30.0], [0.0, 0.0]);
+pub const TABLE_3_9_FC_CCS: ForceGains = force_gains([260.0, 90.0], [40.0, 30.0], [0.0, 0.0]);
 /// Table 3.9, trajectory 4, FC+CCPM: precompensation PI 4.2/0.08.
-pub const TABLE_3_9_FC_CCPM: ForceGains = force_table([260.0, 90.0], [40.0, 30.0], [4.2, 0.08]);
+pub const TABLE_3_9_FC_CCPM: ForceGains = force_gains([260.0, 90.0], [40.0, 30.0], [4.2, 0.08]);
 
 /// The thesis's force-control gains for a trajectory and law (Table 3.9 for
 /// trajectory 4, Table 3.7 otherwise; plain FC uses the table's PD only).
 pub fn force_preset(trajectory: ThesisTrajectory, law: ForceLaw) -> ForceGains {
-    let (ccs, ccpm) = match trajectory {
-        ThesisTrajectory::Trajectory4 => (TABLE_3_9_FC_CCS, TABLE_3_9_FC_CCPM),
+    let (ccs, ccpm) = match force_table(trajectory) {
+        GainTable::T3_9 => (TABLE_3_9_FC_CCS, TABLE_3_9_FC_CCPM),
         _ => (TABLE_3_7_FC_CCS, TABLE_3_7_FC_CCPM),
     };
     match law {
-        ForceLaw::Fc => force_table([ccs.kp, ccs.kv], [0.0, 0.0], [0.0, 0.0]),
+        ForceLaw::Fc => force_gains([ccs.kp, ccs.kv], [0.0, 0.0], [0.0, 0.0]),
         ForceLaw::FcCcs => ccs,
         ForceLaw::FcCcpm => ccpm,
     }
 }
 
+/// The force-control table used for a trajectory.
+pub fn force_table(trajectory: ThesisTrajectory) -> GainTable {
+    match trajectory {
+        ThesisTrajectory::Trajectory4 => GainTable::T3_9,
+        _ => GainTable::T3_7,
+    }
+}
+
 /// Name of the force-control table used for a trajectory.
 pub fn force_table_name(trajectory: ThesisTrajectory) -> &'static str {
-    match trajectory {
-        ThesisTrajectory::Trajectory4 => "3.9",
-        _ => "3.7",
-    }
+    force_table(trajectory).name()
 }

@@ -236,35 +236,31 @@ impl ExactModel {
         let ds_dq = gs.lu().solve(&gq).ok_or(Error::Singular {
             determinant: gs.determinant(),
         })?;
-        Ok((lengths, lq - ls * ds_dq))
+        let jacobian = lq - ls * ds_dq;
+        if !(lengths.iter().chain(jacobian.iter()).all(|x| x.is_finite())) {
+            return Err(Error::NonFinite {
+                input: "exact-model lengths",
+            });
+        }
+        Ok((lengths, jacobian))
     }
 }
 
 impl KinematicModel for ExactModel {
-    /// Leg lengths; NaN if the constraints cannot be solved at `q` (callers
-    /// that check lengths — the controllers, forward kinematics — turn that
-    /// into a typed error).
-    fn lengths(&self, machine: &Machine, q: &Pose) -> LegLengths {
-        self.lengths_and_jacobian_or_nan(machine, q).0
+    fn lengths(&self, machine: &Machine, q: &Pose) -> Result<LegLengths> {
+        Ok(self.try_lengths_and_jacobian(machine, q)?.0)
     }
 
-    fn jacobian(&self, machine: &Machine, q: &Pose) -> Matrix3<f64> {
-        self.lengths_and_jacobian_or_nan(machine, q).1
+    fn jacobian(&self, machine: &Machine, q: &Pose) -> Result<Matrix3<f64>> {
+        Ok(self.try_lengths_and_jacobian(machine, q)?.1)
     }
 
-    fn lengths_and_jacobian(&self, machine: &Machine, q: &Pose) -> (LegLengths, Matrix3<f64>) {
-        self.lengths_and_jacobian_or_nan(machine, q)
-    }
-}
-
-impl ExactModel {
-    fn lengths_and_jacobian_or_nan(
+    fn lengths_and_jacobian(
         &self,
         machine: &Machine,
         q: &Pose,
-    ) -> (LegLengths, Matrix3<f64>) {
+    ) -> Result<(LegLengths, Matrix3<f64>)> {
         self.try_lengths_and_jacobian(machine, q)
-            .unwrap_or((Vector3::repeat(f64::NAN), Matrix3::repeat(f64::NAN)))
     }
 }
 
@@ -304,21 +300,25 @@ impl AnyModel {
 }
 
 impl KinematicModel for AnyModel {
-    fn lengths(&self, machine: &Machine, q: &Pose) -> LegLengths {
+    fn lengths(&self, machine: &Machine, q: &Pose) -> Result<LegLengths> {
         match self {
             AnyModel::Thesis(m) => m.lengths(machine, q),
             AnyModel::Exact(m) => m.lengths(machine, q),
         }
     }
 
-    fn jacobian(&self, machine: &Machine, q: &Pose) -> Matrix3<f64> {
+    fn jacobian(&self, machine: &Machine, q: &Pose) -> Result<Matrix3<f64>> {
         match self {
             AnyModel::Thesis(m) => m.jacobian(machine, q),
             AnyModel::Exact(m) => m.jacobian(machine, q),
         }
     }
 
-    fn lengths_and_jacobian(&self, machine: &Machine, q: &Pose) -> (LegLengths, Matrix3<f64>) {
+    fn lengths_and_jacobian(
+        &self,
+        machine: &Machine,
+        q: &Pose,
+    ) -> Result<(LegLengths, Matrix3<f64>)> {
         match self {
             AnyModel::Thesis(m) => m.lengths_and_jacobian(machine, q),
             AnyModel::Exact(m) => KinematicModel::lengths_and_jacobian(m, machine, q),

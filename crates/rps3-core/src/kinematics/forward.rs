@@ -43,6 +43,23 @@ impl Default for ForwardOptions {
     }
 }
 
+impl ForwardOptions {
+    /// Servo settings: the defaults with an iteration cap of 8. A warm start
+    /// from the previous cycle needs one or two iterations, so the cap bounds
+    /// the worst-case cycle without ever acting in normal operation; reaching
+    /// it is a fault ([`Error::NotConverged`]). Cold starts (a Python user's
+    /// `forward_kinematics`) keep the generous default of 120.
+    pub const fn servo() -> Self {
+        Self {
+            tolerance: 1e-14,
+            max_iterations: 8,
+            check_stroke: true,
+            divergence_factor: 1e3,
+            min_determinant: super::jacobian::MIN_DETERMINANT,
+        }
+    }
+}
+
 /// A converged forward-kinematics solution.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ForwardSolution {
@@ -113,7 +130,7 @@ pub fn forward_kinematics<K: KinematicModel + ?Sized>(
     let mut first_residual = f64::NAN;
     let mut iterations = 0;
     loop {
-        let (current, j) = model.lengths_and_jacobian(machine, &q);
+        let (current, j) = model.lengths_and_jacobian(machine, &q)?;
         let r = current - lengths;
         let residual = r.norm();
         if !residual.is_finite() {

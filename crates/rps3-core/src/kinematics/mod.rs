@@ -52,17 +52,26 @@ pub const fn pose_z_axis() -> Pose {
 ///
 /// The model carries no state of its own beyond its parameters; the
 /// [`Machine`] is passed in so that one model value serves many machines.
+///
+/// Every method is fallible: a model that cannot evaluate a pose (the exact
+/// model's constraint solve fails, an input is non-finite, the result
+/// overflows) says so with a typed error; no NaN is ever returned as a value.
 pub trait KinematicModel {
     /// Leg lengths at pose `q`, m (pure geometry, no limit checks).
-    fn lengths(&self, machine: &Machine, q: &Pose) -> LegLengths;
+    /// Errors: non-finite `q` or result, a failed model solve.
+    fn lengths(&self, machine: &Machine, q: &Pose) -> crate::Result<LegLengths>;
 
     /// Exact Jacobian `∂l/∂q` at `q` (rows: legs; columns: z, α, β).
-    fn jacobian(&self, machine: &Machine, q: &Pose) -> Matrix3<f64>;
+    fn jacobian(&self, machine: &Machine, q: &Pose) -> crate::Result<Matrix3<f64>>;
 
     /// Both at once; models override it to share the geometry (forward
     /// kinematics needs both every iteration).
-    fn lengths_and_jacobian(&self, machine: &Machine, q: &Pose) -> (LegLengths, Matrix3<f64>) {
-        (self.lengths(machine, q), self.jacobian(machine, q))
+    fn lengths_and_jacobian(
+        &self,
+        machine: &Machine,
+        q: &Pose,
+    ) -> crate::Result<(LegLengths, Matrix3<f64>)> {
+        Ok((self.lengths(machine, q)?, self.jacobian(machine, q)?))
     }
 
     /// Forward kinematics: the pose with leg lengths `lengths`, by
@@ -86,7 +95,7 @@ pub fn checked_lengths<K: KinematicModel + ?Sized>(
     q: &Pose,
 ) -> crate::Result<LegLengths> {
     check_pose(machine, q)?;
-    let lengths = model.lengths(machine, q);
+    let lengths = model.lengths(machine, q)?;
     check_lengths(machine, &lengths)?;
     Ok(lengths)
 }
@@ -96,20 +105,39 @@ pub fn checked_lengths<K: KinematicModel + ?Sized>(
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct ThesisModel;
 
+/// `Ok(v)` if every entry is finite, else `NonFinite` naming `what`.
+fn finite<const R: usize, const C: usize>(
+    v: nalgebra::SMatrix<f64, R, C>,
+    what: &'static str,
+) -> crate::Result<nalgebra::SMatrix<f64, R, C>> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(v)
+    } else {
+        Err(crate::Error::NonFinite { input: what })
+    }
+}
+
 impl KinematicModel for ThesisModel {
-    fn lengths(&self, machine: &Machine, q: &Pose) -> LegLengths {
-        leg_lengths(machine, q)
+    fn lengths(&self, machine: &Machine, q: &Pose) -> crate::Result<LegLengths> {
+        crate::error::ensure_finite(q, "pose")?;
+        finite(leg_lengths(machine, q), "lengths")
     }
 
-    fn jacobian(&self, machine: &Machine, q: &Pose) -> Matrix3<f64> {
-        length_jacobian(machine, q)
+    fn jacobian(&self, machine: &Machine, q: &Pose) -> crate::Result<Matrix3<f64>> {
+        crate::error::ensure_finite(q, "pose")?;
+        finite(length_jacobian(machine, q), "jacobian")
     }
 
-    fn lengths_and_jacobian(&self, machine: &Machine, q: &Pose) -> (LegLengths, Matrix3<f64>) {
+    fn lengths_and_jacobian(
+        &self,
+        machine: &Machine,
+        q: &Pose,
+    ) -> crate::Result<(LegLengths, Matrix3<f64>)> {
+        crate::error::ensure_finite(q, "pose")?;
         let geometry = LegGeometry::at(machine, q);
-        (
-            geometry.length,
-            jacobian::length_jacobian_from(&geometry, q[2]),
-        )
+        Ok((
+            finite(geometry.length, "lengths")?,
+            finite(jacobian::length_jacobian_from(&geometry, q[2]), "jacobian")?,
+        ))
     }
 }

@@ -64,6 +64,22 @@ impl Sensor {
         Self::new(None, 0.0, 0)
     }
 
+    /// Errors: a non-positive or non-finite resolution, negative or
+    /// non-finite noise.
+    pub fn validate(&self) -> crate::Result<()> {
+        if let Some(r) = self.resolution {
+            if !(r.is_finite() && r > 0.0) {
+                return Err(crate::Error::InvalidParameter {
+                    name: "quantization",
+                });
+            }
+        }
+        if !(self.noise_std.is_finite() && self.noise_std >= 0.0) {
+            return Err(crate::Error::InvalidParameter { name: "noise_std" });
+        }
+        Ok(())
+    }
+
     /// Measure true lengths.
     pub fn measure(&mut self, lengths: &LegLengths) -> LegLengths {
         let mut m = *lengths;

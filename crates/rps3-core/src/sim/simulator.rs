@@ -3,8 +3,16 @@
 //! Cycle k at `t = k·T`: sample the reference, measure the plant through the
 //! sensor, run the controller, push its command through the delay line (the
 //! thesis's rig lagged by whole periods), advance the plant one period, and
-//! emit a [`CycleRecord`]. The run stops at the end of the trajectory, on the
-//! first fault (after recording it), or when the sink asks to stop.
+//! emit a [`CycleRecord`]. The run stops at the end of the trajectory, when
+//! the sink asks to stop, or after a fault: at once by default, or after
+//! [`SimulationOptions::after_fault`] seconds of the controller's safe stop.
+//!
+//! One control period `dt` runs everything. The sensor may be read only every
+//! [`SimulationOptions::read_every`] periods (the reading is held in between)
+//! and the actuator may take a new command only every
+//! [`SimulationOptions::update_every`] periods (the last one is held: a
+//! zero-order hold), as on a rig whose card read positions every 10 ms and
+//! took points every 0.1 s. A controller built for another period is refused.
 
 use super::plant::Plant;
 use super::sensor::Sensor;
@@ -28,6 +36,12 @@ pub struct SimulationOptions {
     pub sensor: Sensor,
     /// Command delay in whole periods, 0..=[`MAX_DELAY`].
     pub delay: usize,
+    /// The sensor is read every this many periods (≥ 1).
+    pub read_every: u32,
+    /// The actuator takes a new command every this many periods (≥ 1).
+    pub update_every: u32,
+    /// Seconds the run goes on after a fault, so the safe stop is seen (0: stop at once).
+    pub after_fault: f64,
 }
 
 impl Default for SimulationOptions {
@@ -36,7 +50,36 @@ impl Default for SimulationOptions {
             dt: 0.01,
             sensor: Sensor::ideal(),
             delay: 0,
+            read_every: 1,
+            update_every: 1,
+            after_fault: 0.0,
         }
+    }
+}
+
+impl SimulationOptions {
+    /// Errors naming the first inadmissible setting.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.dt.is_finite() && self.dt >= 1e-5) {
+            return Err(Error::InvalidParameter { name: "dt" });
+        }
+        if self.delay > MAX_DELAY {
+            return Err(Error::InvalidParameter { name: "delay" });
+        }
+        if self.read_every == 0 {
+            return Err(Error::InvalidParameter { name: "read_every" });
+        }
+        if self.update_every == 0 {
+            return Err(Error::InvalidParameter {
+                name: "update_every",
+            });
+        }
+        if !(self.after_fault.is_finite() && self.after_fault >= 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "after_fault",
+            });
+        }
+        self.sensor.validate()
     }
 }
 
@@ -63,6 +106,9 @@ pub struct CycleRecord {
     pub lengths_true: LegLengths,
     /// Command sent this cycle (before the delay line).
     pub command: Vector3<f64>,
+    /// Command the actuator applied this cycle (after the delay line and the
+    /// update-period hold).
+    pub command_applied: Vector3<f64>,
     /// Tracking error `q_d − q_a`.
     pub tracking_error: Pose,
     /// Contour error `(E_rz, E_orα, E_orβ)`.
@@ -101,6 +147,7 @@ impl Default for CycleRecord {
             lengths: z,
             lengths_true: z,
             command: z,
+            command_applied: z,
             tracking_error: z,
             contour_error: z,
             leg_position_error: z,
@@ -143,12 +190,17 @@ pub struct Simulator<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajecto
     cycles: u64,
     delay_line: [Vector3<f64>; MAX_DELAY],
     fault: Option<Fault>,
+    /// Cycles left after a fault before the run ends.
+    stop_left: u64,
+    measured: LegLengths,
+    applied: Vector3<f64>,
 }
 
 impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m, K, C, P, T> {
-    /// A simulation at rest at the trajectory's start. Errors: invalid period
-    /// or delay, a trajectory of non-positive or non-finite duration, a start
-    /// pose outside the limits (named by the error).
+    /// A simulation at rest at the trajectory's start. Errors: invalid
+    /// options, a controller built for another period, a trajectory of
+    /// non-positive or non-finite duration, a start pose outside the limits
+    /// (named by the error).
     pub fn new(
         machine: &'m Machine,
         model: K,
@@ -157,11 +209,14 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
         trajectory: T,
         options: SimulationOptions,
     ) -> Result<Self> {
-        if !(options.dt.is_finite() && options.dt >= 1e-5) {
-            return Err(Error::InvalidParameter { name: "dt" });
-        }
-        if options.delay > MAX_DELAY {
-            return Err(Error::InvalidParameter { name: "delay" });
+        options.validate()?;
+        let period = controller.period();
+        if libm::fabs(period - options.dt).is_nan()
+            || libm::fabs(period - options.dt) > 1e-12 * options.dt
+        {
+            return Err(Error::InvalidParameter {
+                name: "controller period (differs from the simulation's dt)",
+            });
         }
         let duration = trajectory.duration();
         if !(duration.is_finite() && duration > 0.0) {
@@ -182,6 +237,9 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
             cycles,
             delay_line: [Vector3::zeros(); MAX_DELAY],
             fault: None,
+            stop_left: 0,
+            measured: Vector3::zeros(),
+            applied: Vector3::zeros(),
         };
         sim.reset()?;
         Ok(sim)
@@ -197,6 +255,9 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
         self.index = 0;
         self.delay_line = [Vector3::zeros(); MAX_DELAY];
         self.fault = None;
+        self.stop_left = 0;
+        self.measured = lengths;
+        self.applied = Vector3::zeros();
         Ok(())
     }
 
@@ -205,9 +266,10 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
         self.cycles
     }
 
-    /// Whether the run is over (end of trajectory or fault).
+    /// Whether the run is over (end of trajectory, or a fault and its
+    /// after-fault time spent).
     pub fn finished(&self) -> bool {
-        self.index >= self.cycles || self.fault.is_some()
+        self.index >= self.cycles || (self.fault.is_some() && self.stop_left == 0)
     }
 
     /// One control period; `None` once finished.
@@ -219,14 +281,18 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
         let t = self.index as f64 * dt;
         let reference = self.trajectory.sample(t);
         let lengths_true = self.plant.lengths();
-        let measured = self.sensor.measure(&lengths_true);
+        let every = u64::from(self.options.read_every);
+        if self.index.is_multiple_of(every) {
+            self.measured = self.sensor.measure(&lengths_true);
+        }
+        let measured = self.measured;
         let measurement = Measurement {
             lengths: measured,
             contact_force: self.plant.contact_force(),
         };
         let out = self.controller.step(self.machine, &reference, &measurement);
         // Delay line: the command computed now is applied `delay` periods later.
-        let applied = if self.options.delay == 0 {
+        let delayed = if self.options.delay == 0 {
             out.command
         } else {
             let d = self.options.delay;
@@ -235,16 +301,41 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
             self.delay_line[slot] = out.command;
             old
         };
-        let mut fault = out.fault;
-        if fault.is_none() {
-            if let Err(error) = self.plant.step(self.machine, &applied, dt) {
-                fault = Some(Fault {
-                    cause: FaultCause::Plant,
-                    error,
-                });
-            }
+        // Zero-order hold: a new command only every `update_every` periods.
+        if self
+            .index
+            .is_multiple_of(u64::from(self.options.update_every))
+        {
+            self.applied = delayed;
         }
-        self.fault = fault;
+        let applied = self.applied;
+        let mut fault = out.fault;
+        let mut plant_failed = false;
+        if let Err(error) = self.plant.step(self.machine, &applied, dt) {
+            plant_failed = true;
+            fault = Some(Fault {
+                cause: FaultCause::Plant,
+                error,
+            });
+        }
+        if self.fault.is_none() {
+            if fault.is_some() {
+                // First fault: the safe stop runs for `after_fault` s, unless
+                // the plant itself failed.
+                self.fault = fault;
+                self.stop_left = if plant_failed {
+                    0
+                } else {
+                    libm::floor(self.options.after_fault / dt + 1e-9) as u64
+                };
+            }
+        } else {
+            self.stop_left = if plant_failed {
+                0
+            } else {
+                self.stop_left.saturating_sub(1)
+            };
+        }
         let d = out.diagnostics;
         let forces = self.plant.forces();
         let record = CycleRecord {
@@ -258,6 +349,7 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
             lengths: measured,
             lengths_true,
             command: out.command,
+            command_applied: applied,
             tracking_error: d.error.tracking,
             contour_error: d.error.contour,
             leg_position_error: d.leg_position_error,

@@ -1,0 +1,454 @@
+//! The controller skeleton every law runs in: one estimator, one fault latch,
+//! one final clamp with anti-windup, one safe stop.
+//!
+//! A cycle of [`Servo`]:
+//! 1. if a fault is latched, run the law's [`Law::safe_stop`] (see below);
+//! 2. the shared front half ([`PoseEstimator::front`]): measurement checks,
+//!    forward kinematics warm-started from the last pose, the checked reference
+//!    `IK(q_d)`, tracking and contour error (3.13), leg contour error (3.14);
+//! 3. the law's [`Law::command`] from that one estimate;
+//! 4. the final clamp `|uᵢ| ≤ max_command`; the part cut off, `u − sat(u)`, is
+//!    handed back to the law ([`Law::unwind`]), which removes
+//!    `anti_windup · (u − sat(u))` from its integrators (back-calculation with
+//!    tracking time `T_t = T/anti_windup`), so an integrator cannot wind up
+//!    while the actuator is saturated;
+//! 5. `saturated` reports every clamp: the law's own (PID output limits, the
+//!    CCPM target held inside the stroke) and the final one.
+//!
+//! Any failure in 2–4 (a measurement outside the stroke, forward kinematics
+//! failing — including the iteration cap, which is small for servo use —, a
+//! reference outside the limits, a non-finite command) latches a [`Fault`]
+//! until [`Controller::reset`]. From then on the law's safe stop runs, never a
+//! stale command held forever:
+//!
+//! * position laws hold the measured position at the fault (their position PID
+//!   on `L_hold − L`, the contour terms folded into it bumplessly);
+//! * force laws ramp from the last command to the gravity-holding forces
+//!   `G(q_fault)` (or to zero, [`ForceStopTarget`]) over [`SafeStop::ramp_time`];
+//! * hybrid laws drop the force loop and withdraw from the contact along the
+//!   surface normal by [`SafeStop::withdraw_distance`] over the ramp time,
+//!   under their position PD.
+//!
+//! A safe-stop cycle whose measurement is itself unusable uses no feedback:
+//! position laws hold the last command, force and hybrid laws follow the ramp.
+//!
+//! **Worst-case cycle.** The estimator's forward kinematics is capped at
+//! [`ForwardOptions::servo`]`().max_iterations` (8) Newton steps; a warm start
+//! needs one or two. Reaching the cap is a fault, so no cycle costs more than
+//! eight Newton steps (each a lengths + Jacobian evaluation and a 3×3
+//! inverse, ~0.1 µs for the thesis model on the benchmark machine: ≲ 1 µs of FK
+//! on top of the law; see `benches/REPORT.md`).
+
+use super::contour::ContourOptions;
+use super::estimator::{CycleFront, Estimate, PoseEstimator};
+use super::fault::Fault;
+use super::{Controller, Diagnostics, Measurement, StepOutput};
+use crate::error::{Error, Result};
+use crate::kinematics::{ForwardOptions, KinematicModel, LegLengths, Pose};
+use crate::machine::Machine;
+use crate::trajectory::TrajectorySample;
+use nalgebra::Vector3;
+
+/// What a force law ramps to when it stops.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ForceStopTarget {
+    /// The forces that hold the platform against gravity at the fault pose.
+    Gravity,
+    /// Zero force (drives off).
+    Zero,
+}
+
+/// How a law stops after a fault.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SafeStop {
+    /// Ramp time of force laws and withdraw time of hybrid laws, s (≥ 0; 0: at once).
+    pub ramp_time: f64,
+    /// Where force laws ramp to.
+    pub force_target: ForceStopTarget,
+    /// How far hybrid laws withdraw along the contact normal, pose units (m for z).
+    pub withdraw_distance: f64,
+}
+
+impl Default for SafeStop {
+    /// 0.2 s ramp to the gravity-holding forces; withdraw 2 mm.
+    fn default() -> Self {
+        Self {
+            ramp_time: 0.2,
+            force_target: ForceStopTarget::Gravity,
+            withdraw_distance: 2e-3,
+        }
+    }
+}
+
+impl SafeStop {
+    /// Whether the settings are admissible.
+    pub fn is_valid(&self) -> bool {
+        self.ramp_time.is_finite()
+            && self.ramp_time >= 0.0
+            && self.withdraw_distance.is_finite()
+            && self.withdraw_distance >= 0.0
+    }
+
+    /// Ramp fraction in `[0, 1]` after `since` s.
+    pub fn fraction(&self, since: f64) -> f64 {
+        if self.ramp_time > 0.0 {
+            (since / self.ramp_time).clamp(0.0, 1.0)
+        } else {
+            1.0
+        }
+    }
+}
+
+/// What every law shares: period, final clamp, estimator and stop settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ServoConfig {
+    /// Control period T, s.
+    pub dt: f64,
+    /// Final clamp of every command component (control units, or N for force laws).
+    pub max_command: f64,
+    /// Forward-kinematics settings of the estimator (servo default: cap 8).
+    pub forward: ForwardOptions,
+    /// Contour-error thresholds.
+    pub contour: ContourOptions,
+    /// Safe stop after a fault.
+    pub safe_stop: SafeStop,
+    /// Back-calculation gain in `[0, 1]`: the fraction of the clamp excess
+    /// removed from the law's integrators per cycle (1: integrators held
+    /// exactly at the limit; 0: no anti-windup).
+    pub anti_windup: f64,
+}
+
+impl ServoConfig {
+    /// Period `dt`, limit `max_command`, servo FK, default contour
+    /// thresholds and safe stop, full back-calculation.
+    pub fn new(dt: f64, max_command: f64) -> Self {
+        Self {
+            dt,
+            max_command,
+            forward: ForwardOptions::servo(),
+            contour: ContourOptions::default(),
+            safe_stop: SafeStop::default(),
+            anti_windup: 1.0,
+        }
+    }
+
+    /// Errors naming the first inadmissible setting.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.dt.is_finite() && self.dt > 0.0) {
+            return Err(Error::InvalidParameter { name: "dt" });
+        }
+        if self.max_command.is_nan() || self.max_command <= 0.0 {
+            return Err(Error::InvalidParameter {
+                name: "max_command",
+            });
+        }
+        if !self.contour.is_valid() {
+            return Err(Error::InvalidParameter {
+                name: "contour thresholds",
+            });
+        }
+        if !self.safe_stop.is_valid() {
+            return Err(Error::InvalidParameter { name: "safe_stop" });
+        }
+        if !(0.0..=1.0).contains(&self.anti_windup) {
+            return Err(Error::InvalidParameter {
+                name: "anti_windup",
+            });
+        }
+        if self.forward.max_iterations == 0 {
+            return Err(Error::InvalidParameter {
+                name: "fk_max_iterations",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// One cycle as a law sees it.
+#[derive(Clone, Copy, Debug)]
+pub struct LawInput<'a, K> {
+    /// The controller's kinematic model.
+    pub model: &'a K,
+    /// The machine.
+    pub machine: &'a Machine,
+    /// The reference at this instant.
+    pub reference: &'a TrajectorySample,
+    /// The measurement.
+    pub measurement: &'a Measurement,
+    /// The shared front half: estimate, checked `IK(q_d)`, errors.
+    pub front: &'a CycleFront,
+    /// Control period, s.
+    pub dt: f64,
+    /// Time since reset, s (cycles × T).
+    pub time: f64,
+}
+
+/// A law's command before the final clamp.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LawCommand {
+    /// The command.
+    pub command: Vector3<f64>,
+    /// Whether one of the law's own limits acted this cycle.
+    pub saturated: bool,
+}
+
+/// A safe-stop cycle as a law sees it.
+#[derive(Clone, Copy, Debug)]
+pub struct StopInput<'a, K> {
+    /// The controller's kinematic model.
+    pub model: &'a K,
+    /// The machine.
+    pub machine: &'a Machine,
+    /// This cycle's estimate, when the measurement could be used.
+    pub estimate: Option<&'a Estimate>,
+    /// This cycle's measurement.
+    pub measurement: &'a Measurement,
+    /// Time since the fault, s.
+    pub since_fault: f64,
+    /// The last command before the fault.
+    pub fault_command: Vector3<f64>,
+    /// Pose estimate at the fault.
+    pub hold_pose: Pose,
+    /// Measured lengths at the fault (the last good ones).
+    pub hold_lengths: LegLengths,
+    /// Control period, s.
+    pub dt: f64,
+    /// The stop settings.
+    pub stop: &'a SafeStop,
+}
+
+/// A control law: computes its command from one cycle's estimate. The
+/// estimator, fault latch, clamp and stop sequencing live in [`Servo`].
+pub trait Law {
+    /// Name used by the Python API and logs ("ccpm", "fc_ccs", …).
+    fn name(&self) -> &'static str;
+    /// Errors: inadmissible gains or settings.
+    fn validate(&self) -> Result<()>;
+    /// Clear the law's state for a run starting at rest at `start`.
+    fn reset<K: KinematicModel>(
+        &mut self,
+        model: &K,
+        machine: &Machine,
+        start: &Pose,
+        start_lengths: &LegLengths,
+    );
+    /// The command held if the very first cycle faults (force laws: gravity).
+    fn initial_command(&self, _machine: &Machine, _start: &Pose) -> Vector3<f64> {
+        Vector3::zeros()
+    }
+    /// This cycle's command (before the final clamp); may write diagnostics.
+    fn command<K: KinematicModel>(
+        &mut self,
+        input: &LawInput<'_, K>,
+        diagnostics: &mut Diagnostics,
+    ) -> core::result::Result<LawCommand, Fault>;
+    /// Back-calculation: remove `gain · excess` (command units, `u − sat(u)`)
+    /// from the integrators that produced it.
+    fn unwind(&mut self, excess: &Vector3<f64>, gain: f64);
+    /// Called once when a fault is latched, before the first stop cycle.
+    fn enter_safe_stop(&mut self) {}
+    /// The safe-stop command of one cycle after a fault.
+    fn safe_stop<K: KinematicModel>(&mut self, input: &StopInput<'_, K>) -> Vector3<f64>;
+}
+
+/// A controller: a [`Law`] inside the shared skeleton, with the kinematic
+/// model it believes in.
+#[derive(Clone, Copy, Debug)]
+pub struct Servo<L, K> {
+    /// The law (configuration and state).
+    pub law: L,
+    /// The kinematic model.
+    pub model: K,
+    /// Shared settings.
+    pub config: ServoConfig,
+    estimator: PoseEstimator,
+    fault: Option<Fault>,
+    last_command: Vector3<f64>,
+    fault_command: Vector3<f64>,
+    hold_pose: Pose,
+    hold_lengths: LegLengths,
+    stop_cycles: u64,
+    cycles: u64,
+}
+
+impl<L: Law, K: KinematicModel> Servo<L, K> {
+    /// A controller in its initial state. Errors: invalid law or settings.
+    pub fn from_parts(model: K, law: L, config: ServoConfig) -> Result<Self> {
+        config.validate()?;
+        law.validate()?;
+        let z = Vector3::zeros();
+        Ok(Self {
+            law,
+            model,
+            config,
+            estimator: PoseEstimator::new(z, z),
+            fault: None,
+            last_command: z,
+            fault_command: z,
+            hold_pose: z,
+            hold_lengths: z,
+            stop_cycles: 0,
+            cycles: 0,
+        })
+    }
+
+    /// Latch `fault` and return this cycle's output (the first stop cycle,
+    /// without feedback: the measurement may be what failed).
+    fn trip(&mut self, machine: &Machine, fault: Fault, diag: Diagnostics) -> StepOutput {
+        self.fault = Some(fault);
+        self.fault_command = self.last_command;
+        self.hold_pose = self.estimator.pose;
+        self.hold_lengths = self.estimator.lengths;
+        self.stop_cycles = 0;
+        self.law.enter_safe_stop();
+        let measurement = Measurement::lengths(self.hold_lengths);
+        self.stop_output(machine, None, &measurement, fault, diag)
+    }
+
+    fn stop_output(
+        &mut self,
+        machine: &Machine,
+        estimate: Option<&Estimate>,
+        measurement: &Measurement,
+        fault: Fault,
+        diagnostics: Diagnostics,
+    ) -> StepOutput {
+        let cfg = self.config;
+        let input = StopInput {
+            model: &self.model,
+            machine,
+            estimate,
+            measurement,
+            since_fault: self.stop_cycles as f64 * cfg.dt,
+            fault_command: self.fault_command,
+            hold_pose: self.hold_pose,
+            hold_lengths: self.hold_lengths,
+            dt: cfg.dt,
+            stop: &cfg.safe_stop,
+        };
+        let mut u = self.law.safe_stop(&input);
+        if !u.iter().all(|x| x.is_finite()) {
+            u = self.fault_command;
+        }
+        let (u, saturated) = self.clamp(u);
+        self.last_command = u;
+        StepOutput {
+            command: u,
+            fault: Some(fault),
+            saturated,
+            diagnostics,
+        }
+    }
+
+    /// The final clamp and back-calculation.
+    fn clamp(&mut self, u: Vector3<f64>) -> (Vector3<f64>, bool) {
+        let limit = self.config.max_command;
+        let clamped = u.map(|x| x.clamp(-limit, limit));
+        let excess = u - clamped;
+        let saturated = excess != Vector3::zeros();
+        if saturated && self.config.anti_windup > 0.0 {
+            self.law.unwind(&excess, self.config.anti_windup);
+        }
+        (clamped, saturated)
+    }
+
+    /// Cycles since reset.
+    pub fn cycles(&self) -> u64 {
+        self.cycles
+    }
+}
+
+impl<L: Law, K: KinematicModel> Controller for Servo<L, K> {
+    fn reset(&mut self, machine: &Machine, start: &Pose, start_lengths: &LegLengths) {
+        self.estimator = PoseEstimator::new(*start, *start_lengths);
+        self.law.reset(&self.model, machine, start, start_lengths);
+        self.fault = None;
+        self.last_command = self.law.initial_command(machine, start);
+        self.fault_command = self.last_command;
+        self.hold_pose = *start;
+        self.hold_lengths = *start_lengths;
+        self.stop_cycles = 0;
+        self.cycles = 0;
+    }
+
+    fn fault(&self) -> Option<Fault> {
+        self.fault
+    }
+
+    fn period(&self) -> f64 {
+        self.config.dt
+    }
+
+    fn step(
+        &mut self,
+        machine: &Machine,
+        reference: &TrajectorySample,
+        measurement: &Measurement,
+    ) -> StepOutput {
+        let cfg = self.config;
+        let time = self.cycles as f64 * cfg.dt;
+        self.cycles += 1;
+        if let Some(fault) = self.fault {
+            self.stop_cycles += 1;
+            let previous = self.estimator.pose;
+            let estimate = self
+                .estimator
+                .update(
+                    &self.model,
+                    machine,
+                    &measurement.lengths,
+                    &cfg.forward,
+                    cfg.dt,
+                )
+                .ok();
+            let mut diag = Diagnostics::empty(estimate.map(|e| e.pose).unwrap_or(previous));
+            if let Some(e) = &estimate {
+                diag.pose_rate = e.pose_rate;
+                diag.fk_iterations = e.iterations;
+            }
+            diag.lengths_target = self.hold_lengths;
+            return self.stop_output(machine, estimate.as_ref(), measurement, fault, diag);
+        }
+        let front = match self.estimator.front(
+            &self.model,
+            machine,
+            reference,
+            &measurement.lengths,
+            &cfg.forward,
+            &cfg.contour,
+            cfg.dt,
+        ) {
+            Ok(f) => f,
+            Err((fault, diag)) => return self.trip(machine, fault, diag),
+        };
+        let mut diag = front.diagnostics;
+        let input = LawInput {
+            model: &self.model,
+            machine,
+            reference,
+            measurement,
+            front: &front,
+            dt: cfg.dt,
+            time,
+        };
+        let out = match self.law.command(&input, &mut diag) {
+            Ok(o) => o,
+            Err(fault) => return self.trip(machine, fault, diag),
+        };
+        if !out.command.iter().all(|x| x.is_finite()) {
+            let fault = Fault {
+                cause: super::FaultCause::Command,
+                error: Error::NonFinite { input: "command" },
+            };
+            return self.trip(machine, fault, diag);
+        }
+        let (u, clamped) = self.clamp(out.command);
+        self.last_command = u;
+        StepOutput {
+            command: u,
+            fault: None,
+            saturated: clamped || out.saturated,
+            diagnostics: diag,
+        }
+    }
+}
