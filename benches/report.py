@@ -22,8 +22,17 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CRITERION = os.path.join(ROOT, "target", "criterion")
 OUT = os.path.join(ROOT, "benches", "REPORT.md")
 
-THESIS_2_2 = {"trajectory1": (0.9690, 0.5620), "trajectory2": (1.1250, 0.5940),
-              "trajectory3": (1.3600, 0.7500), "trajectory4": (1.0160, 0.5620)}
+def _thesis_2_2() -> Dict[str, Tuple[float, float]]:
+    """Table 2.2's MATLAB seconds, from the core's study module (via rps3)."""
+    try:
+        from rps3 import _rps3
+    except ImportError:  # rps3 not installed: the table is left out
+        return {}
+    table = next(t for t in _rps3._thesis_tables() if t["key"] == "2.2")
+    return {k: tuple(v) for k, v in table["thesis"].items()}
+
+
+THESIS_2_2 = _thesis_2_2()
 
 TARGETS = [  # (benchmark id, target in ns, label)
     ("cycle/ccpm", 1000.0, "full CCPM cycle ≤ 1 µs"),

@@ -44,63 +44,24 @@ fn main() -> Result<(), rps3_core::Error> {
     Ok(())
 }
 
-/// Tables 3.2, 3.4, 3.6: CCS and CCPM with the thesis's gains, beside its numbers.
+/// Tables 3.2, 3.4, 3.6: each table's runs as the core's `study` defines
+/// them (a `Scenario` per controller), beside the thesis's printed numbers.
 fn contour_tables() -> Result<(), rps3_core::Error> {
-    use rps3_core::control::{presets, PositionConfig, PositionController, PositionLaw};
-    use rps3_core::sim::{ArxPlant, IaeAccumulator, SimulationOptions, Simulator};
-    use rps3_core::trajectory::ThesisTrajectory;
-    let m = Machine::thesis();
-    // The thesis's printed IAE (mm, rad): z, αβ tracking; z, αβ contour; legs; leg contour.
-    let thesis: [(&str, ThesisTrajectory, [[f64; 6]; 2]); 3] = [
-        (
-            "3.2",
-            ThesisTrajectory::Trajectory2,
-            [
-                [0.0013, 0.0096, 5.704e-6, 5.106e-4, 1.4697, 0.0772],
-                [0.0013, 0.0073, 5.7944e-6, 2.8084e-4, 1.4863, 0.0426],
-            ],
-        ),
-        (
-            "3.4",
-            ThesisTrajectory::Trajectory4,
-            [
-                [0.0629, 0.0025, 1.248e-5, 4.657e-4, 0.43, 0.0772],
-                [0.0635, 0.0021, 1.1811e-5, 1.956e-4, 0.4524, 0.0304],
-            ],
-        ),
-        (
-            "3.6",
-            ThesisTrajectory::Corner,
-            [
-                [8.4988e-4, 0.0036, 1.2359e-6, 2.3021e-4, 0.4892, 0.0351],
-                [8.4417e-4, 0.0035, 1.1986e-6, 1.0773e-4, 0.5019, 0.0175],
-            ],
-        ),
-    ];
-    for (table, traj, rows) in thesis {
+    use rps3_core::sim::IaeAccumulator;
+    use rps3_core::study::Table;
+    for table in [Table::T3_2, Table::T3_4, Table::T3_6] {
         println!(
-            "\nTable {table} ({}): IAE in mm and rad, ours / thesis",
-            traj.name()
+            "\nTable {} ({}): IAE in mm and rad, ours / thesis",
+            table.key(),
+            table.trajectory().name()
         );
         println!(
             "{:6} {:>21} {:>21} {:>21} {:>21} {:>17} {:>17}",
             "", "track z", "track αβ", "contour z", "contour αβ", "legs", "leg contour"
         );
-        for (law, row) in [PositionLaw::Ccs, PositionLaw::Ccpm].into_iter().zip(rows) {
-            let c = PositionController::new(
-                ThesisModel,
-                PositionConfig::new(law, presets::position_preset(traj, law)),
-            )?;
-            let mut sim = Simulator::new(
-                &m,
-                ThesisModel,
-                c,
-                ArxPlant::thesis(0.01)?,
-                traj,
-                SimulationOptions::default(),
-            )?;
+        for &law in table.laws() {
             let mut acc = IaeAccumulator::new();
-            sim.run(&mut acc);
+            table.scenario(law)?.run(&mut acc)?;
             let r = acc.summary().iae.in_thesis_units();
             let ours = [
                 r.tracking_z,
@@ -110,9 +71,10 @@ fn contour_tables() -> Result<(), rps3_core::Error> {
                 r.leg_position,
                 r.leg_contour,
             ];
+            let thesis = table.thesis_values(law).unwrap_or(&[]);
             let cells: Vec<String> = ours
                 .iter()
-                .zip(row)
+                .zip(thesis)
                 .map(|(o, t)| format!("{o:9.3e}/{t:9.3e}"))
                 .collect();
             println!("{:6} {}", law.name(), cells.join(" "));

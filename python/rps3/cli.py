@@ -47,7 +47,7 @@ def _workspace(args: argparse.Namespace) -> int:
     import numpy as np
 
     m = Machine.thesis()
-    a = np.linspace(-0.38, 0.38, args.n)
+    a = np.linspace(*m.alpha_range, args.n)
     zmin, zmax = m.workspace(a, a)
     print("z range (mm) over alpha (rows) and beta (columns), rad")
     print("        " + " ".join(f"{b:+11.2f}" for b in a))

@@ -126,8 +126,8 @@ def plot_workspace(
 ) -> Any:
     """Thesis Fig. 2.22: the z_min and z_max surfaces over the tilt grid."""
     plt = _plt()
-    a = np.linspace(-0.38, 0.38, 61) if alphas is None else np.asarray(alphas, dtype=float)
-    b = np.linspace(-0.38, 0.38, 61) if betas is None else np.asarray(betas, dtype=float)
+    a = np.linspace(*machine.alpha_range, 61) if alphas is None else np.asarray(alphas, dtype=float)
+    b = np.linspace(*machine.beta_range, 61) if betas is None else np.asarray(betas, dtype=float)
     zmin, zmax = machine.workspace(a, b)
     A, B = np.meshgrid(a, b, indexing="ij")
     fig = plt.figure(figsize=(11, 4.5))

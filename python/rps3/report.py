@@ -25,35 +25,21 @@ __all__ = ["run_report", "THESIS"]
 COLUMNS = ["tracking_z", "tracking_ab", "contour_z", "contour_ab", "leg_position", "leg_contour"]
 HEADERS = ["track z (mm)", "track α+β (rad)", "contour z (mm)", "contour α+β (rad)", "legs (mm)", "leg contour (mm)"]
 
-#: The thesis's printed numbers (IAE in mm and rad; Table 2.2 in MATLAB seconds).
-THESIS: Dict[str, Dict[str, Any]] = {
-    "2.2": {"trajectory1": (0.9690, 0.5620), "trajectory2": (1.1250, 0.5940),
-            "trajectory3": (1.3600, 0.7500), "trajectory4": (1.0160, 0.5620)},
-    "3.2": {"ccs": [0.0013, 0.0096, 5.704e-6, 5.106e-4, 1.4697, 0.0772],
-            "ccpm": [0.0013, 0.0073, 5.7944e-6, 2.8084e-4, 1.4863, 0.0426]},
-    "3.4": {"ccs": [0.0629, 0.0025, 1.248e-5, 4.657e-4, 0.43, 0.0772],
-            "ccpm": [0.0635, 0.0021, 1.1811e-5, 1.956e-4, 0.4524, 0.0304]},
-    "3.6": {"ccs": [8.4988e-4, 0.0036, 1.2359e-6, 2.3021e-4, 0.4892, 0.0351],
-            "ccpm": [8.4417e-4, 0.0035, 1.1986e-6, 1.0773e-4, 0.5019, 0.0175]},
-    "3.8": {"fc_ccs": [0.5317, 0.0865, 0.0102, 0.0152], "fc_ccpm": [0.5137, 0.0934, 0.0184, 0.0054]},
-    "3.10": {"fc_ccs": [0.4843, 0.0217, 6.6913e-4, 0.0024], "fc_ccpm": [0.4825, 0.0277, 6.6263e-4, 0.0014]},
-    "4.6": {"open_loop": [1.1717, 1.1901, 1.1733], "pid": [0.6311, 0.686, 0.6704]},
-    "4.7": {"open_loop": [0.343, 0.4, 0.34], "pid": [0.142, 0.152, 0.142]},
-    "4.8": {"ccs": [0.037326, 0.020889, 2.7e-8, 0.0026498, 3.2247, 6.2458],
-            "ccpm": [0.033585, 0.013257, 3e-8, 0.0017019, 2.0485, 2.2471]},
-    "4.9": {"ccs": [0.1905, 0.0071266, 1.2e-9, 0.0012953, 1.2721, 1.928],
-            "ccpm": [0.18945, 0.0049557, 1.1e-9, 0.0010713, 0.94861, 1.285]},
-    "4.10": {"ccs": [0.011934, 0.0082209, 4.33e-10, 0.0010897, 1.1415, 2.4547],
-             "ccpm": [0.013032, 0.0051493, 2.3e-10, 0.0005801, 0.7006, 0.63756]},
-    "4.12": {"ccs": [0.17659, 0.022514, 3.33e-10, 0.0053944, 3.5047, 3.8985],
-             "ccpm": [0.094731, 0.02124, 2.6e-10, 0.0036894, 3.2998, 3.1963]},
-    "4.13": {"ccs": [0.038978, 0.021193, 1.3e-6, 0.0025128, 3.2696, 6.9528],
-             "ccpm": [0.033402, 0.023059, 2.78e-7, 0.0014145, 3.5559, 2.8153]},
-}
+#: The study's tables as the core defines them (runs, options, printed values).
+_TABLES: Dict[str, Dict[str, Any]] = {t["key"]: t for t in _rps3._thesis_tables()}
 
-#: Simulation stand-in for the rig of chapter 4: 1 µm optical scale, 1 µm
-#: noise, one period of command delay, leg 2 twice as slow (Table 4.1).
-RIG = dict(quantization=1e-6, noise_std=1e-6, seed=4, delay=1, leg_slowdown=[1.0, 2.0, 1.0])
+#: The thesis's printed numbers (IAE in mm and rad; Table 2.2 in MATLAB seconds),
+#: from ``rps3_core::study``.
+THESIS: Dict[str, Dict[str, Any]] = {k: dict(t["thesis"]) for k, t in _TABLES.items()}
+
+#: Simulation stand-in for the rig of chapter 4 (``rps3_core::study::RIG``): 1 µm
+#: optical scale, 1 µm noise, one period of command delay, leg 2 twice as slow.
+RIG: Dict[str, Any] = dict(_TABLES["4.8"]["options"])
+
+
+def _options(key: str) -> Dict[str, Any]:
+    """The options of a table's runs, as ``simulate`` keyword arguments."""
+    return dict(_TABLES[key].get("options", {}))
 
 
 def _fmt(x: Optional[float]) -> str:
@@ -180,14 +166,14 @@ class _Study:
         from . import plots
 
         self.progress("Fig. 2.22: workspace")
-        a = np.linspace(-0.38, 0.38, 61)
+        a = np.linspace(*self.machine.alpha_range, 61)
         zmin, zmax = self.machine.workspace(a, a)
         p = os.path.join(self.out, "figures", "fig_2_22_workspace.png")
         plots.plot_workspace(self.machine, a, a, path=p)
         self.files.append(p)
         reach = np.isfinite(zmin)
         self.md.append("\n## Fig. 2.22 — workspace\n")
-        self.md.append(f"Reachable z range over a 61×61 (α, β) grid in ±0.38 rad under the stroke and TOW limits "
+        self.md.append(f"Reachable z range over a 61×61 (α, β) grid in ±{self.machine.alpha_range[1]:g} rad under the stroke and TOW limits "
                        f"(closed form per tilt): {reach.mean() * 100:.1f}% of the tilts are reachable; at zero tilt "
                        f"z ∈ [{zmin[30, 30] * 1e3:.1f}, {zmax[30, 30] * 1e3:.1f}] mm; the largest z span is "
                        f"{np.nanmax(zmax - zmin) * 1e3:.1f} mm. Figure: `figures/fig_2_22_workspace.png`.\n")
@@ -209,7 +195,7 @@ class _Study:
                        f"base joints keep each ball joint in its leg's plane, which adds parasitic x, y and γ "
                        f"(`rps3.Machine.thesis(model='exact')`). Tool tip {tool_length * 1e3:g} mm below the platform "
                        "centre.\n")
-        a = np.linspace(-0.38, 0.38, 39)
+        a = np.linspace(*self.machine.alpha_range, 39)
         A, B = np.meshgrid(a, a, indexing="ij")
         q = np.column_stack([np.full(A.size, 0.28), A.ravel(), B.ravel()])
         full = exact.full_pose(q)
@@ -335,22 +321,24 @@ def run_report(out: str, progress: Callable[[str], None] = print, mcap: bool = T
                "(3.27)–(3.43) (K_R = 0.637 mm/rad, η = 0.9, rotor inertia unknown to the controller); the "
                "controller's computed torque uses the rigid-body model only.")
     s.contour_table("3.8", "trajectory 2, FC+CCS vs FC+CCPM", "trajectory2", ["fc", "fc_ccs", "fc_ccpm"],
-                    fc_note.format(g="3.7"), drive="motor")
+                    fc_note.format(g="3.7"), **_options("3.8"))
     s.contour_table("3.10", "trajectory 4, FC+CCS vs FC+CCPM", "trajectory4", ["fc", "fc_ccs", "fc_ccpm"],
-                    fc_note.format(g="3.9"), drive="motor")
+                    fc_note.format(g="3.9"), **_options("3.10"))
     ideal_note = ("Same laws with an ideal drive and a plant heavier than the model (+0.1 kg payload, 5 N·s/m "
                   "leg friction): what remains when the actuator dynamics are removed.")
     s.contour_table("3.8-ideal", "trajectory 2, force control, ideal drive with model mismatch", "trajectory2",
-                    ["fc", "fc_ccs", "fc_ccpm"], ideal_note, figures=False,
-                    payload_mass=0.1, payload_inertia=5e-4, leg_friction=5.0)
+                    ["fc", "fc_ccs", "fc_ccpm"], ideal_note, figures=False, **_options("3.8-ideal"))
     rig = ("Chapter 4 in simulation: rig-like options (1 µm scale, 1 µm noise, one period of command delay, "
            "leg 2 twice as slow). The thesis's numbers are measurements on the rig.")
-    s.leg_table("4.6", "uncoupled PID vs open loop, trajectory 2 (Table 4.4 gains)", "trajectory2", rig, **RIG)
-    s.leg_table("4.7", "uncoupled PID vs open loop, straight line (Table 4.5 gains)", "line", rig, **RIG)
+    s.leg_table("4.6", "uncoupled PID vs open loop, trajectory 2 (Table 4.4 gains)", "trajectory2", rig,
+                **_options("4.6"))
+    s.leg_table("4.7", "uncoupled PID vs open loop, straight line (Table 4.5 gains)", "line", rig,
+                **_options("4.7"))
     for key, traj, title in (("4.8", "trajectory2", "trajectory 2"), ("4.9", "trajectory4", "trajectory 4"),
                              ("4.10", "corner", "sharp corner"), ("4.12", "spiral", "spiral (Table 4.11 gains)"),
                              ("4.13", "validation", "validation, two laps")):
-        s.contour_table(key, f"{title}, CCS vs CCPM, rig-like", traj, ["ccs", "ccpm"], rig, figures=False, **RIG)
+        s.contour_table(key, f"{title}, CCS vs CCPM, rig-like", traj, ["ccs", "ccpm"], rig, figures=False,
+                        **_options(key))
     s.hybrid()
     s.model_error()
     elapsed = time.perf_counter() - t0

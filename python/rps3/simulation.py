@@ -33,8 +33,6 @@ def preset(trajectory: Union[str, Trajectory], controller: str) -> Dict[str, Any
     table they come from under ``"table"``. Position PID and contour-PI gains
     are per metre (the thesis's per-mm gains × 1000); force-control gains are
     per second powers and carry over unchanged."""
-    if controller not in CONTROLLERS:
-        raise ValueError(f"unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}")
     return dict(_rps3._preset(_as_trajectory(trajectory)._native, controller))
 
 
@@ -73,6 +71,9 @@ class Run:
         self.lengths: np.ndarray = data.pop("lengths")
         self.lengths_true: np.ndarray = data.pop("lengths_true")
         self.command: np.ndarray = data.pop("command")
+        #: What the actuator applied each cycle (after the delay line and the
+        #: update-period hold).
+        self.command_applied: np.ndarray = data.pop("command_applied")
         self.tracking_error: np.ndarray = data.pop("tracking_error")
         self.contour_error: np.ndarray = data.pop("contour_error")
         self.leg_position_error: np.ndarray = data.pop("leg_position_error")
@@ -132,7 +133,7 @@ class Run:
     def arrays(self) -> Dict[str, np.ndarray]:
         """Every array of the run by name."""
         names = ["t", "pose_desired", "velocity_desired", "pose_actual", "pose_true", "lengths_reference", "lengths_target",
-                 "lengths", "lengths_true", "command", "tracking_error", "contour_error", "leg_position_error",
+                 "lengths", "lengths_true", "command", "command_applied", "tracking_error", "contour_error", "leg_position_error",
                  "leg_contour_error", "saturated", "fk_iterations", "forces", "contact_force",
                  "contact_force_desired"]
         return {n: getattr(self, n) for n in names if getattr(self, n) is not None}
@@ -171,9 +172,16 @@ def simulate(
     period in s (1e-4 … 0.1; thesis 0.01).
 
     Options: ``quantization`` (m, e.g. 1e-6 for the optical scale),
-    ``noise_std`` (m), ``seed``, ``delay`` (whole periods), ``fk_tolerance``,
-    ``fk_max_iterations``, ``leg_slowdown`` (3 factors, ARX legs),
-    ``precompensation`` ('pose' or 'leg_euler'), ``max_command``; rigid plant:
+    ``noise_std`` (m), ``seed``, ``read_period`` (s, a multiple of ``dt``),
+    ``delay`` (whole periods), ``update_period`` (s, a multiple of ``dt``:
+    the actuator holds each command that long), ``fk_tolerance``,
+    ``fk_max_iterations`` (servo default 8; reaching it is a fault),
+    ``after_fault`` (s of safe stop recorded after a fault; default 0: the
+    run ends at the fault), ``anti_windup`` (back-calculation gain, 0…1);
+    position laws: ``leg_slowdown`` (3 factors, ARX legs),
+    ``precompensation`` (CCPM only: 'pose' or 'leg_euler'), ``max_command``;
+    force and hybrid laws: ``stop_ramp`` (s), ``stop_target`` ('gravity' or
+    'zero'), hybrid: ``withdraw`` (m); rigid plant:
     ``drive`` ('ideal' or 'motor'), ``payload_mass`` (kg), ``payload_inertia``
     (kg·m²), ``leg_friction`` (N·s/m), ``max_force`` (N), ``max_step`` (s);
     hybrid: ``contact_stiffness`` (N/m), ``contact_force`` (N),
@@ -181,30 +189,27 @@ def simulate(
     ``mcap`` (path: write the run as an MCAP log), ``metadata`` (dict stored
     in the MCAP metadata); ``truth`` ('thesis' or 'exact', default: the
     machine's model) — the model that turns the plant's true leg lengths into
-    ``run.pose_true``. The controller uses ``machine.model``.
+    ``run.pose_true``. The controller uses ``machine.model``. An option that
+    does not apply to the controller or its plant raises :class:`rps3.Rps3Error`;
+    an unknown option or gain name raises TypeError.
 
     The GIL is released while it runs; Ctrl-C raises KeyboardInterrupt.
     Raises :class:`rps3.LimitError` if the trajectory starts outside the
     limits, :class:`rps3.Rps3Error` for bad arguments.
     """
+    # Types are checked here; names, ranges and which options apply to which
+    # controller are checked once, by the core's Scenario.
     traj = _as_trajectory(trajectory)
     if not isinstance(controller, str):
         raise TypeError(f"controller must be a str, got {type(controller).__name__}")
-    if controller not in CONTROLLERS:
-        raise ValueError(f"unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}")
     if isinstance(dt, bool) or not isinstance(dt, (int, float, np.integer, np.floating)):
         raise TypeError(f"dt must be a number, got {type(dt).__name__}")
     dt = float(dt)
-    if not np.isfinite(dt) or dt <= 0:
-        raise _rps3.Rps3Error(f"dt must be positive and finite, got {dt} s")
     m = machine if machine is not None else Machine.thesis()
     if not isinstance(m, _rps3.Machine):
         raise TypeError(f"machine must be an rps3.Machine, got {type(m).__name__}")
     if gains is not None and not isinstance(gains, dict):
         raise TypeError(f"gains must be a dict or None, got {type(gains).__name__}")
-    unknown = sorted(set(options) - set(_rps3.OPTIONS))
-    if unknown:
-        raise TypeError(f"unexpected option(s) {unknown}; accepted: {', '.join(_rps3.OPTIONS)}")
     mcap_path = options.pop("mcap", None)
     metadata = options.pop("metadata", None)
     used = preset(traj, controller)

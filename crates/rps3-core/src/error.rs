@@ -130,6 +130,28 @@ pub enum Error {
         /// First index whose value does not exceed its predecessor's.
         index: usize,
     },
+    /// A name (of a controller, trajectory, drive, model, …) is not one of
+    /// the known ones; `kind` says which list.
+    UnknownName {
+        /// What was being named: "controller", "trajectory", "drive", …
+        kind: &'static str,
+    },
+    /// An option or gain that does not exist.
+    UnknownOption,
+    /// An option or gain that exists but does not apply to the chosen law or plant.
+    NotApplicable {
+        /// The option.
+        option: &'static str,
+        /// The law it was given with.
+        law: &'static str,
+    },
+    /// An option's value has the wrong kind (a number where a name is needed…).
+    WrongValue {
+        /// The option.
+        option: &'static str,
+        /// What it takes.
+        expected: &'static str,
+    },
     /// A caller-provided buffer is too small.
     BufferTooSmall {
         /// Which buffer.
@@ -191,6 +213,14 @@ impl fmt::Display for Error {
             }
             Error::NonMonotonic { input, index } => {
                 write!(f, "{input} is not strictly increasing at index {index}")
+            }
+            Error::UnknownName { kind } => write!(f, "unknown {kind} name"),
+            Error::UnknownOption => f.write_str("unknown option"),
+            Error::NotApplicable { option, law } => {
+                write!(f, "option {option} does not apply to controller {law}")
+            }
+            Error::WrongValue { option, expected } => {
+                write!(f, "option {option} takes {expected}")
             }
             Error::BufferTooSmall { buffer, needed } => {
                 write!(f, "buffer {buffer} too small, {needed} entries needed")

@@ -26,10 +26,11 @@ fn _rps3(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<trajectory::PyTrajectory>()?;
     m.add_function(wrap_pyfunction!(simulate::_simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::_preset, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate::_thesis_tables, m)?)?;
     m.add_function(wrap_pyfunction!(timing::_time_dynamics, m)?)?;
     m.add_function(wrap_pyfunction!(timing::_leg_model_zoh, m)?)?;
-    m.add("CONTROLLERS", simulate::CONTROLLERS.to_vec())?;
-    m.add("OPTIONS", simulate::OPTIONS.to_vec())?;
+    m.add("CONTROLLERS", simulate::controllers())?;
+    m.add("OPTIONS", simulate::options())?;
     m.add(
         "TRAJECTORIES",
         rps3_core::trajectory::ThesisTrajectory::ALL

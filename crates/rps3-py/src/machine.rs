@@ -66,11 +66,26 @@ fn positive(name: &str, v: Option<f64>, default: f64) -> PyResult<f64> {
 
 #[pymethods]
 impl PyMachine {
+    /// Write this machine's description file.
+    fn _to_file(&self, path: std::path::PathBuf) -> PyResult<()> {
+        rps3_core::machine_file::write(&self.inner, &path)
+            .map_err(|e| pyo3::exceptions::PyOSError::new_err(e.to_string()))
+    }
+
+    /// This machine's description as TOML text.
+    fn _to_toml(&self) -> String {
+        rps3_core::machine_file::to_toml(&self.inner)
+    }
+
+    fn __eq__(&self, other: &Self) -> bool {
+        self.inner == other.inner && self.model == other.model
+    }
+
     #[new]
     #[pyo3(signature = (*, base_radius=None, platform_radius=None, joint_angles=None, stroke=None,
         z_range=None, alpha_range=None, beta_range=None, platform_mass=None, platform_inertia=None,
         upper_mass=None, upper_inertia=None, lower_mass=None, lower_inertia=None, lower_com=None,
-        upper_com=None, gravity=None, model=None))]
+        upper_com=None, gravity=None, model=None, description=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         base_radius: Option<f64>,
@@ -90,8 +105,36 @@ impl PyMachine {
         upper_com: Option<f64>,
         gravity: Option<f64>,
         model: Option<&str>,
+        description: Option<&str>,
     ) -> PyResult<Self> {
         let model = model_by_name(model)?;
+        if let Some(text) = description {
+            // A machine description (TOML); no other parameter may be given.
+            let given = [
+                base_radius,
+                platform_radius,
+                platform_mass,
+                upper_mass,
+                upper_inertia,
+            ]
+            .iter()
+            .chain([lower_mass, lower_inertia, lower_com, upper_com, gravity].iter())
+            .any(|x| x.is_some())
+                || joint_angles.is_some()
+                || stroke.is_some()
+                || z_range.is_some()
+                || alpha_range.is_some()
+                || beta_range.is_some()
+                || platform_inertia.is_some();
+            if given {
+                return Err(pyo3::exceptions::PyTypeError::new_err(
+                    "description= takes no other machine parameter",
+                ));
+            }
+            let inner = rps3_core::machine_file::from_toml(text)
+                .map_err(|e| crate::errors::Rps3Error::new_err(e.to_string()))?;
+            return Ok(Self { inner, model });
+        }
         let mut m = Machine::thesis();
         let rb = positive(
             "base_radius",
@@ -208,19 +251,7 @@ impl PyMachine {
                     if check {
                         kinematics::checked_lengths(&model, &m, p).map_err(|e| (i, e))
                     } else {
-                        {
-                            let l = model.lengths(&m, p);
-                            if l.iter().all(|x| x.is_finite()) {
-                                Ok(l)
-                            } else {
-                                Err((
-                                    i,
-                                    rps3_core::Error::NonFinite {
-                                        input: "lengths (constraint solve failed)",
-                                    },
-                                ))
-                            }
-                        }
+                        model.lengths(&m, p).map_err(|e| (i, e))
                     }
                 })
                 .collect()
@@ -238,8 +269,14 @@ impl PyMachine {
     ) -> PyResult<Bound<'py, PyArray3<f64>>> {
         let poses = rows("q", &q)?;
         let (m, model) = (self.inner, self.model);
-        let js: Vec<Matrix3<f64>> =
-            py.detach(|| poses.iter().map(|p| model.jacobian(&m, p)).collect());
+        let js: Result<Vec<Matrix3<f64>>, (usize, rps3_core::Error)> = py.detach(|| {
+            poses
+                .iter()
+                .enumerate()
+                .map(|(i, p)| model.jacobian(&m, p).map_err(|e| (i, e)))
+                .collect()
+        });
+        let js = js.map_err(|(i, e)| to_py(e, Some(&format!("pose {i}"))))?;
         let a = Array3::<f64>::from_shape_fn((js.len(), 3, 3), |(n, r, c)| js[n][(r, c)]);
         Ok(a.into_pyarray(py))
     }

@@ -11,25 +11,11 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rps3_core::kinematics::ThesisModel;
-use rps3_core::trajectory::{
-    first_violation, SampledTrajectory, ThesisTrajectory, Trajectory, WaypointTrajectory,
-};
+use rps3_core::trajectory::{first_violation, OwnedTrajectory, ThesisTrajectory, Trajectory};
 use rps3_core::Error;
 
-#[derive(Clone, Debug)]
-pub enum Kind {
-    Thesis(ThesisTrajectory),
-    Samples {
-        t: Vec<f64>,
-        q: Vec<Vector3<f64>>,
-        qd: Vec<Vector3<f64>>,
-        qdd: Vec<Vector3<f64>>,
-    },
-    Waypoints {
-        points: Vec<Vector3<f64>>,
-        feed: Vector3<f64>,
-    },
-}
+/// The trajectory data: the core's owned trajectory.
+pub type Kind = OwnedTrajectory;
 
 /// A reference trajectory in pose space.
 #[pyclass(subclass, frozen, module = "rps3._rps3", name = "Trajectory")]
@@ -42,25 +28,12 @@ pub struct PyTrajectory {
 impl PyTrajectory {
     /// Run `f` with a core view of this trajectory.
     pub fn with<R>(&self, f: impl FnOnce(&(dyn Trajectory + Sync)) -> R) -> Result<R, Error> {
-        match &self.kind {
-            Kind::Thesis(t) => Ok(f(t)),
-            Kind::Samples { t, q, qd, qdd } => {
-                let view = SampledTrajectory::new(t, q, qd, qdd)?;
-                Ok(f(&view))
-            }
-            Kind::Waypoints { points, feed } => {
-                let view = WaypointTrajectory::new(points, *feed)?;
-                Ok(f(&view))
-            }
-        }
+        Ok(f(&self.kind))
     }
 
     /// The thesis trajectory this is, if any.
     pub fn thesis(&self) -> Option<ThesisTrajectory> {
-        match self.kind {
-            Kind::Thesis(t) => Some(t),
-            _ => None,
-        }
+        self.kind.thesis()
     }
 }
 
@@ -103,9 +76,8 @@ impl PyTrajectory {
     ) -> PyResult<Self> {
         let t: Vec<f64> = t.as_array().to_vec();
         let (q, qd, qdd) = (rows("q", &q)?, rows("qd", &qd)?, rows("qdd", &qdd)?);
-        SampledTrajectory::new(&t, &q, &qd, &qdd).map_err(py_err)?;
         Ok(Self {
-            kind: Kind::Samples { t, q, qd, qdd },
+            kind: OwnedTrajectory::samples(t, q, qd, qdd).map_err(py_err)?,
             name,
         })
     }
@@ -118,9 +90,8 @@ impl PyTrajectory {
     ) -> PyResult<Self> {
         let points = rows("points", &points)?;
         let feed = vec3("feed", &feed)?;
-        WaypointTrajectory::new(&points, feed).map_err(py_err)?;
         Ok(Self {
-            kind: Kind::Waypoints { points, feed },
+            kind: OwnedTrajectory::waypoints(points, feed).map_err(py_err)?,
             name,
         })
     }

@@ -5,15 +5,21 @@
 //! * [`samples`]: user trajectories from samples (t, q, q̇, q̈).
 //! * [`waypoints`]: straight lines between waypoints at a feed rate.
 //! * [`feasibility`]: the first stroke or TOW violation along a trajectory.
+//! * `owned` (std): [`OwnedTrajectory`], any of the above owning its data
+//!   (what a [`crate::scenario::Scenario`] carries across threads).
 //!
 //! Every trajectory is sampled on `[0, duration]`; a time outside is clamped.
 
 pub mod feasibility;
+#[cfg(feature = "std")]
+pub mod owned;
 pub mod samples;
 pub mod thesis;
 pub mod waypoints;
 
 pub use feasibility::{first_violation, Violation};
+#[cfg(feature = "std")]
+pub use owned::OwnedTrajectory;
 pub use samples::SampledTrajectory;
 pub use thesis::ThesisTrajectory;
 pub use waypoints::WaypointTrajectory;

@@ -56,6 +56,17 @@ impl<'a> SampledTrajectory<'a> {
         }
         Ok(Self { t, q, qd, qdd })
     }
+
+    /// Wrap samples already validated by [`SampledTrajectory::new`].
+    #[cfg(feature = "std")]
+    pub(crate) const fn from_validated(
+        t: &'a [f64],
+        q: &'a [Pose],
+        qd: &'a [Pose],
+        qdd: &'a [Pose],
+    ) -> Self {
+        Self { t, q, qd, qdd }
+    }
 }
 
 impl Trajectory for SampledTrajectory<'_> {

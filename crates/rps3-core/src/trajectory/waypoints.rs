@@ -53,6 +53,25 @@ impl<'a> WaypointTrajectory<'a> {
             duration,
         })
     }
+
+    /// Its duration, s.
+    pub fn total_time(&self) -> f64 {
+        self.duration
+    }
+
+    /// Wrap waypoints already validated by [`WaypointTrajectory::new`].
+    #[cfg(feature = "std")]
+    pub(crate) const fn from_validated(
+        points: &'a [Pose],
+        feed: Vector3<f64>,
+        duration: f64,
+    ) -> Self {
+        Self {
+            points,
+            feed,
+            duration,
+        }
+    }
 }
 
 fn segment_time(a: &Pose, b: &Pose, feed: &Vector3<f64>) -> f64 {

@@ -1,0 +1,1183 @@
+//! One typed description of a closed-loop run: [`Scenario`].
+//!
+//! A scenario owns everything a run needs — machine, the controller's and the
+//! truth's kinematic models, trajectory, law and gains, plant, sensor,
+//! actuation, the one control period `dt`, contact, safe stop — and runs
+//! itself into any [`Sink`] with [`Scenario::run`]. It is the composition root
+//! for Rust users, for the Python binding (which only converts keyword
+//! arguments with [`Scenario::set_option`] and [`Scenario::set_gain`]) and for
+//! the study ([`crate::study`]).
+//!
+//! Names parse in one place ([`LawKind`], [`DriveKind`], [`ModelKind`],
+//! [`ThesisTrajectory`] via `FromStr`); validation happens once, here, with
+//! the crate's typed errors. Options that do not apply to the chosen law or
+//! plant are refused ([`Error::NotApplicable`]), never ignored.
+//!
+//! ```
+//! use rps3_core::scenario::{LawKind, Scenario};
+//! use rps3_core::sim::IaeAccumulator;
+//! use rps3_core::trajectory::ThesisTrajectory;
+//!
+//! let mut s = Scenario::thesis_run(ThesisTrajectory::Trajectory2, LawKind::Ccpm);
+//! s.set_option("quantization", 1e-6.into())?;
+//! let mut iae = IaeAccumulator::new();
+//! let summary = s.run(&mut iae)?;
+//! assert!(summary.fault.is_none());
+//! assert!(iae.summary().iae.contour_ab < 1e-4);
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
+
+use crate::actuator::{LegTransferFunction, MotorScrewParams};
+use crate::control::{
+    presets, ComputedTorqueController, ContourGains, ContourOptions, ForceConfig, ForceGains,
+    ForceLaw, ForceProfile, ForceStopTarget, HybridConfig, HybridController, HybridGains,
+    PositionConfig, PositionController, PositionLaw, Precompensation, SafeStop,
+};
+use crate::dynamics::ContactSurface;
+use crate::error::{Error, Result};
+use crate::kinematics::exact::{AnyModel, ExactModel};
+use crate::kinematics::{pose_z_axis, ForwardOptions, ThesisModel};
+use crate::machine::Machine;
+use crate::sim::{
+    ArxPlant, RigidBodyPlant, RigidPlantOptions, RunSummary, Sensor, SimulationOptions, Simulator,
+    Sink,
+};
+use crate::trajectory::{ThesisTrajectory, Trajectory};
+use core::str::FromStr;
+use nalgebra::{Matrix3, Vector3};
+
+/// Shortest control period a scenario accepts, s.
+pub const MIN_DT: f64 = 1e-4;
+/// Longest control period a scenario accepts, s.
+pub const MAX_DT: f64 = 0.1;
+
+/// Every controller, by the name the Python API uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum LawKind {
+    /// Open loop on the ARX legs.
+    OpenLoop,
+    /// Uncoupled PID (Fig. 4.16).
+    Pid,
+    /// Cross-coupled control (Fig. 3.3).
+    Ccs,
+    /// Cross-coupled precompensation (Fig. 3.4).
+    Ccpm,
+    /// Computed torque (3.45).
+    Fc,
+    /// Computed torque + CCS (Fig. 3.23).
+    FcCcs,
+    /// Computed torque + CCPM (Fig. 3.24).
+    FcCcpm,
+    /// Hybrid position/force control (3.50)–(3.58).
+    Hybrid,
+    /// Hybrid control + CCS (Fig. 3.32).
+    HybridCcs,
+}
+
+/// The three families of laws, each with its plant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Family {
+    /// Position laws on the ARX legs.
+    Position,
+    /// Computed-torque laws on the rigid-body plant.
+    Force,
+    /// Hybrid laws on the rigid-body plant with a contact.
+    Hybrid,
+}
+
+impl LawKind {
+    /// All nine, in the order of the Python API's `CONTROLLERS`.
+    pub const ALL: [LawKind; 9] = [
+        Self::OpenLoop,
+        Self::Pid,
+        Self::Ccs,
+        Self::Ccpm,
+        Self::Fc,
+        Self::FcCcs,
+        Self::FcCcpm,
+        Self::Hybrid,
+        Self::HybridCcs,
+    ];
+
+    /// Its name: "open_loop", "pid", "ccs", "ccpm", "fc", "fc_ccs", "fc_ccpm", "hybrid", "hybrid_ccs".
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::OpenLoop => "open_loop",
+            Self::Pid => "pid",
+            Self::Ccs => "ccs",
+            Self::Ccpm => "ccpm",
+            Self::Fc => "fc",
+            Self::FcCcs => "fc_ccs",
+            Self::FcCcpm => "fc_ccpm",
+            Self::Hybrid => "hybrid",
+            Self::HybridCcs => "hybrid_ccs",
+        }
+    }
+
+    /// Its family (and so its plant).
+    pub const fn family(self) -> Family {
+        match self {
+            Self::OpenLoop | Self::Pid | Self::Ccs | Self::Ccpm => Family::Position,
+            Self::Fc | Self::FcCcs | Self::FcCcpm => Family::Force,
+            Self::Hybrid | Self::HybridCcs => Family::Hybrid,
+        }
+    }
+
+    /// The position law, for position laws.
+    pub const fn position_law(self) -> Option<PositionLaw> {
+        match self {
+            Self::OpenLoop => Some(PositionLaw::OpenLoop),
+            Self::Pid => Some(PositionLaw::Uncoupled),
+            Self::Ccs => Some(PositionLaw::Ccs),
+            Self::Ccpm => Some(PositionLaw::Ccpm),
+            _ => None,
+        }
+    }
+
+    /// The force law, for computed-torque laws.
+    pub const fn force_law(self) -> Option<ForceLaw> {
+        match self {
+            Self::Fc => Some(ForceLaw::Fc),
+            Self::FcCcs => Some(ForceLaw::FcCcs),
+            Self::FcCcpm => Some(ForceLaw::FcCcpm),
+            _ => None,
+        }
+    }
+}
+
+impl FromStr for LawKind {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        Self::ALL
+            .into_iter()
+            .find(|l| l.name() == s)
+            .ok_or(Error::UnknownName { kind: "controller" })
+    }
+}
+
+impl FromStr for ThesisTrajectory {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        Self::from_name(s).ok_or(Error::UnknownName { kind: "trajectory" })
+    }
+}
+
+/// The drive between force command and leg force (rigid-body plant).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum DriveKind {
+    /// Leg force = command.
+    Ideal,
+    /// Motor and ball screw (3.27)–(3.43), thesis constants.
+    Motor,
+}
+
+impl DriveKind {
+    /// "ideal" or "motor".
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Ideal => "ideal",
+            Self::Motor => "motor",
+        }
+    }
+}
+
+impl FromStr for DriveKind {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "ideal" => Ok(Self::Ideal),
+            "motor" => Ok(Self::Motor),
+            _ => Err(Error::UnknownName { kind: "drive" }),
+        }
+    }
+}
+
+/// A kinematic model by name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ModelKind {
+    /// The thesis's model.
+    Thesis,
+    /// The exact 3-RPS model.
+    Exact,
+}
+
+impl ModelKind {
+    /// "thesis" or "exact".
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Thesis => "thesis",
+            Self::Exact => "exact",
+        }
+    }
+
+    /// The model with default settings.
+    pub fn model(self) -> AnyModel {
+        match self {
+            Self::Thesis => AnyModel::Thesis(ThesisModel),
+            Self::Exact => AnyModel::Exact(ExactModel::default()),
+        }
+    }
+
+    /// The kind of a model.
+    pub fn of(model: &AnyModel) -> Self {
+        match model {
+            AnyModel::Thesis(_) => Self::Thesis,
+            AnyModel::Exact(_) => Self::Exact,
+        }
+    }
+}
+
+impl FromStr for ModelKind {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "thesis" => Ok(Self::Thesis),
+            "exact" => Ok(Self::Exact),
+            _ => Err(Error::UnknownName { kind: "model" }),
+        }
+    }
+}
+
+impl FromStr for Precompensation {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "pose" => Ok(Self::Pose),
+            "leg_euler" => Ok(Self::LegEuler),
+            _ => Err(Error::UnknownName {
+                kind: "precompensation",
+            }),
+        }
+    }
+}
+
+impl FromStr for ForceStopTarget {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "gravity" => Ok(Self::Gravity),
+            "zero" => Ok(Self::Zero),
+            _ => Err(Error::UnknownName {
+                kind: "stop target",
+            }),
+        }
+    }
+}
+
+/// A value given to [`Scenario::set_option`] or [`Scenario::set_gain`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum OptionValue<'a> {
+    /// A real number.
+    Number(f64),
+    /// An integer (counts, seeds).
+    Integer(i64),
+    /// A name.
+    Text(&'a str),
+    /// One or three numbers.
+    Numbers(&'a [f64]),
+}
+
+impl From<f64> for OptionValue<'_> {
+    fn from(x: f64) -> Self {
+        Self::Number(x)
+    }
+}
+
+impl From<i64> for OptionValue<'_> {
+    fn from(x: i64) -> Self {
+        Self::Integer(x)
+    }
+}
+
+impl<'a> From<&'a str> for OptionValue<'a> {
+    fn from(x: &'a str) -> Self {
+        Self::Text(x)
+    }
+}
+
+impl<'a> From<&'a [f64]> for OptionValue<'a> {
+    fn from(x: &'a [f64]) -> Self {
+        Self::Numbers(x)
+    }
+}
+
+impl OptionValue<'_> {
+    fn number(&self, option: &'static str) -> Result<f64> {
+        let x = match *self {
+            Self::Number(x) => x,
+            Self::Integer(i) => i as f64,
+            Self::Numbers(&[x]) => x,
+            _ => {
+                return Err(Error::WrongValue {
+                    option,
+                    expected: "a number",
+                })
+            }
+        };
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(Error::NonFinite { input: option })
+        }
+    }
+
+    fn non_negative(&self, option: &'static str) -> Result<f64> {
+        let x = self.number(option)?;
+        if x >= 0.0 {
+            Ok(x)
+        } else {
+            Err(Error::InvalidParameter { name: option })
+        }
+    }
+
+    fn positive(&self, option: &'static str) -> Result<f64> {
+        let x = self.number(option)?;
+        if x > 0.0 {
+            Ok(x)
+        } else {
+            Err(Error::InvalidParameter { name: option })
+        }
+    }
+
+    fn integer(&self, option: &'static str, min: i64, max: i64) -> Result<i64> {
+        match *self {
+            Self::Integer(i) if (min..=max).contains(&i) => Ok(i),
+            Self::Integer(_) => Err(Error::InvalidParameter { name: option }),
+            _ => Err(Error::WrongValue {
+                option,
+                expected: "an integer",
+            }),
+        }
+    }
+
+    fn text(&self, option: &'static str) -> Result<&str> {
+        match *self {
+            Self::Text(t) => Ok(t),
+            _ => Err(Error::WrongValue {
+                option,
+                expected: "a name",
+            }),
+        }
+    }
+
+    fn vector(&self, option: &'static str) -> Result<Vector3<f64>> {
+        let v = match *self {
+            Self::Number(x) => Vector3::repeat(x),
+            Self::Integer(i) => Vector3::repeat(i as f64),
+            Self::Numbers(&[x]) => Vector3::repeat(x),
+            Self::Numbers(&[a, b, c]) => Vector3::new(a, b, c),
+            _ => {
+                return Err(Error::WrongValue {
+                    option,
+                    expected: "a number or 3 numbers",
+                })
+            }
+        };
+        if v.iter().all(|x| x.is_finite()) {
+            Ok(v)
+        } else {
+            Err(Error::NonFinite { input: option })
+        }
+    }
+}
+
+/// The law and its gains.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LawSpec {
+    /// Open loop, PID, CCS, CCPM.
+    Position {
+        /// The law.
+        law: PositionLaw,
+        /// Gains (per m).
+        gains: ContourGains,
+        /// CCPM integration.
+        precompensation: Precompensation,
+    },
+    /// FC, FC+CCS, FC+CCPM.
+    Force {
+        /// The law.
+        law: ForceLaw,
+        /// Gains.
+        gains: ForceGains,
+    },
+    /// Hybrid ± CCS.
+    Hybrid {
+        /// Gains.
+        gains: HybridGains,
+    },
+}
+
+/// The plant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PlantSpec {
+    /// The identified ARX legs (3.26), each with its own transfer function.
+    Arx {
+        /// Per-leg transfer functions (the thesis's, possibly slowed).
+        legs: [LegTransferFunction; 3],
+    },
+    /// The rigid-body plant.
+    Rigid {
+        /// The drive.
+        drive: DriveKind,
+        /// Payload at the platform centre, kg (the controller does not know it).
+        payload_mass: f64,
+        /// Payload inertia (diagonal), kg·m².
+        payload_inertia: f64,
+        /// Viscous leg friction, N·s/m.
+        leg_friction: f64,
+        /// Largest integrator step, s (None: the drive's default).
+        max_step: Option<f64>,
+    },
+}
+
+/// The leg-length sensor.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensorSpec {
+    /// Quantization step, m (None: ideal).
+    pub resolution: Option<f64>,
+    /// Gaussian noise, m.
+    pub noise_std: f64,
+    /// Noise seed.
+    pub seed: u64,
+    /// Read every this many control periods.
+    pub read_every: u32,
+}
+
+/// How commands reach the plant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Actuation {
+    /// Command delay, whole control periods.
+    pub delay: usize,
+    /// A new command every this many control periods (held in between).
+    pub update_every: u32,
+}
+
+/// The environment of the hybrid laws: a compliant surface normal to z.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactSpec {
+    /// Surface stiffness, N/m.
+    pub stiffness: f64,
+    /// Surface height above the start z, m.
+    pub offset: f64,
+    /// Desired contact force, N.
+    pub force: f64,
+    /// Ramp time of the desired force, s (0: a constant force).
+    pub ramp: f64,
+}
+
+impl Default for ContactSpec {
+    /// 2e4 N/m at the start height, 20 N ramped in over 0.5 s.
+    fn default() -> Self {
+        Self {
+            stiffness: 2e4,
+            offset: 0.0,
+            force: 20.0,
+            ramp: 0.5,
+        }
+    }
+}
+
+/// One closed-loop run, described completely.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario<T> {
+    /// The machine (the controller's model and the plant's, unless a payload differs).
+    pub machine: Machine,
+    /// The kinematic model the controller believes in.
+    pub model: AnyModel,
+    /// The model that turns the plant's true lengths into the true pose.
+    pub truth: AnyModel,
+    /// The reference.
+    pub trajectory: T,
+    /// Which law, with its gains.
+    pub law_kind: LawKind,
+    /// The law's configuration.
+    pub law: LawSpec,
+    /// Final command clamp (control units for position laws, N otherwise).
+    pub max_command: f64,
+    /// The plant.
+    pub plant: PlantSpec,
+    /// The sensor.
+    pub sensor: SensorSpec,
+    /// The actuation.
+    pub actuation: Actuation,
+    /// The one control period, s.
+    pub dt: f64,
+    /// The controller's forward-kinematics settings (servo default).
+    pub forward: ForwardOptions,
+    /// Safe stop after a fault.
+    pub safe_stop: SafeStop,
+    /// Back-calculation gain of the anti-windup, `[0, 1]`.
+    pub anti_windup: f64,
+    /// Seconds a run goes on after a fault (the safe stop); 0: it ends there.
+    pub after_fault: f64,
+    /// The environment (hybrid laws only).
+    pub contact: Option<ContactSpec>,
+}
+
+/// Every option [`Scenario::set_option`] takes, with what it means.
+pub const OPTIONS: [(&str, &str); 28] = [
+    ("truth", "model for the true pose: 'thesis' or 'exact'"),
+    ("quantization", "sensor resolution, m (e.g. 1e-6)"),
+    ("noise_std", "sensor noise, m"),
+    ("seed", "noise seed"),
+    (
+        "read_period",
+        "sensor read period, s (integer multiple of dt)",
+    ),
+    ("delay", "command delay, whole periods"),
+    (
+        "update_period",
+        "command update period, s (integer multiple of dt)",
+    ),
+    ("fk_tolerance", "estimator FK tolerance, m"),
+    (
+        "fk_max_iterations",
+        "estimator FK iteration cap (servo default 8)",
+    ),
+    ("after_fault", "seconds to run the safe stop after a fault"),
+    ("anti_windup", "back-calculation gain in [0, 1]"),
+    (
+        "leg_slowdown",
+        "ARX legs: 1 or 3 time-scale factors (position laws)",
+    ),
+    ("precompensation", "CCPM: 'pose' or 'leg_euler'"),
+    (
+        "max_command",
+        "command limit, control units (position laws)",
+    ),
+    ("drive", "rigid plant: 'ideal' or 'motor'"),
+    ("payload_mass", "rigid plant: payload, kg"),
+    ("payload_inertia", "rigid plant: payload inertia, kg·m²"),
+    ("leg_friction", "rigid plant: viscous leg friction, N·s/m"),
+    ("max_step", "rigid plant: largest integrator step, s"),
+    ("max_force", "leg force limit, N (force and hybrid laws)"),
+    ("stop_ramp", "safe stop: force ramp / withdraw time, s"),
+    (
+        "stop_target",
+        "safe stop of force laws: 'gravity' or 'zero'",
+    ),
+    ("withdraw", "safe stop of hybrid laws: withdraw distance, m"),
+    ("contact_stiffness", "hybrid: surface stiffness, N/m"),
+    ("contact_force", "hybrid: desired force, N"),
+    ("force_ramp", "hybrid: ramp time of the desired force, s"),
+    ("contact_offset", "hybrid: surface above the start z, m"),
+    ("model", "controller's kinematic model: 'thesis' or 'exact'"),
+];
+
+/// Gains each family takes by name (position gains per m).
+pub const POSITION_GAINS: [&str; 8] = [
+    "kp",
+    "ki",
+    "kd",
+    "contour_kp",
+    "contour_ki",
+    "precomp_kp",
+    "precomp_ki",
+    "ff1",
+];
+/// Gains of the computed-torque laws.
+pub const FORCE_GAINS: [&str; 6] = [
+    "kp",
+    "kv",
+    "contour_kp",
+    "contour_ki",
+    "precomp_kp",
+    "precomp_ki",
+];
+/// Gains of the hybrid laws (numbers or 3 numbers for z, α, β).
+pub const HYBRID_GAINS: [&str; 7] = ["md", "kp", "kv", "kw", "ki", "contour_kp", "contour_ki"];
+
+/// A gain value as [`Scenario::gains`] reports it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GainValue {
+    /// A scalar gain.
+    Scalar(f64),
+    /// Per pose coordinate (z, α, β).
+    Vector(Vector3<f64>),
+}
+
+impl Scenario<ThesisTrajectory> {
+    /// A run of `law` on a thesis trajectory with the thesis's gains for it.
+    pub fn thesis_run(trajectory: ThesisTrajectory, law: LawKind) -> Self {
+        Scenario::new(trajectory, law, trajectory)
+    }
+}
+
+impl<T: Trajectory> Scenario<T> {
+    /// A run of `law` on `trajectory` with the thesis machine and model, the
+    /// gains of the table the thesis used for `table_trajectory` (user
+    /// trajectories: the circle's, trajectory 2), T = 10 ms, an ideal sensor,
+    /// no delay, the plant of the law's family (ARX legs; rigid body with an
+    /// ideal drive; plus the default contact for hybrid laws).
+    pub fn new(trajectory: T, law: LawKind, table_trajectory: ThesisTrajectory) -> Self {
+        let tf = LegTransferFunction::thesis();
+        let arx = PlantSpec::Arx { legs: [tf; 3] };
+        let rigid = PlantSpec::Rigid {
+            drive: DriveKind::Ideal,
+            payload_mass: 0.0,
+            payload_inertia: 0.0,
+            leg_friction: 0.0,
+            max_step: None,
+        };
+        let (spec, plant, max_command, contact) = match law.family() {
+            Family::Position => {
+                let pl = law.position_law().unwrap_or(PositionLaw::Ccs);
+                let spec = LawSpec::Position {
+                    law: pl,
+                    gains: presets::position_preset(table_trajectory, pl),
+                    precompensation: Precompensation::Pose,
+                };
+                (spec, arx, presets::MAX_COMMAND, None)
+            }
+            Family::Force => {
+                let fl = law.force_law().unwrap_or(ForceLaw::Fc);
+                let spec = LawSpec::Force {
+                    law: fl,
+                    gains: presets::force_preset(table_trajectory, fl),
+                };
+                (spec, rigid, crate::control::force::MAX_FORCE, None)
+            }
+            Family::Hybrid => {
+                let spec = LawSpec::Hybrid {
+                    gains: presets::hybrid_preset(law == LawKind::HybridCcs),
+                };
+                let max = crate::control::force::MAX_FORCE;
+                (spec, rigid, max, Some(ContactSpec::default()))
+            }
+        };
+        let thesis = AnyModel::Thesis(ThesisModel);
+        Self {
+            machine: Machine::thesis(),
+            model: thesis,
+            truth: thesis,
+            trajectory,
+            law_kind: law,
+            law: spec,
+            max_command,
+            plant,
+            sensor: SensorSpec {
+                resolution: None,
+                noise_std: 0.0,
+                seed: 0,
+                read_every: 1,
+            },
+            actuation: Actuation {
+                delay: 0,
+                update_every: 1,
+            },
+            dt: 0.01,
+            forward: ForwardOptions::servo(),
+            safe_stop: SafeStop::default(),
+            anti_windup: 1.0,
+            after_fault: 0.0,
+            contact,
+        }
+    }
+
+    /// The same scenario with another trajectory.
+    pub fn with_trajectory<U>(self, trajectory: U) -> Scenario<U> {
+        Scenario {
+            machine: self.machine,
+            model: self.model,
+            truth: self.truth,
+            trajectory,
+            law_kind: self.law_kind,
+            law: self.law,
+            max_command: self.max_command,
+            plant: self.plant,
+            sensor: self.sensor,
+            actuation: self.actuation,
+            dt: self.dt,
+            forward: self.forward,
+            safe_stop: self.safe_stop,
+            anti_windup: self.anti_windup,
+            after_fault: self.after_fault,
+            contact: self.contact,
+        }
+    }
+
+    fn family(&self) -> Family {
+        self.law_kind.family()
+    }
+
+    fn only(&self, option: &'static str, families: &[Family]) -> Result<()> {
+        if families.contains(&self.family()) {
+            Ok(())
+        } else {
+            Err(Error::NotApplicable {
+                option,
+                law: self.law_kind.name(),
+            })
+        }
+    }
+
+    /// A period given in seconds as a whole number of control periods.
+    fn periods(&self, option: &'static str, seconds: f64) -> Result<u32> {
+        let n = libm::round(seconds / self.dt);
+        if !(n >= 1.0 && n <= u32::MAX as f64) || libm::fabs(n * self.dt - seconds) > 1e-9 * seconds
+        {
+            return Err(Error::InvalidParameter { name: option });
+        }
+        Ok(n as u32)
+    }
+
+    fn rigid_mut(&mut self, option: &'static str) -> Result<&mut PlantSpec> {
+        match &mut self.plant {
+            p @ PlantSpec::Rigid { .. } => Ok(p),
+            PlantSpec::Arx { .. } => Err(Error::NotApplicable {
+                option,
+                law: self.law_kind.name(),
+            }),
+        }
+    }
+
+    fn contact_mut(&mut self, option: &'static str) -> Result<&mut ContactSpec> {
+        let law = self.law_kind.name();
+        self.contact
+            .as_mut()
+            .ok_or(Error::NotApplicable { option, law })
+    }
+
+    /// Set the control period, s (in `[MIN_DT, MAX_DT]`). Set it before any
+    /// option given in seconds of periods (`read_period`, `update_period`).
+    pub fn set_dt(&mut self, dt: f64) -> Result<()> {
+        if !(dt.is_finite() && (MIN_DT..=MAX_DT).contains(&dt)) {
+            return Err(Error::InvalidParameter { name: "dt" });
+        }
+        self.dt = dt;
+        Ok(())
+    }
+
+    /// Set one option by name (see [`OPTIONS`]). Errors: an unknown name, an
+    /// option that does not apply to this law or plant, a value of the wrong
+    /// kind or out of range.
+    pub fn set_option(&mut self, key: &str, value: OptionValue<'_>) -> Result<()> {
+        use Family::*;
+        match key {
+            "truth" => self.truth = value.text("truth")?.parse::<ModelKind>()?.model(),
+            "model" => self.model = value.text("model")?.parse::<ModelKind>()?.model(),
+            "quantization" => self.sensor.resolution = Some(value.positive("quantization")?),
+            "noise_std" => self.sensor.noise_std = value.non_negative("noise_std")?,
+            "seed" => self.sensor.seed = value.integer("seed", 0, i64::MAX)? as u64,
+            "read_period" => {
+                self.sensor.read_every =
+                    self.periods("read_period", value.positive("read_period")?)?
+            }
+            "delay" => {
+                let max = crate::sim::simulator::MAX_DELAY as i64;
+                self.actuation.delay = value.integer("delay", 0, max)? as usize;
+            }
+            "update_period" => {
+                self.actuation.update_every =
+                    self.periods("update_period", value.positive("update_period")?)?
+            }
+            "fk_tolerance" => self.forward.tolerance = value.non_negative("fk_tolerance")?,
+            "fk_max_iterations" => {
+                self.forward.max_iterations = value.integer("fk_max_iterations", 1, 10_000)? as u32
+            }
+            "after_fault" => self.after_fault = value.non_negative("after_fault")?,
+            "anti_windup" => {
+                let k = value.non_negative("anti_windup")?;
+                if k > 1.0 {
+                    return Err(Error::InvalidParameter {
+                        name: "anti_windup",
+                    });
+                }
+                self.anti_windup = k;
+            }
+            "leg_slowdown" => {
+                self.only("leg_slowdown", &[Position])?;
+                let f = value.vector("leg_slowdown")?;
+                if !f.iter().all(|x| *x > 0.0) {
+                    return Err(Error::InvalidParameter {
+                        name: "leg_slowdown",
+                    });
+                }
+                let tf = LegTransferFunction::thesis();
+                self.plant = PlantSpec::Arx {
+                    legs: [tf.slowed(f[0]), tf.slowed(f[1]), tf.slowed(f[2])],
+                };
+            }
+            "precompensation" => {
+                let p = value.text("precompensation")?.parse::<Precompensation>()?;
+                let law = self.law_kind.name();
+                match &mut self.law {
+                    LawSpec::Position {
+                        law: PositionLaw::Ccpm,
+                        precompensation,
+                        ..
+                    } => *precompensation = p,
+                    _ => {
+                        return Err(Error::NotApplicable {
+                            option: "precompensation",
+                            law,
+                        })
+                    }
+                }
+            }
+            "max_command" => {
+                self.only("max_command", &[Position])?;
+                self.max_command = value.positive("max_command")?;
+            }
+            "max_force" => {
+                self.only("max_force", &[Force, Hybrid])?;
+                self.max_command = value.positive("max_force")?;
+            }
+            "drive" => {
+                let d = value.text("drive")?.parse::<DriveKind>()?;
+                if let PlantSpec::Rigid { drive, .. } = self.rigid_mut("drive")? {
+                    *drive = d;
+                }
+            }
+            "payload_mass" => {
+                let x = value.non_negative("payload_mass")?;
+                if let PlantSpec::Rigid { payload_mass, .. } = self.rigid_mut("payload_mass")? {
+                    *payload_mass = x;
+                }
+            }
+            "payload_inertia" => {
+                let x = value.non_negative("payload_inertia")?;
+                if let PlantSpec::Rigid {
+                    payload_inertia, ..
+                } = self.rigid_mut("payload_inertia")?
+                {
+                    *payload_inertia = x;
+                }
+            }
+            "leg_friction" => {
+                let x = value.non_negative("leg_friction")?;
+                if let PlantSpec::Rigid { leg_friction, .. } = self.rigid_mut("leg_friction")? {
+                    *leg_friction = x;
+                }
+            }
+            "max_step" => {
+                let x = value.positive("max_step")?;
+                if let PlantSpec::Rigid { max_step, .. } = self.rigid_mut("max_step")? {
+                    *max_step = Some(x);
+                }
+            }
+            "stop_ramp" => {
+                self.only("stop_ramp", &[Force, Hybrid])?;
+                self.safe_stop.ramp_time = value.non_negative("stop_ramp")?;
+            }
+            "stop_target" => {
+                self.only("stop_target", &[Force, Hybrid])?;
+                self.safe_stop.force_target = value.text("stop_target")?.parse()?;
+            }
+            "withdraw" => {
+                self.only("withdraw", &[Hybrid])?;
+                self.safe_stop.withdraw_distance = value.non_negative("withdraw")?;
+            }
+            "contact_stiffness" => {
+                let x = value.positive("contact_stiffness")?;
+                self.contact_mut("contact_stiffness")?.stiffness = x;
+            }
+            "contact_force" => {
+                let x = value.number("contact_force")?;
+                self.contact_mut("contact_force")?.force = x;
+            }
+            "force_ramp" => {
+                let x = value.non_negative("force_ramp")?;
+                self.contact_mut("force_ramp")?.ramp = x;
+            }
+            "contact_offset" => {
+                let x = value.number("contact_offset")?;
+                self.contact_mut("contact_offset")?.offset = x;
+            }
+            _ => return Err(Error::UnknownOption),
+        }
+        Ok(())
+    }
+
+    /// Set one gain by name ([`POSITION_GAINS`], [`FORCE_GAINS`],
+    /// [`HYBRID_GAINS`] for the law's family).
+    pub fn set_gain(&mut self, key: &str, value: OptionValue<'_>) -> Result<()> {
+        let law = self.law_kind.name();
+        let inapplicable = |option: &'static str| Error::NotApplicable { option, law };
+        match &mut self.law {
+            LawSpec::Position { gains, .. } => {
+                let name = POSITION_GAINS
+                    .into_iter()
+                    .find(|n| *n == key)
+                    .ok_or(Error::UnknownOption)?;
+                let x = value.number(name)?;
+                match name {
+                    "kp" => gains.position.kp = x,
+                    "ki" => gains.position.ki = x,
+                    "kd" => gains.position.kd = x,
+                    "ff1" => gains.position.ff1 = x,
+                    "contour_kp" => gains.contour.kp = x,
+                    "contour_ki" => gains.contour.ki = x,
+                    "precomp_kp" => gains.precompensation_p = x,
+                    "precomp_ki" => gains.precompensation_i = x,
+                    _ => return Err(inapplicable(name)),
+                }
+            }
+            LawSpec::Force { gains, .. } => {
+                let name = FORCE_GAINS
+                    .into_iter()
+                    .find(|n| *n == key)
+                    .ok_or(Error::UnknownOption)?;
+                let x = value.number(name)?;
+                match name {
+                    "kp" => gains.kp = x,
+                    "kv" => gains.kv = x,
+                    "contour_kp" => gains.contour_p = x,
+                    "contour_ki" => gains.contour_i = x,
+                    "precomp_kp" => gains.precompensation_p = x,
+                    "precomp_ki" => gains.precompensation_i = x,
+                    _ => return Err(inapplicable(name)),
+                }
+            }
+            LawSpec::Hybrid { gains } => {
+                let name = HYBRID_GAINS
+                    .into_iter()
+                    .find(|n| *n == key)
+                    .ok_or(Error::UnknownOption)?;
+                match name {
+                    "md" => gains.md = value.vector(name)?,
+                    "kp" => gains.kp = value.vector(name)?,
+                    "kv" => gains.kv = value.vector(name)?,
+                    "kw" => gains.kw = value.number(name)?,
+                    "ki" => gains.ki = value.number(name)?,
+                    "contour_kp" => gains.contour_p = value.vector(name)?,
+                    "contour_ki" => gains.contour_i = value.vector(name)?,
+                    _ => return Err(inapplicable(name)),
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Every gain of the law by name, in the units the scenario uses.
+    pub fn gains(&self, mut f: impl FnMut(&'static str, GainValue)) {
+        use GainValue::{Scalar, Vector};
+        match &self.law {
+            LawSpec::Position { gains: g, .. } => {
+                let values = [
+                    g.position.kp,
+                    g.position.ki,
+                    g.position.kd,
+                    g.contour.kp,
+                    g.contour.ki,
+                    g.precompensation_p,
+                    g.precompensation_i,
+                    g.position.ff1,
+                ];
+                POSITION_GAINS
+                    .into_iter()
+                    .zip(values)
+                    .for_each(|(n, v)| f(n, Scalar(v)));
+            }
+            LawSpec::Force { gains: g, .. } => {
+                let values = [
+                    g.kp,
+                    g.kv,
+                    g.contour_p,
+                    g.contour_i,
+                    g.precompensation_p,
+                    g.precompensation_i,
+                ];
+                FORCE_GAINS
+                    .into_iter()
+                    .zip(values)
+                    .for_each(|(n, v)| f(n, Scalar(v)));
+            }
+            LawSpec::Hybrid { gains: g } => {
+                f("md", Vector(g.md));
+                f("kp", Vector(g.kp));
+                f("kv", Vector(g.kv));
+                f("kw", Scalar(g.kw));
+                f("ki", Scalar(g.ki));
+                f("contour_kp", Vector(g.contour_p));
+                f("contour_ki", Vector(g.contour_i));
+            }
+        }
+    }
+
+    /// The contour thresholds the controller uses: above the sensor's rate
+    /// noise ([`ContourOptions::for_sensor`]).
+    pub fn contour_options(&self) -> ContourOptions {
+        let rho = self.machine.platform_joint[0].norm();
+        ContourOptions::for_sensor(
+            self.sensor.resolution.unwrap_or(0.0),
+            self.sensor.noise_std,
+            self.dt,
+            rho,
+        )
+    }
+
+    /// The simulator's settings.
+    pub fn simulation_options(&self) -> SimulationOptions {
+        SimulationOptions {
+            dt: self.dt,
+            sensor: Sensor::new(
+                self.sensor.resolution,
+                self.sensor.noise_std,
+                self.sensor.seed,
+            ),
+            delay: self.actuation.delay,
+            read_every: self.sensor.read_every,
+            update_every: self.actuation.update_every,
+            after_fault: self.after_fault,
+        }
+    }
+
+    /// Errors naming the first inadmissible setting.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.dt.is_finite() && (MIN_DT..=MAX_DT).contains(&self.dt)) {
+            return Err(Error::InvalidParameter { name: "dt" });
+        }
+        self.simulation_options().validate()?;
+        let duration = self.trajectory.duration();
+        if !(duration.is_finite() && duration > 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "trajectory duration",
+            });
+        }
+        if self.family() != Family::Position && !matches!(self.model, AnyModel::Thesis(_)) {
+            return Err(Error::NotApplicable {
+                option: "model (force and hybrid laws use the thesis model's dynamics)",
+                law: self.law_kind.name(),
+            });
+        }
+        match (self.family(), &self.plant) {
+            (Family::Position, PlantSpec::Arx { .. }) => {}
+            (Family::Force | Family::Hybrid, PlantSpec::Rigid { .. }) => {}
+            _ => {
+                return Err(Error::NotApplicable {
+                    option: "plant",
+                    law: self.law_kind.name(),
+                })
+            }
+        }
+        if (self.family() == Family::Hybrid) != self.contact.is_some() {
+            return Err(Error::NotApplicable {
+                option: "contact",
+                law: self.law_kind.name(),
+            });
+        }
+        if let Some(c) = &self.contact {
+            let ok = [c.stiffness, c.offset, c.force, c.ramp]
+                .iter()
+                .all(|x| x.is_finite())
+                && c.stiffness > 0.0
+                && c.ramp >= 0.0;
+            if !ok {
+                return Err(Error::InvalidParameter { name: "contact" });
+            }
+        }
+        Ok(())
+    }
+
+    fn rigid_options(&self) -> Result<RigidPlantOptions> {
+        let PlantSpec::Rigid {
+            drive,
+            payload_mass,
+            payload_inertia,
+            leg_friction,
+            max_step,
+        } = self.plant
+        else {
+            return Err(Error::NotApplicable {
+                option: "plant",
+                law: self.law_kind.name(),
+            });
+        };
+        let m = self.machine;
+        let mut o = match drive {
+            DriveKind::Ideal => RigidPlantOptions::ideal(m),
+            DriveKind::Motor => RigidPlantOptions::motor(m, MotorScrewParams::thesis()),
+        };
+        o.machine = m.with_payload(
+            payload_mass,
+            Matrix3::from_diagonal_element(payload_inertia),
+        );
+        o.leg_friction = leg_friction;
+        if let Some(h) = max_step {
+            o.max_step = h;
+        }
+        if let Some(c) = &self.contact {
+            let start = self.trajectory.sample(0.0).q;
+            let rest = start + pose_z_axis() * c.offset;
+            o.contact = Some(ContactSurface::new(pose_z_axis(), rest, c.stiffness)?);
+        }
+        Ok(o)
+    }
+
+    /// Run the scenario into `sink`. Errors (before any cycle): invalid
+    /// settings, a start outside the limits.
+    pub fn run<S: Sink + ?Sized>(&self, sink: &mut S) -> Result<RunSummary> {
+        self.validate()?;
+        let options = self.simulation_options();
+        let contour = self.contour_options();
+        let m = &self.machine;
+        match self.law {
+            LawSpec::Position {
+                law,
+                gains,
+                precompensation,
+            } => {
+                let PlantSpec::Arx { legs } = self.plant else {
+                    return Err(Error::NotApplicable {
+                        option: "plant",
+                        law: self.law_kind.name(),
+                    });
+                };
+                let mut cfg = PositionConfig::new(law, gains);
+                cfg.dt = self.dt;
+                cfg.max_command = self.max_command;
+                cfg.contour = contour;
+                cfg.forward = self.forward;
+                cfg.precompensation = precompensation;
+                cfg.safe_stop = self.safe_stop;
+                cfg.anti_windup = self.anti_windup;
+                let c = PositionController::new(self.model, cfg)?;
+                let plant = ArxPlant::new(legs, self.dt)?;
+                let mut sim = Simulator::new(m, self.model, c, plant, &self.trajectory, options)?;
+                Ok(sim.run(sink))
+            }
+            LawSpec::Force { law, gains } => {
+                let mut cfg = ForceConfig::new(law, gains);
+                cfg.dt = self.dt;
+                cfg.max_force = self.max_command;
+                cfg.contour = contour;
+                cfg.forward = self.forward;
+                cfg.safe_stop = self.safe_stop;
+                cfg.anti_windup = self.anti_windup;
+                let c = ComputedTorqueController::new(ThesisModel, cfg)?;
+                let plant = RigidBodyPlant::new(self.rigid_options()?)?;
+                let mut sim = Simulator::new(m, ThesisModel, c, plant, &self.trajectory, options)?;
+                Ok(sim.run(sink))
+            }
+            LawSpec::Hybrid { gains } => {
+                let c = self.contact.unwrap_or_default();
+                let profile = if c.ramp > 0.0 {
+                    ForceProfile::Ramp {
+                        force: c.force,
+                        duration: c.ramp,
+                    }
+                } else {
+                    ForceProfile::Constant(c.force)
+                };
+                let mut cfg = HybridConfig::new(gains, pose_z_axis(), profile);
+                cfg.dt = self.dt;
+                cfg.max_force = self.max_command;
+                cfg.contour = contour;
+                cfg.forward = self.forward;
+                cfg.safe_stop = self.safe_stop;
+                cfg.anti_windup = self.anti_windup;
+                let ctrl = HybridController::new(ThesisModel, cfg)?;
+                let plant = RigidBodyPlant::new(self.rigid_options()?)?;
+                let mut sim =
+                    Simulator::new(m, ThesisModel, ctrl, plant, &self.trajectory, options)?;
+                Ok(sim.run(sink))
+            }
+        }
+    }
+
+    /// Whether the plant reports actuator forces (the rigid-body plant does).
+    pub fn has_forces(&self) -> bool {
+        matches!(self.plant, PlantSpec::Rigid { .. })
+    }
+}

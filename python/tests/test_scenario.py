@@ -1,0 +1,69 @@
+"""The typed scenario seen from Python: options are checked by the core once,
+options that do not apply are refused, the safe stop is recorded after a
+fault, and the machine description file round-trips."""
+
+import numpy as np
+import pytest
+
+import rps3
+
+
+def test_options_that_do_not_apply_are_refused():
+    with pytest.raises(rps3.Rps3Error, match="drive does not apply to controller ccs"):
+        rps3.simulate("trajectory2", "ccs", drive="motor")
+    with pytest.raises(rps3.Rps3Error, match="leg_slowdown"):
+        rps3.simulate("trajectory2", "fc", leg_slowdown=[1, 2, 1])
+    with pytest.raises(rps3.Rps3Error, match="precompensation"):
+        rps3.simulate("trajectory2", "ccs", precompensation="leg_euler")
+    with pytest.raises(TypeError, match="unexpected option"):
+        rps3.simulate("trajectory2", "ccs", bogus=1)
+    with pytest.raises(TypeError, match="unexpected gain"):
+        rps3.simulate("trajectory2", "fc", gains={"ff1": 1.0})
+    with pytest.raises(rps3.Rps3Error, match="read_period"):
+        rps3.simulate("trajectory2", "ccs", read_period=0.015)
+
+
+def test_read_and_update_periods_hold_readings_and_commands():
+    run = rps3.simulate("trajectory2", "ccs", quantization=1e-6, read_period=0.02, update_period=0.04)
+    assert run.fault is None
+    n = len(run) // 2 * 2
+    assert np.all(run.lengths[0:n:2] == run.lengths[1:n:2])
+    blocks = run.command_applied[: len(run) // 4 * 4].reshape(-1, 4, 3)
+    assert np.all(blocks == blocks[:, :1, :])
+
+
+def test_the_safe_stop_is_recorded_after_a_fault():
+    # A rise in z that leaves the workspace (z > 310 mm) at t = 1.33 s.
+    t = np.linspace(0, 2, 201)
+    q = np.column_stack([0.27 + 0.03 * t, np.zeros_like(t), np.zeros_like(t)])
+    qd = np.column_stack([np.full_like(t, 0.03), np.zeros_like(t), np.zeros_like(t)])
+    traj = rps3.Trajectory.from_samples(t, q, qd, np.zeros_like(q), name="rise")
+    run = rps3.simulate(traj, "fc_ccs", after_fault=0.5, stop_ramp=0.2)
+    assert run.fault is not None and run.fault["cause"] == "reference"
+    k = run.fault["index"]
+    # 50 cycles of safe stop after the fault cycle.
+    assert len(run) == k + 51
+    g = run.machine.dynamic_model(run.pose_actual[k], np.zeros(3))["G"]
+    np.testing.assert_allclose(run.command[-1], g, atol=1e-9)
+
+
+def test_machine_file_round_trip(tmp_path):
+    m = rps3.Machine.from_file(rps3.THESIS_MACHINE_FILE)
+    assert m == rps3.Machine.thesis()
+    other = rps3.Machine(platform_mass=2.5, stroke=(0.24, 0.32))
+    p = tmp_path / "other.toml"
+    other.to_file(p)
+    assert rps3.Machine.from_file(p) == other
+    text = p.read_text().replace("upper_mass = 0.838", "upper_mass = -2.0")
+    p.write_text(text)
+    with pytest.raises(rps3.Rps3Error, match="inertia.upper_mass"):
+        rps3.Machine.from_file(p)
+    with pytest.raises(FileNotFoundError):
+        rps3.Machine.from_file(tmp_path / "missing.toml")
+
+
+def test_thesis_tables_come_from_the_core():
+    from rps3.report import RIG, THESIS
+
+    assert THESIS["3.2"]["ccs"][3] == pytest.approx(5.106e-4)
+    assert RIG["quantization"] == 1e-6 and RIG["leg_slowdown"] == [1.0, 2.0, 1.0]
