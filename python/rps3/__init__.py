@@ -14,7 +14,7 @@ array([0.25628, 0.2686 , 0.29707])
 """
 
 from ._rps3 import ConvergenceError, LimitError, Rps3Error, SingularError
-from .machine import ForwardSolution, Machine
+from .machine import THESIS_MACHINE_FILE, ForwardSolution, Machine
 from .simulation import CONTROLLERS, Run, preset, simulate
 from .trajectory import TRAJECTORIES, Trajectory, TrajectorySample, Violation, trajectory
 
@@ -29,6 +29,7 @@ __all__ = [
     "Rps3Error",
     "Run",
     "SingularError",
+    "THESIS_MACHINE_FILE",
     "TRAJECTORIES",
     "Trajectory",
     "TrajectorySample",

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 from dataclasses import dataclass
 from typing import Any, Dict, Optional, Tuple
 
@@ -10,7 +12,10 @@ import numpy as np
 from . import _rps3
 from ._validate import as_1d, as_rows, as_vector
 
-__all__ = ["Machine", "ForwardSolution"]
+__all__ = ["Machine", "ForwardSolution", "THESIS_MACHINE_FILE"]
+
+#: The thesis machine's description file, shipped with the package.
+THESIS_MACHINE_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "machines", "thesis.toml")
 
 
 @dataclass(frozen=True)
@@ -54,6 +59,21 @@ class Machine(_rps3.Machine):
         controllers follow the model; the dynamics are the thesis model's.
         """
         return cls(model=model)
+
+    @classmethod
+    def from_file(cls, path: "os.PathLike[str] | str", model: str = "thesis") -> "Machine":
+        """The machine a description file holds (TOML: geometry, limits,
+        inertia and motion limits with units; the package ships
+        ``rps3.THESIS_MACHINE_FILE``). Raises :class:`rps3.Rps3Error` naming
+        the key at fault for a bad file, FileNotFoundError for a missing one."""
+        with open(os.fspath(path), encoding="utf-8") as f:
+            text = f.read()
+        return cls(model=model, description=text)
+
+    def to_file(self, path: "os.PathLike[str] | str") -> None:
+        """Write this machine's description file (read back exactly by
+        :meth:`from_file`)."""
+        self._to_file(os.fspath(path))
 
     @property
     def model(self) -> str:

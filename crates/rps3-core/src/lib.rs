@@ -38,6 +38,8 @@
 //! | Tables 3.1, 3.3, 3.5, 4.4, 4.5, 4.11 | [`control::presets`] |
 //! | §2.2, §3.4, §4.2–4.4 trajectories | [`trajectory`] |
 //! | §3.4 IAE, closed loop | [`sim`] |
+//! | one run, described completely | [`scenario`] |
+//! | Tables 2.2, 3.2–3.10, 4.6–4.13 (runs and printed values) | [`study`] |
 //!
 //! ## Example
 //!
@@ -66,9 +68,14 @@ pub mod error;
 pub mod kinematics;
 pub mod machine;
 #[cfg(feature = "std")]
+pub mod machine_file;
+#[cfg(feature = "std")]
 pub mod record;
+pub mod scenario;
 pub mod sim;
+pub mod study;
 pub mod trajectory;
 
 pub use error::{Bound, Error, PoseCoordinate, Result};
 pub use machine::Machine;
+pub use scenario::Scenario;

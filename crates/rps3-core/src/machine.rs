@@ -84,6 +84,69 @@ pub struct MassProperties {
     pub upper_com: f64,
 }
 
+/// Rated speed of the thesis's Panasonic MINAS 50 W-class servo motors,
+/// 3000 rpm, in rad/s (catalogue value of that class; the thesis names the
+/// drives but prints no speed).
+pub const MOTOR_RATED_SPEED: f64 = 3000.0 * 2.0 * core::f64::consts::PI / 60.0;
+/// Ball-screw lead per motor radian, 0.637 mm/rad (thesis §3.5, K_R), in m/rad.
+pub const SCREW_LEAD: f64 = 0.637e-3;
+
+/// Motion limits a planner needs, in leg space and in pose space.
+///
+/// The leg speed limit is the motor's rated speed through the ball screw,
+/// `MOTOR_RATED_SPEED · SCREW_LEAD` ≈ 0.200 m/s. Acceleration and jerk are
+/// this project's choice: 0.5 m/s² and 10 m/s³ per leg, 0.05 m/s and
+/// 1.5 rad/s in pose space — every thesis trajectory with a smooth velocity
+/// stays inside them (the sharp corner's velocity step is, by its definition,
+/// outside any finite acceleration limit; tested in `tests/machine_file.rs`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotionLimits {
+    /// Largest leg speed, m/s.
+    pub leg_speed: f64,
+    /// Largest leg acceleration, m/s².
+    pub leg_acceleration: f64,
+    /// Largest leg jerk, m/s³.
+    pub leg_jerk: f64,
+    /// Largest platform speed along z, m/s.
+    pub z_speed: f64,
+    /// Largest tilt rate of α and of β, rad/s.
+    pub tilt_speed: f64,
+    /// Largest z acceleration, m/s².
+    pub z_acceleration: f64,
+    /// Largest α, β acceleration, rad/s².
+    pub tilt_acceleration: f64,
+}
+
+impl MotionLimits {
+    /// The thesis machine's limits (see the type's docs for where they come from).
+    pub const fn thesis() -> Self {
+        Self {
+            leg_speed: MOTOR_RATED_SPEED * SCREW_LEAD,
+            leg_acceleration: 0.5,
+            leg_jerk: 10.0,
+            z_speed: 0.05,
+            tilt_speed: 1.5,
+            z_acceleration: 0.5,
+            tilt_acceleration: 5.0,
+        }
+    }
+
+    /// Whether every limit is finite and positive.
+    pub fn is_valid(&self) -> bool {
+        [
+            self.leg_speed,
+            self.leg_acceleration,
+            self.leg_jerk,
+            self.z_speed,
+            self.tilt_speed,
+            self.z_acceleration,
+            self.tilt_acceleration,
+        ]
+        .iter()
+        .all(|x| x.is_finite() && *x > 0.0)
+    }
+}
+
 /// The machine: constant parameters of the 3RPS mechanism.
 ///
 /// Build the thesis's instance with [`Machine::thesis`]; change any field of a
@@ -100,6 +163,8 @@ pub struct Machine {
     pub mass: MassProperties,
     /// Gravity acceleration vector in base coordinates, m/s² (thesis: 9.8 along −z).
     pub gravity: Vector3<f64>,
+    /// Motion limits for planning.
+    pub motion: MotionLimits,
 }
 
 impl Machine {
@@ -136,6 +201,7 @@ impl Machine {
                 upper_com: 0.045,
             },
             gravity: Vector3::new(0.0, 0.0, -9.8),
+            motion: MotionLimits::thesis(),
         }
     }
 
