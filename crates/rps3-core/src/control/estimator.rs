@@ -62,8 +62,13 @@ impl PoseEstimator {
             cause: FaultCause::Measurement,
             error,
         })?;
+        // The stroke was just checked: forward kinematics need not repeat it.
+        let options = ForwardOptions {
+            check_stroke: false,
+            ..*options
+        };
         let fk = model
-            .forward(machine, measured, &self.pose, options)
+            .forward(machine, measured, &self.pose, &options)
             .map_err(|error| Fault {
                 cause: FaultCause::ForwardKinematics,
                 error,
@@ -94,17 +99,17 @@ pub struct CycleFront {
     pub reference_lengths: LegLengths,
     /// Tracking and contour error.
     pub error: ContourError,
-    /// Diagnostics filled so far (target = reference until the law changes it).
-    pub diagnostics: Diagnostics,
+    /// Leg contour error (3.14), m.
+    pub leg_contour_error: LegLengths,
 }
 
 impl PoseEstimator {
     /// The shared front half of a control cycle: measurement checks, forward
     /// kinematics, the checked reference, tracking and contour error (3.13)
-    /// and leg contour error (3.14). A failure comes back with the fault to
-    /// enter and the diagnostics computed up to it.
-    // No heap to box into: the error carries the diagnostics by value.
-    #[allow(clippy::too_many_arguments, clippy::result_large_err)]
+    /// and leg contour error (3.14). `diag` is filled in place as far as the
+    /// cycle gets (the caller returns it, so nothing large is copied); a
+    /// failure comes back as the fault to enter.
+    #[allow(clippy::too_many_arguments)]
     pub fn front<K: KinematicModel + ?Sized>(
         &mut self,
         model: &K,
@@ -114,20 +119,15 @@ impl PoseEstimator {
         forward: &ForwardOptions,
         contour: &ContourOptions,
         dt: f64,
-    ) -> Result<CycleFront, (Fault, Diagnostics)> {
-        let previous = self.pose;
-        let est = self
-            .update(model, machine, measured, forward, dt)
-            .map_err(|f| (f, Diagnostics::empty(previous)))?;
-        let mut diag = Diagnostics::empty(est.pose);
+        diag: &mut Diagnostics,
+    ) -> Result<CycleFront, Fault> {
+        let est = self.update(model, machine, measured, forward, dt)?;
+        diag.pose = est.pose;
         diag.pose_rate = est.pose_rate;
         diag.fk_iterations = est.iterations;
-        let l_ref = reference_lengths(model, machine, reference).map_err(|error| {
-            let fault = Fault {
-                cause: FaultCause::Reference,
-                error,
-            };
-            (fault, diag)
+        let l_ref = reference_lengths(model, machine, reference).map_err(|error| Fault {
+            cause: FaultCause::Reference,
+            error,
         })?;
         let err = contour_error(
             &reference.q,
@@ -140,21 +140,18 @@ impl PoseEstimator {
         diag.lengths_reference = l_ref;
         diag.lengths_target = l_ref;
         diag.leg_position_error = l_ref - measured;
-        diag.leg_contour_error =
-            leg_contour_error(model, machine, &est.pose, &err.contour, measured).map_err(
-                |error| {
-                    let fault = Fault {
-                        cause: FaultCause::Command,
-                        error,
-                    };
-                    (fault, diag)
-                },
-            )?;
+        let e_rl = leg_contour_error(model, machine, &est.pose, &err.contour, measured).map_err(
+            |error| Fault {
+                cause: FaultCause::Command,
+                error,
+            },
+        )?;
+        diag.leg_contour_error = e_rl;
         Ok(CycleFront {
             estimate: est,
             reference_lengths: l_ref,
             error: err,
-            diagnostics: diag,
+            leg_contour_error: e_rl,
         })
     }
 }

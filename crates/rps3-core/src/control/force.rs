@@ -234,7 +234,7 @@ impl Law for ComputedTorque {
         let est = front.estimate;
         let measured = &input.measurement.lengths;
         let err = front.error;
-        let e_rl = front.diagnostics.leg_contour_error;
+        let e_rl = front.leg_contour_error;
         let g = self.gains;
         // Reference in leg space (precompensated for FC+CCPM).
         let mut qf = reference.q;

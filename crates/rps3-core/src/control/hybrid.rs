@@ -197,9 +197,10 @@ pub struct HybridControl {
     pub force: ForceProfile,
     force_integral: Vector3<f64>,
     contour_integral: Vector3<f64>,
-    /// `(M_d C⁻¹ J^T)` of the last cycle: maps a leg-force excess back to the
-    /// regulator's `f̃` for the anti-windup.
-    excess_map: Matrix3<f64>,
+    /// `C` and `Jᵀ` of the last cycle: `M_d C⁻¹ Jᵀ` maps a leg-force excess
+    /// back to the regulator's `f̃` for the anti-windup (formed only then).
+    inertia: Matrix3<f64>,
+    jacobian_t: Matrix3<f64>,
     /// Whether the last cycle wanted contact but measured none.
     pub contact_lost: bool,
 }
@@ -213,7 +214,8 @@ impl HybridControl {
             force: config.force,
             force_integral: Vector3::zeros(),
             contour_integral: Vector3::zeros(),
-            excess_map: Matrix3::zeros(),
+            inertia: Matrix3::identity(),
+            jacobian_t: Matrix3::zeros(),
             contact_lost: false,
         }
     }
@@ -264,7 +266,8 @@ impl Law for HybridControl {
     ) {
         self.force_integral = Vector3::zeros();
         self.contour_integral = Vector3::zeros();
-        self.excess_map = Matrix3::zeros();
+        self.inertia = Matrix3::identity();
+        self.jacobian_t = Matrix3::zeros();
         self.contact_lost = false;
     }
 
@@ -332,11 +335,8 @@ impl Law for HybridControl {
         if !tau.iter().all(|x| x.is_finite()) {
             return Err(singular());
         }
-        self.excess_map = model
-            .c
-            .try_inverse()
-            .map(|ci| Matrix3::from_diagonal(&g.md) * ci * model.jacobian.transpose())
-            .unwrap_or_else(Matrix3::zeros);
+        self.inertia = model.c;
+        self.jacobian_t = model.jacobian.transpose();
         Ok(LawCommand {
             command: tau,
             saturated: false,
@@ -348,7 +348,10 @@ impl Law for HybridControl {
         if self.gains.ki == 0.0 {
             return;
         }
-        let df = self.excess_map * excess;
+        let Some(ci) = self.inertia.try_inverse() else {
+            return;
+        };
+        let df = Matrix3::from_diagonal(&self.gains.md) * (ci * (self.jacobian_t * excess));
         if df.iter().all(|x| x.is_finite()) {
             // Only along the normal does the force integral act at steady state.
             let along = self.normal * self.normal.dot(&df);

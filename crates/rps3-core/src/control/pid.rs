@@ -146,21 +146,28 @@ impl IncrementalPid {
         let derivative = gains.kd / dt * (e - self.e1);
         let limit = gains.max_output;
         let u = proportional + integral + derivative;
-        let clamped = u.clamp(-limit, limit);
-        self.saturated = clamped != u;
-        if clamped.is_finite() {
+        if u.abs() <= limit {
             self.integral = integral;
             self.output = u;
+            self.saturated = false;
+        } else if !u.is_nan() {
             // Anti-windup: back the integral off by what the limit cut.
+            let clamped = u.clamp(-limit, limit);
+            self.integral = integral;
+            self.output = u;
             self.unwind(u - clamped);
             self.output = clamped;
+            self.saturated = true;
         }
         self.e2 = self.e1;
         self.e1 = e;
         let out = self.output + gains.ff1 * velocity;
-        let limited = out.clamp(-limit, limit);
-        self.saturated |= limited != out;
-        limited
+        if out.abs() <= limit {
+            out
+        } else {
+            self.saturated = true;
+            out.clamp(-limit, limit)
+        }
     }
 
     /// Back-calculation from a clamp: take up to `amount` (output units,

@@ -290,7 +290,7 @@ impl Law for PositionControl {
         let measured = &input.measurement.lengths;
         let l_ref = front.reference_lengths;
         let err = front.error;
-        let e_rl = front.diagnostics.leg_contour_error;
+        let e_rl = front.leg_contour_error;
         let command_fault = |error| Fault {
             cause: FaultCause::Command,
             error,

@@ -294,6 +294,7 @@ impl<L: Law, K: KinematicModel> Servo<L, K> {
 
     /// Latch `fault` and return this cycle's output (the first stop cycle,
     /// without feedback: the measurement may be what failed).
+    #[cold]
     fn trip(&mut self, machine: &Machine, fault: Fault, diag: Diagnostics) -> StepOutput {
         self.fault = Some(fault);
         self.fault_command = self.last_command;
@@ -352,6 +353,37 @@ impl<L: Law, K: KinematicModel> Servo<L, K> {
         (clamped, saturated)
     }
 
+    /// One cycle after a fault: the safe stop, with feedback when the
+    /// measurement is usable.
+    #[cold]
+    fn stop_cycle(
+        &mut self,
+        machine: &Machine,
+        measurement: &Measurement,
+        fault: Fault,
+    ) -> StepOutput {
+        let cfg = self.config;
+        self.stop_cycles += 1;
+        let previous = self.estimator.pose;
+        let estimate = self
+            .estimator
+            .update(
+                &self.model,
+                machine,
+                &measurement.lengths,
+                &cfg.forward,
+                cfg.dt,
+            )
+            .ok();
+        let mut diag = Diagnostics::empty(estimate.map(|e| e.pose).unwrap_or(previous));
+        if let Some(e) = &estimate {
+            diag.pose_rate = e.pose_rate;
+            diag.fk_iterations = e.iterations;
+        }
+        diag.lengths_target = self.hold_lengths;
+        self.stop_output(machine, estimate.as_ref(), measurement, fault, diag)
+    }
+
     /// Cycles since reset.
     pub fn cycles(&self) -> u64 {
         self.cycles
@@ -385,70 +417,56 @@ impl<L: Law, K: KinematicModel> Controller for Servo<L, K> {
         reference: &TrajectorySample,
         measurement: &Measurement,
     ) -> StepOutput {
-        let cfg = self.config;
-        let time = self.cycles as f64 * cfg.dt;
+        let dt = self.config.dt;
+        let time = self.cycles as f64 * dt;
         self.cycles += 1;
         if let Some(fault) = self.fault {
-            self.stop_cycles += 1;
-            let previous = self.estimator.pose;
-            let estimate = self
-                .estimator
-                .update(
-                    &self.model,
-                    machine,
-                    &measurement.lengths,
-                    &cfg.forward,
-                    cfg.dt,
-                )
-                .ok();
-            let mut diag = Diagnostics::empty(estimate.map(|e| e.pose).unwrap_or(previous));
-            if let Some(e) = &estimate {
-                diag.pose_rate = e.pose_rate;
-                diag.fk_iterations = e.iterations;
-            }
-            diag.lengths_target = self.hold_lengths;
-            return self.stop_output(machine, estimate.as_ref(), measurement, fault, diag);
+            return self.stop_cycle(machine, measurement, fault);
         }
+        // Built in place and returned: the diagnostics are never copied.
+        let mut out = StepOutput {
+            command: Vector3::zeros(),
+            fault: None,
+            saturated: false,
+            diagnostics: Diagnostics::empty(self.estimator.pose),
+        };
         let front = match self.estimator.front(
             &self.model,
             machine,
             reference,
             &measurement.lengths,
-            &cfg.forward,
-            &cfg.contour,
-            cfg.dt,
+            &self.config.forward,
+            &self.config.contour,
+            dt,
+            &mut out.diagnostics,
         ) {
             Ok(f) => f,
-            Err((fault, diag)) => return self.trip(machine, fault, diag),
+            Err(fault) => return self.trip(machine, fault, out.diagnostics),
         };
-        let mut diag = front.diagnostics;
         let input = LawInput {
             model: &self.model,
             machine,
             reference,
             measurement,
             front: &front,
-            dt: cfg.dt,
+            dt,
             time,
         };
-        let out = match self.law.command(&input, &mut diag) {
+        let law = match self.law.command(&input, &mut out.diagnostics) {
             Ok(o) => o,
-            Err(fault) => return self.trip(machine, fault, diag),
+            Err(fault) => return self.trip(machine, fault, out.diagnostics),
         };
-        if !out.command.iter().all(|x| x.is_finite()) {
+        if !law.command.iter().all(|x| x.is_finite()) {
             let fault = Fault {
                 cause: super::FaultCause::Command,
                 error: Error::NonFinite { input: "command" },
             };
-            return self.trip(machine, fault, diag);
+            return self.trip(machine, fault, out.diagnostics);
         }
-        let (u, clamped) = self.clamp(out.command);
+        let (u, clamped) = self.clamp(law.command);
         self.last_command = u;
-        StepOutput {
-            command: u,
-            fault: None,
-            saturated: clamped || out.saturated,
-            diagnostics: diag,
-        }
+        out.command = u;
+        out.saturated = clamped || law.saturated;
+        out
     }
 }

@@ -324,4 +324,16 @@ impl KinematicModel for AnyModel {
             AnyModel::Exact(m) => KinematicModel::lengths_and_jacobian(m, machine, q),
         }
     }
+
+    fn lengths_then_jacobian(
+        &self,
+        machine: &Machine,
+        q: &Pose,
+        wanted: &mut dyn FnMut(&LegLengths) -> bool,
+    ) -> Result<(LegLengths, Option<Matrix3<f64>>)> {
+        match self {
+            AnyModel::Thesis(m) => m.lengths_then_jacobian(machine, q, wanted),
+            AnyModel::Exact(m) => m.lengths_then_jacobian(machine, q, wanted),
+        }
+    }
 }

@@ -11,6 +11,7 @@ use super::{KinematicModel, LegLengths, Pose};
 use crate::error::{ensure_finite, Error, Result};
 use crate::kinematics::check_lengths;
 use crate::machine::Machine;
+use nalgebra::Vector3;
 
 /// Newton-Raphson settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -130,9 +131,16 @@ pub fn forward_kinematics<K: KinematicModel + ?Sized>(
     let mut first_residual = f64::NAN;
     let mut iterations = 0;
     loop {
-        let (current, j) = model.lengths_and_jacobian(machine, &q)?;
-        let r = current - lengths;
-        let residual = r.norm();
+        let mut r = Vector3::zeros();
+        let mut residual = f64::NAN;
+        // The Jacobian only where another step follows.
+        let (_, j) = model.lengths_then_jacobian(machine, &q, &mut |current| {
+            r = current - lengths;
+            residual = r.norm();
+            residual.is_finite()
+                && residual > options.tolerance
+                && iterations < options.max_iterations
+        })?;
         if !residual.is_finite() {
             return Err(Error::Diverged {
                 iterations,
@@ -160,6 +168,12 @@ pub fn forward_kinematics<K: KinematicModel + ?Sized>(
                 residual,
             });
         }
+        let Some(j) = j else {
+            return Err(Error::Diverged {
+                iterations,
+                residual,
+            });
+        };
         let determinant = j.determinant();
         if determinant.is_nan() || determinant.abs() <= options.min_determinant {
             return Err(Error::Singular { determinant });

@@ -74,6 +74,24 @@ pub trait KinematicModel {
         Ok((self.lengths(machine, q)?, self.jacobian(machine, q)?))
     }
 
+    /// Leg lengths at `q`, and the Jacobian there only if `wanted(&lengths)`
+    /// says so. Forward kinematics needs the Jacobian only for another Newton
+    /// step, so the converged iterate skips it; models that share work
+    /// between the two (the thesis model's leg geometry) override this.
+    fn lengths_then_jacobian(
+        &self,
+        machine: &Machine,
+        q: &Pose,
+        wanted: &mut dyn FnMut(&LegLengths) -> bool,
+    ) -> crate::Result<(LegLengths, Option<Matrix3<f64>>)> {
+        let l = self.lengths(machine, q)?;
+        if wanted(&l) {
+            Ok((l, Some(self.jacobian(machine, q)?)))
+        } else {
+            Ok((l, None))
+        }
+    }
+
     /// Forward kinematics: the pose with leg lengths `lengths`, by
     /// Newton-Raphson from `guess` (see [`forward_kinematics`]).
     fn forward(
@@ -106,11 +124,14 @@ pub fn checked_lengths<K: KinematicModel + ?Sized>(
 pub struct ThesisModel;
 
 /// `Ok(v)` if every entry is finite, else `NonFinite` naming `what`.
+/// Branch-free on the common path: `x·0` is 0 for finite `x` and NaN
+/// otherwise, so one comparison checks them all.
+#[inline]
 fn finite<const R: usize, const C: usize>(
     v: nalgebra::SMatrix<f64, R, C>,
     what: &'static str,
 ) -> crate::Result<nalgebra::SMatrix<f64, R, C>> {
-    if v.iter().all(|x| x.is_finite()) {
+    if v.iter().fold(0.0, |acc, x| acc + x * 0.0) == 0.0 {
         Ok(v)
     } else {
         Err(crate::Error::NonFinite { input: what })
@@ -118,26 +139,50 @@ fn finite<const R: usize, const C: usize>(
 }
 
 impl KinematicModel for ThesisModel {
+    #[inline]
     fn lengths(&self, machine: &Machine, q: &Pose) -> crate::Result<LegLengths> {
-        crate::error::ensure_finite(q, "pose")?;
+        finite(*q, "pose")?;
         finite(leg_lengths(machine, q), "lengths")
     }
 
+    #[inline]
     fn jacobian(&self, machine: &Machine, q: &Pose) -> crate::Result<Matrix3<f64>> {
-        crate::error::ensure_finite(q, "pose")?;
+        finite(*q, "pose")?;
         finite(length_jacobian(machine, q), "jacobian")
     }
 
+    #[inline]
     fn lengths_and_jacobian(
         &self,
         machine: &Machine,
         q: &Pose,
     ) -> crate::Result<(LegLengths, Matrix3<f64>)> {
-        crate::error::ensure_finite(q, "pose")?;
+        finite(*q, "pose")?;
         let geometry = LegGeometry::at(machine, q);
+        // Finite pose and lengths make a finite Jacobian: its rows are unit
+        // vectors (or zero) against bounded arms, so only the lengths need a check.
+        finite(geometry.length, "lengths")?;
         Ok((
-            finite(geometry.length, "lengths")?,
-            finite(jacobian::length_jacobian_from(&geometry, q[2]), "jacobian")?,
+            geometry.length,
+            jacobian::length_jacobian_from(&geometry, q[2]),
         ))
+    }
+
+    #[inline]
+    fn lengths_then_jacobian(
+        &self,
+        machine: &Machine,
+        q: &Pose,
+        wanted: &mut dyn FnMut(&LegLengths) -> bool,
+    ) -> crate::Result<(LegLengths, Option<Matrix3<f64>>)> {
+        finite(*q, "pose")?;
+        let geometry = LegGeometry::at(machine, q);
+        finite(geometry.length, "lengths")?;
+        let j = if wanted(&geometry.length) {
+            Some(jacobian::length_jacobian_from(&geometry, q[2]))
+        } else {
+            None
+        };
+        Ok((geometry.length, j))
     }
 }
