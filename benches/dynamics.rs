@@ -5,6 +5,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Vector3;
 use rps3_benches::samples;
 use rps3_core::dynamics::{forward_dynamics, newton_euler, task_space_model, virtual_work, Wrench};
+use rps3_core::kinematics::Pose;
 use rps3_core::trajectory::ThesisTrajectory;
 use rps3_core::Machine;
 use std::hint::black_box;
@@ -12,7 +13,7 @@ use std::hint::black_box;
 fn per_call(c: &mut Criterion) {
     let m = Machine::thesis();
     let (q, qd, qdd) = (
-        Vector3::new(0.27, 0.12, -0.08),
+        Pose::new(0.27, 0.12, -0.08),
         Vector3::new(0.01, 0.2, -0.1),
         Vector3::new(0.1, -1.0, 0.5),
     );

@@ -2,6 +2,7 @@
 //! kinematics (warm-started as in a servo loop, and cold).
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Vector3;
+use rps3_core::kinematics::Pose;
 use rps3_core::kinematics::{
     forward_kinematics, inverse_kinematics, leg_lengths, length_jacobian, ForwardOptions,
     ThesisModel,
@@ -11,7 +12,7 @@ use std::hint::black_box;
 
 fn kinematics(c: &mut Criterion) {
     let m = Machine::thesis();
-    let q = Vector3::new(0.27, 0.12, -0.08);
+    let q = Pose::new(0.27, 0.12, -0.08);
     let l = leg_lengths(&m, &q);
     let opts = ForwardOptions::default();
     let mut g = c.benchmark_group("kinematics");

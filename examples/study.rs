@@ -5,18 +5,18 @@
 use core::f64::consts::PI;
 use nalgebra::Vector3;
 use rps3_core::dynamics::{newton_euler, virtual_work, Wrench};
-use rps3_core::kinematics::{self, KinematicModel, ThesisModel};
+use rps3_core::kinematics::{self, KinematicModel, Pose, ThesisModel};
 use rps3_core::Machine;
 
 fn main() -> Result<(), rps3_core::Error> {
     let m = Machine::thesis();
-    let q = Vector3::new(0.270, PI / 18.0, PI / 20.0);
+    let q = Pose::new(0.270, PI / 18.0, PI / 20.0);
     let legs = kinematics::inverse_kinematics(&m, &q)?;
     println!(
         "IK at (270 mm, π/18, π/20): lengths {:.2?} mm (thesis: 256.28, 268.6, 297.07)",
-        (legs.length * 1e3).as_slice()
+        (legs.length.to_vector() * 1e3).as_slice()
     );
-    let guess = Vector3::new(0.280, PI / 22.0, PI / 22.0);
+    let guess = Pose::new(0.280, PI / 22.0, PI / 22.0);
     let fk = ThesisModel.forward(&m, &legs.length, &guess, &Default::default())?;
     println!(
         "FK from (280 mm, π/22, π/22): {} iterations, residual {:.1e} m, pose error {:.1e}",

@@ -236,11 +236,11 @@ impl std::error::Error for Error {}
 pub type Result<T> = core::result::Result<T, Error>;
 
 /// `Err(NonFinite)` unless every entry of `v` is finite.
-pub(crate) fn ensure_finite<const N: usize>(
-    v: &nalgebra::SVector<f64, N>,
+pub(crate) fn ensure_finite<'a>(
+    v: impl IntoIterator<Item = &'a f64>,
     input: &'static str,
 ) -> Result<()> {
-    if v.iter().all(|x| x.is_finite()) {
+    if v.into_iter().all(|x| x.is_finite()) {
         Ok(())
     } else {
         Err(Error::NonFinite { input })

@@ -10,9 +10,12 @@
 //!
 //! * SI everywhere: m, rad, s, kg, N. The thesis's mm-based constants are
 //!   converted once, in [`machine`].
-//! * Pose `q = (z, α, β)` as a `Vector3<f64>`: platform centre at
+//! * Pose `q = (z, α, β)` as a [`kinematics::Pose`] (named accessors `z()`,
+//!   `alpha()`, `beta()`; nalgebra inside): platform centre at
 //!   `t = (0, 0, z)`, orientation `R = R_y(β)·R_x(α)` (thesis (2.5), θ = 0).
-//! * Leg i = 1, 2, 3 at θᵢ = −90°, 30°, 150°; leg lengths as `Vector3<f64>`.
+//!   Rates, accelerations and differences of poses are `Vector3<f64>`.
+//! * Leg i = 1, 2, 3 at θᵢ = −90°, 30°, 150°; leg lengths as
+//!   [`kinematics::LegLengths`]; leg rates and errors are `Vector3<f64>`.
 //! * The Jacobian is the exact `∂l/∂q`, including the Euler-rate map
 //!   `ω = α̇(cos β, 0, −sin β) + β̇(0, 1, 0)`; the thesis's (2.20) is its
 //!   β = 0 special case (see [`kinematics::jacobian`]).
@@ -44,11 +47,10 @@
 //! ## Example
 //!
 //! ```
-//! use rps3_core::{Machine, kinematics::{self, KinematicModel, ThesisModel, ForwardOptions}};
-//! use nalgebra::Vector3;
+//! use rps3_core::{Machine, kinematics::{self, KinematicModel, Pose, ThesisModel, ForwardOptions}};
 //!
 //! let machine = Machine::thesis();
-//! let q = Vector3::new(0.270, 0.10, -0.05); // z = 270 mm, α = 0.1 rad, β = −0.05 rad
+//! let q = Pose::new(0.270, 0.10, -0.05); // z = 270 mm, α = 0.1 rad, β = −0.05 rad
 //! let legs = kinematics::inverse_kinematics(&machine, &q)?;
 //! let fk = ThesisModel.forward(&machine, &legs.length, &machine.home_pose(), &ForwardOptions::default())?;
 //! assert!((fk.pose - q).norm() < 1e-12);

@@ -207,8 +207,8 @@ impl Machine {
 
     /// A pose in the middle of the workspace, (z mid-range, 0, 0): a safe
     /// default start and forward-kinematics guess.
-    pub fn home_pose(&self) -> Vector3<f64> {
-        Vector3::new(0.5 * (self.limits.z.min + self.limits.z.max), 0.0, 0.0)
+    pub fn home_pose(&self) -> crate::kinematics::Pose {
+        crate::kinematics::Pose::new(0.5 * (self.limits.z.min + self.limits.z.max), 0.0, 0.0)
     }
 }
 

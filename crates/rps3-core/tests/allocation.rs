@@ -42,6 +42,7 @@ use nalgebra::Vector3;
 use rps3_core::dynamics::{
     forward_dynamics, joint_space_model, newton_euler, virtual_work, Wrench,
 };
+use rps3_core::kinematics::Pose;
 use rps3_core::kinematics::{
     condition_number, forward_kinematics, inverse_kinematics, leg_lengths, leg_motion,
     length_jacobian, z_range, ForwardOptions, ThesisModel,
@@ -55,7 +56,7 @@ fn kinematics_and_dynamics_do_not_allocate() {
     let n = allocations_in(|| {
         for k in 0..1000 {
             let s = k as f64 * 1e-3;
-            let q = Vector3::new(0.27 + 0.01 * s, 0.2 * s, -0.1 * s);
+            let q = Pose::new(0.27 + 0.01 * s, 0.2 * s, -0.1 * s);
             let qd = Vector3::new(0.01, 0.1, 0.2);
             let qdd = Vector3::new(0.1, 1.0, -1.0);
             let legs = inverse_kinematics(&m, &q)
@@ -70,18 +71,20 @@ fn kinematics_and_dynamics_do_not_allocate() {
                 &m.home_pose(),
                 &ForwardOptions::default(),
             );
-            sink += fk.map(|s| s.pose.x).unwrap_or(0.0);
+            sink += fk.map(|s| s.pose.z()).unwrap_or(0.0);
             let ne = newton_euler::inverse_dynamics(&m, &q, &qd, &qdd, &Wrench::zero());
             let vw = virtual_work::inverse_dynamics(&m, &q, &qd, &qdd, &Wrench::zero());
             sink += ne.map(|f| f.leg.x).unwrap_or(0.0) + vw.map(|f| f.leg.x).unwrap_or(0.0);
-            sink += forward_dynamics(&m, &q, &qd, &legs, &Wrench::zero())
+            sink += forward_dynamics(&m, &q, &qd, legs.as_vector(), &Wrench::zero())
                 .map(|a| a.x)
                 .unwrap_or(0.0);
             sink += joint_space_model(&m, &q, &qd).map(|a| a.g.x).unwrap_or(0.0);
-            sink += leg_motion(&m, &q, &qd, &qdd).length_rate.x + leg_lengths(&m, &q).x;
-            sink += z_range(&m, q.y, q.z).map(|r| r.min).unwrap_or(0.0);
+            sink += leg_motion(&m, &q, &qd, &qdd).length_rate.x + leg_lengths(&m, &q)[0];
+            sink += z_range(&m, q.alpha(), q.beta())
+                .map(|r| r.min)
+                .unwrap_or(0.0);
             // Error paths must not allocate either.
-            let _ = inverse_kinematics(&m, &Vector3::new(f64::NAN, 0.0, 0.0));
+            let _ = inverse_kinematics(&m, &Pose::new(f64::NAN, 0.0, 0.0));
         }
     });
     assert!(sink.is_finite());
@@ -206,12 +209,12 @@ fn exact_model_does_not_allocate() {
     let n = allocations_in(|| {
         for k in 0..1000 {
             let s = k as f64 * 1e-3;
-            let q = Vector3::new(0.27 + 0.01 * s, 0.2 * s, -0.1 * s);
+            let q = Pose::new(0.27 + 0.01 * s, 0.2 * s, -0.1 * s);
             let l = e.lengths(&m, &q).unwrap();
             sink += e.jacobian(&m, &q).unwrap()[(0, 1)]
                 + e.full_pose(&m, &q).map(|p| p.position.x).unwrap_or(0.0);
             sink += forward_kinematics(&e, &m, &l, &m.home_pose(), &ForwardOptions::default())
-                .map(|s| s.pose.x)
+                .map(|s| s.pose.z())
                 .unwrap_or(0.0);
         }
     });

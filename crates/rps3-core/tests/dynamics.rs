@@ -9,6 +9,7 @@ use rps3_core::dynamics::{
     forward_dynamics, joint_space_model, newton_euler, task_space_model, total_energy,
     virtual_work, Wrench,
 };
+use rps3_core::kinematics::Pose;
 use rps3_core::kinematics::{leg_motion, length_jacobian};
 use rps3_core::Machine;
 
@@ -48,19 +49,19 @@ fn newton_euler_equals_virtual_work_at_random_states() {
 #[test]
 fn actuator_power_equals_rate_of_change_of_energy() {
     for m in [Machine::thesis(), anisotropic()] {
-        let q0 = Vector3::new(0.275, 0.05, -0.08);
+        let q0 = Pose::new(0.275, 0.05, -0.08);
         let amp = Vector3::new(0.01, 0.2, 0.15);
         let om = Vector3::new(2.0, 3.0, 5.0);
         let traj = |t: f64| {
-            let mut q = q0;
+            let mut dq = Vector3::zeros();
             let mut qd = Vector3::zeros();
             let mut qdd = Vector3::zeros();
             for k in 0..3 {
-                q[k] += amp[k] * (om[k] * t).sin();
+                dq[k] = amp[k] * (om[k] * t).sin();
                 qd[k] = amp[k] * om[k] * (om[k] * t).cos();
                 qdd[k] = -amp[k] * om[k] * om[k] * (om[k] * t).sin();
             }
-            (q, qd, qdd)
+            (q0 + dq, qd, qdd)
         };
         let wrench = Wrench {
             force: Vector3::new(3.0, -2.0, 20.0),
@@ -113,7 +114,7 @@ fn static_forces_hold_the_machine_against_gravity() {
     // Symmetric pose: by symmetry the three legs carry equal forces.
     let f = virtual_work::inverse_dynamics(
         &m,
-        &Vector3::new(0.27, 0.0, 0.0),
+        &Pose::new(0.27, 0.0, 0.0),
         &zero,
         &zero,
         &Wrench::zero(),

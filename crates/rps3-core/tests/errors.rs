@@ -2,6 +2,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests may panic
 use nalgebra::Vector3;
 use rps3_core::dynamics::{forward_dynamics, newton_euler, virtual_work, Wrench};
+use rps3_core::kinematics::LegLengths;
+use rps3_core::kinematics::Pose;
 use rps3_core::kinematics::{
     check_lengths, forward_kinematics, inverse_kinematics, leg_lengths, ForwardOptions, ThesisModel,
 };
@@ -10,14 +12,15 @@ use rps3_core::{Bound, Error, Machine, PoseCoordinate};
 #[test]
 fn non_finite_inputs_are_rejected() {
     let m = Machine::thesis();
-    let good = Vector3::new(0.27, 0.0, 0.0);
+    let good = Pose::new(0.27, 0.0, 0.0);
     for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-        let q = Vector3::new(bad, 0.0, 0.0);
+        let q = Pose::new(bad, 0.0, 0.0);
+        let v = Vector3::new(bad, 0.0, 0.0);
         assert_eq!(
             inverse_kinematics(&m, &q),
             Err(Error::NonFinite { input: "pose" })
         );
-        let l = Vector3::new(0.28, bad, 0.28);
+        let l = LegLengths::new(0.28, bad, 0.28);
         let o = ForwardOptions::default();
         assert_eq!(
             forward_kinematics(&ThesisModel, &m, &l, &good, &o),
@@ -29,17 +32,17 @@ fn non_finite_inputs_are_rejected() {
         );
         let z = Vector3::zeros();
         assert_eq!(
-            newton_euler::inverse_dynamics(&m, &good, &q, &z, &Wrench::zero()),
+            newton_euler::inverse_dynamics(&m, &good, &v, &z, &Wrench::zero()),
             Err(Error::NonFinite { input: "velocity" })
         );
         assert_eq!(
-            virtual_work::inverse_dynamics(&m, &good, &z, &q, &Wrench::zero()),
+            virtual_work::inverse_dynamics(&m, &good, &z, &v, &Wrench::zero()),
             Err(Error::NonFinite {
                 input: "acceleration"
             })
         );
         let w = Wrench {
-            force: q,
+            force: v,
             moment: z,
         };
         assert_eq!(
@@ -47,7 +50,7 @@ fn non_finite_inputs_are_rejected() {
             Err(Error::NonFinite { input: "wrench" })
         );
         assert_eq!(
-            forward_dynamics(&m, &good, &z, &q, &Wrench::zero()),
+            forward_dynamics(&m, &good, &z, &v, &Wrench::zero()),
             Err(Error::NonFinite { input: "forces" })
         );
     }
@@ -56,7 +59,7 @@ fn non_finite_inputs_are_rejected() {
 #[test]
 fn out_of_limit_poses_name_the_coordinate_or_leg() {
     let m = Machine::thesis();
-    match inverse_kinematics(&m, &Vector3::new(0.32, 0.0, 0.0)) {
+    match inverse_kinematics(&m, &Pose::new(0.32, 0.0, 0.0)) {
         Err(Error::WorkspaceLimit {
             coordinate: PoseCoordinate::Z,
             bound: Bound::Max,
@@ -64,7 +67,7 @@ fn out_of_limit_poses_name_the_coordinate_or_leg() {
         }) => {}
         other => panic!("{other:?}"),
     }
-    match inverse_kinematics(&m, &Vector3::new(0.27, 0.0, -0.4)) {
+    match inverse_kinematics(&m, &Pose::new(0.27, 0.0, -0.4)) {
         Err(Error::WorkspaceLimit {
             coordinate: PoseCoordinate::Beta,
             bound: Bound::Min,
@@ -73,7 +76,7 @@ fn out_of_limit_poses_name_the_coordinate_or_leg() {
         other => panic!("{other:?}"),
     }
     // Inside the TOW but a leg leaves the stroke: low z with a big tilt.
-    match inverse_kinematics(&m, &Vector3::new(0.250, 0.3, 0.0)) {
+    match inverse_kinematics(&m, &Pose::new(0.250, 0.3, 0.0)) {
         Err(Error::StrokeLimit {
             bound: Bound::Min,
             leg,
@@ -81,7 +84,7 @@ fn out_of_limit_poses_name_the_coordinate_or_leg() {
         }) => assert!((1..=3).contains(&leg)),
         other => panic!("{other:?}"),
     }
-    let e = check_lengths(&m, &Vector3::new(0.28, 0.32, 0.28)).unwrap_err();
+    let e = check_lengths(&m, &LegLengths::new(0.28, 0.32, 0.28)).unwrap_err();
     assert!(matches!(
         e,
         Error::StrokeLimit {
@@ -99,11 +102,11 @@ fn out_of_stroke_and_non_positive_lengths_are_rejected_by_fk() {
     let o = ForwardOptions::default();
     let g = m.home_pose();
     assert!(matches!(
-        forward_kinematics(&ThesisModel, &m, &Vector3::new(0.2, 0.28, 0.28), &g, &o),
+        forward_kinematics(&ThesisModel, &m, &LegLengths::new(0.2, 0.28, 0.28), &g, &o),
         Err(Error::StrokeLimit { leg: 1, .. })
     ));
     assert!(matches!(
-        forward_kinematics(&ThesisModel, &m, &Vector3::new(0.28, 0.28, -0.1), &g, &o),
+        forward_kinematics(&ThesisModel, &m, &LegLengths::new(0.28, 0.28, -0.1), &g, &o),
         Err(Error::NonPositiveLength { leg: 3, .. })
     ));
 }
@@ -113,7 +116,7 @@ fn singular_configuration_is_reported() {
     // Platform joints at the platform centre: tilting changes no leg length.
     let mut m = Machine::thesis();
     m.platform_joint = [Vector3::zeros(); 3];
-    let q = Vector3::new(0.27, 0.1, 0.1);
+    let q = Pose::new(0.27, 0.1, 0.1);
     let z = Vector3::zeros();
     assert!(matches!(
         newton_euler::inverse_dynamics(&m, &q, &z, &z, &Wrench::zero()),
@@ -137,12 +140,12 @@ fn singular_configuration_is_reported() {
 #[test]
 fn divergent_or_capped_fk_is_an_error_never_a_pose() {
     let m = Machine::thesis();
-    let l = inverse_kinematics(&m, &Vector3::new(0.28, 0.15, -0.15))
+    let l = inverse_kinematics(&m, &Pose::new(0.28, 0.15, -0.15))
         .unwrap()
         .length;
     let o = ForwardOptions::default();
     // A start far from any solution on the far side of a tilt.
-    let r = forward_kinematics(&ThesisModel, &m, &l, &Vector3::new(0.02, 1.5, -1.5), &o);
+    let r = forward_kinematics(&ThesisModel, &m, &l, &Pose::new(0.02, 1.5, -1.5), &o);
     assert!(
         matches!(r, Err(Error::Diverged { .. }) | Err(Error::Singular { .. })),
         "{r:?}"

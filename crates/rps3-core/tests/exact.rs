@@ -6,6 +6,7 @@ mod common;
 use common::{random_feasible_pose, random_vec, rng};
 use nalgebra::Vector3;
 use rps3_core::kinematics::exact::{AnyModel, ExactModel, RevoluteAxes};
+use rps3_core::kinematics::Pose;
 use rps3_core::kinematics::{
     forward_kinematics, leg_lengths, ForwardOptions, KinematicModel, ThesisModel,
 };
@@ -40,7 +41,7 @@ fn zero_tilt_agrees_with_the_thesis_model_exactly() {
     let m = Machine::thesis();
     let e = ExactModel::default();
     for z in [0.25, 0.27, 0.30] {
-        let q = Vector3::new(z, 0.0, 0.0);
+        let q = Pose::new(z, 0.0, 0.0);
         assert_eq!(e.lengths(&m, &q).unwrap(), leg_lengths(&m, &q));
         let fp = e.full_pose(&m, &q).unwrap();
         assert_eq!(fp.position.xy().norm(), 0.0);
@@ -98,7 +99,7 @@ fn forward_kinematics_inverts_the_exact_model() {
 #[test]
 fn the_models_differ_by_the_parasitic_motion_and_axes_are_a_parameter() {
     let m = Machine::thesis();
-    let q = Vector3::new(0.27, 0.2, 0.0);
+    let q = Pose::new(0.27, 0.2, 0.0);
     let thesis = AnyModel::Thesis(ThesisModel);
     let exact = AnyModel::Exact(ExactModel::default());
     let d = (thesis.lengths(&m, &q).unwrap() - exact.lengths(&m, &q).unwrap()).amax();
@@ -109,15 +110,15 @@ fn the_models_differ_by_the_parasitic_motion_and_axes_are_a_parameter() {
         axes: RevoluteAxes::Custom([m.base_joint[0], m.base_joint[1], m.base_joint[2]]),
         ..Default::default()
     };
-    let fp = radial.full_pose(&m, &Vector3::new(0.27, 0.1, 0.05));
+    let fp = radial.full_pose(&m, &Pose::new(0.27, 0.1, 0.05));
     assert!(fp
         .map(|f| f.position
             != ExactModel::default()
-                .full_pose(&m, &Vector3::new(0.27, 0.1, 0.05))
+                .full_pose(&m, &Pose::new(0.27, 0.1, 0.05))
                 .unwrap()
                 .position)
         .unwrap_or(true));
     assert!(ExactModel::default()
-        .full_pose(&m, &Vector3::new(f64::NAN, 0.0, 0.0))
+        .full_pose(&m, &Pose::new(f64::NAN, 0.0, 0.0))
         .is_err());
 }

@@ -7,6 +7,8 @@ use rps3_core::control::{
     HybridConfig, HybridController, HybridGains, Measurement,
 };
 use rps3_core::dynamics::ContactSurface;
+use rps3_core::kinematics::LegLengths;
+use rps3_core::kinematics::Pose;
 use rps3_core::kinematics::{leg_lengths, pose_z_axis, ThesisModel};
 use rps3_core::sim::{
     CycleRecord, IaeAccumulator, IaeSummary, Plant, RigidBodyPlant, RigidPlantOptions,
@@ -124,7 +126,7 @@ fn plant_integrator_conserves_energy_to_fourth_order() {
         let mut o = RigidPlantOptions::ideal(m);
         o.max_step = max_step;
         let mut p = RigidBodyPlant::new(o).unwrap();
-        let q0 = Vector3::new(0.28, 0.05, -0.05);
+        let q0 = Pose::new(0.28, 0.05, -0.05);
         p.reset(&m, &q0, &leg_lengths(&m, &q0));
         p.state.qd = Vector3::new(0.05, 1.0, -1.5);
         let e0 = p.energy();
@@ -241,7 +243,7 @@ fn force_law_faults_and_saturation_are_reported() {
         let bad = c.step(
             &m,
             &r0,
-            &Measurement::lengths(Vector3::new(f64::NAN, 0.28, 0.28)),
+            &Measurement::lengths(LegLengths::new(f64::NAN, 0.28, 0.28)),
         );
         assert_eq!(bad.fault.map(|f| f.cause), Some(FaultCause::Measurement));
         assert_eq!(bad.command, ok.command);
@@ -252,7 +254,7 @@ fn force_law_faults_and_saturation_are_reported() {
         let out = c.step(&m, &r0, &Measurement::lengths(good));
         assert!(out.saturated && out.command.amax() <= 1.0);
         let mut far = r0;
-        far.q.x = 0.4;
+        far.q = Pose::new(0.4, far.q.alpha(), far.q.beta());
         let mut c = ComputedTorqueController::new(
             ThesisModel,
             ForceConfig::new(law, presets::TABLE_3_7_FC_CCS),

@@ -6,6 +6,7 @@ mod common;
 use common::{random_feasible_pose, random_vec, rng};
 use core::f64::consts::PI;
 use nalgebra::Vector3;
+use rps3_core::kinematics::Pose;
 use rps3_core::kinematics::{
     self, angular_velocity_map, condition_number, forward_kinematics, inverse_kinematics,
     jacobian::{ball_joint_jacobian, length_jacobian_from},
@@ -17,7 +18,7 @@ use rps3_core::Machine;
 #[test]
 fn ik_matches_thesis_forward_kinematics_example() {
     let m = Machine::thesis();
-    let l = leg_lengths(&m, &Vector3::new(0.270, PI / 18.0, PI / 20.0)) * 1000.0;
+    let l = leg_lengths(&m, &Pose::new(0.270, PI / 18.0, PI / 20.0)).to_vector() * 1000.0;
     // Thesis §2.3 prints (256.28, 268.6, 297.07) mm: agree to its printed digits.
     let printed = [256.28, 268.60, 297.07];
     for i in 0..3 {
@@ -33,9 +34,9 @@ fn ik_matches_thesis_forward_kinematics_example() {
 #[test]
 fn fk_from_thesis_guess_converges_in_at_most_four_iterations() {
     let m = Machine::thesis();
-    let q = Vector3::new(0.270, PI / 18.0, PI / 20.0);
+    let q = Pose::new(0.270, PI / 18.0, PI / 20.0);
     let l = leg_lengths(&m, &q);
-    let guess = Vector3::new(0.280, PI / 22.0, PI / 22.0);
+    let guess = Pose::new(0.280, PI / 22.0, PI / 22.0);
     let sol = forward_kinematics(&ThesisModel, &m, &l, &guess, &ForwardOptions::default()).unwrap();
     assert!(sol.iterations <= 4, "{} iterations", sol.iterations);
     assert!((sol.pose - q).amax() < 1e-12);
@@ -55,7 +56,7 @@ fn fk_inverts_ik_over_the_workspace_grid() {
                 let f = |k: usize, r: &rps3_core::machine::Range| {
                     r.min + (r.max - r.min) * (k as f64 + 0.5) / n as f64
                 };
-                let q = Vector3::new(
+                let q = Pose::new(
                     f(iz, &m.limits.z),
                     f(ia, &m.limits.alpha),
                     f(ib, &m.limits.beta),
@@ -117,7 +118,7 @@ fn jacobian_equals_central_differences_of_ik() {
 #[test]
 fn thesis_jacobian_2_20_is_the_beta_zero_case() {
     let m = Machine::thesis();
-    let thesis_form = |q: &Vector3<f64>| {
+    let thesis_form = |q: &Pose| {
         let g = LegGeometry::at(&m, q);
         let mut j = nalgebra::Matrix3::zeros();
         for i in 0..3 {
@@ -128,9 +129,9 @@ fn thesis_jacobian_2_20_is_the_beta_zero_case() {
         }
         j
     };
-    let flat = Vector3::new(0.27, 0.2, 0.0);
+    let flat = Pose::new(0.27, 0.2, 0.0);
     assert!((thesis_form(&flat) - length_jacobian(&m, &flat)).amax() < 1e-15);
-    let tilted = Vector3::new(0.27, 0.2, 0.3);
+    let tilted = Pose::new(0.27, 0.2, 0.3);
     assert!((thesis_form(&tilted) - length_jacobian(&m, &tilted)).amax() > 1e-3);
 }
 
@@ -155,7 +156,14 @@ fn acceleration_kinematics_equal_derivatives_of_velocity_kinematics() {
         let (mm, m0, mp) = (at(-h), at(0.0), at(h));
         let d = |a: Vector3<f64>, b: Vector3<f64>| (b - a) / (2.0 * h);
         assert!((d(mm.length_rate, mp.length_rate) - m0.length_acceleration).amax() < 1e-6);
-        assert!((d(mm.geometry.length, mp.geometry.length) - m0.length_rate).amax() < 1e-8);
+        assert!(
+            (d(
+                mm.geometry.length.to_vector(),
+                mp.geometry.length.to_vector()
+            ) - m0.length_rate)
+                .amax()
+                < 1e-8
+        );
         let p = |x: &rps3_core::kinematics::LegMotion| x.platform.angular_velocity;
         assert!((d(p(&mm), p(&mp)) - m0.platform.angular_acceleration).amax() < 1e-6);
         for i in 0..3 {
@@ -251,13 +259,13 @@ fn workspace_bounds_are_tight() {
             // Inside: every leg in stroke; just outside: some limit violated.
             for frac in [0.0, 0.5, 1.0] {
                 let z = zr.min + frac * (zr.max - zr.min);
-                let l = leg_lengths(&m, &Vector3::new(z, a, b));
+                let l = leg_lengths(&m, &Pose::new(z, a, b));
                 assert!(l.iter().all(
                     |x| *x >= m.limits.stroke.min - 1e-12 && *x <= m.limits.stroke.max + 1e-12
                 ));
             }
             for z in [zr.min - 1e-6, zr.max + 1e-6] {
-                let l = leg_lengths(&m, &Vector3::new(z, a, b));
+                let l = leg_lengths(&m, &Pose::new(z, a, b));
                 let in_stroke = l.iter().all(|x| m.limits.stroke.contains_closed(*x));
                 assert!(!in_stroke || !m.limits.z.contains_closed(z));
             }

@@ -87,7 +87,7 @@ fn thesis_trajectories_respect_the_motion_limits() {
         }
         let n = (t.duration() / h) as usize;
         let l: Vec<Vector3<f64>> = (0..=n)
-            .map(|k| leg_lengths(&m, &t.sample(k as f64 * h).q))
+            .map(|k| leg_lengths(&m, &t.sample(k as f64 * h).q).to_vector())
             .collect();
         for k in 2..l.len() - 1 {
             let v = (l[k] - l[k - 1]) / h;

@@ -6,6 +6,8 @@ use rps3_core::control::{
     presets, Controller, FaultCause, Measurement, PositionConfig, PositionController, PositionLaw,
     Precompensation,
 };
+use rps3_core::kinematics::LegLengths;
+use rps3_core::kinematics::Pose;
 use rps3_core::kinematics::{leg_lengths, ForwardOptions, ThesisModel};
 use rps3_core::sim::{
     ArxPlant, IaeAccumulator, IaeSummary, Sensor, SimulationOptions, Simulator, SliceSink,
@@ -194,12 +196,15 @@ fn every_fault_path_reaches_the_fault_state_with_a_safe_command() {
         // Non-finite, out-of-stroke measurements.
         for (bad, cause) in [
             (
-                Vector3::new(f64::NAN, good.y, good.z),
+                LegLengths::new(f64::NAN, good[1], good[2]),
                 FaultCause::Measurement,
             ),
-            (Vector3::new(good.x, 0.4, good.z), FaultCause::Measurement),
             (
-                Vector3::new(good.x, good.y, f64::INFINITY),
+                LegLengths::new(good[0], 0.4, good[2]),
+                FaultCause::Measurement,
+            ),
+            (
+                LegLengths::new(good[0], good[1], f64::INFINITY),
                 FaultCause::Measurement,
             ),
         ] {
@@ -221,7 +226,7 @@ fn every_fault_path_reaches_the_fault_state_with_a_safe_command() {
         // Reference outside the limits.
         let mut c = controller(law);
         let mut bad_ref = r0;
-        bad_ref.q.x = 0.5;
+        bad_ref.q = Pose::new(0.5, bad_ref.q.alpha(), bad_ref.q.beta());
         let out = c.step(&m, &bad_ref, &Measurement::lengths(good));
         assert!(matches!(
             out.fault.map(|f| (f.cause, f.error)),
@@ -279,7 +284,7 @@ fn commands_stay_finite_and_bounded_under_garbage_measurements() {
         let mut c = controller(law);
         for k in 0..2000 {
             let r = ThesisTrajectory::Trajectory2.sample(k as f64 * 0.01);
-            let l = Vector3::new(
+            let l = LegLengths::new(
                 0.24 + 0.08 * next(),
                 0.24 + 0.08 * next(),
                 0.24 + 0.08 * next(),

@@ -7,6 +7,7 @@ use numpy::ndarray::{Array2, ArrayView2};
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use rps3_core::kinematics::{LegLengths, Pose};
 
 /// Rows of an (N, 3) array as vectors.
 pub fn rows(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Vector3<f64>>> {
@@ -23,10 +24,27 @@ pub fn rows(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Vector3<f
         .collect())
 }
 
-/// Vectors as an (N, 3) array.
-pub fn to_array2<'py>(py: Python<'py>, v: &[Vector3<f64>]) -> Bound<'py, PyArray2<f64>> {
+/// Rows of an (N, 3) array as poses `(z, alpha, beta)`.
+pub fn pose_rows(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Pose>> {
+    Ok(rows(name, a)?.into_iter().map(Pose::from_vector).collect())
+}
+
+/// Rows of an (N, 3) array as leg lengths.
+pub fn length_rows(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<LegLengths>> {
+    Ok(rows(name, a)?
+        .into_iter()
+        .map(LegLengths::from_vector)
+        .collect())
+}
+
+/// Vectors (or poses, or leg lengths) as an (N, 3) array.
+pub fn to_array2<'py, V: Copy + Into<Vector3<f64>>>(
+    py: Python<'py>,
+    v: &[V],
+) -> Bound<'py, PyArray2<f64>> {
     let mut a = Array2::<f64>::zeros((v.len(), 3));
     for (i, x) in v.iter().enumerate() {
+        let x: Vector3<f64> = (*x).into();
         for k in 0..3 {
             a[(i, k)] = x[k];
         }

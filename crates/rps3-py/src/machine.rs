@@ -2,7 +2,7 @@
 //! and dynamics calls. The pure-Python `rps3.Machine` subclasses it and adds
 //! input checking, shapes and docstrings.
 
-use crate::convert::{rows, to_array2};
+use crate::convert::{length_rows, pose_rows, rows, to_array2};
 use crate::errors::{py_err, to_py};
 use nalgebra::{Matrix3, Vector3};
 use numpy::ndarray::{Array1, Array2, Array3};
@@ -13,6 +13,7 @@ use pyo3::types::PyDict;
 use rps3_core::dynamics::{self, newton_euler, virtual_work, Wrench};
 use rps3_core::kinematics::exact::{AnyModel, ExactModel};
 use rps3_core::kinematics::{self, ForwardOptions, KinematicModel, ThesisModel};
+use rps3_core::kinematics::{LegLengths, Pose};
 use rps3_core::machine::{Range, THESIS_JOINT_ANGLES_DEG};
 use rps3_core::Machine;
 
@@ -241,9 +242,9 @@ impl PyMachine {
         q: PyReadonlyArray2<'py, f64>,
         check: bool,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let poses = rows("q", &q)?;
+        let poses = pose_rows("q", &q)?;
         let (m, model) = (self.inner, self.model);
-        let out: Result<Vec<Vector3<f64>>, (usize, rps3_core::Error)> = py.detach(|| {
+        let out: Result<Vec<LegLengths>, (usize, rps3_core::Error)> = py.detach(|| {
             poses
                 .iter()
                 .enumerate()
@@ -267,7 +268,7 @@ impl PyMachine {
         py: Python<'py>,
         q: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray3<f64>>> {
-        let poses = rows("q", &q)?;
+        let poses = pose_rows("q", &q)?;
         let (m, model) = (self.inner, self.model);
         let js: Result<Vec<Matrix3<f64>>, (usize, rps3_core::Error)> = py.detach(|| {
             poses
@@ -295,12 +296,12 @@ impl PyMachine {
         Bound<'py, PyArray1<u32>>,
         Bound<'py, PyArray1<f64>>,
     )> {
-        let ls = rows("lengths", &lengths)?;
+        let ls = length_rows("lengths", &lengths)?;
         let g = guess.as_array();
         if g.len() != 3 {
             return Err(PyValueError::new_err("guess must have shape (3,)"));
         }
-        let mut q = Vector3::new(g[0], g[1], g[2]);
+        let mut q = Pose::new(g[0], g[1], g[2]);
         let (m, model) = (self.inner, self.model);
         let options = ForwardOptions {
             tolerance: tol,
@@ -342,7 +343,7 @@ impl PyMachine {
         method: &str,
         wrench: Option<PyReadonlyArray2<'py, f64>>,
     ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
-        let (q, qd, qdd) = (rows("q", &q)?, rows("qd", &qd)?, rows("qdd", &qdd)?);
+        let (q, qd, qdd) = (pose_rows("q", &q)?, rows("qd", &qd)?, rows("qdd", &qdd)?);
         if qd.len() != q.len() || qdd.len() != q.len() {
             return Err(PyValueError::new_err(
                 "q, qd and qdd must have the same number of rows",
@@ -398,7 +399,11 @@ impl PyMachine {
         qd: PyReadonlyArray2<'py, f64>,
         forces: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let (q, qd, f) = (rows("q", &q)?, rows("qd", &qd)?, rows("forces", &forces)?);
+        let (q, qd, f) = (
+            pose_rows("q", &q)?,
+            rows("qd", &qd)?,
+            rows("forces", &forces)?,
+        );
         if qd.len() != q.len() || f.len() != q.len() {
             return Err(PyValueError::new_err(
                 "q, qd and forces must have the same number of rows",
@@ -425,7 +430,7 @@ impl PyMachine {
         q: PyReadonlyArray2<'py, f64>,
         qd: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let (q, qd) = (rows("q", &q)?, rows("qd", &qd)?);
+        let (q, qd) = (pose_rows("q", &q)?, rows("qd", &qd)?);
         if qd.len() != q.len() {
             return Err(PyValueError::new_err(
                 "q and qd must have the same number of rows",
@@ -455,7 +460,7 @@ impl PyMachine {
             }
             Ok(Vector3::new(x[0], x[1], x[2]))
         };
-        let (q, qd) = (v(&q, "q")?, v(&qd, "qd")?);
+        let (q, qd) = (Pose::from_vector(v(&q, "q")?), v(&qd, "qd")?);
         let js = dynamics::joint_space_model(&self.inner, &q, &qd).map_err(py_err)?;
         let ts = dynamics::task_space_model(&self.inner, &q, &qd).map_err(py_err)?;
         let mat = |m: &Matrix3<f64>| crate::convert::matrix(m).into_pyarray(py);
@@ -498,7 +503,7 @@ impl PyMachine {
         py: Python<'py>,
         q: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let poses = rows("q", &q)?;
+        let poses = pose_rows("q", &q)?;
         let mut a = Array2::<f64>::zeros((poses.len(), 6));
         for (i, p) in poses.iter().enumerate() {
             let fp = self

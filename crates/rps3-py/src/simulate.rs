@@ -401,13 +401,16 @@ pub fn records_to_dict<'py>(py: Python<'py>, out: &RunOutput) -> PyResult<Bound<
         "t",
         Array1::from(r.iter().map(|x| x.t).collect::<Vec<_>>()).into_pyarray(py),
     )?;
-    d.set_item("pose_desired", col(&|x| x.pose_desired))?;
+    d.set_item("pose_desired", col(&|x| x.pose_desired.to_vector()))?;
     d.set_item("velocity_desired", col(&|x| x.velocity_desired))?;
-    d.set_item("pose_actual", col(&|x| x.pose_actual))?;
-    d.set_item("lengths_reference", col(&|x| x.lengths_reference))?;
-    d.set_item("lengths_target", col(&|x| x.lengths_target))?;
-    d.set_item("lengths", col(&|x| x.lengths))?;
-    d.set_item("lengths_true", col(&|x| x.lengths_true))?;
+    d.set_item("pose_actual", col(&|x| x.pose_actual.to_vector()))?;
+    d.set_item(
+        "lengths_reference",
+        col(&|x| x.lengths_reference.to_vector()),
+    )?;
+    d.set_item("lengths_target", col(&|x| x.lengths_target.to_vector()))?;
+    d.set_item("lengths", col(&|x| x.lengths.to_vector()))?;
+    d.set_item("lengths_true", col(&|x| x.lengths_true.to_vector()))?;
     d.set_item("command", col(&|x| x.command))?;
     d.set_item("command_applied", col(&|x| x.command_applied))?;
     d.set_item("tracking_error", col(&|x| x.tracking_error))?;

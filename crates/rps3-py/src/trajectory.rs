@@ -2,7 +2,7 @@
 //! (samples, waypoints), owned here and viewed through the core's borrowing
 //! types when sampled or simulated.
 
-use crate::convert::{rows, to_array2};
+use crate::convert::{pose_rows, rows, to_array2};
 use crate::errors::{py_err, to_py};
 use crate::machine::PyMachine;
 use nalgebra::Vector3;
@@ -75,7 +75,7 @@ impl PyTrajectory {
         name: String,
     ) -> PyResult<Self> {
         let t: Vec<f64> = t.as_array().to_vec();
-        let (q, qd, qdd) = (rows("q", &q)?, rows("qd", &qd)?, rows("qdd", &qdd)?);
+        let (q, qd, qdd) = (pose_rows("q", &q)?, rows("qd", &qd)?, rows("qdd", &qdd)?);
         Ok(Self {
             kind: OwnedTrajectory::samples(t, q, qd, qdd).map_err(py_err)?,
             name,
@@ -88,7 +88,7 @@ impl PyTrajectory {
         feed: PyReadonlyArray1<'_, f64>,
         name: String,
     ) -> PyResult<Self> {
-        let points = rows("points", &points)?;
+        let points = pose_rows("points", &points)?;
         let feed = vec3("feed", &feed)?;
         Ok(Self {
             kind: OwnedTrajectory::waypoints(points, feed).map_err(py_err)?,

@@ -110,9 +110,9 @@ impl ContourOptions {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContourError {
     /// Tracking error `q_d − q_a = (E_z, E_α, E_β)`.
-    pub tracking: Pose,
+    pub tracking: Vector3<f64>,
     /// Contour error `(E_rz, E_orα, E_orβ)` (3.13).
-    pub contour: Pose,
+    pub contour: Vector3<f64>,
     /// Whether the path direction V̄ was defined (false: fallback used).
     pub path_direction_defined: bool,
     /// Whether the orientation direction V̄_o was defined.
@@ -129,7 +129,7 @@ impl ContourError {
     /// (identity where a direction is undefined). CCPM keeps its accumulated
     /// precompensation in this space: a component along the path is a lead or
     /// lag that the contour error cannot see, so it would drift unobserved.
-    pub fn normal_part(&self, v: &Pose) -> Pose {
+    pub fn normal_part(&self, v: &Vector3<f64>) -> Vector3<f64> {
         let p = Vector3::new(0.0, 0.0, v[0]);
         let o = Vector3::new(v[1], v[2], 0.0);
         let pn = p - self.path_direction * p.dot(&self.path_direction);
@@ -158,9 +158,9 @@ pub fn normal_component(
 /// orientation `O = (α, β, 0)`.
 pub fn contour_error(
     desired: &Pose,
-    desired_rate: &Pose,
+    desired_rate: &Vector3<f64>,
     actual: &Pose,
-    actual_rate: &Pose,
+    actual_rate: &Vector3<f64>,
     options: &ContourOptions,
 ) -> ContourError {
     let tracking = desired - actual;
@@ -189,21 +189,23 @@ pub fn leg_contour_error<K: KinematicModel + ?Sized>(
     model: &K,
     machine: &Machine,
     actual: &Pose,
-    contour: &Pose,
+    contour: &Vector3<f64>,
     measured: &LegLengths,
-) -> crate::Result<LegLengths> {
+) -> crate::Result<Vector3<f64>> {
     Ok(model.lengths(machine, &(actual + contour))? - measured)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    #[allow(unused_imports)]
+    use crate::kinematics::Pose;
     use crate::kinematics::{leg_lengths, ThesisModel};
 
     #[test]
     fn zero_on_the_path_and_orthogonal_to_the_direction() {
         let o = ContourOptions::default();
-        let q = Vector3::new(0.27, 0.1, 0.2);
+        let q = Pose::new(0.27, 0.1, 0.2);
         let v = Vector3::new(0.0, 0.3, -0.1);
         let c = contour_error(&q, &v, &q, &v, &o);
         assert_eq!(c.contour, Vector3::zeros());
@@ -229,7 +231,7 @@ mod tests {
     #[test]
     fn standstill_falls_back_to_the_whole_error() {
         let o = ContourOptions::default();
-        let q = Vector3::new(0.27, 0.0, 0.0);
+        let q = Pose::new(0.27, 0.0, 0.0);
         let a = q + Vector3::new(1e-5, 1e-3, -2e-3);
         let z = Vector3::zeros();
         let c = contour_error(&q, &z, &a, &z, &o);
@@ -250,7 +252,7 @@ mod tests {
         assert!((o.min_speed_path - 2e-4).abs() < 1e-12);
         // Rest at a pose, measurements quantized: the pose rate from
         // differencing two quantized readings one step apart stays below.
-        let q = Vector3::new(0.27, 0.05, -0.03);
+        let q = Pose::new(0.27, 0.05, -0.03);
         let l = leg_lengths(&m, &q);
         let quant = |x: f64| libm::round(x / r) * r;
         let l0 = l.map(quant);
@@ -275,7 +277,7 @@ mod tests {
     #[test]
     fn leg_contour_error_is_ik_of_the_corrected_pose_minus_measured() {
         let m = Machine::thesis();
-        let qa = Vector3::new(0.27, 0.05, -0.02);
+        let qa = Pose::new(0.27, 0.05, -0.02);
         let ec = Vector3::new(0.0, 1e-3, 2e-3);
         let measured = leg_lengths(&m, &qa);
         let e = leg_contour_error(&ThesisModel, &m, &qa, &ec, &measured).unwrap();

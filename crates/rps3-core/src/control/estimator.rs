@@ -31,9 +31,9 @@ pub struct Estimate {
     /// Pose from forward kinematics.
     pub pose: Pose,
     /// Pose rate by backward difference (zero in the first cycle).
-    pub pose_rate: Pose,
+    pub pose_rate: Vector3<f64>,
     /// Leg rates by backward difference, m/s.
-    pub length_rate: LegLengths,
+    pub length_rate: Vector3<f64>,
     /// Forward-kinematics iterations.
     pub iterations: u32,
 }
@@ -100,7 +100,7 @@ pub struct CycleFront {
     /// Tracking and contour error.
     pub error: ContourError,
     /// Leg contour error (3.14), m.
-    pub leg_contour_error: LegLengths,
+    pub leg_contour_error: Vector3<f64>,
 }
 
 impl PoseEstimator {

@@ -154,7 +154,7 @@ pub struct ComputedTorque {
     pub law: ForceLaw,
     /// Gains.
     pub gains: ForceGains,
-    leg_contour_integral: LegLengths,
+    leg_contour_integral: Vector3<f64>,
     contour_integral: Vector3<f64>,
     precompensation: Vector3<f64>,
     /// The joint-space inertia of the last cycle (maps a force excess back

@@ -51,7 +51,7 @@ pub struct Diagnostics {
     /// Pose estimated from the measurement by forward kinematics.
     pub pose: Pose,
     /// Its rate, by backward difference, m/s and rad/s.
-    pub pose_rate: Pose,
+    pub pose_rate: Vector3<f64>,
     /// Tracking and contour error.
     pub error: ContourError,
     /// Leg lengths of the desired pose, `IK(q_d)`, m.
@@ -59,9 +59,9 @@ pub struct Diagnostics {
     /// The leg reference the position loop follows (CCPM: precompensated `L_f`), m.
     pub lengths_target: LegLengths,
     /// Leg position error `IK(q_d) − L`, m.
-    pub leg_position_error: LegLengths,
+    pub leg_position_error: Vector3<f64>,
     /// Leg contour error (3.14), m.
-    pub leg_contour_error: LegLengths,
+    pub leg_contour_error: Vector3<f64>,
     /// Forward-kinematics iterations this cycle.
     pub fk_iterations: u32,
     /// Desired contact force (hybrid laws), pose coordinates.
@@ -83,8 +83,8 @@ impl Diagnostics {
                 path_direction: z,
                 orientation_direction: z,
             },
-            lengths_reference: z,
-            lengths_target: z,
+            lengths_reference: LegLengths::default(),
+            lengths_target: LegLengths::default(),
             leg_position_error: z,
             leg_contour_error: z,
             fk_iterations: 0,

@@ -228,7 +228,7 @@ impl PositionControl {
             open_loop_gain: config.open_loop_gain,
             position_pid: [IncrementalPid::new(); 3],
             contour_pid: [IncrementalPid::new(); 3],
-            start_lengths: Vector3::zeros(),
+            start_lengths: LegLengths::default(),
             contour_integral: Vector3::zeros(),
             offset: Vector3::zeros(),
         }
@@ -242,14 +242,9 @@ impl PositionControl {
 /// Clamp `target` into the stroke; whether it had to be.
 fn clamp_to_stroke(machine: &Machine, target: &mut LegLengths) -> bool {
     let s = machine.limits.stroke;
-    let mut clamped = false;
-    for x in target.iter_mut() {
-        let c = x.clamp(s.min, s.max);
-        if c != *x {
-            clamped = true;
-            *x = c;
-        }
-    }
+    let inside = target.map(|x| x.clamp(s.min, s.max));
+    let clamped = inside != *target;
+    *target = inside;
     clamped
 }
 

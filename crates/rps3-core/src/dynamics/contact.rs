@@ -74,16 +74,12 @@ mod tests {
 
     #[test]
     fn hooke_law_along_the_normal_and_one_sided() {
-        let s = ContactSurface::new(
-            Vector3::new(2.0, 0.0, 0.0),
-            Vector3::new(0.27, 0.0, 0.0),
-            1e4,
-        )
-        .unwrap();
-        let f = s.force(&Vector3::new(0.271, 0.1, -0.1));
+        let s = ContactSurface::new(Vector3::new(2.0, 0.0, 0.0), Pose::new(0.27, 0.0, 0.0), 1e4)
+            .unwrap();
+        let f = s.force(&Pose::new(0.271, 0.1, -0.1));
         assert!((f - Vector3::new(10.0, 0.0, 0.0)).amax() < 1e-9);
-        assert_eq!(s.force(&Vector3::new(0.269, 0.0, 0.0)), Vector3::zeros());
-        assert!(ContactSurface::new(Vector3::zeros(), Vector3::zeros(), 1.0).is_err());
-        assert!(ContactSurface::new(Vector3::z(), Vector3::zeros(), -1.0).is_err());
+        assert_eq!(s.force(&Pose::new(0.269, 0.0, 0.0)), Vector3::zeros());
+        assert!(ContactSurface::new(Vector3::zeros(), Pose::default(), 1.0).is_err());
+        assert!(ContactSurface::new(Vector3::z(), Pose::default(), -1.0).is_err());
     }
 }

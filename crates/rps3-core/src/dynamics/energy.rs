@@ -25,7 +25,7 @@ impl Energy {
 }
 
 /// Energy of the machine at pose `q` with rates `qd`.
-pub fn total_energy(machine: &Machine, q: &Pose, qd: &Pose) -> Energy {
+pub fn total_energy(machine: &Machine, q: &Pose, qd: &Vector3<f64>) -> Energy {
     let mass = &machine.mass;
     let motion = leg_motion(machine, q, qd, &Vector3::zeros());
     let geo = &motion.geometry;

@@ -44,7 +44,7 @@ pub struct JointSpaceModel {
 }
 
 /// The task-space model at `(q, q̇)`. Errors: non-finite input.
-pub fn task_space_model(machine: &Machine, q: &Pose, qd: &Pose) -> Result<TaskSpaceModel> {
+pub fn task_space_model(machine: &Machine, q: &Pose, qd: &Vector3<f64>) -> Result<TaskSpaceModel> {
     ensure_finite(q, "pose")?;
     ensure_finite(qd, "velocity")?;
     let (c, d, e, jacobian) = model_terms(machine, q, qd);
@@ -54,7 +54,11 @@ pub fn task_space_model(machine: &Machine, q: &Pose, qd: &Pose) -> Result<TaskSp
 }
 
 /// The joint-space model at `(q, q̇)`. Errors: non-finite input, singular Jacobian.
-pub fn joint_space_model(machine: &Machine, q: &Pose, qd: &Pose) -> Result<JointSpaceModel> {
+pub fn joint_space_model(
+    machine: &Machine,
+    q: &Pose,
+    qd: &Vector3<f64>,
+) -> Result<JointSpaceModel> {
     let t = task_space_model(machine, q, qd)?;
     crate::kinematics::jacobian::check_regular(&t.jacobian)?;
     let singular = Error::Singular {
@@ -87,7 +91,7 @@ impl TaskSpaceModel {
         leg_force: &Vector3<f64>,
         wrench: &Wrench,
         beta: f64,
-    ) -> Result<Pose> {
+    ) -> Result<Vector3<f64>> {
         if !wrench.is_finite() {
             return Err(Error::NonFinite { input: "wrench" });
         }
@@ -100,7 +104,7 @@ impl TaskSpaceModel {
         &self,
         leg_force: &Vector3<f64>,
         external: &Vector3<f64>,
-    ) -> Result<Pose> {
+    ) -> Result<Vector3<f64>> {
         ensure_finite(leg_force, "forces")?;
         ensure_finite(external, "external force")?;
         let rhs = self.jacobian.transpose() * leg_force + external - self.d - self.e;
@@ -116,9 +120,9 @@ impl TaskSpaceModel {
 pub fn forward_dynamics(
     machine: &Machine,
     q: &Pose,
-    qd: &Pose,
+    qd: &Vector3<f64>,
     leg_force: &Vector3<f64>,
     wrench: &Wrench,
-) -> Result<Pose> {
+) -> Result<Vector3<f64>> {
     task_space_model(machine, q, qd)?.acceleration(leg_force, wrench, q[2])
 }

@@ -32,8 +32,8 @@ use nalgebra::Vector3;
 pub fn inverse_dynamics(
     machine: &Machine,
     q: &Pose,
-    qd: &Pose,
-    qdd: &Pose,
+    qd: &Vector3<f64>,
+    qdd: &Vector3<f64>,
     wrench: &Wrench,
 ) -> Result<ActuatorForces> {
     ensure_finite(q, "pose")?;

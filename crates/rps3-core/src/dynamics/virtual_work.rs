@@ -28,8 +28,8 @@ use nalgebra::{Matrix3, Vector3, Vector6};
 pub fn generalized_actuator_force(
     machine: &Machine,
     q: &Pose,
-    qd: &Pose,
-    qdd: &Pose,
+    qd: &Vector3<f64>,
+    qdd: &Vector3<f64>,
     gravity: &Vector3<f64>,
     wrench: &Wrench,
 ) -> (Vector3<f64>, Matrix3<f64>) {
@@ -104,10 +104,11 @@ fn stack(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector6<f64> {
 /// by virtual work. Errors: non-finite input, singular Jacobian.
 ///
 /// ```
-/// use rps3_core::{Machine, dynamics::{virtual_work, newton_euler, Wrench}};
+/// use rps3_core::{Machine, dynamics::{virtual_work, newton_euler, Wrench}, kinematics::Pose};
 /// use nalgebra::Vector3;
 /// let m = Machine::thesis();
-/// let (q, qd, qdd) = (Vector3::new(0.27, 0.1, 0.05), Vector3::new(0.01, 0.2, -0.1), Vector3::new(0.1, -1.0, 0.5));
+/// let q = Pose::new(0.27, 0.1, 0.05);
+/// let (qd, qdd) = (Vector3::new(0.01, 0.2, -0.1), Vector3::new(0.1, -1.0, 0.5));
 /// let vw = virtual_work::inverse_dynamics(&m, &q, &qd, &qdd, &Wrench::zero())?;
 /// let ne = newton_euler::inverse_dynamics(&m, &q, &qd, &qdd, &Wrench::zero())?;
 /// assert!((vw.leg - ne.leg).norm() < 1e-9 * vw.leg.norm());
@@ -116,8 +117,8 @@ fn stack(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector6<f64> {
 pub fn inverse_dynamics(
     machine: &Machine,
     q: &Pose,
-    qd: &Pose,
-    qdd: &Pose,
+    qd: &Vector3<f64>,
+    qdd: &Vector3<f64>,
     wrench: &Wrench,
 ) -> Result<ActuatorForces> {
     ensure_finite(q, "pose")?;
@@ -143,7 +144,7 @@ pub fn inverse_dynamics(
 pub fn model_terms(
     machine: &Machine,
     q: &Pose,
-    qd: &Pose,
+    qd: &Vector3<f64>,
 ) -> (Matrix3<f64>, Vector3<f64>, Vector3<f64>, Matrix3<f64>) {
     let mass = &machine.mass;
     let g = machine.gravity;

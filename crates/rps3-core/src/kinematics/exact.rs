@@ -242,7 +242,7 @@ impl ExactModel {
                 input: "exact-model lengths",
             });
         }
-        Ok((lengths, jacobian))
+        Ok((LegLengths::from_vector(lengths), jacobian))
     }
 }
 

@@ -89,10 +89,9 @@ fn plausible(q: &Pose) -> bool {
 /// [`Error::NotConverged`]. A success always carries a finite pose.
 ///
 /// ```
-/// use rps3_core::{Machine, kinematics::{forward_kinematics, leg_lengths, ForwardOptions, ThesisModel}};
-/// use nalgebra::Vector3;
+/// use rps3_core::{Machine, kinematics::{forward_kinematics, leg_lengths, ForwardOptions, Pose, ThesisModel}};
 /// let m = Machine::thesis();
-/// let q = Vector3::new(0.27, 0.1, -0.05);
+/// let q = Pose::new(0.27, 0.1, -0.05);
 /// let l = leg_lengths(&m, &q);
 /// let sol = forward_kinematics(&ThesisModel, &m, &l, &m.home_pose(), &ForwardOptions::default())?;
 /// assert!((sol.pose - q).norm() < 1e-12);

@@ -59,7 +59,7 @@ impl LegGeometry {
             centre,
             arm,
             leg,
-            length,
+            length: LegLengths::from_vector(length),
             unit,
         }
     }
@@ -130,10 +130,9 @@ pub fn check_lengths(machine: &Machine, lengths: &LegLengths) -> Result<()> {
 /// `q` is non-finite, outside the TOW, or needs a leg outside its stroke.
 ///
 /// ```
-/// use rps3_core::{Machine, kinematics::inverse_kinematics};
-/// use nalgebra::Vector3;
+/// use rps3_core::{Machine, kinematics::{inverse_kinematics, Pose}};
 /// let m = Machine::thesis();
-/// let q = Vector3::new(0.270, core::f64::consts::PI / 18.0, core::f64::consts::PI / 20.0);
+/// let q = Pose::new(0.270, core::f64::consts::PI / 18.0, core::f64::consts::PI / 20.0);
 /// let legs = inverse_kinematics(&m, &q)?;
 /// // The thesis's forward-kinematics example: (256.28, 268.60, 297.07) mm.
 /// assert!((legs.length[0] - 0.25628).abs() < 5e-6);

@@ -68,10 +68,10 @@ pub fn length_jacobian_from(geometry: &LegGeometry, beta: f64) -> Matrix3<f64> {
 /// Exact `∂l/∂q` at pose `q` (rows: legs; columns: z, α, β).
 ///
 /// ```
-/// use rps3_core::{Machine, kinematics::{length_jacobian, leg_lengths}};
+/// use rps3_core::{Machine, kinematics::{length_jacobian, leg_lengths, Pose}};
 /// use nalgebra::Vector3;
 /// let m = Machine::thesis();
-/// let q = Vector3::new(0.27, 0.1, -0.2);
+/// let q = Pose::new(0.27, 0.1, -0.2);
 /// let dq = Vector3::new(0.0, 0.0, 1e-6);
 /// let fd = (leg_lengths(&m, &(q + dq)) - leg_lengths(&m, &(q - dq))) / 2e-6;
 /// assert!((length_jacobian(&m, &q).column(2) - fd).norm() < 1e-8);

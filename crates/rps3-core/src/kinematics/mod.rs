@@ -8,6 +8,7 @@
 //! * [`motion`]: ball-joint and leg velocity/acceleration kinematics (2.7)–(2.13).
 //! * [`forward`]: Newton-Raphson forward kinematics (2.21)–(2.26).
 //! * [`workspace`]: the z range reachable for each (α, β) (2.6, Fig. 2.22).
+//! * [`types`]: [`Pose`] and [`LegLengths`], distinct types over nalgebra.
 //! * [`exact`]: the exact 3-RPS model with parasitic x, y, γ motion, behind
 //!   the same [`KinematicModel`] interface.
 //!
@@ -24,6 +25,7 @@ pub mod forward;
 pub mod inverse;
 pub mod jacobian;
 pub mod motion;
+pub mod types;
 pub mod workspace;
 
 pub use forward::{forward_kinematics, ForwardOptions, ForwardSolution};
@@ -37,14 +39,11 @@ pub use workspace::{z_range, ZRange};
 use crate::machine::Machine;
 use nalgebra::{Matrix3, Vector3};
 
-/// Pose `q = (z, α, β)`: z in m, α (about x) and β (about y) in rad.
-pub type Pose = Vector3<f64>;
-/// Leg lengths `(l₁, l₂, l₃)` in m.
-pub type LegLengths = Vector3<f64>;
+pub use types::{LegLengths, Pose};
 
-/// The unit vector of the z coordinate in pose space, `(1, 0, 0)` — beware:
-/// in `q = (z, α, β)` z is the *first* component, so `Vector3::z()` is β.
-pub const fn pose_z_axis() -> Pose {
+/// The unit vector of the z coordinate in pose space, `(1, 0, 0)`: a
+/// pose-space direction (in `q = (z, α, β)` z is the *first* component).
+pub const fn pose_z_axis() -> Vector3<f64> {
     Vector3::new(1.0, 0.0, 0.0)
 }
 
@@ -127,12 +126,9 @@ pub struct ThesisModel;
 /// Branch-free on the common path: `x·0` is 0 for finite `x` and NaN
 /// otherwise, so one comparison checks them all.
 #[inline]
-fn finite<const R: usize, const C: usize>(
-    v: nalgebra::SMatrix<f64, R, C>,
-    what: &'static str,
-) -> crate::Result<nalgebra::SMatrix<f64, R, C>> {
-    if v.iter().fold(0.0, |acc, x| acc + x * 0.0) == 0.0 {
-        Ok(v)
+fn finite<'a>(v: impl IntoIterator<Item = &'a f64>, what: &'static str) -> crate::Result<()> {
+    if v.into_iter().fold(0.0, |acc, x| acc + x * 0.0) == 0.0 {
+        Ok(())
     } else {
         Err(crate::Error::NonFinite { input: what })
     }
@@ -141,14 +137,18 @@ fn finite<const R: usize, const C: usize>(
 impl KinematicModel for ThesisModel {
     #[inline]
     fn lengths(&self, machine: &Machine, q: &Pose) -> crate::Result<LegLengths> {
-        finite(*q, "pose")?;
-        finite(leg_lengths(machine, q), "lengths")
+        finite(q, "pose")?;
+        let l = leg_lengths(machine, q);
+        finite(&l, "lengths")?;
+        Ok(l)
     }
 
     #[inline]
     fn jacobian(&self, machine: &Machine, q: &Pose) -> crate::Result<Matrix3<f64>> {
-        finite(*q, "pose")?;
-        finite(length_jacobian(machine, q), "jacobian")
+        finite(q, "pose")?;
+        let j = length_jacobian(machine, q);
+        finite(&j, "jacobian")?;
+        Ok(j)
     }
 
     #[inline]
@@ -157,11 +157,11 @@ impl KinematicModel for ThesisModel {
         machine: &Machine,
         q: &Pose,
     ) -> crate::Result<(LegLengths, Matrix3<f64>)> {
-        finite(*q, "pose")?;
+        finite(q, "pose")?;
         let geometry = LegGeometry::at(machine, q);
         // Finite pose and lengths make a finite Jacobian: its rows are unit
         // vectors (or zero) against bounded arms, so only the lengths need a check.
-        finite(geometry.length, "lengths")?;
+        finite(&geometry.length, "lengths")?;
         Ok((
             geometry.length,
             jacobian::length_jacobian_from(&geometry, q[2]),
@@ -175,9 +175,9 @@ impl KinematicModel for ThesisModel {
         q: &Pose,
         wanted: &mut dyn FnMut(&LegLengths) -> bool,
     ) -> crate::Result<(LegLengths, Option<Matrix3<f64>>)> {
-        finite(*q, "pose")?;
+        finite(q, "pose")?;
         let geometry = LegGeometry::at(machine, q);
-        finite(geometry.length, "lengths")?;
+        finite(&geometry.length, "lengths")?;
         let j = if wanted(&geometry.length) {
             Some(jacobian::length_jacobian_from(&geometry, q[2]))
         } else {

@@ -28,7 +28,7 @@ pub struct PlatformMotion {
 
 impl PlatformMotion {
     /// Platform motion for pose `q` with rates `qd` and accelerations `qdd`.
-    pub fn at(q: &Pose, qd: &Pose, qdd: &Pose) -> Self {
+    pub fn at(q: &Pose, qd: &Vector3<f64>, qdd: &Vector3<f64>) -> Self {
         let e = angular_velocity_map(q[2]);
         let (sb, cb) = libm::sincos(q[2]);
         let de_alpha = Vector3::new(-sb, 0.0, -cb);
@@ -63,7 +63,7 @@ pub struct LegMotion {
 }
 
 /// Velocity and acceleration kinematics of platform, ball joints and legs.
-pub fn leg_motion(machine: &Machine, q: &Pose, qd: &Pose, qdd: &Pose) -> LegMotion {
+pub fn leg_motion(machine: &Machine, q: &Pose, qd: &Vector3<f64>, qdd: &Vector3<f64>) -> LegMotion {
     let geometry = LegGeometry::at(machine, q);
     let platform = PlatformMotion::at(q, qd, qdd);
     let w = platform.angular_velocity;

@@ -466,13 +466,13 @@ impl<W: Write + Seek> McapRecorder<W> {
 
     fn record_all(&mut self, r: &CycleRecord) -> Result<(), RecordError> {
         let t = r.t;
-        self.pose("/pose/desired", t, &r.pose_desired)?;
+        self.pose("/pose/desired", t, r.pose_desired.as_vector())?;
         self.pose("/velocity/desired", t, &r.velocity_desired)?;
-        self.pose("/pose/actual", t, &r.pose_actual)?;
-        self.legs("/legs/reference", t, &r.lengths_reference)?;
-        self.legs("/legs/target", t, &r.lengths_target)?;
-        self.legs("/legs/measured", t, &r.lengths)?;
-        self.legs("/legs/true", t, &r.lengths_true)?;
+        self.pose("/pose/actual", t, r.pose_actual.as_vector())?;
+        self.legs("/legs/reference", t, r.lengths_reference.as_vector())?;
+        self.legs("/legs/target", t, r.lengths_target.as_vector())?;
+        self.legs("/legs/measured", t, r.lengths.as_vector())?;
+        self.legs("/legs/true", t, r.lengths_true.as_vector())?;
         self.legs("/command", t, &r.command)?;
         self.pose("/error/tracking", t, &r.tracking_error)?;
         self.pose("/error/contour", t, &r.contour_error)?;

@@ -55,7 +55,7 @@ impl ArxPlant {
             legs,
             discrete,
             state: [Vector3::zeros(); 3],
-            start: Vector3::zeros(),
+            start: LegLengths::default(),
         })
     }
 
@@ -77,7 +77,7 @@ impl Plant for ArxPlant {
     }
 
     fn lengths(&self) -> LegLengths {
-        Vector3::new(
+        LegLengths::new(
             self.start[0] + self.discrete[0].output(&self.state[0]),
             self.start[1] + self.discrete[1].output(&self.state[1]),
             self.start[2] + self.discrete[2].output(&self.state[2]),

@@ -72,16 +72,24 @@ pub struct RigidState {
     /// Pose q.
     pub q: Pose,
     /// Rate q̇.
-    pub qd: Pose,
+    pub qd: Vector3<f64>,
     /// Motor states (unused with the ideal drive).
     pub motors: [MotorState; 3],
 }
 
+/// Time derivative of a [`RigidState`]: `(q̇, q̈, motor rates)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct RigidDerivative {
+    qd: Vector3<f64>,
+    qdd: Vector3<f64>,
+    motors: [MotorState; 3],
+}
+
 impl RigidState {
-    fn add_scaled(&self, d: &RigidState, k: f64) -> Self {
+    fn add_scaled(&self, d: &RigidDerivative, k: f64) -> Self {
         Self {
-            q: self.q + d.q * k,
-            qd: self.qd + d.qd * k,
+            q: self.q + d.qd * k,
+            qd: self.qd + d.qdd * k,
             motors: [
                 self.motors[0].add_scaled(&d.motors[0], k),
                 self.motors[1].add_scaled(&d.motors[1], k),
@@ -145,7 +153,7 @@ impl RigidBodyPlant {
         s: &RigidState,
         command: &Vector3<f64>,
         lengths: &LegLengths,
-        rates: &LegLengths,
+        rates: &Vector3<f64>,
     ) -> Vector3<f64> {
         let drive = match self.options.drive {
             Drive::Ideal => *command,
@@ -160,7 +168,7 @@ impl RigidBodyPlant {
         &self,
         s: &RigidState,
         command: &Vector3<f64>,
-    ) -> Result<(RigidState, Vector3<f64>)> {
+    ) -> Result<(RigidDerivative, Vector3<f64>)> {
         let m = &self.options.machine;
         let model = task_space_model(m, &s.q, &s.qd)?;
         let lengths = leg_lengths(m, &s.q);
@@ -182,9 +190,9 @@ impl RigidBodyPlant {
             }
         }
         Ok((
-            RigidState {
-                q: s.qd,
-                qd: qdd,
+            RigidDerivative {
+                qd: s.qd,
+                qdd,
                 motors,
             },
             force,
@@ -270,6 +278,6 @@ impl Plant for RigidBodyPlant {
 }
 
 /// Leg rates of the plant state (for diagnostics), m/s.
-pub fn leg_rates(machine: &Machine, state: &RigidState) -> LegLengths {
+pub fn leg_rates(machine: &Machine, state: &RigidState) -> Vector3<f64> {
     length_jacobian(machine, &state.q) * state.qd
 }

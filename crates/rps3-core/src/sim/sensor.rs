@@ -84,9 +84,8 @@ impl Sensor {
     pub fn measure(&mut self, lengths: &LegLengths) -> LegLengths {
         let mut m = *lengths;
         if self.noise_std > 0.0 {
-            for i in 0..3 {
-                m[i] += self.noise_std * self.rng.next_gaussian();
-            }
+            let n = nalgebra::Vector3::from_fn(|_, _| self.noise_std * self.rng.next_gaussian());
+            m += n;
         }
         if let Some(r) = self.resolution {
             if r > 0.0 {
@@ -100,16 +99,15 @@ impl Sensor {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::Vector3;
 
     #[test]
     fn quantizes_to_the_resolution_and_noise_is_seeded() {
         let mut s = Sensor::new(Some(1e-6), 0.0, 0);
-        let m = s.measure(&Vector3::new(0.2800004, 0.2800006, 0.29));
+        let m = s.measure(&LegLengths::new(0.2800004, 0.2800006, 0.29));
         assert!((m[0] - 0.280000).abs() < 1e-12 && (m[1] - 0.280001).abs() < 1e-12);
         let mut a = Sensor::new(None, 1e-5, 42);
         let mut b = Sensor::new(None, 1e-5, 42);
-        let x = Vector3::new(0.28, 0.28, 0.28);
+        let x = LegLengths::new(0.28, 0.28, 0.28);
         assert_eq!(a.measure(&x), b.measure(&x));
         // Sample standard deviation near the setting.
         let mut g = SplitMix64::new(1);

@@ -93,7 +93,7 @@ pub struct CycleRecord {
     /// Desired pose `q_d`.
     pub pose_desired: Pose,
     /// Desired rate `q̇_d`.
-    pub velocity_desired: Pose,
+    pub velocity_desired: Vector3<f64>,
     /// Pose from forward kinematics of the measurement.
     pub pose_actual: Pose,
     /// `IK(q_d)`, m.
@@ -110,13 +110,13 @@ pub struct CycleRecord {
     /// update-period hold).
     pub command_applied: Vector3<f64>,
     /// Tracking error `q_d − q_a`.
-    pub tracking_error: Pose,
+    pub tracking_error: Vector3<f64>,
     /// Contour error `(E_rz, E_orα, E_orβ)`.
-    pub contour_error: Pose,
+    pub contour_error: Vector3<f64>,
     /// Leg position error `IK(q_d) − L`, m.
-    pub leg_position_error: LegLengths,
+    pub leg_position_error: Vector3<f64>,
     /// Leg contour error (3.14), m.
-    pub leg_contour_error: LegLengths,
+    pub leg_contour_error: Vector3<f64>,
     /// Actuator forces, N (zero where the plant has none; see `has_forces`).
     pub forces: Vector3<f64>,
     /// Whether `forces` holds plant forces.
@@ -139,13 +139,13 @@ impl Default for CycleRecord {
         Self {
             index: 0,
             t: 0.0,
-            pose_desired: z,
+            pose_desired: Pose::default(),
             velocity_desired: z,
-            pose_actual: z,
-            lengths_reference: z,
-            lengths_target: z,
-            lengths: z,
-            lengths_true: z,
+            pose_actual: Pose::default(),
+            lengths_reference: LegLengths::default(),
+            lengths_target: LegLengths::default(),
+            lengths: LegLengths::default(),
+            lengths_true: LegLengths::default(),
             command: z,
             command_applied: z,
             tracking_error: z,
@@ -238,7 +238,7 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
             delay_line: [Vector3::zeros(); MAX_DELAY],
             fault: None,
             stop_left: 0,
-            measured: Vector3::zeros(),
+            measured: LegLengths::default(),
             applied: Vector3::zeros(),
         };
         sim.reset()?;

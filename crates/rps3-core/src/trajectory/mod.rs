@@ -25,6 +25,7 @@ pub use thesis::ThesisTrajectory;
 pub use waypoints::WaypointTrajectory;
 
 use crate::kinematics::Pose;
+use nalgebra::Vector3;
 
 /// Desired pose, velocity and acceleration at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -32,9 +33,9 @@ pub struct TrajectorySample {
     /// Pose `(z, α, β)`, m and rad.
     pub q: Pose,
     /// Rate `(ż, α̇, β̇)`, m/s and rad/s.
-    pub qd: Pose,
+    pub qd: Vector3<f64>,
     /// Acceleration `(z̈, α̈, β̈)`, m/s² and rad/s².
-    pub qdd: Pose,
+    pub qdd: Vector3<f64>,
 }
 
 /// A reference trajectory.

@@ -23,9 +23,9 @@ pub enum OwnedTrajectory {
         /// Poses.
         q: Vec<Pose>,
         /// Rates.
-        qd: Vec<Pose>,
+        qd: Vec<Vector3<f64>>,
         /// Accelerations.
-        qdd: Vec<Pose>,
+        qdd: Vec<Vector3<f64>>,
     },
     /// Straight lines between waypoints at a feed (see [`WaypointTrajectory`]).
     Waypoints {
@@ -40,7 +40,12 @@ pub enum OwnedTrajectory {
 
 impl OwnedTrajectory {
     /// Owned samples; the same errors as [`SampledTrajectory::new`].
-    pub fn samples(t: Vec<f64>, q: Vec<Pose>, qd: Vec<Pose>, qdd: Vec<Pose>) -> Result<Self> {
+    pub fn samples(
+        t: Vec<f64>,
+        q: Vec<Pose>,
+        qd: Vec<Vector3<f64>>,
+        qdd: Vec<Vector3<f64>>,
+    ) -> Result<Self> {
         SampledTrajectory::new(&t, &q, &qd, &qdd)?;
         Ok(Self::Samples { t, q, qd, qdd })
     }

@@ -7,21 +7,27 @@
 use super::{clamp_time, Trajectory, TrajectorySample};
 use crate::error::{Error, Result};
 use crate::kinematics::Pose;
+use nalgebra::Vector3;
 
 /// A trajectory interpolating borrowed samples.
 #[derive(Clone, Copy, Debug)]
 pub struct SampledTrajectory<'a> {
     t: &'a [f64],
     q: &'a [Pose],
-    qd: &'a [Pose],
-    qdd: &'a [Pose],
+    qd: &'a [Vector3<f64>],
+    qdd: &'a [Vector3<f64>],
 }
 
 impl<'a> SampledTrajectory<'a> {
     /// Validate and wrap samples. Times start anywhere but are shifted so the
     /// trajectory starts at t = 0. Errors: fewer than two samples, slices of
     /// different lengths, non-finite values, times not strictly increasing.
-    pub fn new(t: &'a [f64], q: &'a [Pose], qd: &'a [Pose], qdd: &'a [Pose]) -> Result<Self> {
+    pub fn new(
+        t: &'a [f64],
+        q: &'a [Pose],
+        qd: &'a [Vector3<f64>],
+        qdd: &'a [Vector3<f64>],
+    ) -> Result<Self> {
         if t.len() < 2 {
             return Err(Error::TooFewSamples {
                 input: "samples",
@@ -39,11 +45,12 @@ impl<'a> SampledTrajectory<'a> {
                 input: "sample times",
             });
         }
-        for (name, s) in [
-            ("sample poses", q),
-            ("sample velocities", qd),
-            ("sample accelerations", qdd),
-        ] {
+        if !q.iter().all(|v| v.is_finite()) {
+            return Err(Error::NonFinite {
+                input: "sample poses",
+            });
+        }
+        for (name, s) in [("sample velocities", qd), ("sample accelerations", qdd)] {
             if !s.iter().all(|v| v.iter().all(|x| x.is_finite())) {
                 return Err(Error::NonFinite { input: name });
             }
@@ -62,8 +69,8 @@ impl<'a> SampledTrajectory<'a> {
     pub(crate) const fn from_validated(
         t: &'a [f64],
         q: &'a [Pose],
-        qd: &'a [Pose],
-        qdd: &'a [Pose],
+        qd: &'a [Vector3<f64>],
+        qdd: &'a [Vector3<f64>],
     ) -> Self {
         Self { t, q, qd, qdd }
     }
@@ -93,9 +100,10 @@ impl Trajectory for SampledTrajectory<'_> {
         let d10 = 3.0 * s2 - 4.0 * s + 1.0;
         let d01 = (-6.0 * s2 + 6.0 * s) / h;
         let d11 = 3.0 * s2 - 2.0 * s;
-        let (q0, q1, v0, v1) = (self.q[k], self.q[k + 1], self.qd[k], self.qd[k + 1]);
+        let (q0, q1) = (self.q[k].to_vector(), self.q[k + 1].to_vector());
+        let (v0, v1) = (self.qd[k], self.qd[k + 1]);
         TrajectorySample {
-            q: q0 * h00 + v0 * (h10 * h) + q1 * h01 + v1 * (h11 * h),
+            q: Pose::from_vector(q0 * h00 + v0 * (h10 * h) + q1 * h01 + v1 * (h11 * h)),
             qd: q0 * d00 + v0 * d10 + q1 * d01 + v1 * d11,
             qdd: self.qdd[k] * (1.0 - s) + self.qdd[k + 1] * s,
         }
@@ -112,14 +120,14 @@ mod tests {
         // q = c t³ is reproduced exactly by cubic Hermite.
         let c = Vector3::new(0.001, 0.01, -0.02);
         let t: [f64; 5] = [0.0, 0.3, 1.0, 1.1, 2.0];
-        let q: [Pose; 5] = t.map(|x| c * x * x * x);
-        let qd: [Pose; 5] = t.map(|x| c * 3.0 * x * x);
-        let qdd: [Pose; 5] = t.map(|x| c * 6.0 * x);
+        let q: [Pose; 5] = t.map(|x| Pose::from_vector(c * x * x * x));
+        let qd: [Vector3<f64>; 5] = t.map(|x| c * 3.0 * x * x);
+        let qdd: [Vector3<f64>; 5] = t.map(|x| c * 6.0 * x);
         let traj = SampledTrajectory::new(&t, &q, &qd, &qdd).unwrap();
         assert_eq!(traj.duration(), 2.0);
         for x in [0.0, 0.1, 0.3, 0.77, 1.05, 1.9, 2.0] {
             let s = traj.sample(x);
-            assert!((s.q - c * x * x * x).amax() < 1e-15);
+            assert!((s.q.to_vector() - c * x * x * x).amax() < 1e-15);
             assert!((s.qd - c * 3.0 * x * x).amax() < 1e-14);
         }
     }
@@ -127,26 +135,27 @@ mod tests {
     #[test]
     fn rejects_bad_samples() {
         let z = [Vector3::zeros(); 3];
+        let p = [Pose::default(); 3];
         assert!(matches!(
-            SampledTrajectory::new(&[0.0], &z[..1], &z[..1], &z[..1]),
+            SampledTrajectory::new(&[0.0], &p[..1], &z[..1], &z[..1]),
             Err(Error::TooFewSamples { .. })
         ));
         assert!(matches!(
-            SampledTrajectory::new(&[0.0, 1.0, 1.0], &z, &z, &z),
+            SampledTrajectory::new(&[0.0, 1.0, 1.0], &p, &z, &z),
             Err(Error::NonMonotonic { index: 2, .. })
         ));
         assert!(matches!(
-            SampledTrajectory::new(&[0.0, f64::NAN, 1.0], &z, &z, &z),
+            SampledTrajectory::new(&[0.0, f64::NAN, 1.0], &p, &z, &z),
             Err(Error::NonFinite { .. })
         ));
-        let mut bad = z;
-        bad[1].x = f64::INFINITY;
+        let mut bad = p;
+        bad[1] = Pose::new(f64::INFINITY, 0.0, 0.0);
         assert!(matches!(
             SampledTrajectory::new(&[0.0, 0.5, 1.0], &bad, &z, &z),
             Err(Error::NonFinite { .. })
         ));
         assert!(matches!(
-            SampledTrajectory::new(&[0.0, 0.5, 1.0], &z[..2], &z, &z),
+            SampledTrajectory::new(&[0.0, 0.5, 1.0], &p[..2], &z, &z),
             Err(Error::InvalidParameter { .. })
         ));
     }

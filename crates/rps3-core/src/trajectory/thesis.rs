@@ -109,7 +109,7 @@ fn spiral(k: f64, w: f64, t: f64) -> [(f64, f64); 3] {
 
 fn assemble(z: [f64; 3], ab: [(f64, f64); 3]) -> TrajectorySample {
     TrajectorySample {
-        q: Vector3::new(z[0], ab[0].0, ab[0].1),
+        q: crate::kinematics::Pose::new(z[0], ab[0].0, ab[0].1),
         qd: Vector3::new(z[1], ab[1].0, ab[1].1),
         qdd: Vector3::new(z[2], ab[2].0, ab[2].1),
     }

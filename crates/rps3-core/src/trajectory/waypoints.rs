@@ -118,15 +118,15 @@ mod tests {
     #[test]
     fn corner_from_waypoints_matches_feed() {
         let p = [
-            Vector3::new(0.27, -0.2, 0.0),
-            Vector3::new(0.27, 0.0, 0.2),
-            Vector3::new(0.27, 0.2, 0.0),
+            Pose::new(0.27, -0.2, 0.0),
+            Pose::new(0.27, 0.0, 0.2),
+            Pose::new(0.27, 0.2, 0.0),
         ];
         let feed = Vector3::new(0.01, 0.1, 0.1);
         let w = WaypointTrajectory::new(&p, feed).unwrap();
         assert!((w.duration() - 4.0).abs() < 1e-12);
         let s = w.sample(1.0);
-        assert!((s.q - Vector3::new(0.27, -0.1, 0.1)).amax() < 1e-12);
+        assert!((s.q - Pose::new(0.27, -0.1, 0.1)).amax() < 1e-12);
         assert!((s.qd - Vector3::new(0.0, 0.1, 0.1)).amax() < 1e-12);
         let e = w.sample(10.0);
         assert!((e.q - p[2]).amax() < 1e-12);

@@ -4,16 +4,19 @@
 
 use nalgebra::Vector3;
 use rand::{rngs::StdRng, Rng, SeedableRng};
-use rps3_core::{kinematics::inverse_kinematics, Machine};
+use rps3_core::{
+    kinematics::{inverse_kinematics, Pose},
+    Machine,
+};
 
 pub fn rng(seed: u64) -> StdRng {
     StdRng::seed_from_u64(seed)
 }
 
 /// A uniformly random pose that passes the checked inverse kinematics.
-pub fn random_feasible_pose(m: &Machine, rng: &mut StdRng) -> Vector3<f64> {
+pub fn random_feasible_pose(m: &Machine, rng: &mut StdRng) -> Pose {
     loop {
-        let q = Vector3::new(
+        let q = Pose::new(
             rng.random_range(m.limits.z.min..m.limits.z.max),
             rng.random_range(m.limits.alpha.min..m.limits.alpha.max),
             rng.random_range(m.limits.beta.min..m.limits.beta.max),
