@@ -28,8 +28,9 @@ lint:
 baremetal:
 	cargo build -p rps3-core --no-default-features --target thumbv7em-none-eabihf
 
-bench:
+bench: install
 	cargo bench -p rps3-benches
+	-benches/instructions.sh > target/instructions.md
 	$(PYTHON) benches/report.py
 
 bench-report:

@@ -43,11 +43,12 @@ TARGETS = [  # (benchmark id, target in ns, label)
 ]
 
 
-def load() -> Dict[str, Tuple[float, float, float, float]]:
-    """full_id -> (median, lower, upper, MAD) in ns."""
+def load(run: str = "new") -> Dict[str, Tuple[float, float, float, float]]:
+    """full_id -> (median, lower, upper, MAD) in ns, of criterion's latest run
+    ("new") or of a saved baseline (`--save-baseline NAME`)."""
     out = {}
     for dirpath, _dirs, files in os.walk(CRITERION):
-        if os.path.basename(dirpath) != "new" or "estimates.json" not in files:
+        if os.path.basename(dirpath) != run or "estimates.json" not in files:
             continue
         with open(os.path.join(dirpath, "benchmark.json")) as f:
             bench = json.load(f)
@@ -114,6 +115,22 @@ def main() -> int:
         worst = max(cyc, key=lambda kv: kv[1])
         lines += ["", f"Headroom against a 1 ms servo period: the slowest control cycle ({worst[0]}, {fmt(worst[1])}) "
                   f"uses {worst[1] / 1e6 * 100:.2g}% of it."]
+    baseline = os.environ.get("RPS3_BASELINE")
+    if baseline:
+        old = load(baseline)
+        ids = [k for k in sorted(data) if k in old and k.startswith(("cycle/", "run_7s_1khz/"))]
+        if ids:
+            lines += ["", f"## Against baseline `{baseline}` (measured in the same session, one run after the other)",
+                      "", "| benchmark | baseline median | this median | ratio |", "|---|---|---|---|"]
+            for k in ids:
+                lines.append(f"| {k} | {fmt(old[k][0])} | {fmt(data[k][0])} | {data[k][0] / old[k][0]:.3f} |")
+    instructions = os.path.join(ROOT, "target", "instructions.md")
+    if os.path.exists(instructions):
+        with open(instructions, encoding="utf-8") as f:
+            table = f.read().strip()
+        lines += ["", "## Instructions per control cycle (callgrind, `benches/instructions.sh`)", "",
+                  "Counted, not timed: the same binary and input give the same count whatever else the machine "
+                  "runs.", "", table]
     with open(OUT, "w", encoding="utf-8") as f:
         f.write("\n".join(lines) + "\n")
     print(f"wrote {OUT}")

@@ -15,7 +15,7 @@ array([0.25628, 0.2686 , 0.29707])
 
 from ._rps3 import ConvergenceError, LimitError, Rps3Error, SingularError
 from .machine import THESIS_MACHINE_FILE, ForwardSolution, Machine
-from .simulation import CONTROLLERS, Run, preset, simulate
+from .simulation import CONTROLLERS, Run, Scenario, preset, simulate
 from .trajectory import TRAJECTORIES, Trajectory, TrajectorySample, Violation, trajectory
 
 __version__ = "0.1.0"
@@ -28,6 +28,7 @@ __all__ = [
     "Machine",
     "Rps3Error",
     "Run",
+    "Scenario",
     "SingularError",
     "THESIS_MACHINE_FILE",
     "TRAJECTORIES",

@@ -75,6 +75,11 @@ class Machine(_rps3.Machine):
         :meth:`from_file`)."""
         self._to_file(os.fspath(path))
 
+    def __reduce__(self) -> Any:
+        # Picklable (a Scenario ships to Dask workers): rebuilt from its
+        # description file text, which round-trips exactly.
+        return (_from_description, (self._to_toml(), self.model))
+
     @property
     def model(self) -> str:
         """Kinematic model: "thesis" or "exact"."""
@@ -248,3 +253,7 @@ class Machine(_rps3.Machine):
         """Middle of the workspace, (z_mid, 0, 0)."""
         zr = self.z_range
         return np.array([0.5 * (zr[0] + zr[1]), 0.0, 0.0])
+
+
+def _from_description(text: str, model: str) -> Machine:
+    return Machine(model=model, description=text)

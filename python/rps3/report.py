@@ -329,7 +329,10 @@ def run_report(out: str, progress: Callable[[str], None] = print, mcap: bool = T
     s.contour_table("3.8-ideal", "trajectory 2, force control, ideal drive with model mismatch", "trajectory2",
                     ["fc", "fc_ccs", "fc_ccpm"], ideal_note, figures=False, **_options("3.8-ideal"))
     rig = ("Chapter 4 in simulation: rig-like options (1 µm scale, 1 µm noise, one period of command delay, "
-           "leg 2 twice as slow). The thesis's numbers are measurements on the rig.")
+           "leg 2 twice as slow). The thesis's numbers are measurements on the rig. The contour error's "
+           "standstill threshold follows the sensor (2·(r + 3√2σ)/T, `ContourOptions::for_sensor`), so where z "
+           "stands still the z contour error is the whole z error rather than a direction chosen by quantization "
+           "noise.")
     s.leg_table("4.6", "uncoupled PID vs open loop, trajectory 2 (Table 4.4 gains)", "trajectory2", rig,
                 **_options("4.6"))
     s.leg_table("4.7", "uncoupled PID vs open loop, straight line (Table 4.5 gains)", "line", rig,

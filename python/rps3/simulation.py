@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import os
-from typing import Any, Dict, Optional, Union
+from typing import Any, Dict, Optional, Tuple, Union
 
 import numpy as np
 
@@ -13,7 +13,7 @@ from . import _rps3
 from .machine import Machine
 from .trajectory import Trajectory, trajectory as _named
 
-__all__ = ["simulate", "Run", "preset", "CONTROLLERS"]
+__all__ = ["simulate", "Scenario", "Run", "preset", "CONTROLLERS"]
 
 CONTROLLERS = tuple(_rps3.CONTROLLERS)
 
@@ -197,6 +197,10 @@ def simulate(
     Raises :class:`rps3.LimitError` if the trajectory starts outside the
     limits, :class:`rps3.Rps3Error` for bad arguments.
     """
+    return Scenario(trajectory, controller, gains=gains, dt=dt, machine=machine, **options).run()
+
+
+def _checked(trajectory: Any, controller: Any, gains: Any, dt: Any, machine: Any) -> Tuple[Trajectory, str, Optional[Dict[str, Any]], float, Machine]:
     # Types are checked here; names, ranges and which options apply to which
     # controller are checked once, by the core's Scenario.
     traj = _as_trajectory(trajectory)
@@ -210,22 +214,65 @@ def simulate(
         raise TypeError(f"machine must be an rps3.Machine, got {type(m).__name__}")
     if gains is not None and not isinstance(gains, dict):
         raise TypeError(f"gains must be a dict or None, got {type(gains).__name__}")
-    mcap_path = options.pop("mcap", None)
-    metadata = options.pop("metadata", None)
-    used = preset(traj, controller)
-    used.update(gains or {})
-    native_options = dict(options)
-    if mcap_path is not None:
-        if not isinstance(mcap_path, (str, os.PathLike)):
-            raise TypeError(f"mcap must be a path, got {type(mcap_path).__name__}")
-        if metadata is not None and not isinstance(metadata, dict):
-            raise TypeError("metadata must be a dict")
-        native_options["mcap"] = os.fspath(mcap_path)
-        native_options["metadata"] = json.dumps(
-            {"gains": used, "options": options, "machine": m.parameters(), "user": metadata or {}}, default=str)
-    data = _rps3._simulate(m, traj._native, controller, dt, gains, native_options)
-    run = Run(dict(data), traj, controller, dt, used, dict(options), m)
-    run.mcap_path = None if mcap_path is None else os.fspath(mcap_path)
-    return run
+    return traj, controller, gains, dt, m
+
+
+class Scenario:
+    """One closed-loop run, described completely: the arguments of
+    :func:`simulate`, checked by the core when the scenario is built (names,
+    ranges, options that do not apply to the controller or its plant), and
+    run with :meth:`run`. Picklable — the unit of a sweep.
+
+    >>> s = Scenario("trajectory2", "ccpm", quantization=1e-6)
+    >>> s.run().fault is None
+    True
+    """
+
+    def __init__(self, trajectory: Union[str, Trajectory], controller: str, gains: Optional[Dict[str, Any]] = None,
+                 dt: float = 0.01, machine: Optional[Machine] = None, **options: Any) -> None:
+        traj, controller, gains, dt, m = _checked(trajectory, controller, gains, dt, machine)
+        self.trajectory = traj
+        self.controller = controller
+        self.gains = None if gains is None else dict(gains)
+        self.dt = dt
+        self.machine = m
+        self.options = dict(options)
+        native = {k: v for k, v in options.items() if k not in ("mcap", "metadata")}
+        _rps3._check_scenario(m, traj._native, controller, dt, self.gains, native)
+
+    def __repr__(self) -> str:
+        extra = "".join(f", {k}={v!r}" for k, v in self.options.items())
+        return f"Scenario({self.trajectory.name!r}, {self.controller!r}, dt={self.dt}{extra})"
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Scenario):
+            return NotImplemented
+        return (self.trajectory == other.trajectory and self.controller == other.controller
+                and self.gains == other.gains and self.dt == other.dt and self.machine == other.machine
+                and self.options == other.options)
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def run(self) -> Run:
+        """Simulate the scenario (GIL released; Ctrl-C raises KeyboardInterrupt)."""
+        traj, controller, gains, dt, m = self.trajectory, self.controller, self.gains, self.dt, self.machine
+        options = dict(self.options)
+        mcap_path = options.pop("mcap", None)
+        metadata = options.pop("metadata", None)
+        used = preset(traj, controller)
+        used.update(gains or {})
+        native_options = dict(options)
+        if mcap_path is not None:
+            if not isinstance(mcap_path, (str, os.PathLike)):
+                raise TypeError(f"mcap must be a path, got {type(mcap_path).__name__}")
+            if metadata is not None and not isinstance(metadata, dict):
+                raise TypeError("metadata must be a dict")
+            native_options["mcap"] = os.fspath(mcap_path)
+            native_options["metadata"] = json.dumps(
+                {"gains": used, "options": options, "machine": m.parameters(), "user": metadata or {}}, default=str)
+        data = _rps3._simulate(m, traj._native, controller, dt, gains, native_options)
+        run = Run(dict(data), traj, controller, dt, used, dict(options), m)
+        run.mcap_path = None if mcap_path is None else os.fspath(mcap_path)
+        return run
 
 

@@ -68,6 +68,19 @@ class Trajectory:
     def __repr__(self) -> str:
         return repr(self._native)
 
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Trajectory):
+            return NotImplemented
+        a, b = self._native._state(), other._native._state()
+        return len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b))
+
+    def __hash__(self) -> int:
+        return hash(self.name)
+
+    def __reduce__(self) -> Any:
+        # Picklable (a Scenario ships to Dask workers): rebuilt from its data.
+        return (_from_state, (self._native._state(),))
+
     @classmethod
     def thesis(cls, name: str) -> "Trajectory":
         """One of the thesis's trajectories by name (see ``rps3.TRAJECTORIES``)."""
@@ -93,12 +106,11 @@ class Trajectory:
         qq, _ = as_rows(q, "q")
         if qq.shape[0] != tt.shape[0]:
             raise ValueError(f"q must have {tt.shape[0]} rows (one per time), got {qq.shape[0]}")
-        if tt.shape[0] < 2:
-            raise _rps3.Rps3Error(f"samples need at least 2 times, got {tt.shape[0]}")
-        steps = np.diff(tt)
-        if np.any(steps <= 0):
-            i = int(np.argmax(steps <= 0)) + 1
-            raise _rps3.Rps3Error(f"sample times are not strictly increasing at index {i}")
+        if (qd is None or qdd is None) and (tt.shape[0] < 2 or np.any(np.diff(tt) <= 0)):
+            # Numerical derivatives need valid times; the core checks them
+            # (and names the fault) — the one place samples are validated.
+            z = np.zeros_like(qq)
+            _rps3.Trajectory._from_samples(tt, qq, z, z, str(name))
         if qd is None:
             qd_arr = np.gradient(qq, tt, axis=0)
         else:
@@ -148,6 +160,17 @@ class Trajectory:
         if d is None:
             return None
         return Violation(**d)
+
+
+def _from_state(state: tuple) -> Trajectory:
+    kind = state[0]
+    if kind == "thesis":
+        return Trajectory(_rps3.Trajectory._thesis(state[1]))
+    if kind == "samples":
+        _, t, q, qd, qdd, name = state
+        return Trajectory(_rps3.Trajectory._from_samples(t, q, qd, qdd, name))
+    _, points, feed, name = state
+    return Trajectory(_rps3.Trajectory._from_waypoints(points, feed, name))
 
 
 def trajectory(name: str) -> Trajectory:

@@ -67,3 +67,30 @@ def test_thesis_tables_come_from_the_core():
 
     assert THESIS["3.2"]["ccs"][3] == pytest.approx(5.106e-4)
     assert RIG["quantization"] == 1e-6 and RIG["leg_slowdown"] == [1.0, 2.0, 1.0]
+
+
+def test_scenario_is_checked_when_built_and_runs_like_simulate():
+    with pytest.raises(rps3.Rps3Error, match="does not apply"):
+        rps3.Scenario("trajectory2", "ccpm", max_force=100.0)
+    s = rps3.Scenario("trajectory4", "ccpm", quantization=1e-6)
+    assert s.run().iae() == rps3.simulate("trajectory4", "ccpm", quantization=1e-6).iae()
+
+
+def test_scenarios_machines_and_trajectories_pickle():
+    import pickle
+
+    t = np.linspace(0, 1, 11)
+    q = np.column_stack([0.27 + 0.01 * t, 0.1 * t, -0.1 * t])
+    samples = rps3.Trajectory.from_samples(t, q, name="mine")
+    waypoints = rps3.Trajectory.from_waypoints([[0.27, 0, 0], [0.28, 0.1, 0.0]], [0.01, 0.1, 0.1])
+    for traj in (rps3.trajectory("corner"), samples, waypoints):
+        back = pickle.loads(pickle.dumps(traj))
+        assert back == traj and back.name == traj.name
+        np.testing.assert_array_equal(back.sample(0.37).q, traj.sample(0.37).q)
+    m = rps3.Machine(platform_mass=2.0, model="exact")
+    mb = pickle.loads(pickle.dumps(m))
+    assert mb == m and mb.model == "exact"
+    s = rps3.Scenario(samples, "ccs", gains={"kp": 9e4}, machine=rps3.Machine.thesis(), noise_std=1e-6, seed=3)
+    sb = pickle.loads(pickle.dumps(s))
+    assert sb == s
+    assert sb.run().iae() == s.run().iae()

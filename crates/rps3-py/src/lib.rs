@@ -27,6 +27,7 @@ fn _rps3(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate::_simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::_preset, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::_thesis_tables, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate::_check_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(timing::_time_dynamics, m)?)?;
     m.add_function(wrap_pyfunction!(timing::_leg_model_zoh, m)?)?;
     m.add("CONTROLLERS", simulate::controllers())?;

@@ -191,6 +191,28 @@ pub fn scenario(
     Ok(s)
 }
 
+/// Check a `simulate` call without running it (the Python `Scenario`).
+#[pyfunction]
+#[pyo3(signature = (machine, trajectory, controller, dt, gains=None, options=None))]
+pub fn _check_scenario(
+    machine: &PyMachine,
+    trajectory: &PyTrajectory,
+    controller: &str,
+    dt: f64,
+    gains: Option<Bound<'_, PyDict>>,
+    options: Option<Bound<'_, PyDict>>,
+) -> PyResult<()> {
+    scenario(
+        machine,
+        trajectory,
+        controller,
+        dt,
+        gains.as_ref(),
+        options.as_ref(),
+    )
+    .map(|_| ())
+}
+
 /// The gains `simulate` uses when `gains=None`, as a dict (SI), with the
 /// table they come from.
 #[pyfunction]

@@ -6,7 +6,7 @@ use crate::convert::{pose_rows, rows, to_array2};
 use crate::errors::{py_err, to_py};
 use crate::machine::PyMachine;
 use nalgebra::Vector3;
-use numpy::{PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -94,6 +94,36 @@ impl PyTrajectory {
             kind: OwnedTrajectory::waypoints(points, feed).map_err(py_err)?,
             name,
         })
+    }
+
+    /// What rebuilds this trajectory (for pickling): ("thesis", name),
+    /// ("samples", t, q, qd, qdd, name) or ("waypoints", points, feed, name).
+    fn _state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        use pyo3::IntoPyObjectExt;
+        let items: Vec<Py<PyAny>> = match &self.kind {
+            OwnedTrajectory::Thesis(t) => {
+                vec!["thesis".into_py_any(py)?, t.name().into_py_any(py)?]
+            }
+            OwnedTrajectory::Samples { t, q, qd, qdd } => vec![
+                "samples".into_py_any(py)?,
+                numpy::ndarray::Array1::from(t.clone())
+                    .into_pyarray(py)
+                    .into_py_any(py)?,
+                to_array2(py, q).into_py_any(py)?,
+                to_array2(py, qd).into_py_any(py)?,
+                to_array2(py, qdd).into_py_any(py)?,
+                self.name.clone().into_py_any(py)?,
+            ],
+            OwnedTrajectory::Waypoints { points, feed, .. } => vec![
+                "waypoints".into_py_any(py)?,
+                to_array2(py, points).into_py_any(py)?,
+                numpy::ndarray::Array1::from(vec![feed[0], feed[1], feed[2]])
+                    .into_pyarray(py)
+                    .into_py_any(py)?,
+                self.name.clone().into_py_any(py)?,
+            ],
+        };
+        pyo3::types::PyTuple::new(py, items)
     }
 
     /// Name ("trajectory2", or the name given to a user trajectory).
