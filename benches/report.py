@@ -124,6 +124,20 @@ def main() -> int:
                       "", "| benchmark | baseline median | this median | ratio |", "|---|---|---|---|"]
             for k in ids:
                 lines.append(f"| {k} | {fmt(old[k][0])} | {fmt(data[k][0])} | {data[k][0] / old[k][0]:.3f} |")
+    pairs = [p.split(":") for p in os.environ.get("RPS3_PAIRS", "").split(",") if ":" in p]
+    if pairs:
+        runs = [(load(a), load(b)) for a, b in pairs]
+        ids = sorted({k for old, new in runs for k in new if k in old and k.startswith("cycle/")})
+        head = " | ".join(f"{b}/{a}" for a, b in pairs)
+        lines += ["", "## Cycle benchmarks, baseline and this tree run alternately",
+                  "", "Each pair: the baseline's `cycle/` group then this tree's, one after the other on the same "
+                  "machine; the ratio is this median over the baseline median. On a shared machine single runs "
+                  "differ by ±20%; the instruction counts below are the noise-free comparison.", "",
+                  f"| benchmark | {head} | best this / best baseline |", "|---|" + "---|" * (len(pairs) + 1)]
+        for k in ids:
+            ratios = [new[k][0] / old[k][0] for old, new in runs if k in old and k in new]
+            best = min(new[k][0] for _, new in runs if k in new) / min(old[k][0] for old, _ in runs if k in old)
+            lines.append(f"| {k} | " + " | ".join(f"{r:.3f}" for r in ratios) + f" | {best:.3f} |")
     instructions = os.path.join(ROOT, "target", "instructions.md")
     if os.path.exists(instructions):
         with open(instructions, encoding="utf-8") as f:

@@ -72,7 +72,12 @@ fn main() -> Result<(), Error> {
             );
             cycles(HybridController::new(ThesisModel, cfg)?, n)
         }
-        _ => return Err(Error::UnknownName { kind: "controller" }),
+        // (InvalidParameter, so that this file also builds on commits before #10.)
+        _ => {
+            return Err(Error::InvalidParameter {
+                name: "law (open_loop, pid, ccs, ccpm, fc_ccs, fc_ccpm, hybrid)",
+            })
+        }
     };
     println!("{sum}");
     Ok(())

@@ -31,7 +31,7 @@ use crate::dynamics::joint_space_model;
 use crate::error::{Error, Result};
 use crate::kinematics::{leg_motion, ForwardOptions, KinematicModel, LegLengths, Pose};
 use crate::machine::Machine;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 
 /// Which force law.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -157,9 +157,6 @@ pub struct ComputedTorque {
     leg_contour_integral: Vector3<f64>,
     contour_integral: Vector3<f64>,
     precompensation: Vector3<f64>,
-    /// The joint-space inertia of the last cycle (maps a force excess back
-    /// to the acceleration command for the anti-windup).
-    inertia: Matrix3<f64>,
 }
 
 impl ComputedTorque {
@@ -171,7 +168,6 @@ impl ComputedTorque {
             leg_contour_integral: Vector3::zeros(),
             contour_integral: Vector3::zeros(),
             precompensation: Vector3::zeros(),
-            inertia: Matrix3::identity(),
         }
     }
 }
@@ -216,7 +212,6 @@ impl Law for ComputedTorque {
         self.leg_contour_integral = Vector3::zeros();
         self.contour_integral = Vector3::zeros();
         self.precompensation = Vector3::zeros();
-        self.inertia = Matrix3::identity();
     }
 
     fn initial_command(&self, machine: &Machine, start: &Pose) -> Vector3<f64> {
@@ -265,20 +260,22 @@ impl Law for ComputedTorque {
                 cause: FaultCause::Command,
                 error,
             })?;
-        self.inertia = model.a;
         Ok(LawCommand {
             command: model.a * a_cmd + model.b + model.g,
             saturated: false,
         })
     }
 
-    fn unwind(&mut self, excess: &Vector3<f64>, gain: f64) {
+    fn unwind(&mut self, machine: &Machine, pose: &Pose, excess: &Vector3<f64>, gain: f64) {
         // f = A·a + …: a force excess is an acceleration excess A⁻¹·Δf, of
-        // which the contour integral's part is taken back.
+        // which the contour integral's part is taken back (A depends on q only).
         if self.law == ForceLaw::Fc || self.gains.contour_i == 0.0 {
             return;
         }
-        if let Some(inv) = self.inertia.try_inverse() {
+        let Ok(model) = joint_space_model(machine, pose, &Vector3::zeros()) else {
+            return;
+        };
+        if let Some(inv) = model.a.try_inverse() {
             let da = inv * excess;
             if da.iter().all(|x| x.is_finite()) {
                 self.leg_contour_integral -= da * (gain / self.gains.contour_i);

@@ -197,10 +197,6 @@ pub struct HybridControl {
     pub force: ForceProfile,
     force_integral: Vector3<f64>,
     contour_integral: Vector3<f64>,
-    /// `C` and `Jᵀ` of the last cycle: `M_d C⁻¹ Jᵀ` maps a leg-force excess
-    /// back to the regulator's `f̃` for the anti-windup (formed only then).
-    inertia: Matrix3<f64>,
-    jacobian_t: Matrix3<f64>,
     /// Whether the last cycle wanted contact but measured none.
     pub contact_lost: bool,
 }
@@ -214,8 +210,6 @@ impl HybridControl {
             force: config.force,
             force_integral: Vector3::zeros(),
             contour_integral: Vector3::zeros(),
-            inertia: Matrix3::identity(),
-            jacobian_t: Matrix3::zeros(),
             contact_lost: false,
         }
     }
@@ -266,8 +260,6 @@ impl Law for HybridControl {
     ) {
         self.force_integral = Vector3::zeros();
         self.contour_integral = Vector3::zeros();
-        self.inertia = Matrix3::identity();
-        self.jacobian_t = Matrix3::zeros();
         self.contact_lost = false;
     }
 
@@ -335,23 +327,26 @@ impl Law for HybridControl {
         if !tau.iter().all(|x| x.is_finite()) {
             return Err(singular());
         }
-        self.inertia = model.c;
-        self.jacobian_t = model.jacobian.transpose();
         Ok(LawCommand {
             command: tau,
             saturated: false,
         })
     }
 
-    fn unwind(&mut self, excess: &Vector3<f64>, gain: f64) {
-        // τ excess → f̃ excess; the force integral's part is taken back.
+    fn unwind(&mut self, machine: &Machine, pose: &Pose, excess: &Vector3<f64>, gain: f64) {
+        // τ excess → f̃ excess (M_d C⁻¹ Jᵀ, C and J depend on q only); the
+        // force integral's part is taken back.
         if self.gains.ki == 0.0 {
             return;
         }
-        let Some(ci) = self.inertia.try_inverse() else {
+        let Ok(model) = task_space_model(machine, pose, &Vector3::zeros()) else {
             return;
         };
-        let df = Matrix3::from_diagonal(&self.gains.md) * (ci * (self.jacobian_t * excess));
+        let Some(ci) = model.c.try_inverse() else {
+            return;
+        };
+        let jt = model.jacobian.transpose();
+        let df = Matrix3::from_diagonal(&self.gains.md) * (ci * (jt * excess));
         if df.iter().all(|x| x.is_finite()) {
             // Only along the normal does the force integral act at steady state.
             let along = self.normal * self.normal.dot(&df);

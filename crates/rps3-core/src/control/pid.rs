@@ -17,7 +17,7 @@
 //! P and D increments, and the next cycle's derivative reversal would throw
 //! the output to the other side.
 //!
-//! State is four numbers and two flags; the struct is `Copy`.
+//! State is three numbers and two flags; the struct is `Copy`.
 
 /// PID gains and limits. Units: output per unit error (k_p), per unit error
 /// and second (k_i), per unit error rate (k_d, s); `ff1` output per unit
@@ -91,8 +91,6 @@ pub struct IncrementalPid {
     pub integral: f64,
     /// Previous error `eₙ₋₁`.
     pub e1: f64,
-    /// Error before that `eₙ₋₂`.
-    pub e2: f64,
     /// Whether the last output was limited.
     pub saturated: bool,
     /// Disabled controllers output zero and keep their state cleared.
@@ -106,7 +104,6 @@ impl IncrementalPid {
             output: 0.0,
             integral: 0.0,
             e1: 0.0,
-            e2: 0.0,
             saturated: false,
             disabled: false,
         }
@@ -159,7 +156,6 @@ impl IncrementalPid {
             self.output = clamped;
             self.saturated = true;
         }
-        self.e2 = self.e1;
         self.e1 = e;
         let out = self.output + gains.ff1 * velocity;
         if out.abs() <= limit {

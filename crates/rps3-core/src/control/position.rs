@@ -347,7 +347,7 @@ impl Law for PositionControl {
         })
     }
 
-    fn unwind(&mut self, excess: &Vector3<f64>, gain: f64) {
+    fn unwind(&mut self, _machine: &Machine, _pose: &Pose, excess: &Vector3<f64>, gain: f64) {
         if self.law == PositionLaw::OpenLoop {
             return;
         }

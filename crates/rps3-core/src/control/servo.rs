@@ -243,8 +243,10 @@ pub trait Law {
         diagnostics: &mut Diagnostics,
     ) -> core::result::Result<LawCommand, Fault>;
     /// Back-calculation: remove `gain · excess` (command units, `u − sat(u)`)
-    /// from the integrators that produced it.
-    fn unwind(&mut self, excess: &Vector3<f64>, gain: f64);
+    /// from the integrators that produced it; `pose` is this cycle's estimate
+    /// (laws whose map back goes through the dynamics evaluate it there, so
+    /// nothing is cached on the common, unsaturated path).
+    fn unwind(&mut self, machine: &Machine, pose: &Pose, excess: &Vector3<f64>, gain: f64);
     /// Called once when a fault is latched, before the first stop cycle.
     fn enter_safe_stop(&mut self) {}
     /// The safe-stop command of one cycle after a fault.
@@ -263,12 +265,11 @@ pub struct Servo<L, K> {
     pub config: ServoConfig,
     estimator: PoseEstimator,
     fault: Option<Fault>,
+    /// The last good command; after a fault, the command the stop starts from.
     last_command: Vector3<f64>,
-    fault_command: Vector3<f64>,
     hold_pose: Pose,
     hold_lengths: LegLengths,
     stop_cycles: u64,
-    cycles: u64,
 }
 
 impl<L: Law, K: KinematicModel> Servo<L, K> {
@@ -284,11 +285,9 @@ impl<L: Law, K: KinematicModel> Servo<L, K> {
             estimator: PoseEstimator::new(Pose::default(), LegLengths::default()),
             fault: None,
             last_command: z,
-            fault_command: z,
             hold_pose: Pose::default(),
             hold_lengths: LegLengths::default(),
             stop_cycles: 0,
-            cycles: 0,
         })
     }
 
@@ -297,7 +296,6 @@ impl<L: Law, K: KinematicModel> Servo<L, K> {
     #[cold]
     fn trip(&mut self, machine: &Machine, fault: Fault, diag: Diagnostics) -> StepOutput {
         self.fault = Some(fault);
-        self.fault_command = self.last_command;
         self.hold_pose = self.estimator.pose;
         self.hold_lengths = self.estimator.lengths;
         self.stop_cycles = 0;
@@ -321,7 +319,7 @@ impl<L: Law, K: KinematicModel> Servo<L, K> {
             estimate,
             measurement,
             since_fault: self.stop_cycles as f64 * cfg.dt,
-            fault_command: self.fault_command,
+            fault_command: self.last_command,
             hold_pose: self.hold_pose,
             hold_lengths: self.hold_lengths,
             dt: cfg.dt,
@@ -329,10 +327,10 @@ impl<L: Law, K: KinematicModel> Servo<L, K> {
         };
         let mut u = self.law.safe_stop(&input);
         if !u.iter().all(|x| x.is_finite()) {
-            u = self.fault_command;
+            u = self.last_command;
         }
-        let (u, saturated) = self.clamp(u);
-        self.last_command = u;
+        // `last_command` stays the command at the fault: the stop's start.
+        let (u, saturated) = self.clamp(machine, u);
         StepOutput {
             command: u,
             fault: Some(fault),
@@ -342,13 +340,15 @@ impl<L: Law, K: KinematicModel> Servo<L, K> {
     }
 
     /// The final clamp and back-calculation.
-    fn clamp(&mut self, u: Vector3<f64>) -> (Vector3<f64>, bool) {
+    fn clamp(&mut self, machine: &Machine, u: Vector3<f64>) -> (Vector3<f64>, bool) {
         let limit = self.config.max_command;
         let clamped = u.map(|x| x.clamp(-limit, limit));
         let excess = u - clamped;
         let saturated = excess != Vector3::zeros();
         if saturated && self.config.anti_windup > 0.0 {
-            self.law.unwind(&excess, self.config.anti_windup);
+            let pose = self.estimator.pose;
+            self.law
+                .unwind(machine, &pose, &excess, self.config.anti_windup);
         }
         (clamped, saturated)
     }
@@ -384,9 +384,9 @@ impl<L: Law, K: KinematicModel> Servo<L, K> {
         self.stop_output(machine, estimate.as_ref(), measurement, fault, diag)
     }
 
-    /// Cycles since reset.
+    /// Cycles whose measurement was estimated since reset.
     pub fn cycles(&self) -> u64 {
-        self.cycles
+        self.estimator.cycles
     }
 }
 
@@ -396,11 +396,9 @@ impl<L: Law, K: KinematicModel> Controller for Servo<L, K> {
         self.law.reset(&self.model, machine, start, start_lengths);
         self.fault = None;
         self.last_command = self.law.initial_command(machine, start);
-        self.fault_command = self.last_command;
         self.hold_pose = *start;
         self.hold_lengths = *start_lengths;
         self.stop_cycles = 0;
-        self.cycles = 0;
     }
 
     fn fault(&self) -> Option<Fault> {
@@ -418,8 +416,6 @@ impl<L: Law, K: KinematicModel> Controller for Servo<L, K> {
         measurement: &Measurement,
     ) -> StepOutput {
         let dt = self.config.dt;
-        let time = self.cycles as f64 * dt;
-        self.cycles += 1;
         if let Some(fault) = self.fault {
             return self.stop_cycle(machine, measurement, fault);
         }
@@ -430,6 +426,8 @@ impl<L: Law, K: KinematicModel> Controller for Servo<L, K> {
             saturated: false,
             diagnostics: Diagnostics::empty(self.estimator.pose),
         };
+        // Cycles are counted by the estimator: this is cycle `cycles` (from 0).
+        let time = self.estimator.cycles as f64 * dt;
         let front = match self.estimator.front(
             &self.model,
             machine,
@@ -463,7 +461,7 @@ impl<L: Law, K: KinematicModel> Controller for Servo<L, K> {
             };
             return self.trip(machine, fault, out.diagnostics);
         }
-        let (u, clamped) = self.clamp(law.command);
+        let (u, clamped) = self.clamp(machine, law.command);
         self.last_command = u;
         out.command = u;
         out.saturated = clamped || law.saturated;
