@@ -24,6 +24,10 @@ __all__ = ["run_report", "THESIS"]
 
 COLUMNS = ["tracking_z", "tracking_ab", "contour_z", "contour_ab", "leg_position", "leg_contour"]
 HEADERS = ["track z (mm)", "track α+β (rad)", "contour z (mm)", "contour α+β (rad)", "legs (mm)", "leg contour (mm)"]
+#: The true contour error beside the thesis's estimate: distance of the true
+#: pose from the reference path (not a thesis column).
+PATH_COLUMNS = ["path_distance_z", "path_distance_ab"]
+PATH_HEADERS = ["**path z (mm)**", "**path α+β (rad)**"]
 
 #: The study's tables as the core defines them (runs, options, printed values).
 _TABLES: Dict[str, Dict[str, Any]] = {t["key"]: t for t in _rps3._thesis_tables()}
@@ -95,7 +99,7 @@ class _Study:
         runs = {c: self.sim(key, traj, c, figures=figures, **options) for c in controllers}
         thesis = THESIS.get(key, {})
         ncol = len(next(iter(thesis.values()))) if thesis else len(COLUMNS)
-        cols, heads = COLUMNS[:ncol], HEADERS[:ncol]
+        cols, heads = COLUMNS[:ncol] + PATH_COLUMNS, HEADERS[:ncol] + PATH_HEADERS
         self.md.append(f"\n## Table {key} — {title}\n\n{note}\n")
         self.md.append("| controller | source | " + " | ".join(heads) + " |")
         self.md.append("|---|---|" + "---|" * len(heads))
@@ -107,15 +111,16 @@ class _Study:
             entry[c]["gains"] = {k: v for k, v in preset(traj, c).items()}
             self.md.append(f"| {c} | ours | " + " | ".join(_fmt(iae[k]) for k in cols) + " |")
             if c in thesis:
-                self.md.append(f"| {c} | thesis | " + " | ".join(_fmt(v) for v in thesis[c]) + " |")
-        pairs = [(a, b) for a, b in (("ccpm", "ccs"), ("fc_ccpm", "fc_ccs")) if a in runs and b in runs]
+                self.md.append(f"| {c} | thesis | " + " | ".join(_fmt(v) for v in thesis[c]) + " | — | — |")
+        pairs = [(a, b) for a, b in (("ccpm", "ccs"), ("ccpm_thesis", "ccs"), ("fc_ccpm", "fc_ccs"))
+                 if a in runs and b in runs]
         for a, b in pairs:
             ours = [_ratio(entry[a][k], entry[b][k]) for k in cols]
             self.md.append(f"| {a}/{b} | ours | " + " | ".join(_fmt(r) for r in ours) + " |")
             entry[f"{a}/{b}"] = dict(zip(cols, ours))
             if a in thesis and b in thesis:
                 th = [_ratio(x, y) for x, y in zip(thesis[a], thesis[b])]
-                self.md.append(f"| {a}/{b} | thesis | " + " | ".join(_fmt(r) for r in th) + " |")
+                self.md.append(f"| {a}/{b} | thesis | " + " | ".join(_fmt(r) for r in th) + " | — | — |")
                 entry[f"{a}/{b} (thesis)"] = dict(zip(cols, th))
         self.tables[key] = entry
         return runs
@@ -310,24 +315,27 @@ def run_report(out: str, progress: Callable[[str], None] = print, mcap: bool = T
                 "in cycles where the rate sum vanishes (standstill fallback: contour error = whole error).\n")
     s.timing()
     s.workspace()
-    note = ("Gains from Table {g}. CCPM integrates its precompensation in pose space with the exact Jacobian "
-            "(see `rps3_core::control::position`).")
-    s.contour_table("3.2", "trajectory 2, CCS vs CCPM", "trajectory2", ["ccs", "ccpm"], note.format(g="3.1"))
-    s.contour_table("3.4", "trajectory 4, CCS vs CCPM", "trajectory4", ["ccs", "ccpm"], note.format(g="3.3"))
-    s.contour_table("3.6", "sharp corner, CCS vs CCPM", "corner", ["ccs", "ccpm"],
+    note = ("Gains from Table {g}. `ccpm` is this project's CCPM: the precompensation integrated in pose space "
+            "and its accumulators kept normal to the path (a departure from the thesis); `ccpm_thesis` is the "
+            "thesis's CCPM as written — (3.21)–(3.22) summed in leg space with the Jacobian (2.20), no projection "
+            "(see `rps3_core::control::position`). The bold columns are the true contour error, the distance of "
+            "the true pose from the reference path; the thesis's contour columns are its estimate (3.13).")
+    s.contour_table("3.2", "trajectory 2, CCS vs CCPM", "trajectory2", _TABLES["3.2"]["controllers"], note.format(g="3.1"))
+    s.contour_table("3.4", "trajectory 4, CCS vs CCPM", "trajectory4", _TABLES["3.4"]["controllers"], note.format(g="3.3"))
+    s.contour_table("3.6", "sharp corner, CCS vs CCPM", "corner", _TABLES["3.6"]["controllers"],
                     note.format(g="3.5") + " The corner's geometry is this project's definition "
                     "((−0.2, 0) → (0, 0.2) → (0.2, 0) rad, 3.5 s per leg); the thesis's figure is not recoverable.")
     fc_note = ("Gains from Table {g}. Plant: rigid-body model driven through the motor and ball-screw model "
                "(3.27)–(3.43) (K_R = 0.637 mm/rad, η = 0.9, rotor inertia unknown to the controller); the "
                "controller's computed torque uses the rigid-body model only.")
-    s.contour_table("3.8", "trajectory 2, FC+CCS vs FC+CCPM", "trajectory2", ["fc", "fc_ccs", "fc_ccpm"],
+    s.contour_table("3.8", "trajectory 2, FC+CCS vs FC+CCPM", "trajectory2", _TABLES["3.8"]["controllers"],
                     fc_note.format(g="3.7"), **_options("3.8"))
-    s.contour_table("3.10", "trajectory 4, FC+CCS vs FC+CCPM", "trajectory4", ["fc", "fc_ccs", "fc_ccpm"],
+    s.contour_table("3.10", "trajectory 4, FC+CCS vs FC+CCPM", "trajectory4", _TABLES["3.10"]["controllers"],
                     fc_note.format(g="3.9"), **_options("3.10"))
     ideal_note = ("Same laws with an ideal drive and a plant heavier than the model (+0.1 kg payload, 5 N·s/m "
                   "leg friction): what remains when the actuator dynamics are removed.")
     s.contour_table("3.8-ideal", "trajectory 2, force control, ideal drive with model mismatch", "trajectory2",
-                    ["fc", "fc_ccs", "fc_ccpm"], ideal_note, figures=False, **_options("3.8-ideal"))
+                    _TABLES["3.8-ideal"]["controllers"], ideal_note, figures=False, **_options("3.8-ideal"))
     rig = ("Chapter 4 in simulation: rig-like options (1 µm scale, 1 µm noise, one period of command delay, "
            "leg 2 twice as slow). The thesis's numbers are measurements on the rig. The contour error's "
            "standstill threshold follows the sensor (2·(r + 3√2σ)/T, `ContourOptions::for_sensor`), so where z "
@@ -340,7 +348,7 @@ def run_report(out: str, progress: Callable[[str], None] = print, mcap: bool = T
     for key, traj, title in (("4.8", "trajectory2", "trajectory 2"), ("4.9", "trajectory4", "trajectory 4"),
                              ("4.10", "corner", "sharp corner"), ("4.12", "spiral", "spiral (Table 4.11 gains)"),
                              ("4.13", "validation", "validation, two laps")):
-        s.contour_table(key, f"{title}, CCS vs CCPM, rig-like", traj, ["ccs", "ccpm"], rig, figures=False,
+        s.contour_table(key, f"{title}, CCS vs CCPM, rig-like", traj, _TABLES[key]["controllers"], rig, figures=False,
                         **_options(key))
     s.hybrid()
     s.model_error()

@@ -78,6 +78,12 @@ class Run:
         self.contour_error: np.ndarray = data.pop("contour_error")
         self.leg_position_error: np.ndarray = data.pop("leg_position_error")
         self.leg_contour_error: np.ndarray = data.pop("leg_contour_error")
+        #: True contour error (N, 2): distance of the true pose from the
+        #: reference path — z in m, (alpha, beta) in rad — over the path within
+        #: ±1 s of the reference time (``rps3_core::trajectory::path_distance``).
+        self.path_distance: np.ndarray = data.pop("path_distance")
+        #: Nearest path point minus the true pose (N, 3), (z, alpha, beta).
+        self.path_error: np.ndarray = data.pop("path_error")
         self.saturated: np.ndarray = data.pop("saturated")
         self.fk_iterations: np.ndarray = data.pop("fk_iterations")
         self.forces: Optional[np.ndarray] = data.pop("forces", None)
@@ -100,14 +106,17 @@ class Run:
         """IAE as the thesis defines it (mean absolute error; alpha and beta
         summed; the leg columns sum the three legs), plus ``_max`` and ``_rms``
         variants. Keys: tracking_z, tracking_ab, contour_z, contour_ab,
-        leg_position, leg_contour. ``units="si"`` (m, rad) or ``"thesis"``
-        (mm for z and legs, rad)."""
+        leg_position, leg_contour — and, beside them, the true contour error
+        ``path_distance_z`` and ``path_distance_ab`` (means of
+        :attr:`path_distance`; the thesis's contour columns are its estimate
+        (3.13)). ``units="si"`` (m, rad) or ``"thesis"`` (mm for z and legs,
+        rad)."""
         if units not in ("si", "thesis"):
             raise ValueError("units must be 'si' or 'thesis'")
         out = dict(self._metrics)
         if units == "thesis":
             for k in list(out):
-                if k.startswith(("tracking_z", "contour_z", "leg_")):
+                if k.startswith(("tracking_z", "contour_z", "leg_", "path_distance_z")):
                     out[k] *= 1e3
         return out
 
@@ -134,7 +143,7 @@ class Run:
         """Every array of the run by name."""
         names = ["t", "pose_desired", "velocity_desired", "pose_actual", "pose_true", "lengths_reference", "lengths_target",
                  "lengths", "lengths_true", "command", "command_applied", "tracking_error", "contour_error", "leg_position_error",
-                 "leg_contour_error", "saturated", "fk_iterations", "forces", "contact_force",
+                 "leg_contour_error", "path_distance", "path_error", "saturated", "fk_iterations", "forces", "contact_force",
                  "contact_force_desired"]
         return {n: getattr(self, n) for n in names if getattr(self, n) is not None}
 

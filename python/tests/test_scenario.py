@@ -94,3 +94,27 @@ def test_scenarios_machines_and_trajectories_pickle():
     sb = pickle.loads(pickle.dumps(s))
     assert sb == s
     assert sb.run().iae() == s.run().iae()
+
+
+def test_true_path_distance_matches_the_circle_closed_form():
+    # Trajectory 2's (alpha, beta) path is the circle of radius 0.2 about 0 and
+    # z stands still: an independent check of the core's path distance on the
+    # true pose, with a quantized sensor so that estimate and truth differ.
+    run = rps3.simulate("trajectory2", "ccs", quantization=1e-6)
+    ab = run.pose_true[:, 3:5]
+    expected_ab = np.abs(np.hypot(ab[:, 0], ab[:, 1]) - 0.2)
+    np.testing.assert_allclose(run.path_distance[:, 1], expected_ab, atol=1e-12)
+    np.testing.assert_allclose(run.path_distance[:, 0], np.abs(run.pose_true[:, 2] - 0.27), atol=1e-15)
+    iae = run.iae()
+    assert iae["path_distance_ab"] == pytest.approx(expected_ab.mean(), rel=1e-9)
+    assert iae["path_distance_ab"] > 0 and np.isfinite(iae["path_distance_ab_max"])
+
+
+def test_ccpm_thesis_is_ccpm_with_the_thesis_switches():
+    a = rps3.simulate("trajectory4", "ccpm_thesis").iae()
+    b = rps3.simulate("trajectory4", "ccpm", precompensation="leg_euler", projection=False, jacobian="thesis").iae()
+    assert a == b
+    c = rps3.simulate("trajectory4", "ccpm").iae()
+    assert c["path_distance_ab"] != a["path_distance_ab"]
+    with pytest.raises(rps3.Rps3Error, match="projection does not apply"):
+        rps3.simulate("trajectory4", "ccs", projection=False)

@@ -36,7 +36,7 @@ use crate::control::{
 use crate::dynamics::ContactSurface;
 use crate::error::{Error, Result};
 use crate::kinematics::exact::{AnyModel, ExactModel};
-use crate::kinematics::{pose_z_axis, ForwardOptions, ThesisModel};
+use crate::kinematics::{pose_z_axis, ForwardOptions, JacobianForm, ThesisModel};
 use crate::machine::Machine;
 use crate::sim::{
     ArxPlant, RigidBodyPlant, RigidPlantOptions, RunSummary, Sensor, SimulationOptions, Simulator,
@@ -60,8 +60,10 @@ pub enum LawKind {
     Pid,
     /// Cross-coupled control (Fig. 3.3).
     Ccs,
-    /// Cross-coupled precompensation (Fig. 3.4).
+    /// Cross-coupled precompensation (Fig. 3.4), this project's version.
     Ccpm,
+    /// The thesis's CCPM as written ([`PositionConfig::ccpm_thesis`]).
+    CcpmThesis,
     /// Computed torque (3.45).
     Fc,
     /// Computed torque + CCS (Fig. 3.23).
@@ -87,11 +89,12 @@ pub enum Family {
 
 impl LawKind {
     /// All nine, in the order of the Python API's `CONTROLLERS`.
-    pub const ALL: [LawKind; 9] = [
+    pub const ALL: [LawKind; 10] = [
         Self::OpenLoop,
         Self::Pid,
         Self::Ccs,
         Self::Ccpm,
+        Self::CcpmThesis,
         Self::Fc,
         Self::FcCcs,
         Self::FcCcpm,
@@ -106,6 +109,7 @@ impl LawKind {
             Self::Pid => "pid",
             Self::Ccs => "ccs",
             Self::Ccpm => "ccpm",
+            Self::CcpmThesis => "ccpm_thesis",
             Self::Fc => "fc",
             Self::FcCcs => "fc_ccs",
             Self::FcCcpm => "fc_ccpm",
@@ -117,7 +121,9 @@ impl LawKind {
     /// Its family (and so its plant).
     pub const fn family(self) -> Family {
         match self {
-            Self::OpenLoop | Self::Pid | Self::Ccs | Self::Ccpm => Family::Position,
+            Self::OpenLoop | Self::Pid | Self::Ccs | Self::Ccpm | Self::CcpmThesis => {
+                Family::Position
+            }
             Self::Fc | Self::FcCcs | Self::FcCcpm => Family::Force,
             Self::Hybrid | Self::HybridCcs => Family::Hybrid,
         }
@@ -129,7 +135,7 @@ impl LawKind {
             Self::OpenLoop => Some(PositionLaw::OpenLoop),
             Self::Pid => Some(PositionLaw::Uncoupled),
             Self::Ccs => Some(PositionLaw::Ccs),
-            Self::Ccpm => Some(PositionLaw::Ccpm),
+            Self::Ccpm | Self::CcpmThesis => Some(PositionLaw::Ccpm),
             _ => None,
         }
     }
@@ -275,6 +281,8 @@ pub enum OptionValue<'a> {
     Text(&'a str),
     /// One or three numbers.
     Numbers(&'a [f64]),
+    /// A switch.
+    Flag(bool),
 }
 
 impl From<f64> for OptionValue<'_> {
@@ -350,6 +358,16 @@ impl OptionValue<'_> {
         }
     }
 
+    fn flag(&self, option: &'static str) -> Result<bool> {
+        match *self {
+            Self::Flag(b) => Ok(b),
+            _ => Err(Error::WrongValue {
+                option,
+                expected: "True or False",
+            }),
+        }
+    }
+
     fn text(&self, option: &'static str) -> Result<&str> {
         match *self {
             Self::Text(t) => Ok(t),
@@ -392,6 +410,10 @@ pub enum LawSpec {
         gains: ContourGains,
         /// CCPM integration.
         precompensation: Precompensation,
+        /// CCPM: project the accumulators normal to the path.
+        projection: bool,
+        /// CCPM leg-space integration: which Jacobian.
+        jacobian: JacobianForm,
     },
     /// FC, FC+CCS, FC+CCPM.
     Force {
@@ -515,7 +537,7 @@ pub struct Scenario<T> {
 }
 
 /// Every option [`Scenario::set_option`] takes, with what it means.
-pub const OPTIONS: [(&str, &str); 28] = [
+pub const OPTIONS: [(&str, &str); 30] = [
     ("truth", "model for the true pose: 'thesis' or 'exact'"),
     ("quantization", "sensor resolution, m (e.g. 1e-6)"),
     ("noise_std", "sensor noise, m"),
@@ -541,6 +563,14 @@ pub const OPTIONS: [(&str, &str); 28] = [
         "ARX legs: 1 or 3 time-scale factors (position laws)",
     ),
     ("precompensation", "CCPM: 'pose' or 'leg_euler'"),
+    (
+        "projection",
+        "CCPM: keep the precompensation normal to the path (True/False)",
+    ),
+    (
+        "jacobian",
+        "CCPM leg-space integration: 'exact' or 'thesis' (2.20)",
+    ),
     (
         "max_command",
         "command limit, control units (position laws)",
@@ -622,10 +652,21 @@ impl<T: Trajectory> Scenario<T> {
         let (spec, plant, max_command, contact) = match law.family() {
             Family::Position => {
                 let pl = law.position_law().unwrap_or(PositionLaw::Ccs);
+                let thesis = law == LawKind::CcpmThesis;
                 let spec = LawSpec::Position {
                     law: pl,
                     gains: presets::position_preset(table_trajectory, pl),
-                    precompensation: Precompensation::Pose,
+                    precompensation: if thesis {
+                        Precompensation::LegEuler
+                    } else {
+                        Precompensation::Pose
+                    },
+                    projection: !thesis,
+                    jacobian: if thesis {
+                        JacobianForm::Thesis
+                    } else {
+                        JacobianForm::Exact
+                    },
                 };
                 (spec, arx, presets::MAX_COMMAND, None)
             }
@@ -813,6 +854,32 @@ impl<T: Trajectory> Scenario<T> {
                             law,
                         })
                     }
+                }
+            }
+            "projection" | "jacobian" => {
+                let option = if key == "projection" {
+                    "projection"
+                } else {
+                    "jacobian"
+                };
+                let law = self.law_kind.name();
+                let LawSpec::Position {
+                    law: PositionLaw::Ccpm,
+                    projection,
+                    jacobian,
+                    ..
+                } = &mut self.law
+                else {
+                    return Err(Error::NotApplicable { option, law });
+                };
+                if option == "projection" {
+                    *projection = value.flag(option)?;
+                } else {
+                    *jacobian = match value.text(option)? {
+                        "exact" => JacobianForm::Exact,
+                        "thesis" => JacobianForm::Thesis,
+                        _ => return Err(Error::UnknownName { kind: "jacobian" }),
+                    };
                 }
             }
             "max_command" => {
@@ -1020,6 +1087,7 @@ impl<T: Trajectory> Scenario<T> {
             read_every: self.sensor.read_every,
             update_every: self.actuation.update_every,
             after_fault: self.after_fault,
+            path_metrics: true,
         }
     }
 
@@ -1117,6 +1185,8 @@ impl<T: Trajectory> Scenario<T> {
                 law,
                 gains,
                 precompensation,
+                projection,
+                jacobian,
             } => {
                 let PlantSpec::Arx { legs } = self.plant else {
                     return Err(Error::NotApplicable {
@@ -1130,11 +1200,14 @@ impl<T: Trajectory> Scenario<T> {
                 cfg.contour = contour;
                 cfg.forward = self.forward;
                 cfg.precompensation = precompensation;
+                cfg.projection = projection;
+                cfg.jacobian = jacobian;
                 cfg.safe_stop = self.safe_stop;
                 cfg.anti_windup = self.anti_windup;
                 let c = PositionController::new(self.model, cfg)?;
                 let plant = ArxPlant::new(legs, self.dt)?;
                 let mut sim = Simulator::new(m, self.model, c, plant, &self.trajectory, options)?;
+                sim.set_truth(self.truth);
                 Ok(sim.run(sink))
             }
             LawSpec::Force { law, gains } => {
@@ -1148,6 +1221,7 @@ impl<T: Trajectory> Scenario<T> {
                 let c = ComputedTorqueController::new(ThesisModel, cfg)?;
                 let plant = RigidBodyPlant::new(self.rigid_options()?)?;
                 let mut sim = Simulator::new(m, ThesisModel, c, plant, &self.trajectory, options)?;
+                sim.set_truth(self.truth);
                 Ok(sim.run(sink))
             }
             LawSpec::Hybrid { gains } => {
@@ -1171,6 +1245,7 @@ impl<T: Trajectory> Scenario<T> {
                 let plant = RigidBodyPlant::new(self.rigid_options()?)?;
                 let mut sim =
                     Simulator::new(m, ThesisModel, ctrl, plant, &self.trajectory, options)?;
+                sim.set_truth(self.truth);
                 Ok(sim.run(sink))
             }
         }

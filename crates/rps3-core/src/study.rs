@@ -123,7 +123,7 @@ impl Table {
         match self {
             Self::T3_8 | Self::T3_10 | Self::T3_8Ideal => &[Fc, FcCcs, FcCcpm],
             Self::T4_6 | Self::T4_7 => &[OpenLoop, Pid],
-            _ => &[Ccs, Ccpm],
+            _ => &[Ccs, Ccpm, CcpmThesis],
         }
     }
 

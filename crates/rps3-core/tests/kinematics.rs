@@ -133,6 +133,13 @@ fn thesis_jacobian_2_20_is_the_beta_zero_case() {
     assert!((thesis_form(&flat) - length_jacobian(&m, &flat)).amax() < 1e-15);
     let tilted = Pose::new(0.27, 0.2, 0.3);
     assert!((thesis_form(&tilted) - length_jacobian(&m, &tilted)).amax() > 1e-3);
+    // The named (2.20) the thesis's CCPM uses is this form at every pose.
+    for q in [flat, tilted, Pose::new(0.29, -0.3, -0.25)] {
+        assert!(
+            (thesis_form(&q) - rps3_core::kinematics::thesis_length_jacobian(&m, &q)).amax()
+                < 1e-15
+        );
+    }
 }
 
 #[test]

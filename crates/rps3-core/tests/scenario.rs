@@ -92,7 +92,10 @@ fn a_scenario_run_equals_the_same_run_wired_by_hand() {
         c,
         ArxPlant::thesis(0.01).unwrap(),
         traj,
-        SimulationOptions::default(),
+        SimulationOptions {
+            path_metrics: true,
+            ..Default::default()
+        },
     )
     .unwrap();
     let mut b = IaeAccumulator::new();

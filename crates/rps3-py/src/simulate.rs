@@ -65,6 +65,7 @@ enum Value {
     Integer(i64),
     Text(String),
     Numbers(Vec<f64>),
+    Flag(bool),
 }
 
 impl Value {
@@ -79,7 +80,7 @@ impl Value {
             ))
         };
         if v.is_instance_of::<pyo3::types::PyBool>() {
-            return Err(wrong());
+            return Ok(Self::Flag(v.extract()?));
         }
         if v.is_instance_of::<PyString>() {
             return Ok(Self::Text(v.extract()?));
@@ -104,6 +105,7 @@ impl Value {
             Self::Integer(i) => OptionValue::Integer(*i),
             Self::Text(t) => OptionValue::Text(t),
             Self::Numbers(v) => OptionValue::Numbers(v),
+            Self::Flag(b) => OptionValue::Flag(*b),
         }
     }
 }
@@ -264,6 +266,7 @@ pub fn _thesis_tables(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
                 OptionValue::Integer(i) => opts.set_item(k, i)?,
                 OptionValue::Text(t) => opts.set_item(k, t)?,
                 OptionValue::Numbers(xs) => opts.set_item(k, xs.to_vec())?,
+                OptionValue::Flag(b) => opts.set_item(k, b)?,
             }
         }
         d.set_item("options", opts)?;
@@ -439,6 +442,13 @@ pub fn records_to_dict<'py>(py: Python<'py>, out: &RunOutput) -> PyResult<Bound<
     d.set_item("contour_error", col(&|x| x.contour_error))?;
     d.set_item("leg_position_error", col(&|x| x.leg_position_error))?;
     d.set_item("leg_contour_error", col(&|x| x.leg_contour_error))?;
+    d.set_item("path_error", col(&|x| x.path_error))?;
+    let mut pd = numpy::ndarray::Array2::<f64>::zeros((r.len(), 2));
+    for (i, x) in r.iter().enumerate() {
+        pd[(i, 0)] = x.path_distance_z;
+        pd[(i, 1)] = x.path_distance_ab;
+    }
+    d.set_item("path_distance", pd.into_pyarray(py))?;
     let has_forces = r.first().map(|x| x.has_forces).unwrap_or(false);
     if has_forces {
         d.set_item("forces", col(&|x| x.forces))?;
@@ -477,6 +487,8 @@ pub fn records_to_dict<'py>(py: Python<'py>, out: &RunOutput) -> PyResult<Bound<
         metrics.set_item(format!("contour_ab{suffix}"), c.contour_ab)?;
         metrics.set_item(format!("leg_position{suffix}"), c.leg_position)?;
         metrics.set_item(format!("leg_contour{suffix}"), c.leg_contour)?;
+        metrics.set_item(format!("path_distance_z{suffix}"), c.path_distance_z)?;
+        metrics.set_item(format!("path_distance_ab{suffix}"), c.path_distance_ab)?;
     }
     d.set_item("metrics", metrics)?;
     Ok(d)

@@ -60,7 +60,9 @@ use super::pid::{IncrementalPid, PidGains};
 use super::servo::{Law, LawCommand, LawInput, SafeStop, Servo, ServoConfig, StopInput};
 use super::Diagnostics;
 use crate::error::{Error, Result};
-use crate::kinematics::{ForwardOptions, KinematicModel, LegLengths, Pose};
+use crate::kinematics::{
+    thesis_length_jacobian, ForwardOptions, JacobianForm, KinematicModel, LegLengths, Pose,
+};
 use crate::machine::Machine;
 use nalgebra::Vector3;
 
@@ -158,6 +160,11 @@ pub struct PositionConfig {
     pub safe_stop: SafeStop,
     /// Back-calculation gain of the anti-windup, `[0, 1]` (see [`ServoConfig`]).
     pub anti_windup: f64,
+    /// CCPM: keep the accumulated precompensation normal to the path (this
+    /// project's change; `false` is the thesis as written).
+    pub projection: bool,
+    /// CCPM (leg-space integration): which Jacobian maps the correction to the legs.
+    pub jacobian: JacobianForm,
 }
 
 impl PositionConfig {
@@ -177,6 +184,21 @@ impl PositionConfig {
             precompensation: Precompensation::Pose,
             safe_stop: servo.safe_stop,
             anti_windup: servo.anti_windup,
+            projection: true,
+            jacobian: JacobianForm::Exact,
+        }
+    }
+
+    /// The thesis's CCPM as written: (3.21)–(3.22) integrated in leg space
+    /// by Euler sums with the Jacobian (2.20), no normal projection, the
+    /// (3.13) estimate with backward-difference rates, (3.23) read as
+    /// `E_L = L_f − L_t` (see the module docs).
+    pub fn ccpm_thesis(gains: ContourGains) -> Self {
+        Self {
+            precompensation: Precompensation::LegEuler,
+            projection: false,
+            jacobian: JacobianForm::Thesis,
+            ..Self::new(PositionLaw::Ccpm, gains)
         }
     }
 
@@ -210,6 +232,10 @@ pub struct PositionControl {
     pub precompensation: Precompensation,
     /// Open-loop gain per leg, control units per m.
     pub open_loop_gain: Vector3<f64>,
+    /// CCPM: project the accumulators normal to the path.
+    pub projection: bool,
+    /// CCPM leg-space integration: which Jacobian.
+    pub jacobian: JacobianForm,
     position_pid: [IncrementalPid; 3],
     contour_pid: [IncrementalPid; 3],
     start_lengths: LegLengths,
@@ -226,6 +252,8 @@ impl PositionControl {
             gains: config.gains,
             precompensation: config.precompensation,
             open_loop_gain: config.open_loop_gain,
+            projection: config.projection,
+            jacobian: config.jacobian,
             position_pid: [IncrementalPid::new(); 3],
             contour_pid: [IncrementalPid::new(); 3],
             start_lengths: LegLengths::default(),
@@ -303,20 +331,31 @@ impl Law for PositionControl {
         let mut target = l_ref;
         let mut saturated = false;
         if self.law == PositionLaw::Ccpm {
-            self.contour_integral = err.normal_part(&(self.contour_integral + err.contour * dt));
+            let project = |v: Vector3<f64>| {
+                if self.projection {
+                    err.normal_part(&v)
+                } else {
+                    v
+                }
+            };
+            self.contour_integral = project(self.contour_integral + err.contour * dt);
             let correction =
                 err.contour * g.precompensation_p + self.contour_integral * g.precompensation_i;
             match self.precompensation {
                 Precompensation::Pose => {
-                    self.offset = err.normal_part(&(self.offset + correction * dt));
+                    self.offset = project(self.offset + correction * dt);
                     target = model
                         .lengths(machine, &(reference.q + self.offset))
                         .map_err(command_fault)?;
                 }
                 Precompensation::LegEuler => {
-                    let j = model
-                        .jacobian(machine, &front.estimate.pose)
-                        .map_err(command_fault)?;
+                    let qa = &front.estimate.pose;
+                    let j = match self.jacobian {
+                        JacobianForm::Exact => {
+                            model.jacobian(machine, qa).map_err(command_fault)?
+                        }
+                        JacobianForm::Thesis => thesis_length_jacobian(machine, qa),
+                    };
                     self.offset += j * correction * dt;
                     target += self.offset;
                 }

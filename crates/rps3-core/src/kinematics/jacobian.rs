@@ -80,6 +80,24 @@ pub fn length_jacobian(machine: &Machine, q: &Pose) -> Matrix3<f64> {
     length_jacobian_from(&LegGeometry::at(machine, q), q[2])
 }
 
+/// The thesis's Jacobian (2.20) at `q`: rows `(n_z, (qᵢ × nᵢ)_x, (qᵢ × nᵢ)_y)`
+/// — the exact Jacobian's β = 0 form, which treats `(α̇, β̇)` as the
+/// angular velocity's x and y components. Kept so the thesis's CCPM can run
+/// as written (`ccpm_thesis`); it differs from [`length_jacobian`] by
+/// `O(|β|)` in the α column.
+pub fn thesis_length_jacobian(machine: &Machine, q: &Pose) -> Matrix3<f64> {
+    length_jacobian_from(&LegGeometry::at(machine, q), 0.0)
+}
+
+/// Which length Jacobian a law uses where it maps pose rates to leg rates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum JacobianForm {
+    /// The exact `∂l/∂q` of the controller's model ([`length_jacobian`] for the thesis model).
+    Exact,
+    /// The thesis's (2.20) ([`thesis_length_jacobian`]).
+    Thesis,
+}
+
 /// 2-norm condition number of a 3×3 matrix (σ_max/σ_min); ∞ when singular.
 pub fn condition_number(j: &Matrix3<f64>) -> f64 {
     let sv = j.singular_values();

@@ -31,7 +31,8 @@ pub mod workspace;
 pub use forward::{forward_kinematics, ForwardOptions, ForwardSolution};
 pub use inverse::{check_lengths, check_pose, inverse_kinematics, leg_lengths, LegGeometry};
 pub use jacobian::{
-    angular_velocity_map, condition_number, length_jacobian, link_jacobians, LinkJacobians,
+    angular_velocity_map, condition_number, length_jacobian, link_jacobians,
+    thesis_length_jacobian, JacobianForm, LinkJacobians,
 };
 pub use motion::{leg_motion, LegMotion, PlatformMotion};
 pub use workspace::{z_range, ZRange};

@@ -6,6 +6,9 @@
 //! coordinates) gives the max and RMS variants, which the thesis lacks.
 //! Values are SI (m, rad); [`IaeColumns::in_thesis_units`] gives mm and rad
 //! as the thesis prints them. Cycles in the fault state are not counted.
+//! Beside the thesis's columns, the true contour error: the mean distance of
+//! the true pose from the path ([`crate::trajectory::path_distance`]), where
+//! the simulator computes it ([`super::SimulationOptions::path_metrics`]).
 
 use super::simulator::CycleRecord;
 use super::sink::Sink;
@@ -25,6 +28,10 @@ pub struct IaeColumns {
     pub leg_position: f64,
     /// Leg contour error, legs 1 + 2 + 3.
     pub leg_contour: f64,
+    /// True contour error, z: distance of the true z from the path's z (not a thesis column).
+    pub path_distance_z: f64,
+    /// True contour error, (α, β): distance from the path's (α, β) curve (not a thesis column).
+    pub path_distance_ab: f64,
 }
 
 impl IaeColumns {
@@ -37,6 +44,8 @@ impl IaeColumns {
             contour_ab: self.contour_ab,
             leg_position: self.leg_position * 1e3,
             leg_contour: self.leg_contour * 1e3,
+            path_distance_z: self.path_distance_z * 1e3,
+            path_distance_ab: self.path_distance_ab,
         }
     }
 }
@@ -54,7 +63,7 @@ pub struct IaeSummary {
     pub samples: u64,
 }
 
-const COLUMNS: usize = 12;
+const COLUMNS: usize = 14;
 
 /// Accumulates the metrics over the records it is fed.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -102,6 +111,13 @@ impl IaeAccumulator {
                 self.max[c] = self.max[c].max(a);
             }
         }
+        for (c, a) in [(12, r.path_distance_z), (13, r.path_distance_ab)] {
+            if a.is_finite() {
+                self.sum_abs[c] += a;
+                self.sum_sq[c] += a * a;
+                self.max[c] = self.max[c].max(a);
+            }
+        }
         self.n += 1;
     }
 
@@ -117,6 +133,8 @@ impl IaeAccumulator {
             contour_ab: x[4] + x[5],
             leg_position: x[6] + x[7] + x[8],
             leg_contour: x[9] + x[10] + x[11],
+            path_distance_z: x[12],
+            path_distance_ab: x[13],
         };
         IaeSummary {
             iae: group(&mean),

@@ -19,9 +19,10 @@ use super::sensor::Sensor;
 use super::sink::Sink;
 use crate::control::{Controller, Fault, FaultCause, Measurement};
 use crate::error::{Error, Result};
-use crate::kinematics::{checked_lengths, KinematicModel, LegLengths, Pose};
+use crate::kinematics::exact::AnyModel;
+use crate::kinematics::{checked_lengths, ForwardOptions, KinematicModel, LegLengths, Pose};
 use crate::machine::Machine;
-use crate::trajectory::Trajectory;
+use crate::trajectory::{path_distance, Trajectory};
 use nalgebra::Vector3;
 
 /// Longest command delay, in control periods.
@@ -42,6 +43,10 @@ pub struct SimulationOptions {
     pub update_every: u32,
     /// Seconds the run goes on after a fault, so the safe stop is seen (0: stop at once).
     pub after_fault: f64,
+    /// Compute the true pose and its distance to the path every cycle
+    /// (`CycleRecord::pose_true`, `path_distance_*`, `path_error`); ~10–30 µs
+    /// a cycle, so off by default for raw speed, on in every [`crate::Scenario`].
+    pub path_metrics: bool,
 }
 
 impl Default for SimulationOptions {
@@ -53,6 +58,7 @@ impl Default for SimulationOptions {
             read_every: 1,
             update_every: 1,
             after_fault: 0.0,
+            path_metrics: false,
         }
     }
 }
@@ -104,6 +110,15 @@ pub struct CycleRecord {
     pub lengths: LegLengths,
     /// True lengths, m.
     pub lengths_true: LegLengths,
+    /// True pose: forward kinematics of the true lengths under the truth
+    /// model (zero unless `path_metrics`).
+    pub pose_true: Pose,
+    /// True contour error, z: distance of the true z from the path's z values, m.
+    pub path_distance_z: f64,
+    /// True contour error, (α, β): distance from the path's (α, β) curve, rad.
+    pub path_distance_ab: f64,
+    /// Nearest path point minus the true pose, (z, α, β).
+    pub path_error: Vector3<f64>,
     /// Command sent this cycle (before the delay line).
     pub command: Vector3<f64>,
     /// Command the actuator applied this cycle (after the delay line and the
@@ -146,6 +161,10 @@ impl Default for CycleRecord {
             lengths_target: LegLengths::default(),
             lengths: LegLengths::default(),
             lengths_true: LegLengths::default(),
+            pose_true: Pose::default(),
+            path_distance_z: 0.0,
+            path_distance_ab: 0.0,
+            path_error: z,
             command: z,
             command_applied: z,
             tracking_error: z,
@@ -194,6 +213,8 @@ pub struct Simulator<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajecto
     stop_left: u64,
     measured: LegLengths,
     applied: Vector3<f64>,
+    truth: Option<AnyModel>,
+    pose_true: Pose,
 }
 
 impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m, K, C, P, T> {
@@ -240,6 +261,8 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
             stop_left: 0,
             measured: LegLengths::default(),
             applied: Vector3::zeros(),
+            truth: None,
+            pose_true: Pose::default(),
         };
         sim.reset()?;
         Ok(sim)
@@ -258,7 +281,14 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
         self.stop_left = 0;
         self.measured = lengths;
         self.applied = Vector3::zeros();
+        self.pose_true = start;
         Ok(())
+    }
+
+    /// The model that turns the plant's true lengths into the true pose
+    /// (default: the simulator's model).
+    pub fn set_truth(&mut self, truth: AnyModel) {
+        self.truth = Some(truth);
     }
 
     /// Number of cycles a full run has.
@@ -336,6 +366,26 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
                 self.stop_left.saturating_sub(1)
             };
         }
+        let (mut path_z, mut path_ab, mut path_error) = (0.0, 0.0, Vector3::zeros());
+        if self.options.path_metrics {
+            // The independent measure: the plant's true lengths through the
+            // truth model, warm-started; a failed solve keeps the last pose.
+            let opts = ForwardOptions {
+                check_stroke: false,
+                ..ForwardOptions::default()
+            };
+            let truth: &dyn KinematicModel = match &self.truth {
+                Some(t) => t,
+                None => &self.model,
+            };
+            if let Ok(s) = truth.forward(self.machine, &lengths_true, &self.pose_true, &opts) {
+                self.pose_true = s.pose;
+            }
+            let d = path_distance(&self.trajectory, t, &self.pose_true);
+            path_z = d.z;
+            path_ab = d.ab;
+            path_error = Vector3::new(d.error_z, d.error_ab.x, d.error_ab.y);
+        }
         let d = out.diagnostics;
         let forces = self.plant.forces();
         let record = CycleRecord {
@@ -348,6 +398,10 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
             lengths_target: d.lengths_target,
             lengths: measured,
             lengths_true,
+            pose_true: self.pose_true,
+            path_distance_z: path_z,
+            path_distance_ab: path_ab,
+            path_error,
             command: out.command,
             command_applied: applied,
             tracking_error: d.error.tracking,

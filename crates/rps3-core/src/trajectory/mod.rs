@@ -4,12 +4,14 @@
 //! * [`thesis`]: the ten trajectories of the thesis (§2.2, §2.6, §3.4, §4.2–4.4).
 //! * [`samples`]: user trajectories from samples (t, q, q̇, q̈).
 //! * [`waypoints`]: straight lines between waypoints at a feed rate.
+//! * [`distance`]: the true contour error, the distance from a pose to the path.
 //! * [`feasibility`]: the first stroke or TOW violation along a trajectory.
 //! * `owned` (std): [`OwnedTrajectory`], any of the above owning its data
 //!   (what a [`crate::scenario::Scenario`] carries across threads).
 //!
 //! Every trajectory is sampled on `[0, duration]`; a time outside is clamped.
 
+pub mod distance;
 pub mod feasibility;
 #[cfg(feature = "std")]
 pub mod owned;
@@ -17,6 +19,7 @@ pub mod samples;
 pub mod thesis;
 pub mod waypoints;
 
+pub use distance::{path_distance, PathDistance};
 pub use feasibility::{first_violation, Violation};
 #[cfg(feature = "std")]
 pub use owned::OwnedTrajectory;

@@ -1,0 +1,234 @@
+//! The true contour error: the distance from a pose to the reference *path*
+//! (not the thesis's rate-based estimate (3.13), which lags with
+//! backward-difference rates and which a controller can drive to zero while
+//! the platform is still off the path).
+//!
+//! Two separate searches over the part of the path within ±[`WINDOW`] s of
+//! the reference time (clamped to the trajectory):
+//!
+//! * **(α, β)**: the Euclidean distance from the actual `(α, β)` to the
+//!   reference `(α, β)` curve, rad;
+//! * **z**: the distance from the actual z to the set of z values the path
+//!   takes in the window, m — an interval, so a path standing still in z gives
+//!   the whole z error.
+//!
+//! Method, for any [`Trajectory`]: a coarse scan every [`SCAN_STEP`] s finds
+//! the best sample; a golden-section search on the bracket around it refines
+//! the parameter to 1e-13 s, and where the curve is smooth one Newton step on
+//! `d²(s)` with the trajectory's analytic rate and acceleration polishes it.
+//! The distance is stationary at its minimum, so a parameter error of 1e-13 s
+//! costs nothing measurable in the distance; at a corner the minimum sits at
+//! the vertex, which the golden section brackets exactly. Never NaN: a
+//! non-finite pose gives an infinite distance. Allocation-free.
+
+use super::Trajectory;
+use crate::kinematics::Pose;
+use nalgebra::Vector2;
+
+/// Half-width of the search window around the reference time, s.
+pub const WINDOW: f64 = 1.0;
+/// Coarse scan step, s.
+pub const SCAN_STEP: f64 = 0.005;
+/// Parameter tolerance of the refinement, s.
+const TOLERANCE: f64 = 1e-13;
+
+/// The distance from a pose to the reference path.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathDistance {
+    /// Distance of the actual z from the z values of the path, m.
+    pub z: f64,
+    /// Distance of the actual (α, β) from the (α, β) curve, rad.
+    pub ab: f64,
+    /// The nearest path z minus the actual z, m.
+    pub error_z: f64,
+    /// The nearest path (α, β) minus the actual (α, β), rad.
+    pub error_ab: Vector2<f64>,
+    /// Trajectory time of the nearest (α, β) point, s.
+    pub time_ab: f64,
+}
+
+fn ab_of<T: Trajectory + ?Sized>(traj: &T, s: f64) -> Vector2<f64> {
+    let q = traj.sample(s).q;
+    Vector2::new(q.alpha(), q.beta())
+}
+
+/// Golden-section minimum of `f` on `[a, b]`.
+fn golden(mut a: f64, mut b: f64, f: &mut impl FnMut(f64) -> f64) -> f64 {
+    const R: f64 = 0.618_033_988_749_894_8;
+    let mut c = b - R * (b - a);
+    let mut d = a + R * (b - a);
+    let (mut fc, mut fd) = (f(c), f(d));
+    let mut guard = 0;
+    while b - a > TOLERANCE && guard < 200 {
+        guard += 1;
+        if fc <= fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - R * (b - a);
+            fc = f(c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + R * (b - a);
+            fd = f(d);
+        }
+    }
+    if fc <= fd {
+        c
+    } else {
+        d
+    }
+}
+
+/// Minimum of `f` over `[lo, hi]`: scan, then golden section around the best
+/// sample. Returns the parameter.
+fn minimize(lo: f64, hi: f64, f: &mut impl FnMut(f64) -> f64) -> f64 {
+    let n = libm::ceil((hi - lo) / SCAN_STEP).max(1.0) as usize;
+    let h = (hi - lo) / n as f64;
+    let (mut best_k, mut best) = (0, f64::INFINITY);
+    for k in 0..=n {
+        let v = f(lo + k as f64 * h);
+        if v < best {
+            best = v;
+            best_k = k;
+        }
+    }
+    let a = lo + best_k.saturating_sub(1) as f64 * h;
+    let b = (lo + (best_k + 1) as f64 * h).min(hi);
+    let s = golden(a, b, f);
+    // Ends of the window are candidates too (the golden section never
+    // evaluates a bracket's end exactly).
+    [s, lo, hi]
+        .into_iter()
+        .fold((s, f64::INFINITY), |(bs, bv), x| {
+            let v = f(x);
+            if v < bv {
+                (x, v)
+            } else {
+                (bs, bv)
+            }
+        })
+        .0
+}
+
+/// The distance from `actual` to the path of `trajectory` near time `t`.
+pub fn path_distance<T: Trajectory + ?Sized>(
+    trajectory: &T,
+    t: f64,
+    actual: &Pose,
+) -> PathDistance {
+    let duration = trajectory.duration();
+    if !actual.is_finite() || !duration.is_finite() {
+        return PathDistance {
+            z: f64::INFINITY,
+            ab: f64::INFINITY,
+            error_z: 0.0,
+            error_ab: Vector2::zeros(),
+            time_ab: t,
+        };
+    }
+    let t = if t.is_finite() {
+        t.clamp(0.0, duration)
+    } else {
+        0.0
+    };
+    let lo = (t - WINDOW).max(0.0);
+    let hi = (t + WINDOW).min(duration);
+    let a = Vector2::new(actual.alpha(), actual.beta());
+    let mut d2 = |s: f64| (ab_of(trajectory, s) - a).norm_squared();
+    let mut s = minimize(lo, hi, &mut d2);
+    // Newton polish where the curve is smooth: d²'(s) = 2 e·ṗ, d²'' = 2(ṗ·ṗ + e·p̈).
+    let sample = trajectory.sample(s);
+    let e = Vector2::new(sample.q.alpha(), sample.q.beta()) - a;
+    let v = Vector2::new(sample.qd[1], sample.qd[2]);
+    let acc = Vector2::new(sample.qdd[1], sample.qdd[2]);
+    let (g, hess) = (e.dot(&v), v.dot(&v) + e.dot(&acc));
+    if hess > 0.0 {
+        let step = g / hess;
+        let polished = (s - step).clamp(lo, hi);
+        if libm::fabs(step) < 10.0 * SCAN_STEP && d2(polished) < d2(s) {
+            s = polished;
+        }
+    }
+    let nearest = ab_of(trajectory, s);
+    let z = actual.z();
+    let z_of = |x: f64| trajectory.sample(x).q.z();
+    let s_min = minimize(lo, hi, &mut |x| z_of(x));
+    let s_max = minimize(lo, hi, &mut |x| -z_of(x));
+    let (zmin, zmax) = (z_of(s_min), z_of(s_max));
+    let nearest_z = z.clamp(zmin, zmax);
+    PathDistance {
+        z: libm::fabs(nearest_z - z),
+        ab: (nearest - a).norm(),
+        error_z: nearest_z - z,
+        error_ab: nearest - a,
+        time_ab: s,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trajectory::{ThesisTrajectory, WaypointTrajectory};
+
+    #[test]
+    fn circle_distance_is_the_radial_offset() {
+        // Trajectory 2: (α, β) on a circle of radius 0.2 about the origin, z = 0.27.
+        let t = ThesisTrajectory::Trajectory2;
+        for (k, (r, zoff)) in [(0.19, 1e-4), (0.2, 0.0), (0.215, -3e-5), (0.2003, 2e-6)]
+            .into_iter()
+            .enumerate()
+        {
+            let time = 1.3 + 0.7 * k as f64;
+            let phase = 2.0 * core::f64::consts::PI * (time + 0.05) / 7.0;
+            let q = Pose::new(0.27 + zoff, r * libm::cos(phase), r * libm::sin(phase));
+            let d = path_distance(&t, time, &q);
+            assert!(
+                (d.ab - libm::fabs(r - 0.2)).abs() < 1e-12,
+                "{} vs {}",
+                d.ab,
+                (r - 0.2f64).abs()
+            );
+            // z stands still: the whole z error is the distance.
+            assert!((d.z - libm::fabs(zoff)).abs() < 1e-15);
+            assert!((d.error_z + zoff).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn corner_distance_is_exact_on_both_segments_and_at_the_vertex() {
+        let p = [
+            Pose::new(0.27, -0.2, 0.0),
+            Pose::new(0.27, 0.0, 0.2),
+            Pose::new(0.27, 0.2, 0.0),
+        ];
+        let w = WaypointTrajectory::new(&p, nalgebra::Vector3::new(0.01, 0.1, 0.1)).unwrap();
+        // Segment 1 runs along (1, 1)/√2 from (−0.2, 0): a point offset along
+        // the normal (−1, 1)/√2 by 0.01 is at distance 0.01.
+        let n = Vector2::new(-1.0, 1.0) / 2f64.sqrt();
+        let on = Vector2::new(-0.1, 0.1) + n * 0.01;
+        let d = path_distance(&w, 1.0, &Pose::new(0.27, on.x, on.y));
+        assert!((d.ab - 0.01).abs() < 1e-12, "{}", d.ab);
+        // Outside the vertex (0, 0.2): the nearest point is the vertex itself.
+        let d = path_distance(&w, 2.0, &Pose::new(0.27, 0.0, 0.23));
+        assert!((d.ab - 0.03).abs() < 1e-12, "{}", d.ab);
+        assert!((d.error_ab - Vector2::new(0.0, -0.03)).norm() < 1e-12);
+        // Non-finite pose: infinite, not NaN.
+        let d = path_distance(&w, 1.0, &Pose::new(f64::NAN, 0.0, 0.0));
+        assert!(d.ab.is_infinite() && d.z.is_infinite());
+    }
+
+    #[test]
+    fn z_distance_is_to_the_interval_of_z_the_window_covers() {
+        // Trajectory 4 rises 3 mm/s: within ±1 s of t = 3 it covers
+        // z ∈ [0.266, 0.272]; a point inside is on the path in z.
+        let t = ThesisTrajectory::Trajectory4;
+        let q = t.sample(3.0).q;
+        let inside = Pose::new(0.2705, q.alpha(), q.beta());
+        assert!(path_distance(&t, 3.0, &inside).z < 1e-15);
+        let above = Pose::new(0.273, q.alpha(), q.beta());
+        assert!((path_distance(&t, 3.0, &above).z - 0.001).abs() < 1e-12);
+    }
+}
