@@ -125,6 +125,43 @@ class _Study:
         self.tables[key] = entry
         return runs
 
+    def ablation(self) -> None:
+        """From the thesis's CCPM to this project's, one switch at a time, judged
+        on the true distance to the path (CCPM/CCS ratio of path α+β IAE)."""
+        self.progress("Ablation: ccpm_thesis → ccpm")
+        variants = [
+            ("ccpm_thesis: leg-space Euler, Jacobian (2.20), no projection", "ccpm_thesis", {}),
+            ("+ exact Jacobian", "ccpm", dict(precompensation="leg_euler", jacobian="exact", projection=False)),
+            ("+ pose-space integration", "ccpm", dict(precompensation="pose", projection=False)),
+            ("+ normal projection (= ccpm)", "ccpm", {}),
+            ("ccpm_thesis + normal projection only", "ccpm", dict(precompensation="leg_euler", jacobian="thesis",
+                                                                  projection=True)),
+        ]
+        trajs = [("trajectory2", "3.2"), ("trajectory4", "3.4"), ("corner", "3.6")]
+        dts = (0.01, 0.001)
+        ccs = {(t, dt): simulate(t, "ccs", dt=dt).iae()["path_distance_ab"] for t, _ in trajs for dt in dts}
+        self.md.append("\n## Ablation — what each change to the thesis's CCPM buys\n")
+        self.md.append("CCPM/CCS ratio of the true contour error (mean distance of the true (α, β) from the path), "
+                       "same gains (Tables 3.1/3.3/3.5), ARX legs, ideal sensor. Each row changes one thing from the "
+                       "row above; the last row switches on only the projection in the thesis's version.\n")
+        head = " | ".join(f"{t} T={dt * 1e3:g} ms" for dt in dts for t, _ in trajs)
+        self.md.append(f"| variant | {head} |")
+        self.md.append("|---|" + "---|" * (len(trajs) * len(dts)))
+        entry: Dict[str, Any] = {}
+        for label, controller, options in variants:
+            cells, row = [], {}
+            for dt in dts:
+                for t, _ in trajs:
+                    r = simulate(t, controller, dt=dt, **options).iae()["path_distance_ab"] / ccs[(t, dt)]
+                    row[f"{t}@{dt:g}"] = r
+                    cells.append(_fmt(r))
+            entry[label] = row
+            self.md.append(f"| {label} | " + " | ".join(cells) + " |")
+        th = [_ratio(THESIS[k]["ccpm"][3], THESIS[k]["ccs"][3]) for _, k in trajs]
+        self.md.append("| thesis (its estimate (3.13), T = 10 ms) | " + " | ".join(_fmt(x) for x in th)
+                       + " | — | — | — |")
+        self.tables["ablation"] = entry
+
     def leg_table(self, key: str, title: str, traj: str, note: str, **options: Any) -> None:
         self.progress(f"Table {key}: {title}")
         self.md.append(f"\n## Table {key} — {title}\n\n{note}\n")
@@ -243,8 +280,8 @@ class _Study:
         self.md.append("Closed loop: ARX legs, true pose from the exact model; the controller believes the thesis's "
                        "model or the exact one. Tool contour error = distance of the true tool tip from the desired "
                        "tool path; the joint-space contour IAE is what the thesis reports.\n")
-        self.md.append("| trajectory | controller | controller's model | joint contour α+β IAE (rad) | mean tool error (mm) | max tool error (mm) | mean tool contour error (µm) | max tool contour error (µm) |")
-        self.md.append("|---|---|---|---|---|---|---|---|")
+        self.md.append("| trajectory | controller | controller's model | joint contour α+β IAE (rad) | **path α+β (rad)** | mean tool error (mm) | max tool error (mm) | mean tool contour error (µm) | max tool contour error (µm) |")
+        self.md.append("|---|---|---|---|---|---|---|---|---|")
         closed: Dict[str, Any] = {}
         for name in ("trajectory2", "trajectory4", "corner"):
             for c in ("ccs", "ccpm"):
@@ -253,12 +290,21 @@ class _Study:
                     e = np.linalg.norm(run.tool_points(tool_length)["error"], axis=1)
                     ce = run.tool_contour_error(tool_length)
                     key = f"{name}/{c}/{model}"
-                    closed[key] = {"contour_ab": run.iae()["contour_ab"], "tool_mean": float(e.mean()),
+                    closed[key] = {"contour_ab": run.iae()["contour_ab"], "path_distance_ab": run.iae()["path_distance_ab"],
+                                   "tool_mean": float(e.mean()),
                                    "tool_max": float(e.max()), "tool_contour_mean": float(ce.mean()),
                                    "tool_contour_max": float(ce.max())}
                     r = closed[key]
-                    self.md.append(f"| {name} | {c} | {model} | {_fmt(r['contour_ab'])} | {r['tool_mean'] * 1e3:.3f} | "
+                    self.md.append(f"| {name} | {c} | {model} | {_fmt(r['contour_ab'])} | {_fmt(r['path_distance_ab'])} | {r['tool_mean'] * 1e3:.3f} | "
                                    f"{r['tool_max'] * 1e3:.3f} | {r['tool_contour_mean'] * 1e6:.1f} | {r['tool_contour_max'] * 1e6:.1f} |")
+        ratios = {f"{n}/{mdl}": closed[f"{n}/ccpm/{mdl}"]["path_distance_ab"] / closed[f"{n}/ccs/{mdl}"]["path_distance_ab"]
+                  for n in ("trajectory2", "trajectory4", "corner") for mdl in ("thesis", "exact")}
+        self.md.append("\nTrue-distance CCPM/CCS ratio on the exact plant (path α+β, true pose from the exact model): "
+                       + ", ".join(f"{k} {_fmt(v)}" for k, v in ratios.items()) + ".")
+        if all(ratios[f"{n}/thesis"] > ratios[f"{n}/exact"] for n in ("trajectory2", "trajectory4", "corner")):
+            self.md.append(" With the thesis's model in the controller CCPM's advantage shrinks or vanishes; with the "
+                           "exact model it comes back: a real 3-RPS needs the exact model in the controller.\n")
+        closed["ccpm/ccs"] = ratios
         self.md.append("\nThe joint-space contour errors are micro-radians; the tool sees the parasitic motion, "
                        "hundreds of micrometres, which no 3-DOF controller can remove (x, y, γ are not actuated): "
                        "the exact model removes only the part of the tool error due to mis-set legs. Compensation "
@@ -325,6 +371,7 @@ def run_report(out: str, progress: Callable[[str], None] = print, mcap: bool = T
     s.contour_table("3.6", "sharp corner, CCS vs CCPM", "corner", _TABLES["3.6"]["controllers"],
                     note.format(g="3.5") + " The corner's geometry is this project's definition "
                     "((−0.2, 0) → (0, 0.2) → (0.2, 0) rad, 3.5 s per leg); the thesis's figure is not recoverable.")
+    s.ablation()
     fc_note = ("Gains from Table {g}. Plant: rigid-body model driven through the motor and ball-screw model "
                "(3.27)–(3.43) (K_R = 0.637 mm/rad, η = 0.9, rotor inertia unknown to the controller); the "
                "controller's computed torque uses the rigid-body model only.")

@@ -42,6 +42,14 @@
 //! grew tenfold per lap. The projection keeps CCPM what (3.17)–(3.18) mean it
 //! to be, a correction of the contour error only.
 //!
+//! **What makes the difference** (the report's ablation, true distance to the
+//! path, CCPM/CCS at T = 10 ms): from the thesis's version (`ccpm_thesis`:
+//! leg-space Euler sums, Jacobian (2.20), no projection) the exact Jacobian and
+//! the pose-space integration each change the ratio by < 1%; the projection
+//! takes trajectory 2 from 0.28 to 0.047 and trajectory 4 from 0.47 to 0.012,
+//! and leaves the corner (straight segments, no turning) at 0.20. The
+//! projection is this project's departure from the thesis.
+//!
 //! **Limits.** The CCPM target `L_f` is checked against the stroke every
 //! cycle: a target outside is clamped to the stroke and the cycle flagged
 //! `saturated` (not a fault: the precompensation only shapes the reference,
