@@ -118,6 +118,26 @@ def plot_force(run: Any, path: Optional[str] = None, title: Optional[str] = None
     return _finish(fig, path)
 
 
+def plot_margins(results: Sequence[Any], path: Optional[str] = None) -> Any:
+    """True contour IAE over the clean run's against command delay and
+    measurement noise, one line per law (results of :func:`rps3.margins.margins`)."""
+    plt = _plt()
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
+    for r in results:
+        d = sorted(r["delay"])
+        a.semilogy(d, [min(r["delay"][k]["ratio"], 1e6) for k in d], "o-", label=r["controller"])
+        n = sorted(r["noise"])
+        b.semilogy([x * 1e6 for x in n], [min(r["noise"][k]["ratio"], 1e6) for k in n], "o-", label=r["controller"])
+    for ax, xl in ((a, "command delay (periods)"), (b, "measurement noise σ (µm)")):
+        ax.axhline(results[0]["tolerance"] if results else 2.0, color="k", ls="--", lw=0.8)
+        ax.set_xlabel(xl)
+        ax.set_ylabel("path α+β IAE / clean run")
+        ax.grid(alpha=0.3, which="both")
+    a.legend(fontsize=8)
+    fig.suptitle(f"Margins on {results[0]['trajectory'] if results else ''} (dashed: tolerance; 1e6: unbounded)")
+    return _finish(fig, path)
+
+
 def plot_workspace(
     machine: Any,
     alphas: Optional[Sequence[float]] = None,

@@ -118,3 +118,14 @@ def test_ccpm_thesis_is_ccpm_with_the_thesis_switches():
     assert c["path_distance_ab"] != a["path_distance_ab"]
     with pytest.raises(rps3.Rps3Error, match="projection does not apply"):
         rps3.simulate("trajectory4", "ccs", projection=False)
+
+
+def test_margins_judge_every_level_and_find_the_largest_passing_one():
+    from rps3.margins import margins
+
+    r = margins("fc_ccpm", "trajectory2", delays=(0, 1), noises=(0.0, 1e-6))
+    assert r["delay"][0]["ok"] and r["delay"][0]["ratio"] == pytest.approx(1.0)
+    # One period of delay the computed torque is not told about: unbounded.
+    assert not r["delay"][1]["bounded"] and r["max_delay"] == 0
+    r = margins("ccs", "trajectory2", delays=(0, 1, 2), noises=(0.0,))
+    assert r["max_delay"] == 2 and all(v["bounded"] for v in r["delay"].values())

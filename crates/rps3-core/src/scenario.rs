@@ -29,9 +29,9 @@
 
 use crate::actuator::{LegTransferFunction, MotorScrewParams};
 use crate::control::{
-    presets, ComputedTorqueController, ContourGains, ContourOptions, ForceConfig, ForceGains,
-    ForceLaw, ForceProfile, ForceStopTarget, HybridConfig, HybridController, HybridGains,
-    PositionConfig, PositionController, PositionLaw, Precompensation, SafeStop,
+    presets, ComputedTorqueController, ContourDirection, ContourGains, ContourOptions, ForceConfig,
+    ForceGains, ForceLaw, ForceProfile, ForceStopTarget, HybridConfig, HybridController,
+    HybridGains, PositionConfig, PositionController, PositionLaw, Precompensation, SafeStop,
 };
 use crate::dynamics::ContactSurface;
 use crate::error::{Error, Result};
@@ -532,12 +532,14 @@ pub struct Scenario<T> {
     pub anti_windup: f64,
     /// Seconds a run goes on after a fault (the safe stop); 0: it ends there.
     pub after_fault: f64,
+    /// Where the contour error's path direction comes from.
+    pub contour_direction: ContourDirection,
     /// The environment (hybrid laws only).
     pub contact: Option<ContactSpec>,
 }
 
 /// Every option [`Scenario::set_option`] takes, with what it means.
-pub const OPTIONS: [(&str, &str); 30] = [
+pub const OPTIONS: [(&str, &str); 31] = [
     ("truth", "model for the true pose: 'thesis' or 'exact'"),
     ("quantization", "sensor resolution, m (e.g. 1e-6)"),
     ("noise_std", "sensor noise, m"),
@@ -558,6 +560,10 @@ pub const OPTIONS: [(&str, &str); 30] = [
     ),
     ("after_fault", "seconds to run the safe stop after a fault"),
     ("anti_windup", "back-calculation gain in [0, 1]"),
+    (
+        "contour_direction",
+        "path direction of the contour estimate: 'thesis' (3.3) or 'reference'",
+    ),
     (
         "leg_slowdown",
         "ARX legs: 1 or 3 time-scale factors (position laws)",
@@ -711,6 +717,7 @@ impl<T: Trajectory> Scenario<T> {
             safe_stop: SafeStop::default(),
             anti_windup: 1.0,
             after_fault: 0.0,
+            contour_direction: ContourDirection::Thesis,
             contact,
         }
     }
@@ -733,6 +740,7 @@ impl<T: Trajectory> Scenario<T> {
             safe_stop: self.safe_stop,
             anti_windup: self.anti_windup,
             after_fault: self.after_fault,
+            contour_direction: self.contour_direction,
             contact: self.contact,
         }
     }
@@ -817,6 +825,17 @@ impl<T: Trajectory> Scenario<T> {
                 self.forward.max_iterations = value.integer("fk_max_iterations", 1, 10_000)? as u32
             }
             "after_fault" => self.after_fault = value.non_negative("after_fault")?,
+            "contour_direction" => {
+                self.contour_direction = match value.text("contour_direction")? {
+                    "thesis" => ContourDirection::Thesis,
+                    "reference" => ContourDirection::Reference,
+                    _ => {
+                        return Err(Error::UnknownName {
+                            kind: "contour direction",
+                        })
+                    }
+                }
+            }
             "anti_windup" => {
                 let k = value.non_negative("anti_windup")?;
                 if k > 1.0 {
@@ -1066,12 +1085,15 @@ impl<T: Trajectory> Scenario<T> {
     /// noise ([`ContourOptions::for_sensor`]).
     pub fn contour_options(&self) -> ContourOptions {
         let rho = self.machine.platform_joint[0].norm();
-        ContourOptions::for_sensor(
-            self.sensor.resolution.unwrap_or(0.0),
-            self.sensor.noise_std,
-            self.dt,
-            rho,
-        )
+        ContourOptions {
+            direction: self.contour_direction,
+            ..ContourOptions::for_sensor(
+                self.sensor.resolution.unwrap_or(0.0),
+                self.sensor.noise_std,
+                self.dt,
+                rho,
+            )
+        }
     }
 
     /// The simulator's settings.

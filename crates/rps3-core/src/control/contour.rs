@@ -37,6 +37,20 @@ pub struct ContourOptions {
     pub min_speed_path: f64,
     /// Threshold on `|(α̇, β̇)_a + (α̇, β̇)_d|` for the orientation part, rad/s.
     pub min_speed_orientation: f64,
+    /// Which rates define the path direction V̄.
+    pub direction: ContourDirection,
+}
+
+/// Where the path direction V̄ of (3.3) comes from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum ContourDirection {
+    /// The thesis's `(Ṗ_a + Ṗ_d)/|Ṗ_a + Ṗ_d|`: the actual rate is a backward
+    /// difference, half a period late and carrying the sensor's noise.
+    #[default]
+    Thesis,
+    /// The reference rate alone, `Ṗ_d/|Ṗ_d|` (beyond the thesis): no lag, no
+    /// measurement noise; where the reference stands still, the thesis's sum.
+    Reference,
 }
 
 /// Floor of both thresholds with an ideal sensor (m/s and rad/s): rates
@@ -49,6 +63,7 @@ impl Default for ContourOptions {
         Self {
             min_speed_path: IDEAL_SENSOR_MIN_SPEED,
             min_speed_orientation: IDEAL_SENSOR_MIN_SPEED,
+            direction: ContourDirection::Thesis,
         }
     }
 }
@@ -95,6 +110,7 @@ impl ContourOptions {
         Self {
             min_speed_path: (2.0 * eps).max(IDEAL_SENSOR_MIN_SPEED),
             min_speed_orientation: (2.0 * eps / rho).max(IDEAL_SENSOR_MIN_SPEED),
+            direction: ContourDirection::Thesis,
         }
     }
 
@@ -165,11 +181,23 @@ pub fn contour_error(
 ) -> ContourError {
     let tracking = desired - actual;
     let e_path = Vector3::new(0.0, 0.0, tracking[0]);
-    let v_path = Vector3::new(0.0, 0.0, desired_rate[0] + actual_rate[0]);
     let e_or = Vector3::new(tracking[1], tracking[2], 0.0);
+    let sum = desired_rate + actual_rate;
+    // Reference direction: the desired rate alone where it is defined.
+    let pick = |d: f64, s: f64, min: f64, desired_norm: f64| match options.direction {
+        ContourDirection::Reference if desired_norm > min => d,
+        _ => s,
+    };
+    let dz = libm::fabs(desired_rate[0]);
+    let dab = libm::hypot(desired_rate[1], desired_rate[2]);
+    let v_path = Vector3::new(
+        0.0,
+        0.0,
+        pick(desired_rate[0], sum[0], options.min_speed_path, dz),
+    );
     let v_or = Vector3::new(
-        desired_rate[1] + actual_rate[1],
-        desired_rate[2] + actual_rate[2],
+        pick(desired_rate[1], sum[1], options.min_speed_orientation, dab),
+        pick(desired_rate[2], sum[2], options.min_speed_orientation, dab),
         0.0,
     );
     let (er, vp) = normal_component(&e_path, &v_path, options.min_speed_path);
@@ -242,6 +270,32 @@ mod tests {
         let v = Vector3::new(0.01, 0.1, 0.1);
         let c = contour_error(&q, &v, &a, &(-v), &o);
         assert!(c.contour.iter().all(|x| x.is_finite()));
+    }
+
+    #[test]
+    fn reference_direction_ignores_the_lagging_actual_rate() {
+        let q = Pose::new(0.27, 0.1, 0.2);
+        let v = Vector3::new(0.0, 0.3, -0.1);
+        let actual = q + Vector3::new(0.0, 0.004, -0.003);
+        // A late, noisy actual rate tilts the thesis's V̄ …
+        let lagging = Vector3::new(0.0, 0.25, -0.02);
+        let thesis = ContourOptions::default();
+        let reference = ContourOptions {
+            direction: ContourDirection::Reference,
+            ..thesis
+        };
+        let ct = contour_error(&q, &v, &actual, &lagging, &thesis);
+        let cr = contour_error(&q, &v, &actual, &lagging, &reference);
+        // … the reference direction keeps the contour error normal to q̇_d.
+        let dir = Vector3::new(v[1], v[2], 0.0).normalize();
+        let er = Vector3::new(cr.contour[1], cr.contour[2], 0.0);
+        let et = Vector3::new(ct.contour[1], ct.contour[2], 0.0);
+        assert!(er.dot(&dir).abs() < 1e-16);
+        assert!(et.dot(&dir).abs() > 1e-5);
+        // At a standing reference it falls back to the thesis's sum.
+        let z = Vector3::zeros();
+        let fallback = contour_error(&q, &z, &actual, &lagging, &reference);
+        assert_eq!(fallback, contour_error(&q, &z, &actual, &lagging, &thesis));
     }
 
     #[test]

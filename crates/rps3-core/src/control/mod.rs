@@ -29,7 +29,9 @@ pub mod position;
 pub mod presets;
 pub mod servo;
 
-pub use contour::{contour_error, leg_contour_error, ContourError, ContourOptions};
+pub use contour::{
+    contour_error, leg_contour_error, ContourDirection, ContourError, ContourOptions,
+};
 pub use estimator::reference_lengths;
 pub use fault::{Fault, FaultCause};
 pub use force::{ComputedTorqueController, ForceConfig, ForceGains, ForceLaw};
