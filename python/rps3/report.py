@@ -112,7 +112,7 @@ class _Study:
             self.md.append(f"| {c} | ours | " + " | ".join(_fmt(iae[k]) for k in cols) + " |")
             if c in thesis:
                 self.md.append(f"| {c} | thesis | " + " | ".join(_fmt(v) for v in thesis[c]) + " | — | — |")
-        pairs = [(a, b) for a, b in (("ccpm", "ccs"), ("ccpm_thesis", "ccs"), ("fc_ccpm", "fc_ccs"))
+        pairs = [(a, b) for a, b in (("ccpm", "ccs"), ("ccpm_thesis", "ccs"), ("fc_ccpm", "fc_ccs"), ("fc_ccpm_thesis", "fc_ccs"))
                  if a in runs and b in runs]
         for a, b in pairs:
             ours = [_ratio(entry[a][k], entry[b][k]) for k in cols]
@@ -187,11 +187,16 @@ class _Study:
         self.progress("Margins: command delay and measurement noise")
         laws = ["pid", "ccs", "ccpm_thesis", "ccpm", "fc_ccs", "fc_ccpm"]
         results = [margins(c, "trajectory2") for c in laws]
+        told = margins("ccpm", "trajectory2", tell_delay=True)
+        told["controller"] = "ccpm (told the delay)"
+        results.insert(4, told)
         self.md.append("\n## Margins — command delay and measurement noise\n")
         self.md.append("Trajectory 2, T = 10 ms, thesis gains; the controller is not told the delay. A run passes "
                        "when it ends without a fault and its true contour error (mean path α+β) is at most 2× the "
                        "clean run's. Cells: that ratio (∞: faulted or unbounded). `rps3.margins.margins` is the "
-                       "reusable code. Figure: `figures/margins.png`.\n")
+                       "reusable code. Figure: `figures/margins.png`. “told the delay”: `tell_delay=True`, the "
+                       "precompensation keeps its bandwidth below 1/(10(d+1)T) "
+                       "(`rps3_core::control::PositionConfig::told_delay`).\n")
         head = " | ".join(f"delay {d}" for d in DELAYS[1:]) + " | " + " | ".join(f"σ {s * 1e6:g} µm" for s in NOISES[1:])
         self.md.append(f"| law | max delay | max noise (µm) | {head} |")
         self.md.append("|---|---|---|" + "---|" * (len(DELAYS) - 1 + len(NOISES) - 1))
@@ -205,6 +210,11 @@ class _Study:
             entry[r["controller"]] = {"max_delay": r["max_delay"], "max_noise": r["max_noise"], "clean": r["clean"],
                                       "delay": {str(k): v["ratio"] for k, v in r["delay"].items()},
                                       "noise": {f"{k:g}": v["ratio"] for k, v in r["noise"].items()}}
+        at2 = ", ".join(f"{r['controller']} {_fmt(r['delay'][2]['path_distance_ab']) if r['delay'][2]['bounded'] else '∞'}"
+                        for r in results if 2 in r["delay"])
+        self.md.append(f"\nTrue contour error (mean path α+β, rad) at 2 periods of delay: {at2}. The ratios are to each "
+                       "law's own clean run, so a law whose clean error is tiny (ccpm) shows large ratios where its "
+                       "absolute error is still below another's.\n")
         p = os.path.join(self.out, "figures", "margins.png")
         plots.plot_margins(results, path=p)
         self.files.append(p)

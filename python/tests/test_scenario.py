@@ -129,3 +129,24 @@ def test_margins_judge_every_level_and_find_the_largest_passing_one():
     assert not r["delay"][1]["bounded"] and r["max_delay"] == 0
     r = margins("ccs", "trajectory2", delays=(0, 1, 2), noises=(0.0,))
     assert r["max_delay"] == 2 and all(v["bounded"] for v in r["delay"].values())
+
+
+def test_told_delay_keeps_ccpm_bounded_where_untold_it_diverges():
+    untold = rps3.simulate("trajectory2", "ccpm", delay=2)
+    told = rps3.simulate("trajectory2", "ccpm", delay=2, tell_delay=True)
+    ccs = rps3.simulate("trajectory2", "ccs", delay=2)
+    assert untold.fault is not None
+    assert told.fault is None and ccs.fault is None
+    assert told.iae()["path_distance_ab"] < ccs.iae()["path_distance_ab"]
+    with pytest.raises(rps3.Rps3Error, match="tell_delay does not apply"):
+        rps3.simulate("trajectory2", "ccs", tell_delay=True)
+
+
+def test_an_exact_machine_refuses_the_thesis_dynamics():
+    exact = rps3.Machine.thesis(model="exact")
+    with pytest.raises(rps3.Rps3Error, match="model='exact'"):
+        exact.inverse_dynamics([0.27, 0.1, 0.0], [0, 0, 0], [0, 0, 0])
+    with pytest.raises(rps3.Rps3Error, match="thesis model"):
+        rps3.simulate("trajectory2", "fc", machine=exact)
+    # Trajectory checks use the machine's model: the exact legs differ.
+    assert rps3.trajectory("trajectory2").check(exact) is None

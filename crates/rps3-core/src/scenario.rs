@@ -68,8 +68,10 @@ pub enum LawKind {
     Fc,
     /// Computed torque + CCS (Fig. 3.23).
     FcCcs,
-    /// Computed torque + CCPM (Fig. 3.24).
+    /// Computed torque + CCPM (Fig. 3.24), this project's version.
     FcCcpm,
+    /// Computed torque + CCPM as the thesis wrote it: no normal projection.
+    FcCcpmThesis,
     /// Hybrid position/force control (3.50)–(3.58).
     Hybrid,
     /// Hybrid control + CCS (Fig. 3.32).
@@ -89,7 +91,7 @@ pub enum Family {
 
 impl LawKind {
     /// All nine, in the order of the Python API's `CONTROLLERS`.
-    pub const ALL: [LawKind; 10] = [
+    pub const ALL: [LawKind; 11] = [
         Self::OpenLoop,
         Self::Pid,
         Self::Ccs,
@@ -98,6 +100,7 @@ impl LawKind {
         Self::Fc,
         Self::FcCcs,
         Self::FcCcpm,
+        Self::FcCcpmThesis,
         Self::Hybrid,
         Self::HybridCcs,
     ];
@@ -113,6 +116,7 @@ impl LawKind {
             Self::Fc => "fc",
             Self::FcCcs => "fc_ccs",
             Self::FcCcpm => "fc_ccpm",
+            Self::FcCcpmThesis => "fc_ccpm_thesis",
             Self::Hybrid => "hybrid",
             Self::HybridCcs => "hybrid_ccs",
         }
@@ -124,7 +128,7 @@ impl LawKind {
             Self::OpenLoop | Self::Pid | Self::Ccs | Self::Ccpm | Self::CcpmThesis => {
                 Family::Position
             }
-            Self::Fc | Self::FcCcs | Self::FcCcpm => Family::Force,
+            Self::Fc | Self::FcCcs | Self::FcCcpm | Self::FcCcpmThesis => Family::Force,
             Self::Hybrid | Self::HybridCcs => Family::Hybrid,
         }
     }
@@ -145,7 +149,7 @@ impl LawKind {
         match self {
             Self::Fc => Some(ForceLaw::Fc),
             Self::FcCcs => Some(ForceLaw::FcCcs),
-            Self::FcCcpm => Some(ForceLaw::FcCcpm),
+            Self::FcCcpm | Self::FcCcpmThesis => Some(ForceLaw::FcCcpm),
             _ => None,
         }
     }
@@ -421,6 +425,8 @@ pub enum LawSpec {
         law: ForceLaw,
         /// Gains.
         gains: ForceGains,
+        /// FC+CCPM: project the accumulators normal to the path.
+        projection: bool,
     },
     /// Hybrid ± CCS.
     Hybrid {
@@ -534,12 +540,15 @@ pub struct Scenario<T> {
     pub after_fault: f64,
     /// Where the contour error's path direction comes from.
     pub contour_direction: ContourDirection,
+    /// Tell CCPM the command delay (its precompensation then limits its
+    /// bandwidth to it, [`PositionConfig::told_delay`]).
+    pub tell_delay: bool,
     /// The environment (hybrid laws only).
     pub contact: Option<ContactSpec>,
 }
 
 /// Every option [`Scenario::set_option`] takes, with what it means.
-pub const OPTIONS: [(&str, &str); 31] = [
+pub const OPTIONS: [(&str, &str); 32] = [
     ("truth", "model for the true pose: 'thesis' or 'exact'"),
     ("quantization", "sensor resolution, m (e.g. 1e-6)"),
     ("noise_std", "sensor noise, m"),
@@ -576,6 +585,10 @@ pub const OPTIONS: [(&str, &str); 31] = [
     (
         "jacobian",
         "CCPM leg-space integration: 'exact' or 'thesis' (2.20)",
+    ),
+    (
+        "tell_delay",
+        "CCPM: tell it the command delay, so its precompensation slows to it (True/False)",
     ),
     (
         "max_command",
@@ -681,6 +694,7 @@ impl<T: Trajectory> Scenario<T> {
                 let spec = LawSpec::Force {
                     law: fl,
                     gains: presets::force_preset(table_trajectory, fl),
+                    projection: law != LawKind::FcCcpmThesis,
                 };
                 (spec, rigid, crate::control::force::MAX_FORCE, None)
             }
@@ -718,6 +732,7 @@ impl<T: Trajectory> Scenario<T> {
             anti_windup: 1.0,
             after_fault: 0.0,
             contour_direction: ContourDirection::Thesis,
+            tell_delay: false,
             contact,
         }
     }
@@ -741,6 +756,7 @@ impl<T: Trajectory> Scenario<T> {
             anti_windup: self.anti_windup,
             after_fault: self.after_fault,
             contour_direction: self.contour_direction,
+            tell_delay: self.tell_delay,
             contact: self.contact,
         }
     }
@@ -874,6 +890,22 @@ impl<T: Trajectory> Scenario<T> {
                         })
                     }
                 }
+            }
+            "tell_delay" => {
+                let law = self.law_kind.name();
+                if !matches!(
+                    self.law,
+                    LawSpec::Position {
+                        law: PositionLaw::Ccpm,
+                        ..
+                    }
+                ) {
+                    return Err(Error::NotApplicable {
+                        option: "tell_delay",
+                        law,
+                    });
+                }
+                self.tell_delay = value.flag("tell_delay")?;
             }
             "projection" | "jacobian" => {
                 let option = if key == "projection" {
@@ -1224,6 +1256,11 @@ impl<T: Trajectory> Scenario<T> {
                 cfg.precompensation = precompensation;
                 cfg.projection = projection;
                 cfg.jacobian = jacobian;
+                cfg.told_delay = if self.tell_delay {
+                    self.actuation.delay as u32
+                } else {
+                    0
+                };
                 cfg.safe_stop = self.safe_stop;
                 cfg.anti_windup = self.anti_windup;
                 let c = PositionController::new(self.model, cfg)?;
@@ -1232,8 +1269,13 @@ impl<T: Trajectory> Scenario<T> {
                 sim.set_truth(self.truth);
                 Ok(sim.run(sink))
             }
-            LawSpec::Force { law, gains } => {
+            LawSpec::Force {
+                law,
+                gains,
+                projection,
+            } => {
                 let mut cfg = ForceConfig::new(law, gains);
+                cfg.projection = projection;
                 cfg.dt = self.dt;
                 cfg.max_force = self.max_command;
                 cfg.contour = contour;

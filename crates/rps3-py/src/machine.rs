@@ -65,6 +65,20 @@ fn positive(name: &str, v: Option<f64>, default: f64) -> PyResult<f64> {
     }
 }
 
+impl PyMachine {
+    /// The dynamics are the thesis model's: refuse them on an exact machine
+    /// rather than silently mixing models.
+    fn thesis_dynamics(&self) -> PyResult<()> {
+        match self.model {
+            AnyModel::Thesis(_) => Ok(()),
+            AnyModel::Exact(_) => Err(crate::errors::Rps3Error::new_err(
+                "the dynamics are the thesis model's (platform centre on the z axis); this machine has \
+                 model='exact': use rps3.Machine.thesis() (model='thesis') for dynamics",
+            )),
+        }
+    }
+}
+
 #[pymethods]
 impl PyMachine {
     /// Write this machine's description file.
@@ -343,6 +357,7 @@ impl PyMachine {
         method: &str,
         wrench: Option<PyReadonlyArray2<'py, f64>>,
     ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+        self.thesis_dynamics()?;
         let (q, qd, qdd) = (pose_rows("q", &q)?, rows("qd", &qd)?, rows("qdd", &qdd)?);
         if qd.len() != q.len() || qdd.len() != q.len() {
             return Err(PyValueError::new_err(
@@ -399,6 +414,7 @@ impl PyMachine {
         qd: PyReadonlyArray2<'py, f64>,
         forces: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        self.thesis_dynamics()?;
         let (q, qd, f) = (
             pose_rows("q", &q)?,
             rows("qd", &qd)?,
@@ -430,6 +446,7 @@ impl PyMachine {
         q: PyReadonlyArray2<'py, f64>,
         qd: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        self.thesis_dynamics()?;
         let (q, qd) = (pose_rows("q", &q)?, rows("qd", &qd)?);
         if qd.len() != q.len() {
             return Err(PyValueError::new_err(
@@ -453,6 +470,7 @@ impl PyMachine {
         q: PyReadonlyArray1<'py, f64>,
         qd: PyReadonlyArray1<'py, f64>,
     ) -> PyResult<Bound<'py, PyDict>> {
+        self.thesis_dynamics()?;
         let v = |a: &PyReadonlyArray1<'py, f64>, n: &str| -> PyResult<Vector3<f64>> {
             let x = a.as_array();
             if x.len() != 3 {

@@ -10,7 +10,6 @@ use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rps3_core::kinematics::ThesisModel;
 use rps3_core::trajectory::{first_violation, OwnedTrajectory, ThesisTrajectory, Trajectory};
 use rps3_core::Error;
 
@@ -170,7 +169,7 @@ impl PyTrajectory {
         dt: f64,
     ) -> PyResult<Option<Bound<'py, PyDict>>> {
         let v = self
-            .with(|t| first_violation(t, &ThesisModel, &machine.inner, dt))
+            .with(|t| first_violation(t, &machine.model, &machine.inner, dt))
             .map_err(py_err)?
             .map_err(|e| to_py(e, Some("check")))?;
         match v {

@@ -110,6 +110,9 @@ pub struct ForceConfig {
     pub safe_stop: SafeStop,
     /// Back-calculation gain of the anti-windup, `[0, 1]`.
     pub anti_windup: f64,
+    /// FC+CCPM: keep the accumulated precompensation normal to the path (this
+    /// project's change; `false` is the thesis's FC+CCPM).
+    pub projection: bool,
 }
 
 impl ForceConfig {
@@ -125,6 +128,7 @@ impl ForceConfig {
             forward: servo.forward,
             safe_stop: servo.safe_stop,
             anti_windup: servo.anti_windup,
+            projection: true,
         }
     }
 
@@ -154,6 +158,8 @@ pub struct ComputedTorque {
     pub law: ForceLaw,
     /// Gains.
     pub gains: ForceGains,
+    /// FC+CCPM: project the accumulators normal to the path.
+    pub projection: bool,
     leg_contour_integral: Vector3<f64>,
     contour_integral: Vector3<f64>,
     precompensation: Vector3<f64>,
@@ -165,6 +171,7 @@ impl ComputedTorque {
         Self {
             law: config.law,
             gains: config.gains,
+            projection: config.projection,
             leg_contour_integral: Vector3::zeros(),
             contour_integral: Vector3::zeros(),
             precompensation: Vector3::zeros(),
@@ -235,9 +242,16 @@ impl Law for ComputedTorque {
         let mut qf = reference.q;
         let mut qf_rate = reference.qd;
         if self.law == ForceLaw::FcCcpm {
-            self.contour_integral = err.normal_part(&(self.contour_integral + err.contour * dt));
+            let project = |v: Vector3<f64>| {
+                if self.projection {
+                    err.normal_part(&v)
+                } else {
+                    v
+                }
+            };
+            self.contour_integral = project(self.contour_integral + err.contour * dt);
             let v = err.contour * g.precompensation_p + self.contour_integral * g.precompensation_i;
-            self.precompensation = err.normal_part(&(self.precompensation + v * dt));
+            self.precompensation = project(self.precompensation + v * dt);
             qf += self.precompensation;
             qf_rate += v;
         }

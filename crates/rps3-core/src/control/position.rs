@@ -173,6 +173,14 @@ pub struct PositionConfig {
     pub projection: bool,
     /// CCPM (leg-space integration): which Jacobian maps the correction to the legs.
     pub jacobian: JacobianForm,
+    /// CCPM: a command delay the controller is told about, periods. The
+    /// precompensation then keeps its bandwidth below `1/(10(d+1)T)` (K_v
+    /// scaled down to it, K_i by the square of the factor): on trajectory 2
+    /// at T = 10 ms it then stays bounded up to 2 periods, as CCS does, with
+    /// a smaller true contour error than CCS there. 0: none. (A predictor of
+    /// the contour error d periods ahead was tried first and made the margin
+    /// worse.)
+    pub told_delay: u32,
 }
 
 impl PositionConfig {
@@ -194,6 +202,7 @@ impl PositionConfig {
             anti_windup: servo.anti_windup,
             projection: true,
             jacobian: JacobianForm::Exact,
+            told_delay: 0,
         }
     }
 
@@ -244,6 +253,8 @@ pub struct PositionControl {
     pub projection: bool,
     /// CCPM leg-space integration: which Jacobian.
     pub jacobian: JacobianForm,
+    /// CCPM: the command delay it is told, periods.
+    pub told_delay: u32,
     position_pid: [IncrementalPid; 3],
     contour_pid: [IncrementalPid; 3],
     start_lengths: LegLengths,
@@ -262,6 +273,7 @@ impl PositionControl {
             open_loop_gain: config.open_loop_gain,
             projection: config.projection,
             jacobian: config.jacobian,
+            told_delay: config.told_delay,
             position_pid: [IncrementalPid::new(); 3],
             contour_pid: [IncrementalPid::new(); 3],
             start_lengths: LegLengths::default(),
@@ -339,6 +351,20 @@ impl Law for PositionControl {
         let mut target = l_ref;
         let mut saturated = false;
         if self.law == PositionLaw::Ccpm {
+            // Told a delay of d periods, the precompensation loop keeps its
+            // bandwidth below 1/(10(d+1)T): K_v is scaled down to that, K_i by
+            // the square of the same factor (the loop's shape kept).
+            let (kv, ki) = if self.told_delay > 0 {
+                let cap = 1.0 / (10.0 * f64::from(self.told_delay + 1) * dt);
+                let s = if g.precompensation_p > cap {
+                    cap / g.precompensation_p
+                } else {
+                    1.0
+                };
+                (g.precompensation_p * s, g.precompensation_i * s * s)
+            } else {
+                (g.precompensation_p, g.precompensation_i)
+            };
             let project = |v: Vector3<f64>| {
                 if self.projection {
                     err.normal_part(&v)
@@ -347,8 +373,7 @@ impl Law for PositionControl {
                 }
             };
             self.contour_integral = project(self.contour_integral + err.contour * dt);
-            let correction =
-                err.contour * g.precompensation_p + self.contour_integral * g.precompensation_i;
+            let correction = err.contour * kv + self.contour_integral * ki;
             match self.precompensation {
                 Precompensation::Pose => {
                     self.offset = project(self.offset + correction * dt);

@@ -181,6 +181,8 @@ pub struct LawInput<'a, K> {
     pub dt: f64,
     /// Time since reset, s (cycles × T).
     pub time: f64,
+    /// The contour-error settings of the cycle.
+    pub contour: &'a ContourOptions,
 }
 
 /// A law's command before the final clamp.
@@ -449,6 +451,7 @@ impl<L: Law, K: KinematicModel> Controller for Servo<L, K> {
             front: &front,
             dt,
             time,
+            contour: &self.config.contour,
         };
         let law = match self.law.command(&input, &mut out.diagnostics) {
             Ok(o) => o,
