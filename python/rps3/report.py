@@ -157,12 +157,15 @@ class _Study:
                     cells.append(_fmt(r))
             entry[label] = row
             self.md.append(f"| {label} | " + " | ".join(cells) + " |")
-        for label, controller in (("ccpm, V̄ from the reference rate alone (tried beyond the thesis)", "ccpm"),
-                                  ("ccs, V̄ from the reference rate alone (vs ccs with the thesis's)", "ccs")):
+        for label, controller, direction in (
+                ("ccpm, V̄ from the reference rate alone (tried beyond the thesis)", "ccpm", "reference"),
+                ("ccs, V̄ from the reference rate alone (vs ccs with the thesis's)", "ccs", "reference"),
+                ("ccpm, geometric contour error (to the nearest path point; beyond the thesis)", "ccpm", "geometric"),
+                ("ccs, geometric contour error (vs ccs with the thesis's estimate)", "ccs", "geometric")):
             cells, row = [], {}
             for dt in dts:
                 for t, _ in trajs:
-                    run = simulate(t, controller, dt=dt, contour_direction="reference")
+                    run = simulate(t, controller, dt=dt, contour_direction=direction)
                     r = run.iae()["path_distance_ab"] / ccs[(t, dt)]
                     row[f"{t}@{dt:g}"] = r
                     cells.append(_fmt(r))
@@ -177,6 +180,15 @@ class _Study:
                        "reference along the path, and the thesis's average (Ṗ_a + Ṗ_d) points along the chord "
                        "between them — the direction of that lag — while the reference tangent reads part of the "
                        "lag as contour error.\n")
+        g = entry["ccpm, geometric contour error (to the nearest path point; beyond the thesis)"]
+        b = entry["+ normal projection (= ccpm)"]
+        self.md.append("The geometric contour error (the controller's estimated pose measured against the path, "
+                       "`contour_direction='geometric'`) removes the half-period lag of the backward-difference "
+                       "estimate: at T = 10 ms CCPM/CCS goes from "
+                       + ", ".join(f"{_fmt(b[f'{t}@0.01'])} to {_fmt(g[f'{t}@0.01'])} ({t})" for t, _ in trajs)
+                       + "; at T = 1 ms, where estimate and geometry agree, from "
+                       + ", ".join(f"{_fmt(b[f'{t}@0.001'])} to {_fmt(g[f'{t}@0.001'])}" for t, _ in trajs)
+                       + ". It costs a path search per cycle (~20 µs).\n")
         self.tables["ablation"] = entry
 
     def margins(self) -> None:

@@ -571,7 +571,7 @@ pub const OPTIONS: [(&str, &str); 32] = [
     ("anti_windup", "back-calculation gain in [0, 1]"),
     (
         "contour_direction",
-        "path direction of the contour estimate: 'thesis' (3.3) or 'reference'",
+        "contour error: 'thesis' (3.3)–(3.13), 'reference' (V̄ from q̇_d) or 'geometric' (to the nearest path point)",
     ),
     (
         "leg_slowdown",
@@ -845,6 +845,7 @@ impl<T: Trajectory> Scenario<T> {
                 self.contour_direction = match value.text("contour_direction")? {
                     "thesis" => ContourDirection::Thesis,
                     "reference" => ContourDirection::Reference,
+                    "geometric" => ContourDirection::Geometric,
                     _ => {
                         return Err(Error::UnknownName {
                             kind: "contour direction",

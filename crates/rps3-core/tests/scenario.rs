@@ -122,3 +122,27 @@ fn every_table_of_the_study_builds_and_runs_without_fault() {
     // ... and so the contour thresholds of a 1 µm scale, not the ideal floor.
     assert!(s.contour_options().min_speed_orientation > 1e-3);
 }
+
+#[test]
+fn the_geometric_contour_error_is_the_distance_to_the_path() {
+    use rps3_core::sim::{CycleRecord, Sink};
+    struct Worst(f64, usize);
+    impl Sink for Worst {
+        fn record(&mut self, r: &CycleRecord) -> bool {
+            // Ideal sensor: the controller's estimate is the true pose, so its
+            // geometric contour error is the true path error.
+            self.0 = self.0.max((r.contour_error - r.path_error).amax());
+            self.1 += 1;
+            true
+        }
+    }
+    for law in [LawKind::Ccs, LawKind::Ccpm] {
+        let mut s = Scenario::thesis_run(ThesisTrajectory::Corner, law);
+        s.set_option("contour_direction", "geometric".into())
+            .unwrap();
+        let mut w = Worst(0.0, 0);
+        let summary = s.run(&mut w).unwrap();
+        assert!(summary.fault.is_none());
+        assert!(w.1 > 600 && w.0 < 1e-9, "{law:?}: {}", w.0);
+    }
+}

@@ -51,6 +51,12 @@ pub enum ContourDirection {
     /// The reference rate alone, `Ṗ_d/|Ṗ_d|` (beyond the thesis): no lag, no
     /// measurement noise; where the reference stands still, the thesis's sum.
     Reference,
+    /// Geometric (beyond the thesis): the contour error is the vector from
+    /// the estimated pose to the nearest path point
+    /// ([`crate::trajectory::path_distance`]), V̄ the path's tangent there.
+    /// Needs the path ([`super::Controller::step_on_path`], which the
+    /// simulator calls); a plain `step` falls back to the thesis's estimate.
+    Geometric,
 }
 
 /// Floor of both thresholds with an ideal sensor (m/s and rad/s): rates

@@ -141,6 +141,19 @@ pub trait Controller {
         reference: &TrajectorySample,
         measurement: &Measurement,
     ) -> StepOutput;
+    /// One cycle with the whole path at hand, `t` the reference time: what
+    /// a controller that measures its contour error geometrically needs
+    /// ([`ContourDirection::Geometric`]). Default: [`Controller::step`] on the
+    /// sample at `t`.
+    fn step_on_path(
+        &mut self,
+        machine: &Machine,
+        path: &dyn crate::trajectory::Trajectory,
+        t: f64,
+        measurement: &Measurement,
+    ) -> StepOutput {
+        self.step(machine, &path.sample(t), measurement)
+    }
     /// The current fault, if any.
     fn fault(&self) -> Option<Fault>;
     /// The control period the controller was built for, s. A simulator or

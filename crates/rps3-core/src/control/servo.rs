@@ -39,7 +39,7 @@
 //! inverse, ~0.1 µs for the thesis model on the benchmark machine: ≲ 1 µs of FK
 //! on top of the law; see `benches/REPORT.md`).
 
-use super::contour::ContourOptions;
+use super::contour::{ContourDirection, ContourOptions};
 use super::estimator::{CycleFront, Estimate, PoseEstimator};
 use super::fault::Fault;
 use super::{Controller, Diagnostics, Measurement, StepOutput};
@@ -417,6 +417,30 @@ impl<L: Law, K: KinematicModel> Controller for Servo<L, K> {
         reference: &TrajectorySample,
         measurement: &Measurement,
     ) -> StepOutput {
+        self.cycle(machine, reference, None, measurement)
+    }
+
+    fn step_on_path(
+        &mut self,
+        machine: &Machine,
+        path: &dyn crate::trajectory::Trajectory,
+        t: f64,
+        measurement: &Measurement,
+    ) -> StepOutput {
+        let reference = path.sample(t);
+        self.cycle(machine, &reference, Some((path, t)), measurement)
+    }
+}
+
+impl<L: Law, K: KinematicModel> Servo<L, K> {
+    /// One cycle; with the path when the caller has it.
+    fn cycle(
+        &mut self,
+        machine: &Machine,
+        reference: &TrajectorySample,
+        path: Option<(&dyn crate::trajectory::Trajectory, f64)>,
+        measurement: &Measurement,
+    ) -> StepOutput {
         let dt = self.config.dt;
         if let Some(fault) = self.fault {
             return self.stop_cycle(machine, measurement, fault);
@@ -430,7 +454,7 @@ impl<L: Law, K: KinematicModel> Controller for Servo<L, K> {
         };
         // Cycles are counted by the estimator: this is cycle `cycles` (from 0).
         let time = self.estimator.cycles as f64 * dt;
-        let front = match self.estimator.front(
+        let mut front = match self.estimator.front(
             &self.model,
             machine,
             reference,
@@ -443,6 +467,20 @@ impl<L: Law, K: KinematicModel> Controller for Servo<L, K> {
             Ok(f) => f,
             Err(fault) => return self.trip(machine, fault, out.diagnostics),
         };
+        if let (Some((path, t)), ContourDirection::Geometric) =
+            (path, self.config.contour.direction)
+        {
+            if let Err(fault) = self.geometric_contour(
+                machine,
+                path,
+                t,
+                measurement,
+                &mut front,
+                &mut out.diagnostics,
+            ) {
+                return self.trip(machine, fault, out.diagnostics);
+            }
+        }
         let input = LawInput {
             model: &self.model,
             machine,
@@ -469,5 +507,55 @@ impl<L: Law, K: KinematicModel> Controller for Servo<L, K> {
         out.command = u;
         out.saturated = clamped || law.saturated;
         out
+    }
+    /// Replace the thesis's estimate by the geometric contour error: the
+    /// vector from the estimated pose to the nearest path point, V̄ the path's
+    /// tangent there (normalized; zero where the path stands still).
+    fn geometric_contour(
+        &self,
+        machine: &Machine,
+        path: &dyn crate::trajectory::Trajectory,
+        t: f64,
+        measurement: &Measurement,
+        front: &mut CycleFront,
+        diag: &mut Diagnostics,
+    ) -> core::result::Result<(), Fault> {
+        let pose = front.estimate.pose;
+        let d = crate::trajectory::path_distance(path, t, &pose);
+        let contour = Vector3::new(d.error_z, d.error_ab.x, d.error_ab.y);
+        if !contour.iter().all(|x| x.is_finite()) {
+            return Ok(());
+        }
+        let tangent = path.sample(d.time_ab).qd;
+        let ab = Vector3::new(tangent[1], tangent[2], 0.0);
+        let min = &self.config.contour;
+        let e = &mut front.error;
+        e.contour = contour;
+        e.orientation_direction = if ab.norm() > min.min_speed_orientation {
+            ab.normalize()
+        } else {
+            Vector3::zeros()
+        };
+        e.path_direction = if libm::fabs(tangent[0]) > min.min_speed_path {
+            Vector3::new(0.0, 0.0, libm::copysign(1.0, tangent[0]))
+        } else {
+            Vector3::zeros()
+        };
+        e.orientation_direction_defined = e.orientation_direction != Vector3::zeros();
+        e.path_direction_defined = e.path_direction != Vector3::zeros();
+        front.leg_contour_error = super::contour::leg_contour_error(
+            &self.model,
+            machine,
+            &pose,
+            &contour,
+            &measurement.lengths,
+        )
+        .map_err(|error| Fault {
+            cause: super::FaultCause::Command,
+            error,
+        })?;
+        diag.error = front.error;
+        diag.leg_contour_error = front.leg_contour_error;
+        Ok(())
     }
 }

@@ -320,7 +320,9 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
             lengths: measured,
             contact_force: self.plant.contact_force(),
         };
-        let out = self.controller.step(self.machine, &reference, &measurement);
+        let out = self
+            .controller
+            .step_on_path(self.machine, &self.trajectory, t, &measurement);
         // Delay line: the command computed now is applied `delay` periods later.
         let delayed = if self.options.delay == 0 {
             out.command
