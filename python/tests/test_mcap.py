@@ -17,6 +17,7 @@ SERIES = {
     "/error/contour": ("contour_error", ("z", "alpha", "beta")),
     "/error/leg_position": ("leg_position_error", ("leg1", "leg2", "leg3")),
     "/error/leg_contour": ("leg_contour_error", ("leg1", "leg2", "leg3")),
+    "/error/path": ("path_error", ("z", "alpha", "beta")),
 }
 
 

@@ -65,7 +65,7 @@ pub struct RunInfo<'a> {
 }
 
 /// Every topic the recorder writes, with its schema name.
-pub const TOPICS: [(&str, &str); 18] = [
+pub const TOPICS: [(&str, &str); 20] = [
     ("/pose/desired", "rps3.Pose"),
     ("/pose/actual", "rps3.Pose"),
     ("/legs/reference", "rps3.LegVector"),
@@ -84,6 +84,8 @@ pub const TOPICS: [(&str, &str); 18] = [
     ("/contact", "rps3.Contact"),
     ("/contact/desired", "rps3.Contact"),
     ("/velocity/desired", "rps3.Pose"),
+    ("/pose/true", "rps3.Pose"),
+    ("/error/path", "rps3.PoseError"),
 ];
 
 const NUMBER: &str = "{\"type\":\"number\"}";
@@ -478,6 +480,9 @@ impl<W: Write + Seek> McapRecorder<W> {
         self.pose("/error/contour", t, &r.contour_error)?;
         self.legs("/error/leg_position", t, &r.leg_position_error)?;
         self.legs("/error/leg_contour", t, &r.leg_contour_error)?;
+        // The true contour error: nearest path point minus the true pose.
+        self.pose("/pose/true", t, r.pose_true.as_vector())?;
+        self.pose("/error/path", t, &r.path_error)?;
         if self.forces {
             self.legs("/forces", t, &r.forces)?;
             self.pose("/contact", t, &r.contact_force)?;
