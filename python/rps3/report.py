@@ -136,6 +136,14 @@ class _Study:
             ("+ normal projection (= ccpm)", "ccpm", {}),
             ("ccpm_thesis + normal projection only", "ccpm", dict(precompensation="leg_euler", jacobian="thesis",
                                                                   projection=True)),
+            ("ccpm, V̄ from the reference rate alone (tried beyond the thesis)", "ccpm",
+             dict(contour_direction="reference")),
+            ("ccs, V̄ from the reference rate alone (vs ccs with the thesis's)", "ccs",
+             dict(contour_direction="reference")),
+            ("ccpm, geometric contour error (to the nearest path point; beyond the thesis)", "ccpm",
+             dict(contour_direction="geometric")),
+            ("ccs, geometric contour error (vs ccs with the thesis's estimate)", "ccs",
+             dict(contour_direction="geometric")),
         ]
         trajs = [("trajectory2", "3.2"), ("trajectory4", "3.4"), ("corner", "3.6")]
         dts = (0.01, 0.001)
@@ -153,20 +161,6 @@ class _Study:
             for dt in dts:
                 for t, _ in trajs:
                     r = simulate(t, controller, dt=dt, **options).iae()["path_distance_ab"] / ccs[(t, dt)]
-                    row[f"{t}@{dt:g}"] = r
-                    cells.append(_fmt(r))
-            entry[label] = row
-            self.md.append(f"| {label} | " + " | ".join(cells) + " |")
-        for label, controller, direction in (
-                ("ccpm, V̄ from the reference rate alone (tried beyond the thesis)", "ccpm", "reference"),
-                ("ccs, V̄ from the reference rate alone (vs ccs with the thesis's)", "ccs", "reference"),
-                ("ccpm, geometric contour error (to the nearest path point; beyond the thesis)", "ccpm", "geometric"),
-                ("ccs, geometric contour error (vs ccs with the thesis's estimate)", "ccs", "geometric")):
-            cells, row = [], {}
-            for dt in dts:
-                for t, _ in trajs:
-                    run = simulate(t, controller, dt=dt, contour_direction=direction)
-                    r = run.iae()["path_distance_ab"] / ccs[(t, dt)]
                     row[f"{t}@{dt:g}"] = r
                     cells.append(_fmt(r))
             entry[label] = row

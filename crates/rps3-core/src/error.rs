@@ -235,12 +235,15 @@ impl std::error::Error for Error {}
 /// Shorthand for results of this crate.
 pub type Result<T> = core::result::Result<T, Error>;
 
-/// `Err(NonFinite)` unless every entry of `v` is finite.
+/// `Err(NonFinite)` unless every entry of `v` is finite. Branch-free on the
+/// common path (it runs in every kinematics call): `x·0` is 0 for finite `x`
+/// and NaN otherwise, so one comparison checks them all.
+#[inline]
 pub(crate) fn ensure_finite<'a>(
     v: impl IntoIterator<Item = &'a f64>,
     input: &'static str,
 ) -> Result<()> {
-    if v.into_iter().all(|x| x.is_finite()) {
+    if v.into_iter().fold(0.0, |acc, x| acc + x * 0.0) == 0.0 {
         Ok(())
     } else {
         Err(Error::NonFinite { input })

@@ -280,26 +280,8 @@ pub fn from_toml(text: &str) -> Result<Machine, MachineFileError> {
     l.finish()?;
     let mut i = Group::new(&doc, "inertia")?;
     let platform_mass = i.positive("platform_mass")?;
-    let rows = {
-        let v = i.value("platform_inertia")?;
-        let rows = match v {
-            toml::Value::Array(a) if a.len() == 3 => a,
-            _ => {
-                return Err(err(
-                    "inertia.platform_inertia",
-                    "must be 3 arrays of 3 numbers",
-                ))
-            }
-        };
-        let mut m = Matrix3::zeros();
-        for (r, row) in rows.iter().enumerate() {
-            let v = as_numbers(row, &format!("inertia.platform_inertia[{r}]"), 3)?;
-            for c in 0..3 {
-                m[(r, c)] = v[c];
-            }
-        }
-        m
-    };
+    let r = i.vectors("platform_inertia")?;
+    let rows = Matrix3::from_rows(&[r[0].transpose(), r[1].transpose(), r[2].transpose()]);
     if (rows - rows.transpose()).amax() > 0.0 || rows.symmetric_eigenvalues().min() <= 0.0 {
         return Err(err(
             "inertia.platform_inertia",

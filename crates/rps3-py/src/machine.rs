@@ -11,10 +11,11 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rps3_core::dynamics::{self, newton_euler, virtual_work, Wrench};
-use rps3_core::kinematics::exact::{AnyModel, ExactModel};
-use rps3_core::kinematics::{self, ForwardOptions, KinematicModel, ThesisModel};
+use rps3_core::kinematics::exact::AnyModel;
+use rps3_core::kinematics::{self, ForwardOptions, KinematicModel};
 use rps3_core::kinematics::{LegLengths, Pose};
 use rps3_core::machine::{Range, THESIS_JOINT_ANGLES_DEG};
+use rps3_core::scenario::ModelKind;
 use rps3_core::Machine;
 
 /// The machine's constant parameters (SI).
@@ -26,23 +27,19 @@ pub struct PyMachine {
     pub model: AnyModel,
 }
 
-/// A model by name.
+/// A model by name (the core's `ModelKind`; default the thesis's).
 pub fn model_by_name(name: Option<&str>) -> PyResult<AnyModel> {
-    match name {
-        None | Some("thesis") => Ok(AnyModel::Thesis(ThesisModel)),
-        Some("exact") => Ok(AnyModel::Exact(ExactModel::default())),
-        Some(other) => Err(PyValueError::new_err(format!(
-            "model must be 'thesis' or 'exact', got {other:?}"
-        ))),
-    }
+    let name = name.unwrap_or("thesis");
+    name.parse::<ModelKind>()
+        .map(ModelKind::model)
+        .map_err(|_| {
+            PyValueError::new_err(format!("model must be 'thesis' or 'exact', got {name:?}"))
+        })
 }
 
 /// The model's name.
 pub fn model_name(m: &AnyModel) -> &'static str {
-    match m {
-        AnyModel::Thesis(_) => "thesis",
-        AnyModel::Exact(_) => "exact",
-    }
+    ModelKind::of(m).name()
 }
 
 fn range(name: &str, v: Option<(f64, f64)>, default: Range) -> PyResult<Range> {

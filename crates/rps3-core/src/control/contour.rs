@@ -158,6 +158,16 @@ impl ContourError {
         let on = o - self.orientation_direction * o.dot(&self.orientation_direction);
         Vector3::new(pn.z, on.x, on.y)
     }
+
+    /// [`ContourError::normal_part`] when `project`, else `v` unchanged (the
+    /// CCPM accumulators with and without this project's projection).
+    pub fn normal_part_if(&self, project: bool, v: &Vector3<f64>) -> Vector3<f64> {
+        if project {
+            self.normal_part(v)
+        } else {
+            *v
+        }
+    }
 }
 
 /// `E − (E·V̄)V̄` with `V̄` from `rate_sum`, or `E` at standstill (3.5), (3.11).
@@ -188,24 +198,19 @@ pub fn contour_error(
     let tracking = desired - actual;
     let e_path = Vector3::new(0.0, 0.0, tracking[0]);
     let e_or = Vector3::new(tracking[1], tracking[2], 0.0);
-    let sum = desired_rate + actual_rate;
-    // Reference direction: the desired rate alone where it is defined.
-    let pick = |d: f64, s: f64, min: f64, desired_norm: f64| match options.direction {
-        ContourDirection::Reference if desired_norm > min => d,
-        _ => s,
-    };
-    let dz = libm::fabs(desired_rate[0]);
-    let dab = libm::hypot(desired_rate[1], desired_rate[2]);
-    let v_path = Vector3::new(
-        0.0,
-        0.0,
-        pick(desired_rate[0], sum[0], options.min_speed_path, dz),
-    );
-    let v_or = Vector3::new(
-        pick(desired_rate[1], sum[1], options.min_speed_orientation, dab),
-        pick(desired_rate[2], sum[2], options.min_speed_orientation, dab),
-        0.0,
-    );
+    let mut rate = desired_rate + actual_rate;
+    if options.direction == ContourDirection::Reference {
+        // The desired rate alone, per part, where it is defined.
+        if libm::fabs(desired_rate[0]) > options.min_speed_path {
+            rate[0] = desired_rate[0];
+        }
+        if libm::hypot(desired_rate[1], desired_rate[2]) > options.min_speed_orientation {
+            rate[1] = desired_rate[1];
+            rate[2] = desired_rate[2];
+        }
+    }
+    let v_path = Vector3::new(0.0, 0.0, rate[0]);
+    let v_or = Vector3::new(rate[1], rate[2], 0.0);
     let (er, vp) = normal_component(&e_path, &v_path, options.min_speed_path);
     let (eo, vo) = normal_component(&e_or, &v_or, options.min_speed_orientation);
     ContourError {

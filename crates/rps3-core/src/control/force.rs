@@ -242,16 +242,11 @@ impl Law for ComputedTorque {
         let mut qf = reference.q;
         let mut qf_rate = reference.qd;
         if self.law == ForceLaw::FcCcpm {
-            let project = |v: Vector3<f64>| {
-                if self.projection {
-                    err.normal_part(&v)
-                } else {
-                    v
-                }
-            };
-            self.contour_integral = project(self.contour_integral + err.contour * dt);
+            let on = self.projection;
+            self.contour_integral =
+                err.normal_part_if(on, &(self.contour_integral + err.contour * dt));
             let v = err.contour * g.precompensation_p + self.contour_integral * g.precompensation_i;
-            self.precompensation = project(self.precompensation + v * dt);
+            self.precompensation = err.normal_part_if(on, &(self.precompensation + v * dt));
             qf += self.precompensation;
             qf_rate += v;
         }

@@ -365,18 +365,13 @@ impl Law for PositionControl {
             } else {
                 (g.precompensation_p, g.precompensation_i)
             };
-            let project = |v: Vector3<f64>| {
-                if self.projection {
-                    err.normal_part(&v)
-                } else {
-                    v
-                }
-            };
-            self.contour_integral = project(self.contour_integral + err.contour * dt);
+            let on = self.projection;
+            self.contour_integral =
+                err.normal_part_if(on, &(self.contour_integral + err.contour * dt));
             let correction = err.contour * kv + self.contour_integral * ki;
             match self.precompensation {
                 Precompensation::Pose => {
-                    self.offset = project(self.offset + correction * dt);
+                    self.offset = err.normal_part_if(on, &(self.offset + correction * dt));
                     target = model
                         .lengths(machine, &(reference.q + self.offset))
                         .map_err(command_fault)?;

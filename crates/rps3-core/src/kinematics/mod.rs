@@ -37,6 +37,7 @@ pub use jacobian::{
 pub use motion::{leg_motion, LegMotion, PlatformMotion};
 pub use workspace::{z_range, ZRange};
 
+use crate::error::ensure_finite;
 use crate::machine::Machine;
 use nalgebra::{Matrix3, Vector3};
 
@@ -123,33 +124,33 @@ pub fn checked_lengths<K: KinematicModel + ?Sized>(
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct ThesisModel;
 
-/// `Ok(v)` if every entry is finite, else `NonFinite` naming `what`.
-/// Branch-free on the common path: `x·0` is 0 for finite `x` and NaN
-/// otherwise, so one comparison checks them all.
-#[inline]
-fn finite<'a>(v: impl IntoIterator<Item = &'a f64>, what: &'static str) -> crate::Result<()> {
-    if v.into_iter().fold(0.0, |acc, x| acc + x * 0.0) == 0.0 {
-        Ok(())
-    } else {
-        Err(crate::Error::NonFinite { input: what })
+impl ThesisModel {
+    /// `f` of the leg geometry at a finite pose with finite lengths. Finite
+    /// pose and lengths make a finite Jacobian (its rows are unit vectors, or
+    /// zero, against bounded arms), so nothing else needs a check. (A closure,
+    /// not a returned geometry: the geometry is large and stays where it is.)
+    #[inline]
+    fn with_checked_geometry<R>(
+        machine: &Machine,
+        q: &Pose,
+        f: impl FnOnce(&LegGeometry) -> R,
+    ) -> crate::Result<R> {
+        ensure_finite(q, "pose")?;
+        let geometry = LegGeometry::at(machine, q);
+        ensure_finite(&geometry.length, "lengths")?;
+        Ok(f(&geometry))
     }
 }
 
 impl KinematicModel for ThesisModel {
     #[inline]
     fn lengths(&self, machine: &Machine, q: &Pose) -> crate::Result<LegLengths> {
-        finite(q, "pose")?;
-        let l = leg_lengths(machine, q);
-        finite(&l, "lengths")?;
-        Ok(l)
+        Self::with_checked_geometry(machine, q, |g| g.length)
     }
 
     #[inline]
     fn jacobian(&self, machine: &Machine, q: &Pose) -> crate::Result<Matrix3<f64>> {
-        finite(q, "pose")?;
-        let j = length_jacobian(machine, q);
-        finite(&j, "jacobian")?;
-        Ok(j)
+        Self::with_checked_geometry(machine, q, |g| jacobian::length_jacobian_from(g, q[2]))
     }
 
     #[inline]
@@ -158,15 +159,9 @@ impl KinematicModel for ThesisModel {
         machine: &Machine,
         q: &Pose,
     ) -> crate::Result<(LegLengths, Matrix3<f64>)> {
-        finite(q, "pose")?;
-        let geometry = LegGeometry::at(machine, q);
-        // Finite pose and lengths make a finite Jacobian: its rows are unit
-        // vectors (or zero) against bounded arms, so only the lengths need a check.
-        finite(&geometry.length, "lengths")?;
-        Ok((
-            geometry.length,
-            jacobian::length_jacobian_from(&geometry, q[2]),
-        ))
+        Self::with_checked_geometry(machine, q, |g| {
+            (g.length, jacobian::length_jacobian_from(g, q[2]))
+        })
     }
 
     #[inline]
@@ -176,14 +171,9 @@ impl KinematicModel for ThesisModel {
         q: &Pose,
         wanted: &mut dyn FnMut(&LegLengths) -> bool,
     ) -> crate::Result<(LegLengths, Option<Matrix3<f64>>)> {
-        finite(q, "pose")?;
-        let geometry = LegGeometry::at(machine, q);
-        finite(&geometry.length, "lengths")?;
-        let j = if wanted(&geometry.length) {
-            Some(jacobian::length_jacobian_from(&geometry, q[2]))
-        } else {
-            None
-        };
-        Ok((geometry.length, j))
+        Self::with_checked_geometry(machine, q, |g| {
+            let j = wanted(&g.length).then(|| jacobian::length_jacobian_from(g, q[2]));
+            (g.length, j)
+        })
     }
 }

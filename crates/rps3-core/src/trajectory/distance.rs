@@ -12,8 +12,8 @@
 //!   takes in the window, m — an interval, so a path standing still in z gives
 //!   the whole z error.
 //!
-//! Method, for any [`Trajectory`]: a coarse scan every [`SCAN_STEP`] s finds
-//! the best sample; a golden-section search on the bracket around it refines
+//! Method, for any [`Trajectory`]: one coarse scan every [`SCAN_STEP`] s finds
+//! the best sample of each search; a golden-section search on the bracket around it refines
 //! the parameter to 1e-13 s, and where the curve is smooth one Newton step on
 //! `d²(s)` with the trajectory's analytic rate and acceleration polishes it.
 //! The distance is stationary at its minimum, so a parameter error of 1e-13 s
@@ -82,24 +82,19 @@ fn golden(mut a: f64, mut b: f64, f: &mut impl FnMut(f64) -> f64) -> f64 {
     }
 }
 
-/// Minimum of `f` over `[lo, hi]`: scan, then golden section around the best
-/// sample. Returns the parameter.
-fn minimize(lo: f64, hi: f64, f: &mut impl FnMut(f64) -> f64) -> f64 {
+/// The scan grid of `[lo, hi]`: points and spacing.
+fn grid(lo: f64, hi: f64) -> (usize, f64) {
     let n = libm::ceil((hi - lo) / SCAN_STEP).max(1.0) as usize;
-    let h = (hi - lo) / n as f64;
-    let (mut best_k, mut best) = (0, f64::INFINITY);
-    for k in 0..=n {
-        let v = f(lo + k as f64 * h);
-        if v < best {
-            best = v;
-            best_k = k;
-        }
-    }
+    (n, (hi - lo) / n as f64)
+}
+
+/// Refine the minimum of `f` found at grid point `best_k` by golden section
+/// on the bracket around it; the window's ends are candidates too (the golden
+/// section never evaluates a bracket's end exactly). Returns the parameter.
+fn refine(lo: f64, hi: f64, h: f64, best_k: usize, f: &mut impl FnMut(f64) -> f64) -> f64 {
     let a = lo + best_k.saturating_sub(1) as f64 * h;
     let b = (lo + (best_k + 1) as f64 * h).min(hi);
     let s = golden(a, b, f);
-    // Ends of the window are candidates too (the golden section never
-    // evaluates a bracket's end exactly).
     [s, lo, hi]
         .into_iter()
         .fold((s, f64::INFINITY), |(bs, bv), x| {
@@ -137,8 +132,29 @@ pub fn path_distance<T: Trajectory + ?Sized>(
     let lo = (t - WINDOW).max(0.0);
     let hi = (t + WINDOW).min(duration);
     let a = Vector2::new(actual.alpha(), actual.beta());
+    // One scan of the window serves all three searches: nearest (α, β),
+    // lowest and highest z.
+    let (n, h) = grid(lo, hi);
+    let (mut k_ab, mut k_zmin, mut k_zmax) = (0, 0, 0);
+    let (mut best_ab, mut zlo, mut zhi) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for k in 0..=n {
+        let q = trajectory.sample(lo + k as f64 * h).q;
+        let d = (Vector2::new(q.alpha(), q.beta()) - a).norm_squared();
+        if d < best_ab {
+            best_ab = d;
+            k_ab = k;
+        }
+        if q.z() < zlo {
+            zlo = q.z();
+            k_zmin = k;
+        }
+        if q.z() > zhi {
+            zhi = q.z();
+            k_zmax = k;
+        }
+    }
     let mut d2 = |s: f64| (ab_of(trajectory, s) - a).norm_squared();
-    let mut s = minimize(lo, hi, &mut d2);
+    let mut s = refine(lo, hi, h, k_ab, &mut d2);
     // Newton polish where the curve is smooth: d²'(s) = 2 e·ṗ, d²'' = 2(ṗ·ṗ + e·p̈).
     let sample = trajectory.sample(s);
     let e = Vector2::new(sample.q.alpha(), sample.q.beta()) - a;
@@ -155,8 +171,8 @@ pub fn path_distance<T: Trajectory + ?Sized>(
     let nearest = ab_of(trajectory, s);
     let z = actual.z();
     let z_of = |x: f64| trajectory.sample(x).q.z();
-    let s_min = minimize(lo, hi, &mut |x| z_of(x));
-    let s_max = minimize(lo, hi, &mut |x| -z_of(x));
+    let s_min = refine(lo, hi, h, k_zmin, &mut |x| z_of(x));
+    let s_max = refine(lo, hi, h, k_zmax, &mut |x| -z_of(x));
     let (zmin, zmax) = (z_of(s_min), z_of(s_max));
     let nearest_z = z.clamp(zmin, zmax);
     PathDistance {
