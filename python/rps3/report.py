@@ -112,7 +112,7 @@ class _Study:
             self.md.append(f"| {c} | ours | " + " | ".join(_fmt(iae[k]) for k in cols) + " |")
             if c in thesis:
                 self.md.append(f"| {c} | thesis | " + " | ".join(_fmt(v) for v in thesis[c]) + " | — | — |")
-        pairs = [(a, b) for a, b in (("ccpm", "ccs"), ("ccpm_thesis", "ccs"), ("fc_ccpm", "fc_ccs"), ("fc_ccpm_thesis", "fc_ccs"))
+        pairs = [(a, b) for a, b in (("ccpm", "ccs"), ("ccpm_thesis", "ccs"), ("fc_ccpm", "fc_ccs"), ("fc_ccpm_thesis", "fc_ccs_thesis"))
                  if a in runs and b in runs]
         for a, b in pairs:
             ours = [_ratio(entry[a][k], entry[b][k]) for k in cols]
@@ -124,6 +124,58 @@ class _Study:
                 entry[f"{a}/{b} (thesis)"] = dict(zip(cols, th))
         self.tables[key] = entry
         return runs
+
+    def force_readings(self) -> None:
+        """Tables 3.8/3.10: which reading of §3.5–3.6 reproduces the thesis's
+        FC+CCS numbers. Each candidate is one change to the law as (3.45) writes
+        it, run on both trajectories; cells are ours / thesis."""
+        self.progress("Force-control readings (Tables 3.8/3.10)")
+        t38, t310 = _TABLES["3.8"], _TABLES["3.10"]
+        g38, g310 = preset("trajectory2", "fc_ccs"), preset("trajectory4", "fc_ccs")
+        scale = lambda g, keys, f: {k: (v * f if k in keys else v) for k, v in g.items() if k != "table"}
+        candidates = [
+            ("(3.45) as written, motor drive (`fc_ccs`)", {}, {}),
+            ("(3.45), ideal drive (force = command)", {"drive": "ideal"}, {}),
+            ("(3.45), one integrator step per period", {"max_step": 0.01}, {}),
+            ("(3.45), K_p, K_v read per mm (×10⁻³ in SI)", {}, {"pd": 1e-3}),
+            ("(3.45), K_p, K_v ×0.1", {}, {"pd": 0.1}),
+            ("(3.45), contour PI read per mm (×10³ in SI)", {}, {"contour": 1e3}),
+            ("no l̇_d, l̈_d feed-forward, motor drive (`fc_ccs_thesis`)", {"feedforward": False}, {}),
+            ("no l̇_d, l̈_d feed-forward, ideal drive", {"feedforward": False, "drive": "ideal"}, {}),
+        ]
+        cols = ["tracking_z", "tracking_ab", "contour_ab"]
+        self.md.append("\n## Tables 3.8/3.10 — which reading of the force-control chapter reproduces them\n")
+        self.md.append("FC+CCS, each candidate one change to the law as (3.45) writes it (Table 3.7/3.9 gains, "
+                       "the tables' plant otherwise). Cells: ours / thesis, the IAE ratio — 1 is a reproduction. "
+                       "The α, β columns come out when the PD acts on the measured leg rate alone (neither "
+                       "l̇_d nor l̈_d fed forward: the loop is then K_p/(s² + K_v s + K_p), about 0.38 rad of "
+                       "lag on trajectory 2); `fc_ccs_thesis`/`fc_ccpm_thesis` keep that reading. No candidate "
+                       "gives the z columns: on trajectory 2 z stands still and every reading leaves a fraction of "
+                       "the thesis's 0.53 mm; on trajectory 4 the no-feed-forward reading's ramp lag is "
+                       "ż·K_v/K_p ≈ 1 mm (thesis 0.48 mm). A faulted run (the leg force limit, or an unstable "
+                       "loop) shows “fault”. Also tried in an earlier session and not kept: a "
+                       "voltage-mode drive with 0–95 % back-EMF feed-forward and RK4 steps — none came within 2× "
+                       "on all columns.\n")
+        self.md.append("| reading | " + " | ".join(f"{t} {c}" for t in ("3.8", "3.10") for c in ("track z", "track α+β", "contour α+β")) + " |")
+        self.md.append("|---|" + "---|" * 6)
+        entry: Dict[str, Any] = {}
+        for label, opts, gscale in candidates:
+            cells: List[Optional[float]] = []
+            for traj, table, g in (("trajectory2", t38, g38), ("trajectory4", t310, g310)):
+                gains = dict(g)
+                gains.pop("table", None)
+                if "pd" in gscale:
+                    gains = scale(gains, {"kp", "kv"}, gscale["pd"])
+                if "contour" in gscale:
+                    gains = scale(gains, {"contour_kp", "contour_ki"}, gscale["contour"])
+                kw = {**dict(table.get("options", {})), **opts}
+                run = simulate(traj, "fc_ccs", gains=gains, **kw)
+                iae = run.iae("thesis")
+                printed = dict(zip(COLUMNS, THESIS[table["key"]]["fc_ccs"]))
+                cells += [None if run.fault else _ratio(iae[c], printed[c]) for c in cols]
+            entry[label] = dict(zip([f"{t}:{c}" for t in ("3.8", "3.10") for c in cols], cells))
+            self.md.append(f"| {label} | " + " | ".join("fault" if x is None else _fmt(x) for x in cells) + " |")
+        self.tables["force_readings"] = entry
 
     def ablation(self) -> None:
         """From the thesis's CCPM to this project's, one switch at a time, judged
@@ -438,11 +490,16 @@ def run_report(out: str, progress: Callable[[str], None] = print, mcap: bool = T
     s.ablation()
     fc_note = ("Gains from Table {g}. Plant: rigid-body model driven through the motor and ball-screw model "
                "(3.27)–(3.43) (K_R = 0.637 mm/rad, η = 0.9, rotor inertia unknown to the controller); the "
-               "controller's computed torque uses the rigid-body model only.")
+               "controller's computed torque uses the rigid-body model only. `fc_ccs_thesis` and "
+               "`fc_ccpm_thesis` are the reading that comes closest to the thesis's numbers (no reference "
+               "rate or acceleration feed-forward; `fc_ccpm_thesis` also without the projection — on "
+               "trajectory 2 its precompensation drifts until leg 3 reaches the stroke minimum at ≈ 6.1 s "
+               "and the fault latch ends the run): see the readings table below.")
     s.contour_table("3.8", "trajectory 2, FC+CCS vs FC+CCPM", "trajectory2", _TABLES["3.8"]["controllers"],
                     fc_note.format(g="3.7"), **_options("3.8"))
     s.contour_table("3.10", "trajectory 4, FC+CCS vs FC+CCPM", "trajectory4", _TABLES["3.10"]["controllers"],
                     fc_note.format(g="3.9"), **_options("3.10"))
+    s.force_readings()
     ideal_note = ("Same laws with an ideal drive and a plant heavier than the model (+0.1 kg payload, 5 N·s/m "
                   "leg friction): what remains when the actuator dynamics are removed.")
     s.contour_table("3.8-ideal", "trajectory 2, force control, ideal drive with model mismatch", "trajectory2",

@@ -174,7 +174,10 @@ def simulate(
 
     Controllers: ``open_loop``, ``pid`` (uncoupled, Fig. 4.16), ``ccs``
     (Fig. 3.3), ``ccpm`` (Fig. 3.4) on the identified ARX legs (3.26);
-    ``fc``, ``fc_ccs``, ``fc_ccpm`` (computed torque, Fig. 3.23/3.24) and
+    ``ccpm_thesis`` (the thesis's CCPM as written); ``fc``, ``fc_ccs``,
+    ``fc_ccpm`` (computed torque, Fig. 3.23/3.24), ``fc_ccs_thesis`` and
+    ``fc_ccpm_thesis`` (the reading that reproduces the thesis's Tables
+    3.8/3.10: no reference-rate feed-forward, no projection) and
     ``hybrid``, ``hybrid_ccs`` (3.50–3.58, Fig. 3.32) on the rigid-body plant.
     ``gains=None`` takes the thesis's preset for the trajectory and controller
     (see :func:`preset`); a dict overrides single gains. ``dt`` is the control
@@ -188,7 +191,10 @@ def simulate(
     ``after_fault`` (s of safe stop recorded after a fault; default 0: the
     run ends at the fault), ``anti_windup`` (back-calculation gain, 0…1);
     position laws: ``leg_slowdown`` (3 factors, ARX legs),
-    ``precompensation`` (CCPM only: 'pose' or 'leg_euler'), ``max_command``;
+    ``precompensation`` (CCPM only: 'pose' or 'leg_euler'), ``jacobian``
+    ('exact' or 'thesis'), ``tell_delay``, ``max_command``; CCPM and FC+CCPM:
+    ``projection`` (bool); force laws: ``feedforward`` (bool: the reference
+    leg rate and acceleration enter the computed torque, default True);
     force and hybrid laws: ``stop_ramp`` (s), ``stop_target`` ('gravity' or
     'zero'), hybrid: ``withdraw`` (m); rigid plant:
     ``drive`` ('ideal' or 'motor'), ``payload_mass`` (kg), ``payload_inertia``

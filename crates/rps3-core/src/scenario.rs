@@ -70,7 +70,11 @@ pub enum LawKind {
     FcCcs,
     /// Computed torque + CCPM (Fig. 3.24), this project's version.
     FcCcpm,
-    /// Computed torque + CCPM as the thesis wrote it: no normal projection.
+    /// Computed torque + CCS as the thesis's Table 3.8/3.10 numbers read:
+    /// no reference-rate feed-forward ([`ForceConfig::reference_feedforward`]).
+    FcCcsThesis,
+    /// Computed torque + CCPM as the thesis's numbers read: no reference-rate
+    /// feed-forward and no normal projection.
     FcCcpmThesis,
     /// Hybrid position/force control (3.50)–(3.58).
     Hybrid,
@@ -91,7 +95,7 @@ pub enum Family {
 
 impl LawKind {
     /// All nine, in the order of the Python API's `CONTROLLERS`.
-    pub const ALL: [LawKind; 11] = [
+    pub const ALL: [LawKind; 12] = [
         Self::OpenLoop,
         Self::Pid,
         Self::Ccs,
@@ -100,6 +104,7 @@ impl LawKind {
         Self::Fc,
         Self::FcCcs,
         Self::FcCcpm,
+        Self::FcCcsThesis,
         Self::FcCcpmThesis,
         Self::Hybrid,
         Self::HybridCcs,
@@ -116,6 +121,7 @@ impl LawKind {
             Self::Fc => "fc",
             Self::FcCcs => "fc_ccs",
             Self::FcCcpm => "fc_ccpm",
+            Self::FcCcsThesis => "fc_ccs_thesis",
             Self::FcCcpmThesis => "fc_ccpm_thesis",
             Self::Hybrid => "hybrid",
             Self::HybridCcs => "hybrid_ccs",
@@ -128,7 +134,9 @@ impl LawKind {
             Self::OpenLoop | Self::Pid | Self::Ccs | Self::Ccpm | Self::CcpmThesis => {
                 Family::Position
             }
-            Self::Fc | Self::FcCcs | Self::FcCcpm | Self::FcCcpmThesis => Family::Force,
+            Self::Fc | Self::FcCcs | Self::FcCcpm | Self::FcCcsThesis | Self::FcCcpmThesis => {
+                Family::Force
+            }
             Self::Hybrid | Self::HybridCcs => Family::Hybrid,
         }
     }
@@ -148,7 +156,7 @@ impl LawKind {
     pub const fn force_law(self) -> Option<ForceLaw> {
         match self {
             Self::Fc => Some(ForceLaw::Fc),
-            Self::FcCcs => Some(ForceLaw::FcCcs),
+            Self::FcCcs | Self::FcCcsThesis => Some(ForceLaw::FcCcs),
             Self::FcCcpm | Self::FcCcpmThesis => Some(ForceLaw::FcCcpm),
             _ => None,
         }
@@ -427,6 +435,8 @@ pub enum LawSpec {
         gains: ForceGains,
         /// FC+CCPM: project the accumulators normal to the path.
         projection: bool,
+        /// Feed the reference leg rate and acceleration forward.
+        feedforward: bool,
     },
     /// Hybrid ± CCS.
     Hybrid {
@@ -548,7 +558,7 @@ pub struct Scenario<T> {
 }
 
 /// Every option [`Scenario::set_option`] takes, with what it means.
-pub const OPTIONS: [(&str, &str); 32] = [
+pub const OPTIONS: [(&str, &str); 33] = [
     ("truth", "model for the true pose: 'thesis' or 'exact'"),
     ("quantization", "sensor resolution, m (e.g. 1e-6)"),
     ("noise_std", "sensor noise, m"),
@@ -580,7 +590,11 @@ pub const OPTIONS: [(&str, &str); 32] = [
     ("precompensation", "CCPM: 'pose' or 'leg_euler'"),
     (
         "projection",
-        "CCPM: keep the precompensation normal to the path (True/False)",
+        "CCPM, FC+CCPM: keep the precompensation normal to the path (True/False)",
+    ),
+    (
+        "feedforward",
+        "force laws: feed the reference leg rate and acceleration forward (True/False)",
     ),
     (
         "jacobian",
@@ -695,6 +709,7 @@ impl<T: Trajectory> Scenario<T> {
                     law: fl,
                     gains: presets::force_preset(table_trajectory, fl),
                     projection: law != LawKind::FcCcpmThesis,
+                    feedforward: !matches!(law, LawKind::FcCcsThesis | LawKind::FcCcpmThesis),
                 };
                 (spec, rigid, crate::control::force::MAX_FORCE, None)
             }
@@ -908,31 +923,55 @@ impl<T: Trajectory> Scenario<T> {
                 }
                 self.tell_delay = value.flag("tell_delay")?;
             }
-            "projection" | "jacobian" => {
-                let option = if key == "projection" {
-                    "projection"
-                } else {
-                    "jacobian"
-                };
+            "projection" => {
+                let law = self.law_kind.name();
+                match &mut self.law {
+                    LawSpec::Position {
+                        law: PositionLaw::Ccpm,
+                        projection,
+                        ..
+                    }
+                    | LawSpec::Force {
+                        law: ForceLaw::FcCcpm,
+                        projection,
+                        ..
+                    } => *projection = value.flag("projection")?,
+                    _ => {
+                        return Err(Error::NotApplicable {
+                            option: "projection",
+                            law,
+                        })
+                    }
+                }
+            }
+            "jacobian" => {
                 let law = self.law_kind.name();
                 let LawSpec::Position {
                     law: PositionLaw::Ccpm,
-                    projection,
                     jacobian,
                     ..
                 } = &mut self.law
                 else {
-                    return Err(Error::NotApplicable { option, law });
+                    return Err(Error::NotApplicable {
+                        option: "jacobian",
+                        law,
+                    });
                 };
-                if option == "projection" {
-                    *projection = value.flag(option)?;
-                } else {
-                    *jacobian = match value.text(option)? {
-                        "exact" => JacobianForm::Exact,
-                        "thesis" => JacobianForm::Thesis,
-                        _ => return Err(Error::UnknownName { kind: "jacobian" }),
-                    };
-                }
+                *jacobian = match value.text("jacobian")? {
+                    "exact" => JacobianForm::Exact,
+                    "thesis" => JacobianForm::Thesis,
+                    _ => return Err(Error::UnknownName { kind: "jacobian" }),
+                };
+            }
+            "feedforward" => {
+                let law = self.law_kind.name();
+                let LawSpec::Force { feedforward, .. } = &mut self.law else {
+                    return Err(Error::NotApplicable {
+                        option: "feedforward",
+                        law,
+                    });
+                };
+                *feedforward = value.flag("feedforward")?;
             }
             "max_command" => {
                 self.only("max_command", &[Position])?;
@@ -1274,9 +1313,11 @@ impl<T: Trajectory> Scenario<T> {
                 law,
                 gains,
                 projection,
+                feedforward,
             } => {
                 let mut cfg = ForceConfig::new(law, gains);
                 cfg.projection = projection;
+                cfg.reference_feedforward = feedforward;
                 cfg.dt = self.dt;
                 cfg.max_force = self.max_command;
                 cfg.contour = contour;

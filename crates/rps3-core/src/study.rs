@@ -121,7 +121,7 @@ impl Table {
     pub const fn laws(self) -> &'static [LawKind] {
         use LawKind::*;
         match self {
-            Self::T3_8 | Self::T3_10 => &[Fc, FcCcs, FcCcpm, FcCcpmThesis],
+            Self::T3_8 | Self::T3_10 => &[Fc, FcCcs, FcCcpm, FcCcsThesis, FcCcpmThesis],
             Self::T3_8Ideal => &[Fc, FcCcs, FcCcpm],
             Self::T4_6 | Self::T4_7 => &[OpenLoop, Pid],
             _ => &[Ccs, Ccpm, CcpmThesis],

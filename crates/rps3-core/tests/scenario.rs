@@ -35,6 +35,8 @@ fn options_that_do_not_apply_are_refused() {
         ("contact_force", OptionValue::Number(10.0)),
         ("precompensation", OptionValue::Text("leg_euler")),
         ("withdraw", OptionValue::Number(1e-3)),
+        ("feedforward", OptionValue::Flag(false)),
+        ("projection", OptionValue::Flag(false)),
     ] {
         assert!(
             matches!(ccs.set_option(key, value), Err(Error::NotApplicable { .. })),
@@ -63,6 +65,17 @@ fn options_that_do_not_apply_are_refused() {
         fc.set_gain("ff1", 1.0.into()),
         Err(Error::UnknownOption)
     ));
+    // Projection is a CCPM switch; feed-forward a computed-torque one.
+    assert!(matches!(
+        fc.set_option("projection", OptionValue::Flag(false)),
+        Err(Error::NotApplicable { .. })
+    ));
+    fc.set_option("feedforward", OptionValue::Flag(false))
+        .unwrap();
+    let mut fc_ccpm = Scenario::thesis_run(ThesisTrajectory::Trajectory2, LawKind::FcCcpm);
+    fc_ccpm
+        .set_option("projection", OptionValue::Flag(false))
+        .unwrap();
     fc.set_option("drive", "motor".into()).unwrap();
     // Force laws refuse the exact model (their dynamics are the thesis model's).
     fc.set_option("model", "exact".into()).unwrap();
@@ -110,6 +123,18 @@ fn every_table_of_the_study_builds_and_runs_without_fault() {
             let s = table.scenario(law).unwrap();
             let mut acc = IaeAccumulator::new();
             let summary = s.run(&mut acc).unwrap();
+            if (table, law) == (Table::T3_8, LawKind::FcCcpmThesis) {
+                // The thesis's FC+CCPM reading (no feed-forward, no
+                // projection): its precompensation drifts until leg 3 leaves
+                // the stroke late in the run — the latch catches it.
+                let fault = summary.fault.expect("leaves the stroke");
+                assert!(
+                    matches!(fault.error, Error::StrokeLimit { .. }),
+                    "{fault:?}"
+                );
+                assert!(summary.cycles > 500, "{fault:?}");
+                continue;
+            }
             assert!(summary.fault.is_none(), "{} {}", table.key(), law.name());
             assert!(summary.cycles > 100);
         }

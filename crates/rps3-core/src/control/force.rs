@@ -9,6 +9,15 @@
 //! * FC: the bracket is absent — the thesis's (3.45).
 //! * FC+CCS: the leg contour error (3.14) enters through a PI into the
 //!   acceleration command.
+//! * Without reference feed-forward ([`ForceConfig::reference_feedforward`]
+//!   `false`): `a_cmd = −K_v l̇ + K_p(l_d − l) [+ …]` — the PD acts on the
+//!   measured leg rate and neither `l̇_d` nor `l̈_d` enters. This is how the
+//!   thesis's Tables 3.8/3.10 read: its α, β errors are those of the
+//!   overdamped loop `K_p/(s² + K_v s + K_p)` (slow pole ≈ 2.3 rad/s with
+//!   Table 3.7's gains: ≈ 0.38 rad of lag on trajectory 2), 0.9–1.6× of its
+//!   printed α, β columns, where the law as (3.45) writes it is 6–8× below
+//!   them. Its z columns are not reproduced by any reading (see the report).
+//!   Controllers `fc_ccs_thesis` and `fc_ccpm_thesis` use it.
 //! * FC+CCPM: additionally the reference is precompensated in pose space as in
 //!   [`super::position`] (accumulators kept normal to the path):
 //!   `q_f = q_d + ∫V_c`, `V_c = K_v E_c + K_i ∫E_c`, and
@@ -113,6 +122,11 @@ pub struct ForceConfig {
     /// FC+CCPM: keep the accumulated precompensation normal to the path (this
     /// project's change; `false` is the thesis's FC+CCPM).
     pub projection: bool,
+    /// Feed the reference leg rate and acceleration forward (`l̇_d` in the
+    /// velocity term, `l̈_d` ahead of the PD), as (3.45) writes it. `false`
+    /// is the reading under which the thesis's Tables 3.8/3.10 come out (see
+    /// the module docs).
+    pub reference_feedforward: bool,
 }
 
 impl ForceConfig {
@@ -129,6 +143,7 @@ impl ForceConfig {
             safe_stop: servo.safe_stop,
             anti_windup: servo.anti_windup,
             projection: true,
+            reference_feedforward: true,
         }
     }
 
@@ -160,6 +175,8 @@ pub struct ComputedTorque {
     pub gains: ForceGains,
     /// FC+CCPM: project the accumulators normal to the path.
     pub projection: bool,
+    /// Feed `l̇_d`, `l̈_d` forward ([`ForceConfig::reference_feedforward`]).
+    pub reference_feedforward: bool,
     leg_contour_integral: Vector3<f64>,
     contour_integral: Vector3<f64>,
     precompensation: Vector3<f64>,
@@ -172,6 +189,7 @@ impl ComputedTorque {
             law: config.law,
             gains: config.gains,
             projection: config.projection,
+            reference_feedforward: config.reference_feedforward,
             leg_contour_integral: Vector3::zeros(),
             contour_integral: Vector3::zeros(),
             precompensation: Vector3::zeros(),
@@ -257,9 +275,13 @@ impl Law for ComputedTorque {
             front.reference_lengths
         };
         diag.lengths_target = ld;
-        let mut a_cmd = lm.length_acceleration
-            + (lm.length_rate - est.length_rate) * g.kv
-            + (ld - measured) * g.kp;
+        let (ff_rate, ff_acceleration) = if self.reference_feedforward {
+            (lm.length_rate, lm.length_acceleration)
+        } else {
+            (Vector3::zeros(), Vector3::zeros())
+        };
+        let mut a_cmd =
+            ff_acceleration + (ff_rate - est.length_rate) * g.kv + (ld - measured) * g.kp;
         if self.law != ForceLaw::Fc {
             self.leg_contour_integral += e_rl * dt;
             a_cmd += e_rl * g.contour_p + self.leg_contour_integral * g.contour_i;
