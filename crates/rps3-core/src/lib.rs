@@ -67,6 +67,7 @@ pub mod actuator;
 pub mod control;
 pub mod dynamics;
 pub mod error;
+pub mod gcode;
 pub mod kinematics;
 pub mod machine;
 #[cfg(feature = "std")]

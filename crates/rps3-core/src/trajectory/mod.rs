@@ -15,6 +15,8 @@ pub mod distance;
 pub mod feasibility;
 #[cfg(feature = "std")]
 pub mod owned;
+#[cfg(feature = "std")]
+pub mod planned;
 pub mod samples;
 pub mod thesis;
 pub mod waypoints;
@@ -23,6 +25,8 @@ pub use distance::{path_distance, PathDistance};
 pub use feasibility::{first_violation, Violation};
 #[cfg(feature = "std")]
 pub use owned::OwnedTrajectory;
+#[cfg(feature = "std")]
+pub use planned::{to_gcode, PlanOptions, PlannedMove, PlannedTrajectory};
 pub use samples::SampledTrajectory;
 pub use thesis::ThesisTrajectory;
 pub use waypoints::WaypointTrajectory;
