@@ -13,7 +13,7 @@ SI units everywhere: m, rad, s, kg, N. Poses are ``q = (z, alpha, beta)``.
 array([0.25628, 0.2686 , 0.29707])
 """
 
-from ._rps3 import ConvergenceError, LimitError, Rps3Error, SingularError
+from ._rps3 import ConvergenceError, GcodeError, LimitError, Rps3Error, SingularError
 from .machine import THESIS_MACHINE_FILE, ForwardSolution, Machine
 from .simulation import CONTROLLERS, Run, Scenario, preset, simulate
 from .trajectory import TRAJECTORIES, Trajectory, TrajectorySample, Violation, trajectory
@@ -24,6 +24,7 @@ __all__ = [
     "CONTROLLERS",
     "ConvergenceError",
     "ForwardSolution",
+    "GcodeError",
     "LimitError",
     "Machine",
     "Rps3Error",

@@ -1,4 +1,4 @@
-"""The ``rps3`` command line: ``rps3 report``, ``rps3 simulate``, ``rps3 workspace``."""
+"""The ``rps3`` command line: ``rps3 report``, ``rps3 simulate``, ``rps3 gcode``, ``rps3 workspace``."""
 
 from __future__ import annotations
 
@@ -28,7 +28,10 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def _simulate(args: argparse.Namespace) -> int:
-    run = simulate(args.trajectory, args.controller, dt=args.dt, **({"mcap": args.mcap} if args.mcap else {}))
+    from .trajectory import Trajectory
+
+    traj = Trajectory.from_gcode_file(args.gcode) if args.gcode else args.trajectory
+    run = simulate(traj, args.controller, dt=args.dt, **({"mcap": args.mcap} if args.mcap else {}))
     iae = run.iae("thesis")
     print(f"{run!r}")
     print(json.dumps({k: iae[k] for k in ("tracking_z", "tracking_ab", "contour_z", "contour_ab",
@@ -41,6 +44,13 @@ def _simulate(args: argparse.Namespace) -> int:
         plots.plot_errors(run, path=args.out)
         print(f"wrote {args.out}")
     return 0 if run.fault is None else 1
+
+
+def _gcode(args: argparse.Namespace) -> int:
+    from .trajectory import trajectory
+
+    sys.stdout.write(trajectory(args.name).to_gcode(step=args.step, tolerance=args.tolerance))
+    return 0
 
 
 def _workspace(args: argparse.Namespace) -> int:
@@ -72,12 +82,19 @@ def main(argv: Optional[List[str]] = None) -> int:
     r.add_argument("--no-mcap", action="store_true", help="skip the MCAP logs")
     r.set_defaults(func=_report)
     s = sub.add_parser("simulate", help="one closed-loop run")
-    s.add_argument("--trajectory", required=True, choices=TRAJECTORIES)
+    which = s.add_mutually_exclusive_group(required=True)
+    which.add_argument("--trajectory", choices=TRAJECTORIES)
+    which.add_argument("--gcode", metavar="PROGRAM", help="plan this G-code file (Z A B F) and run it")
     s.add_argument("--controller", required=True, choices=CONTROLLERS)
     s.add_argument("--dt", type=float, default=0.01, help="control period, s")
     s.add_argument("--out", help="write the error figure to this PNG")
     s.add_argument("--mcap", help="write the run to this MCAP file")
     s.set_defaults(func=_simulate)
+    g = sub.add_parser("gcode", help="write a built-in trajectory as a G93 G-code program to stdout")
+    g.add_argument("name", choices=TRAJECTORIES)
+    g.add_argument("--step", type=float, default=0.05, help="seconds per block")
+    g.add_argument("--tolerance", type=float, default=0.01, help="G64 P blending tolerance, mm")
+    g.set_defaults(func=_gcode)
     w = sub.add_parser("workspace", help="print the workspace table (Fig. 2.22)")
     w.add_argument("--n", type=int, default=9, help="grid points per axis")
     w.add_argument("--out", help="write the workspace figure to this PNG")

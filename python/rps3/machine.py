@@ -124,6 +124,9 @@ class Machine(_rps3.Machine):
     lower_com = property(lambda self: self._p("lower_com"), doc="Universal joint to lower-link centre of mass, m.")
     upper_com = property(lambda self: self._p("upper_com"), doc="Ball joint to upper-link centre of mass, m.")
     gravity = property(lambda self: self._p("gravity"), doc="Gravity magnitude along −z, m/s².")
+    motion = property(lambda self: dict(self._p("motion")),
+                      doc="Motion limits (dict): leg_speed (m/s), leg_acceleration (m/s²), leg_jerk (m/s³), "
+                          "z_speed, z_acceleration (m/s, m/s²), tilt_speed, tilt_acceleration (rad/s, rad/s²).")
 
     # -- kinematics ------------------------------------------------------------
     def inverse_kinematics(self, q: Any, check: bool = True) -> np.ndarray:

@@ -99,6 +99,23 @@ def plot_legs(run: Any, path: Optional[str] = None, title: Optional[str] = None)
     return _finish(fig, path)
 
 
+def plot_leg_speeds(t: Any, leg_rates: Any, limit: float, path: Optional[str] = None,
+                    title: str = "planned leg speeds") -> Any:
+    """Planned leg speeds (mm/s) over time against the drive's limit."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(9, 3.4))
+    for i in range(3):
+        ax.plot(t, np.asarray(leg_rates)[:, i] * 1e3, lw=0.9, label=f"leg {i + 1}")
+    for sign in (1, -1):
+        ax.axhline(sign * limit * 1e3, color="k", ls="--", lw=0.8, label="limit" if sign > 0 else None)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("leg speed (mm/s)")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title(title)
+    return _finish(fig, path)
+
+
 def plot_force(run: Any, path: Optional[str] = None, title: Optional[str] = None) -> Any:
     """Contact force vs desired and the z penetration (hybrid runs)."""
     if run.contact_force is None:

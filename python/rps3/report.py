@@ -71,8 +71,9 @@ class _Study:
         if mcap:
             os.makedirs(os.path.join(out, "mcap"), exist_ok=True)
 
-    def sim(self, table: str, traj: str, controller: str, figures: bool = True, **options: Any) -> Run:
-        tag = f"{table}_{traj}_{controller}".replace(".", "_")
+    def sim(self, table: str, traj: Any, controller: str, figures: bool = True, **options: Any) -> Run:
+        tname = traj if isinstance(traj, str) else traj.name
+        tag = f"{table}_{tname}_{controller}".replace(".", "_")
         if options.get("gains"):
             tag += "_" + "_".join(f"{k}{v:g}" for k, v in options["gains"].items())
         if self.mcap:
@@ -82,7 +83,7 @@ class _Study:
             self.files.append(path)
         t0 = time.perf_counter()
         run = simulate(traj, controller, **options)
-        self.progress(f"  table {table}: {traj} / {controller} ({len(run)} cycles, {time.perf_counter() - t0:.2f} s)"
+        self.progress(f"  table {table}: {tname} / {controller} ({len(run)} cycles, {time.perf_counter() - t0:.2f} s)"
                       + ("" if run.fault is None else f" — FAULT: {run.fault['message']}"))
         if figures:
             from . import plots
@@ -236,6 +237,48 @@ class _Study:
                        + ", ".join(f"{_fmt(b[f'{t}@0.001'])} to {_fmt(g[f'{t}@0.001'])}" for t, _ in trajs)
                        + ". It costs a path search per cycle (~20 µs).\n")
         self.tables["ablation"] = entry
+
+    def gcode(self) -> None:
+        """A small engraving-like program in A/B with Z moves, planned under
+        the machine's limits and run through CCPM."""
+        from . import plots
+        from .trajectory import Trajectory
+
+        self.progress("G-code: an engraving-like program through CCPM")
+        program = "\n".join([
+            "%", "(rps3 report: a letter-like path in A/B with Z plunges)", "G21 G90 G94 G64 P0.02",
+            "G0 Z270 A-6 B-6", "G1 Z266 F120 (plunge)", "G1 A-6 B6 F6000", "A0 B2", "A6 B6", "A6 B-6",
+            "G61 A0 B-2 (exact stop corner)", "G64 P0.02 A-6 B-6", "G4 P0.2", "G1 Z270 F240 (lift)",
+            "G0 A0 B0", "M2", "%",
+        ])
+        path = os.path.join(self.out, "engraving.ngc")
+        with open(path, "w") as f:
+            f.write(program + "\n")
+        self.files.append(path)
+        traj = Trajectory.from_gcode(program, name="engraving")
+        t = traj.times(0.002)
+        s = traj.sample(t)
+        rates = np.einsum("nij,nj->ni", self.machine.jacobian(s.q), s.qd)
+        limit = self.machine.motion["leg_speed"]
+        fig = os.path.join(self.out, "figures", "gcode_leg_speeds.png")
+        plots.plot_leg_speeds(t, rates, limit, path=fig, title="engraving.ngc — planned leg speeds")
+        self.files.append(fig)
+        run = self.sim("gcode", traj, "ccpm", figures=False)
+        iae = run.iae("thesis")
+        self.md.append("\n## G-code — an engraving-like program through CCPM\n")
+        self.md.append("`engraving.ngc` (in this folder): Z plunges at 120 mm/min, A/B strokes at 6000 °/min (faster than the tilt and leg limits allow: the planner slows them) "
+                       "blended within `G64 P0.02` (mm at the tool point 0.1 m below the platform), one `G61` "
+                       "corner, a dwell. Planned by `rps3.Trajectory.from_gcode` under the machine's limits; "
+                       "figure `figures/gcode_leg_speeds.png` shows the planned leg speeds against the drive "
+                       "limit (speeds from the exact Jacobian on the planned samples, not from the planner). These "
+                       "strokes are short: the acceleration limits (a share of the leg's 0.5 m/s², kept so two "
+                       "blended moves add up within it) bound them as triangles well below the speed limit.\n")
+        self.md.append("| duration (s) | max leg speed (mm/s) | limit (mm/s) | CCPM path α+β IAE (rad) | CCPM tracking z (mm) |")
+        self.md.append("|---|---|---|---|---|")
+        self.md.append(f"| {traj.duration:.3f} | {np.max(np.abs(rates)) * 1e3:.2f} | {limit * 1e3:.2f} | "
+                       f"{_fmt(iae['path_distance_ab'])} | {_fmt(iae['tracking_z'])} |")
+        self.tables["gcode"] = {"duration": traj.duration, "max_leg_speed": float(np.max(np.abs(rates))),
+                                "leg_speed_limit": limit, **iae}
 
     def margins(self) -> None:
         """Delay and noise margins of each law (true contour error within 2× the clean run)."""
@@ -519,6 +562,7 @@ def run_report(out: str, progress: Callable[[str], None] = print, mcap: bool = T
         s.contour_table(key, f"{title}, CCS vs CCPM, rig-like", traj, _TABLES[key]["controllers"], rig, figures=False,
                         **_options(key))
     s.hybrid()
+    s.gcode()
     s.margins()
     s.model_error()
     elapsed = time.perf_counter() - t0

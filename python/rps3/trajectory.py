@@ -138,6 +138,57 @@ class Trajectory:
         f = as_vector(f, "feed", 3)
         return cls(_rps3.Trajectory._from_waypoints(pts, f, str(name)))
 
+    @classmethod
+    def from_gcode(
+        cls,
+        text: str,
+        machine: Optional[Machine] = None,
+        start: Any = (0.270, 0.0, 0.0),
+        tool_length: float = 0.1,
+        sample_period: float = 1e-3,
+        exact_stop: bool = False,
+        name: str = "gcode",
+    ) -> "Trajectory":
+        """Plan a G-code program (text) into a trajectory for ``machine``.
+
+        Words ``Z`` (length units), ``A``, ``B`` (degrees: alpha, beta), ``F``,
+        ``P``, ``N``; codes G0 G1 G4 G20 G21 G61 G64 G90 G91 G93 G94 M2 M30;
+        comments and ``%``; LinuxCNC's meaning (see
+        ``rps3_core::gcode``). Moves run on trapezoidal profiles under the
+        machine's motion limits in pose space and in leg space (exact
+        Jacobian); ``G64 P`` blends corners within P at the tool point
+        ``tool_length`` m below the platform centre. ``start`` is the pose the
+        program starts from (m, rad); ``exact_stop`` starts in G61 rather than
+        LinuxCNC's default G64. Samples every ``sample_period`` s.
+
+        Raises :class:`rps3.GcodeError` (``.line``, ``.column``) for a bad
+        program, a move outside the stroke or TOW, or limits it cannot meet.
+        """
+        if not isinstance(text, str):
+            raise TypeError(f"text must be a str (the program), got {type(text).__name__}")
+        m = machine if machine is not None else Machine.thesis()
+        q0 = as_vector(start, "start", 3)
+        return cls(_rps3.Trajectory._from_gcode(text, m, (float(q0[0]), float(q0[1]), float(q0[2])),
+                                                float(tool_length), float(sample_period), bool(exact_stop), str(name)))
+
+    @classmethod
+    def from_gcode_file(cls, path: Any, **kwargs: Any) -> "Trajectory":
+        """:meth:`from_gcode` on the text of the file at ``path`` (UTF-8)."""
+        import os
+
+        with open(os.fspath(path), encoding="utf-8") as f:
+            text = f.read()
+        kwargs.setdefault("name", os.path.basename(os.fspath(path)))
+        return cls.from_gcode(text, **kwargs)
+
+    def to_gcode(self, step: float = 0.05, machine: Optional[Machine] = None, tolerance: float = 0.01) -> str:
+        """This trajectory as a G-code program of G93 inverse-time blocks, one
+        per ``step`` s (Z in mm, A/B in degrees), with ``G64 P<tolerance>``
+        (mm) — for a real CNC. Raises :class:`rps3.LimitError` if the
+        trajectory leaves the stroke or TOW (e.g. trajectory 3)."""
+        m = machine if machine is not None else Machine.thesis()
+        return self._native._to_gcode(m, positive(step, "step"), float(tolerance))
+
     def sample(self, t: Any) -> TrajectorySample:
         """Pose, rate and acceleration at time(s) ``t`` (s): (3,) each for a
         scalar, (N, 3) for an array."""

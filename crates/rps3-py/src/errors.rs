@@ -32,6 +32,23 @@ create_exception!(
     "Forward kinematics diverged or did not converge."
 );
 
+create_exception!(
+    _rps3,
+    GcodeError,
+    Rps3Error,
+    "A bad G-code program: .line and .column (1-based) say where."
+);
+
+/// The Python exception for a bad program, with `line` and `column` set.
+pub fn gcode_err(py: pyo3::Python<'_>, error: rps3_core::gcode::GcodeError) -> PyErr {
+    use pyo3::types::PyAnyMethods;
+    let err = GcodeError::new_err(error.to_string());
+    let value = err.value(py);
+    let _ = value.setattr("line", error.line);
+    let _ = value.setattr("column", error.column);
+    err
+}
+
 /// The Python exception for a core error, with `context` (e.g. "pose 3") prefixed.
 pub fn to_py(error: Error, context: Option<&str>) -> PyErr {
     let message = match context {

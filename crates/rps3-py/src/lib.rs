@@ -18,6 +18,7 @@ fn _rps3(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("Rps3Error", py.get_type::<errors::Rps3Error>())?;
     m.add("LimitError", py.get_type::<errors::LimitError>())?;
     m.add("SingularError", py.get_type::<errors::SingularError>())?;
+    m.add("GcodeError", py.get_type::<errors::GcodeError>())?;
     m.add(
         "ConvergenceError",
         py.get_type::<errors::ConvergenceError>(),

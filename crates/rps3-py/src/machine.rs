@@ -231,6 +231,20 @@ impl PyMachine {
         d.set_item("lower_com", s.lower_com)?;
         d.set_item("upper_com", s.upper_com)?;
         d.set_item("gravity", -m.gravity.z)?;
+        let mo = &m.motion;
+        let motion = PyDict::new(py);
+        for (k, v) in [
+            ("leg_speed", mo.leg_speed),
+            ("leg_acceleration", mo.leg_acceleration),
+            ("leg_jerk", mo.leg_jerk),
+            ("z_speed", mo.z_speed),
+            ("z_acceleration", mo.z_acceleration),
+            ("tilt_speed", mo.tilt_speed),
+            ("tilt_acceleration", mo.tilt_acceleration),
+        ] {
+            motion.set_item(k, v)?;
+        }
+        d.set_item("motion", motion)?;
         d.set_item("model", model_name(&self.model))?;
         Ok(d)
     }

@@ -95,6 +95,61 @@ impl PyTrajectory {
         })
     }
 
+    /// Plan a G-code program (see `rps3_core::trajectory::planned`); the
+    /// result is a samples trajectory. The GIL is released while planning.
+    #[staticmethod]
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (text, machine, start, tool_length, sample_period, exact_stop, name))]
+    fn _from_gcode(
+        py: Python<'_>,
+        text: &str,
+        machine: &PyMachine,
+        start: (f64, f64, f64),
+        tool_length: f64,
+        sample_period: f64,
+        exact_stop: bool,
+        name: String,
+    ) -> PyResult<Self> {
+        use rps3_core::gcode::PathMode;
+        use rps3_core::kinematics::Pose;
+        use rps3_core::trajectory::{PlanOptions, PlannedTrajectory};
+        let options = PlanOptions {
+            start: Pose::new(start.0, start.1, start.2),
+            path: if exact_stop {
+                PathMode::ExactStop
+            } else {
+                PathMode::Blend(f64::INFINITY)
+            },
+            tool_length,
+            sample_period,
+        };
+        let (m, model) = (machine.inner, machine.model);
+        let planned = py
+            .detach(|| PlannedTrajectory::from_gcode(text, &m, &model, &options))
+            .map_err(|e| crate::errors::gcode_err(py, e))?;
+        let (t, q, qd, qdd) = planned.into_samples();
+        Ok(Self {
+            kind: OwnedTrajectory::samples(t, q, qd, qdd).map_err(py_err)?,
+            name,
+        })
+    }
+
+    /// This trajectory as G93 blocks every `step` s (see
+    /// `rps3_core::trajectory::to_gcode`).
+    fn _to_gcode(
+        &self,
+        py: Python<'_>,
+        machine: &PyMachine,
+        step: f64,
+        tolerance_mm: f64,
+    ) -> PyResult<String> {
+        let (m, model) = (machine.inner, machine.model);
+        let kind = &self.kind;
+        let name = self.name.clone();
+        py.detach(|| rps3_core::trajectory::to_gcode(kind, &model, &m, step, tolerance_mm, &name))
+            .map_err(|e| to_py(e, Some("to_gcode")))
+    }
+
     /// What rebuilds this trajectory (for pickling): ("thesis", name),
     /// ("samples", t, q, qd, qdd, name) or ("waypoints", points, feed, name).
     fn _state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
