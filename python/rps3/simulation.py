@@ -9,7 +9,7 @@ from typing import Any, Dict, Optional, Tuple, Union
 import numpy as np
 
 from . import _rps3
-
+from ._rps3 import Rps3Error
 from .machine import Machine
 from .trajectory import Trajectory, trajectory as _named
 
@@ -229,6 +229,11 @@ def _checked(trajectory: Any, controller: Any, gains: Any, dt: Any, machine: Any
         raise TypeError(f"machine must be an rps3.Machine, got {type(m).__name__}")
     if gains is not None and not isinstance(gains, dict):
         raise TypeError(f"gains must be a dict or None, got {type(gains).__name__}")
+    if gains is not None and "table" in gains:
+        # A preset's (or run.gains') provenance label: the gains round-trip.
+        if not isinstance(gains["table"], str):
+            raise Rps3Error(f"gains: 'table' is the preset's source label (a str), got {type(gains['table']).__name__}")
+        gains = {k: v for k, v in gains.items() if k != "table"}
     return traj, controller, gains, dt, m
 
 

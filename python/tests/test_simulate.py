@@ -94,3 +94,13 @@ def test_simulation_can_be_interrupted():
             rps3.simulate("validation", "fc_ccs", dt=1e-4, drive="motor")
     finally:
         timer.cancel()
+
+
+@pytest.mark.parametrize("controller", ["ccpm", "fc_ccs", "hybrid"])
+def test_preset_and_run_gains_round_trip(controller):
+    base = rps3.simulate("trajectory2", controller)
+    again = rps3.simulate("trajectory2", controller, gains=rps3.preset("trajectory2", controller))
+    assert again.iae() == base.iae()
+    assert rps3.simulate("trajectory2", controller, gains=base.gains).iae() == base.iae()
+    with pytest.raises(rps3.Rps3Error, match="table"):
+        rps3.simulate("trajectory2", controller, gains={"table": 3.7})
