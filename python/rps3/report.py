@@ -131,9 +131,8 @@ class _Study:
         FC+CCS numbers. Each candidate is one change to the law as (3.45) writes
         it, run on both trajectories; cells are ours / thesis."""
         self.progress("Force-control readings (Tables 3.8/3.10)")
-        t38, t310 = _TABLES["3.8"], _TABLES["3.10"]
         g38, g310 = preset("trajectory2", "fc_ccs"), preset("trajectory4", "fc_ccs")
-        scale = lambda g, keys, f: {k: (v * f if k in keys else v) for k, v in g.items() if k != "table"}
+        scale = lambda g, keys, f: {k: (v * f if k in keys else v) for k, v in g.items()}
         candidates = [
             ("(3.45) as written, motor drive (`fc_ccs`)", {}, {}),
             ("(3.45), ideal drive (force = command)", {"drive": "ideal"}, {}),
@@ -162,17 +161,15 @@ class _Study:
         entry: Dict[str, Any] = {}
         for label, opts, gscale in candidates:
             cells: List[Optional[float]] = []
-            for traj, table, g in (("trajectory2", t38, g38), ("trajectory4", t310, g310)):
+            for traj, key, g in (("trajectory2", "3.8", g38), ("trajectory4", "3.10", g310)):
                 gains = dict(g)
-                gains.pop("table", None)
                 if "pd" in gscale:
                     gains = scale(gains, {"kp", "kv"}, gscale["pd"])
                 if "contour" in gscale:
                     gains = scale(gains, {"contour_kp", "contour_ki"}, gscale["contour"])
-                kw = {**dict(table.get("options", {})), **opts}
-                run = simulate(traj, "fc_ccs", gains=gains, **kw)
+                run = simulate(traj, "fc_ccs", gains=gains, **{**_options(key), **opts})
                 iae = run.iae("thesis")
-                printed = dict(zip(COLUMNS, THESIS[table["key"]]["fc_ccs"]))
+                printed = dict(zip(COLUMNS, THESIS[key]["fc_ccs"]))
                 cells += [None if run.fault else _ratio(iae[c], printed[c]) for c in cols]
             entry[label] = dict(zip([f"{t}:{c}" for t in ("3.8", "3.10") for c in cols], cells))
             self.md.append(f"| {label} | " + " | ".join("fault" if x is None else _fmt(x) for x in cells) + " |")

@@ -11,6 +11,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import rps3
+from rps3.simulation import _distance_to_polyline as polyline_distance
 
 M = rps3.Machine.thesis()
 LIMITS = M.motion
@@ -21,14 +22,7 @@ def _distance_to_polyline(points, path):
     """Distance of each point (N, 3) to the polyline `path` (K, 3), in the
     tool-point metric (z, d·alpha, d·beta)."""
     w = np.array([1.0, TOOL, TOOL])
-    p, a, b = points * w, path[:-1] * w, path[1:] * w
-    ab = b - a
-    best = np.full(len(p), np.inf)
-    for i in range(len(a)):
-        n = ab[i] @ ab[i]
-        s = np.clip(((p - a[i]) @ ab[i]) / n, 0.0, 1.0) if n > 0 else np.zeros(len(p))
-        best = np.minimum(best, np.linalg.norm(p - (a[i] + s[:, None] * ab[i]), axis=1))
-    return best
+    return polyline_distance(points * w, path * w)
 
 
 @pytest.mark.parametrize("name", ["trajectory2", "trajectory4", "corner"])

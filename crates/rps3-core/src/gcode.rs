@@ -313,48 +313,19 @@ impl<F> HasDiagnostics for BlockReader<'_, '_, F> {
 }
 
 /// Parse the number of a word from the source text in `f64`: the span
-/// covers the letter and its number.
+/// covers the letter, any blanks, and the number (signs, digits, one point —
+/// the lexer admits nothing else).
 fn word_number(src: &str, span: Span) -> Option<f64> {
     let text = src.get(span.start..span.end())?;
-    let mut chars = text.char_indices();
-    chars.next()?;
-    let rest = text.get(chars.next().map_or(text.len(), |(i, _)| i)..)?;
-    let digits: &str = rest.trim();
-    // LinuxCNC reads plain decimals: sign, digits, one point.
+    let digits = text.get(text.chars().next()?.len_utf8()..)?.trim();
     if digits.is_empty()
         || !digits
             .chars()
-            .all(|c| c.is_ascii_digit() || matches!(c, '.' | '-' | '+' | ' '))
+            .all(|c| c.is_ascii_digit() || matches!(c, '.' | '-' | '+'))
     {
         return None;
     }
-    let compact: heapless_digits::Buf = heapless_digits::compact(digits)?;
-    let x: f64 = compact.as_str().parse().ok()?;
-    x.is_finite().then_some(x)
-}
-
-/// A small stack buffer for a number with its inner spaces removed ("- 1 . 5").
-mod heapless_digits {
-    pub(super) struct Buf {
-        bytes: [u8; 64],
-        len: usize,
-    }
-    impl Buf {
-        pub(super) fn as_str(&self) -> &str {
-            core::str::from_utf8(self.bytes.get(..self.len).unwrap_or(&[])).unwrap_or("")
-        }
-    }
-    pub(super) fn compact(s: &str) -> Option<Buf> {
-        let mut b = Buf {
-            bytes: [0; 64],
-            len: 0,
-        };
-        for c in s.bytes().filter(|c| *c != b' ') {
-            *b.bytes.get_mut(b.len)? = c;
-            b.len += 1;
-        }
-        Some(b)
-    }
+    digits.parse::<f64>().ok().filter(|x| x.is_finite())
 }
 
 impl<F> BlockReader<'_, '_, F> {
@@ -513,7 +484,7 @@ fn execute<F: FnMut(&GcodeMove) -> Result<(), GcodeErrorKind>>(
     let mut units: Option<Units> = None;
     let mut distance: Option<bool> = None;
     let mut feed_mode: Option<bool> = None;
-    let mut path: Option<(bool, Span)> = None;
+    let mut path: Option<bool> = None;
     let mut stop = false;
     for &(letter, code, span) in b.codes.iter().take(b.n_codes) {
         let conflict = |set: bool| {
@@ -550,7 +521,7 @@ fn execute<F: FnMut(&GcodeMove) -> Result<(), GcodeErrorKind>>(
             }
             ('G', 610) | ('G', 640) => {
                 conflict(path.is_some())?;
-                path = Some((code == 640, span));
+                path = Some(code == 640);
             }
             ('M', 20) | ('M', 300) => stop = true,
             _ => {
@@ -600,7 +571,7 @@ fn execute<F: FnMut(&GcodeMove) -> Result<(), GcodeErrorKind>>(
     if let Some(u) = units {
         m.units = u;
     }
-    if let Some((blend, span)) = path {
+    if let Some(blend) = path {
         m.path = if blend {
             match word('P') {
                 Some(p) if p.value >= 0.0 => PathMode::Blend(p.value * m.units.metres()),
@@ -610,7 +581,6 @@ fn execute<F: FnMut(&GcodeMove) -> Result<(), GcodeErrorKind>>(
         } else {
             PathMode::ExactStop
         };
-        let _ = span;
     }
     if let Some(inc) = distance {
         m.incremental = inc;
@@ -672,8 +642,6 @@ fn execute<F: FnMut(&GcodeMove) -> Result<(), GcodeErrorKind>>(
         };
         emit(it, mv, first)?;
         it.modal.pose = target;
-    } else if motion.is_some_and(|(g, _)| g == 1) && word('F').is_none() && it.modal.inverse_time {
-        // A bare G1 under G93 changes only the mode.
     }
     if stop {
         it.modal.ended = true;

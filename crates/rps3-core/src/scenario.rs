@@ -784,10 +784,15 @@ impl<T: Trajectory> Scenario<T> {
         if families.contains(&self.family()) {
             Ok(())
         } else {
-            Err(Error::NotApplicable {
-                option,
-                law: self.law_kind.name(),
-            })
+            Err(self.not_applicable(option))
+        }
+    }
+
+    /// `option` does not apply to this scenario's law.
+    fn not_applicable(&self, option: &'static str) -> Error {
+        Error::NotApplicable {
+            option,
+            law: self.law_kind.name(),
         }
     }
 
@@ -892,23 +897,18 @@ impl<T: Trajectory> Scenario<T> {
             }
             "precompensation" => {
                 let p = value.text("precompensation")?.parse::<Precompensation>()?;
-                let law = self.law_kind.name();
-                match &mut self.law {
-                    LawSpec::Position {
-                        law: PositionLaw::Ccpm,
-                        precompensation,
-                        ..
-                    } => *precompensation = p,
-                    _ => {
-                        return Err(Error::NotApplicable {
-                            option: "precompensation",
-                            law,
-                        })
-                    }
-                }
+                let refused = self.not_applicable("precompensation");
+                let LawSpec::Position {
+                    law: PositionLaw::Ccpm,
+                    precompensation,
+                    ..
+                } = &mut self.law
+                else {
+                    return Err(refused);
+                };
+                *precompensation = p;
             }
             "tell_delay" => {
-                let law = self.law_kind.name();
                 if !matches!(
                     self.law,
                     LawSpec::Position {
@@ -916,15 +916,12 @@ impl<T: Trajectory> Scenario<T> {
                         ..
                     }
                 ) {
-                    return Err(Error::NotApplicable {
-                        option: "tell_delay",
-                        law,
-                    });
+                    return Err(self.not_applicable("tell_delay"));
                 }
                 self.tell_delay = value.flag("tell_delay")?;
             }
             "projection" => {
-                let law = self.law_kind.name();
+                let refused = self.not_applicable("projection");
                 match &mut self.law {
                     LawSpec::Position {
                         law: PositionLaw::Ccpm,
@@ -936,26 +933,18 @@ impl<T: Trajectory> Scenario<T> {
                         projection,
                         ..
                     } => *projection = value.flag("projection")?,
-                    _ => {
-                        return Err(Error::NotApplicable {
-                            option: "projection",
-                            law,
-                        })
-                    }
+                    _ => return Err(refused),
                 }
             }
             "jacobian" => {
-                let law = self.law_kind.name();
+                let refused = self.not_applicable("jacobian");
                 let LawSpec::Position {
                     law: PositionLaw::Ccpm,
                     jacobian,
                     ..
                 } = &mut self.law
                 else {
-                    return Err(Error::NotApplicable {
-                        option: "jacobian",
-                        law,
-                    });
+                    return Err(refused);
                 };
                 *jacobian = match value.text("jacobian")? {
                     "exact" => JacobianForm::Exact,
@@ -964,12 +953,9 @@ impl<T: Trajectory> Scenario<T> {
                 };
             }
             "feedforward" => {
-                let law = self.law_kind.name();
+                let refused = self.not_applicable("feedforward");
                 let LawSpec::Force { feedforward, .. } = &mut self.law else {
-                    return Err(Error::NotApplicable {
-                        option: "feedforward",
-                        law,
-                    });
+                    return Err(refused);
                 };
                 *feedforward = value.flag("feedforward")?;
             }

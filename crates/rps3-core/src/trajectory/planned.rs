@@ -287,11 +287,7 @@ impl PlannedTrajectory {
         model: &K,
         options: &PlanOptions,
     ) -> Result<Self, GcodeError> {
-        let bad_option = |name| GcodeError {
-            line: 1,
-            column: 1,
-            kind: GcodeErrorKind::Limit(Error::InvalidParameter { name }),
-        };
+        let bad_option = |name| options_error(Error::InvalidParameter { name });
         if !(options.sample_period.is_finite() && options.sample_period >= 1e-5) {
             return Err(bad_option("sample_period (≥ 1e-5 s)"));
         }
@@ -302,7 +298,7 @@ impl PlannedTrajectory {
             pose: options.start,
             path: options.path,
         };
-        checked_lengths(model, machine, &options.start).map_err(bad_option_limit)?;
+        checked_lengths(model, machine, &options.start).map_err(options_error)?;
         let mut moves: Vec<GcodeMove> = Vec::new();
         interpret(src, &start, |m| {
             moves.push(*m);
@@ -450,17 +446,16 @@ impl PlannedTrajectory {
             moves: Vec::with_capacity(n),
         };
         let mut first = 0usize;
+        // Σ Δq of the moves before `first`, which have finished.
+        let mut done = origin;
         let mut prev_leg_rate: Option<Vector3<f64>> = None;
         for step in 0..=steps {
             let t = (step as f64 * dt).min(end);
             while first + 1 < n && segments[first].start + segments[first].profile.duration < t {
+                done += segments[first].dq;
                 first += 1;
             }
-            // Everything before `first` has finished: its whole Δq counts.
-            let mut q = origin;
-            for s in &segments[..first] {
-                q += s.dq;
-            }
+            let mut q = done;
             let (mut qd, mut qdd) = (Vector3::zeros(), Vector3::zeros());
             let mut active = first;
             let mut in_blend = false;
@@ -568,7 +563,8 @@ impl PlannedTrajectory {
     }
 }
 
-fn bad_option_limit(e: Error) -> GcodeError {
+/// An error of the options or the start pose, reported at line 1.
+fn options_error(e: Error) -> GcodeError {
     GcodeError {
         line: 1,
         column: 1,
