@@ -7,13 +7,28 @@ control, and the thesis's simulation study — a Rust core with numpy in and out
 
 SI units everywhere: m, rad, s, kg, N. Poses are ``q = (z, alpha, beta)``.
 
+Bad input never crashes, hangs or lies: every call returns finite values or
+raises an :class:`Rps3Error` subclass naming the argument (:class:`ArgumentError`
+for bad values, :class:`ResourceLimitError` past :data:`limits`); long calls
+release the GIL and stop on Ctrl-C; output files are written atomically.
+
 >>> import rps3
 >>> m = rps3.Machine.thesis()
 >>> m.inverse_kinematics([0.270, 0.1745, 0.1571]).round(5)
 array([0.25628, 0.2686 , 0.29707])
 """
 
-from ._rps3 import ConvergenceError, GcodeError, LimitError, Rps3Error, SingularError
+from ._rps3 import (
+    ArgumentError,
+    ConvergenceError,
+    GcodeError,
+    LimitError,
+    ResourceLimitError,
+    Rps3Error,
+    SingularError,
+    UnknownOptionError,
+)
+from ._limits import Limits, limits
 from .machine import THESIS_MACHINE_FILE, ForwardSolution, Machine
 from .simulation import CONTROLLERS, Run, Scenario, preset, simulate
 from .trajectory import TRAJECTORIES, Trajectory, TrajectorySample, Violation, trajectory
@@ -21,11 +36,14 @@ from .trajectory import TRAJECTORIES, Trajectory, TrajectorySample, Violation, t
 __version__ = "0.1.0"
 
 __all__ = [
+    "ArgumentError",
     "CONTROLLERS",
     "ConvergenceError",
     "ForwardSolution",
     "GcodeError",
     "LimitError",
+    "Limits",
+    "ResourceLimitError",
     "Machine",
     "Rps3Error",
     "Run",
@@ -35,8 +53,10 @@ __all__ = [
     "TRAJECTORIES",
     "Trajectory",
     "TrajectorySample",
+    "UnknownOptionError",
     "Violation",
     "preset",
     "simulate",
+    "limits",
     "trajectory",
 ]

@@ -28,8 +28,14 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def _simulate(args: argparse.Namespace) -> int:
+    from ._io import figure_path, output_path
     from .trajectory import Trajectory
 
+    # Output paths are checked before the run: a bad one costs no work.
+    if args.out:
+        figure_path(args.out)
+    if args.mcap:
+        output_path(args.mcap, "--mcap")
     traj = Trajectory.from_gcode_file(args.gcode) if args.gcode else args.trajectory
     run = simulate(traj, args.controller, dt=args.dt, **({"mcap": args.mcap} if args.mcap else {}))
     iae = run.iae("thesis")
@@ -56,6 +62,10 @@ def _gcode(args: argparse.Namespace) -> int:
 def _workspace(args: argparse.Namespace) -> int:
     import numpy as np
 
+    from ._io import figure_path
+
+    if args.out:
+        figure_path(args.out)
     m = Machine.thesis()
     a = np.linspace(*m.alpha_range, args.n)
     zmin, zmax = m.workspace(a, a)
@@ -96,15 +106,35 @@ def main(argv: Optional[List[str]] = None) -> int:
     g.add_argument("--tolerance", type=float, default=0.01, help="G64 P blending tolerance, mm")
     g.set_defaults(func=_gcode)
     w = sub.add_parser("workspace", help="print the workspace table (Fig. 2.22)")
-    w.add_argument("--n", type=int, default=9, help="grid points per axis")
+    w.add_argument("--n", type=_grid_size, default=9, help="grid points per axis (1 … 2000)")
     w.add_argument("--out", help="write the workspace figure to this PNG")
     w.set_defaults(func=_workspace)
     args = p.parse_args(argv)
     try:
         return int(args.func(args))
-    except Rps3Error as exc:
-        print(f"rps3: {exc}", file=sys.stderr)
+    except (Rps3Error, OSError) as exc:
+        # A user error (bad input, an unwritable path, a full disk): one line,
+        # exit code 2 — as argparse does for bad arguments.
+        print(f"rps3 {args.command}: {_one_line(exc)}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"rps3 {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc) if not isinstance(exc, OSError) or not exc.filename else f"{exc.strerror}: {exc.filename}"
+    return " ".join(text.split()) or type(exc).__name__
+
+
+def _grid_size(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if not 1 <= n <= 2000:
+        raise argparse.ArgumentTypeError(f"must lie in 1 … 2000, got {n}")
+    return n
 
 
 if __name__ == "__main__":  # pragma: no cover

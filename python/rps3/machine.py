@@ -10,9 +10,14 @@ from typing import Any, Dict, Optional, Tuple
 import numpy as np
 
 from . import _rps3
-from ._validate import as_1d, as_rows, as_vector
+from ._rps3 import ArgumentError
+from ._validate import as_1d, as_rows, as_vector, integer, number
+from ._limits import BYTES_PER_GRID_POINT, limits
 
 __all__ = ["Machine", "ForwardSolution", "THESIS_MACHINE_FILE"]
+
+#: Largest ``max_iter`` of :meth:`Machine.forward_kinematics`.
+MAX_FK_ITERATIONS = 1_000_000
 
 #: The thesis machine's description file, shipped with the package.
 THESIS_MACHINE_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "machines", "thesis.toml")
@@ -46,7 +51,34 @@ class Machine(_rps3.Machine):
 
     Poses are ``q = (z, alpha, beta)``: platform centre at (0, 0, z),
     orientation ``R_y(beta) @ R_x(alpha)``.
+
+    Parameters beyond the physical scale (lengths over 1 km, masses over
+    1000 t, tilt ranges beyond ±π/2; ``rps3_core::bounds``) raise
+    :class:`rps3.ArgumentError` naming the parameter, as do non-finite ones.
+    Inputs of every method are held to the same bounds (poses within 1 km and
+    1000 rad, rates 1000 per s, accelerations 1e6 per s², forces 1e9 N);
+    every method returns finite values or raises.
     """
+
+    _SCALARS = ("base_radius", "platform_radius", "platform_mass", "upper_mass", "upper_inertia",
+                "lower_mass", "lower_inertia", "lower_com", "upper_com", "gravity")
+    _TRIPLES = ("joint_angles", "platform_inertia")
+    _PAIRS = ("stroke", "z_range", "alpha_range", "beta_range")
+
+    def __new__(cls, **kwargs: Any) -> "Machine":
+        # Numbers are read here so that a value beyond the float range
+        # (10**400) is an ArgumentError naming its keyword, not OverflowError.
+        for k, v in kwargs.items():
+            if v is None:
+                continue
+            if k in cls._SCALARS:
+                kwargs[k] = number(v, k)
+            elif k in cls._TRIPLES or k in cls._PAIRS:
+                n = 3 if k in cls._TRIPLES else 2
+                if isinstance(v, (str, bytes)) or not hasattr(v, "__len__") or len(v) != n:
+                    raise TypeError(f"{k} must be {n} numbers")
+                kwargs[k] = tuple(number(x, f"{k}[{i}]") for i, x in enumerate(v))
+        return super().__new__(cls, **kwargs)
 
     @classmethod
     def thesis(cls, model: str = "thesis") -> "Machine":
@@ -161,7 +193,8 @@ class Machine(_rps3.Machine):
 
         ``lengths`` of shape (3,) or (N, 3); (N, 3) rows are solved in order,
         each warm-started from the previous solution. ``guess`` defaults to the
-        middle of the workspace. ``tol`` is the leg-length residual (m).
+        middle of the workspace. ``tol`` is the leg-length residual (m);
+        ``max_iter`` at most 1 000 000. Angles come back in (−π/2, π/2).
         Raises :class:`rps3.ConvergenceError` (diverged or cap reached),
         :class:`rps3.SingularError`, :class:`rps3.LimitError` (out-of-stroke
         lengths with ``check_stroke``), :class:`rps3.Rps3Error` (bad input).
@@ -172,12 +205,11 @@ class Machine(_rps3.Machine):
             g = np.array([0.5 * (zr[0] + zr[1]), 0.0, 0.0])
         else:
             g = as_vector(guess, "guess", 3)
-        tol = float(tol)
-        if not np.isfinite(tol) or tol < 0:
-            raise _rps3.Rps3Error(f"tol must be finite and non-negative, got {tol}")
-        if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 0:
-            raise TypeError("max_iter must be a non-negative int")
-        poses, iters, res = self._fk(arr, g, tol, int(max_iter), bool(check_stroke))
+        tol = number(tol, "tol")
+        if tol < 0:
+            raise ArgumentError(f"tol must be finite and non-negative, got {tol}")
+        max_iter = integer(max_iter, "max_iter", 0, MAX_FK_ITERATIONS)
+        poses, iters, res = self._fk(arr, g, tol, max_iter, bool(check_stroke))
         if single:
             return ForwardSolution(poses[0], int(iters[0]), float(res[0]))
         return ForwardSolution(poses, iters, res)
@@ -191,6 +223,7 @@ class Machine(_rps3.Machine):
         """
         a, _ = as_1d(alphas, "alphas")
         b, _ = as_1d(betas, "betas")
+        limits.check("max_grid_points", float(len(a)) * float(len(b)), BYTES_PER_GRID_POINT, "workspace grid points")
         return self._workspace(a, b)
 
     # -- dynamics ----------------------------------------------------------------
@@ -211,19 +244,19 @@ class Machine(_rps3.Machine):
         axes) of shape (6,) or (N, 6).
         """
         if method not in ("virtual_work", "newton_euler"):
-            raise ValueError(f"method must be 'virtual_work' or 'newton_euler', got {method!r}")
+            raise ArgumentError(f"method must be 'virtual_work' or 'newton_euler', got {method!r}")
         q2, single = as_rows(q, "q")
         qd2, _ = as_rows(qd, "qd")
         qdd2, _ = as_rows(qdd, "qdd")
         if not (q2.shape == qd2.shape == qdd2.shape):
-            raise ValueError(f"q, qd, qdd must have the same shape, got {q2.shape}, {qd2.shape}, {qdd2.shape}")
+            raise ArgumentError(f"q, qd, qdd must have the same shape, got {q2.shape}, {qd2.shape}, {qdd2.shape}")
         w = None
         if wrench is not None:
             w, _ = as_rows(wrench, "wrench", width=6)
             if w.shape[0] == 1 and q2.shape[0] > 1:
                 w = np.repeat(w, q2.shape[0], axis=0)
             if w.shape[0] != q2.shape[0]:
-                raise ValueError(f"wrench must have shape (6,) or ({q2.shape[0]}, 6), got {w.shape}")
+                raise ArgumentError(f"wrench must have shape (6,) or ({q2.shape[0]}, 6), got {w.shape}")
         legs, _workspace = self._inverse_dynamics(q2, qd2, qdd2, method, w)
         return legs[0] if single else legs
 
@@ -233,7 +266,7 @@ class Machine(_rps3.Machine):
         qd2, _ = as_rows(qd, "qd")
         f2, _ = as_rows(forces, "forces")
         if not (q2.shape == qd2.shape == f2.shape):
-            raise ValueError("q, qd, forces must have the same shape")
+            raise ArgumentError("q, qd, forces must have the same shape")
         out = self._forward_dynamics(q2, qd2, f2)
         return out[0] if single else out
 
@@ -248,7 +281,7 @@ class Machine(_rps3.Machine):
         q2, single = as_rows(q, "q")
         qd2, _ = as_rows(qd, "qd")
         if q2.shape != qd2.shape:
-            raise ValueError("q and qd must have the same shape")
+            raise ArgumentError("q and qd must have the same shape")
         out = self._energy(q2, qd2)
         return out[0] if single else out
 

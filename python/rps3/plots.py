@@ -8,9 +8,13 @@ backend has been chosen.
 
 from __future__ import annotations
 
+import os
 from typing import Any, Optional, Sequence
 
 import numpy as np
+
+from ._io import atomic, figure_path
+from ._rps3 import ArgumentError
 
 __all__ = ["plot_path", "plot_errors", "plot_legs", "plot_workspace", "plot_force", "plot_parasitic"]
 
@@ -31,8 +35,13 @@ def _plt() -> Any:
 def _finish(fig: Any, path: Optional[str]) -> Any:
     fig.tight_layout()
     if path is not None:
-        fig.savefig(path, dpi=110)
-        _plt().close(fig)
+        try:
+            p = figure_path(path)
+            fmt = os.path.splitext(p)[1].lower().lstrip(".")
+            with atomic(p) as temp:
+                fig.savefig(temp, dpi=110, format=fmt)
+        finally:
+            _plt().close(fig)
     return fig
 
 
@@ -119,7 +128,7 @@ def plot_leg_speeds(t: Any, leg_rates: Any, limit: float, path: Optional[str] = 
 def plot_force(run: Any, path: Optional[str] = None, title: Optional[str] = None) -> Any:
     """Contact force vs desired and the z penetration (hybrid runs)."""
     if run.contact_force is None:
-        raise ValueError("this run has no contact force (use a hybrid controller)")
+        raise ArgumentError("this run has no contact force (use a hybrid controller)")
     plt = _plt()
     fig, (a, b) = plt.subplots(2, 1, figsize=(9, 5), sharex=True)
     a.plot(run.t, run.contact_force_desired[:, 0], "k--", label="desired")

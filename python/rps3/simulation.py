@@ -9,7 +9,9 @@ from typing import Any, Dict, Optional, Tuple, Union
 import numpy as np
 
 from . import _rps3
-from ._rps3 import Rps3Error
+from ._rps3 import ArgumentError, Rps3Error
+from ._validate import number
+from ._limits import BYTES_PER_CYCLE, limits
 from .machine import Machine
 from .trajectory import Trajectory, trajectory as _named
 
@@ -55,6 +57,8 @@ class Run:
     def __init__(self, data: Dict[str, Any], trajectory: Trajectory, controller: str, dt: float,
                  gains: Dict[str, Any], options: Dict[str, Any], machine: Machine) -> None:
         self._metrics = dict(data.pop("metrics"))
+        #: Cycles the metrics cover: those that ran before any fault.
+        self.metric_cycles: int = int(data.pop("metric_cycles"))
         self.fault: Optional[Dict[str, Any]] = data.pop("fault")
         self.trajectory = trajectory
         self.controller = controller
@@ -110,15 +114,23 @@ class Run:
         ``path_distance_z`` and ``path_distance_ab`` (means of
         :attr:`path_distance`; the thesis's contour columns are its estimate
         (3.13)). ``units="si"`` (m, rad) or ``"thesis"`` (mm for z and legs,
-        rad)."""
+        rad). The metrics cover the :attr:`metric_cycles` cycles that ran
+        before any fault; a run that faulted in its first cycle has none and
+        raises :class:`rps3.Rps3Error`."""
         if units not in ("si", "thesis"):
-            raise ValueError("units must be 'si' or 'thesis'")
+            raise ArgumentError("units must be 'si' or 'thesis'")
+        self._require_cycles("iae")
         out = dict(self._metrics)
         if units == "thesis":
             for k in list(out):
                 if k.startswith(("tracking_z", "contour_z", "leg_", "path_distance_z")):
                     out[k] *= 1e3
         return out
+
+    def _require_cycles(self, what: str) -> None:
+        if self.metric_cycles == 0:
+            cause = "" if self.fault is None else f" (fault in the first cycle: {self.fault['message']})"
+            raise Rps3Error(f"run.{what}(): no control cycle ran{cause}, so there is nothing to measure")
 
     def tool_points(self, tool_length: float = 0.1) -> Dict[str, np.ndarray]:
         """Tool tip ``tool_length`` m below the platform centre (platform axes):
@@ -135,9 +147,15 @@ class Run:
 
     def tool_contour_error(self, tool_length: float = 0.1) -> np.ndarray:
         """Distance (N,) in m from the true tool tip to the desired tool path
-        (the polyline of desired tool points): the contour error a workpiece sees."""
+        (the polyline of desired tool points): the contour error a workpiece
+        sees. Each sample is matched to the path within ±1 s of its own time
+        (the window of :attr:`path_distance`), so the cost is O(N / dt) and a
+        path crossing itself is not matched to its other pass."""
+        self._require_cycles("tool_contour_error")
+        tool_length = number(tool_length, "tool_length")
         pts = self.tool_points(tool_length)
-        return _distance_to_polyline(pts["actual"], pts["desired"])
+        window = max(1, int(np.ceil(1.0 / self.dt)))
+        return _distance_to_polyline(pts["actual"], pts["desired"], window)
 
     def arrays(self) -> Dict[str, np.ndarray]:
         """Every array of the run by name."""
@@ -148,18 +166,12 @@ class Run:
         return {n: getattr(self, n) for n in names if getattr(self, n) is not None}
 
 
-def _distance_to_polyline(points: np.ndarray, path: np.ndarray) -> np.ndarray:
-    """Shortest distance from each point to the polyline through ``path``."""
-    a, b = path[:-1], path[1:]
-    ab = b - a
-    den = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
-    out = np.empty(len(points))
-    for k in range(0, len(points), 256):  # bounded memory
-        p = points[k:k + 256, None, :]
-        s = np.clip(np.einsum("nij,ij->ni", p - a[None], ab) / den, 0.0, 1.0)
-        d = p - (a[None] + s[..., None] * ab[None])
-        out[k:k + 256] = np.sqrt(np.einsum("nij,nij->ni", d, d).min(axis=1))
-    return out
+def _distance_to_polyline(points: np.ndarray, path: np.ndarray, window: Optional[int] = None) -> np.ndarray:
+    """Shortest distance from each point (N, 3) to the polyline through
+    ``path`` (M, 3): over the segments within ``window`` of the point's own
+    index, or over all of them (``rps3_core::trajectory::polyline_distance``)."""
+    return _rps3._polyline_distance(np.ascontiguousarray(points, dtype=float),
+                                    np.ascontiguousarray(path, dtype=float), window)
 
 
 def simulate(
@@ -221,9 +233,7 @@ def _checked(trajectory: Any, controller: Any, gains: Any, dt: Any, machine: Any
     traj = _as_trajectory(trajectory)
     if not isinstance(controller, str):
         raise TypeError(f"controller must be a str, got {type(controller).__name__}")
-    if isinstance(dt, bool) or not isinstance(dt, (int, float, np.integer, np.floating)):
-        raise TypeError(f"dt must be a number, got {type(dt).__name__}")
-    dt = float(dt)
+    dt = number(dt, "dt")
     m = machine if machine is not None else Machine.thesis()
     if not isinstance(m, _rps3.Machine):
         raise TypeError(f"machine must be an rps3.Machine, got {type(m).__name__}")
@@ -235,6 +245,27 @@ def _checked(trajectory: Any, controller: Any, gains: Any, dt: Any, machine: Any
             raise Rps3Error(f"gains: 'table' is the preset's source label (a str), got {type(gains['table']).__name__}")
         gains = {k: v for k, v in gains.items() if k != "table"}
     return traj, controller, gains, dt, m
+
+
+def _check_log_options(options: Dict[str, Any]) -> None:
+    """``mcap`` a path, ``metadata`` a dict of finite JSON values — checked
+    when the scenario is built, before any file is touched."""
+    mcap_path, metadata = options.get("mcap"), options.get("metadata")
+    if mcap_path is not None:
+        if not isinstance(mcap_path, (str, os.PathLike)):
+            raise TypeError(f"mcap must be a path, got {type(mcap_path).__name__}")
+        p = os.fspath(mcap_path)
+        if isinstance(p, bytes) or not p or os.path.isdir(p):
+            raise ArgumentError(f"mcap: {p!r} is not a file path (a directory or empty)")
+    if metadata is not None:
+        if mcap_path is None:
+            raise ArgumentError("metadata is stored in the MCAP log: give mcap= too")
+        if not isinstance(metadata, dict):
+            raise TypeError(f"metadata must be a dict, got {type(metadata).__name__}")
+        try:
+            json.dumps(metadata, allow_nan=False)
+        except (TypeError, ValueError) as exc:
+            raise ArgumentError(f"metadata must be JSON with finite numbers: {exc}") from None
 
 
 class Scenario:
@@ -258,7 +289,9 @@ class Scenario:
         self.machine = m
         self.options = dict(options)
         native = {k: v for k, v in options.items() if k not in ("mcap", "metadata")}
-        _rps3._check_scenario(m, traj._native, controller, dt, self.gains, native)
+        #: The most records the run produces (its size against rps3.limits).
+        self.cycles: int = _rps3._check_scenario(m, traj._native, controller, dt, self.gains, native)
+        _check_log_options(options)
 
     def __repr__(self) -> str:
         extra = "".join(f", {k}={v!r}" for k, v in self.options.items())
@@ -282,15 +315,13 @@ class Scenario:
         used = preset(traj, controller)
         used.update(gains or {})
         native_options = dict(options)
+        max_cycles = limits.check("max_cycles", self.cycles, BYTES_PER_CYCLE, "simulation cycles")
         if mcap_path is not None:
-            if not isinstance(mcap_path, (str, os.PathLike)):
-                raise TypeError(f"mcap must be a path, got {type(mcap_path).__name__}")
-            if metadata is not None and not isinstance(metadata, dict):
-                raise TypeError("metadata must be a dict")
             native_options["mcap"] = os.fspath(mcap_path)
             native_options["metadata"] = json.dumps(
-                {"gains": used, "options": options, "machine": m.parameters(), "user": metadata or {}}, default=str)
-        data = _rps3._simulate(m, traj._native, controller, dt, gains, native_options)
+                {"gains": used, "options": options, "machine": m.parameters(), "user": metadata or {}},
+                default=str, allow_nan=False)
+        data = _rps3._simulate(m, traj._native, controller, dt, gains, native_options, max_cycles)
         run = Run(dict(data), traj, controller, dt, used, dict(options), m)
         run.mcap_path = None if mcap_path is None else os.fspath(mcap_path)
         return run

@@ -8,7 +8,9 @@ from typing import Any, NamedTuple, Optional
 import numpy as np
 
 from . import _rps3
-from ._validate import as_1d, as_rows, as_vector, positive
+from ._rps3 import ArgumentError
+from ._validate import as_1d, as_rows, as_vector, number, positive
+from ._limits import BYTES_PER_SAMPLE, limits
 from .machine import Machine
 
 __all__ = ["Trajectory", "TrajectorySample", "Violation", "trajectory", "TRAJECTORIES"]
@@ -105,7 +107,7 @@ class Trajectory:
         tt, _ = as_1d(t, "t")
         qq, _ = as_rows(q, "q")
         if qq.shape[0] != tt.shape[0]:
-            raise ValueError(f"q must have {tt.shape[0]} rows (one per time), got {qq.shape[0]}")
+            raise ArgumentError(f"q must have {tt.shape[0]} rows (one per time), got {qq.shape[0]}")
         if (qd is None or qdd is None) and (tt.shape[0] < 2 or np.any(np.diff(tt) <= 0)):
             # Numerical derivatives need valid times; the core checks them
             # (and names the fault) — the one place samples are validated.
@@ -120,7 +122,7 @@ class Trajectory:
         else:
             qdd_arr, _ = as_rows(qdd, "qdd")
         if not (qd_arr.shape == qdd_arr.shape == qq.shape):
-            raise ValueError("q, qd and qdd must have the same shape")
+            raise ArgumentError("q, qd and qdd must have the same shape")
         return cls(_rps3.Trajectory._from_samples(tt, qq, np.ascontiguousarray(qd_arr), np.ascontiguousarray(qdd_arr), str(name)))
 
     @classmethod
@@ -128,14 +130,13 @@ class Trajectory:
         """Straight lines through ``points`` (N, 3) at a feed rate: ``feed`` is
         the largest speed per coordinate (m/s, rad/s, rad/s), a scalar or (3,);
         each segment takes the time its slowest coordinate needs and runs at
-        constant velocity."""
+        constant velocity. A feed so small that the duration would exceed
+        1e6 s raises :class:`rps3.ArgumentError`."""
         pts, _ = as_rows(points, "points")
-        f = np.asarray(feed, dtype=float) if not isinstance(feed, (str, bytes)) else None
-        if f is None:
-            raise TypeError("feed must be a number or 3 numbers")
-        if f.ndim == 0:
-            f = np.full(3, positive(float(f), "feed"))
-        f = as_vector(f, "feed", 3)
+        if isinstance(feed, (int, float, np.integer, np.floating)) and not isinstance(feed, bool):
+            f = np.full(3, positive(feed, "feed"))
+        else:
+            f = as_vector(feed, "feed", 3)
         return cls(_rps3.Trajectory._from_waypoints(pts, f, str(name)))
 
     @classmethod
@@ -168,8 +169,12 @@ class Trajectory:
             raise TypeError(f"text must be a str (the program), got {type(text).__name__}")
         m = machine if machine is not None else Machine.thesis()
         q0 = as_vector(start, "start", 3)
+        # The plan's size is known only once planned: the core refuses more
+        # samples than rps3.limits.max_samples before storing any.
         return cls(_rps3.Trajectory._from_gcode(text, m, (float(q0[0]), float(q0[1]), float(q0[2])),
-                                                float(tool_length), float(sample_period), bool(exact_stop), str(name)))
+                                                number(tool_length, "tool_length"),
+                                                positive(sample_period, "sample_period"), bool(exact_stop), str(name),
+                                                limits.max_samples))
 
     @classmethod
     def from_gcode_file(cls, path: Any, **kwargs: Any) -> "Trajectory":
@@ -193,21 +198,26 @@ class Trajectory:
         """Pose, rate and acceleration at time(s) ``t`` (s): (3,) each for a
         scalar, (N, 3) for an array."""
         tt, single = as_1d(t, "t")
+        limits.check("max_samples", len(tt), 3 * 24, "trajectory samples")
         q, qd, qdd = self._native._sample(tt)
         if single:
             return TrajectorySample(q[0], qd[0], qdd[0])
         return TrajectorySample(q, qd, qdd)
 
     def times(self, dt: float = 0.01) -> np.ndarray:
-        """Sample times 0, dt, … up to the duration, s."""
+        """Sample times 0, dt, … up to the duration, s (at most
+        ``rps3.limits.max_samples`` of them)."""
         dt = positive(dt, "dt")
-        n = int(np.floor(self.duration / dt + 1e-9)) + 1
+        n = limits.check("max_samples", np.floor(self.duration / dt + 1e-9) + 1, 8, "sample times")
         return np.arange(n) * dt
 
     def check(self, machine: Optional[Machine] = None, dt: float = 1e-3) -> Optional[Violation]:
-        """The first stroke or TOW violation (sampled every ``dt`` s), or None."""
+        """The first stroke or TOW violation (sampled every ``dt`` s), or None.
+        At most ``rps3.limits.max_samples`` samples; Ctrl-C stops a long check."""
         m = machine if machine is not None else Machine.thesis()
-        d = self._native._check(m, positive(dt, "dt"))
+        dt = positive(dt, "dt")
+        limits.check("max_samples", np.ceil(self.duration / dt) + 1, 0, "check samples")
+        d = self._native._check(m, dt)
         if d is None:
             return None
         return Violation(**d)

@@ -152,6 +152,14 @@ pub enum Error {
         /// What it takes.
         expected: &'static str,
     },
+    /// An input is finite but beyond the physical scale this machine's
+    /// models mean anything at (see [`crate::bounds`]).
+    OutOfScale {
+        /// The argument or parameter at fault.
+        input: &'static str,
+        /// The bound its magnitude exceeds (SI units of the input).
+        bound: f64,
+    },
     /// A caller-provided buffer is too small.
     BufferTooSmall {
         /// Which buffer.
@@ -222,6 +230,10 @@ impl fmt::Display for Error {
             Error::WrongValue { option, expected } => {
                 write!(f, "option {option} takes {expected}")
             }
+            Error::OutOfScale { input, bound } => write!(
+                f,
+                "{input} is beyond the physical scale bound {bound:e} (SI units; see rps3_core::bounds)"
+            ),
             Error::BufferTooSmall { buffer, needed } => {
                 write!(f, "buffer {buffer} too small, {needed} entries needed")
             }

@@ -26,6 +26,7 @@
 //! | thesis | module |
 //! |---|---|
 //! | §2.1, Table 2.1 | [`machine`] |
+//! | scale bounds of every input | [`bounds`] |
 //! | (2.5)–(2.6) | [`kinematics::inverse`] |
 //! | (2.7)–(2.13) | [`kinematics::motion`] |
 //! | (2.14)–(2.20), (2.55)–(2.62) | [`kinematics::jacobian`] |
@@ -64,6 +65,7 @@
 extern crate std;
 
 pub mod actuator;
+pub mod bounds;
 pub mod control;
 pub mod dynamics;
 pub mod error;

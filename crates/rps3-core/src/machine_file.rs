@@ -311,14 +311,17 @@ pub fn from_toml(text: &str) -> Result<Machine, MachineFileError> {
         tilt_acceleration: mo.positive("tilt_acceleration")?,
     };
     mo.finish()?;
-    Ok(Machine {
+    let machine = Machine {
         base_joint,
         platform_joint,
         limits,
         mass,
         gravity,
         motion,
-    })
+    };
+    // Scale and consistency (the bounds module is the one place they live).
+    machine.validate().map_err(|e| err("", e.to_string()))?;
+    Ok(machine)
 }
 
 /// Read a machine description file.

@@ -334,10 +334,23 @@ impl OptionValue<'_> {
                 })
             }
         };
-        if x.is_finite() {
-            Ok(x)
+        crate::bounds::within(&[x], MAX_SETTING, option)?;
+        Ok(x)
+    }
+
+    /// A gain: finite, non-negative, within [`MAX_SETTING`] (a negative gain
+    /// turns feedback into positive feedback: never what a caller means).
+    fn gain(&self, option: &'static str) -> Result<f64> {
+        self.non_negative(option)
+    }
+
+    /// A gain vector: each component as [`OptionValue::gain`].
+    fn gains3(&self, option: &'static str) -> Result<Vector3<f64>> {
+        let v = self.vector(option)?;
+        if v.iter().all(|x| *x >= 0.0) {
+            Ok(v)
         } else {
-            Err(Error::NonFinite { input: option })
+            Err(Error::InvalidParameter { name: option })
         }
     }
 
@@ -403,13 +416,15 @@ impl OptionValue<'_> {
                 })
             }
         };
-        if v.iter().all(|x| x.is_finite()) {
-            Ok(v)
-        } else {
-            Err(Error::NonFinite { input: option })
-        }
+        crate::bounds::within(v.iter(), MAX_SETTING, option)?;
+        Ok(v)
     }
 }
+
+/// Largest magnitude of any numeric option or gain (SI): far above every
+/// meaningful setting (gains per metre ~1e5, stiffnesses ~1e8 N/m), far
+/// below where products of settings overflow.
+pub const MAX_SETTING: f64 = 1e12;
 
 /// The law and its gains.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -555,6 +570,9 @@ pub struct Scenario<T> {
     pub tell_delay: bool,
     /// The environment (hybrid laws only).
     pub contact: Option<ContactSpec>,
+    /// Whether the `jacobian` option was given: it acts only with the
+    /// leg-space precompensation, so [`Scenario::validate`] refuses it otherwise.
+    pub jacobian_given: bool,
 }
 
 /// Every option [`Scenario::set_option`] takes, with what it means.
@@ -749,6 +767,7 @@ impl<T: Trajectory> Scenario<T> {
             contour_direction: ContourDirection::Thesis,
             tell_delay: false,
             contact,
+            jacobian_given: false,
         }
     }
 
@@ -773,6 +792,7 @@ impl<T: Trajectory> Scenario<T> {
             contour_direction: self.contour_direction,
             tell_delay: self.tell_delay,
             contact: self.contact,
+            jacobian_given: self.jacobian_given,
         }
     }
 
@@ -946,6 +966,7 @@ impl<T: Trajectory> Scenario<T> {
                 else {
                     return Err(refused);
                 };
+                self.jacobian_given = true;
                 *jacobian = match value.text("jacobian")? {
                     "exact" => JacobianForm::Exact,
                     "thesis" => JacobianForm::Thesis,
@@ -1044,7 +1065,7 @@ impl<T: Trajectory> Scenario<T> {
                     .into_iter()
                     .find(|n| *n == key)
                     .ok_or(Error::UnknownOption)?;
-                let x = value.number(name)?;
+                let x = value.gain(name)?;
                 match name {
                     "kp" => gains.position.kp = x,
                     "ki" => gains.position.ki = x,
@@ -1062,7 +1083,7 @@ impl<T: Trajectory> Scenario<T> {
                     .into_iter()
                     .find(|n| *n == key)
                     .ok_or(Error::UnknownOption)?;
-                let x = value.number(name)?;
+                let x = value.gain(name)?;
                 match name {
                     "kp" => gains.kp = x,
                     "kv" => gains.kv = x,
@@ -1079,13 +1100,18 @@ impl<T: Trajectory> Scenario<T> {
                     .find(|n| *n == key)
                     .ok_or(Error::UnknownOption)?;
                 match name {
-                    "md" => gains.md = value.vector(name)?,
-                    "kp" => gains.kp = value.vector(name)?,
-                    "kv" => gains.kv = value.vector(name)?,
-                    "kw" => gains.kw = value.number(name)?,
-                    "ki" => gains.ki = value.number(name)?,
-                    "contour_kp" => gains.contour_p = value.vector(name)?,
-                    "contour_ki" => gains.contour_i = value.vector(name)?,
+                    "md" => {
+                        gains.md = value.gains3(name)?;
+                        if gains.md.iter().any(|m| *m == 0.0) {
+                            return Err(Error::InvalidParameter { name });
+                        }
+                    }
+                    "kp" => gains.kp = value.gains3(name)?,
+                    "kv" => gains.kv = value.gains3(name)?,
+                    "kw" => gains.kw = value.gain(name)?,
+                    "ki" => gains.ki = value.gain(name)?,
+                    "contour_kp" => gains.contour_p = value.gains3(name)?,
+                    "contour_ki" => gains.contour_i = value.gains3(name)?,
                     _ => return Err(inapplicable(name)),
                 }
             }
@@ -1171,6 +1197,19 @@ impl<T: Trajectory> Scenario<T> {
         }
     }
 
+    /// The most records a run of this scenario produces: every control
+    /// period of the trajectory plus the safe stop after a fault. What a
+    /// caller sizes its buffers (and its memory limits) by.
+    pub fn cycles(&self) -> u64 {
+        let per = |t: f64| libm::floor(t / self.dt + 1e-9);
+        let n = per(self.trajectory.duration()) + 1.0 + per(self.after_fault);
+        if n.is_finite() && n < u64::MAX as f64 {
+            n as u64
+        } else {
+            u64::MAX
+        }
+    }
+
     /// Errors naming the first inadmissible setting.
     pub fn validate(&self) -> Result<()> {
         if !(self.dt.is_finite() && (MIN_DT..=MAX_DT).contains(&self.dt)) {
@@ -1182,6 +1221,27 @@ impl<T: Trajectory> Scenario<T> {
             return Err(Error::InvalidParameter {
                 name: "trajectory duration",
             });
+        }
+        for (x, input) in [
+            (duration, "trajectory duration"),
+            (self.after_fault, "after_fault"),
+        ] {
+            if x.is_nan() || x > crate::bounds::MAX_DURATION {
+                return Err(Error::OutOfScale {
+                    input,
+                    bound: crate::bounds::MAX_DURATION,
+                });
+            }
+        }
+        if let PlantSpec::Rigid {
+            max_step: Some(h), ..
+        } = self.plant
+        {
+            if h < self.dt / crate::sim::rigid::MAX_SUBSTEPS as f64 {
+                return Err(Error::InvalidParameter {
+                    name: "max_step (at least dt / 10000: one period may take at most 10000 integrator steps)",
+                });
+            }
         }
         if self.family() != Family::Position && !matches!(self.model, AnyModel::Thesis(_)) {
             return Err(Error::NotApplicable {
@@ -1197,6 +1257,18 @@ impl<T: Trajectory> Scenario<T> {
                     option: "plant",
                     law: self.law_kind.name(),
                 })
+            }
+        }
+        if let LawSpec::Position {
+            precompensation: Precompensation::Pose,
+            ..
+        } = self.law
+        {
+            if self.jacobian_given {
+                return Err(Error::NotApplicable {
+                    option: "jacobian (it acts only with precompensation='leg_euler')",
+                    law: self.law_kind.name(),
+                });
             }
         }
         if (self.family() == Family::Hybrid) != self.contact.is_some() {
@@ -1251,6 +1323,14 @@ impl<T: Trajectory> Scenario<T> {
             o.contact = Some(ContactSurface::new(pose_z_axis(), rest, c.stiffness)?);
         }
         Ok(o)
+    }
+
+    /// What [`Scenario::run`] checks before its first cycle, without running:
+    /// the settings, and the trajectory's start inside the limits.
+    pub fn check_start(&self) -> Result<()> {
+        self.validate()?;
+        let start = self.trajectory.sample(0.0).q;
+        crate::kinematics::checked_lengths(&self.model, &self.machine, &start).map(|_| ())
     }
 
     /// Run the scenario into `sink`. Errors (before any cycle): invalid

@@ -5,7 +5,6 @@ use nalgebra::Matrix3;
 use nalgebra::Vector3;
 use numpy::ndarray::{Array2, ArrayView2};
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rps3_core::kinematics::{LegLengths, Pose};
 
@@ -13,7 +12,7 @@ use rps3_core::kinematics::{LegLengths, Pose};
 pub fn rows(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Vector3<f64>>> {
     let v: ArrayView2<'_, f64> = a.as_array();
     if v.ncols() != 3 {
-        return Err(PyValueError::new_err(format!(
+        return Err(crate::errors::argument(format!(
             "{name} must have shape (N, 3), got {:?}",
             v.shape()
         )));

@@ -5,6 +5,7 @@
 
 mod convert;
 mod errors;
+mod interrupt;
 mod machine;
 mod simulate;
 mod timing;
@@ -19,6 +20,12 @@ fn _rps3(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("LimitError", py.get_type::<errors::LimitError>())?;
     m.add("SingularError", py.get_type::<errors::SingularError>())?;
     m.add("GcodeError", py.get_type::<errors::GcodeError>())?;
+    m.add("ArgumentError", py.get_type::<errors::ArgumentError>())?;
+    m.add(
+        "ResourceLimitError",
+        py.get_type::<errors::ResourceLimitError>(),
+    )?;
+    m.add("UnknownOptionError", errors::unknown_option_type(py)?)?;
     m.add(
         "ConvergenceError",
         py.get_type::<errors::ConvergenceError>(),
@@ -26,6 +33,7 @@ fn _rps3(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<machine::PyMachine>()?;
     m.add_class::<trajectory::PyTrajectory>()?;
     m.add_function(wrap_pyfunction!(simulate::_simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(trajectory::_polyline_distance, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::_preset, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::_thesis_tables, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::_check_scenario, m)?)?;

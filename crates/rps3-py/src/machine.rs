@@ -3,13 +3,14 @@
 //! input checking, shapes and docstrings.
 
 use crate::convert::{length_rows, pose_rows, rows, to_array2};
-use crate::errors::{py_err, to_py};
+use crate::errors::py_err;
+use crate::interrupt::batch;
 use nalgebra::{Matrix3, Vector3};
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use rps3_core::bounds;
 use rps3_core::dynamics::{self, newton_euler, virtual_work, Wrench};
 use rps3_core::kinematics::exact::AnyModel;
 use rps3_core::kinematics::{self, ForwardOptions, KinematicModel};
@@ -33,7 +34,7 @@ pub fn model_by_name(name: Option<&str>) -> PyResult<AnyModel> {
     name.parse::<ModelKind>()
         .map(ModelKind::model)
         .map_err(|_| {
-            PyValueError::new_err(format!("model must be 'thesis' or 'exact', got {name:?}"))
+            crate::errors::argument(format!("model must be 'thesis' or 'exact', got {name:?}"))
         })
 }
 
@@ -46,7 +47,7 @@ fn range(name: &str, v: Option<(f64, f64)>, default: Range) -> PyResult<Range> {
     match v {
         None => Ok(default),
         Some((lo, hi)) if lo.is_finite() && hi.is_finite() && lo < hi => Ok(Range::new(lo, hi)),
-        Some(_) => Err(PyValueError::new_err(format!(
+        Some(_) => Err(crate::errors::argument(format!(
             "{name} must be a finite (min, max) with min < max"
         ))),
     }
@@ -56,10 +57,21 @@ fn positive(name: &str, v: Option<f64>, default: f64) -> PyResult<f64> {
     match v {
         None => Ok(default),
         Some(x) if x.is_finite() && x > 0.0 => Ok(x),
-        Some(x) => Err(PyValueError::new_err(format!(
+        Some(x) => Err(crate::errors::argument(format!(
             "{name} must be positive and finite, got {x}"
         ))),
     }
+}
+
+/// A machine parameter's error, in the keyword's words.
+fn to_py_named(e: rps3_core::Error) -> PyErr {
+    crate::errors::to_py(e, Some("machine parameter"))
+}
+
+/// A dynamic state within the scale bounds: pose and pose rates.
+fn state_in_scale(q: &Pose, qd: &Vector3<f64>) -> Result<(), rps3_core::Error> {
+    bounds::pose(q, "q")?;
+    bounds::rate(qd, "qd")
 }
 
 impl PyMachine {
@@ -68,7 +80,7 @@ impl PyMachine {
     fn thesis_dynamics(&self) -> PyResult<()> {
         match self.model {
             AnyModel::Thesis(_) => Ok(()),
-            AnyModel::Exact(_) => Err(crate::errors::Rps3Error::new_err(
+            AnyModel::Exact(_) => Err(crate::errors::ArgumentError::new_err(
                 "the dynamics are the thesis model's (platform centre on the z axis); this machine has \
                  model='exact': use rps3.Machine.thesis() (model='thesis') for dynamics",
             )),
@@ -144,7 +156,7 @@ impl PyMachine {
                 ));
             }
             let inner = rps3_core::machine_file::from_toml(text)
-                .map_err(|e| crate::errors::Rps3Error::new_err(e.to_string()))?;
+                .map_err(|e| crate::errors::argument(format!("description: {e}")))?;
             return Ok(Self { inner, model });
         }
         let mut m = Machine::thesis();
@@ -165,7 +177,7 @@ impl PyMachine {
         ));
         let angles = [angles.0, angles.1, angles.2];
         if !angles.iter().all(|a| a.is_finite()) {
-            return Err(PyValueError::new_err(
+            return Err(crate::errors::argument(
                 "joint_angles must be finite (degrees)",
             ));
         }
@@ -194,12 +206,13 @@ impl PyMachine {
         ms.upper_com = positive("upper_com", upper_com, ms.upper_com)?;
         if let Some(g) = gravity {
             if !g.is_finite() || g < 0.0 {
-                return Err(PyValueError::new_err(
+                return Err(crate::errors::argument(
                     "gravity must be finite and non-negative (m/s², along -z)",
                 ));
             }
             m.gravity = Vector3::new(0.0, 0.0, -g);
         }
+        m.validate().map_err(to_py_named)?;
         Ok(Self { inner: m, model })
     }
 
@@ -269,23 +282,18 @@ impl PyMachine {
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let poses = pose_rows("q", &q)?;
         let (m, model) = (self.inner, self.model);
-        let out: Result<Vec<LegLengths>, (usize, rps3_core::Error)> = py.detach(|| {
-            poses
-                .iter()
-                .enumerate()
-                .map(|(i, p)| {
-                    if check {
-                        kinematics::checked_lengths(&model, &m, p).map_err(|e| (i, e))
-                    } else {
-                        model.lengths(&m, p).map_err(|e| (i, e))
-                    }
-                })
-                .collect()
-        });
-        match out {
-            Ok(v) => Ok(to_array2(py, &v)),
-            Err((i, e)) => Err(to_py(e, Some(&format!("pose {i}")))),
-        }
+        let out: Vec<LegLengths> = batch(py, poses.len(), 16, "pose", |i| {
+            let p = &poses[i];
+            bounds::pose(p, "q")?;
+            let l = if check {
+                kinematics::checked_lengths(&model, &m, p)?
+            } else {
+                model.lengths(&m, p)?
+            };
+            bounds::finite_result(l.iter(), "leg lengths")?;
+            Ok(l)
+        })?;
+        Ok(to_array2(py, &out))
     }
 
     fn _jacobian<'py>(
@@ -295,14 +303,12 @@ impl PyMachine {
     ) -> PyResult<Bound<'py, PyArray3<f64>>> {
         let poses = pose_rows("q", &q)?;
         let (m, model) = (self.inner, self.model);
-        let js: Result<Vec<Matrix3<f64>>, (usize, rps3_core::Error)> = py.detach(|| {
-            poses
-                .iter()
-                .enumerate()
-                .map(|(i, p)| model.jacobian(&m, p).map_err(|e| (i, e)))
-                .collect()
-        });
-        let js = js.map_err(|(i, e)| to_py(e, Some(&format!("pose {i}"))))?;
+        let js: Vec<Matrix3<f64>> = batch(py, poses.len(), 16, "pose", |i| {
+            bounds::pose(&poses[i], "q")?;
+            let j = model.jacobian(&m, &poses[i])?;
+            bounds::finite_result(j.iter(), "jacobian")?;
+            Ok(j)
+        })?;
         let a = Array3::<f64>::from_shape_fn((js.len(), 3, 3), |(n, r, c)| js[n][(r, c)]);
         Ok(a.into_pyarray(py))
     }
@@ -324,9 +330,10 @@ impl PyMachine {
         let ls = length_rows("lengths", &lengths)?;
         let g = guess.as_array();
         if g.len() != 3 {
-            return Err(PyValueError::new_err("guess must have shape (3,)"));
+            return Err(crate::errors::argument("guess must have shape (3,)"));
         }
         let mut q = Pose::new(g[0], g[1], g[2]);
+        bounds::pose(&q, "guess").map_err(py_err)?;
         let (m, model) = (self.inner, self.model);
         let options = ForwardOptions {
             tolerance: tol,
@@ -334,27 +341,18 @@ impl PyMachine {
             check_stroke,
             ..Default::default()
         };
-        let out = py.detach(|| {
-            let mut poses = Vec::with_capacity(ls.len());
-            let mut iters = Vec::with_capacity(ls.len());
-            let mut res = Vec::with_capacity(ls.len());
-            for (i, l) in ls.iter().enumerate() {
-                let s = model.forward(&m, l, &q, &options).map_err(|e| (i, e))?;
-                q = s.pose;
-                poses.push(s.pose);
-                iters.push(s.iterations);
-                res.push(s.residual);
-            }
-            Ok::<_, (usize, rps3_core::Error)>((poses, iters, res))
-        });
-        match out {
-            Ok((p, i, r)) => Ok((
-                to_array2(py, &p),
-                Array1::from(i).into_pyarray(py),
-                Array1::from(r).into_pyarray(py),
-            )),
-            Err((i, e)) => Err(to_py(e, Some(&format!("lengths {i}")))),
-        }
+        // One poll per solve: a solve of many iterations is microseconds.
+        let out = batch(py, ls.len(), 1, "lengths", |i| {
+            bounds::lengths(&ls[i], "lengths")?;
+            let s = model.forward(&m, &ls[i], &q, &options)?;
+            q = s.pose;
+            Ok(s)
+        })?;
+        Ok((
+            to_array2(py, &out.iter().map(|s| s.pose).collect::<Vec<_>>()),
+            Array1::from(out.iter().map(|s| s.iterations).collect::<Vec<_>>()).into_pyarray(py),
+            Array1::from(out.iter().map(|s| s.residual).collect::<Vec<_>>()).into_pyarray(py),
+        ))
     }
 
     #[allow(clippy::type_complexity)]
@@ -371,7 +369,7 @@ impl PyMachine {
         self.thesis_dynamics()?;
         let (q, qd, qdd) = (pose_rows("q", &q)?, rows("qd", &qd)?, rows("qdd", &qdd)?);
         if qd.len() != q.len() || qdd.len() != q.len() {
-            return Err(PyValueError::new_err(
+            return Err(crate::errors::argument(
                 "q, qd and qdd must have the same number of rows",
             ));
         }
@@ -380,7 +378,7 @@ impl PyMachine {
             Some(w) => {
                 let v = w.as_array();
                 if v.ncols() != 6 || v.nrows() != q.len() {
-                    return Err(PyValueError::new_err(
+                    return Err(crate::errors::argument(
                         "wrench must have shape (6,) or (N, 6): force (N) then moment (N·m)",
                     ));
                 }
@@ -397,25 +395,24 @@ impl PyMachine {
             "virtual_work" => virtual_work::inverse_dynamics,
             "newton_euler" => newton_euler::inverse_dynamics,
             other => {
-                return Err(PyValueError::new_err(format!(
+                return Err(crate::errors::argument(format!(
                     "unknown method {other:?}: use 'virtual_work' or 'newton_euler'"
                 )))
             }
         };
         let m = self.inner;
-        let out = py.detach(|| {
-            (0..q.len())
-                .map(|i| f(&m, &q[i], &qd[i], &qdd[i], &wrenches[i]).map_err(|e| (i, e)))
-                .collect::<Result<Vec<_>, _>>()
-        });
-        match out {
-            Ok(v) => {
-                let legs: Vec<_> = v.iter().map(|a| a.leg).collect();
-                let ws: Vec<_> = v.iter().map(|a| a.workspace).collect();
-                Ok((to_array2(py, &legs), to_array2(py, &ws)))
-            }
-            Err((i, e)) => Err(to_py(e, Some(&format!("state {i}")))),
-        }
+        let v = batch(py, q.len(), 4, "state", |i| {
+            state_in_scale(&q[i], &qd[i])?;
+            bounds::acceleration(&qdd[i], "qdd")?;
+            bounds::force(&wrenches[i].force, "wrench")?;
+            bounds::force(&wrenches[i].moment, "wrench")?;
+            let a = f(&m, &q[i], &qd[i], &qdd[i], &wrenches[i])?;
+            bounds::finite_result(a.leg.iter().chain(a.workspace.iter()), "actuator forces")?;
+            Ok(a)
+        })?;
+        let legs: Vec<_> = v.iter().map(|a| a.leg).collect();
+        let ws: Vec<_> = v.iter().map(|a| a.workspace).collect();
+        Ok((to_array2(py, &legs), to_array2(py, &ws)))
     }
 
     fn _forward_dynamics<'py>(
@@ -432,23 +429,19 @@ impl PyMachine {
             rows("forces", &forces)?,
         );
         if qd.len() != q.len() || f.len() != q.len() {
-            return Err(PyValueError::new_err(
+            return Err(crate::errors::argument(
                 "q, qd and forces must have the same number of rows",
             ));
         }
         let m = self.inner;
-        let out = py.detach(|| {
-            (0..q.len())
-                .map(|i| {
-                    dynamics::forward_dynamics(&m, &q[i], &qd[i], &f[i], &Wrench::zero())
-                        .map_err(|e| (i, e))
-                })
-                .collect::<Result<Vec<_>, _>>()
-        });
-        match out {
-            Ok(v) => Ok(to_array2(py, &v)),
-            Err((i, e)) => Err(to_py(e, Some(&format!("state {i}")))),
-        }
+        let v = batch(py, q.len(), 4, "state", |i| {
+            state_in_scale(&q[i], &qd[i])?;
+            bounds::force(&f[i], "forces")?;
+            let a = dynamics::forward_dynamics(&m, &q[i], &qd[i], &f[i], &Wrench::zero())?;
+            bounds::finite_result(a.iter(), "pose accelerations")?;
+            Ok(a)
+        })?;
+        Ok(to_array2(py, &v))
     }
 
     fn _energy<'py>(
@@ -460,17 +453,18 @@ impl PyMachine {
         self.thesis_dynamics()?;
         let (q, qd) = (pose_rows("q", &q)?, rows("qd", &qd)?);
         if qd.len() != q.len() {
-            return Err(PyValueError::new_err(
+            return Err(crate::errors::argument(
                 "q and qd must have the same number of rows",
             ));
         }
-        let mut a = Array2::<f64>::zeros((q.len(), 2));
-        for i in 0..q.len() {
-            let e = dynamics::total_energy(&self.inner, &q[i], &qd[i]);
-            a[(i, 0)] = e.kinetic;
-            a[(i, 1)] = e.potential;
-        }
-        Ok(a.into_pyarray(py))
+        let m = self.inner;
+        let v = batch(py, q.len(), 4, "state", |i| {
+            state_in_scale(&q[i], &qd[i])?;
+            let e = dynamics::total_energy(&m, &q[i], &qd[i]);
+            bounds::finite_result(&[e.kinetic, e.potential], "energy")?;
+            Ok([e.kinetic, e.potential])
+        })?;
+        Ok(crate::convert::to_array2_rows(py, &v, 2))
     }
 
     /// (A, B, G, C, D, E) at one state.
@@ -485,13 +479,20 @@ impl PyMachine {
         let v = |a: &PyReadonlyArray1<'py, f64>, n: &str| -> PyResult<Vector3<f64>> {
             let x = a.as_array();
             if x.len() != 3 {
-                return Err(PyValueError::new_err(format!("{n} must have shape (3,)")));
+                return Err(crate::errors::argument(format!("{n} must have shape (3,)")));
             }
             Ok(Vector3::new(x[0], x[1], x[2]))
         };
         let (q, qd) = (Pose::from_vector(v(&q, "q")?), v(&qd, "qd")?);
+        state_in_scale(&q, &qd).map_err(py_err)?;
         let js = dynamics::joint_space_model(&self.inner, &q, &qd).map_err(py_err)?;
         let ts = dynamics::task_space_model(&self.inner, &q, &qd).map_err(py_err)?;
+        let values = js.a.iter().chain(js.b.iter()).chain(js.g.iter());
+        let values = values
+            .chain(ts.c.iter())
+            .chain(ts.d.iter())
+            .chain(ts.e.iter());
+        bounds::finite_result(values, "dynamic model").map_err(py_err)?;
         let mat = |m: &Matrix3<f64>| crate::convert::matrix(m).into_pyarray(py);
         let vec = |x: &Vector3<f64>| Array1::from(vec![x[0], x[1], x[2]]).into_pyarray(py);
         let d = PyDict::new(py);
@@ -511,19 +512,27 @@ impl PyMachine {
         py: Python<'py>,
         alphas: PyReadonlyArray1<'py, f64>,
         betas: PyReadonlyArray1<'py, f64>,
-    ) -> (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>) {
-        let (a, b) = (alphas.as_array(), betas.as_array());
-        let mut lo = Array2::<f64>::from_elem((a.len(), b.len()), f64::NAN);
-        let mut hi = lo.clone();
-        for (i, x) in a.iter().enumerate() {
-            for (j, y) in b.iter().enumerate() {
-                if let Some(r) = kinematics::z_range(&self.inner, *x, *y) {
-                    lo[(i, j)] = r.min;
-                    hi[(i, j)] = r.max;
-                }
-            }
-        }
-        (lo.into_pyarray(py), hi.into_pyarray(py))
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+        // The grid's size is checked against rps3.limits by the Python layer.
+        let (a, b) = (alphas.as_array().to_vec(), betas.as_array().to_vec());
+        let m = self.inner;
+        let (na, nb) = (a.len(), b.len());
+        let n = na.checked_mul(nb).ok_or_else(|| {
+            crate::errors::ResourceLimitError::new_err("workspace grid: too many points")
+        })?;
+        let cells = batch(py, n, 4, "grid point", |k| {
+            let (x, y) = (a[k / nb.max(1)], b[k % nb.max(1)]);
+            bounds::within(&[x], bounds::MAX_ANGLE, "alphas")?;
+            bounds::within(&[y], bounds::MAX_ANGLE, "betas")?;
+            Ok(kinematics::z_range(&m, x, y))
+        })?;
+        let lo = Array2::from_shape_fn((na, nb), |(i, j)| {
+            cells[i * nb + j].map(|r| r.min).unwrap_or(f64::NAN)
+        });
+        let hi = Array2::from_shape_fn((na, nb), |(i, j)| {
+            cells[i * nb + j].map(|r| r.max).unwrap_or(f64::NAN)
+        });
+        Ok((lo.into_pyarray(py), hi.into_pyarray(py)))
     }
 
     /// Full poses (N, 6): (x, y, z, alpha, beta, gamma) of the model at q.
@@ -533,17 +542,14 @@ impl PyMachine {
         q: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let poses = pose_rows("q", &q)?;
-        let mut a = Array2::<f64>::zeros((poses.len(), 6));
-        for (i, p) in poses.iter().enumerate() {
-            let fp = self
-                .model
-                .full_pose(&self.inner, p)
-                .map_err(|e| to_py(e, Some(&format!("pose {i}"))))?;
-            for (k, v) in fp.as_array().iter().enumerate() {
-                a[(i, k)] = *v;
-            }
-        }
-        Ok(a.into_pyarray(py))
+        let (m, model) = (self.inner, self.model);
+        let v = batch(py, poses.len(), 4, "pose", |i| {
+            bounds::pose(&poses[i], "q")?;
+            let fp = model.full_pose(&m, &poses[i])?.as_array();
+            bounds::finite_result(fp.iter(), "full pose")?;
+            Ok(fp)
+        })?;
+        Ok(crate::convert::to_array2_rows(py, &v, 6))
     }
 
     /// Points fixed to the platform at `offset` (platform axes, m) for full poses (N, 6).
@@ -556,21 +562,26 @@ impl PyMachine {
         let f = full.as_array();
         let o = offset.as_array();
         if f.ncols() != 6 || o.len() != 3 {
-            return Err(PyValueError::new_err(
+            return Err(crate::errors::argument(
                 "full poses must be (N, 6) and offset (3,)",
             ));
         }
         let off = Vector3::new(o[0], o[1], o[2]);
-        let pts: Vec<Vector3<f64>> = f
+        bounds::within(off.iter(), bounds::MAX_LENGTH, "offset").map_err(py_err)?;
+        let full: Vec<[f64; 6]> = f
             .rows()
             .into_iter()
-            .map(|r| {
-                let rot = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), r[5])
-                    * nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), r[4])
-                    * nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), r[3]);
-                Vector3::new(r[0], r[1], r[2]) + rot * off
-            })
+            .map(|r| [r[0], r[1], r[2], r[3], r[4], r[5]])
             .collect();
+        let pts = batch(py, full.len(), 16, "full_pose row", |i| {
+            let r = &full[i];
+            bounds::within(&r[..3], bounds::MAX_LENGTH, "full_pose")?;
+            bounds::within(&r[3..], bounds::MAX_ANGLE, "full_pose")?;
+            let rot = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), r[5])
+                * nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), r[4])
+                * nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), r[3]);
+            Ok(Vector3::new(r[0], r[1], r[2]) + rot * off)
+        })?;
         Ok(to_array2(py, &pts))
     }
 

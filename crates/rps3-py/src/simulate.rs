@@ -10,7 +10,7 @@ use crate::trajectory::PyTrajectory;
 use nalgebra::Vector3;
 use numpy::ndarray::Array1;
 use numpy::IntoPyArray;
-use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyTypeError, PyValueError};
+use pyo3::exceptions::{PyOSError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 use rps3_core::control::presets;
@@ -23,7 +23,7 @@ use rps3_core::scenario::{
 use rps3_core::sim::{CycleRecord, IaeAccumulator, RunSummary, Sink};
 use rps3_core::trajectory::{OwnedTrajectory, ThesisTrajectory};
 use rps3_core::{Error, Machine, Scenario};
-use std::path::Path;
+use std::path::PathBuf;
 
 /// Every controller name `simulate` accepts.
 pub fn controllers() -> Vec<&'static str> {
@@ -40,22 +40,18 @@ pub fn options() -> Vec<&'static str> {
     v
 }
 
-/// Collects records; checks for Ctrl-C.
+/// Collects records; checks for Ctrl-C every few milliseconds of work.
 struct Recorder {
     records: Vec<CycleRecord>,
-    interrupted: bool,
+    interrupt: crate::interrupt::Interrupt,
 }
 
 impl Sink for Recorder {
     fn record(&mut self, record: &CycleRecord) -> bool {
         self.records.push(*record);
-        if self.records.len().is_multiple_of(256)
-            && Python::attach(|py| py.check_signals()).is_err()
-        {
-            self.interrupted = true;
-            return false;
-        }
-        true
+        // A cycle is microseconds (milliseconds with a fine max_step): look
+        // at the clock every cycle.
+        !self.interrupt.poll()
     }
 }
 
@@ -93,6 +89,11 @@ impl Value {
         if let Ok(x) = v.extract::<f64>() {
             return Ok(Self::Number(x));
         }
+        if v.is_instance_of::<pyo3::types::PyInt>() {
+            return Err(crate::errors::argument(format!(
+                "option {key}: {v} is beyond the float range"
+            )));
+        }
         if let Ok(xs) = v.extract::<Vec<f64>>() {
             return Ok(Self::Numbers(xs));
         }
@@ -112,7 +113,7 @@ impl Value {
 
 fn law_of(controller: &str) -> PyResult<LawKind> {
     controller.parse::<LawKind>().map_err(|_| {
-        PyValueError::new_err(format!(
+        crate::errors::argument(format!(
             "unknown controller {controller:?}; known: {}",
             controllers().join(", ")
         ))
@@ -136,7 +137,7 @@ fn gain_names(law: LawKind) -> &'static [&'static str] {
 /// TypeError (as for unexpected keyword arguments), the rest the core's.
 fn option_error(what: &str, key: &str, accepted: &[&str], e: Error) -> PyErr {
     match e {
-        Error::UnknownOption => PyTypeError::new_err(format!(
+        Error::UnknownOption => crate::errors::unknown_option(format!(
             "unexpected {what} {key:?}; accepted: {}",
             accepted.join(", ")
         )),
@@ -160,7 +161,7 @@ pub fn scenario(
     s.model = machine.model;
     s.truth = machine.model;
     s.set_dt(dt).map_err(|_| {
-        crate::errors::Rps3Error::new_err(format!(
+        crate::errors::argument(format!(
             "dt must be finite and lie in [{}, {}] s, got {dt} s",
             rps3_core::scenario::MIN_DT,
             rps3_core::scenario::MAX_DT
@@ -193,7 +194,8 @@ pub fn scenario(
     Ok(s)
 }
 
-/// Check a `simulate` call without running it (the Python `Scenario`).
+/// Check a `simulate` call without running it (the Python `Scenario`);
+/// returns the most records the run produces.
 #[pyfunction]
 #[pyo3(signature = (machine, trajectory, controller, dt, gains=None, options=None))]
 pub fn _check_scenario(
@@ -203,7 +205,7 @@ pub fn _check_scenario(
     dt: f64,
     gains: Option<Bound<'_, PyDict>>,
     options: Option<Bound<'_, PyDict>>,
-) -> PyResult<()> {
+) -> PyResult<u64> {
     scenario(
         machine,
         trajectory,
@@ -212,7 +214,7 @@ pub fn _check_scenario(
         gains.as_ref(),
         options.as_ref(),
     )
-    .map(|_| ())
+    .map(|s| s.cycles())
 }
 
 /// The gains `simulate` uses when `gains=None`, as a dict (SI), with the
@@ -294,12 +296,105 @@ pub fn _thesis_tables(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
 pub struct RunOutput {
     pub records: Vec<CycleRecord>,
     pub summary: RunSummary,
-    pub interrupted: bool,
 }
 
-/// One closed-loop run. Returns a dict of arrays (see `rps3.Run`).
+/// The MCAP log of one run: written under a temporary name beside the
+/// target and renamed onto it when the run ends, so that a refused or broken
+/// run never clobbers an existing file and the target is always a valid log.
+struct AtomicLog {
+    target: PathBuf,
+    temp: PathBuf,
+    recorder: Option<McapRecorder<std::io::BufWriter<std::fs::File>>>,
+}
+
+impl AtomicLog {
+    /// Check the target (a regular file or nothing, in a directory that
+    /// exists) and create the temporary log. Errors name the path.
+    fn create(target: &str, info: &RunInfo<'_>) -> PyResult<Self> {
+        let target = PathBuf::from(target);
+        if let Ok(meta) = std::fs::metadata(&target) {
+            if !meta.is_file() {
+                return Err(crate::errors::argument(format!(
+                    "mcap: {} exists and is not a regular file",
+                    target.display()
+                )));
+            }
+        }
+        let name = target.file_name().ok_or_else(|| {
+            crate::errors::argument(format!("mcap: {} names no file", target.display()))
+        })?;
+        let dir = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let mut temp_name = std::ffi::OsString::from(".");
+        temp_name.push(name);
+        temp_name.push(format!(".{}.tmp", std::process::id()));
+        let temp = dir.join(temp_name);
+        let recorder = McapRecorder::create(&temp, info).map_err(|e| {
+            let _ = std::fs::remove_file(&temp);
+            PyOSError::new_err(format!("MCAP log {}: {}", target.display(), e.message))
+        })?;
+        Ok(Self {
+            target,
+            temp,
+            recorder: Some(recorder),
+        })
+    }
+
+    /// Finish the log and put it in place. A write error mid-run keeps the
+    /// log only if what could be written reads back as a valid MCAP.
+    fn finish(mut self) -> PyResult<()> {
+        let Some(recorder) = self.recorder.take() else {
+            return Ok(());
+        };
+        let target = self.target.display().to_string();
+        let outcome = recorder.finish();
+        let keep = match &outcome {
+            Ok(()) => true,
+            Err(_) => std::fs::read(&self.temp)
+                .ok()
+                .is_some_and(|b| rps3_core::record::mcap::validate(&b).is_ok()),
+        };
+        if keep {
+            if let Err(e) = std::fs::rename(&self.temp, &self.target) {
+                let _ = std::fs::remove_file(&self.temp);
+                return Err(PyOSError::new_err(format!(
+                    "MCAP log {target}: cannot rename into place: {e}"
+                )));
+            }
+        } else {
+            let _ = std::fs::remove_file(&self.temp);
+        }
+        match outcome {
+            Ok(()) => Ok(()),
+            Err(e) if keep => Err(PyOSError::new_err(format!(
+                "MCAP log {target}: {}; the log there is valid and holds the run up to the error",
+                e.message
+            ))),
+            Err(e) => Err(PyOSError::new_err(format!(
+                "MCAP log {target}: {}; no valid log could be written (an existing file was left as it was)",
+                e.message
+            ))),
+        }
+    }
+}
+
+impl Drop for AtomicLog {
+    fn drop(&mut self) {
+        // Only reached without finish() on an early return: leave no temp file.
+        if self.recorder.take().is_some() {
+            let _ = std::fs::remove_file(&self.temp);
+        }
+    }
+}
+
+/// One closed-loop run. Returns a dict of arrays (see `rps3.Run`). Every
+/// argument is checked, and the run's size against `max_cycles`, before
+/// any file is touched.
 #[pyfunction]
-#[pyo3(signature = (machine, trajectory, controller, dt, gains=None, options=None))]
+#[pyo3(signature = (machine, trajectory, controller, dt, gains=None, options=None, max_cycles=u64::MAX))]
+#[allow(clippy::too_many_arguments)]
 pub fn _simulate<'py>(
     py: Python<'py>,
     machine: &PyMachine,
@@ -308,6 +403,7 @@ pub fn _simulate<'py>(
     dt: f64,
     gains: Option<Bound<'py, PyDict>>,
     options: Option<Bound<'py, PyDict>>,
+    max_cycles: u64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let s = scenario(
         machine,
@@ -317,6 +413,12 @@ pub fn _simulate<'py>(
         gains.as_ref(),
         options.as_ref(),
     )?;
+    if s.cycles() > max_cycles {
+        return Err(crate::errors::ResourceLimitError::new_err(format!(
+            "the run has up to {} cycles, over rps3.limits.max_cycles = {max_cycles}",
+            s.cycles()
+        )));
+    }
     let get = |key: &str| -> PyResult<Option<String>> {
         match options
             .as_ref()
@@ -333,8 +435,10 @@ pub fn _simulate<'py>(
     };
     let mcap = get("mcap")?;
     let run_json = get("metadata")?.unwrap_or_else(|| "{}".to_string());
-    // Open the log first: an unwritable path fails before any work.
-    let mut recorder = match &mcap {
+    // A start outside the limits is refused before the log is created.
+    s.check_start()
+        .map_err(|e| to_py(e, Some("simulation start")))?;
+    let mut log = match &mcap {
         None => None,
         Some(path) => {
             let info = RunInfo {
@@ -346,40 +450,32 @@ pub fn _simulate<'py>(
                 forces: s.has_forces(),
                 extra: &[],
             };
-            Some(
-                McapRecorder::create(Path::new(path), &info)
-                    .map_err(|e| PyOSError::new_err(e.message))?,
-            )
+            Some(AtomicLog::create(path, &info)?)
         }
     };
     let result = py.detach(|| {
         let mut rec = Recorder {
             records: Vec::new(),
-            interrupted: false,
+            interrupt: crate::interrupt::Interrupt::new(1),
         };
-        let summary = match recorder.as_mut() {
+        let summary = match log.as_mut().and_then(|l| l.recorder.as_mut()) {
             Some(r) => s.run(&mut (&mut rec, r)),
             None => s.run(&mut rec),
         };
-        summary.map(|summary| RunOutput {
-            records: rec.records,
-            summary,
-            interrupted: rec.interrupted,
-        })
+        summary.map(|summary| (rec, summary))
     });
-    // Finish the log whatever happened, so the file is valid up to here.
-    let finished = recorder.map(|r| r.finish());
-    let out = result.map_err(|e| to_py(e, Some("simulation start")))?;
-    if let Some(Err(e)) = finished {
-        return Err(PyOSError::new_err(format!(
-            "MCAP log {}: {}",
-            mcap.as_deref().unwrap_or(""),
-            e.message
-        )));
+    // A run refused before its first cycle leaves no log (dropping it removes
+    // the temporary file); one that ran — to the end, a fault or an
+    // interrupt — is finished, so the target is a valid log of what ran.
+    let (rec, summary) = result.map_err(|e| to_py(e, Some("simulation start")))?;
+    log.map(AtomicLog::finish).unwrap_or(Ok(()))?;
+    if let Some(e) = rec.interrupt.raised {
+        return Err(e);
     }
-    if out.interrupted {
-        return Err(PyKeyboardInterrupt::new_err("simulation interrupted"));
-    }
+    let out = RunOutput {
+        records: rec.records,
+        summary,
+    };
     let d = records_to_dict(py, &out)?;
     d.set_item(
         "pose_true",
@@ -491,5 +587,6 @@ pub fn records_to_dict<'py>(py: Python<'py>, out: &RunOutput) -> PyResult<Bound<
         metrics.set_item(format!("path_distance_ab{suffix}"), c.path_distance_ab)?;
     }
     d.set_item("metrics", metrics)?;
+    d.set_item("metric_cycles", s.samples)?;
     Ok(d)
 }

@@ -7,10 +7,11 @@ use crate::errors::{py_err, to_py};
 use crate::machine::PyMachine;
 use nalgebra::Vector3;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rps3_core::trajectory::{first_violation, OwnedTrajectory, ThesisTrajectory, Trajectory};
+use rps3_core::trajectory::{
+    check_steps, first_violation_between, OwnedTrajectory, ThesisTrajectory, Trajectory,
+};
 use rps3_core::Error;
 
 /// The trajectory data: the core's owned trajectory.
@@ -39,7 +40,7 @@ impl PyTrajectory {
 fn vec3(name: &str, a: &PyReadonlyArray1<'_, f64>) -> PyResult<Vector3<f64>> {
     let v = a.as_array();
     if v.len() != 3 {
-        return Err(PyValueError::new_err(format!(
+        return Err(crate::errors::argument(format!(
             "{name} must have shape (3,)"
         )));
     }
@@ -57,7 +58,7 @@ impl PyTrajectory {
             }),
             None => {
                 let names: Vec<&str> = ThesisTrajectory::ALL.iter().map(|t| t.name()).collect();
-                Err(PyValueError::new_err(format!(
+                Err(crate::errors::argument(format!(
                     "unknown trajectory {name:?}; known: {}",
                     names.join(", ")
                 )))
@@ -99,7 +100,7 @@ impl PyTrajectory {
     /// result is a samples trajectory. The GIL is released while planning.
     #[staticmethod]
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (text, machine, start, tool_length, sample_period, exact_stop, name))]
+    #[pyo3(signature = (text, machine, start, tool_length, sample_period, exact_stop, name, max_samples))]
     fn _from_gcode(
         py: Python<'_>,
         text: &str,
@@ -109,6 +110,7 @@ impl PyTrajectory {
         sample_period: f64,
         exact_stop: bool,
         name: String,
+        max_samples: usize,
     ) -> PyResult<Self> {
         use rps3_core::gcode::PathMode;
         use rps3_core::kinematics::Pose;
@@ -122,6 +124,7 @@ impl PyTrajectory {
             },
             tool_length,
             sample_period,
+            max_samples,
         };
         let (m, model) = (machine.inner, machine.model);
         let planned = py
@@ -203,16 +206,17 @@ impl PyTrajectory {
         Bound<'py, PyArray2<f64>>,
     )> {
         let times = t.as_array().to_vec();
-        let (q, qd, qdd) = self
-            .with(|tr| {
-                let s: Vec<_> = times.iter().map(|x| tr.sample(*x)).collect();
-                (
-                    s.iter().map(|x| x.q).collect::<Vec<_>>(),
-                    s.iter().map(|x| x.qd).collect::<Vec<_>>(),
-                    s.iter().map(|x| x.qdd).collect::<Vec<_>>(),
-                )
-            })
-            .map_err(py_err)?;
+        let kind = &self.kind;
+        let s = crate::interrupt::batch(py, times.len(), 16, "t", |i| {
+            rps3_core::bounds::finite_result(&[times[i]], "t")?;
+            let x = kind.sample(times[i]);
+            let values = x.q.iter().chain(x.qd.iter()).chain(x.qdd.iter());
+            rps3_core::bounds::finite_result(values, "trajectory sample")?;
+            Ok(x)
+        })?;
+        let q: Vec<_> = s.iter().map(|x| x.q).collect();
+        let qd: Vec<_> = s.iter().map(|x| x.qd).collect();
+        let qdd: Vec<_> = s.iter().map(|x| x.qdd).collect();
         Ok((to_array2(py, &q), to_array2(py, &qd), to_array2(py, &qdd)))
     }
 
@@ -223,10 +227,21 @@ impl PyTrajectory {
         machine: &PyMachine,
         dt: f64,
     ) -> PyResult<Option<Bound<'py, PyDict>>> {
-        let v = self
-            .with(|t| first_violation(t, &machine.model, &machine.inner, dt))
-            .map_err(py_err)?
-            .map_err(|e| to_py(e, Some("check")))?;
+        // Scanned in pieces with the GIL released, so Ctrl-C stops a long check.
+        let (kind, model, m) = (&self.kind, machine.model, machine.inner);
+        let steps = check_steps(kind, dt).map_err(|e| to_py(e, Some("check")))?;
+        const PIECE: u64 = 1024;
+        let pieces = steps.div_ceil(PIECE) as usize;
+        let mut found = None;
+        crate::interrupt::batch(py, pieces, 1, "check", |k| {
+            if found.is_none() {
+                let from = k as u64 * PIECE;
+                found =
+                    first_violation_between(kind, &model, &m, dt, from, (from + PIECE).min(steps))?;
+            }
+            Ok(())
+        })?;
+        let v = found;
         match v {
             None => Ok(None),
             Some(v) => {
@@ -269,4 +284,30 @@ impl PyTrajectory {
         let d = self.with(|t| t.duration()).unwrap_or(f64::NAN);
         format!("Trajectory({:?}, duration={d} s)", self.name)
     }
+}
+
+/// Distance (N,) from each point (N, 3) to the polyline `path` (M, 3): over
+/// segments within `window` of the point's own index, or all of them.
+#[pyfunction]
+#[pyo3(signature = (points, path, window=None))]
+pub fn _polyline_distance<'py>(
+    py: Python<'py>,
+    points: PyReadonlyArray2<'py, f64>,
+    path: PyReadonlyArray2<'py, f64>,
+    window: Option<usize>,
+) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
+    let (p, q) = (rows("points", &points)?, rows("path", &path)?);
+    if q.is_empty() {
+        return Err(crate::errors::argument("path must have at least one point"));
+    }
+    let d = crate::interrupt::batch(py, p.len(), 1, "point", |i| {
+        let (from, to) = match window {
+            Some(w) => (i.saturating_sub(w), i.saturating_add(w)),
+            None => (0, q.len()),
+        };
+        Ok(rps3_core::trajectory::polyline_distance(
+            &p[i], &q, from, to,
+        ))
+    })?;
+    Ok(numpy::ndarray::Array1::from(d).into_pyarray(py))
 }

@@ -81,6 +81,18 @@ fn plausible(q: &Pose) -> bool {
         && q[2].abs() < core::f64::consts::FRAC_PI_2
 }
 
+/// `x` in (−π, π].
+fn wrap_angle(x: f64) -> f64 {
+    use core::f64::consts::{PI, TAU};
+    let r = x - TAU * libm::floor((x + PI) / TAU);
+    // floor puts exactly π at −π; keep the half-open interval's upper end.
+    if r <= -PI {
+        r + TAU
+    } else {
+        r
+    }
+}
+
 /// Solve `model.lengths(q) = lengths` for `q` by Newton-Raphson from `guess`.
 ///
 /// Errors: [`Error::NonFinite`] (lengths, guess, options),
@@ -126,7 +138,13 @@ pub fn forward_kinematics<K: KinematicModel + ?Sized>(
     if options.check_stroke {
         check_lengths(machine, lengths)?;
     }
-    let mut q = *guess;
+    // Angles are 2π-periodic: start from the guess's principal angles so that
+    // the solution is in (−π/2, π/2) like every plausible iterate, never α + 2π.
+    let mut q = Pose::new(
+        guess.z(),
+        wrap_angle(guess.alpha()),
+        wrap_angle(guess.beta()),
+    );
     let mut first_residual = f64::NAN;
     let mut iterations = 0;
     loop {

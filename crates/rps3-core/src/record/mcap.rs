@@ -276,14 +276,22 @@ impl<W: Write + Seek> McapRecorder<W> {
     }
 
     /// Write the summary and footer. Returns the first error of the run, if any.
-    pub fn finish(mut self) -> Result<(), RecordError> {
-        let result = match self.writer.take() {
-            Some(mut w) => w.finish().map(|_| ()).map_err(|e| err("mcap finish", e)),
-            None => Ok(()),
-        };
+    pub fn finish(self) -> Result<(), RecordError> {
+        self.finish_into_inner().map(|_| ())
+    }
+
+    /// [`McapRecorder::finish`], then flush and hand back the stream.
+    pub fn finish_into_inner(mut self) -> Result<W, RecordError> {
+        let mut w = self
+            .writer
+            .take()
+            .ok_or_else(|| err("mcap finish", "already finished"))?;
+        let finished = w.finish().map(|_| ()).map_err(|e| err("mcap finish", e));
+        let mut inner = w.into_inner();
+        let flushed = inner.flush().map_err(|e| err("mcap flush", e));
         match self.error.take() {
             Some(e) => Err(e),
-            None => result,
+            None => finished.and(flushed).map(|_| inner),
         }
     }
 
@@ -512,6 +520,22 @@ impl<W: Write + Seek> Sink for McapRecorder<W> {
     }
 }
 
+/// Whether `bytes` are a complete, valid MCAP file: magic, footer and
+/// summary readable and every message decodable. Returns the message count.
+/// What an I/O error path uses to decide whether a partial log can be kept.
+pub fn validate(bytes: &[u8]) -> Result<u64, RecordError> {
+    let summary = ::mcap::Summary::read(bytes).map_err(|e| err("mcap summary", e))?;
+    if summary.is_none() {
+        return Err(err("mcap summary", "missing"));
+    }
+    let mut n = 0;
+    for m in ::mcap::MessageStream::new(bytes).map_err(|e| err("mcap", e))? {
+        m.map_err(|e| err("mcap message", e))?;
+        n += 1;
+    }
+    Ok(n)
+}
+
 fn machine_json(m: &Machine) -> String {
     let mut s = String::from("{");
     let field = |s: &mut String, name: &str, values: &[f64]| {
@@ -605,6 +629,101 @@ mod tests {
         for (_, name) in TOPICS {
             let s = schema(name);
             assert_eq!(s.matches('{').count(), s.matches('}').count(), "{name}");
+        }
+    }
+
+    /// A writer that fails (like a full disk) once `room` bytes are written.
+    struct FullDisk {
+        inner: Cursor<Vec<u8>>,
+        room: usize,
+    }
+
+    impl Write for FullDisk {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            let left = self.room.saturating_sub(self.inner.position() as usize);
+            if left == 0 {
+                return Err(std::io::Error::new(
+                    std::io::ErrorKind::StorageFull,
+                    "disk full",
+                ));
+            }
+            let n = buf.len().min(left);
+            self.inner.write(&buf[..n])
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    impl Seek for FullDisk {
+        fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+            self.inner.seek(pos)
+        }
+    }
+
+    #[test]
+    fn a_full_disk_is_an_error_and_validate_tells_a_broken_file() {
+        let m = Machine::thesis();
+        let info = RunInfo {
+            machine: &m,
+            controller: "ccs",
+            trajectory: "trajectory2",
+            dt: 0.01,
+            run_json: "{}",
+            forces: false,
+            extra: &[],
+        };
+        for room in [2_000, 60_000, 200_000] {
+            let disk = FullDisk {
+                inner: Cursor::new(Vec::new()),
+                room,
+            };
+            let mut rec = match McapRecorder::new(disk, &info) {
+                Ok(r) => r,
+                Err(_) => continue, // full before the header: nothing written
+            };
+            let c = PositionController::new(
+                ThesisModel,
+                PositionConfig::new(PositionLaw::Ccs, presets::TABLE_3_1_CCS),
+            )
+            .unwrap();
+            let mut sim = Simulator::new(
+                &m,
+                ThesisModel,
+                c,
+                ArxPlant::thesis(0.01).unwrap(),
+                ThesisTrajectory::Trajectory2,
+                SimulationOptions::default(),
+            )
+            .unwrap();
+            let s = sim.run(&mut rec);
+            // The recorder stops the run at the write error (or the error
+            // surfaces when the footer cannot be written); what it leaves is
+            // not a valid file, which validate says.
+            let finished = rec.finish();
+            assert!(finished.is_err(), "room {room}: {} cycles", s.cycles);
+        }
+        // validate: a complete file passes, any truncation of it fails.
+        let mut rec = McapRecorder::new(Cursor::new(Vec::new()), &info).unwrap();
+        let c = PositionController::new(
+            ThesisModel,
+            PositionConfig::new(PositionLaw::Ccs, presets::TABLE_3_1_CCS),
+        )
+        .unwrap();
+        let mut sim = Simulator::new(
+            &m,
+            ThesisModel,
+            c,
+            ArxPlant::thesis(0.01).unwrap(),
+            ThesisTrajectory::Trajectory2,
+            SimulationOptions::default(),
+        )
+        .unwrap();
+        sim.run(&mut rec);
+        let bytes = rec.finish_into_inner().unwrap().into_inner();
+        assert!(validate(&bytes).unwrap() > 701);
+        for cut in [8, bytes.len() / 2, bytes.len() - 1] {
+            assert!(validate(&bytes[..cut]).is_err(), "cut at {cut}");
         }
     }
 

@@ -115,6 +115,9 @@ pub struct RigidBodyPlant {
     force: Vector3<f64>,
 }
 
+/// Most RK4 steps one control period may take: `max_step ≥ dt / MAX_SUBSTEPS`.
+pub const MAX_SUBSTEPS: u32 = 10_000;
+
 impl RigidBodyPlant {
     /// A plant at rest at the machine's home pose. Errors: zero substeps,
     /// invalid motor constants, negative or non-finite friction.
@@ -244,7 +247,15 @@ impl Plant for RigidBodyPlant {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(Error::InvalidParameter { name: "dt" });
         }
-        let substeps = libm::ceil(dt / self.options.max_step - 1e-9).max(1.0) as u32;
+        let substeps = libm::ceil(dt / self.options.max_step - 1e-9).max(1.0);
+        // A bounded cycle: a step so small that one period needs more than
+        // MAX_SUBSTEPS integrator steps is refused, not run for hours.
+        if substeps > MAX_SUBSTEPS as f64 {
+            return Err(Error::InvalidParameter {
+                name: "max_step (more than MAX_SUBSTEPS integrator steps per period)",
+            });
+        }
+        let substeps = substeps as u32;
         let h = dt / substeps as f64;
         for _ in 0..substeps {
             let s = self.state;

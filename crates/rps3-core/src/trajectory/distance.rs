@@ -184,6 +184,38 @@ pub fn path_distance<T: Trajectory + ?Sized>(
     }
 }
 
+/// Distance from `point` to the polyline `path` over its segments
+/// `from..to` (segment `j` joins `path[j]` and `path[j + 1]`); infinite for
+/// an empty range. For a series sampled on the path's time base (a run's
+/// tool tip against its desired tool path), `from..to` is a window around the
+/// sample's own index — the same ±[`WINDOW`] s idea as [`path_distance`],
+/// which keeps the cost O(N·window) and a self-crossing path from matching
+/// the wrong pass.
+pub fn polyline_distance(
+    point: &nalgebra::Vector3<f64>,
+    path: &[nalgebra::Vector3<f64>],
+    from: usize,
+    to: usize,
+) -> f64 {
+    if path.len() == 1 && from == 0 {
+        return (point - path[0]).norm();
+    }
+    let to = to.min(path.len().saturating_sub(1));
+    let mut best = f64::INFINITY;
+    for j in from..to {
+        let (a, b) = (path[j], path[j + 1]);
+        let ab = b - a;
+        let den = ab.norm_squared();
+        let s = if den > 0.0 {
+            ((point - a).dot(&ab) / den).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        best = best.min((point - (a + ab * s)).norm_squared());
+    }
+    libm::sqrt(best)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

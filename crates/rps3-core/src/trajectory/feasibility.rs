@@ -25,12 +25,41 @@ pub fn first_violation<T: Trajectory + ?Sized, K: KinematicModel + ?Sized>(
     machine: &Machine,
     dt: f64,
 ) -> Result<Option<Violation>> {
+    let steps = check_steps(trajectory, dt)?;
+    first_violation_between(trajectory, model, machine, dt, 0, steps)
+}
+
+/// How many sample steps [`first_violation`] takes at period `dt`: samples
+/// are `k·dt` for `k` in `0..check_steps` (the last clamped to the duration).
+/// Errors: a non-positive `dt`, or one so small that the count overflows.
+pub fn check_steps<T: Trajectory + ?Sized>(trajectory: &T, dt: f64) -> Result<u64> {
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(Error::InvalidParameter { name: "dt" });
+    }
+    let steps = libm::ceil(trajectory.duration() / dt) + 1.0;
+    if steps.is_nan() || steps >= u64::MAX as f64 {
+        return Err(Error::InvalidParameter {
+            name: "dt (too small for the duration)",
+        });
+    }
+    Ok(steps as u64)
+}
+
+/// [`first_violation`] over sample steps `from..to` only: a caller that must
+/// stay interruptible scans a long trajectory in pieces.
+pub fn first_violation_between<T: Trajectory + ?Sized, K: KinematicModel + ?Sized>(
+    trajectory: &T,
+    model: &K,
+    machine: &Machine,
+    dt: f64,
+    from: u64,
+    to: u64,
+) -> Result<Option<Violation>> {
     if !(dt.is_finite() && dt > 0.0) {
         return Err(Error::InvalidParameter { name: "dt" });
     }
     let duration = trajectory.duration();
-    let steps = libm::ceil(duration / dt) as u64;
-    for k in 0..=steps {
+    for k in from..to {
         let time = (k as f64 * dt).min(duration);
         let q = trajectory.sample(time).q;
         if let Err(error) = checked_lengths(model, machine, &q) {

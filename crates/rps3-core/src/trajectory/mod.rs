@@ -21,8 +21,8 @@ pub mod samples;
 pub mod thesis;
 pub mod waypoints;
 
-pub use distance::{path_distance, PathDistance};
-pub use feasibility::{first_violation, Violation};
+pub use distance::{path_distance, polyline_distance, PathDistance};
+pub use feasibility::{check_steps, first_violation, first_violation_between, Violation};
 #[cfg(feature = "std")]
 pub use owned::OwnedTrajectory;
 #[cfg(feature = "std")]

@@ -51,6 +51,9 @@ pub struct PlanOptions {
     pub tool_length: f64,
     /// Sample period of the planned trajectory, s (default 1 ms).
     pub sample_period: f64,
+    /// Most samples the plan may hold (default 5 000 000, ≈ 0.5 GB); a longer
+    /// program at this sample period is refused before any is stored.
+    pub max_samples: usize,
 }
 
 impl Default for PlanOptions {
@@ -60,6 +63,7 @@ impl Default for PlanOptions {
             path: PathMode::Blend(f64::INFINITY),
             tool_length: 0.1,
             sample_period: 1e-3,
+            max_samples: 5_000_000,
         }
     }
 }
@@ -424,15 +428,21 @@ impl PlannedTrajectory {
         let last = &segments[n - 1];
         let end = last.start + last.profile.duration;
         let dt = options.sample_period;
-        let steps = (end / dt).ceil().max(1.0) as usize;
-        if steps > 20_000_000 {
+        let steps = (end / dt).ceil().max(1.0);
+        if steps.is_nan() || steps >= options.max_samples as f64 {
             return Err(fail(
                 &last.mv,
-                GcodeErrorKind::Limit(Error::InvalidParameter {
-                    name: "program too long for the sample period (over 2e7 samples)",
+                GcodeErrorKind::Limit(Error::BufferTooSmall {
+                    buffer: "planned samples (PlanOptions::max_samples)",
+                    needed: if steps < usize::MAX as f64 {
+                        steps as usize + 1
+                    } else {
+                        usize::MAX
+                    },
                 }),
             ));
         }
+        let steps = steps as usize;
         let origin = segments[0].mv.start.to_vector();
         let (vmax, amax) = limit_of(&machine.motion);
         let lim = &machine.motion;

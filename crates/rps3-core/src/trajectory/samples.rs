@@ -45,20 +45,26 @@ impl<'a> SampledTrajectory<'a> {
                 input: "sample times",
             });
         }
-        if !q.iter().all(|v| v.is_finite()) {
-            return Err(Error::NonFinite {
-                input: "sample poses",
-            });
+        for p in q {
+            crate::bounds::pose(p, "sample poses")?;
         }
-        for (name, s) in [("sample velocities", qd), ("sample accelerations", qdd)] {
-            if !s.iter().all(|v| v.iter().all(|x| x.is_finite())) {
-                return Err(Error::NonFinite { input: name });
-            }
+        for v in qd {
+            crate::bounds::rate(v, "sample velocities")?;
+        }
+        for a in qdd {
+            crate::bounds::acceleration(a, "sample accelerations")?;
         }
         if let Some(index) = (1..t.len()).find(|&i| t[i] <= t[i - 1]) {
             return Err(Error::NonMonotonic {
                 input: "sample times",
                 index,
+            });
+        }
+        let span = t[t.len() - 1] - t[0];
+        if span.is_nan() || span > crate::bounds::MAX_DURATION {
+            return Err(Error::OutOfScale {
+                input: "sample times (duration)",
+                bound: crate::bounds::MAX_DURATION,
             });
         }
         Ok(Self { t, q, qd, qdd })

@@ -30,8 +30,8 @@ impl<'a> WaypointTrajectory<'a> {
                 needed: 2,
             });
         }
-        if !points.iter().all(|p| p.iter().all(|x| x.is_finite())) {
-            return Err(Error::NonFinite { input: "waypoints" });
+        for p in points {
+            crate::bounds::pose(p, "waypoints")?;
         }
         if !feed.iter().all(|x| x.is_finite() && *x > 0.0) {
             return Err(Error::InvalidParameter {
@@ -45,6 +45,14 @@ impl<'a> WaypointTrajectory<'a> {
         if duration <= 0.0 {
             return Err(Error::InvalidParameter {
                 name: "waypoints (path has zero length)",
+            });
+        }
+        // A feed tiny enough to make the duration overflow (or run for weeks)
+        // describes no machining: refuse it rather than plan forever.
+        if duration.is_nan() || duration > crate::bounds::MAX_DURATION {
+            return Err(Error::OutOfScale {
+                input: "waypoint duration (distance / feed)",
+                bound: crate::bounds::MAX_DURATION,
             });
         }
         Ok(Self {

@@ -1,0 +1,204 @@
+//! Scale bounds: the magnitudes beyond which this machine's physics means
+//! nothing, and the checks that refuse such inputs up front.
+//!
+//! The servo-cycle functions only check finiteness (a controller never sees
+//! a 1 km leg); the API boundaries — the Python bindings, the description
+//! file, a scenario — check scale too, so that every answer is either finite
+//! and meaningful or an [`Error::OutOfScale`] naming the input. The bounds are
+//! generous (a machine tool is metres, not kilometres) and chosen so that
+//! products the models form — `m·v²`, `I·ω²`, `F·l` — stay far inside `f64`.
+
+use crate::error::{ensure_finite, Error, Result};
+use crate::kinematics::{LegLengths, Pose};
+use crate::machine::Machine;
+use nalgebra::Vector3;
+
+/// Largest length, position or z, m.
+pub const MAX_LENGTH: f64 = 1e3;
+/// Largest angle α, β (or a joint angle), rad. Beyond ±π/2 the 3RPS has no
+/// pose; the bound only keeps trigonometry exact.
+pub const MAX_ANGLE: f64 = 1e3;
+/// Largest linear (m/s) or angular (rad/s) rate.
+pub const MAX_RATE: f64 = 1e3;
+/// Largest linear (m/s²) or angular (rad/s²) acceleration.
+pub const MAX_ACCELERATION: f64 = 1e6;
+/// Largest force (N) or moment (N·m).
+pub const MAX_FORCE: f64 = 1e9;
+/// Largest mass, kg.
+pub const MAX_MASS: f64 = 1e6;
+/// Largest inertia, kg·m².
+pub const MAX_INERTIA: f64 = 1e6;
+/// Largest gravity magnitude, m/s².
+pub const MAX_GRAVITY: f64 = 1e3;
+/// Largest trajectory duration, s (about 11.6 days).
+pub const MAX_DURATION: f64 = 1e6;
+
+/// `Err(OutOfScale)` unless every entry is finite and `|x| ≤ bound`.
+pub fn within<'a>(
+    v: impl IntoIterator<Item = &'a f64> + Clone,
+    bound: f64,
+    input: &'static str,
+) -> Result<()> {
+    ensure_finite(v.clone(), input)?;
+    if v.into_iter().all(|x| x.abs() <= bound) {
+        Ok(())
+    } else {
+        Err(Error::OutOfScale { input, bound })
+    }
+}
+
+/// A pose: |z| ≤ [`MAX_LENGTH`], |α|, |β| ≤ [`MAX_ANGLE`].
+pub fn pose(q: &Pose, input: &'static str) -> Result<()> {
+    within(&[q.z()], MAX_LENGTH, input)?;
+    within(&[q.alpha(), q.beta()], MAX_ANGLE, input)
+}
+
+/// Leg lengths (or any lengths, positions): |x| ≤ [`MAX_LENGTH`].
+pub fn lengths(l: &LegLengths, input: &'static str) -> Result<()> {
+    within(l.to_vector().as_slice(), MAX_LENGTH, input)
+}
+
+/// Rates (pose or leg), each ≤ [`MAX_RATE`].
+pub fn rate(v: &Vector3<f64>, input: &'static str) -> Result<()> {
+    within(v.iter(), MAX_RATE, input)
+}
+
+/// Accelerations (pose or leg), each ≤ [`MAX_ACCELERATION`].
+pub fn acceleration(v: &Vector3<f64>, input: &'static str) -> Result<()> {
+    within(v.iter(), MAX_ACCELERATION, input)
+}
+
+/// Forces or moments, each ≤ [`MAX_FORCE`].
+pub fn force(v: &Vector3<f64>, input: &'static str) -> Result<()> {
+    within(v.iter(), MAX_FORCE, input)
+}
+
+/// `Err(NonFinite)` naming `input` unless every entry of a result is finite:
+/// the last line of defence behind the scale bounds.
+pub fn finite_result<'a>(v: impl IntoIterator<Item = &'a f64>, input: &'static str) -> Result<()> {
+    ensure_finite(v, input)
+}
+
+impl Machine {
+    /// Errors naming the first parameter that is non-finite, out of scale
+    /// (see [`crate::bounds`]) or inadmissible: joint positions within
+    /// [`MAX_LENGTH`], stroke positive, every range `min < max`, tilt ranges
+    /// inside ±π/2, masses and inertias positive (platform inertia symmetric
+    /// positive definite), centre-of-mass distances non-negative, gravity at
+    /// most [`MAX_GRAVITY`], motion limits positive and in scale.
+    pub fn validate(&self) -> Result<()> {
+        for j in self.base_joint.iter() {
+            within(j.iter(), MAX_LENGTH, "base joints")?;
+        }
+        for j in self.platform_joint.iter() {
+            within(j.iter(), MAX_LENGTH, "platform joints")?;
+        }
+        let l = &self.limits;
+        let ranges = [
+            (l.stroke, MAX_LENGTH, "stroke"),
+            (l.z, MAX_LENGTH, "z range"),
+            (l.alpha, core::f64::consts::FRAC_PI_2, "alpha range"),
+            (l.beta, core::f64::consts::FRAC_PI_2, "beta range"),
+        ];
+        for (r, bound, name) in ranges {
+            within(&[r.min, r.max], bound, name)?;
+            if r.min >= r.max {
+                return Err(Error::InvalidParameter { name });
+            }
+        }
+        if l.stroke.min <= 0.0 {
+            return Err(Error::InvalidParameter { name: "stroke" });
+        }
+        let m = &self.mass;
+        let positive = |x: f64, bound: f64, name: &'static str| -> Result<()> {
+            within(&[x], bound, name)?;
+            if x > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::InvalidParameter { name })
+            }
+        };
+        positive(m.platform_mass, MAX_MASS, "platform mass")?;
+        positive(m.upper_mass, MAX_MASS, "upper mass")?;
+        positive(m.lower_mass, MAX_MASS, "lower mass")?;
+        positive(m.upper_inertia, MAX_INERTIA, "upper inertia")?;
+        positive(m.lower_inertia, MAX_INERTIA, "lower inertia")?;
+        within(m.platform_inertia.iter(), MAX_INERTIA, "platform inertia")?;
+        let i = m.platform_inertia;
+        if (i - i.transpose()).amax() > 0.0 || i.symmetric_eigenvalues().min() <= 0.0 {
+            return Err(Error::InvalidParameter {
+                name: "platform inertia",
+            });
+        }
+        for (x, name) in [(m.lower_com, "lower com"), (m.upper_com, "upper com")] {
+            within(&[x], MAX_LENGTH, name)?;
+            if x < 0.0 {
+                return Err(Error::InvalidParameter { name });
+            }
+        }
+        within(self.gravity.iter(), MAX_GRAVITY, "gravity")?;
+        let mo = &self.motion;
+        positive(mo.leg_speed, MAX_RATE, "leg speed")?;
+        positive(mo.z_speed, MAX_RATE, "z speed")?;
+        positive(mo.tilt_speed, MAX_RATE, "tilt speed")?;
+        positive(mo.leg_acceleration, MAX_ACCELERATION, "leg acceleration")?;
+        positive(mo.z_acceleration, MAX_ACCELERATION, "z acceleration")?;
+        positive(mo.tilt_acceleration, MAX_ACCELERATION, "tilt acceleration")?;
+        positive(mo.leg_jerk, MAX_ACCELERATION * 1e3, "leg jerk")?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thesis_machine_is_valid() {
+        assert_eq!(Machine::thesis().validate(), Ok(()));
+    }
+
+    #[test]
+    fn out_of_scale_parameters_are_named() {
+        let mut m = Machine::thesis();
+        m.base_joint[0].x = 1e300;
+        assert_eq!(
+            m.validate(),
+            Err(Error::OutOfScale {
+                input: "base joints",
+                bound: MAX_LENGTH
+            })
+        );
+        let mut m = Machine::thesis();
+        m.mass.upper_mass = -1.0;
+        assert_eq!(
+            m.validate(),
+            Err(Error::InvalidParameter { name: "upper mass" })
+        );
+        let mut m = Machine::thesis();
+        m.limits.alpha.max = 2.0;
+        assert!(matches!(
+            m.validate(),
+            Err(Error::OutOfScale {
+                input: "alpha range",
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn pose_bounds() {
+        assert!(pose(&Pose::new(0.27, 0.1, 0.0), "q").is_ok());
+        assert_eq!(
+            pose(&Pose::new(1e200, 0.0, 0.0), "q"),
+            Err(Error::OutOfScale {
+                input: "q",
+                bound: MAX_LENGTH
+            })
+        );
+        assert_eq!(
+            pose(&Pose::new(f64::NAN, 0.0, 0.0), "q"),
+            Err(Error::NonFinite { input: "q" })
+        );
+    }
+}
