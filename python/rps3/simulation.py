@@ -222,7 +222,13 @@ def simulate(
 
     The GIL is released while it runs; Ctrl-C raises KeyboardInterrupt.
     Raises :class:`rps3.LimitError` if the trajectory starts outside the
-    limits, :class:`rps3.Rps3Error` for bad arguments.
+    limits, :class:`rps3.ArgumentError` for bad arguments,
+    :class:`rps3.ResourceLimitError` for a run of more than
+    ``rps3.limits.max_cycles`` cycles (or more than memory holds). Every
+    argument is checked before the log file is touched; the log is written
+    under a temporary name and renamed onto ``mcap`` when the run ends
+    (normally, on a fault, an error or an interrupt), so it is always a valid
+    MCAP and a refused run leaves an existing file as it was.
     """
     return Scenario(trajectory, controller, gains=gains, dt=dt, machine=machine, **options).run()
 

@@ -29,7 +29,7 @@ P = np.array([[0.27, 0.0, 0.0], [0.28, 0.05, 0.0], [0.27, 0.0, 0.05]])
 
 @pytest.fixture
 def restore_limits():
-    saved = {k: getattr(rps3.limits, k) for k in rps3.Limits.__slots__}
+    saved = {k: getattr(rps3.limits, k) for k in ("max_cycles", "max_samples", "max_grid_points")}
     yield rps3.limits
     for k, v in saved.items():
         setattr(rps3.limits, k, v)
@@ -106,9 +106,11 @@ def _interrupted(call, after=0.3):
 
 
 def test_an_interrupt_stops_a_long_simulation():
-    # ~20 s uninterrupted (10 000 RK4 steps per period); must stop far sooner.
+    # ~20 s uninterrupted (10 000 RK4 steps, ~30 ms, per period). Signals are
+    # looked at every cycle: it stops within a cycle or two of the interrupt
+    # (it looked every 256 cycles, ~8 s, before).
     elapsed = _interrupted(lambda: rps3.simulate("trajectory2", "fc", max_step=1e-6))
-    assert elapsed < 10
+    assert elapsed < 3
 
 
 def test_an_interrupt_stops_a_long_check(restore_limits):
@@ -175,7 +177,8 @@ def test_scale_bounds_refuse_the_examples_up_front():
 
 
 @settings(max_examples=200, deadline=None)
-@given(key=st.sampled_from(rps3.Machine._SCALARS),
+@given(key=st.sampled_from(["base_radius", "platform_radius", "platform_mass", "upper_mass", "upper_inertia",
+                             "lower_mass", "lower_inertia", "lower_com", "upper_com", "gravity"]),
        value=st.one_of(finite_or_huge, st.integers(min_value=-10**500, max_value=10**500)))
 def test_machine_parameters_are_finite_or_refused(key, value):
     try:
@@ -411,5 +414,9 @@ def test_tool_contour_error_is_windowed_and_matches_the_global_search_where_the_
     s = np.clip(np.einsum("nij,ij->ni", p - a[None], ab) / np.einsum("ij,ij->i", ab, ab), 0, 1)
     brute = np.linalg.norm(p - (a[None] + s[..., None] * ab[None]), axis=2).min(axis=1)
     assert d == pytest.approx(brute, abs=1e-15)
-    # 1 kHz: 7001 samples (the size that took 4.3 s); it must simply finish.
-    assert np.all(np.isfinite(rps3.simulate("trajectory2", "ccpm", dt=1e-3).tool_contour_error()))
+    # 10 kHz: 70 001 samples — about 400 s for the O(N²) search it replaced;
+    # the windowed, box-pruned search takes a fraction of a second.
+    fine = rps3.simulate("trajectory2", "ccpm", dt=1e-4)
+    d = fine.tool_contour_error()
+    assert d.shape == (70_001,) and np.all(np.isfinite(d))
+    assert d.max() <= np.linalg.norm(fine.tool_points()["error"], axis=1).max() + 1e-15

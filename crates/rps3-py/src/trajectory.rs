@@ -300,14 +300,13 @@ pub fn _polyline_distance<'py>(
     if q.is_empty() {
         return Err(crate::errors::argument("path must have at least one point"));
     }
+    let index = rps3_core::trajectory::PolylineIndex::new(&q);
     let d = crate::interrupt::batch(py, p.len(), 1, "point", |i| {
         let (from, to) = match window {
             Some(w) => (i.saturating_sub(w), i.saturating_add(w)),
             None => (0, q.len()),
         };
-        Ok(rps3_core::trajectory::polyline_distance(
-            &p[i], &q, from, to,
-        ))
+        Ok(index.distance(&p[i], from, to))
     })?;
     Ok(numpy::ndarray::Array1::from(d).into_pyarray(py))
 }

@@ -21,7 +21,9 @@ pub mod samples;
 pub mod thesis;
 pub mod waypoints;
 
-pub use distance::{path_distance, polyline_distance, PathDistance};
+#[cfg(feature = "std")]
+pub use distance::PolylineIndex;
+pub use distance::{path_distance, PathDistance};
 pub use feasibility::{check_steps, first_violation, first_violation_between, Violation};
 #[cfg(feature = "std")]
 pub use owned::OwnedTrajectory;
