@@ -18,6 +18,9 @@ __all__ = ["Machine", "ForwardSolution", "THESIS_MACHINE_FILE"]
 
 #: Largest ``max_iter`` of :meth:`Machine.forward_kinematics`.
 MAX_FK_ITERATIONS = 1_000_000
+#: Largest ``tol`` of :meth:`Machine.forward_kinematics`, m: a looser
+#: residual would return poses that do not have the given leg lengths.
+MAX_FK_TOLERANCE = 1e-3
 
 #: The thesis machine's description file, shipped with the package.
 THESIS_MACHINE_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "machines", "thesis.toml")
@@ -193,7 +196,7 @@ class Machine(_rps3.Machine):
 
         ``lengths`` of shape (3,) or (N, 3); (N, 3) rows are solved in order,
         each warm-started from the previous solution. ``guess`` defaults to the
-        middle of the workspace. ``tol`` is the leg-length residual (m);
+        middle of the workspace. ``tol`` is the leg-length residual (m, at most 1e-3);
         ``max_iter`` at most 1 000 000. Angles come back in (−π/2, π/2).
         Raises :class:`rps3.ConvergenceError` (diverged or cap reached),
         :class:`rps3.SingularError`, :class:`rps3.LimitError` (out-of-stroke
@@ -206,8 +209,8 @@ class Machine(_rps3.Machine):
         else:
             g = as_vector(guess, "guess", 3)
         tol = number(tol, "tol")
-        if tol < 0:
-            raise ArgumentError(f"tol must be finite and non-negative, got {tol}")
+        if not 0 <= tol <= MAX_FK_TOLERANCE:
+            raise ArgumentError(f"tol must lie in [0, {MAX_FK_TOLERANCE}] m, got {tol}")
         max_iter = integer(max_iter, "max_iter", 0, MAX_FK_ITERATIONS)
         poses, iters, res = self._fk(arr, g, tol, max_iter, bool(check_stroke))
         if single:

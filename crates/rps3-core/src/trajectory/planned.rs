@@ -295,8 +295,8 @@ impl PlannedTrajectory {
         if !(options.sample_period.is_finite() && options.sample_period >= 1e-5) {
             return Err(bad_option("sample_period (≥ 1e-5 s)"));
         }
-        if !(options.tool_length.is_finite() && options.tool_length >= 0.0) {
-            return Err(bad_option("tool_length (≥ 0 m)"));
+        if !(options.tool_length >= 0.0 && options.tool_length <= crate::bounds::MAX_LENGTH) {
+            return Err(bad_option("tool_length (0 … 1000 m)"));
         }
         let start = ProgramStart {
             pose: options.start,
@@ -614,8 +614,10 @@ pub fn to_gcode<T: Trajectory + ?Sized, K: KinematicModel + ?Sized>(
             name: "step (positive, at most 1e6 blocks)",
         });
     }
-    if !(tolerance_mm.is_finite() && tolerance_mm >= 0.0) {
-        return Err(Error::InvalidParameter { name: "tolerance" });
+    if !(tolerance_mm >= 0.0 && tolerance_mm <= crate::bounds::MAX_LENGTH * 1e3) {
+        return Err(Error::InvalidParameter {
+            name: "tolerance (0 … 1e6 mm)",
+        });
     }
     if let Some(v) = super::first_violation(trajectory, model, machine, step / 4.0)? {
         return Err(v.error);
