@@ -295,7 +295,7 @@ impl PlannedTrajectory {
         if !(options.sample_period.is_finite() && options.sample_period >= 1e-5) {
             return Err(bad_option("sample_period (≥ 1e-5 s)"));
         }
-        if !(options.tool_length >= 0.0 && options.tool_length <= crate::bounds::MAX_LENGTH) {
+        if !(0.0..=crate::bounds::MAX_LENGTH).contains(&options.tool_length) {
             return Err(bad_option("tool_length (0 … 1000 m)"));
         }
         let start = ProgramStart {
@@ -614,7 +614,7 @@ pub fn to_gcode<T: Trajectory + ?Sized, K: KinematicModel + ?Sized>(
             name: "step (positive, at most 1e6 blocks)",
         });
     }
-    if !(tolerance_mm >= 0.0 && tolerance_mm <= crate::bounds::MAX_LENGTH * 1e3) {
+    if !(0.0..=crate::bounds::MAX_LENGTH * 1e3).contains(&tolerance_mm) {
         return Err(Error::InvalidParameter {
             name: "tolerance (0 … 1e6 mm)",
         });
