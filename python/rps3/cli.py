@@ -38,10 +38,11 @@ def _simulate(args: argparse.Namespace) -> int:
         output_path(args.mcap, "--mcap")
     traj = Trajectory.from_gcode_file(args.gcode) if args.gcode else args.trajectory
     run = simulate(traj, args.controller, dt=args.dt, **({"mcap": args.mcap} if args.mcap else {}))
-    iae = run.iae("thesis")
     print(f"{run!r}")
-    print(json.dumps({k: iae[k] for k in ("tracking_z", "tracking_ab", "contour_z", "contour_ab",
-                                          "leg_position", "leg_contour")}, indent=1))
+    if run.metric_cycles:
+        iae = run.iae("thesis")
+        print(json.dumps({k: iae[k] for k in ("tracking_z", "tracking_ab", "contour_z", "contour_ab",
+                                              "leg_position", "leg_contour")}, indent=1))
     if run.fault is not None:
         print(f"fault: {run.fault['message']} at t = {run.fault['time']:.3f} s")
     if args.out:

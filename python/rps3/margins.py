@@ -23,7 +23,7 @@ NOISES: Sequence[float] = (0.0, 1e-6, 2e-6, 5e-6, 1e-5)
 
 
 def _judge(run: Run, clean: float, tolerance: float) -> Dict[str, Any]:
-    value = run.iae()["path_distance_ab"] if len(run) else math.inf
+    value = run.iae()["path_distance_ab"] if run.metric_cycles else math.inf
     bounded = run.fault is None and math.isfinite(value)
     ratio = value / clean if clean > 0 and math.isfinite(value) else math.inf
     return {"bounded": bounded, "path_distance_ab": value, "ratio": ratio,
