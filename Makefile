@@ -23,7 +23,7 @@ install:
 ifeq ($(MANAGED),1)
 	@test -x $(PY) || $(PYTHON) -m venv .venv || { echo "make: could not create .venv; on Debian: apt-get install python3-venv" >&2; exit 1; }
 endif
-	$(PY) -m pip install --quiet ".[test]"
+	$(PY) -m pip install --quiet ".[test,scale]"
 
 # The whole test suite: Rust (unit, integration, doc) and Python.
 test: install test-rust test-python

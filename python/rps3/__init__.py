@@ -31,6 +31,7 @@ from ._rps3 import (
 from ._limits import Limits, limits
 from .machine import THESIS_MACHINE_FILE, ForwardSolution, Machine
 from .simulation import CONTROLLERS, Run, Scenario, preset, simulate
+from .sweep import SweepResult, sweep
 from .trajectory import TRAJECTORIES, Trajectory, TrajectorySample, Violation, trajectory
 
 __version__ = "0.1.0"
@@ -48,6 +49,7 @@ __all__ = [
     "Rps3Error",
     "Run",
     "Scenario",
+    "SweepResult",
     "SingularError",
     "THESIS_MACHINE_FILE",
     "TRAJECTORIES",
@@ -57,6 +59,7 @@ __all__ = [
     "Violation",
     "preset",
     "simulate",
+    "sweep",
     "limits",
     "trajectory",
 ]

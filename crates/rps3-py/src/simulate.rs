@@ -20,7 +20,7 @@ use rps3_core::record::{McapRecorder, RunInfo};
 use rps3_core::scenario::{
     Family, GainValue, LawKind, OptionValue, FORCE_GAINS, HYBRID_GAINS, POSITION_GAINS,
 };
-use rps3_core::sim::{CycleRecord, IaeAccumulator, RunSummary, Sink};
+use rps3_core::sim::{CycleRecord, IaeAccumulator, IaeSummary, RunSummary, Sink};
 use rps3_core::trajectory::{OwnedTrajectory, ThesisTrajectory};
 use rps3_core::{Error, Machine, Scenario};
 use std::path::PathBuf;
@@ -575,6 +575,13 @@ pub fn records_to_dict<'py>(py: Python<'py>, out: &RunOutput) -> PyResult<Bound<
     let mut acc = IaeAccumulator::new();
     r.iter().for_each(|x| acc.add(x));
     let s = acc.summary();
+    d.set_item("metrics", metrics_dict(py, &s)?)?;
+    d.set_item("metric_cycles", s.samples)?;
+    Ok(d)
+}
+
+/// The metrics of `Run.iae()` (SI): each column, and its `_max` and `_rms`.
+pub fn metrics_dict<'py>(py: Python<'py>, s: &IaeSummary) -> PyResult<Bound<'py, PyDict>> {
     let metrics = PyDict::new(py);
     for (suffix, c) in [("", s.iae), ("_max", s.max), ("_rms", s.rms)] {
         metrics.set_item(format!("tracking_z{suffix}"), c.tracking_z)?;
@@ -586,7 +593,5 @@ pub fn records_to_dict<'py>(py: Python<'py>, out: &RunOutput) -> PyResult<Bound<
         metrics.set_item(format!("path_distance_z{suffix}"), c.path_distance_z)?;
         metrics.set_item(format!("path_distance_ab{suffix}"), c.path_distance_ab)?;
     }
-    d.set_item("metrics", metrics)?;
-    d.set_item("metric_cycles", s.samples)?;
-    Ok(d)
+    Ok(metrics)
 }

@@ -1,0 +1,174 @@
+//! `rps3._rps3._sweep`: many runs, metrics only, on a rayon pool with the
+//! GIL released. Each scenario is built (and refused) exactly as `simulate`
+//! builds it; each run feeds the same `IaeAccumulator` `simulate` uses, so a
+//! row's metrics equal `simulate(...).iae()` bit for bit. The calling thread
+//! watches Python's signals while the pool works: Ctrl-C stops every run.
+
+use crate::machine::PyMachine;
+use crate::simulate::{metrics_dict, scenario};
+use crate::trajectory::PyTrajectory;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use rayon::prelude::*;
+use rps3_core::sim::{CycleRecord, IaeAccumulator, Sink};
+use rps3_core::trajectory::OwnedTrajectory;
+use rps3_core::Scenario;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+/// One run's metrics, the fault's cycle, and whether it was cut short.
+struct MetricsSink<'a> {
+    iae: IaeAccumulator,
+    fault_at: Option<(f64, u64)>,
+    last: Option<(f64, u64)>,
+    stop: &'a AtomicBool,
+}
+
+impl Sink for MetricsSink<'_> {
+    fn record(&mut self, r: &CycleRecord) -> bool {
+        self.iae.add(r);
+        if r.fault.is_some() && self.fault_at.is_none() {
+            self.fault_at = Some((r.t, r.index));
+        }
+        self.last = Some((r.t, r.index));
+        !self.stop.load(Ordering::Relaxed)
+    }
+}
+
+/// What one row comes back as.
+enum Outcome {
+    Ran {
+        summary: rps3_core::sim::IaeSummary,
+        fault: Option<(&'static str, String, f64, u64)>,
+    },
+    Failed(String),
+}
+
+fn run_one(s: &Scenario<OwnedTrajectory>, stop: &AtomicBool) -> Outcome {
+    let mut sink = MetricsSink {
+        iae: IaeAccumulator::new(),
+        fault_at: None,
+        last: None,
+        stop,
+    };
+    match s.run(&mut sink) {
+        Err(e) => Outcome::Failed(format!("simulation start: {e}")),
+        Ok(run) => Outcome::Ran {
+            summary: sink.iae.summary(),
+            fault: run.fault.map(|f| {
+                // The cycle the fault arose in, as `simulate` reports it.
+                let (t, i) = sink.fault_at.or(sink.last).unwrap_or((0.0, 0));
+                (f.cause.name(), f.error.to_string(), t, i)
+            }),
+        },
+    }
+}
+
+type Item<'py> = (
+    PyRef<'py, PyMachine>,
+    PyRef<'py, PyTrajectory>,
+    String,
+    f64,
+    Option<Bound<'py, PyDict>>,
+    Option<Bound<'py, PyDict>>,
+);
+
+/// Run `items` — (machine, trajectory, controller, dt, gains, options) as
+/// `simulate` takes them — on `workers` threads. Returns, in order, one
+/// dict per item: `metrics` (dict or None), `metric_cycles`, `fault` (dict
+/// or None), `error` (str or None).
+#[pyfunction]
+#[pyo3(signature = (items, workers, max_cycles=u64::MAX))]
+pub fn _sweep<'py>(
+    py: Python<'py>,
+    items: Vec<Item<'py>>,
+    workers: usize,
+    max_cycles: u64,
+) -> PyResult<Bound<'py, PyList>> {
+    // Build every scenario with the GIL held; a refusal is that row's error.
+    let built: Vec<Result<Scenario<OwnedTrajectory>, String>> = items
+        .iter()
+        .map(|(m, t, c, dt, g, o)| {
+            let s = scenario(m, t, c, *dt, g.as_ref(), o.as_ref())
+                .map_err(|e| e.value(py).to_string())?;
+            if s.cycles() > max_cycles {
+                return Err(format!(
+                    "the run has up to {} cycles, over rps3.limits.max_cycles = {max_cycles}",
+                    s.cycles()
+                ));
+            }
+            Ok(s)
+        })
+        .collect();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(workers.max(1))
+        .build()
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(format!("thread pool: {e}")))?;
+    let stop = AtomicBool::new(false);
+    let done = AtomicBool::new(false);
+    let mut interrupted = None;
+    let outcomes: Option<Vec<Outcome>> = py.detach(|| {
+        std::thread::scope(|scope| {
+            let work = scope.spawn(|| {
+                let out: Vec<Outcome> = pool.install(|| {
+                    built
+                        .par_iter()
+                        .with_max_len(1)
+                        .map(|b| match b {
+                            Ok(s) => run_one(s, &stop),
+                            Err(e) => Outcome::Failed(e.clone()),
+                        })
+                        .collect()
+                });
+                done.store(true, Ordering::Release);
+                out
+            });
+            // Signals are delivered to the main thread only: watch them here.
+            while !done.load(Ordering::Acquire) {
+                std::thread::sleep(Duration::from_millis(2));
+                if interrupted.is_none() {
+                    if let Err(e) = Python::attach(|py| py.check_signals()) {
+                        interrupted = Some(e);
+                        stop.store(true, Ordering::Relaxed);
+                    }
+                }
+            }
+            work.join().ok()
+        })
+    });
+    if let Some(e) = interrupted {
+        return Err(e);
+    }
+    let outcomes = outcomes
+        .ok_or_else(|| pyo3::exceptions::PyRuntimeError::new_err("a sweep worker thread failed"))?;
+    let out = PyList::empty(py);
+    for o in outcomes {
+        let d = PyDict::new(py);
+        match o {
+            Outcome::Failed(e) => {
+                d.set_item("metrics", py.None())?;
+                d.set_item("metric_cycles", 0)?;
+                d.set_item("fault", py.None())?;
+                d.set_item("error", e)?;
+            }
+            Outcome::Ran { summary, fault } => {
+                d.set_item("metrics", metrics_dict(py, &summary)?)?;
+                d.set_item("metric_cycles", summary.samples)?;
+                match fault {
+                    None => d.set_item("fault", py.None())?,
+                    Some((cause, message, t, i)) => {
+                        let f = PyDict::new(py);
+                        f.set_item("cause", cause)?;
+                        f.set_item("message", message)?;
+                        f.set_item("time", t)?;
+                        f.set_item("index", i)?;
+                        d.set_item("fault", f)?;
+                    }
+                }
+                d.set_item("error", py.None())?;
+            }
+        }
+        out.append(d)?;
+    }
+    Ok(out)
+}
