@@ -38,7 +38,7 @@ impl Sink for MetricsSink<'_> {
 /// What one row comes back as.
 enum Outcome {
     Ran {
-        summary: rps3_core::sim::IaeSummary,
+        summary: Box<rps3_core::sim::IaeSummary>,
         fault: Option<(&'static str, String, f64, u64)>,
     },
     Failed(String),
@@ -54,7 +54,7 @@ fn run_one(s: &Scenario<OwnedTrajectory>, stop: &AtomicBool) -> Outcome {
     match s.run(&mut sink) {
         Err(e) => Outcome::Failed(format!("simulation start: {e}")),
         Ok(run) => Outcome::Ran {
-            summary: sink.iae.summary(),
+            summary: Box::new(sink.iae.summary()),
             fault: run.fault.map(|f| {
                 // The cycle the fault arose in, as `simulate` reports it.
                 let (t, i) = sink.fault_at.or(sink.last).unwrap_or((0.0, 0));
