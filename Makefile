@@ -45,6 +45,7 @@ baremetal:
 bench: install
 	cargo bench -p rps3-benches
 	-benches/instructions.sh > target/instructions.md
+	$(PY) benches/sweep.py > target/sweep.md
 	$(PY) benches/report.py
 
 bench-report:

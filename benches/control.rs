@@ -9,8 +9,10 @@ use rps3_core::control::{
 };
 use rps3_core::dynamics::ContactSurface;
 use rps3_core::kinematics::{leg_lengths, pose_z_axis, ThesisModel};
+use rps3_core::scenario::{LawKind, Scenario};
 use rps3_core::sim::{
-    ArxPlant, NullSink, RigidBodyPlant, RigidPlantOptions, SimulationOptions, Simulator,
+    ArxPlant, IaeAccumulator, NullSink, RigidBodyPlant, RigidPlantOptions, SimulationOptions,
+    Simulator,
 };
 use rps3_core::trajectory::{ThesisTrajectory, Trajectory};
 use rps3_core::Machine;
@@ -132,6 +134,18 @@ fn runs(c: &mut Criterion) {
             b.iter(|| {
                 Simulator::new(&m, ThesisModel, ctrl, plant, t, options)
                     .map(|mut s| s.run(&mut NullSink))
+            })
+        });
+    }
+    // What one sweep row does: the scenario `simulate("trajectory2", "ccpm",
+    // dt=1e-3)` describes, run into the IAE accumulator (true path distance
+    // included). The sweep's per-run cost is compared with this.
+    let mut s = Scenario::thesis_run(ThesisTrajectory::Trajectory2, LawKind::Ccpm);
+    if s.set_dt(1e-3).is_ok() {
+        g.bench_function("ccpm_arx_metrics", |b| {
+            b.iter(|| {
+                let mut iae = IaeAccumulator::new();
+                s.run(&mut iae).map(|_| iae.summary())
             })
         });
     }

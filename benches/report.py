@@ -106,6 +106,10 @@ def main() -> int:
             lines.append(f"| {t} | {ne[0] / 1e3:.1f} | {vw[0] / 1e3:.1f} | {vw[0] / ne[0]:.2f} | {tne} | {tvw} | {tvw / tne:.2f} |")
     if ratios:
         lines += ["", f"Mean VW/NE here: {sum(ratios) / len(ratios):.2f}; thesis: 0.58 (MATLAB)."]
+    sweep = os.path.join(ROOT, "target", "sweep.md")  # written by benches/sweep.py (make bench)
+    if os.path.exists(sweep):
+        with open(sweep, encoding="utf-8") as f:
+            lines += [""] + f.read().rstrip("\n").split("\n")
     lines += ["", "## Targets (medians on this machine; goals, not tests)", "", "| target | measured | met |", "|---|---|---|"]
     for bid, target, label in TARGETS:
         if bid in data:

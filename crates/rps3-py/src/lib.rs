@@ -35,6 +35,7 @@ fn _rps3(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<trajectory::PyTrajectory>()?;
     m.add_function(wrap_pyfunction!(simulate::_simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::_sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::_time_run, m)?)?;
     m.add_function(wrap_pyfunction!(trajectory::_polyline_distance, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::_preset, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::_thesis_tables, m)?)?;

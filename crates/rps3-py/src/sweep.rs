@@ -172,3 +172,41 @@ pub fn _sweep<'py>(
     }
     Ok(out)
 }
+
+/// Seconds one run of a `simulate`-style scenario takes in Rust alone,
+/// metrics only (the work a sweep row does, without Python), median of
+/// `repeats`: the baseline the sweep's throughput is measured against.
+#[pyfunction]
+#[pyo3(signature = (machine, trajectory, controller, dt, gains=None, options=None, repeats=5))]
+#[allow(clippy::too_many_arguments)]
+pub fn _time_run(
+    py: Python<'_>,
+    machine: &PyMachine,
+    trajectory: &PyTrajectory,
+    controller: &str,
+    dt: f64,
+    gains: Option<Bound<'_, PyDict>>,
+    options: Option<Bound<'_, PyDict>>,
+    repeats: usize,
+) -> PyResult<f64> {
+    let s = scenario(
+        machine,
+        trajectory,
+        controller,
+        dt,
+        gains.as_ref(),
+        options.as_ref(),
+    )?;
+    let stop = AtomicBool::new(false);
+    let mut times: Vec<f64> = py.detach(|| {
+        (0..repeats.max(1))
+            .map(|_| {
+                let start = std::time::Instant::now();
+                std::hint::black_box(run_one(&s, &stop));
+                start.elapsed().as_secs_f64()
+            })
+            .collect()
+    });
+    times.sort_by(|a, b| a.total_cmp(b));
+    Ok(times[times.len() / 2])
+}
