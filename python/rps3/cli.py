@@ -1,4 +1,5 @@
-"""The ``rps3`` command line: ``rps3 report``, ``rps3 simulate``, ``rps3 gcode``, ``rps3 workspace``."""
+"""The ``rps3`` command line: ``rps3 report``, ``rps3 simulate``, ``rps3 gcode``, ``rps3 workspace``,
+``rps3 tune``, ``rps3 robustness``."""
 
 from __future__ import annotations
 
@@ -84,6 +85,42 @@ def _workspace(args: argparse.Namespace) -> int:
     return 0
 
 
+def _tune(args: argparse.Namespace) -> int:
+    from .tune import progress_bar, tune
+
+    r = tune(args.trajectory, args.controller, args.trials, dt=args.dt, robust=args.robust,
+             max_tracking_ratio=args.max_tracking_ratio, seed=args.seed, client=args.scheduler, out=args.out,
+             progress=None if args.quiet else progress_bar)
+    print(f"tuned {args.controller} on {args.trajectory}: true contour IAE at the tool {r.value * 1e6:.4g} µm "
+          f"(preset {r.preset_value * 1e6:.4g} µm, ×{r.value / r.preset_value:.3f}); tracking {r.tracking * 1e6:.4g} µm "
+          f"(bound {r.max_tracking * 1e6:.4g} µm)")
+    for k in r.gains:
+        ratio = f"  (×{r.gains[k] / r.preset[k]:.3g})" if r.preset[k] else "  (not tuned)"
+        print(f"  {k:12s} {r.preset[k]:12.5g} -> {r.gains[k]:12.5g}{ratio}")
+    print(f"wrote {os.path.join(args.out, 'best_gains.json')}, history.csv, tune.png")
+    return 0
+
+
+def _robustness(args: argparse.Namespace) -> int:
+    from .robustness import run
+
+    s = run(args.trajectory, args.controller, args.out, samples=args.samples, grid=args.grid, dt=args.dt,
+            seed=args.seed, client=args.scheduler)
+    print(json.dumps(s, indent=1))
+    print(f"wrote {args.out}/monte_carlo.csv, gain_map.json, summary.json, robustness.png")
+    return 0
+
+
+def _positive_int(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {n}")
+    return n
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     """Entry point of the ``rps3`` console script."""
     p = argparse.ArgumentParser(prog="rps3", description="3RPS contour control: the thesis's study and single runs.")
@@ -110,6 +147,28 @@ def main(argv: Optional[List[str]] = None) -> int:
     w.add_argument("--n", type=_grid_size, default=9, help="grid points per axis (1 … 2000)")
     w.add_argument("--out", help="write the workspace figure to this PNG")
     w.set_defaults(func=_workspace)
+    t = sub.add_parser("tune", help="tune a controller's gains with Optuna (true contour IAE, tracking constraint)")
+    t.add_argument("--trajectory", default="trajectory2", choices=TRAJECTORIES)
+    t.add_argument("--controller", default="ccpm", choices=CONTROLLERS)
+    t.add_argument("--trials", type=_positive_int, default=200)
+    t.add_argument("--dt", type=float, default=0.01, help="control period, s")
+    t.add_argument("--robust", type=int, default=0, metavar="N", help="tune over N perturbed plants")
+    t.add_argument("--max-tracking-ratio", type=float, default=1.05, help="tracking IAE bound, × the preset's")
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--scheduler", help="Dask scheduler address (tcp://host:port): trials run on the cluster")
+    t.add_argument("--out", required=True, help="output folder: best_gains.json, history.csv, tune.png")
+    t.add_argument("--quiet", action="store_true", help="no progress bar")
+    t.set_defaults(func=_tune)
+    b = sub.add_parser("robustness", help="Monte Carlo over delay, noise, leg model (payload) and a gain map")
+    b.add_argument("--trajectory", default="trajectory2", choices=TRAJECTORIES)
+    b.add_argument("--controller", default="ccpm", choices=CONTROLLERS)
+    b.add_argument("--samples", type=_positive_int, default=100, help="Monte Carlo draws")
+    b.add_argument("--grid", type=_positive_int, default=9, help="gain-map points per axis")
+    b.add_argument("--dt", type=float, default=0.01, help="control period, s")
+    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--scheduler", help="Dask scheduler address (tcp://host:port)")
+    b.add_argument("--out", required=True, help="output folder")
+    b.set_defaults(func=_robustness)
     args = p.parse_args(argv)
     try:
         return int(args.func(args))

@@ -14,7 +14,7 @@ from typing import Any, Dict, Iterable, Optional, Sequence
 
 from .simulation import Run, simulate
 
-__all__ = ["margins", "DELAYS", "NOISES"]
+__all__ = ["margins", "judge", "DELAYS", "NOISES"]
 
 #: Command delays tried, whole control periods.
 DELAYS: Sequence[int] = (0, 1, 2, 3, 4, 5)
@@ -22,13 +22,20 @@ DELAYS: Sequence[int] = (0, 1, 2, 3, 4, 5)
 NOISES: Sequence[float] = (0.0, 1e-6, 2e-6, 5e-6, 1e-5)
 
 
-def _judge(run: Run, clean: float, tolerance: float) -> Dict[str, Any]:
-    value = run.iae()["path_distance_ab"] if run.metric_cycles else math.inf
-    bounded = run.fault is None and math.isfinite(value)
+def judge(value: float, fault: Optional[str], clean: float, tolerance: float) -> Dict[str, Any]:
+    """One run's verdict from its mean true contour error ``value`` (rad) and
+    fault message (None if it ran clean), against the clean run's: bounded,
+    ratio, and within ``tolerance``. Shared by the margins, the robustness
+    maps and the sweeps built on them."""
+    bounded = fault is None and math.isfinite(value)
     ratio = value / clean if clean > 0 and math.isfinite(value) else math.inf
     return {"bounded": bounded, "path_distance_ab": value, "ratio": ratio,
-            "ok": bounded and ratio <= tolerance,
-            "fault": None if run.fault is None else run.fault["message"]}
+            "ok": bounded and ratio <= tolerance, "fault": fault}
+
+
+def _judge(run: Run, clean: float, tolerance: float) -> Dict[str, Any]:
+    value = run.iae()["path_distance_ab"] if run.metric_cycles else math.inf
+    return judge(value, None if run.fault is None else run.fault["message"], clean, tolerance)
 
 
 def _largest(levels: Iterable[Any], results: Dict[Any, Dict[str, Any]]) -> Optional[Any]:

@@ -16,7 +16,8 @@ import numpy as np
 from ._io import atomic, figure_path
 from ._rps3 import ArgumentError
 
-__all__ = ["plot_path", "plot_errors", "plot_legs", "plot_workspace", "plot_force", "plot_parasitic"]
+__all__ = ["plot_path", "plot_errors", "plot_legs", "plot_workspace", "plot_force", "plot_parasitic", "plot_tuning",
+           "plot_robustness"]
 
 
 def _plt() -> Any:
@@ -214,4 +215,68 @@ def plot_parasitic(t: Any, full_pose: Any, tool_error: Any, title: str = "", pat
     for ax in (a, b):
         ax.grid(alpha=0.3)
     fig.suptitle(title or "exact 3-RPS: parasitic motion and tool-point error of the thesis model")
+    return _finish(fig, path)
+
+
+def plot_tuning(result: Any, path: Optional[str] = None) -> Any:
+    """Objective of every tuning trial (feasible, infeasible), the best so
+    far, and the preset's, in µm."""
+    plt = _plt()
+    h = result.history
+    fig, ax = plt.subplots(figsize=(8, 4.2))
+    n = [x["trial"] for x in h]
+    v = np.array([x["value"] for x in h]) * 1e6
+    ok = np.array([x["feasible"] for x in h])
+    ax.semilogy(np.array(n)[ok], v[ok], "o", ms=3.5, label="feasible trial")
+    if (~ok).any():
+        ax.semilogy(np.array(n)[~ok], v[~ok], "x", ms=3.5, color="0.6", label="infeasible (tracking or fault)")
+    best, run = [], np.inf
+    for val, good in zip(v, ok):
+        run = min(run, val) if good else run
+        best.append(run)
+    ax.semilogy(n, best, "k-", lw=1.2, label="best so far")
+    ax.axhline(result.preset_value * 1e6, color="r", ls="--", lw=1, label="thesis preset")
+    ax.set_xlabel("trial")
+    ax.set_ylabel("true contour IAE at the tool (µm)")
+    ax.set_title(f"tuning {result.controller} on {result.trajectory}")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    return _finish(fig, path)
+
+
+def plot_robustness(draws: Sequence[Any], gain_map: Any, title: str = "", path: Optional[str] = None) -> Any:
+    """Monte Carlo draws (true contour error over the clean run's against
+    the noise, by delay or payload) and the stability/performance map over
+    the two gains (log colour of the ratio; blank where the run faults)."""
+    plt = _plt()
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.4))
+    noise = np.array([d["noise_std"] for d in draws]) * 1e6
+    ratio = np.array([d["ratio"] for d in draws])
+    colour_key = "delay" if "delay" in draws[0] else "payload_mass"
+    c = np.array([d[colour_key] for d in draws], dtype=float)
+    ok = np.array([bool(d["bounded"]) for d in draws])
+    sc = a.scatter(noise[ok], ratio[ok], c=c[ok], s=14, cmap="viridis")
+    if (~ok).any():
+        top = np.max(ratio[ok]) * 2 if ok.any() else 1.0
+        a.scatter(noise[~ok], np.full((~ok).sum(), top), marker="x", color="r", s=18, label="fault (drawn at the top)")
+        a.legend(fontsize=8)
+    fig.colorbar(sc, ax=a, label=colour_key)
+    a.set_yscale("log")
+    a.set_xlabel("measurement noise std (µm)")
+    a.set_ylabel("true contour error / clean run")
+    a.set_title("Monte Carlo")
+    a.grid(alpha=0.3, which="both")
+    ga, gb = gain_map["gains"]
+    r = np.array(gain_map["ratio"], dtype=float)
+    im = b.pcolormesh(gain_map[gb], gain_map[ga], np.log10(np.where(np.isfinite(r), r, np.nan)), shading="nearest",
+                      cmap="magma_r")
+    fig.colorbar(im, ax=b, label="log10(true contour error / preset's)")
+    b.plot([gain_map["preset"][1]], [gain_map["preset"][0]], "c*", ms=12, label="thesis preset")
+    b.set_xscale("log")
+    b.set_yscale("log")
+    b.set_xlabel(gb)
+    b.set_ylabel(ga)
+    b.set_title("stability / performance (blank: fault)")
+    b.legend(fontsize=8)
+    fig.suptitle(title)
     return _finish(fig, path)

@@ -318,6 +318,81 @@ class _Study:
         self.files.append(p)
         self.tables["margins"] = entry
 
+    def tuning(self, trials: int = 200) -> None:
+        """Optuna-tuned gains against the thesis's presets, judged on held-out plants and a held-out trajectory."""
+        from .tune import objective, plants, tracking, tune
+
+        self.progress(f"Tuning: {trials} Optuna trials per law on trajectory 2")
+        self.md.append("\n## Gain tuning — where tuned gains land against the thesis's presets\n")
+        self.md.append(f"`rps3 tune` ({trials} TPE trials, seed 0, T = 10 ms, trajectory 2, over 4 perturbed plants: "
+                       "`--robust 4`): objective the true contour IAE at the tool point "
+                       "(mean path distance z + 0.1 m × α+β), constraint tracking IAE ≤ 1.05 × the preset's "
+                       "(worst plant). The tuned gains are then judged on data held out of the tuning: 8 other "
+                       "perturbed plants (seed 1) on trajectory 2, and the nominal plant on trajectory 4 against "
+                       "trajectory 4's own preset. Cells in µm (true contour IAE at the tool).\n")
+        self.md.append("| law | preset → tuned gains (× preset) | tuning plants | held-out plants | trajectory 4 |")
+        self.md.append("|---|---|---|---|---|")
+        entry: Dict[str, Any] = {}
+        for law in ("ccs", "ccpm"):
+            r = tune("trajectory2", law, trials, robust=4, seed=0)
+            held = plants(law, 8, 1)
+
+            def mean_obj(traj: str, gains: Any, plant_set: Any) -> float:
+                from .sweep import sweep
+
+                rows = sweep([dict(trajectory=traj, controller=law, gains=gains, **p) for p in plant_set])
+                if any(x.iae is None or x.fault is not None for x in rows):
+                    return float("inf")
+                return sum(objective(x.iae) for x in rows) / len(rows)
+
+            hp, ht = mean_obj("trajectory2", None, held), mean_obj("trajectory2", r.gains, held)
+            t4p, t4t = mean_obj("trajectory4", None, [{}]), mean_obj("trajectory4", r.gains, [{}])
+            changes = ", ".join(f"{k} ×{r.gains[k] / r.preset[k]:.2g}" for k in r.gains if r.preset[k])
+            self.md.append(f"| {law} | {changes} | {r.preset_value * 1e6:.3g} → {r.value * 1e6:.3g} | "
+                           f"{hp * 1e6:.3g} → {ht * 1e6:.3g} | {t4p * 1e6:.3g} → {t4t * 1e6:.3g} |")
+            entry[law] = {"preset": r.preset, "tuned": r.gains, "tuning": [r.preset_value, r.value],
+                          "held_out_plants": [hp, ht], "trajectory4": [t4p, t4t],
+                          "tracking": [r.preset_tracking, r.tracking], "tracking_bound": r.max_tracking}
+            p = os.path.join(self.out, "figures", f"tune_{law}.png")
+            from . import plots
+
+            plots.plot_tuning(r, path=p)
+            self.files.append(p)
+        self.md.append("\nThe gain ratios are what the tuner chose on the tuning plants; the held-out columns say "
+                       "whether the choice carries over to plants and a path it never saw. Figures "
+                       "`figures/tune_*.png`. These legs are the identified ARX model (3.26): whether higher gains "
+                       "survive the real drives is the rig model's question (issue 15).\n")
+        self.tables["tuning"] = entry
+
+    def robustness(self, samples: int = 100, grid: int = 9) -> None:
+        """Monte Carlo robustness and the (K_v, K_i) stability/performance map."""
+        from . import plots
+        from .robustness import gain_map, monte_carlo, summary
+
+        self.progress("Robustness: Monte Carlo and gain maps")
+        self.md.append("\n## Robustness — Monte Carlo and (K_v, K_i) maps\n")
+        self.md.append(f"`rps3 robustness`: {samples} draws per law on trajectory 2 (T = 10 ms) of command delay 0–3 "
+                       "periods, measurement noise 0–5 µm, each leg's time constant ×0.7–1.3 (position laws), "
+                       "payload 0–0.5 kg and leg friction 0–10 N·s/m (force laws); a draw passes when it runs "
+                       "without a fault and its true contour error is within 2× the clean run's (the margins' "
+                       f"judgement). Maps: {grid}×{grid} log grid over ×0.1…×10 of the pair (CCPM: the "
+                       "precompensation K_v, K_i of (3.17); FC laws: K_v, K_p of (3.45)).\n")
+        self.md.append("| law | bounded | within 2× | median ratio | 90 % ratio | map: stable cells |")
+        self.md.append("|---|---|---|---|---|---|")
+        entry: Dict[str, Any] = {}
+        for law in ("ccs", "ccpm", "fc_ccpm"):
+            draws = monte_carlo("trajectory2", law, samples)
+            gm = gain_map("trajectory2", law, grid)
+            sm = summary(draws)
+            stable = float(np.mean(np.isfinite(gm["ratio"])))
+            self.md.append(f"| {law} | {sm['bounded']:.0%} | {sm['within_tolerance']:.0%} | "
+                           f"{_fmt(sm['ratio_median'])} | {_fmt(sm['ratio_p90'])} | {stable:.0%} |")
+            entry[law] = {**sm, "map_gains": list(gm["gains"]), "map_stable_share": stable}
+            p = os.path.join(self.out, "figures", f"robustness_{law}.png")
+            plots.plot_robustness(draws, gm, title=f"{law} on trajectory 2", path=p)
+            self.files.append(p)
+        self.tables["robustness"] = entry
+
     def leg_table(self, key: str, title: str, traj: str, note: str, **options: Any) -> None:
         self.progress(f"Table {key}: {title}")
         self.md.append(f"\n## Table {key} — {title}\n\n{note}\n")
@@ -561,6 +636,8 @@ def run_report(out: str, progress: Callable[[str], None] = print, mcap: bool = T
     s.hybrid()
     s.gcode()
     s.margins()
+    s.tuning()
+    s.robustness()
     s.model_error()
     elapsed = time.perf_counter() - t0
     s.md.append(f"\n---\nGenerated by `rps3 report` in {elapsed:.1f} s. Figures in `figures/`"

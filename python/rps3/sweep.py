@@ -106,10 +106,26 @@ def connect(scheduler: Any, timeout: float = CONNECT_TIMEOUT) -> Any:
         return scheduler
     if not isinstance(scheduler, str):
         raise TypeError(f"client must be a dask.distributed.Client or a scheduler address, got {type(scheduler).__name__}")
+    _probe(scheduler, timeout)
     try:
         return Client(scheduler, timeout=f"{timeout}s")
     except (OSError, TimeoutError) as exc:
         raise ConnectionError(f"cannot reach the Dask scheduler at {scheduler} within {timeout:g} s: {exc}") from None
+
+
+def _probe(address: str, timeout: float) -> None:
+    """ConnectionError unless a TCP connection to ``tcp://host:port`` opens
+    within ``timeout`` s — before a Client starts retrying in the background."""
+    import socket
+    from urllib.parse import urlsplit
+
+    u = urlsplit(address if "://" in address else f"tcp://{address}")
+    if u.scheme not in ("tcp", "tls") or not u.hostname or u.port is None:
+        return  # another transport (inproc, ucx): left to Dask
+    try:
+        socket.create_connection((u.hostname, u.port), timeout=timeout).close()
+    except OSError as exc:
+        raise ConnectionError(f"cannot reach the Dask scheduler at {address} within {timeout:g} s: {exc}") from None
 
 
 def sweep(
@@ -153,7 +169,12 @@ def sweep(
             rows.extend(_run_local(prepared[k:k + step], n))
             progress(len(rows), len(prepared))
         return rows
-    return _run_dask(prepared, connect(client), batch_size, progress)
+    c = connect(client)
+    try:
+        return _run_dask(prepared, c, batch_size, progress)
+    finally:
+        if c is not client:  # made here from an address: ours to close
+            c.close()
 
 
 def _run_dask(prepared: List[Union[Scenario, str]], client: Any, batch_size: Optional[int],

@@ -26,3 +26,14 @@ def feasible_poses(machine):
         except rps3.LimitError:
             pass
     return np.array(ok[:500])
+
+
+@pytest.fixture(scope="session")
+def cluster():
+    """A real Dask LocalCluster (two single-threaded worker processes) and its client."""
+    distributed = pytest.importorskip("dask.distributed")
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    client = distributed.Client(cluster)
+    yield client
+    client.close()
+    cluster.close()

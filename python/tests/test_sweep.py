@@ -81,18 +81,6 @@ def test_bad_workers_is_an_argument_error():
 
 # -- Dask ---------------------------------------------------------------------------------------------
 
-distributed = pytest.importorskip("dask.distributed")
-
-
-@pytest.fixture(scope="module")
-def cluster():
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
-    client = distributed.Client(cluster)
-    yield client
-    client.close()
-    cluster.close()
-
-
 def test_dask_rows_equal_local_rows(cluster):
     items = CASES * 3
     seen = []
