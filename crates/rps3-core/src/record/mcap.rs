@@ -594,6 +594,25 @@ mod tests {
     use crate::trajectory::ThesisTrajectory;
     use std::io::Cursor;
 
+    /// The CCS run on trajectory 2 (T = 10 ms) every test records.
+    fn run_ccs<S: crate::sim::Sink + ?Sized>(m: &Machine, sink: &mut S) -> crate::sim::RunSummary {
+        let c = PositionController::new(
+            ThesisModel,
+            PositionConfig::new(PositionLaw::Ccs, presets::TABLE_3_1_CCS),
+        )
+        .unwrap();
+        let mut sim = Simulator::new(
+            m,
+            ThesisModel,
+            c,
+            ArxPlant::thesis(0.01).unwrap(),
+            ThesisTrajectory::Trajectory2,
+            SimulationOptions::default(),
+        )
+        .unwrap();
+        sim.run(sink)
+    }
+
     #[test]
     fn writes_a_complete_file_in_memory() {
         let m = Machine::thesis();
@@ -607,21 +626,7 @@ mod tests {
             extra: &[],
         };
         let mut rec = McapRecorder::new(Cursor::new(Vec::new()), &info).unwrap();
-        let c = PositionController::new(
-            ThesisModel,
-            PositionConfig::new(PositionLaw::Ccs, presets::TABLE_3_1_CCS),
-        )
-        .unwrap();
-        let mut sim = Simulator::new(
-            &m,
-            ThesisModel,
-            c,
-            ArxPlant::thesis(0.01).unwrap(),
-            ThesisTrajectory::Trajectory2,
-            SimulationOptions::default(),
-        )
-        .unwrap();
-        let s = sim.run(&mut rec);
+        let s = run_ccs(&m, &mut rec);
         assert_eq!(s.cycles, 701);
         assert!(rec.error().is_none());
         rec.finish().unwrap();
@@ -682,21 +687,7 @@ mod tests {
                 Ok(r) => r,
                 Err(_) => continue, // full before the header: nothing written
             };
-            let c = PositionController::new(
-                ThesisModel,
-                PositionConfig::new(PositionLaw::Ccs, presets::TABLE_3_1_CCS),
-            )
-            .unwrap();
-            let mut sim = Simulator::new(
-                &m,
-                ThesisModel,
-                c,
-                ArxPlant::thesis(0.01).unwrap(),
-                ThesisTrajectory::Trajectory2,
-                SimulationOptions::default(),
-            )
-            .unwrap();
-            let s = sim.run(&mut rec);
+            let s = run_ccs(&m, &mut rec);
             // The recorder stops the run at the write error (or the error
             // surfaces when the footer cannot be written); what it leaves is
             // not a valid file, which validate says.
@@ -705,21 +696,7 @@ mod tests {
         }
         // validate: a complete file passes, any truncation of it fails.
         let mut rec = McapRecorder::new(Cursor::new(Vec::new()), &info).unwrap();
-        let c = PositionController::new(
-            ThesisModel,
-            PositionConfig::new(PositionLaw::Ccs, presets::TABLE_3_1_CCS),
-        )
-        .unwrap();
-        let mut sim = Simulator::new(
-            &m,
-            ThesisModel,
-            c,
-            ArxPlant::thesis(0.01).unwrap(),
-            ThesisTrajectory::Trajectory2,
-            SimulationOptions::default(),
-        )
-        .unwrap();
-        sim.run(&mut rec);
+        run_ccs(&m, &mut rec);
         let bytes = rec.finish_into_inner().unwrap().into_inner();
         assert!(validate(&bytes).unwrap() > 701);
         for cut in [8, bytes.len() / 2, bytes.len() - 1] {
