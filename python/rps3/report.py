@@ -320,10 +320,16 @@ class _Study:
 
     def tuning(self, trials: int = 200) -> None:
         """Optuna-tuned gains against the thesis's presets, judged on held-out plants and a held-out trajectory."""
-        from .tune import objective, plants, tracking, tune
+        from .tune import objective, plants, tune
 
-        self.progress(f"Tuning: {trials} Optuna trials per law on trajectory 2")
         self.md.append("\n## Gain tuning — where tuned gains land against the thesis's presets\n")
+        try:
+            import optuna  # noqa: F401  (the optional extra)
+        except ImportError:
+            self.progress("Tuning: SKIPPED — Optuna is not installed (pip install '.[scale]')")
+            self.md.append("Skipped: Optuna is not installed here (`pip install '.[scale]'`).\n")
+            return
+        self.progress(f"Tuning: {trials} Optuna trials per law on trajectory 2")
         self.md.append(f"`rps3 tune` ({trials} TPE trials, seed 0, T = 10 ms, trajectory 2, over 4 perturbed plants: "
                        "`--robust 4`): objective the true contour IAE at the tool point "
                        "(mean path distance z + 0.1 m × α+β), constraint tracking IAE ≤ 1.05 × the preset's "
