@@ -87,3 +87,43 @@ pub fn batch<R: Send>(
         Err(Stop::Interrupted(e)) => Err(e),
     }
 }
+
+/// [`batch`] over the rows of a C-contiguous `(N, w_in)` array into a flat
+/// `(N, w_out)` buffer, without per-row allocation or copies: `f(row, out)`.
+/// For the cheap vectorized calls (inverse kinematics) where building
+/// vectors of poses would cost as much as the work.
+pub fn rows_into(
+    py: Python<'_>,
+    input: &[f64],
+    w_in: usize,
+    w_out: usize,
+    row: &str,
+    f: impl Fn(&[f64], &mut [f64]) -> Result<(), Error> + Sync,
+) -> PyResult<Vec<f64>> {
+    let n = input.len() / w_in.max(1);
+    let out = py.detach(|| {
+        let mut interrupt = Interrupt::new(1);
+        let mut out = vec![0.0; n * w_out];
+        // Signals between pieces of 1024 rows (tens of microseconds each).
+        for (k, (src, dst)) in input
+            .chunks(1024 * w_in)
+            .zip(out.chunks_mut(1024 * w_out))
+            .enumerate()
+        {
+            if interrupt.poll() {
+                if let Some(e) = interrupt.raised.take() {
+                    return Err(Stop::Interrupted(e));
+                }
+            }
+            for (i, (r, o)) in src.chunks_exact(w_in).zip(dst.chunks_exact_mut(w_out)).enumerate() {
+                f(r, o).map_err(|e| Stop::Failed(k * 1024 + i, e))?;
+            }
+        }
+        Ok(out)
+    });
+    match out {
+        Ok(v) => Ok(v),
+        Err(Stop::Failed(i, e)) => Err(to_py(e, Some(&format!("{row} {i}")))),
+        Err(Stop::Interrupted(e)) => Err(e),
+    }
+}

@@ -7,14 +7,16 @@ use crate::errors::py_err;
 use crate::interrupt::batch;
 use nalgebra::{Matrix3, Vector3};
 use numpy::ndarray::{Array1, Array2, Array3};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
+};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rps3_core::bounds;
 use rps3_core::dynamics::{self, newton_euler, virtual_work, Wrench};
 use rps3_core::kinematics::exact::AnyModel;
 use rps3_core::kinematics::{self, ForwardOptions, KinematicModel};
-use rps3_core::kinematics::{LegLengths, Pose};
+use rps3_core::kinematics::Pose;
 use rps3_core::machine::{Range, THESIS_JOINT_ANGLES_DEG};
 use rps3_core::scenario::ModelKind;
 use rps3_core::Machine;
@@ -280,20 +282,36 @@ impl PyMachine {
         q: PyReadonlyArray2<'py, f64>,
         check: bool,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let poses = pose_rows("q", &q)?;
+        let view = q.as_array();
+        if view.ncols() != 3 {
+            return Err(crate::errors::argument(format!(
+                "q must have shape (N, 3), got {:?}",
+                view.shape()
+            )));
+        }
+        let owned;
+        let input = match q.as_slice() {
+            Ok(s) => s,
+            Err(_) => {
+                owned = view.iter().copied().collect::<Vec<f64>>();
+                &owned
+            }
+        };
         let (m, model) = (self.inner, self.model);
-        let out: Vec<LegLengths> = batch(py, poses.len(), 16, "pose", |i| {
-            let p = &poses[i];
-            bounds::pose(p, "q")?;
+        let out = crate::interrupt::rows_into(py, input, 3, 3, "pose", |r, o| {
+            let p = Pose::new(r[0], r[1], r[2]);
+            bounds::pose(&p, "q")?;
             let l = if check {
-                kinematics::checked_lengths(&model, &m, p)?
+                kinematics::checked_lengths(&model, &m, &p)?
             } else {
-                model.lengths(&m, p)?
+                model.lengths(&m, &p)?
             };
             bounds::finite_result(l.iter(), "leg lengths")?;
-            Ok(l)
+            o.copy_from_slice(l.to_vector().as_slice());
+            Ok(())
         })?;
-        Ok(to_array2(py, &out))
+        let n = out.len() / 3;
+        numpy::PyArray1::from_vec(py, out).reshape([n, 3])
     }
 
     fn _jacobian<'py>(
