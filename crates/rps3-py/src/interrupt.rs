@@ -115,7 +115,11 @@ pub fn rows_into(
                     return Err(Stop::Interrupted(e));
                 }
             }
-            for (i, (r, o)) in src.chunks_exact(w_in).zip(dst.chunks_exact_mut(w_out)).enumerate() {
+            for (i, (r, o)) in src
+                .chunks_exact(w_in)
+                .zip(dst.chunks_exact_mut(w_out))
+                .enumerate()
+            {
                 f(r, o).map_err(|e| Stop::Failed(k * 1024 + i, e))?;
             }
         }

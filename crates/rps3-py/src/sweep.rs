@@ -175,9 +175,11 @@ pub fn _sweep<'py>(
 
 /// Seconds one run of a `simulate`-style scenario takes in Rust alone,
 /// metrics only (the work a sweep row does, without Python), median of
-/// `repeats`: the baseline the sweep's throughput is measured against.
+/// `repeats`: the baseline the sweep's throughput is measured against. With
+/// `record`, every cycle's record is kept instead (what `simulate` runs
+/// before building its arrays): the baseline of its overhead.
 #[pyfunction]
-#[pyo3(signature = (machine, trajectory, controller, dt, gains=None, options=None, repeats=5))]
+#[pyo3(signature = (machine, trajectory, controller, dt, gains=None, options=None, repeats=5, record=false))]
 #[allow(clippy::too_many_arguments)]
 pub fn _time_run(
     py: Python<'_>,
@@ -188,6 +190,7 @@ pub fn _time_run(
     gains: Option<Bound<'_, PyDict>>,
     options: Option<Bound<'_, PyDict>>,
     repeats: usize,
+    record: bool,
 ) -> PyResult<f64> {
     let s = scenario(
         machine,
@@ -202,7 +205,21 @@ pub fn _time_run(
         (0..repeats.max(1))
             .map(|_| {
                 let start = std::time::Instant::now();
-                std::hint::black_box(run_one(&s, &stop));
+                if record {
+                    // What simulate's run does before any conversion: every record kept.
+                    struct Keep(Vec<CycleRecord>);
+                    impl Sink for Keep {
+                        fn record(&mut self, r: &CycleRecord) -> bool {
+                            self.0.push(*r);
+                            true
+                        }
+                    }
+                    let mut sink = Keep(Vec::new());
+                    std::hint::black_box(s.run(&mut sink).ok());
+                    std::hint::black_box(sink.0.len());
+                } else {
+                    std::hint::black_box(run_one(&s, &stop));
+                }
                 start.elapsed().as_secs_f64()
             })
             .collect()

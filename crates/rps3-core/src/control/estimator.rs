@@ -1,6 +1,8 @@
 //! The measurement half of every control cycle, shared by all laws: check
-//! the measured lengths, forward kinematics warm-started from the last pose,
-//! pose rate by backward difference. A failure comes back as the [`Fault`]
+//! the measured lengths, forward kinematics warm-started from the last pose
+//! moved on by the last rate (a constant-velocity prediction: its residual
+//! is the acceleration's `a·T²`, so Newton-Raphson usually needs one step
+//! where the last pose alone needed two), pose rate by backward difference. A failure comes back as the [`Fault`]
 //! the controller must enter.
 
 use super::contour::{contour_error, leg_contour_error, ContourError, ContourOptions};
@@ -21,6 +23,8 @@ pub struct PoseEstimator {
     pub pose: Pose,
     /// Last leg lengths.
     pub lengths: LegLengths,
+    /// Last pose rate (backward difference), for the next warm start.
+    pub rate: Vector3<f64>,
     /// Cycles since reset.
     pub cycles: u64,
 }
@@ -44,6 +48,7 @@ impl PoseEstimator {
         Self {
             pose,
             lengths,
+            rate: Vector3::zeros(),
             cycles: 0,
         }
     }
@@ -67,8 +72,9 @@ impl PoseEstimator {
             check_stroke: false,
             ..*options
         };
+        let guess = self.pose + self.rate * dt;
         let fk = model
-            .forward(machine, measured, &self.pose, &options)
+            .forward(machine, measured, &guess, &options)
             .map_err(|error| Fault {
                 cause: FaultCause::ForwardKinematics,
                 error,
@@ -80,6 +86,7 @@ impl PoseEstimator {
         };
         self.pose = fk.pose;
         self.lengths = *measured;
+        self.rate = pose_rate;
         self.cycles += 1;
         Ok(Estimate {
             pose: fk.pose,

@@ -23,7 +23,7 @@
 
 use super::{ActuatorForces, Wrench};
 use crate::error::{ensure_finite, Error, Result};
-use crate::kinematics::{angular_velocity_map, jacobian::length_jacobian_from, leg_motion, Pose};
+use crate::kinematics::{angular_velocity_map, jacobian::length_jacobian_of, leg_motion, Pose};
 use crate::machine::Machine;
 use nalgebra::Vector3;
 
@@ -85,7 +85,7 @@ pub fn inverse_dynamics(
     let mut projected = e.transpose() * moment;
     projected[0] += force.z;
 
-    let j = length_jacobian_from(geo, q[2]);
+    let j = length_jacobian_of(geo);
     crate::kinematics::jacobian::check_regular(&j)?;
     let axial = match j.transpose().lu().solve(&projected) {
         Some(s) if s.iter().all(|x| x.is_finite()) => s,

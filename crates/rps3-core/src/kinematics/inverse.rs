@@ -40,19 +40,25 @@ impl LegGeometry {
     /// Geometry at pose `q` without any check. A leg of zero length (not
     /// reachable by any real machine) gets a zero unit vector, never NaN.
     pub fn at(machine: &Machine, q: &Pose) -> Self {
+        let mut g = Self::without_units(machine, q);
+        g.fill_units();
+        g
+    }
+
+    /// [`LegGeometry::at`] with `unit` left zero: all a caller that wants
+    /// only the lengths needs (the units' three divisions per leg are a
+    /// sizeable part of an inverse kinematics). [`LegGeometry::fill_units`]
+    /// completes it to exactly what `at` gives.
+    pub fn without_units(machine: &Machine, q: &Pose) -> Self {
         let rotation = rotation(q[1], q[2]);
         let centre = Vector3::new(0.0, 0.0, q[0]);
         let mut arm = [Vector3::zeros(); 3];
         let mut leg = [Vector3::zeros(); 3];
-        let mut unit = [Vector3::zeros(); 3];
         let mut length = Vector3::zeros();
         for i in 0..3 {
             arm[i] = rotation * machine.platform_joint[i];
             leg[i] = arm[i] + centre - machine.base_joint[i];
             length[i] = leg[i].norm();
-            if length[i] > 0.0 {
-                unit[i] = leg[i] / length[i];
-            }
         }
         Self {
             rotation,
@@ -60,7 +66,17 @@ impl LegGeometry {
             arm,
             leg,
             length: LegLengths::from_vector(length),
-            unit,
+            unit: [Vector3::zeros(); 3],
+        }
+    }
+
+    /// The unit leg vectors of a geometry from [`LegGeometry::without_units`].
+    pub fn fill_units(&mut self) {
+        for i in 0..3 {
+            let l = self.length[i];
+            if l > 0.0 {
+                self.unit[i] = self.leg[i] / l;
+            }
         }
     }
 
@@ -72,7 +88,7 @@ impl LegGeometry {
 
 /// Leg lengths at `q` (pure geometry, no checks), m.
 pub fn leg_lengths(machine: &Machine, q: &Pose) -> LegLengths {
-    LegGeometry::at(machine, q).length
+    LegGeometry::without_units(machine, q).length
 }
 
 fn range_violation(r: &Range, x: f64) -> Option<(Bound, f64)> {

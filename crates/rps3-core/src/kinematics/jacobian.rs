@@ -65,6 +65,22 @@ pub fn length_jacobian_from(geometry: &LegGeometry, beta: f64) -> Matrix3<f64> {
     j
 }
 
+/// [`length_jacobian_from`] at the geometry's own β: `cos β` and `sin β` are
+/// read from its rotation (`R₀₀ = cos β`, `R₂₀ = −sin β`, exactly as
+/// [`super::inverse::rotation`] wrote them) rather than computed again.
+pub fn length_jacobian_of(geometry: &LegGeometry) -> Matrix3<f64> {
+    let (cb, sb) = (geometry.rotation[(0, 0)], -geometry.rotation[(2, 0)]);
+    let mut j = Matrix3::zeros();
+    for i in 0..3 {
+        let n = &geometry.unit[i];
+        let m = geometry.arm[i].cross(n);
+        j[(i, 0)] = n.z;
+        j[(i, 1)] = m.x * cb - m.z * sb;
+        j[(i, 2)] = m.y;
+    }
+    j
+}
+
 /// Exact `∂l/∂q` at pose `q` (rows: legs; columns: z, α, β).
 ///
 /// ```
@@ -77,7 +93,7 @@ pub fn length_jacobian_from(geometry: &LegGeometry, beta: f64) -> Matrix3<f64> {
 /// assert!((length_jacobian(&m, &q).column(2) - fd).norm() < 1e-8);
 /// ```
 pub fn length_jacobian(machine: &Machine, q: &Pose) -> Matrix3<f64> {
-    length_jacobian_from(&LegGeometry::at(machine, q), q[2])
+    length_jacobian_of(&LegGeometry::at(machine, q))
 }
 
 /// The thesis's Jacobian (2.20) at `q`: rows `(n_z, (qᵢ × nᵢ)_x, (qᵢ × nᵢ)_y)`

@@ -145,12 +145,15 @@ impl ThesisModel {
 impl KinematicModel for ThesisModel {
     #[inline]
     fn lengths(&self, machine: &Machine, q: &Pose) -> crate::Result<LegLengths> {
-        Self::with_checked_geometry(machine, q, |g| g.length)
+        ensure_finite(q, "pose")?;
+        let length = LegGeometry::without_units(machine, q).length;
+        ensure_finite(&length, "lengths")?;
+        Ok(length)
     }
 
     #[inline]
     fn jacobian(&self, machine: &Machine, q: &Pose) -> crate::Result<Matrix3<f64>> {
-        Self::with_checked_geometry(machine, q, |g| jacobian::length_jacobian_from(g, q[2]))
+        Self::with_checked_geometry(machine, q, jacobian::length_jacobian_of)
     }
 
     #[inline]
@@ -159,9 +162,7 @@ impl KinematicModel for ThesisModel {
         machine: &Machine,
         q: &Pose,
     ) -> crate::Result<(LegLengths, Matrix3<f64>)> {
-        Self::with_checked_geometry(machine, q, |g| {
-            (g.length, jacobian::length_jacobian_from(g, q[2]))
-        })
+        Self::with_checked_geometry(machine, q, |g| (g.length, jacobian::length_jacobian_of(g)))
     }
 
     #[inline]
@@ -171,9 +172,14 @@ impl KinematicModel for ThesisModel {
         q: &Pose,
         wanted: &mut dyn FnMut(&LegLengths) -> bool,
     ) -> crate::Result<(LegLengths, Option<Matrix3<f64>>)> {
-        Self::with_checked_geometry(machine, q, |g| {
-            let j = wanted(&g.length).then(|| jacobian::length_jacobian_from(g, q[2]));
-            (g.length, j)
-        })
+        // The units (for the Jacobian) only when another step follows.
+        ensure_finite(q, "pose")?;
+        let mut g = LegGeometry::without_units(machine, q);
+        ensure_finite(&g.length, "lengths")?;
+        let j = wanted(&g.length).then(|| {
+            g.fill_units();
+            jacobian::length_jacobian_of(&g)
+        });
+        Ok((g.length, j))
     }
 }
