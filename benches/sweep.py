@@ -25,28 +25,29 @@ REPEATS = 5
 
 
 def per_run_sweep(workers: int) -> float:
-    items = [SCENARIO] * RUNS
-    times = []
-    for _ in range(REPEATS):
-        t0 = time.perf_counter()
-        rows = rps3.sweep(items, workers=workers)
-        times.append((time.perf_counter() - t0) / RUNS)
-        assert all(r.error is None for r in rows)
-    return statistics.median(times)
+    t0 = time.perf_counter()
+    rows = rps3.sweep([SCENARIO] * RUNS, workers=workers)
+    assert all(r.error is None for r in rows)
+    return (time.perf_counter() - t0) / RUNS
 
 
 def main() -> int:
     s = rps3.Scenario(SCENARIO["trajectory"], SCENARIO["controller"], dt=SCENARIO["dt"])
-    rust = _rps3._time_run(s.machine, s.trajectory._native, s.controller, s.dt, None, {}, 2 * REPEATS + 1)
-    one = per_run_sweep(1)
-    two = per_run_sweep(2)
+    # Interleaved, so that a slow spell of the shared machine hits all three alike.
+    rust_t, one_t, two_t = [], [], []
+    for _ in range(REPEATS):
+        rust_t.append(_rps3._time_run(s.machine, s.trajectory._native, s.controller, s.dt, None, {}, RUNS))
+        one_t.append(per_run_sweep(1))
+        two_t.append(per_run_sweep(2))
+    rust, one, two = (statistics.median(x) for x in (rust_t, one_t, two_t))
     cores = os.cpu_count() or 1
     lines = [
         "## Sweep throughput (rps3.sweep)",
         "",
         f"`rps3.sweep` of {RUNS} copies of `simulate(\"trajectory2\", \"ccpm\", dt=1e-3)` (7 001 cycles each, "
         f"metrics with the true path distance), median of {REPEATS} sweeps, against the same scenario run in Rust "
-        f"alone (`_rps3._time_run`, the work of `run_7s_1khz/ccpm_arx_metrics`), all in one process; {cores} cores.",
+        f"alone (`_rps3._time_run`, median of {RUNS} runs; the work of `run_7s_1khz/ccpm_arx_metrics`), the three "
+        f"interleaved in one process; {cores} cores.",
         "",
         "| measurement | per run | ratio |",
         "|---|---|---|",

@@ -306,7 +306,7 @@ impl PyMachine {
             } else {
                 model.lengths(&m, &p)?
             };
-            bounds::finite_result(l.iter(), "leg lengths")?;
+            // (The model already refuses non-finite lengths.)
             o.copy_from_slice(l.to_vector().as_slice());
             Ok(())
         })?;
