@@ -33,10 +33,27 @@ pub fn generalized_actuator_force(
     gravity: &Vector3<f64>,
     wrench: &Wrench,
 ) -> (Vector3<f64>, Matrix3<f64>) {
-    let mass = &machine.mass;
     let geo = LegGeometry::at(machine, q);
-    let p = PlatformMotion::at(q, qd, qdd);
     let jac = link_jacobians(machine, &geo, q[2]);
+    let tau = actuator_force_at(machine, q, qd, qdd, gravity, wrench, &geo, &jac);
+    (tau, jac.platform)
+}
+
+/// [`generalized_actuator_force`] on a geometry and link Jacobians already
+/// at hand (the dynamic model needs them for its mass matrix too).
+#[allow(clippy::too_many_arguments)]
+fn actuator_force_at(
+    machine: &Machine,
+    q: &Pose,
+    qd: &Vector3<f64>,
+    qdd: &Vector3<f64>,
+    gravity: &Vector3<f64>,
+    wrench: &Wrench,
+    geo: &LegGeometry,
+    jac: &crate::kinematics::LinkJacobians,
+) -> Vector3<f64> {
+    let mass = &machine.mass;
+    let p = PlatformMotion::at(q, qd, qdd);
 
     // Platform resultant (2.63) and its generalized force J_Pᵀ F_P.
     let inertia = geo.rotation * mass.platform_inertia * geo.rotation.transpose();
@@ -93,7 +110,7 @@ pub fn generalized_actuator_force(
         applied += jac.lower[i].transpose() * lower + jac.upper[i].transpose() * upper;
     }
     // (2.68): J_lᵀ f + applied = 0.
-    (-applied, jac.platform)
+    -applied
 }
 
 fn stack(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector6<f64> {
@@ -169,6 +186,6 @@ pub fn model_terms(
         }
     }
     let zero = Vector3::zeros();
-    let (d, _) = generalized_actuator_force(machine, q, qd, &zero, &zero, &Wrench::zero());
+    let d = actuator_force_at(machine, q, qd, &zero, &zero, &Wrench::zero(), &geo, &jac);
     (c, d, e, jac.platform)
 }
