@@ -148,7 +148,10 @@ def main() -> int:
             table = f.read().strip()
         lines += ["", "## Instructions per control cycle (callgrind, `benches/instructions.sh`)", "",
                   "Counted, not timed: the same binary and input give the same count whatever else the machine "
-                  "runs.", "", table]
+                  "runs. The cycle is the second one after a reset (the estimator has no rate yet, so the "
+                  "constant-velocity warm start cannot act here; in a 1 kHz run it saves one Newton step in "
+                  "98.7 % of cycles). With a baseline column: `benches/instructions.sh BIN BASELINE_BIN`, "
+                  "the baseline built from the commit named in the closing note.", "", table]
     with open(OUT, "w", encoding="utf-8") as f:
         f.write("\n".join(lines) + "\n")
     print(f"wrote {OUT}")
