@@ -54,6 +54,11 @@ pub fn ball_joint_jacobian(geometry: &LegGeometry, beta: f64, leg: usize) -> Mat
 /// Exact `∂l/∂q` from precomputed geometry at a pose with tilt `beta`.
 pub fn length_jacobian_from(geometry: &LegGeometry, beta: f64) -> Matrix3<f64> {
     let (sb, cb) = libm::sincos(beta);
+    jacobian_with(geometry, sb, cb)
+}
+
+/// The rows `(n_z, (a × n)·(cos β, 0, −sin β), (a × n)_y)` of each leg.
+fn jacobian_with(geometry: &LegGeometry, sb: f64, cb: f64) -> Matrix3<f64> {
     let mut j = Matrix3::zeros();
     for i in 0..3 {
         let n = &geometry.unit[i];
@@ -69,16 +74,11 @@ pub fn length_jacobian_from(geometry: &LegGeometry, beta: f64) -> Matrix3<f64> {
 /// read from its rotation (`R₀₀ = cos β`, `R₂₀ = −sin β`, exactly as
 /// [`super::inverse::rotation`] wrote them) rather than computed again.
 pub fn length_jacobian_of(geometry: &LegGeometry) -> Matrix3<f64> {
-    let (cb, sb) = (geometry.rotation[(0, 0)], -geometry.rotation[(2, 0)]);
-    let mut j = Matrix3::zeros();
-    for i in 0..3 {
-        let n = &geometry.unit[i];
-        let m = geometry.arm[i].cross(n);
-        j[(i, 0)] = n.z;
-        j[(i, 1)] = m.x * cb - m.z * sb;
-        j[(i, 2)] = m.y;
-    }
-    j
+    jacobian_with(
+        geometry,
+        -geometry.rotation[(2, 0)],
+        geometry.rotation[(0, 0)],
+    )
 }
 
 /// Exact `∂l/∂q` at pose `q` (rows: legs; columns: z, α, β).

@@ -594,6 +594,19 @@ mod tests {
     use crate::trajectory::ThesisTrajectory;
     use std::io::Cursor;
 
+    /// What every test's log says about its run.
+    fn info(m: &Machine) -> RunInfo<'_> {
+        RunInfo {
+            machine: m,
+            controller: "ccs",
+            trajectory: "trajectory2",
+            dt: 0.01,
+            run_json: "{}",
+            forces: false,
+            extra: &[],
+        }
+    }
+
     /// The CCS run on trajectory 2 (T = 10 ms) every test records.
     fn run_ccs<S: crate::sim::Sink + ?Sized>(m: &Machine, sink: &mut S) -> crate::sim::RunSummary {
         let c = PositionController::new(
@@ -616,15 +629,7 @@ mod tests {
     #[test]
     fn writes_a_complete_file_in_memory() {
         let m = Machine::thesis();
-        let info = RunInfo {
-            machine: &m,
-            controller: "ccs",
-            trajectory: "trajectory2",
-            dt: 0.01,
-            run_json: "{}",
-            forces: false,
-            extra: &[],
-        };
+        let info = info(&m);
         let mut rec = McapRecorder::new(Cursor::new(Vec::new()), &info).unwrap();
         let s = run_ccs(&m, &mut rec);
         assert_eq!(s.cycles, 701);
@@ -669,15 +674,7 @@ mod tests {
     #[test]
     fn a_full_disk_is_an_error_and_validate_tells_a_broken_file() {
         let m = Machine::thesis();
-        let info = RunInfo {
-            machine: &m,
-            controller: "ccs",
-            trajectory: "trajectory2",
-            dt: 0.01,
-            run_json: "{}",
-            forces: false,
-            extra: &[],
-        };
+        let info = info(&m);
         for room in [2_000, 60_000, 200_000] {
             let disk = FullDisk {
                 inner: Cursor::new(Vec::new()),
