@@ -40,6 +40,29 @@ fn cycles<C: Controller + Copy>(mut ctrl: C, n: usize) -> f64 {
     sum
 }
 
+fn dynamics(which: &str, n: usize) -> f64 {
+    use rps3_core::dynamics::{forward_dynamics, newton_euler, virtual_work, Wrench};
+    let m = Machine::thesis();
+    let s = ThesisTrajectory::Trajectory2.sample(0.5);
+    let w = Wrench::zero();
+    let f = Vector3::new(10.0, 12.0, 9.0);
+    let mut sum = 0.0;
+    for _ in 0..n {
+        let (q, qd, qdd) = black_box((s.q, s.qd, s.qdd));
+        sum += match which {
+            "virtual_work" => {
+                virtual_work::inverse_dynamics(&m, &q, &qd, &qdd, &w).map(|a| a.leg[0])
+            }
+            "newton_euler" => {
+                newton_euler::inverse_dynamics(&m, &q, &qd, &qdd, &w).map(|a| a.leg[0])
+            }
+            _ => forward_dynamics(&m, &q, &qd, &f, &w).map(|a| a[0]),
+        }
+        .unwrap_or(0.0);
+    }
+    sum
+}
+
 fn main() -> Result<(), Error> {
     let args: Vec<String> = std::env::args().collect();
     let law = args.get(1).map(String::as_str).unwrap_or("ccpm");
@@ -72,6 +95,8 @@ fn main() -> Result<(), Error> {
             );
             cycles(HybridController::new(ThesisModel, cfg)?, n)
         }
+        // The dynamics, one call each, at the state the dynamics benchmarks use.
+        "virtual_work" | "newton_euler" | "forward_dynamics" => dynamics(law, n),
         // (InvalidParameter, so that this file also builds on commits before #10.)
         _ => {
             return Err(Error::InvalidParameter {

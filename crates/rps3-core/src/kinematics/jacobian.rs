@@ -39,12 +39,21 @@ pub fn check_regular(j: &Matrix3<f64>) -> crate::Result<()> {
 /// The Euler-rate map `E(β)`: `ω = E·q̇` for `q̇ = (ż, α̇, β̇)` (first column zero).
 pub fn angular_velocity_map(beta: f64) -> Matrix3<f64> {
     let (sb, cb) = libm::sincos(beta);
+    angular_velocity_map_of(sb, cb)
+}
+
+/// [`angular_velocity_map`] from `sin β`, `cos β` already at hand.
+pub fn angular_velocity_map_of(sb: f64, cb: f64) -> Matrix3<f64> {
     Matrix3::new(0.0, cb, 0.0, 0.0, 0.0, 1.0, 0.0, -sb, 0.0)
 }
 
 /// `∂Ṡᵢ/∂q̇`: ball-joint velocity per unit pose rate (columns z, α, β).
 pub fn ball_joint_jacobian(geometry: &LegGeometry, beta: f64, leg: usize) -> Matrix3<f64> {
-    let e = angular_velocity_map(beta);
+    ball_joint_jacobian_with(geometry, &angular_velocity_map(beta), leg)
+}
+
+/// [`ball_joint_jacobian`] with the Euler-rate map `E(β)` already at hand.
+fn ball_joint_jacobian_with(geometry: &LegGeometry, e: &Matrix3<f64>, leg: usize) -> Matrix3<f64> {
     // Ṡ = ṫ + ω × q = e_z ż − [q]× E q̇
     let mut js = -geometry.arm[leg].cross_matrix() * e;
     js[(2, 0)] += 1.0;
@@ -172,9 +181,10 @@ pub fn link_jacobians(machine: &Machine, geometry: &LegGeometry, beta: f64) -> L
     };
     let r_d = machine.mass.lower_com;
     let r_u = machine.mass.upper_com;
+    let e = angular_velocity_map(beta); // once for the three legs
     for i in 0..3 {
         let ir = leg_frame(&geometry.unit[i]);
-        let ij = ir * ball_joint_jacobian(geometry, beta, i);
+        let ij = ir * ball_joint_jacobian_with(geometry, &e, i);
         let l = geometry.length[i];
         let jx = ij.row(0);
         let jy = ij.row(1);

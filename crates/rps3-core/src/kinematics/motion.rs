@@ -8,7 +8,7 @@
 //! `αᵢ = (nᵢ×S̈ᵢ − 2 l̇ᵢ wᵢ)/lᵢ` (2.13). Legs do not spin: `wᵢ·nᵢ = αᵢ·nᵢ = 0`.
 
 use super::inverse::LegGeometry;
-use super::jacobian::angular_velocity_map;
+use super::jacobian::angular_velocity_map_of;
 use super::Pose;
 use crate::machine::Machine;
 use nalgebra::Vector3;
@@ -29,8 +29,8 @@ pub struct PlatformMotion {
 impl PlatformMotion {
     /// Platform motion for pose `q` with rates `qd` and accelerations `qdd`.
     pub fn at(q: &Pose, qd: &Vector3<f64>, qdd: &Vector3<f64>) -> Self {
-        let e = angular_velocity_map(q[2]);
         let (sb, cb) = libm::sincos(q[2]);
+        let e = angular_velocity_map_of(sb, cb);
         let de_alpha = Vector3::new(-sb, 0.0, -cb);
         Self {
             velocity: Vector3::new(0.0, 0.0, qd[0]),
