@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Instructions per control cycle of every law, counted by callgrind: repeatable
+# Instructions per control cycle of every law (and per dynamics call), counted by callgrind: repeatable
 # whatever else the machine runs (criterion's times are not, on a shared box).
 # Usage: benches/instructions.sh [BIN [BASELINE_BIN]]
 #   BIN defaults to this tree's examples/cycle_count (built here); with
@@ -23,13 +23,14 @@ per_cycle() {
   echo $(( (b - a) / n ))
 }
 if [ -n "$base" ]; then
-  echo "| law | baseline | this | ratio |"
+  echo "| cycle or call | baseline | this | ratio |"
   echo "|---|---|---|---|"
 else
-  echo "| law | instructions per cycle |"
+  echo "| cycle or call | instructions |"
   echo "|---|---|"
 fi
-for law in open_loop pid ccs ccpm fc_ccs fc_ccpm hybrid; do
+# Control cycles of every law, then one call of each dynamics function.
+for law in open_loop pid ccs ccpm fc_ccs fc_ccpm hybrid virtual_work newton_euler forward_dynamics; do
   this=$(per_cycle "$bin" "$law")
   if [ -n "$base" ]; then
     old=$(per_cycle "$base" "$law")

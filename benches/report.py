@@ -34,6 +34,24 @@ def _thesis_2_2() -> Dict[str, Tuple[float, float]]:
 
 THESIS_2_2 = _thesis_2_2()
 
+TABLE_2_2_WHY = """Why the ratio is what it is (operation counts: `benches/instructions.sh`, rows
+`virtual_work`, `newton_euler`, one call at trajectory 2, t = 0.5 s). Both start from the same
+leg geometry (one rotation, three leg vectors and lengths, two sin/cos pairs) and end with the same
+3×3 solve against the length Jacobian. Between them, Newton-Euler (2.27)–(2.43) works per leg in
+3-vectors: the leg's angular velocity and acceleration from the platform motion, one moment balance
+of the two links about the universal joint for the normal force (2.30)/(2.34), the upper link's axial
+force, then the platform's force and moment balance — about 20 cross and dot products per leg.
+Virtual work (2.44)–(2.74) instead builds every body's Jacobian onto q̇ — the leg frame, the 3×3
+ball-joint Jacobian and two 6×3 link Jacobians per leg (2.58)–(2.62), 108 entries — and projects each
+of the six links' inertial wrenches (2.64)–(2.65) through its 6×3 transpose (18 multiply-adds each):
+the projections NE never needs, because it eliminates the joint forces by geometry rather than
+summing virtual powers over all seven bodies. Compiled, every one of those multiplies costs, so VW
+takes ~1.6× NE's instructions here. The thesis's MATLAB timing (VW/NE = 0.58) measures the other
+thing: an interpreter pays per statement, and a virtual-work program is a few large matrix
+statements where Newton-Euler is many small ones — an interpretation; the thesis prints no
+operation counts. The two stay separate implementations (their agreement to 1e-12 is a test),
+so neither borrows the other's shortcut."""
+
 TARGETS = [  # (benchmark id, target in ns, label)
     ("cycle/ccpm", 1000.0, "full CCPM cycle ≤ 1 µs"),
     ("dynamics/virtual_work", 200.0, "virtual-work inverse dynamics ≤ 0.2 µs"),
@@ -106,6 +124,7 @@ def main() -> int:
             lines.append(f"| {t} | {ne[0] / 1e3:.1f} | {vw[0] / 1e3:.1f} | {vw[0] / ne[0]:.2f} | {tne} | {tvw} | {tvw / tne:.2f} |")
     if ratios:
         lines += ["", f"Mean VW/NE here: {sum(ratios) / len(ratios):.2f}; thesis: 0.58 (MATLAB)."]
+    lines += ["", TABLE_2_2_WHY]
     sweep = os.path.join(ROOT, "target", "sweep.md")  # written by benches/sweep.py (make bench)
     if os.path.exists(sweep):
         with open(sweep, encoding="utf-8") as f:

@@ -53,6 +53,7 @@ pub fn ball_joint_jacobian(geometry: &LegGeometry, beta: f64, leg: usize) -> Mat
 }
 
 /// [`ball_joint_jacobian`] with the Euler-rate map `E(β)` already at hand.
+#[inline]
 fn ball_joint_jacobian_with(geometry: &LegGeometry, e: &Matrix3<f64>, leg: usize) -> Matrix3<f64> {
     // Ṡ = ṫ + ω × q = e_z ż − [q]× E q̇
     let mut js = -geometry.arm[leg].cross_matrix() * e;
