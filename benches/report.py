@@ -46,7 +46,7 @@ ball-joint Jacobian and two 6×3 link Jacobians per leg (2.58)–(2.62), 108 ent
 of the six links' inertial wrenches (2.64)–(2.65) through its 6×3 transpose (18 multiply-adds each):
 the projections NE never needs, because it eliminates the joint forces by geometry rather than
 summing virtual powers over all seven bodies. Compiled, every one of those multiplies costs, so VW
-takes ~1.6× NE's instructions here. The thesis's MATLAB timing (VW/NE = 0.58) measures the other
+takes ~1.5× NE's instructions here. The thesis's MATLAB timing (VW/NE = 0.58) measures the other
 thing: an interpreter pays per statement, and a virtual-work program is a few large matrix
 statements where Newton-Euler is many small ones — an interpretation; the thesis prints no
 operation counts. The two stay separate implementations (their agreement to 1e-12 is a test),
