@@ -52,12 +52,14 @@ statements where Newton-Euler is many small ones — an interpretation; the thes
 operation counts. The two stay separate implementations (their agreement to 1e-12 is a test),
 so neither borrows the other's shortcut."""
 
-TARGETS = [  # (benchmark id, target in ns, label)
-    ("cycle/ccpm", 1000.0, "full CCPM cycle ≤ 1 µs"),
-    ("dynamics/virtual_work", 200.0, "virtual-work inverse dynamics ≤ 0.2 µs"),
+TARGETS = [  # (benchmark id, target in ns, label): issue 14's "at the limit" targets
+    ("cycle/ccpm", 500.0, "full CCPM cycle ≤ 0.5 µs"),
+    ("dynamics/virtual_work", 250.0, "virtual-work inverse dynamics ≤ 0.25 µs"),
+    ("dynamics/newton_euler", 250.0, "Newton-Euler inverse dynamics ≤ 0.25 µs"),
+    ("dynamics/forward_dynamics", 600.0, "forward dynamics ≤ 0.6 µs"),
     ("kinematics/forward_kinematics_warm", 300.0, "warm forward kinematics ≤ 0.3 µs"),
     ("run_7s_1khz/ccpm_arx", 5e6, "7 s, 1 kHz simulation with (ARX) plant ≤ 5 ms"),
-    ("run_7s_1khz/fc_ccpm_rigid", 5e6, "7 s, 1 kHz simulation with rigid-body plant ≤ 5 ms"),
+    ("run_7s_1khz/fc_ccpm_rigid", 15e6, "FC+CCPM 7 s at 1 kHz with the rigid plant ≤ 15 ms"),
 ]
 
 
