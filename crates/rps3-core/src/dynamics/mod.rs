@@ -67,7 +67,11 @@ impl Wrench {
     /// Generalized force of the wrench on `q = (z, α, β)`: `J_Pᵀ·(f, n)`,
     /// with the platform twist `(ṫ, ω) = (e_z ż, E(β) q̇)`.
     pub fn generalized(&self, beta: f64) -> Vector3<f64> {
-        let e = crate::kinematics::angular_velocity_map(beta);
+        self.generalized_with(&crate::kinematics::angular_velocity_map(beta))
+    }
+
+    /// [`Wrench::generalized`] with the Euler-rate map `E(β)` at hand.
+    pub fn generalized_with(&self, e: &nalgebra::Matrix3<f64>) -> Vector3<f64> {
         let mut g = e.transpose() * self.moment;
         g[0] += self.force.z;
         g

@@ -23,7 +23,8 @@
 
 use super::{ActuatorForces, Wrench};
 use crate::error::{ensure_finite, Error, Result};
-use crate::kinematics::{angular_velocity_map, jacobian::length_jacobian_of, leg_motion, Pose};
+use crate::kinematics::jacobian::{angular_velocity_map_of, length_jacobian_of};
+use crate::kinematics::{leg_motion, Pose};
 use crate::machine::Machine;
 use nalgebra::Vector3;
 
@@ -81,7 +82,8 @@ pub fn inverse_dynamics(
         moment -= arm.cross(f_n);
     }
     // Project on admissible motions (z translation, E(β) rotations).
-    let e = angular_velocity_map(q[2]);
+    // E(β) from the rotation's own cos β = R₀₀, sin β = −R₂₀ (no second sin/cos).
+    let e = angular_velocity_map_of(-geo.rotation[(2, 0)], geo.rotation[(0, 0)]);
     let mut projected = e.transpose() * moment;
     projected[0] += force.z;
 

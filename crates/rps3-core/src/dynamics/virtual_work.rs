@@ -61,11 +61,16 @@ fn actuator_force_at(
     let n_hat = wrench.moment
         - inertia * p.angular_acceleration
         - p.angular_velocity.cross(&(inertia * p.angular_velocity));
+    // E(β) from the rotation's cos β = R₀₀, sin β = −R₂₀ (no second sin/cos).
+    let e = crate::kinematics::jacobian::angular_velocity_map_of(
+        -geo.rotation[(2, 0)],
+        geo.rotation[(0, 0)],
+    );
     let mut applied = Wrench {
         force: f_hat,
         moment: n_hat,
     }
-    .generalized(q[2]);
+    .generalized_with(&e);
 
     let transverse = |i: f64| Matrix3::from_diagonal(&Vector3::new(i, i, 0.0));
     let i_d = transverse(mass.lower_inertia);

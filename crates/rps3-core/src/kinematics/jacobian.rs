@@ -172,6 +172,7 @@ pub struct LinkJacobians {
 ///
 /// The thesis's (2.60) prints `lᵢ ⁱJ_{i,y}` in the third row of `ⁱv_iu`; the
 /// derivation (2.53) gives `lᵢ ⁱJ_{i,z}`, used here.
+#[inline]
 pub fn link_jacobians(machine: &Machine, geometry: &LegGeometry, beta: f64) -> LinkJacobians {
     let mut out = LinkJacobians {
         leg_frame: [Matrix3::zeros(); 3],
