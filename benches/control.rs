@@ -49,6 +49,38 @@ fn bench_cycle<C: Controller + Copy>(c: &mut Criterion, name: &str, mut ctrl: C)
     });
 }
 
+/// A controller at 1 kHz stepped along trajectory 2 for 0.1 s up to t = 0.5 s,
+/// the measured legs a constant tracking error behind the reference: the
+/// steady state of a running servo (its estimator has a rate, so forward
+/// kinematics starts from the predicted pose). Times the next cycle.
+fn bench_cycle_steady<C: Controller + Copy>(c: &mut Criterion, name: &str, mut ctrl: C) {
+    let m = Machine::thesis();
+    let t = ThesisTrajectory::Trajectory2;
+    let lag = Vector3::new(1e-6, 2e-5, 1e-5);
+    let at = |k: u32| {
+        let r = t.sample(0.4 + f64::from(k) * 1e-3);
+        let meas = Measurement {
+            lengths: leg_lengths(&m, &(r.q - lag)),
+            contact_force: None,
+        };
+        (r, meas)
+    };
+    let (r0, _) = at(0);
+    ctrl.reset(&m, &r0.q, &leg_lengths(&m, &r0.q));
+    for k in 0..100 {
+        let (r, meas) = at(k);
+        ctrl.step(&m, &r, &meas);
+    }
+    let (r, meas) = at(100);
+    c.bench_function(&format!("cycle_steady_1khz/{name}"), |b| {
+        b.iter_batched_ref(
+            || ctrl,
+            |k| black_box(k.step(&m, &r, &meas)),
+            BatchSize::SmallInput,
+        )
+    });
+}
+
 fn cycles(c: &mut Criterion) {
     let t = ThesisTrajectory::Trajectory2;
     for (name, law) in [
@@ -62,6 +94,11 @@ fn cycles(c: &mut Criterion) {
             PositionConfig::new(law, presets::position_preset(t, law)),
         ) {
             bench_cycle(c, name, ctrl);
+        }
+        let mut cfg = PositionConfig::new(law, presets::position_preset(t, law));
+        cfg.dt = 1e-3;
+        if let Ok(ctrl) = PositionController::new(ThesisModel, cfg) {
+            bench_cycle_steady(c, name, ctrl);
         }
     }
     for (name, law) in [("fc_ccs", ForceLaw::FcCcs), ("fc_ccpm", ForceLaw::FcCcpm)] {

@@ -53,7 +53,8 @@ operation counts. The two stay separate implementations (their agreement to 1e-1
 so neither borrows the other's shortcut."""
 
 TARGETS = [  # (benchmark id, target in ns, label): issue 14's "at the limit" targets
-    ("cycle/ccpm", 500.0, "full CCPM cycle ≤ 0.5 µs"),
+    ("cycle/ccpm", 500.0, "full CCPM cycle ≤ 0.5 µs — second cycle after a reset, 10 ms step"),
+    ("cycle_steady_1khz/ccpm", 500.0, "full CCPM cycle ≤ 0.5 µs — steady state of a 1 kHz servo"),
     ("dynamics/virtual_work", 250.0, "virtual-work inverse dynamics ≤ 0.25 µs"),
     ("dynamics/newton_euler", 250.0, "Newton-Euler inverse dynamics ≤ 0.25 µs"),
     ("dynamics/forward_dynamics", 600.0, "forward dynamics ≤ 0.6 µs"),
