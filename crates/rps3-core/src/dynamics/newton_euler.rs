@@ -82,8 +82,8 @@ pub fn inverse_dynamics(
         moment -= arm.cross(f_n);
     }
     // Project on admissible motions (z translation, E(β) rotations).
-    // E(β) from the rotation's own cos β = R₀₀, sin β = −R₂₀ (no second sin/cos).
-    let e = angular_velocity_map_of(-geo.rotation[(2, 0)], geo.rotation[(0, 0)]);
+    let (sb, cb) = geo.sin_cos_beta(); // no second sin/cos
+    let e = angular_velocity_map_of(sb, cb);
     let mut projected = e.transpose() * moment;
     projected[0] += force.z;
 

@@ -61,11 +61,8 @@ fn actuator_force_at(
     let n_hat = wrench.moment
         - inertia * p.angular_acceleration
         - p.angular_velocity.cross(&(inertia * p.angular_velocity));
-    // E(β) from the rotation's cos β = R₀₀, sin β = −R₂₀ (no second sin/cos).
-    let e = crate::kinematics::jacobian::angular_velocity_map_of(
-        -geo.rotation[(2, 0)],
-        geo.rotation[(0, 0)],
-    );
+    let (sb, cb) = geo.sin_cos_beta(); // no second sin/cos
+    let e = crate::kinematics::jacobian::angular_velocity_map_of(sb, cb);
     let mut applied = Wrench {
         force: f_hat,
         moment: n_hat,

@@ -84,6 +84,9 @@ fn plausible(q: &Pose) -> bool {
 /// `x` in (−π, π].
 fn wrap_angle(x: f64) -> f64 {
     use core::f64::consts::{PI, TAU};
+    if x > -PI && x <= PI {
+        return x; // every warm start from a plausible pose
+    }
     let r = x - TAU * libm::floor((x + PI) / TAU);
     // floor puts exactly π at −π; keep the half-open interval's upper end.
     if r <= -PI {

@@ -80,6 +80,13 @@ impl LegGeometry {
         }
     }
 
+    /// `(sin β, cos β)` of the pose, read from the rotation
+    /// (`R₂₀ = −sin β`, `R₀₀ = cos β`, exactly as [`rotation`] wrote them):
+    /// what a Jacobian or the Euler-rate map needs, without computing them again.
+    pub fn sin_cos_beta(&self) -> (f64, f64) {
+        (-self.rotation[(2, 0)], self.rotation[(0, 0)])
+    }
+
     /// Ball-joint positions `Sᵢ = t + qᵢ` (2.7), m.
     pub fn ball_joint(&self, i: usize) -> Vector3<f64> {
         self.centre + self.arm[i]

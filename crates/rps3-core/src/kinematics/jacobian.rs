@@ -80,15 +80,11 @@ fn jacobian_with(geometry: &LegGeometry, sb: f64, cb: f64) -> Matrix3<f64> {
     j
 }
 
-/// [`length_jacobian_from`] at the geometry's own β: `cos β` and `sin β` are
-/// read from its rotation (`R₀₀ = cos β`, `R₂₀ = −sin β`, exactly as
-/// [`super::inverse::rotation`] wrote them) rather than computed again.
+/// [`length_jacobian_from`] at the geometry's own β, its sine and cosine read
+/// from the rotation ([`LegGeometry::sin_cos_beta`]) rather than computed again.
 pub fn length_jacobian_of(geometry: &LegGeometry) -> Matrix3<f64> {
-    jacobian_with(
-        geometry,
-        -geometry.rotation[(2, 0)],
-        geometry.rotation[(0, 0)],
-    )
+    let (sb, cb) = geometry.sin_cos_beta();
+    jacobian_with(geometry, sb, cb)
 }
 
 /// Exact `∂l/∂q` at pose `q` (rows: legs; columns: z, α, β).

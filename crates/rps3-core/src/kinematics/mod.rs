@@ -125,35 +125,41 @@ pub fn checked_lengths<K: KinematicModel + ?Sized>(
 pub struct ThesisModel;
 
 impl ThesisModel {
-    /// `f` of the leg geometry at a finite pose with finite lengths. Finite
-    /// pose and lengths make a finite Jacobian (its rows are unit vectors, or
-    /// zero, against bounded arms), so nothing else needs a check. (A closure,
-    /// not a returned geometry: the geometry is large and stays where it is.)
+    /// `f` of the leg geometry at a finite pose with finite lengths, without
+    /// its unit vectors (`f` calls [`LegGeometry::fill_units`] when it needs
+    /// a Jacobian). Finite pose and lengths make a finite Jacobian (its rows
+    /// are unit vectors, or zero, against bounded arms), so nothing else
+    /// needs a check. (A closure, not a returned geometry: the geometry is
+    /// large and stays where it is.)
     #[inline]
     fn with_checked_geometry<R>(
         machine: &Machine,
         q: &Pose,
-        f: impl FnOnce(&LegGeometry) -> R,
+        f: impl FnOnce(&mut LegGeometry) -> R,
     ) -> crate::Result<R> {
         ensure_finite(q, "pose")?;
-        let geometry = LegGeometry::at(machine, q);
+        let mut geometry = LegGeometry::without_units(machine, q);
         ensure_finite(&geometry.length, "lengths")?;
-        Ok(f(&geometry))
+        Ok(f(&mut geometry))
     }
+}
+
+/// The Jacobian of a geometry from [`LegGeometry::without_units`].
+#[inline]
+fn jacobian_of(g: &mut LegGeometry) -> Matrix3<f64> {
+    g.fill_units();
+    jacobian::length_jacobian_of(g)
 }
 
 impl KinematicModel for ThesisModel {
     #[inline]
     fn lengths(&self, machine: &Machine, q: &Pose) -> crate::Result<LegLengths> {
-        ensure_finite(q, "pose")?;
-        let length = LegGeometry::without_units(machine, q).length;
-        ensure_finite(&length, "lengths")?;
-        Ok(length)
+        Self::with_checked_geometry(machine, q, |g| g.length)
     }
 
     #[inline]
     fn jacobian(&self, machine: &Machine, q: &Pose) -> crate::Result<Matrix3<f64>> {
-        Self::with_checked_geometry(machine, q, jacobian::length_jacobian_of)
+        Self::with_checked_geometry(machine, q, jacobian_of)
     }
 
     #[inline]
@@ -162,7 +168,7 @@ impl KinematicModel for ThesisModel {
         machine: &Machine,
         q: &Pose,
     ) -> crate::Result<(LegLengths, Matrix3<f64>)> {
-        Self::with_checked_geometry(machine, q, |g| (g.length, jacobian::length_jacobian_of(g)))
+        Self::with_checked_geometry(machine, q, |g| (g.length, jacobian_of(g)))
     }
 
     #[inline]
@@ -173,13 +179,9 @@ impl KinematicModel for ThesisModel {
         wanted: &mut dyn FnMut(&LegLengths) -> bool,
     ) -> crate::Result<(LegLengths, Option<Matrix3<f64>>)> {
         // The units (for the Jacobian) only when another step follows.
-        ensure_finite(q, "pose")?;
-        let mut g = LegGeometry::without_units(machine, q);
-        ensure_finite(&g.length, "lengths")?;
-        let j = wanted(&g.length).then(|| {
-            g.fill_units();
-            jacobian::length_jacobian_of(&g)
-        });
-        Ok((g.length, j))
+        Self::with_checked_geometry(machine, q, |g| {
+            let j = wanted(&g.length).then(|| jacobian_of(g));
+            (g.length, j)
+        })
     }
 }
