@@ -320,7 +320,8 @@ class _Study:
 
     def tuning(self, trials: int = 200) -> None:
         """Optuna-tuned gains against the thesis's presets, judged on held-out plants and a held-out trajectory."""
-        from .tune import objective, plants, tune
+        from . import plots
+        from .tune import _evaluate as evaluate, plants, tune
 
         self.md.append("\n## Gain tuning — where tuned gains land against the thesis's presets\n")
         try:
@@ -341,18 +342,10 @@ class _Study:
         entry: Dict[str, Any] = {}
         for law in ("ccs", "ccpm"):
             r = tune("trajectory2", law, trials, robust=4, seed=0)
-            held = plants(law, 8, 1)
-
-            def mean_obj(traj: str, gains: Any, plant_set: Any) -> float:
-                from .sweep import sweep
-
-                rows = sweep([dict(trajectory=traj, controller=law, gains=gains, **p) for p in plant_set])
-                if any(x.iae is None or x.fault is not None for x in rows):
-                    return float("inf")
-                return sum(objective(x.iae) for x in rows) / len(rows)
-
-            hp, ht = mean_obj("trajectory2", None, held), mean_obj("trajectory2", r.gains, held)
-            t4p, t4t = mean_obj("trajectory4", None, [{}]), mean_obj("trajectory4", r.gains, [{}])
+            # The tuner's own judgement (mean objective, inf on a fault) on data it never saw;
+            # gains None is each trajectory's preset.
+            hp, ht = (x["value"] for x in evaluate("trajectory2", law, 0.01, [None, r.gains], plants(law, 8, 1)))
+            t4p, t4t = (x["value"] for x in evaluate("trajectory4", law, 0.01, [None, r.gains], [{}]))
             changes = ", ".join(f"{k} ×{r.gains[k] / r.preset[k]:.2g}" for k in r.gains if r.preset[k])
             self.md.append(f"| {law} | {changes} | {r.preset_value * 1e6:.3g} → {r.value * 1e6:.3g} | "
                            f"{hp * 1e6:.3g} → {ht * 1e6:.3g} | {t4p * 1e6:.3g} → {t4t * 1e6:.3g} |")
@@ -360,8 +353,6 @@ class _Study:
                           "held_out_plants": [hp, ht], "trajectory4": [t4p, t4t],
                           "tracking": [r.preset_tracking, r.tracking], "tracking_bound": r.max_tracking}
             p = os.path.join(self.out, "figures", f"tune_{law}.png")
-            from . import plots
-
             plots.plot_tuning(r, path=p)
             self.files.append(p)
         self.md.append("\nThe gain ratios are what the tuner chose on the tuning plants; the held-out columns say "

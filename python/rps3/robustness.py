@@ -25,7 +25,7 @@ from ._io import atomic, write_text
 from ._rps3 import ArgumentError
 from .margins import judge
 from .simulation import preset
-from .sweep import connect, sweep
+from .sweep import cluster, sweep
 
 __all__ = ["monte_carlo", "gain_map", "gain_pair", "run"]
 
@@ -112,15 +112,9 @@ def run(trajectory: str, controller: str, out: str, samples: int = 100, grid: in
     """Both studies into ``out``: ``monte_carlo.csv``, ``gain_map.json``,
     ``summary.json`` and the figure ``robustness.png``. Returns the summary."""
     os.makedirs(out, exist_ok=True)
-    if client is not None:
-        made = connect(client)
-        if made is not client:  # from an address: one client for every sweep, closed when done
-            try:
-                return run(trajectory, controller, out, samples, grid, dt, seed, made)
-            finally:
-                made.close()
-    draws = monte_carlo(trajectory, controller, samples, dt, seed, client)
-    gm = gain_map(trajectory, controller, grid, dt=dt, client=client)
+    with cluster(client) as c:  # one client for every sweep below
+        draws = monte_carlo(trajectory, controller, samples, dt, seed, c)
+        gm = gain_map(trajectory, controller, grid, dt=dt, client=c)
     s = {"trajectory": trajectory, "controller": controller, **summary(draws),
          "map_gains": list(gm["gains"]), "map_stable_share": float(np.mean(np.isfinite(gm["ratio"])))}
     keys = sorted({k for d in draws for k in d})

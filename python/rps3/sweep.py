@@ -13,17 +13,18 @@ arrays.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 from dataclasses import dataclass
-from typing import Any, Callable, Dict, Iterable, List, Optional, Sequence, Union
+from typing import Any, Callable, Dict, Iterable, Iterator, List, Optional, Sequence, Union
 
 from . import _rps3
 from ._limits import limits
 from ._rps3 import ArgumentError, Rps3Error
 from .simulation import Scenario
 
-__all__ = ["sweep", "SweepResult", "connect"]
+__all__ = ["sweep", "SweepResult", "connect", "cluster"]
 
 #: Seconds to wait for a Dask scheduler given by address.
 CONNECT_TIMEOUT = 5.0
@@ -80,18 +81,29 @@ def _rows(raw: Sequence[Dict[str, Any]]) -> List[SweepResult]:
 
 def _run_local(prepared: Sequence[Union[Scenario, str]], workers: int) -> List[SweepResult]:
     """Rows for ``prepared`` (a Scenario, or the error message that refused it)."""
-    runnable = [(i, s) for i, s in enumerate(prepared) if isinstance(s, Scenario)]
-    raw = _rps3._sweep([_native(s) for _, s in runnable], workers, limits.max_cycles) if runnable else []
-    rows: List[SweepResult] = [SweepResult(None, None, s, 0) if isinstance(s, str) else SweepResult(None, None, "", 0)
-                               for s in prepared]
-    for (i, _), row in zip(runnable, _rows(raw)):
-        rows[i] = row
-    return rows
+    runnable = [s for s in prepared if isinstance(s, Scenario)]
+    ran = iter(_rows(_rps3._sweep([_native(s) for s in runnable], workers, limits.max_cycles)) if runnable else [])
+    return [next(ran) if isinstance(s, Scenario) else SweepResult(None, None, s, 0) for s in prepared]
 
 
 def _run_batch(batch: Sequence[Union[Scenario, str]]) -> List[SweepResult]:
     # On a Dask worker: one thread per task (the worker's threads parallelize).
     return _run_local(batch, 1)
+
+
+@contextlib.contextmanager
+def cluster(client: Any) -> Iterator[Any]:
+    """The Dask client for ``client`` (None, a Client, or an address) for the
+    length of a block; one made here from an address is closed after it."""
+    if client is None:
+        yield None
+        return
+    c = connect(client)
+    try:
+        yield c
+    finally:
+        if c is not client:
+            c.close()
 
 
 def connect(scheduler: Any, timeout: float = CONNECT_TIMEOUT) -> Any:
@@ -169,12 +181,8 @@ def sweep(
             rows.extend(_run_local(prepared[k:k + step], n))
             progress(len(rows), len(prepared))
         return rows
-    c = connect(client)
-    try:
+    with cluster(client) as c:
         return _run_dask(prepared, c, batch_size, progress)
-    finally:
-        if c is not client:  # made here from an address: ours to close
-            c.close()
 
 
 def _run_dask(prepared: List[Union[Scenario, str]], client: Any, batch_size: Optional[int],

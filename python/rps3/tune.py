@@ -30,7 +30,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence
 from ._io import atomic, output_path, write_text
 from ._rps3 import ArgumentError
 from .simulation import preset
-from .sweep import SweepResult, connect, sweep
+from .sweep import SweepResult, cluster, sweep
 
 __all__ = ["tune", "TuneResult", "TOOL", "plants", "objective"]
 
@@ -90,8 +90,9 @@ def _space(p: Dict[str, float]) -> Dict[str, float]:
     return {k: float(v) for k, v in p.items() if isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0}
 
 
-def _evaluate(trajectory: str, controller: str, dt: float, gain_sets: Sequence[Dict[str, float]],
-              plant_set: Sequence[Dict[str, Any]], client: Any, workers: Optional[int]) -> List[Dict[str, Any]]:
+def _evaluate(trajectory: str, controller: str, dt: float, gain_sets: Sequence[Optional[Dict[str, float]]],
+              plant_set: Sequence[Dict[str, Any]], client: Any = None,
+              workers: Optional[int] = None) -> List[Dict[str, Any]]:
     """(objective, worst tracking, fault) of each gain set over the plants."""
     items = [dict(trajectory=trajectory, controller=controller, dt=dt, gains=g, **pl) for g in gain_sets for pl in plant_set]
     rows: List[SweepResult] = sweep(items, workers=workers, client=client)
@@ -132,14 +133,14 @@ def tune(trajectory: str = "trajectory2", controller: str = "ccpm", trials: int 
     if out is not None:
         os.makedirs(out, exist_ok=True)
         output_path(os.path.join(out, "best_gains.json"), "out")
-    if client is not None:
-        made = connect(client)
-        if made is not client:  # from an address: close it when done
-            try:
-                return tune(trajectory, controller, trials, dt=dt, robust=robust, max_tracking_ratio=max_tracking_ratio,
-                            seed=seed, client=made, workers=workers, batch=batch, out=out, progress=progress)
-            finally:
-                made.close()
+    with cluster(client) as c:
+        return _tune(optuna, trajectory, controller, trials, dt, robust, max_tracking_ratio, seed, c, workers, batch,
+                     out, progress)
+
+
+def _tune(optuna: Any, trajectory: str, controller: str, trials: int, dt: float, robust: int,
+          max_tracking_ratio: float, seed: int, client: Any, workers: Optional[int], batch: Optional[int],
+          out: Optional[str], progress: Optional[Callable[[int, int, float], None]]) -> TuneResult:
     base = {k: v for k, v in preset(trajectory, controller).items() if k != "table"}
     space = _space(base)
     if not space:

@@ -59,6 +59,15 @@ enum Stop {
     Interrupted(PyErr),
 }
 
+/// A batch's result as Python sees it: the first error naming its row.
+fn finish<R>(out: Result<R, Stop>, row: &str) -> PyResult<R> {
+    match out {
+        Ok(v) => Ok(v),
+        Err(Stop::Failed(i, e)) => Err(to_py(e, Some(&format!("{row} {i}")))),
+        Err(Stop::Interrupted(e)) => Err(e),
+    }
+}
+
 /// `f(i)` for `i` in `0..n` with the GIL released and signals polled; the
 /// first error names its row as "`{row} {i}`" (e.g. "q 3: …").
 pub fn batch<R: Send>(
@@ -81,11 +90,7 @@ pub fn batch<R: Send>(
         }
         Ok(v)
     });
-    match out {
-        Ok(v) => Ok(v),
-        Err(Stop::Failed(i, e)) => Err(to_py(e, Some(&format!("{row} {i}")))),
-        Err(Stop::Interrupted(e)) => Err(e),
-    }
+    finish(out, row)
 }
 
 /// [`batch`] over the rows of a C-contiguous `(N, w_in)` array into a flat
@@ -125,9 +130,5 @@ pub fn rows_into(
         }
         Ok(out)
     });
-    match out {
-        Ok(v) => Ok(v),
-        Err(Stop::Failed(i, e)) => Err(to_py(e, Some(&format!("{row} {i}")))),
-        Err(Stop::Interrupted(e)) => Err(e),
-    }
+    finish(out, row)
 }
