@@ -81,7 +81,53 @@ fn bench_cycle_steady<C: Controller + Copy>(c: &mut Criterion, name: &str, mut c
     });
 }
 
+/// The C ABI's joint-fed cycle (what LinuxCNC's rps3ccpm runs each servo
+/// period): forward kinematics of the joint commands for the reference, its
+/// backward differences, then the CCPM cycle — in the same steady state as
+/// `cycle_steady_1khz/ccpm`.
+fn bench_joint_fed(c: &mut Criterion) {
+    use rps3_ffi::{
+        rps3_kinematics_open, rps3_thesis_gains, rps3_thesis_geometry, JointFedController,
+        Rps3ControllerConfig, Rps3Legs, RPS3_LAW_CCPM, RPS3_MODEL_THESIS,
+    };
+    let m = Machine::thesis();
+    let t = ThesisTrajectory::Trajectory2;
+    let lag = Vector3::new(1e-6, 2e-5, 1e-5);
+    let legs = |q| Rps3Legs::of(&leg_lengths(&m, &q));
+    let at = |k: u32| {
+        let r = t.sample(0.4 + f64::from(k) * 1e-3);
+        (legs(r.q), legs(r.q - lag))
+    };
+    let kinematics = rps3_kinematics_open(rps3_thesis_geometry(), RPS3_MODEL_THESIS);
+    let config = Rps3ControllerConfig {
+        law: RPS3_LAW_CCPM,
+        period: 1e-3,
+        max_command: presets::MAX_COMMAND,
+        gains: rps3_thesis_gains(RPS3_LAW_CCPM),
+    };
+    let Ok(mut ctrl) = JointFedController::new(kinematics, &config) else {
+        return;
+    };
+    let (cmd, _) = at(0);
+    if ctrl.reset(&cmd, &cmd).is_err() {
+        return;
+    }
+    for k in 0..100 {
+        let (cmd, meas) = at(k);
+        ctrl.cycle(&cmd, &meas);
+    }
+    let (cmd, meas) = at(100);
+    c.bench_function("ffi_joint_fed_1khz/ccpm", |b| {
+        b.iter_batched_ref(
+            || ctrl,
+            |k| black_box(k.cycle(&cmd, &meas)),
+            BatchSize::SmallInput,
+        )
+    });
+}
+
 fn cycles(c: &mut Criterion) {
+    bench_joint_fed(c);
     let t = ThesisTrajectory::Trajectory2;
     for (name, law) in [
         ("open_loop", PositionLaw::OpenLoop),

@@ -185,6 +185,7 @@ pub fn path_distance<T: Trajectory + ?Sized>(
 }
 
 /// Squared distance from `p` to the segment `a`–`b`.
+#[cfg(feature = "std")]
 fn segment_distance_squared(
     p: &nalgebra::Vector3<f64>,
     a: &nalgebra::Vector3<f64>,
