@@ -1,5 +1,5 @@
 # The README's two quick-start commands (study, test) and the checks CI runs.
-.PHONY: study test install test-rust test-python lint baremetal bench bench-report
+.PHONY: study test install test-rust test-python lint baremetal bench bench-report linuxcnc
 
 PYTHON ?= python3
 OUT ?= out
@@ -31,8 +31,9 @@ test: install test-rust test-python
 test-rust:
 	cargo test --release --workspace --exclude rps3-py
 
+# -rs: every skipped test says why (the LinuxCNC tests skip, loudly, without LinuxCNC).
 test-python:
-	$(PY) -m pytest python/tests -q
+	$(PY) -m pytest python/tests -q -rs
 
 lint:
 	cargo fmt --all --check
@@ -50,3 +51,10 @@ bench: install
 
 bench-report:
 	$(PY) benches/report.py
+
+# LinuxCNC modules (rps3kins, rps3ccpm, rps3leg): the no_std static library
+# for a C host, then LinuxCNC's Makefile.modinc builds and installs them (root;
+# needs: apt-get install --no-install-recommends linuxcnc-uspace-dev).
+linuxcnc:
+	cargo build -p rps3-ffi --release --features c-host --config 'profile.release.panic="abort"' --target-dir target/c-host
+	$(MAKE) -C crates/rps3-ffi/linuxcnc install

@@ -1,0 +1,99 @@
+/* rps3leg — a simulated leg drive as a realtime HAL component: the three
+ * legs of the identified model (3.26), rps3-core's ARX plant discretized at
+ * the servo period (zero-order hold), so a loop closes inside LinuxCNC
+ * without hardware. The same model `rps3.simulate` runs.
+ *
+ * Module parameters: start=l1,l2,l3 (m; default: the thesis machine's home
+ *   pose), slowdown=f1,f2,f3 (>= 1; default 1,1,1).
+ * Function: rps3leg.update (floating point; last in the servo thread).
+ * Pins: rps3leg.N.drive (float in, control units), rps3leg.N.pos-fb (float
+ *   out, mm), rps3leg.fault (bit out: a step was refused, the legs hold).
+ */
+#include "rtapi.h"
+#include "rtapi_app.h"
+#include "hal.h"
+#include "rps3.h"
+#include "rps3hal.h"
+
+MODULE_LICENSE("Dual MIT/GPL");
+MODULE_AUTHOR("rps3");
+MODULE_DESCRIPTION("rps3 identified leg drives (3.26), simulated");
+
+static char *start[3];
+RTAPI_MP_ARRAY_STRING(start, 3, "start leg lengths, m");
+static char *slowdown[3];
+RTAPI_MP_ARRAY_STRING(slowdown, 3, "per-leg slowdown factors (>= 1)");
+
+struct rps3leg {
+    hal_float_t *drive[3], *fb[3];
+    hal_bit_t *fault;
+    long period;
+    int legs;
+};
+
+static struct rps3leg *self;
+static int comp_id = -1;
+static rps3_legs start_legs;
+static rps3_vector slow = {{1.0, 1.0, 1.0}};
+
+static void update(void *arg, long period) {
+    rps3_vector u;
+    rps3_leg_state s;
+    int i;
+    (void)arg;
+    if (self->legs < 0 || period != self->period) {
+        /* Opened at the thread's period on its first run, at the start lengths. */
+        if (self->legs >= 0) rps3_legs_close(self->legs);
+        self->legs = rps3_legs_open(period * 1e-9, start_legs, slow);
+        self->period = period;
+        if (self->legs < 0) {
+            *self->fault = 1;
+            return;
+        }
+    }
+    for (i = 0; i < 3; i++) u.v[i] = *self->drive[i];
+    s = rps3_legs_step(self->legs, u);
+    if (s.status != RPS3_OK) {
+        *self->fault = 1;
+        return;
+    }
+    for (i = 0; i < 3; i++) *self->fb[i] = s.legs.length[i] * 1e3;
+}
+
+int rtapi_app_main(void) {
+    int r, i;
+    r = rps3_parse_numbers("rps3leg", "start", start, 3, start_legs.length);
+    if (r < 0) return -EINVAL;
+    if (r == 1) {
+        int k = rps3_kinematics_open(rps3_thesis_geometry(), RPS3_MODEL_THESIS);
+        rps3_inverse_result home = rps3_inverse(k, rps3_kinematics_home(k));
+        rps3_kinematics_close(k);
+        if (home.status != RPS3_OK) return -EINVAL;
+        start_legs = home.legs;
+    }
+    if (rps3_parse_numbers("rps3leg", "slowdown", slowdown, 3, slow.v) < 0) return -EINVAL;
+    comp_id = hal_init("rps3leg");
+    if (comp_id < 0) return comp_id;
+    self = hal_malloc(sizeof(*self));
+    if (!self) goto fail;
+    for (i = 0; i < 3; i++) {
+        if (hal_pin_float_newf(HAL_IN, &self->drive[i], comp_id, "rps3leg.%d.drive", i) < 0 ||
+            hal_pin_float_newf(HAL_OUT, &self->fb[i], comp_id, "rps3leg.%d.pos-fb", i) < 0)
+            goto fail;
+        *self->fb[i] = start_legs.length[i] * 1e3;
+    }
+    if (hal_pin_bit_newf(HAL_OUT, &self->fault, comp_id, "rps3leg.fault") < 0) goto fail;
+    self->legs = -1;
+    self->period = 0;
+    if (hal_export_funct("rps3leg.update", update, 0, 1, 0, comp_id) < 0) goto fail;
+    hal_ready(comp_id);
+    return 0;
+fail:
+    hal_exit(comp_id);
+    return -EINVAL;
+}
+
+void rtapi_app_exit(void) {
+    if (self && self->legs >= 0) rps3_legs_close(self->legs);
+    hal_exit(comp_id);
+}
