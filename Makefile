@@ -47,6 +47,7 @@ bench: install
 	cargo bench -p rps3-benches
 	-benches/instructions.sh > target/instructions.md
 	$(PY) benches/sweep.py > target/sweep.md
+	-$(PY) benches/linuxcnc.py > target/linuxcnc.md
 	$(PY) benches/report.py
 
 bench-report:

@@ -132,6 +132,10 @@ def main() -> int:
     if os.path.exists(sweep):
         with open(sweep, encoding="utf-8") as f:
             lines += [""] + f.read().rstrip("\n").split("\n")
+    lc = os.path.join(ROOT, "target", "linuxcnc.md")  # written by benches/linuxcnc.py (make bench)
+    if os.path.exists(lc):
+        with open(lc, encoding="utf-8") as f:
+            lines += [""] + f.read().rstrip("\n").split("\n")
     lines += ["", "## Targets (medians on this machine; goals, not tests)", "", "| target | measured | met |", "|---|---|---|"]
     for bid, target, label in TARGETS:
         if bid in data:

@@ -1,5 +1,5 @@
 """The ``rps3`` command line: ``rps3 report``, ``rps3 simulate``, ``rps3 gcode``, ``rps3 workspace``,
-``rps3 tune``, ``rps3 robustness``."""
+``rps3 tune``, ``rps3 robustness``, ``rps3 linuxcnc``."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ import sys
 from typing import List, Optional
 
 from . import CONTROLLERS, TRAJECTORIES, Machine, Rps3Error, simulate
+from .linuxcnc import LinuxCNCError
 
 
 def _report(args: argparse.Namespace) -> int:
@@ -169,10 +170,15 @@ def main(argv: Optional[List[str]] = None) -> int:
     b.add_argument("--scheduler", help="Dask scheduler address (tcp://host:port)")
     b.add_argument("--out", required=True, help="output folder")
     b.set_defaults(func=_robustness)
+    x = sub.add_parser("linuxcnc", help="the LinuxCNC sim config (rps3kins, rps3ccpm, rps3leg): write it, run G-code")
+    from . import linuxcnc
+
+    linuxcnc.add_arguments(x)
+    x.set_defaults(func=linuxcnc.command)
     args = p.parse_args(argv)
     try:
         return int(args.func(args))
-    except (Rps3Error, OSError) as exc:
+    except (Rps3Error, OSError, LinuxCNCError) as exc:
         # A user error (bad input, an unwritable path, a full disk): one line,
         # exit code 2 — as argparse does for bad arguments.
         print(f"rps3 {args.command}: {_one_line(exc)}", file=sys.stderr)

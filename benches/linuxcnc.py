@@ -1,0 +1,83 @@
+"""The controller inside LinuxCNC: servo-thread time of rps3ccpm and the
+agreement of the closed loop with rps3.simulate, for the benchmark report.
+
+Runs `rps3 gcode trajectory2` in LinuxCNC's sim configuration once per law
+(pid, ccs, ccpm; rps3ccpm + rps3leg at LinuxCNC's 1 ms servo period) and
+prints a Markdown section (make bench writes it to target/linuxcnc.md):
+HAL's per-period run time of the rps3ccpm.update function (sampled every
+period; LinuxCNC 2.9 counts CPU clocks, converted at the clock rate of
+/proc/cpuinfo), and each law's leg and contour IAE beside rps3.simulate fed
+the reference LinuxCNC produced. Needs LinuxCNC and `make linuxcnc`.
+"""
+
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from rps3 import linuxcnc
+
+
+def cpu_mhz() -> float:
+    for line in Path("/proc/cpuinfo").read_text().splitlines():
+        if line.startswith("cpu MHz"):
+            return float(line.split(":")[1])
+    return float("nan")
+
+
+def main() -> int:
+    reason = linuxcnc.unavailable()
+    if reason:
+        print(f"benches/linuxcnc.py: skipped: {reason}", file=sys.stderr)
+        return 1
+    mhz = cpu_mhz()
+    with tempfile.TemporaryDirectory() as d:
+        prog = Path(d) / "trajectory2.ngc"
+        prog.write_text(subprocess.run([sys.executable, "-m", "rps3", "gcode", "trajectory2"], check=True,
+                                       capture_output=True, text=True).stdout)
+        rows, timing = [], []
+        for law in linuxcnc.CONTROLLERS:
+            r = linuxcnc.run(prog, controller=law)
+            if r.errors or not r.machine_on:
+                print(f"{law}: LinuxCNC errors {r.errors}", file=sys.stderr)
+                return 1
+            clocks = r.controller_clocks[1:]
+            p50, p95, p99 = np.percentile(clocks, [50, 95, 99])
+            us = lambda c: c / mhz  # noqa: E731  clocks / (clocks per µs)
+            timing.append(f"| {law} | {len(clocks)} | {p50:.0f} ({us(p50):.2f} µs) | {p95:.0f} ({us(p95):.2f} µs) "
+                          f"| {p99:.0f} ({us(p99):.2f} µs) | {clocks.max():.0f} ({us(clocks.max()):.1f} µs) |")
+            for fed, interpolated in (("interpolated", True), ("world", False)):
+                c = linuxcnc.compare_with_simulate(r, law, interpolated=interpolated)
+                lc, ours = c["linuxcnc"], c["rps3"]
+                legs = np.array(lc["leg_iae_mm"]) / np.array(ours["leg_iae_mm"]) - 1
+                rows.append(f"| {law} | {fed} | " + ", ".join(f"{x:.4f}" for x in lc["leg_iae_mm"])
+                            + f" | {lc['tool_contour_mm']:.5f} | {ours['tool_contour_mm']:.5f} "
+                            f"| {np.max(np.abs(legs)):.1e} "
+                            f"| {abs(lc['contour_ab_rad'] / ours['contour_ab_rad'] - 1):.1e} |")
+    print("## rps3 in LinuxCNC (`benches/linuxcnc.py`)\n")
+    print("Trajectory 2 as G-code (`rps3 gcode trajectory2`, G93 blocks, G64 P0.01) run by LinuxCNC 2.9 "
+          "(uspace, POSIX non-realtime on this shared VM) with rps3kins, rps3ccpm and rps3leg at a 1 ms "
+          "servo period; gains: Table 3.1 (pid: its leg PID).\n")
+    print(f"HAL's run time of `rps3ccpm.update` in each servo period (CPU clocks; µs at {mhz:.0f} MHz). One "
+          "period's work: forward kinematics of the joint commands (the reference), its differences, the "
+          "law's cycle (forward kinematics of the feedback, errors, command). Criterion's "
+          "`ffi_joint_fed_1khz/ccpm` times the same call hot in cache; here it runs once per millisecond "
+          "among motion's functions, with cold caches and no realtime kernel.\n")
+    print("| law | periods | median | p95 | p99 | max |\n|---|---|---|---|---|---|")
+    print("\n".join(timing))
+    print("\nThe closed loop beside `rps3.simulate` of the same law and leg model, fed the reference LinuxCNC "
+          "produced: *interpolated* — the pose of the joint commands after motion's cubic interpolator, "
+          "what rps3ccpm follows; *world* — LinuxCNC's world commands (2 periods earlier). Leg IAE "
+          "(mm, mean |command − feedback|) of the LinuxCNC run, tool-tip contour error (mm, true distance "
+          "to the reference path 0.1 m below the platform) of both, and the largest relative difference "
+          "of the leg IAEs and of the α+β contour error.\n")
+    print("| law | reference | leg IAE (LinuxCNC) | tool contour LinuxCNC | tool contour rps3 | "
+          "max leg Δ | α+β contour Δ |\n|---|---|---|---|---|---|---|")
+    print("\n".join(rows))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

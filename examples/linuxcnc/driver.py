@@ -1,0 +1,1 @@
+../../python/rps3/linuxcnc_config/driver.py

@@ -1,0 +1,545 @@
+"""rps3 inside LinuxCNC: the sim configuration and a headless run.
+
+``make linuxcnc`` builds and installs three LinuxCNC modules linked with
+rps3-core's C ABI (crates/rps3-ffi): ``rps3kins`` (kinematics, coordinates
+Z A B), ``rps3ccpm`` (the contour controller in the servo thread) and
+``rps3leg`` (the identified leg drives, simulated). This module writes the
+configuration (:func:`write_config`, ``rps3 linuxcnc config``) and runs a
+G-code program in it headless (:func:`run`, ``rps3 linuxcnc run``): LinuxCNC
+is started as an ordinary user (created when run as root), its DISPLAY is
+``examples/linuxcnc/driver.py`` under Debian's /usr/bin/python3, and the
+servo thread's samples come back as one row per servo period.
+
+Units at this edge are LinuxCNC's: mm and degrees. The machine's numbers
+(geometry, stroke, workspace, speed limits) come from a machine description
+file (:meth:`rps3.Machine.from_file`); nothing is duplicated by hand.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pwd
+import shutil
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence
+
+import numpy as np
+
+from .machine import Machine
+
+MODULES = ("rps3kins", "rps3ccpm", "rps3leg")
+MODULE_DIR = Path("/usr/lib/linuxcnc/modules")
+CONTROLLERS = ("pid", "ccs", "ccpm")
+MODELS = ("thesis", "exact")
+#: The user LinuxCNC runs as when rps3 is run as root (it refuses root).
+USER = "rps3cnc"
+#: LinuxCNC's servo period here, ns (1 ms, as in its sample configs).
+SERVO_PERIOD_NS = 1_000_000
+#: halsampler prints 6 decimals: the HAL file scales every sampled value by this first.
+SAMPLE_SCALE = 1e6
+#: Following-error limit of each leg, mm: the simulated legs (3.26) lag a few mm at full speed.
+FERROR_MM = 20.0
+CSV_HEADER = "t,z,a,b,j0_cmd,j1_cmd,j2_cmd,j0_fb,j1_fb,j2_fb"
+
+_HERE = Path(__file__).resolve().parent
+
+
+class LinuxCNCError(RuntimeError):
+    """LinuxCNC is missing, did not start, or a run did not finish."""
+
+
+def config_source() -> Path:
+    """The directory with the static parts of the configuration (HAL file,
+    driver), shipped in the package; examples/linuxcnc links to them."""
+    return _HERE / "linuxcnc_config"
+
+
+def unavailable() -> Optional[str]:
+    """Why a LinuxCNC run cannot happen here, or None when it can."""
+    for tool in ("linuxcnc", "halcmd", "halsampler"):
+        if shutil.which(tool) is None:
+            return f"{tool} not found (apt-get install --no-install-recommends linuxcnc-uspace-dev)"
+    if not Path("/usr/bin/python3").exists():
+        return "/usr/bin/python3 (with LinuxCNC's python3-linuxcnc module) not found"
+    missing = [m for m in MODULES if not (MODULE_DIR / f"{m}.so").exists()]
+    if missing:
+        return f"modules {', '.join(missing)} not installed in {MODULE_DIR} (run: make linuxcnc)"
+    return None
+
+
+def _description(machine: Machine) -> Dict[str, Any]:
+    """The machine description file's content (the one source of its numbers)."""
+    try:
+        import tomllib
+    except ImportError:  # Python < 3.11
+        import tomli as tomllib  # type: ignore[no-redef]
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "machine.toml"
+        machine.to_file(path)
+        with open(path, "rb") as f:
+            return tomllib.load(f)
+
+
+def _numbers(values: Sequence[float]) -> str:
+    # repr is the shortest text that reads back as the same double (strtod).
+    return ",".join(repr(float(v)) for v in values)
+
+
+def module_parameters(machine: Optional[Machine] = None) -> Dict[str, str]:
+    """The machine as the modules' parameters (model, base, platform,
+    stroke, workspace), values as loadrt takes them."""
+    machine = machine or Machine.thesis()
+    d = _description(machine)
+    g, lim = d["geometry"], d["limits"]
+    flat = lambda rows: [x for row in rows for x in row]  # noqa: E731
+    return {
+        "model": machine.model,
+        "base": _numbers(flat(g["base_joints"])),
+        "platform": _numbers(flat(g["platform_joints"])),
+        "stroke": _numbers(lim["stroke"]),
+        "workspace": _numbers([*lim["z"], *lim["alpha"], *lim["beta"]]),
+    }
+
+
+_INI = """\
+# rps3 on LinuxCNC, simulated (headless). Written by `rps3 linuxcnc config`
+# from the machine description file; edit that file, not this one.
+# Units: mm, degrees. Joints 0, 1, 2 are legs 1, 2, 3.
+
+[EMC]
+VERSION = 1.1
+MACHINE = rps3-sim
+
+[DISPLAY]
+DISPLAY = ./driver.py
+POSITION_OFFSET = RELATIVE
+POSITION_FEEDBACK = ACTUAL
+
+[RPS3]
+# The job the driver runs (JSON: mode, program or poses, output paths).
+JOB = job.json
+LAW = {law}
+
+[TASK]
+TASK = milltask
+CYCLE_TIME = 0.001
+
+[RS274NGC]
+PARAMETER_FILE = rps3.var
+
+[EMCMOT]
+EMCMOT = motmod
+COMM_TIMEOUT = 1.0
+SERVO_PERIOD = {period}
+
+[EMCIO]
+EMCIO = io
+CYCLE_TIME = 0.100
+TOOL_TABLE = rps3.tbl
+
+[HAL]
+# machine.hal loads rps3's modules with the machine's numbers (written with
+# this file); rps3.hal loads the motion controller and wires the loop.
+HALFILE = machine.hal
+HALFILE = rps3.hal
+
+[TRAJ]
+COORDINATES = Z A B
+LINEAR_UNITS = mm
+ANGULAR_UNITS = degree
+DEFAULT_LINEAR_VELOCITY = {z_speed}
+MAX_LINEAR_VELOCITY = {z_speed}
+DEFAULT_LINEAR_ACCELERATION = {z_accel}
+MAX_LINEAR_ACCELERATION = {z_accel}
+DEFAULT_ANGULAR_VELOCITY = {tilt_speed}
+MAX_ANGULAR_VELOCITY = {tilt_speed}
+POSITION_FILE = position.txt
+
+[KINS]
+JOINTS = 3
+# machine.hal loads rps3kins with the machine's parameters.
+KINEMATICS = rps3kins
+
+[AXIS_Z]
+MIN_LIMIT = {z_min}
+MAX_LIMIT = {z_max}
+MAX_VELOCITY = {z_speed}
+MAX_ACCELERATION = {z_accel}
+
+[AXIS_A]
+MIN_LIMIT = {a_min}
+MAX_LIMIT = {a_max}
+MAX_VELOCITY = {tilt_speed}
+MAX_ACCELERATION = {tilt_accel}
+
+[AXIS_B]
+MIN_LIMIT = {b_min}
+MAX_LIMIT = {b_max}
+MAX_VELOCITY = {tilt_speed}
+MAX_ACCELERATION = {tilt_accel}
+{joints}"""
+
+_JOINT = """
+[JOINT_{i}]
+TYPE = LINEAR
+MIN_LIMIT = {l_min}
+MAX_LIMIT = {l_max}
+MAX_VELOCITY = {leg_speed}
+MAX_ACCELERATION = {leg_accel}
+FERROR = {ferror}
+MIN_FERROR = {ferror}
+# Homed where it stands: the simulated leg starts at the home pose's length.
+HOME = {home}
+HOME_OFFSET = {home}
+HOME_SEARCH_VEL = 0
+HOME_LATCH_VEL = 0
+HOME_SEQUENCE = 0
+"""
+
+
+def home_lengths_mm(machine: Machine) -> np.ndarray:
+    """Leg lengths at the machine's home pose, mm (the simulated legs start there)."""
+    return np.asarray(machine.inverse_kinematics(machine.home_pose(), check=False)) * 1000.0
+
+
+def write_config(directory: "os.PathLike[str] | str", machine: Optional[Machine] = None,
+                 controller: str = "ccpm") -> Path:
+    """Write the sim configuration for ``machine`` and ``controller`` into
+    ``directory``: ``rps3.ini`` and ``machine.hal`` (from the machine
+    description), ``rps3.hal``, ``driver.py``, an empty tool table. Returns
+    the INI's path."""
+    if controller not in CONTROLLERS:
+        raise ValueError(f"controller must be one of {', '.join(CONTROLLERS)}, not {controller!r}")
+    machine = machine or Machine.thesis()
+    out = Path(directory)
+    out.mkdir(parents=True, exist_ok=True)
+    d = _description(machine)
+    lim, mot = d["limits"], d["motion"]
+    deg = np.degrees
+    home = home_lengths_mm(machine)
+    params = module_parameters(machine)
+    joints = "".join(
+        _JOINT.format(i=i, l_min=repr(lim["stroke"][0] * 1e3), l_max=repr(lim["stroke"][1] * 1e3),
+                      leg_speed=repr(mot["leg_speed"] * 1e3), leg_accel=repr(mot["leg_acceleration"] * 1e3),
+                      home=repr(float(home[i])), ferror=FERROR_MM)
+        for i in range(3))
+    ini = _INI.format(
+        law=controller, period=SERVO_PERIOD_NS,
+        z_min=repr(lim["z"][0] * 1e3), z_max=repr(lim["z"][1] * 1e3),
+        a_min=repr(float(deg(lim["alpha"][0]))), a_max=repr(float(deg(lim["alpha"][1]))),
+        b_min=repr(float(deg(lim["beta"][0]))), b_max=repr(float(deg(lim["beta"][1]))),
+        z_speed=repr(mot["z_speed"] * 1e3), z_accel=repr(mot["z_acceleration"] * 1e3),
+        tilt_speed=repr(float(deg(mot["tilt_speed"]))), tilt_accel=repr(float(deg(mot["tilt_acceleration"]))),
+        joints=joints)
+    (out / "rps3.ini").write_text(ini)
+    # Literal loadrt lines: halcmd cuts a line with long INI substitutions.
+    machine_args = " ".join(f"{k}={v}" for k, v in params.items())
+    (out / "machine.hal").write_text(
+        "# rps3's modules with the machine's numbers (m, rad), written by `rps3 linuxcnc config`\n"
+        "# from the machine description file; numbers are repr()s, read back exactly.\n"
+        f"loadrt rps3kins {machine_args}\n"
+        f"loadrt rps3ccpm law={controller} {machine_args}\n"
+        f"loadrt rps3leg start={_numbers(home / 1000.0)}\n")
+    source = config_source()
+    for name in ("rps3.hal", "driver.py"):
+        if (out / name).resolve() != (source / name).resolve():
+            shutil.copy(source / name, out / name)
+    os.chmod(out / "driver.py", 0o755)
+    (out / "rps3.tbl").write_text("")
+    return out / "rps3.ini"
+
+
+@dataclass
+class LinuxCNCRun:
+    """What a headless LinuxCNC run gave back."""
+
+    #: One row per servo period: t (s), z (mm), a, b (deg), rps3kins' joint
+    #: commands, joint feedback, joint commands after motion's interpolator
+    #: (mm), rps3ccpm's run time that period (CPU clocks).
+    samples: np.ndarray
+    #: LinuxCNC's error messages, in order.
+    errors: List[str]
+    #: Whether the machine was still on at the end (False after a fault stopped it).
+    machine_on: Optional[bool]
+    #: Readings of the "poses" job: world_cmd, world_fb, joint_cmd, joint_fb per pose.
+    poses: List[Dict[str, List[float]]] = field(default_factory=list)
+    #: rps3ccpm's HAL function time (time, tmax) and the servo thread's tmax, CPU clocks.
+    servo_time: Dict[str, int] = field(default_factory=dict)
+    #: The driver's own failure (a timeout), if any.
+    failure: Optional[str] = None
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.samples[:, 0]
+
+    @property
+    def world(self) -> np.ndarray:
+        """Commanded world pose per period: z (mm), a, b (deg)."""
+        return self.samples[:, 1:4]
+
+    @property
+    def joint_cmd(self) -> np.ndarray:
+        return self.samples[:, 4:7]
+
+    @property
+    def joint_fb(self) -> np.ndarray:
+        return self.samples[:, 7:10]
+
+    @property
+    def drive_cmd(self) -> np.ndarray:
+        """The joint commands rps3ccpm follows: rps3kins' output after
+        motion's cubic interpolator (``motor-pos-cmd``, ~2 periods behind), mm."""
+        return self.samples[:, 10:13]
+
+    @property
+    def controller_clocks(self) -> np.ndarray:
+        """rps3ccpm's run time in each servo period (HAL's ``rps3ccpm.update.time``), CPU clocks."""
+        return self.samples[:, 13]
+
+    def write_csv(self, path: "os.PathLike[str] | str") -> None:
+        """The samples as CSV with the header ``t,z,a,b,j0_cmd,…,j2_fb``."""
+        from ._io import output_path, write_text
+
+        lines = [CSV_HEADER] + [",".join(repr(float(x)) for x in row) for row in self.samples[:, :10]]
+        write_text(output_path(path, "--out"), "\n".join(lines) + "\n")
+
+
+def _user() -> Optional[pwd.struct_passwd]:
+    """The ordinary user LinuxCNC runs as (created if rps3 runs as root)."""
+    if os.geteuid() != 0:
+        return None
+    try:
+        return pwd.getpwnam(USER)
+    except KeyError:
+        subprocess.run(["useradd", "--create-home", "--shell", "/bin/sh", USER], check=True,
+                       capture_output=True)
+        return pwd.getpwnam(USER)
+
+
+def _read_samples(path: Path, period: float) -> np.ndarray:
+    if not path.exists() or path.stat().st_size == 0:
+        return np.zeros((0, 14))
+    rows = []
+    with open(path) as f:
+        for line in f:
+            parts = line.split()
+            if not parts or parts[0] == "overrun":
+                raise LinuxCNCError("halsampler overran: samples were lost")
+            rows.append([float(x) for x in parts])
+    raw = np.asarray(rows, dtype=float)
+    if raw.ndim != 2 or raw.shape[1] != 14:
+        raise LinuxCNCError(f"unexpected halsampler output shape {raw.shape}")
+    n = raw[:, 0]
+    if np.any(np.diff(n) != 1):
+        raise LinuxCNCError("halsampler sample numbers are not consecutive")
+    # motion writes axis.L.pos-cmd once the planner runs: until the first
+    # move the pins read 0 (z = 0 is no pose of the machine). Those leading
+    # periods, at rest at the homed position, are left out.
+    valid = np.flatnonzero(raw[:, 1] != 0.0)
+    if len(valid) == 0:
+        return np.zeros((0, 14))
+    raw = raw[valid[0]:]
+    n = n[valid[0]:]
+    out = np.empty_like(raw)
+    out[:, 0] = (n - n[0]) * period
+    out[:, 1:13] = raw[:, 1:13] / SAMPLE_SCALE
+    out[:, 13] = raw[:, 13]
+    return out
+
+
+def _linuxcnc(job: Dict[str, Any], machine: Optional[Machine], controller: str,
+              program: Optional[Path], timeout: float) -> LinuxCNCRun:
+    reason = unavailable()
+    if reason:
+        raise LinuxCNCError(f"LinuxCNC is not available: {reason}")
+    user = _user()
+    stage = Path(tempfile.mkdtemp(prefix="rps3-linuxcnc-"))
+    try:
+        os.chmod(stage, 0o755)
+        write_config(stage, machine, controller)
+        if program is not None:
+            shutil.copy(program, stage / "program.ngc")
+            job["program"] = str(stage / "program.ngc")
+        job.update(samples=str(stage / "samples.txt"), result=str(stage / "result.json"), timeout=timeout)
+        (stage / "job.json").write_text(json.dumps(job))
+        env = dict(os.environ)
+        # LinuxCNC's own Python (for the linuxcnc module) is Debian's, not ours.
+        for key in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV"):
+            env.pop(key, None)
+        env["PATH"] = "/usr/bin:/bin:/usr/sbin:/sbin"
+        cmd = ["linuxcnc", str(stage / "rps3.ini")]
+        if user is not None:
+            for p in [stage, *stage.iterdir()]:
+                os.chown(p, user.pw_uid, user.pw_gid)
+            env.update(HOME=user.pw_dir, USER=USER, LOGNAME=USER)
+            cmd = ["runuser", "-u", USER, "--"] + cmd
+        try:
+            proc = subprocess.run(cmd, cwd=stage, env=env, capture_output=True, text=True,
+                                  timeout=timeout + 60)
+        except subprocess.TimeoutExpired as exc:
+            subprocess.run(["pkill", "-u", USER, "-f", "rtapi_app|milltask|driver.py"], check=False)
+            raise LinuxCNCError(f"LinuxCNC did not finish within {timeout + 60:.0f} s") from exc
+        result_path = stage / "result.json"
+        if not result_path.exists():
+            tail = "\n".join((proc.stdout + proc.stderr).splitlines()[-30:])
+            raise LinuxCNCError(f"LinuxCNC exited ({proc.returncode}) without a result:\n{tail}")
+        result = json.loads(result_path.read_text())
+        samples = _read_samples(stage / "samples.txt", SERVO_PERIOD_NS * 1e-9)
+        return LinuxCNCRun(samples=samples, errors=result["errors"], machine_on=result["machine_on"],
+                           poses=result["poses"], servo_time=result["servo_time"], failure=result["failure"])
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+def run(program: "os.PathLike[str] | str", out: "os.PathLike[str] | str | None" = None,
+        controller: str = "ccpm", machine: Optional[Machine] = None, timeout: float = 300.0,
+        inject: Optional[Dict[str, Any]] = None) -> LinuxCNCRun:
+    """Run G-code ``program`` in the sim configuration headless; with ``out``
+    write the servo-period samples there as CSV. Raises :class:`LinuxCNCError`
+    when LinuxCNC is missing or the run does not finish; LinuxCNC's own
+    errors (a fault, a limit) are in the result's ``errors``. ``inject``
+    (tests): ``{"after": s, "halcmd": [[arg, ...], ...]}``, HAL commands run
+    that long into the program."""
+    if controller not in CONTROLLERS:
+        raise ValueError(f"controller must be one of {', '.join(CONTROLLERS)}, not {controller!r}")
+    path = Path(program)
+    if not path.is_file():
+        raise FileNotFoundError(f"no such program: {path}")
+    job: Dict[str, Any] = {"mode": "program"}
+    if inject is not None:
+        job["inject"] = {"after": float(inject["after"]), "halcmd": [[str(a) for a in c] for c in inject["halcmd"]]}
+    result = _linuxcnc(job, machine, controller, path, timeout)
+    if out is not None:
+        result.write_csv(out)
+    return result
+
+
+def visit_poses(poses: Any, machine: Optional[Machine] = None, controller: str = "ccpm",
+                timeout: float = 300.0) -> LinuxCNCRun:
+    """Move LinuxCNC through ``poses`` (N×3: z mm, a, b deg) by MDI and read
+    back, at each, the world command, the joint commands (rps3kins' inverse),
+    the joint feedback and LinuxCNC's world position of it (rps3kins' forward)."""
+    p = np.asarray(poses, dtype=float).reshape(-1, 3)
+    return _linuxcnc({"mode": "poses", "poses": p.tolist()}, machine, controller, None, timeout)
+
+
+def reference(samples: np.ndarray, machine: Optional[Machine] = None, interpolated: bool = True) -> "Any":
+    """The reference LinuxCNC's planner produced, as an rps3 trajectory (m,
+    rad), rates and accelerations by backward differences over the servo
+    period. ``interpolated=True``: the pose of the joint commands after
+    motion's cubic interpolator (forward kinematics of ``drive_cmd``) — what
+    rps3ccpm follows, sample for sample; ``False``: the world commands
+    (``axis.L.pos-cmd``) themselves, ~2 periods earlier."""
+    from .trajectory import Trajectory
+
+    t = samples[:, 0]
+    if interpolated:
+        machine = machine or Machine.thesis()
+        guess = np.array([samples[0, 1] * 1e-3, np.radians(samples[0, 2]), np.radians(samples[0, 3])])
+        q = machine.forward_kinematics(samples[:, 10:13] * 1e-3, guess=guess, check_stroke=False).pose
+    else:
+        q = np.column_stack([samples[:, 1] * 1e-3, np.radians(samples[:, 2]), np.radians(samples[:, 3])])
+    dt = SERVO_PERIOD_NS * 1e-9
+    qd = np.vstack([np.zeros((1, 3)), np.diff(q, axis=0) / dt])
+    qdd = np.vstack([np.zeros((1, 3)), np.diff(qd, axis=0) / dt])
+    return Trajectory.from_samples(t, q, qd, qdd, name="linuxcnc")
+
+
+def contour_metrics(t: np.ndarray, reference_q: np.ndarray, actual_q: np.ndarray, legs_cmd: np.ndarray,
+                    legs: np.ndarray, tool_length: float = 0.1) -> Dict[str, Any]:
+    """The same measures for any run, from its reference poses, true poses
+    and leg lengths (SI): leg IAE per leg (mean |IK(q_d) − L|, mm), the true
+    contour error in pose space (distance of z and of (α, β) to the
+    reference's polylines, matched within ±1 s: mm and rad) and at the tool
+    tip ``tool_length`` below the platform (mm)."""
+    from .simulation import _distance_to_polyline
+
+    dt = float(t[1] - t[0])
+    window = max(1, int(np.ceil(1.0 / dt)))
+    offset = np.array([0.0, 0.0, -tool_length])
+    full = lambda q: np.column_stack([np.zeros(len(q)), np.zeros(len(q)), q, np.zeros(len(q))])  # noqa: E731
+    tool = _distance_to_polyline(Machine.platform_points(full(actual_q), offset),
+                                 Machine.platform_points(full(reference_q), offset), window)
+    lift = lambda x: np.column_stack([x, np.zeros((len(x), 2))])  # noqa: E731
+    dz = _distance_to_polyline(lift(actual_q[:, 0]), lift(reference_q[:, 0]), window)
+    ab = lambda q: np.column_stack([q[:, 1], q[:, 2], np.zeros(len(q))])  # noqa: E731
+    dab = _distance_to_polyline(ab(actual_q), ab(reference_q), window)
+    return {
+        "leg_iae_mm": (np.mean(np.abs(legs_cmd - legs), axis=0) * 1e3).tolist(),
+        "contour_z_mm": float(np.mean(dz) * 1e3),
+        "contour_ab_rad": float(np.mean(dab)),
+        "tool_contour_mm": float(np.mean(tool) * 1e3),
+    }
+
+
+def gains(controller: str) -> Dict[str, Any]:
+    """The gains rps3ccpm runs by default (``rps3_thesis_gains`` of the C
+    ABI): Table 3.1 (trajectory 2) — for ``pid`` its leg PID alone, so that
+    the three laws differ only in their coupling."""
+    from .simulation import preset
+
+    g = preset("trajectory2", "ccs" if controller == "pid" else controller)
+    if controller == "pid":
+        g.update(contour_kp=0.0, contour_ki=0.0)
+    return g
+
+
+def compare_with_simulate(result: LinuxCNCRun, controller: str, machine: Optional[Machine] = None,
+                          interpolated: bool = True) -> Dict[str, Dict[str, Any]]:
+    """The closed loop in LinuxCNC beside :func:`rps3.simulate` of the same
+    controller on the same leg model, fed the reference LinuxCNC's planner
+    produced (blending included) at the same servo period, with the gains
+    rps3ccpm runs (:func:`gains`). Both runs are measured by
+    :func:`contour_metrics`: LinuxCNC's true pose is rps3's forward
+    kinematics of the legs' feedback."""
+    from .simulation import simulate
+
+    machine = machine or Machine.thesis()
+    s = result.samples
+    traj = reference(s, machine, interpolated)
+    run = simulate(traj, controller, gains=gains(controller), dt=SERVO_PERIOD_NS * 1e-9,
+                   machine=machine)
+    q_ref = traj.sample(s[:, 0]).q
+    legs_lc = s[:, 7:10] * 1e-3
+    q_lc = machine.forward_kinematics(legs_lc, check_stroke=False).pose
+    n = min(len(run), len(s))
+    # pose_true is the full pose (x, y, z, α, β, γ).
+    ours = contour_metrics(s[:n, 0], q_ref[:n], run.pose_true[:n, 2:5], run.lengths_reference[:n],
+                           run.lengths_true[:n])
+    theirs = contour_metrics(s[:n, 0], q_ref[:n], q_lc[:n], s[:n, 10:13] * 1e-3, legs_lc[:n])
+    return {"linuxcnc": theirs, "rps3": ours}
+
+
+def add_arguments(parser: Any) -> None:
+    """The ``rps3 linuxcnc {config,run}`` arguments, on an argparse parser."""
+    sub = parser.add_subparsers(dest="linuxcnc_command", required=True)
+    c = sub.add_parser("config", help="write the sim configuration into a folder")
+    r = sub.add_parser("run", help="run a G-code program headless, one CSV row per servo period")
+    r.add_argument("program", help="G-code file (Z A B, mm and degrees)")
+    for p in (c, r):
+        p.add_argument("--out", required=True, help="folder (config) or CSV file (run)")
+        p.add_argument("--controller", choices=CONTROLLERS, default="ccpm")
+        p.add_argument("--machine", help="machine description file (default: the thesis machine)")
+        p.add_argument("--model", choices=MODELS, default="thesis", help="kinematic model of rps3kins")
+    r.add_argument("--timeout", type=float, default=300.0, help="seconds the program may take")
+
+
+def command(args: Any) -> int:
+    """Run ``rps3 linuxcnc config`` or ``rps3 linuxcnc run`` from parsed arguments."""
+    machine = (Machine.from_file(args.machine, model=args.model) if args.machine
+               else Machine.thesis(model=args.model))
+    if args.linuxcnc_command == "config":
+        print(write_config(args.out, machine, args.controller))
+        return 0
+    result = run(args.program, args.out, args.controller, machine, args.timeout)
+    for e in result.errors:
+        print(f"LinuxCNC: {e}", file=sys.stderr)
+    if result.failure:
+        print(f"rps3 linuxcnc: {result.failure}", file=sys.stderr)
+    print(f"wrote {args.out}: {len(result.samples)} servo periods")
+    return 0 if not result.errors and not result.failure and result.machine_on else 1

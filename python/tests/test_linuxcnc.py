@@ -1,0 +1,158 @@
+"""rps3 inside LinuxCNC (headless): rps3kins against rps3's kinematics, a
+G-code program through the kinematics, the closed loop rps3ccpm + rps3leg
+against rps3.simulate fed the reference LinuxCNC's planner produced, and
+faults stopping the machine with LinuxCNC's own errors.
+
+Needs LinuxCNC (Debian's linuxcnc-uspace-dev) and the modules (make
+linuxcnc). Without them these tests skip with the reason; with
+RPS3_REQUIRE_LINUXCNC=1 (set by .ci/run once the packages installed) a
+missing piece fails instead."""
+
+import csv
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import rps3
+from rps3 import linuxcnc
+
+REASON = linuxcnc.unavailable()
+if REASON and os.environ.get("RPS3_REQUIRE_LINUXCNC") == "1":
+    raise RuntimeError(f"RPS3_REQUIRE_LINUXCNC=1 but LinuxCNC cannot run: {REASON}")
+pytestmark = pytest.mark.skipif(REASON is not None, reason=f"LINUXCNC TESTS SKIPPED: {REASON}")
+
+NM = 1e-9  # mm: the agreement the kinematics module must reach (absolute)
+
+
+def grid(machine):
+    """Poses (z mm, a, b deg) over the workspace whose legs are inside the stroke."""
+    out = []
+    for z in np.linspace(256.0, 300.0, 4):
+        for a in (-8.0, 0.0, 8.0):
+            for b in (-8.0, 0.0, 8.0):
+                q = np.array([z * 1e-3, np.radians(a), np.radians(b)])
+                try:
+                    machine.inverse_kinematics(q)
+                except rps3.Rps3Error:
+                    continue
+                out.append((float(z), a, b))
+    return out
+
+
+@pytest.mark.parametrize("model", ["thesis", "exact"])
+def test_rps3kins_matches_rps3_over_a_grid(model):
+    m = rps3.Machine.thesis(model=model)
+    poses = grid(m)
+    assert len(poses) >= 20
+    r = linuxcnc.visit_poses(poses, machine=m)
+    assert r.failure is None and r.errors == [] and r.machine_on, (r.failure, r.errors)
+    world = np.array([p["world_cmd"] for p in r.poses])
+    joints = np.array([p["joint_cmd"] for p in r.poses])
+    fb = np.array([p["joint_fb"] for p in r.poses])
+    world_fb = np.array([p["world_fb"] for p in r.poses])
+    assert np.max(np.abs(world - np.array(poses))) < 1e-9
+    # Inverse: rps3kins' joint commands are rps3's IK of LinuxCNC's world command.
+    q = np.column_stack([world[:, 0] * 1e-3, np.radians(world[:, 1]), np.radians(world[:, 2])])
+    assert np.max(np.abs(m.inverse_kinematics(q, check=False) * 1e3 - joints)) < NM
+    # Forward: LinuxCNC's world position of the joint feedback is rps3's FK of it.
+    fk = np.array([m.forward_kinematics(f * 1e-3, check_stroke=False).pose for f in fb])
+    assert np.max(np.abs(fk[:, 0] * 1e3 - world_fb[:, 0])) < NM
+    assert np.max(np.abs(np.degrees(fk[:, 1:]) - world_fb[:, 1:])) < 1e-9
+
+
+@pytest.fixture(scope="module")
+def program(tmp_path_factory):
+    path = tmp_path_factory.mktemp("gcode") / "trajectory2.ngc"
+    out = subprocess.run([sys.executable, "-m", "rps3", "gcode", "trajectory2"], check=True,
+                         capture_output=True, text=True).stdout
+    path.write_text(out)
+    return path
+
+
+@pytest.fixture(scope="module")
+def ccpm_run(program, tmp_path_factory):
+    csv_path = tmp_path_factory.mktemp("run") / "run.csv"
+    proc = subprocess.run([sys.executable, "-m", "rps3", "linuxcnc", "run", str(program), "--out", str(csv_path),
+                           "--controller", "ccpm"], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    return csv_path, linuxcnc.run(program, controller="ccpm")
+
+
+def test_program_joints_are_rps3_ik_of_linuxcnc_world(ccpm_run):
+    csv_path, _ = ccpm_run
+    with open(csv_path) as f:
+        rows = list(csv.reader(f))
+    assert ",".join(rows[0]) == linuxcnc.CSV_HEADER
+    data = np.array(rows[1:], dtype=float)
+    assert len(data) > 7000  # trajectory 2 takes 7 s at 1 ms
+    assert np.allclose(np.diff(data[:, 0]), 1e-3)
+    q = np.column_stack([data[:, 1] * 1e-3, np.radians(data[:, 2]), np.radians(data[:, 3])])
+    ik = rps3.Machine.thesis().inverse_kinematics(q, check=False) * 1e3
+    assert np.max(np.abs(ik - data[:, 4:7])) < NM
+    # The platform really followed the circle of trajectory 2 (alpha to 11.5 deg).
+    assert np.ptp(data[:, 2]) > 20.0 and np.ptp(data[:, 7:10]) > 5.0
+
+
+def test_closed_loop_in_linuxcnc_matches_rps3_simulate(ccpm_run):
+    _, r = ccpm_run
+    assert r.errors == [] and r.machine_on
+    # Fed the pose rps3ccpm follows (after motion's interpolator): the same computation.
+    same = linuxcnc.compare_with_simulate(r, "ccpm")
+    # Fed LinuxCNC's world commands themselves (2 servo periods earlier).
+    world = linuxcnc.compare_with_simulate(r, "ccpm", interpolated=False)
+    for cmp, tol in ((same, 1e-6), (world, 0.05)):
+        lc, ours = cmp["linuxcnc"], cmp["rps3"]
+        np.testing.assert_allclose(lc["leg_iae_mm"], ours["leg_iae_mm"], rtol=tol)
+        for key in ("contour_z_mm", "contour_ab_rad", "tool_contour_mm"):
+            assert lc[key] == pytest.approx(ours[key], rel=tol), key
+    # The loop did work: legs lag by a fraction of a mm, the contour far less.
+    assert 0.05 < min(same["linuxcnc"]["leg_iae_mm"]) < 2.0
+    assert same["linuxcnc"]["tool_contour_mm"] < 0.5 * min(same["linuxcnc"]["leg_iae_mm"])
+    # rps3ccpm ran every period, timed by HAL.
+    assert np.all(r.controller_clocks[1:] > 0)
+
+
+def test_pid_in_linuxcnc_matches_and_contours_worse_than_ccpm(program, ccpm_run):
+    _, ccpm = ccpm_run
+    pid = linuxcnc.run(program, controller="pid")
+    assert pid.errors == [] and pid.machine_on
+    cmp = linuxcnc.compare_with_simulate(pid, "pid")
+    np.testing.assert_allclose(cmp["linuxcnc"]["leg_iae_mm"], cmp["rps3"]["leg_iae_mm"], rtol=1e-6)
+    ccpm_cmp = linuxcnc.compare_with_simulate(ccpm, "ccpm")
+    assert ccpm_cmp["linuxcnc"]["tool_contour_mm"] < cmp["linuxcnc"]["tool_contour_mm"]
+
+
+def _program(tmp_path, body):
+    p = tmp_path / "fault.ngc"
+    p.write_text("%\nG21 G90 G94 G64\n" + body + "\nM2\n%\n")
+    return p
+
+
+def test_unreachable_move_is_refused_with_linuxcncs_error(tmp_path):
+    r = linuxcnc.run(_program(tmp_path, "G1 F600 Z278\nG1 F600 Z330"))
+    assert r.failure is None and r.machine_on  # refused, LinuxCNC still running
+    assert any("Z" in e and "limit" in e for e in r.errors), r.errors
+
+
+def test_leg_past_its_stroke_is_refused_with_linuxcncs_error(tmp_path):
+    # Inside every axis range, but leg 1 would need more than 315 mm.
+    m = rps3.Machine.thesis()
+    q = np.array([0.305, np.radians(-20.0), 0.0])
+    assert m.inverse_kinematics(q, check=False)[0] > m.stroke[1]
+    r = linuxcnc.run(_program(tmp_path, "G1 F600 Z305 A-20 B0"))
+    assert r.failure is None and r.machine_on
+    assert any("joint 0" in e and "limit" in e for e in r.errors), r.errors
+
+
+def test_controller_fault_stops_the_machine(program):
+    # The feedback wire of leg 1 breaks 1 s into the program: the measured
+    # length (0) is outside the stroke, rps3ccpm latches a measurement fault,
+    # its fault pin is the joints' amplifier fault, and motion stops.
+    r = linuxcnc.run(program, inject={"after": 1.0, "halcmd": [["unlinkp", "rps3ccpm.joint.0.pos-fb"],
+                                                               ["setp", "rps3ccpm.joint.0.pos-fb", "0"]]})
+    assert r.failure is None
+    assert r.machine_on is False
+    assert any("amplifier fault" in e.lower() for e in r.errors), r.errors
