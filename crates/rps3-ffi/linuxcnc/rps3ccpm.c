@@ -37,16 +37,7 @@ MODULE_DESCRIPTION("rps3 contour controller (PID, CCS, CCPM) for three legs");
 
 static char *law = "ccpm";
 RTAPI_MP_STRING(law, "position law: pid, ccs or ccpm");
-static char *model = "thesis";
-RTAPI_MP_STRING(model, "kinematic model: thesis or exact");
-static char *base[9];
-RTAPI_MP_ARRAY_STRING(base, 9, "base joints b_i, m");
-static char *platform[9];
-RTAPI_MP_ARRAY_STRING(platform, 9, "platform joints a_i, m");
-static char *stroke[2];
-RTAPI_MP_ARRAY_STRING(stroke, 2, "leg stroke min,max, m");
-static char *workspace[6];
-RTAPI_MP_ARRAY_STRING(workspace, 6, "workspace ranges, m and rad");
+RPS3_MACHINE_PARAMETERS;
 
 struct rps3ccpm {
     hal_float_t *cmd[3], *fb[3], *drive[3];
@@ -181,10 +172,7 @@ static int make_pins(void) {
 }
 
 int rtapi_app_main(void) {
-    rps3_geometry g = rps3_thesis_geometry();
     rps3_gains d;
-    double ws[6];
-    int m, r;
     if (strcmp(law, "pid") == 0) law_code = RPS3_LAW_PID;
     else if (strcmp(law, "ccs") == 0) law_code = RPS3_LAW_CCS;
     else if (strcmp(law, "ccpm") == 0) law_code = RPS3_LAW_CCPM;
@@ -192,28 +180,8 @@ int rtapi_app_main(void) {
         rtapi_print_msg(RTAPI_MSG_ERR, "rps3ccpm: law must be pid, ccs or ccpm, not '%s'\n", law);
         return -EINVAL;
     }
-    if (strcmp(model, "thesis") == 0) m = RPS3_MODEL_THESIS;
-    else if (strcmp(model, "exact") == 0) m = RPS3_MODEL_EXACT;
-    else {
-        rtapi_print_msg(RTAPI_MSG_ERR, "rps3ccpm: model must be thesis or exact, not '%s'\n", model);
-        return -EINVAL;
-    }
-    if (rps3_parse_numbers("rps3ccpm", "base", base, 9, &g.base_joints[0][0]) < 0 ||
-        rps3_parse_numbers("rps3ccpm", "platform", platform, 9, &g.platform_joints[0][0]) < 0 ||
-        rps3_parse_numbers("rps3ccpm", "stroke", stroke, 2, g.stroke) < 0)
-        return -EINVAL;
-    r = rps3_parse_numbers("rps3ccpm", "workspace", workspace, 6, ws);
-    if (r < 0) return -EINVAL;
-    if (r == 0) {
-        g.z[0] = ws[0]; g.z[1] = ws[1];
-        g.alpha[0] = ws[2]; g.alpha[1] = ws[3];
-        g.beta[0] = ws[4]; g.beta[1] = ws[5];
-    }
-    kinematics = rps3_kinematics_open(g, m);
-    if (kinematics < 0) {
-        rtapi_print_msg(RTAPI_MSG_ERR, "rps3ccpm: geometry refused: %s\n", rps3_status_message(kinematics));
-        return -EINVAL;
-    }
+    kinematics = rps3_open_machine("rps3ccpm", model, base, platform, stroke, workspace);
+    if (kinematics < 0) return -EINVAL;
     comp_id = hal_init("rps3ccpm");
     if (comp_id < 0) goto fail;
     self = hal_malloc(sizeof(*self));

@@ -7,6 +7,7 @@
 #define RPS3HAL_H
 
 #include "rtapi.h"
+#include "rps3.h"
 #include <stdlib.h> /* strtod: uspace modules run in a userspace process */
 #include <math.h>
 #include <string.h>
@@ -14,7 +15,7 @@
 /* Parse `n` numbers from `strings` (NULL entries: parameter not given).
  * Returns 1 when none was given (keep the default), 0 when all n were
  * given and finite, -1 (with a message naming `name`) otherwise. */
-static int rps3_parse_numbers(const char *module, const char *name, char **strings,
+static inline int rps3_parse_numbers(const char *module, const char *name, char **strings,
                               int n, double *out) {
     int given = 0, i;
     for (i = 0; i < n; i++) {
@@ -37,6 +38,52 @@ static int rps3_parse_numbers(const char *module, const char *name, char **strin
         out[i] = x;
     }
     return 0;
+}
+
+/* The machine as module parameters, the same in every module that needs it
+ * (SI numbers of the machine description file; absent: the thesis machine). */
+#define RPS3_MACHINE_PARAMETERS                                                  \
+    static char *model = "thesis";                                               \
+    RTAPI_MP_STRING(model, "kinematic model: thesis or exact");                  \
+    static char *base[9];                                                        \
+    RTAPI_MP_ARRAY_STRING(base, 9, "base joints b_i, m (9 numbers)");            \
+    static char *platform[9];                                                    \
+    RTAPI_MP_ARRAY_STRING(platform, 9, "platform joints a_i, m (9 numbers)");    \
+    static char *stroke[2];                                                      \
+    RTAPI_MP_ARRAY_STRING(stroke, 2, "leg stroke min,max, m");                   \
+    static char *workspace[6];                                                   \
+    RTAPI_MP_ARRAY_STRING(workspace, 6, "workspace z, alpha, beta ranges, m and rad")
+
+/* Open rps3 kinematics for the machine those parameters describe: a handle
+ * (>= 0), or a negative value after a message naming what was refused. */
+static inline int rps3_open_machine(const char *module, const char *model, char **base, char **platform,
+                             char **stroke, char **workspace) {
+    rps3_geometry g = rps3_thesis_geometry();
+    double ws[6];
+    int m, r, handle;
+    if (strcmp(model, "thesis") == 0) {
+        m = RPS3_MODEL_THESIS;
+    } else if (strcmp(model, "exact") == 0) {
+        m = RPS3_MODEL_EXACT;
+    } else {
+        rtapi_print_msg(RTAPI_MSG_ERR, "%s: model must be thesis or exact, not '%s'\n", module, model);
+        return -1;
+    }
+    if (rps3_parse_numbers(module, "base", base, 9, &g.base_joints[0][0]) < 0 ||
+        rps3_parse_numbers(module, "platform", platform, 9, &g.platform_joints[0][0]) < 0 ||
+        rps3_parse_numbers(module, "stroke", stroke, 2, g.stroke) < 0)
+        return -1;
+    r = rps3_parse_numbers(module, "workspace", workspace, 6, ws);
+    if (r < 0) return -1;
+    if (r == 0) {
+        g.z[0] = ws[0]; g.z[1] = ws[1];
+        g.alpha[0] = ws[2]; g.alpha[1] = ws[3];
+        g.beta[0] = ws[4]; g.beta[1] = ws[5];
+    }
+    handle = rps3_kinematics_open(g, m);
+    if (handle < 0)
+        rtapi_print_msg(RTAPI_MSG_ERR, "%s: machine refused: %s\n", module, rps3_status_message(handle));
+    return handle;
 }
 
 #endif

@@ -29,16 +29,7 @@ MODULE_LICENSE("Dual MIT/GPL");
 MODULE_AUTHOR("rps3");
 MODULE_DESCRIPTION("3RPS kinematics (Z A B) on rps3-core");
 
-static char *model = "thesis";
-RTAPI_MP_STRING(model, "kinematic model: thesis or exact");
-static char *base[9];
-RTAPI_MP_ARRAY_STRING(base, 9, "base joints b_i, m (9 numbers)");
-static char *platform[9];
-RTAPI_MP_ARRAY_STRING(platform, 9, "platform joints a_i, m (9 numbers)");
-static char *stroke[2];
-RTAPI_MP_ARRAY_STRING(stroke, 2, "leg stroke min,max, m");
-static char *workspace[6];
-RTAPI_MP_ARRAY_STRING(workspace, 6, "workspace z, alpha, beta ranges, m and rad");
+RPS3_MACHINE_PARAMETERS;
 
 struct rps3kins_pins {
     hal_s32_t *fk_iterations;
@@ -116,43 +107,10 @@ EXPORT_SYMBOL(kinematicsForward);
 EXPORT_SYMBOL(kinematicsInverse);
 EXPORT_SYMBOL(kinematicsHome);
 
-static int read_geometry(rps3_geometry *g) {
-    double ws[6];
-    int r;
-    *g = rps3_thesis_geometry();
-    if (rps3_parse_numbers("rps3kins", "base", base, 9, &g->base_joints[0][0]) < 0) return -1;
-    if (rps3_parse_numbers("rps3kins", "platform", platform, 9, &g->platform_joints[0][0]) < 0)
-        return -1;
-    if (rps3_parse_numbers("rps3kins", "stroke", stroke, 2, g->stroke) < 0) return -1;
-    r = rps3_parse_numbers("rps3kins", "workspace", workspace, 6, ws);
-    if (r < 0) return -1;
-    if (r == 0) {
-        g->z[0] = ws[0]; g->z[1] = ws[1];
-        g->alpha[0] = ws[2]; g->alpha[1] = ws[3];
-        g->beta[0] = ws[4]; g->beta[1] = ws[5];
-    }
-    return 0;
-}
-
 int rtapi_app_main(void) {
-    rps3_geometry g;
-    int m, res;
-    if (strcmp(model, "thesis") == 0) {
-        m = RPS3_MODEL_THESIS;
-    } else if (strcmp(model, "exact") == 0) {
-        m = RPS3_MODEL_EXACT;
-    } else {
-        rtapi_print_msg(RTAPI_MSG_ERR, "rps3kins: model must be thesis or exact, not '%s'\n",
-                        model);
-        return -EINVAL;
-    }
-    if (read_geometry(&g) < 0) return -EINVAL;
-    handle = rps3_kinematics_open(g, m);
-    if (handle < 0) {
-        rtapi_print_msg(RTAPI_MSG_ERR, "rps3kins: geometry refused: %s\n",
-                        rps3_status_message(handle));
-        return -EINVAL;
-    }
+    int res;
+    handle = rps3_open_machine("rps3kins", model, base, platform, stroke, workspace);
+    if (handle < 0) return -EINVAL;
     last = rps3_kinematics_home(handle);
     comp_id = hal_init("rps3kins");
     if (comp_id < 0) goto fail;

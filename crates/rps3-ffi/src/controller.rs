@@ -343,19 +343,26 @@ mod tests {
         Rps3Legs::of(&leg_lengths(&Machine::thesis(), q))
     }
 
-    #[test]
-    fn the_recovered_reference_is_the_commanded_pose_and_its_differences() {
+    /// A kinematics handle, the 1 kHz configuration of `law` and its
+    /// controller reset at rest at the home pose.
+    fn opened(law: i32) -> (i32, Rps3ControllerConfig, i32, Pose) {
         let k = rps3_kinematics_open(rps3_thesis_geometry(), RPS3_MODEL_THESIS);
         let config = Rps3ControllerConfig {
-            law: RPS3_LAW_CCPM,
+            law,
             period: 1e-3,
             max_command: 1000.0,
-            gains: rps3_thesis_gains(RPS3_LAW_CCPM),
+            gains: rps3_thesis_gains(law),
         };
         let h = rps3_controller_open(k, config);
         assert!(h >= 0, "{h}");
         let home = Machine::thesis().home_pose();
         assert_eq!(rps3_controller_reset(h, legs(&home), legs(&home)), RPS3_OK);
+        (k, config, h, home)
+    }
+
+    #[test]
+    fn the_recovered_reference_is_the_commanded_pose_and_its_differences() {
+        let (k, _, h, home) = opened(RPS3_LAW_CCPM);
         let mut previous = home;
         for n in 1..=20 {
             let q = Pose::new(home.z() + 1e-5 * n as f64, 1e-4 * n as f64, 0.0);
@@ -374,16 +381,7 @@ mod tests {
 
     #[test]
     fn commands_no_pose_has_fault_the_controller_into_its_stop() {
-        let k = rps3_kinematics_open(rps3_thesis_geometry(), RPS3_MODEL_THESIS);
-        let config = Rps3ControllerConfig {
-            law: RPS3_LAW_CCS,
-            period: 1e-3,
-            max_command: 1000.0,
-            gains: rps3_thesis_gains(RPS3_LAW_CCS),
-        };
-        let h = rps3_controller_open(k, config);
-        let home = Machine::thesis().home_pose();
-        assert_eq!(rps3_controller_reset(h, legs(&home), legs(&home)), RPS3_OK);
+        let (k, config, h, home) = opened(RPS3_LAW_CCS);
         let bad = Rps3Legs {
             length: [0.25, 0.25, 0.60],
         };

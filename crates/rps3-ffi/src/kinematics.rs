@@ -251,6 +251,20 @@ pub extern "C" fn rps3_kinematics_close(handle: i32) -> i32 {
     KINEMATICS.close(handle)
 }
 
+/// A pool call's result folded to one status: the handle's error, or the
+/// core's error as its code, or a non-finite result as `RPS3_E_INVALID`.
+fn checked<T>(
+    r: Result<rps3_core::Result<T>, i32>,
+    finite: impl FnOnce(&T) -> bool,
+) -> Result<T, i32> {
+    match r {
+        Ok(Ok(v)) if finite(&v) => Ok(v),
+        Ok(Ok(_)) => Err(RPS3_E_INVALID),
+        Ok(Err(e)) => Err(code(&e)),
+        Err(status) => Err(status),
+    }
+}
+
 /// Leg lengths of pose `q`, m. Not checked against the stroke or the
 /// workspace (a CNC checks its joint and axis limits itself); errors: a
 /// non-finite pose, an exact-model pose the mechanism cannot take.
@@ -258,18 +272,10 @@ pub extern "C" fn rps3_kinematics_close(handle: i32) -> i32 {
 #[allow(unsafe_code)]
 pub extern "C" fn rps3_inverse(handle: i32, q: Rps3Pose) -> Rps3Inverse {
     let r = with_kinematics(handle, |k| k.model.lengths(&k.machine, &q.pose()));
-    match r {
-        Ok(Ok(l)) if l.is_finite() => Rps3Inverse {
+    match checked(r, LegLengths::is_finite) {
+        Ok(l) => Rps3Inverse {
             status: RPS3_OK,
             legs: Rps3Legs::of(&l),
-        },
-        Ok(Ok(_)) => Rps3Inverse {
-            status: RPS3_E_INVALID,
-            ..Default::default()
-        },
-        Ok(Err(e)) => Rps3Inverse {
-            status: code(&e),
-            ..Default::default()
         },
         Err(status) => Rps3Inverse {
             status,
@@ -293,16 +299,13 @@ pub extern "C" fn rps3_forward(
         k.model
             .forward(&k.machine, &legs.legs(), &guess.pose(), &options.options())
     });
-    match r {
-        Ok(Ok(s)) => Rps3Forward {
+    // The core's solution is always finite (its forward kinematics checks).
+    match checked(r, |_| true) {
+        Ok(s) => Rps3Forward {
             status: RPS3_OK,
             iterations: s.iterations,
             residual: s.residual,
             pose: Rps3Pose::of(&s.pose),
-        },
-        Ok(Err(e)) => Rps3Forward {
-            status: code(&e),
-            ..Default::default()
         },
         Err(status) => Rps3Forward {
             status,
@@ -316,19 +319,11 @@ pub extern "C" fn rps3_forward(
 #[allow(unsafe_code)]
 pub extern "C" fn rps3_jacobian(handle: i32, q: Rps3Pose) -> Rps3Jacobian {
     let r = with_kinematics(handle, |k| k.model.jacobian(&k.machine, &q.pose()));
-    match r {
-        Ok(Ok(j)) if j.iter().all(|x| x.is_finite()) => Rps3Jacobian {
+    match checked(r, |j| j.iter().all(|x| x.is_finite())) {
+        // nalgebra converts column by column: the transpose's columns are j's rows.
+        Ok(j) => Rps3Jacobian {
             status: RPS3_OK,
-            // nalgebra converts column by column: the transpose's columns are j's rows.
             j: j.transpose().into(),
-        },
-        Ok(Ok(_)) => Rps3Jacobian {
-            status: RPS3_E_INVALID,
-            ..Default::default()
-        },
-        Ok(Err(e)) => Rps3Jacobian {
-            status: code(&e),
-            ..Default::default()
         },
         Err(status) => Rps3Jacobian {
             status,
