@@ -36,6 +36,7 @@
 //! | (2.44)–(2.74) | [`dynamics::virtual_work`] |
 //! | (3.44), (3.46)–(3.49) | [`dynamics::model`] |
 //! | (3.26) | [`actuator::leg`] |
+//! | §4.1, §4.4 the rig (card, drives) | [`actuator::rig`], [`sim::rig`] |
 //! | (4.2) | [`control::pid`] |
 //! | (3.1)–(3.14) | [`control::contour`] |
 //! | Fig. 3.3, 3.4, 4.16, (3.15)–(3.24) | [`control::position`] |

@@ -165,6 +165,10 @@ pub struct Machine {
     pub gravity: Vector3<f64>,
     /// Motion limits for planning.
     pub motion: MotionLimits,
+    /// The drive chain of a real machine (the thesis's rig: card and
+    /// position-mode drives), identified from measurements; `None` when the
+    /// machine description has no `[rig]` group (`plant="rig"` then refuses).
+    pub rig: Option<crate::actuator::RigParameters>,
 }
 
 impl Machine {
@@ -202,6 +206,7 @@ impl Machine {
             },
             gravity: Vector3::new(0.0, 0.0, -9.8),
             motion: MotionLimits::thesis(),
+            rig: None,
         }
     }
 

@@ -4,13 +4,16 @@
 //!
 //! Groups: `[geometry]` (joint positions, m), `[limits]` (stroke, TOW),
 //! `[inertia]` (masses, inertias, centres of mass, gravity), `[motion]`
-//! (leg and pose-rate limits for planning). The writer emits floats in
+//! (leg and pose-rate limits for planning), and, optionally, `[rig]` (the
+//! thesis's rig: card and drive parameters, identified by
+//! `python/rps3/rig.py`). The writer emits floats in
 //! shortest round-trip form, so `read(write(m)) == m` exactly. The reader
 //! names the key at fault: a missing key, a value of the wrong shape, an
 //! unknown key (a typo is an error, not a silently ignored line), or a value
 //! the machine cannot have. The no_std core never parses this: consumers
 //! without `std` (a controller, the LinuxCNC module) get the numbers.
 
+use crate::actuator::{RigCard, RigLeg, RigParameters};
 use crate::machine::{Limits, Machine, MassProperties, MotionLimits, Range};
 use nalgebra::{Matrix3, Vector3};
 use std::fmt::Write as _;
@@ -144,6 +147,43 @@ pub fn to_toml(m: &Machine) -> String {
         num(mo.tilt_speed),
         num(mo.tilt_acceleration),
     );
+    if let Some(r) = &m.rig {
+        let legs = |f: fn(&RigLeg) -> f64| {
+            format!(
+                "[{}, {}, {}]",
+                num(f(&r.legs[0])),
+                num(f(&r.legs[1])),
+                num(f(&r.legs[2]))
+            )
+        };
+        let _ = write!(
+            s,
+            "\n[rig]\n\
+             # The drive chain of the thesis's rig (4.1), identified by python/rps3/rig.py from\n\
+             # Table 4.1 and the open-loop row of Tables 4.2/4.3. Card: a new target every\n\
+             # command_period s, spread as a pulse train of pulse m per pulse, at most\n\
+             # max_pulse_rate pulses/s; the PC's planned points every point_period s, each\n\
+             # reached one period later (0: no separate point feed).\n\
+             command_period = {}\n\
+             point_period = {}\n\
+             pulse = {}\n\
+             max_pulse_rate = {}\n\
+             # Position-mode drives, legs 1-3: pure delay, s; natural frequency, rad/s; damping ratio.\n\
+             delay = {}\n\
+             frequency = {}\n\
+             damping = {}\n\
+             # Largest integration substep of the plant, s.\n\
+             substep = {}\n",
+            num(r.card.command_period),
+            num(r.card.point_period),
+            num(r.card.pulse),
+            num(r.card.max_pulse_rate),
+            legs(|l| l.delay),
+            legs(|l| l.frequency),
+            legs(|l| l.damping),
+            num(r.substep),
+        );
+    }
     s
 }
 
@@ -259,7 +299,7 @@ pub fn from_toml(text: &str) -> Result<Machine, MachineFileError> {
     let doc: toml::Table = text
         .parse()
         .map_err(|e: toml::de::Error| err("", e.message().to_string()))?;
-    const GROUPS: [&str; 4] = ["geometry", "limits", "inertia", "motion"];
+    const GROUPS: [&str; 5] = ["geometry", "limits", "inertia", "motion", "rig"];
     if let Some(k) = doc.keys().find(|k| !GROUPS.contains(&k.as_str())) {
         return Err(err(k, "unknown group"));
     }
@@ -311,6 +351,10 @@ pub fn from_toml(text: &str) -> Result<Machine, MachineFileError> {
         tilt_acceleration: mo.positive("tilt_acceleration")?,
     };
     mo.finish()?;
+    let rig = match doc.get("rig") {
+        None => None,
+        Some(_) => Some(rig_group(&doc)?),
+    };
     let machine = Machine {
         base_joint,
         platform_joint,
@@ -318,10 +362,58 @@ pub fn from_toml(text: &str) -> Result<Machine, MachineFileError> {
         mass,
         gravity,
         motion,
+        rig,
     };
     // Scale and consistency (the bounds module is the one place they live).
     machine.validate().map_err(|e| err("", e.to_string()))?;
     Ok(machine)
+}
+
+/// The `[rig]` group; every value checked where it is read, so an error names its key.
+fn rig_group(doc: &toml::Table) -> Result<RigParameters, MachineFileError> {
+    let mut r = Group::new(doc, "rig")?;
+    let point_period = r.number("point_period")?;
+    if !(0.0..=10.0).contains(&point_period) {
+        return Err(err(
+            "rig.point_period",
+            format!("must lie in [0, 10] s, got {point_period}"),
+        ));
+    }
+    let card = RigCard {
+        command_period: r.positive("command_period")?,
+        point_period,
+        pulse: r.positive("pulse")?,
+        max_pulse_rate: r.positive("max_pulse_rate")?,
+    };
+    let per_leg = |r: &mut Group<'_>,
+                   key: &'static str,
+                   lo: f64,
+                   hi: f64|
+     -> Result<[f64; 3], MachineFileError> {
+        let k = r.key(key);
+        let v = r.numbers(key, 3)?;
+        match v.iter().find(|x| !(**x >= lo && **x <= hi)) {
+            Some(x) => Err(err(&k, format!("each must lie in [{lo}, {hi}], got {x}"))),
+            None => Ok([v[0], v[1], v[2]]),
+        }
+    };
+    let delay = per_leg(&mut r, "delay", 0.0, 1.0)?;
+    let frequency = per_leg(&mut r, "frequency", 1e-3, 1e5)?;
+    let damping = per_leg(&mut r, "damping", 0.0, 100.0)?;
+    let substep = r.positive("substep")?;
+    r.finish()?;
+    let legs = [0, 1, 2].map(|i| RigLeg {
+        delay: delay[i],
+        frequency: frequency[i],
+        damping: damping[i],
+    });
+    let p = RigParameters {
+        legs,
+        card,
+        substep,
+    };
+    p.validate().map_err(|e| err("rig", e.to_string()))?;
+    Ok(p)
 }
 
 /// Read a machine description file.

@@ -39,8 +39,8 @@ use crate::kinematics::exact::{AnyModel, ExactModel};
 use crate::kinematics::{pose_z_axis, ForwardOptions, JacobianForm, ThesisModel};
 use crate::machine::Machine;
 use crate::sim::{
-    ArxPlant, RigidBodyPlant, RigidPlantOptions, RunSummary, Sensor, SimulationOptions, Simulator,
-    Sink,
+    ArxPlant, RigPlant, RigidBodyPlant, RigidPlantOptions, RunSummary, Sensor, SimulationOptions,
+    Simulator, Sink,
 };
 use crate::trajectory::{ThesisTrajectory, Trajectory};
 use core::str::FromStr;
@@ -468,6 +468,12 @@ pub enum PlantSpec {
         /// Per-leg transfer functions (the thesis's, possibly slowed).
         legs: [LegTransferFunction; 3],
     },
+    /// The thesis's rig: card pulse trains and position-mode drives
+    /// ([`crate::sim::RigPlant`]), with the machine's identified parameters.
+    Rig {
+        /// The drive chain.
+        params: crate::actuator::RigParameters,
+    },
     /// The rigid-body plant.
     Rigid {
         /// The drive.
@@ -575,8 +581,12 @@ pub struct Scenario<T> {
     pub jacobian_given: bool,
 }
 
+/// The command clamp with `plant="rig"`, pulses: commands are leg targets,
+/// so the clamp is far beyond any stroke (1 m at 1 µm per pulse).
+pub const RIG_MAX_COMMAND: f64 = 1e6;
+
 /// Every option [`Scenario::set_option`] takes, with what it means.
-pub const OPTIONS: [(&str, &str); 33] = [
+pub const OPTIONS: [(&str, &str); 34] = [
     ("truth", "model for the true pose: 'thesis' or 'exact'"),
     ("quantization", "sensor resolution, m (e.g. 1e-6)"),
     ("noise_std", "sensor noise, m"),
@@ -604,6 +614,10 @@ pub const OPTIONS: [(&str, &str); 33] = [
     (
         "leg_slowdown",
         "ARX legs: 1 or 3 time-scale factors (position laws)",
+    ),
+    (
+        "plant",
+        "position laws: 'arx' (the identified legs (3.26)) or 'rig' (the machine's [rig] drive chain: card pulse trains, position-mode drives; commands in pulses)",
     ),
     ("precompensation", "CCPM: 'pose' or 'leg_euler'"),
     (
@@ -829,7 +843,7 @@ impl<T: Trajectory> Scenario<T> {
     fn rigid_mut(&mut self, option: &'static str) -> Result<&mut PlantSpec> {
         match &mut self.plant {
             p @ PlantSpec::Rigid { .. } => Ok(p),
-            PlantSpec::Arx { .. } => Err(Error::NotApplicable {
+            PlantSpec::Arx { .. } | PlantSpec::Rig { .. } => Err(Error::NotApplicable {
                 option,
                 law: self.law_kind.name(),
             }),
@@ -902,8 +916,42 @@ impl<T: Trajectory> Scenario<T> {
                 }
                 self.anti_windup = k;
             }
+            "plant" => {
+                self.only("plant", &[Position])?;
+                match value.text("plant")? {
+                    "arx" => {
+                        self.plant = PlantSpec::Arx {
+                            legs: [LegTransferFunction::thesis(); 3],
+                        };
+                        self.max_command = presets::MAX_COMMAND;
+                    }
+                    "rig" => {
+                        let Some(params) = self.machine.rig else {
+                            return Err(Error::NotApplicable {
+                                option:
+                                    "plant='rig' (the machine's description has no [rig] group)",
+                                law: self.law_kind.name(),
+                            });
+                        };
+                        self.plant = PlantSpec::Rig { params };
+                        // Commands are leg targets in pulses: no clamp short of the stroke.
+                        self.max_command = RIG_MAX_COMMAND;
+                    }
+                    _ => {
+                        return Err(Error::UnknownName {
+                            kind: "plant ('arx' or 'rig')",
+                        })
+                    }
+                }
+            }
             "leg_slowdown" => {
                 self.only("leg_slowdown", &[Position])?;
+                if matches!(self.plant, PlantSpec::Rig { .. }) {
+                    return Err(Error::NotApplicable {
+                        option: "leg_slowdown (ARX legs only, not plant='rig')",
+                        law: self.law_kind.name(),
+                    });
+                }
                 let f = value.vector("leg_slowdown")?;
                 if !f.iter().all(|x| *x > 0.0) {
                     return Err(Error::InvalidParameter {
@@ -1250,7 +1298,7 @@ impl<T: Trajectory> Scenario<T> {
             });
         }
         match (self.family(), &self.plant) {
-            (Family::Position, PlantSpec::Arx { .. }) => {}
+            (Family::Position, PlantSpec::Arx { .. } | PlantSpec::Rig { .. }) => {}
             (Family::Force | Family::Hybrid, PlantSpec::Rigid { .. }) => {}
             _ => {
                 return Err(Error::NotApplicable {
@@ -1348,12 +1396,6 @@ impl<T: Trajectory> Scenario<T> {
                 projection,
                 jacobian,
             } => {
-                let PlantSpec::Arx { legs } = self.plant else {
-                    return Err(Error::NotApplicable {
-                        option: "plant",
-                        law: self.law_kind.name(),
-                    });
-                };
                 let mut cfg = PositionConfig::new(law, gains);
                 cfg.dt = self.dt;
                 cfg.max_command = self.max_command;
@@ -1369,11 +1411,35 @@ impl<T: Trajectory> Scenario<T> {
                 };
                 cfg.safe_stop = self.safe_stop;
                 cfg.anti_windup = self.anti_windup;
-                let c = PositionController::new(self.model, cfg)?;
-                let plant = ArxPlant::new(legs, self.dt)?;
-                let mut sim = Simulator::new(m, self.model, c, plant, &self.trajectory, options)?;
-                sim.set_truth(self.truth);
-                Ok(sim.run(sink))
+                match self.plant {
+                    PlantSpec::Rig { params } => {
+                        // The card takes leg targets in pulses: the open-loop
+                        // gain is pulses per m, and the feedback laws' output
+                        // is an offset on the fed-forward target.
+                        let g = 1.0 / params.card.pulse;
+                        cfg.open_loop_gain = Vector3::new(g, g, g);
+                        cfg.reference_feedforward = true;
+                        cfg.feed_point_period = params.card.point_period;
+                        let c = PositionController::new(self.model, cfg)?;
+                        let plant = RigPlant::new(params, self.dt)?;
+                        let mut sim =
+                            Simulator::new(m, self.model, c, plant, &self.trajectory, options)?;
+                        sim.set_truth(self.truth);
+                        Ok(sim.run(sink))
+                    }
+                    PlantSpec::Arx { legs } => {
+                        let c = PositionController::new(self.model, cfg)?;
+                        let plant = ArxPlant::new(legs, self.dt)?;
+                        let mut sim =
+                            Simulator::new(m, self.model, c, plant, &self.trajectory, options)?;
+                        sim.set_truth(self.truth);
+                        Ok(sim.run(sink))
+                    }
+                    PlantSpec::Rigid { .. } => Err(Error::NotApplicable {
+                        option: "plant",
+                        law: self.law_kind.name(),
+                    }),
+                }
             }
             LawSpec::Force {
                 law,

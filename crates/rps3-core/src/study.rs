@@ -14,7 +14,9 @@ use crate::trajectory::ThesisTrajectory;
 
 /// Options that make a run "rig-like" for chapter 4: 1 µm scale, 1 µm
 /// noise (seed 4), one period of command delay, leg 2 twice as slow
-/// (Table 4.1's leg 2 oscillates most). This project's stand-in for the rig.
+/// (Table 4.1's leg 2 oscillates most). This project's first stand-in for the
+/// rig, kept as sensor options; the report's chapter 4 runs the identified
+/// rig model (`plant = "rig"`, [`crate::sim::RigPlant`]) instead.
 pub const RIG: [(&str, OptionValue<'static>); 5] = [
     ("quantization", OptionValue::Number(1e-6)),
     ("noise_std", OptionValue::Number(1e-6)),
@@ -195,6 +197,28 @@ impl Table {
         })
     }
 }
+
+/// Table 4.1: each leg's measured open-loop step response on the rig, legs
+/// 1, 2, 3: (maximum overshoot %, delay time s, rise time s, settling time s).
+pub const TABLE_4_1: [[f64; 4]; 3] = [
+    [0.0035, 0.1, 0.2, 0.1],
+    [0.0286, 0.08, 0.16, 5.5],
+    [0.0028, 0.25, 0.5, 4.2],
+];
+
+/// Table 4.2: open-loop leg IAE on the rig, mm, legs 1–3: trajectory 2, and
+/// the fast circle (`FastCircle`, α̇ = β̇ = 0.54 rad/s peak, 3 s).
+pub const TABLE_4_2: [(ThesisTrajectory, [f64; 3]); 2] = [
+    (ThesisTrajectory::Trajectory2, [1.1717, 1.1901, 1.1733]),
+    (ThesisTrajectory::FastCircle, [2.6845, 2.7548, 2.6904]),
+];
+
+/// Table 4.3: open-loop workspace IAE on the rig of the same runs: tracking
+/// z (mm), tracking α+β (rad).
+pub const TABLE_4_3: [(ThesisTrajectory, [f64; 2]); 2] = [
+    (ThesisTrajectory::Trajectory2, [0.029485, 0.022876]),
+    (ThesisTrajectory::FastCircle, [0.061032, 0.052411]),
+];
 
 /// Table 2.2: the thesis's MATLAB inverse-dynamics times, s, per
 /// trajectory: (trajectory, Newton-Euler, virtual work).

@@ -260,6 +260,24 @@ impl PyMachine {
             motion.set_item(k, v)?;
         }
         d.set_item("motion", motion)?;
+        match &m.rig {
+            None => d.set_item("rig", py.None())?,
+            Some(r) => {
+                let rig = PyDict::new(py);
+                let per_leg = |f: fn(&rps3_core::actuator::RigLeg) -> f64| {
+                    [f(&r.legs[0]), f(&r.legs[1]), f(&r.legs[2])]
+                };
+                rig.set_item("command_period", r.card.command_period)?;
+                rig.set_item("point_period", r.card.point_period)?;
+                rig.set_item("pulse", r.card.pulse)?;
+                rig.set_item("max_pulse_rate", r.card.max_pulse_rate)?;
+                rig.set_item("delay", per_leg(|l| l.delay))?;
+                rig.set_item("frequency", per_leg(|l| l.frequency))?;
+                rig.set_item("damping", per_leg(|l| l.damping))?;
+                rig.set_item("substep", r.substep)?;
+                d.set_item("rig", rig)?;
+            }
+        }
         d.set_item("model", model_name(&self.model))?;
         Ok(d)
     }

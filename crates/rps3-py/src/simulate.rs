@@ -253,7 +253,7 @@ pub fn _preset<'py>(
 /// controllers, options (as `simulate` keyword arguments) and the printed values.
 #[pyfunction]
 pub fn _thesis_tables(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
-    use rps3_core::study::{Table, TABLE_2_2};
+    use rps3_core::study::{Table, TABLE_2_2, TABLE_4_1, TABLE_4_2, TABLE_4_3};
     let out = PyList::empty(py);
     for table in Table::ALL {
         let d = PyDict::new(py);
@@ -290,6 +290,40 @@ pub fn _thesis_tables(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
     d.set_item("key", "2.2")?;
     d.set_item("thesis", timing)?;
     out.append(d)?;
+    // The rig's calibration measurements (chapter 4's step and open-loop tables).
+    let d = PyDict::new(py);
+    d.set_item("key", "4.1")?;
+    let legs = PyDict::new(py);
+    for (i, r) in TABLE_4_1.iter().enumerate() {
+        legs.set_item(format!("leg{}", i + 1), r.to_vec())?;
+    }
+    d.set_item("thesis", legs)?;
+    out.append(d)?;
+    for (key, rows) in [
+        (
+            "4.2",
+            TABLE_4_2
+                .iter()
+                .map(|(t, v)| (t.name(), v.to_vec()))
+                .collect::<Vec<_>>(),
+        ),
+        (
+            "4.3",
+            TABLE_4_3
+                .iter()
+                .map(|(t, v)| (t.name(), v.to_vec()))
+                .collect::<Vec<_>>(),
+        ),
+    ] {
+        let d = PyDict::new(py);
+        d.set_item("key", key)?;
+        let values = PyDict::new(py);
+        for (name, v) in rows {
+            values.set_item(name, v)?;
+        }
+        d.set_item("thesis", values)?;
+        out.append(d)?;
+    }
     Ok(out)
 }
 

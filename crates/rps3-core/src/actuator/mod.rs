@@ -5,11 +5,14 @@
 //! * [`expm`](mod@expm): a `no_std` matrix exponential for fixed-size matrices, which the
 //!   zero-order hold needs (nalgebra's own needs `std`).
 //! * [`motor`]: the motor and ball-screw model (3.27)–(3.43) for force control.
+//! * [`rig`]: the rig's card and position-mode drives (§4.1), as parameters.
 
 pub mod expm;
 pub mod leg;
 pub mod motor;
+pub mod rig;
 
 pub use expm::expm;
 pub use leg::{DiscreteLeg, LegTransferFunction};
 pub use motor::{MotorScrewParams, MotorState};
+pub use rig::{RigCard, RigLeg, RigParameters};

@@ -181,6 +181,15 @@ pub struct PositionConfig {
     /// the contour error d periods ahead was tried first and made the margin
     /// worse.)
     pub told_delay: u32,
+    /// Feed the target's displacement (× `open_loop_gain`) forward into the
+    /// feedback laws' command (position-input actuators such as the rig's
+    /// card); default off.
+    pub reference_feedforward: bool,
+    /// The feed's point period, s: with a positive period the fed-forward
+    /// reference is the reference sampled at that period and reached one
+    /// period later (linear in between), as the thesis's PC fed its card
+    /// planned points; 0: the reference itself (default).
+    pub feed_point_period: f64,
 }
 
 impl PositionConfig {
@@ -203,6 +212,8 @@ impl PositionConfig {
             projection: true,
             jacobian: JacobianForm::Exact,
             told_delay: 0,
+            reference_feedforward: false,
+            feed_point_period: 0.0,
         }
     }
 
@@ -255,6 +266,16 @@ pub struct PositionControl {
     pub jacobian: JacobianForm,
     /// CCPM: the command delay it is told, periods.
     pub told_delay: u32,
+    /// Add the target's displacement from the start, times the open-loop
+    /// gain, to the feedback laws' command: for an actuator that takes a
+    /// position (the rig's card), the law's output is then an offset on the
+    /// next commanded position.
+    pub reference_feedforward: bool,
+    /// The feed's point period, s (0: none).
+    pub feed_point_period: f64,
+    /// The last two planned points and when the newer one was taken.
+    feed_points: [LegLengths; 2],
+    feed_time: f64,
     position_pid: [IncrementalPid; 3],
     contour_pid: [IncrementalPid; 3],
     start_lengths: LegLengths,
@@ -274,6 +295,10 @@ impl PositionControl {
             projection: config.projection,
             jacobian: config.jacobian,
             told_delay: config.told_delay,
+            reference_feedforward: config.reference_feedforward,
+            feed_point_period: config.feed_point_period,
+            feed_points: [LegLengths::default(); 2],
+            feed_time: f64::NEG_INFINITY,
             position_pid: [IncrementalPid::new(); 3],
             contour_pid: [IncrementalPid::new(); 3],
             start_lengths: LegLengths::default(),
@@ -318,6 +343,8 @@ impl Law for PositionControl {
         self.position_pid = [IncrementalPid::new(); 3];
         self.contour_pid = [IncrementalPid::new(); 3];
         self.start_lengths = *start_lengths;
+        self.feed_points = [*start_lengths; 2];
+        self.feed_time = f64::NEG_INFINITY;
         self.contour_integral = Vector3::zeros();
         self.offset = Vector3::zeros();
     }
@@ -391,13 +418,29 @@ impl Law for PositionControl {
             saturated |= clamp_to_stroke(machine, &mut target);
         }
         diag.lengths_target = target;
+        // The fed-forward reference: the reference itself, or the planned
+        // points one point period late, linear in between.
+        let feed = if self.feed_point_period > 0.0 {
+            let period = self.feed_point_period;
+            if input.time >= self.feed_time + period - 1e-9 * period {
+                self.feed_points = [self.feed_points[1], l_ref];
+                self.feed_time = if self.feed_time.is_finite() {
+                    self.feed_time + period
+                } else {
+                    input.time
+                };
+            }
+            let s = ((input.time - self.feed_time) / period).clamp(0.0, 1.0);
+            let [a, b] = self.feed_points;
+            a + (b.as_vector() - a.as_vector()) * s
+        } else {
+            l_ref
+        };
         let mut u = Vector3::zeros();
         for i in 0..3 {
             let e = target[i] - measured[i];
             u[i] = match self.law {
-                PositionLaw::OpenLoop => {
-                    (l_ref[i] - self.start_lengths[i]) * self.open_loop_gain[i]
-                }
+                PositionLaw::OpenLoop => (feed[i] - self.start_lengths[i]) * self.open_loop_gain[i],
                 PositionLaw::Uncoupled => {
                     self.position_pid[i].step(&g.position, e, leg_rate_ref[i], dt)
                 }
@@ -406,6 +449,11 @@ impl Law for PositionControl {
                         + self.contour_pid[i].step(&g.contour, e_rl[i], 0.0, dt)
                 }
             };
+            if self.reference_feedforward && self.law != PositionLaw::OpenLoop {
+                // The feed, plus CCPM's precompensation (target − reference) at once.
+                let fed = feed[i] + (target[i] - l_ref[i]);
+                u[i] += (fed - self.start_lengths[i]) * self.open_loop_gain[i];
+            }
             saturated |= self.position_pid[i].saturated || self.contour_pid[i].saturated;
         }
         Ok(LawCommand {

@@ -7,6 +7,7 @@
 //! or anything a `std` user or the Python crate writes.
 //!
 //! * [`plant`]: the plant interface and the ARX leg plant (3.26).
+//! * [`rig`]: the thesis's rig: card pulse trains and position-mode drives.
 //! * [`rigid`]: the rigid-body plant with ideal or motor/ball-screw drive and contact.
 //! * [`sensor`]: optical-scale quantization and seeded measurement noise.
 //! * [`simulator`]: the loop.
@@ -14,6 +15,7 @@
 
 pub mod metrics;
 pub mod plant;
+pub mod rig;
 pub mod rigid;
 pub mod sensor;
 pub mod simulator;
@@ -21,6 +23,7 @@ pub mod sink;
 
 pub use metrics::{IaeAccumulator, IaeSummary};
 pub use plant::{ArxPlant, Plant};
+pub use rig::RigPlant;
 pub use rigid::{Drive, RigidBodyPlant, RigidPlantOptions};
 pub use sensor::{Sensor, SplitMix64};
 pub use simulator::{CycleRecord, RunSummary, SimulationOptions, Simulator};

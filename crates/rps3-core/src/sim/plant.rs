@@ -30,6 +30,11 @@ pub trait Plant {
     fn contact_force(&self) -> Option<Vector3<f64>> {
         None
     }
+    /// Whether one of the plant's own limits acted in the last step (the
+    /// rig's card pulse rate); the run's `saturated` flag includes it.
+    fn saturated(&self) -> bool {
+        false
+    }
 }
 
 /// Three ARX legs (3.26), each with its own transfer function.

@@ -414,7 +414,7 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
             has_forces: forces.is_some(),
             contact_force: measurement.contact_force.unwrap_or_else(Vector3::zeros),
             contact_force_desired: d.contact_force_desired,
-            saturated: out.saturated,
+            saturated: out.saturated || self.plant.saturated(),
             fk_iterations: d.fk_iterations,
             fault,
         };
