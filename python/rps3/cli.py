@@ -1,5 +1,5 @@
 """The ``rps3`` command line: ``rps3 report``, ``rps3 simulate``, ``rps3 gcode``, ``rps3 workspace``,
-``rps3 tune``, ``rps3 robustness``, ``rps3 linuxcnc``."""
+``rps3 tune``, ``rps3 robustness``, ``rps3 rig``, ``rps3 linuxcnc``."""
 
 from __future__ import annotations
 
@@ -170,6 +170,11 @@ def main(argv: Optional[List[str]] = None) -> int:
     b.add_argument("--scheduler", help="Dask scheduler address (tcp://host:port)")
     b.add_argument("--out", required=True, help="output folder")
     b.set_defaults(func=_robustness)
+    g4 = sub.add_parser("rig", help="the rig's drive model: identify it (Table 4.1, open loop), predict chapter 4")
+    from . import rig
+
+    rig.add_arguments(g4)
+    g4.set_defaults(func=rig.command)
     x = sub.add_parser("linuxcnc", help="the LinuxCNC sim config (rps3kins, rps3ccpm, rps3leg): write it, run G-code")
     from . import linuxcnc
 

@@ -159,6 +159,10 @@ class Machine(_rps3.Machine):
     lower_com = property(lambda self: self._p("lower_com"), doc="Universal joint to lower-link centre of mass, m.")
     upper_com = property(lambda self: self._p("upper_com"), doc="Ball joint to upper-link centre of mass, m.")
     gravity = property(lambda self: self._p("gravity"), doc="Gravity magnitude along −z, m/s².")
+    rig = property(lambda self: None if self._p("rig") is None else dict(self._p("rig")),
+                   doc="The rig's drive chain (dict: command_period, point_period (s), pulse (m), "
+                       "max_pulse_rate (1/s), per leg delay (s), frequency (rad/s), damping; substep (s)) "
+                       "from the description file's [rig] group, or None; what plant='rig' runs.")
     motion = property(lambda self: dict(self._p("motion")),
                       doc="Motion limits (dict): leg_speed (m/s), leg_acceleration (m/s²), leg_jerk (m/s³), "
                           "z_speed, z_acceleration (m/s, m/s²), tilt_speed, tilt_acceleration (rad/s, rad/s²).")

@@ -390,14 +390,14 @@ class _Study:
             self.files.append(p)
         self.tables["robustness"] = entry
 
-    def leg_table(self, key: str, title: str, traj: str, note: str, **options: Any) -> None:
+    def leg_table(self, key: str, title: str, traj: str, note: str, kd_variant: bool = True, **options: Any) -> None:
         self.progress(f"Table {key}: {title}")
         self.md.append(f"\n## Table {key} — {title}\n\n{note}\n")
         self.md.append("| controller | source | leg 1 (mm) | leg 2 (mm) | leg 3 (mm) |")
         self.md.append("|---|---|---|---|---|")
         entry: Dict[str, Any] = {}
         variants = [("open_loop", "open_loop", None), ("pid", "pid", None)]
-        kd = preset(traj, "pid")["kd"]
+        kd = preset(traj, "pid")["kd"] if kd_variant else 0.0
         if kd > 1e3:
             variants.append(("pid (k_d = 0.5/mm)", "pid", {"kd": 0.5e3}))
         for label, c, gains in variants:
@@ -412,6 +412,114 @@ class _Study:
                            "commands; on the identified model (3.26) at T = 10 ms that derivative gain makes the loop "
                            "sluggish. The extra row keeps its P and I gains with chapter 3's k_d = 0.5/mm.\n")
         self.tables[key] = entry
+
+    def chapter4(self) -> None:
+        """Chapter 4 predicted by the identified rig model (``rps3.rig``), then
+        the identification and the per-cell ratios to the rig."""
+        from . import rig
+
+        m = rig.machine()
+        opts = dict(dt=rig.DT, machine=m, **rig.OPTIONS)
+        note = ("Chapter 4 **predicted** by the rig model identified from the thesis's own measurements "
+                "(section “The rig model” below: `plant='rig'`, the card's 0.1 s targets in 1 µm pulses, "
+                "position-mode drives, the 1 µm scale read every 10 ms, T = 10 ms; parameters from "
+                "`machines/thesis.toml` `[rig]`, fitted to Table 4.1 and the open-loop row of Tables 4.2/4.3 "
+                "only). The thesis's rows are measurements on the rig. The contour α+β column is the "
+                "controller's estimate (3.13) from its measurements, as the rig's is; the bold columns are the "
+                "true distance. The old rig-like stand-in (`rps3_core::study::RIG`: 1 µm noise, a period of "
+                "delay, leg 2 slowed) stays available as sensor options.")
+        self.leg_table("4.6", "uncoupled PID vs open loop, trajectory 2 (Table 4.4 gains), rig model", "trajectory2",
+                       note, kd_variant=False, **opts)
+        self.leg_table("4.7", "uncoupled PID vs open loop, straight line (Table 4.5 gains), rig model", "line",
+                       note, kd_variant=False, **opts)
+        for key, traj, title in (("4.8", "trajectory2", "trajectory 2"), ("4.9", "trajectory4", "trajectory 4"),
+                                 ("4.10", "corner", "sharp corner"), ("4.12", "spiral", "spiral (Table 4.11 gains)"),
+                                 ("4.13", "validation", "validation, two laps")):
+            self.contour_table(key, f"{title}, CCS vs CCPM, rig model", traj, _TABLES[key]["controllers"], note,
+                               figures=False, **opts)
+        self.rig_model(m)
+
+    def rig_model(self, m: Machine) -> None:
+        from . import rig
+
+        self.progress("The rig model: identification and prediction")
+        p = m.rig
+        self.md.append("\n## The rig model — identified from Table 4.1 and the open loop, chapter 4 predicted\n")
+        self.md.append(
+            "What a command went through on the rig (§4.1, §4.4), as `rps3_core::sim::RigPlant`: every 0.1 s the "
+            "card takes the latest command as each leg's target in whole 1 µm pulses and emits the difference as "
+            "a pulse train over the next 0.1 s (at most 2.4 Mpps, else the run's `saturated` flag); each "
+            "position-mode drive follows its pulse count through a delay τ and a second-order loop (ω, ζ); the "
+            "scale reads 1 µm every 10 ms and the controller runs on each reading (T = 10 ms). The law's output "
+            "is an offset on the next commanded position (the reference target plus the correction, in pulses): "
+            "the thesis's gains are per mm, 250/mm then corrects a 1 mm error by 0.25 mm, while as an added "
+            "pulse rate the same gain would move 0.025 mm per point — too weak to halve the open-loop error "
+            "as Table 4.6 shows. Why this structure: the open-loop leg IAE over the mean leg speed is 0.100 s on "
+            "all three legs and all three trajectories (trajectory 2: 1.1717 mm at 11.74 mm/s; fast circle "
+            "2.6845 at 27.4; line 0.343 at 3.45), the period at which the thesis sent points; a drive of its "
+            "own adds little (the thesis: “the servo motors respond very fast”).\n")
+        self.md.append(
+            "**Table 4.1 is weighted low** (×0.1 on delay and rise, 0 on settling; the overshoot kept at weight "
+            "1): leg 3's step (delay 0.25 s, rise 0.5 s) would make it lag about three times leg 1 on a "
+            "trajectory, yet its open-loop IAE equals leg 1's to 0.1 %; leg 1's settling time (0.1 s) is "
+            "shorter than its own rise time (0.2 s); the step's size and sampling are not given. The steps "
+            "cannot describe the drives as they move on trajectories, so they may not pull the fit there.\n")
+        self.md.append("Fitted (`rps3 rig fit --write`, scipy least squares, 9 parameters):\n")
+        self.md.append("| leg | delay τ (ms) | ω (rad/s) | ζ |")
+        self.md.append("|---|---|---|---|")
+        for i in range(3):
+            self.md.append(f"| {i + 1} | {p['delay'][i] * 1e3:.3g} | {p['frequency'][i]:.4g} | {p['damping'][i]:.3g} |")
+        params = np.array(list(p["delay"]) + list(p["frequency"]) + list(p["damping"]))
+        table = rig.calibration_table(params)
+        self.md.append("\nCalibration data and residuals (the only numbers the fit saw):\n")
+        self.md.append("| measurement | rig | model | model/rig |")
+        self.md.append("|---|---|---|---|")
+        for what, measured, model in table:
+            ratio = _fmt(model / measured) if measured else "—"
+            self.md.append(f"| {what} | {_fmt(measured)} | {_fmt(model)} | {ratio} |")
+        pred = rig.predict(m)
+        cells, sc = pred["cells"], rig.score(pred["cells"])
+        self.md.append(f"\n**Prediction** — {sc['cells']} held-out cells: the fast circle (Tables 4.2/4.3, second "
+                       "row), Table 4.6's PID row, Table 4.7's two rows, and Tables 4.8–4.10, 4.12, 4.13, rows CCS "
+                       "and CCPM, columns tracking z, tracking α+β, contour α+β (the estimate, like the rig's) and "
+                       "legs (contour z left out: ~1e-9 mm). Beside the model, a pure 0.1 s lag of the reference "
+                       "(the controller ignored: the same numbers for every law; its contour and z errors on a "
+                       "still z are zero).\n")
+        self.md.append("| | within 1.5× | within 2× | median ratio | worst ratio | CCPM-vs-CCS direction right |")
+        self.md.append("|---|---|---|---|---|---|")
+        d = sc["direction"]
+        for name, label in (("model", "rig model"), ("pure_lag", "pure 0.1 s lag")):
+            r = sc[name]
+            self.md.append(f"| {label} | {r['within_1_5']:.0%} | {r['within_2']:.0%} | {_fmt(r['median_ratio'])} | "
+                           f"{_fmt(r['worst_ratio'])} | {d[name]} of {d['pairs']} |")
+        self.md.append("\n| table | row | column | rig | model | model/rig | true distance | pure lag | lag/rig |")
+        self.md.append("|---|---|---|---|---|---|---|---|---|")
+        for c in cells:
+            self.md.append(f"| {c.table} | {c.row} | {c.column} | {_fmt(c.measured)} | {_fmt(c.predicted)} | "
+                           f"{_fmt(c.ratio)} | {_fmt(c.true_distance)} | {_fmt(c.pure_lag)} | {_fmt(c.lag_ratio)} |")
+        if pred["faults"]:
+            self.md.append("\nRuns that faulted (metrics over the cycles before): " + "; ".join(
+                f"{k}: {v['message']} at {v['time']:.2f} s" for k, v in pred["faults"].items()) + ".")
+        self.md.append(
+            "\n**Where it predicts the rig and where not.** The open loop and the straight line are the card's "
+            "0.1 s lag and are predicted to within ~10 % (fast circle, Table 4.7); CCS on the smooth paths "
+            "lands its tracking and leg columns within ~1.3×. It misses: (1) CCPM, whose precompensation "
+            "(K_v = 25/s from §3.4) acts through the card's 0.1 s targets, more than the loop can take — the "
+            "model's CCPM contour estimate on the circles comes out several times the rig's, where the rig "
+            "shows CCPM improving it: the real card must have passed the correction faster than one target per "
+            "0.1 s; (2) the uncoupled PID of Table 4.4 (k_d = 45/mm) rings on legs 2 and 3 through the same "
+            "0.1 s hold; (3) the spiral's z tracking (rig 0.18 mm with z commanded still): the rig's z error "
+            "comes from per-leg differences (screws, scales) this model has only through the three drives; "
+            "(4) the CCS contour estimate comes out about half the rig's on the circles. A second reading — "
+            "the PC's points every 0.1 s, corrections to the card every 10 ms (`rps3.rig.READINGS['points']`) — "
+            "was tried after these results were known (so its score is not a clean prediction): 61–65 % within "
+            "1.5× and 11–12 of 20 directions, no better; it is not used.\n")
+        self.tables["rig_model"] = {
+            "parameters": p, "calibration": [{"what": w, "rig": a, "model": b} for w, a, b in table],
+            "cells": [{"table": c.table, "row": c.row, "column": c.column, "rig": c.measured, "model": c.predicted,
+                       "ratio": c.ratio, "true_distance": c.true_distance, "pure_lag": c.pure_lag,
+                       "pure_lag_ratio": c.lag_ratio} for c in cells],
+            "score": sc, "faults": {k: v["message"] for k, v in pred["faults"].items()}}
 
     def timing(self) -> None:
         self.progress("Table 2.2: Newton-Euler vs virtual work timing")
@@ -616,20 +724,7 @@ def run_report(out: str, progress: Callable[[str], None] = print, mcap: bool = T
                   "leg friction): what remains when the actuator dynamics are removed.")
     s.contour_table("3.8-ideal", "trajectory 2, force control, ideal drive with model mismatch", "trajectory2",
                     _TABLES["3.8-ideal"]["controllers"], ideal_note, figures=False, **_options("3.8-ideal"))
-    rig = ("Chapter 4 in simulation: rig-like options (1 µm scale, 1 µm noise, one period of command delay, "
-           "leg 2 twice as slow). The thesis's numbers are measurements on the rig. The contour error's "
-           "standstill threshold follows the sensor (2·(r + 3√2σ)/T, `ContourOptions::for_sensor`), so where z "
-           "stands still the z contour error is the whole z error rather than a direction chosen by quantization "
-           "noise.")
-    s.leg_table("4.6", "uncoupled PID vs open loop, trajectory 2 (Table 4.4 gains)", "trajectory2", rig,
-                **_options("4.6"))
-    s.leg_table("4.7", "uncoupled PID vs open loop, straight line (Table 4.5 gains)", "line", rig,
-                **_options("4.7"))
-    for key, traj, title in (("4.8", "trajectory2", "trajectory 2"), ("4.9", "trajectory4", "trajectory 4"),
-                             ("4.10", "corner", "sharp corner"), ("4.12", "spiral", "spiral (Table 4.11 gains)"),
-                             ("4.13", "validation", "validation, two laps")):
-        s.contour_table(key, f"{title}, CCS vs CCPM, rig-like", traj, _TABLES[key]["controllers"], rig, figures=False,
-                        **_options(key))
+    s.chapter4()
     s.hybrid()
     s.gcode()
     s.margins()

@@ -32,6 +32,14 @@ def test_report_writes_every_promised_file(tmp_path):
     assert "fig_2_22_workspace.png" in figures and any(f.endswith("_path.png") for f in figures)
     assert len(os.listdir(out / "mcap")) >= 20
     assert tables["3.2"]["ccs"]["gains"]["table"] == "3.1"
+    # Chapter 4 is the rig model's prediction, found by table, row and column.
+    for key in ("4.8", "4.9", "4.10", "4.12", "4.13"):
+        assert {"ccs", "ccpm"} <= set(data[key]) and "tracking_ab" in data[key]["ccpm"]
+    rig = data["rig_model"]
+    assert len(rig["cells"]) == 54 and rig["score"]["direction"]["pairs"] == 20
+    cell = next(c for c in rig["cells"] if (c["table"], c["row"], c["column"]) == ("4.8", "ccs", "tracking_ab"))
+    assert cell["model"] == pytest.approx(data["4.8"]["ccs"]["tracking_ab"], rel=1e-12)
+    assert "The rig model" in text
 
 
 def test_cli_simulate_and_workspace(tmp_path, capsys):

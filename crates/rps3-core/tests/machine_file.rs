@@ -14,16 +14,24 @@ const SHIPPED: &str = concat!(
     "/../../python/rps3/machines/thesis.toml"
 );
 
+/// The shipped file is the thesis machine plus the rig parameters
+/// `python/rps3/rig.py` identified (`[rig]`, which `Machine::thesis()` has
+/// no copy of: the file is their one home).
 #[test]
 fn the_shipped_file_is_the_thesis_machine() {
+    let shipped = read(Path::new(SHIPPED)).unwrap();
     if std::env::var("RPS3_WRITE_MACHINE_FILE").is_ok() {
-        std::fs::write(SHIPPED, to_toml(&Machine::thesis())).unwrap();
+        let mut m = Machine::thesis();
+        m.rig = shipped.rig;
+        std::fs::write(SHIPPED, to_toml(&m)).unwrap();
     }
     let m = read(Path::new(SHIPPED)).unwrap();
-    assert_eq!(m, Machine::thesis());
+    assert!(m.rig.is_some(), "the shipped file has the identified [rig]");
+    assert_eq!(Machine { rig: None, ..m }, Machine::thesis());
     // The repository's machines/thesis.toml is the same file.
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../machines/thesis.toml");
-    assert_eq!(read(Path::new(root)).unwrap(), Machine::thesis());
+    assert_eq!(read(Path::new(root)).unwrap(), m);
+    assert_eq!(to_toml(&m), std::fs::read_to_string(SHIPPED).unwrap());
 }
 
 #[test]

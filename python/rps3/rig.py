@@ -1,0 +1,408 @@
+"""The rig as it was: a drive model identified from the thesis's own
+measurements, and chapter 4 predicted with it (issue 15).
+
+The model (``rps3_core::sim::RigPlant``, ``plant="rig"``): every command
+period (0.1 s: the thesis sent a point every 0.1 s) the PC hands the card one
+target per leg in whole pulses (1 µm); the card spreads the difference as a
+pulse train over the next period (at most 2.4 Mpps, else saturated); each
+leg's position-mode drive follows its pulse count through a pure delay τ and
+a second-order loop (ω, ζ); the scale reads 1 µm. The controller runs
+on every 10 ms reading of the scale (T = 10 ms, the thesis's (4.2) and
+§3.4 gains), the card taking the latest command as its next target every
+0.1 s; the position laws' output is an offset on the next
+commanded position (``reference_feedforward``: the reference target plus
+the correction, in pulses — the thesis's gains are per mm of error, so
+250/mm corrects a 1 mm error by 0.25 mm; read as a pulse rate the same gain
+would move 0.025 mm per point, far too weak to halve the open-loop error as
+Table 4.6 shows).
+
+Identification (:func:`fit`, scipy's least squares — a test/optional
+dependency): the nine drive parameters (τ, ω, ζ per leg) against the
+trajectory-2 row of Tables 4.2/4.3 (open loop: three leg IAEs, z and α+β)
+and Table 4.1 (step metrics), nothing else. Table 4.1 is weighted low
+(×0.1 on delay and rise, 0 on settling): it cannot describe the drives as
+they move on trajectories — leg 3's step (delay 0.25 s, rise 0.5 s) would
+lag about three times leg 1's, yet its open-loop IAE equals leg 1's to
+0.1 %, and leg 1's settling time (0.1 s) is shorter than its own rise time
+(0.2 s); the step's size and sampling are not given. Its overshoots (all
+below 0.03 %) say the drives do not overshoot; that part is kept (weight 1
+on the overshoot in %).
+
+Prediction (:func:`predict`): with those parameters fixed, every other
+chapter-4 experiment, beside the rig's numbers and beside a pure 0.1 s lag
+of the reference (a model that ignores the controller altogether).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from . import _rps3
+from .machine import THESIS_MACHINE_FILE, Machine
+from .simulation import preset, simulate
+from .trajectory import Trajectory, trajectory
+
+#: The rig's control period: the scale is read every 10 ms (get_position can
+#: go no faster), the controller runs on each reading (4.2) with T = 10 ms;
+#: the card takes the latest command as its next target every 0.1 s.
+DT = 0.01
+#: The scale: 1 µm, read every 10 ms.
+SENSOR: Dict[str, Any] = dict(quantization=1e-6, read_period=0.01)
+#: Options of every rig run.
+OPTIONS: Dict[str, Any] = dict(plant="rig", **SENSOR)
+#: Two readings of how commands reached the card (1 µm pulses, 2.4 Mpps):
+#: ``card`` — every command, reference and correction, through a 0.1 s
+#: target period (the model the report uses); ``points`` — the PC's planned
+#: points every 0.1 s, each reached one period later, the controller's
+#: corrections to the card every 10 ms (tried second, after ``card``'s
+#: held-out results were known; reported beside it, not chosen).
+READINGS: Dict[str, Dict[str, float]] = {
+    "points": dict(command_period=0.01, point_period=0.1, pulse=1e-6, max_pulse_rate=2.4e6),
+    "card": dict(command_period=0.1, point_period=0.0, pulse=1e-6, max_pulse_rate=2.4e6),
+}
+READING = "card"
+SUBSTEP = 1e-3
+#: The pure-lag model's lag, s.
+PURE_LAG = 0.1
+
+_TABLES = {t["key"]: t for t in _rps3._thesis_tables()}
+#: Table 4.1 per leg: overshoot %, delay s, rise s, settling s.
+TABLE_4_1 = np.array([_TABLES["4.1"]["thesis"][f"leg{i}"] for i in (1, 2, 3)])
+TABLE_4_2: Dict[str, List[float]] = dict(_TABLES["4.2"]["thesis"])
+TABLE_4_3: Dict[str, List[float]] = dict(_TABLES["4.3"]["thesis"])
+#: Weights of Table 4.1's columns in the fit (see the module docs).
+STEP_WEIGHTS = np.array([1.0, 0.1, 0.1, 0.0])
+#: Parameter bounds: τ (s), ω (rad/s), ζ.
+BOUNDS = (np.array([0.0] * 3 + [2.0] * 3 + [0.3] * 3), np.array([0.3] * 3 + [1000.0] * 3 + [3.0] * 3))
+
+
+def rig_text(delay: Sequence[float], frequency: Sequence[float], damping: Sequence[float],
+             reading: str = READING) -> str:
+    """A ``[rig]`` group for a machine description file."""
+    card = READINGS[reading]
+    f = lambda v: "[" + ", ".join(repr(float(x)) for x in v) + "]"  # noqa: E731
+    return ("\n[rig]\n"
+            f"command_period = {card['command_period']!r}\npoint_period = {card['point_period']!r}\n"
+            f"pulse = {card['pulse']!r}\nmax_pulse_rate = {card['max_pulse_rate']!r}\n"
+            f"delay = {f(delay)}\nfrequency = {f(frequency)}\ndamping = {f(damping)}\nsubstep = {SUBSTEP!r}\n")
+
+
+def _base_text() -> str:
+    """The thesis machine's description without any [rig] group."""
+    text = open(THESIS_MACHINE_FILE, encoding="utf-8").read()
+    return text.split("\n[rig]")[0].rstrip("\n") + "\n"
+
+
+def machine(params: Optional[np.ndarray] = None, reading: str = READING) -> Machine:
+    """The thesis machine with rig parameters ``params`` (τ₁₋₃, ω₁₋₃, ζ₁₋₃)
+    under ``reading``; None: the identified ones, from the shipped machine
+    description file."""
+    if params is None:
+        return Machine.from_file(THESIS_MACHINE_FILE)
+    p = np.asarray(params, dtype=float)
+    return Machine(description=_base_text() + rig_text(p[0:3], p[3:6], p[6:9], reading))
+
+
+def identified() -> Dict[str, List[float]]:
+    """The rig parameters the shipped machine file holds (``[rig]``)."""
+    try:
+        import tomllib
+    except ImportError:  # Python < 3.11
+        import tomli as tomllib  # type: ignore[no-redef]
+    with open(THESIS_MACHINE_FILE, "rb") as f:
+        doc = tomllib.load(f)
+    if "rig" not in doc:
+        raise LookupError(f"{THESIS_MACHINE_FILE} has no [rig] group: run `rps3 rig fit --write`")
+    return dict(doc["rig"])
+
+
+# -- measures ------------------------------------------------------------------
+
+
+def step_metrics(t: np.ndarray, y: np.ndarray, final: float) -> Tuple[float, float, float, float]:
+    """Overshoot (%), delay time (to 50 %), rise time (10 → 90 %) and settling
+    time (last exit from ±2 %) of a step response ``y`` (from 0 to ``final``)
+    sampled at ``t`` from the command."""
+    r = y / final
+    over = max(0.0, float(r.max()) - 1.0) * 100.0
+    cross = lambda level: float(np.interp(level, np.maximum.accumulate(r), t))  # noqa: E731
+    delay = cross(0.5)
+    rise = cross(0.9) - cross(0.1)
+    outside = np.flatnonzero(np.abs(r - 1.0) > 0.02)
+    settle = float(t[outside[-1] + 1]) if len(outside) and outside[-1] + 1 < len(t) else float(t[-1])
+    return over, delay, rise, settle
+
+
+def step_response(m: Machine, amplitude: float = 2e-3, dt: float = 0.01) -> np.ndarray:
+    """Table 4.1's measures of the model, per leg: an open-loop step of the
+    platform height by ``amplitude`` (every leg about as much), commanded at a
+    card period boundary and read by the 1 µm scale every ``dt``."""
+    q0 = m.home_pose()
+    q1 = q0 + np.array([amplitude, 0.0, 0.0])
+    t_step, t_end = 0.1, 6.0
+    t = np.array([0.0, t_step - 1e-6, t_step, t_end])
+    traj = Trajectory.from_samples(t, np.array([q0, q0, q1, q1]), np.zeros((4, 3)), np.zeros((4, 3)), name="step")
+    run = simulate(traj, "open_loop", dt=dt, machine=m, plant="rig", quantization=1e-6)
+    after = run.t >= t_step - 1e-9
+    l0 = m.inverse_kinematics(q0)
+    final = m.inverse_kinematics(q1) - l0
+    out = []
+    for i in range(3):
+        y = run.lengths[after, i] - l0[i]
+        out.append(step_metrics(run.t[after] - t_step, y, final[i]))
+    return np.array(out)
+
+
+@dataclass
+class Cell:
+    """One number of chapter 4: where it is (table, row, column), what the rig
+    measured, what the model and the pure lag predict."""
+
+    table: str
+    row: str
+    column: str
+    measured: float
+    predicted: float
+    pure_lag: float
+    #: The true contour distance beside a contour estimate (None elsewhere).
+    true_distance: Optional[float] = None
+
+    @property
+    def ratio(self) -> float:
+        return self.predicted / self.measured
+
+    @property
+    def lag_ratio(self) -> float:
+        return self.pure_lag / self.measured
+
+
+def _legs_mm(run: Any) -> np.ndarray:
+    return np.mean(np.abs(run.leg_position_error), axis=0) * 1e3
+
+
+def _lagged(traj: Trajectory, m: Machine, dt: float = DT, lag: float = PURE_LAG) -> Dict[str, Any]:
+    """The pure-lag model: the platform a fixed ``lag`` behind the reference,
+    measured the way the runs are (IAE over the control samples; contour as
+    the lagged pose's distance from the path)."""
+    from .simulation import _distance_to_polyline
+
+    t = np.arange(0.0, traj.duration + 1e-9, dt)
+    qd = traj.sample(t).q
+    qa = traj.sample(np.maximum(t - lag, 0.0)).q
+    ld = m.inverse_kinematics(qd, check=False)
+    la = m.inverse_kinematics(qa, check=False)
+    legs = np.mean(np.abs(ld - la), axis=0) * 1e3
+    fine = traj.sample(np.arange(0.0, traj.duration + 1e-9, 0.001)).q
+    ab = lambda q: np.column_stack([q[:, 1], q[:, 2], np.zeros(len(q))])  # noqa: E731
+    contour_ab = float(np.mean(_distance_to_polyline(ab(qa), ab(fine), None)))
+    return {"legs": legs, "leg_position": float(legs.sum()), "tracking_z": float(np.mean(np.abs(qd[:, 0] - qa[:, 0])) * 1e3),
+            "tracking_ab": float(np.mean(np.abs(qd[:, 1] - qa[:, 1])) + np.mean(np.abs(qd[:, 2] - qa[:, 2]))),
+            "contour_ab": contour_ab}
+
+
+def open_loop(m: Machine, name: str) -> Dict[str, Any]:
+    """An open-loop rig run of trajectory ``name``: leg IAE (mm), tracking z (mm), α+β (rad)."""
+    run = simulate(name, "open_loop", dt=DT, machine=m, **OPTIONS)
+    iae = run.iae("thesis")
+    return {"legs": _legs_mm(run), "tracking_z": iae["tracking_z"], "tracking_ab": iae["tracking_ab"],
+            "fault": run.fault}
+
+
+# -- identification ------------------------------------------------------------
+
+
+def residuals(params: np.ndarray, reading: str = READING) -> np.ndarray:
+    """The fit's weighted residuals: log ratios model/rig of the trajectory-2
+    open-loop leg IAEs and workspace IAEs (weight 1), Table 4.1's delay and
+    rise (0.1) and its overshoot difference in % (1)."""
+    m = machine(params, reading)
+    ol = open_loop(m, "trajectory2")
+    legs = np.log(ol["legs"] / np.array(TABLE_4_2["trajectory2"]))
+    ws = np.log(np.array([ol["tracking_z"], ol["tracking_ab"]]) / np.array(TABLE_4_3["trajectory2"]))
+    step = step_response(m)
+    r_over = (step[:, 0] - TABLE_4_1[:, 0]) * STEP_WEIGHTS[0]
+    r_delay = np.log(np.maximum(step[:, 1], 1e-3) / TABLE_4_1[:, 1]) * STEP_WEIGHTS[1]
+    r_rise = np.log(np.maximum(step[:, 2], 1e-3) / TABLE_4_1[:, 2]) * STEP_WEIGHTS[2]
+    return np.concatenate([legs, ws, r_over, r_delay, r_rise])
+
+
+@dataclass
+class Fit:
+    """The identified parameters and how well they meet their data."""
+
+    params: np.ndarray
+    cost: float
+    reading: str = READING
+    #: (what, rig, model) for every calibration number.
+    table: List[Tuple[str, float, float]] = field(default_factory=list)
+
+    @property
+    def delay(self) -> np.ndarray:
+        return self.params[0:3]
+
+    @property
+    def frequency(self) -> np.ndarray:
+        return self.params[3:6]
+
+    @property
+    def damping(self) -> np.ndarray:
+        return self.params[6:9]
+
+
+def calibration_table(params: np.ndarray, reading: str = READING) -> List[Tuple[str, float, float]]:
+    """Every number the fit used: (what, rig, model)."""
+    m = machine(params, reading)
+    ol = open_loop(m, "trajectory2")
+    step = step_response(m)
+    rows = [(f"Table 4.2 trajectory 2, leg {i + 1} (mm)", TABLE_4_2["trajectory2"][i], float(ol["legs"][i]))
+            for i in range(3)]
+    rows += [("Table 4.3 trajectory 2, z (mm)", TABLE_4_3["trajectory2"][0], ol["tracking_z"]),
+             ("Table 4.3 trajectory 2, α+β (rad)", TABLE_4_3["trajectory2"][1], ol["tracking_ab"])]
+    names = ["overshoot (%)", "delay (s)", "rise (s)", "settling (s)"]
+    for i in range(3):
+        for k, n in enumerate(names):
+            rows.append((f"Table 4.1 leg {i + 1} {n} (weight {STEP_WEIGHTS[k]:g})", float(TABLE_4_1[i, k]),
+                         float(step[i, k])))
+    return rows
+
+
+def fit(start: Optional[Sequence[float]] = None, reading: str = READING) -> Fit:
+    """Identify τ, ω, ζ per leg by least squares (scipy) from the calibration
+    data only (Table 4.1, the trajectory-2 rows of Tables 4.2/4.3), under
+    ``reading`` (see :data:`READINGS`)."""
+    from scipy.optimize import least_squares
+
+    x0 = np.array(start if start is not None else [0.01] * 3 + [60.0] * 3 + [1.0] * 3, dtype=float)
+    r = least_squares(residuals, x0, args=(reading,), bounds=BOUNDS, diff_step=1e-2, x_scale=np.array([0.01] * 3 + [20.0] * 3 + [0.2] * 3),
+                      max_nfev=400)
+    return Fit(params=r.x, cost=float(r.cost), reading=reading, table=calibration_table(r.x, reading))
+
+
+def write(params: np.ndarray, paths: Sequence[str], reading: str = READING) -> None:
+    """Write the thesis machine with these rig parameters to ``paths``
+    (the repository's machines/thesis.toml and the package's copy)."""
+    m = machine(params, reading)
+    for p in paths:
+        m.to_file(p)
+
+
+# -- prediction ----------------------------------------------------------------
+
+#: The held-out contour tables: key → trajectory.
+CONTOUR_TABLES = {"4.8": "trajectory2", "4.9": "trajectory4", "4.10": "corner", "4.12": "spiral", "4.13": "validation"}
+#: Their columns (the thesis's; contour z left out: ~1e-9 mm, no ratio means anything there).
+CONTOUR_COLUMNS = ("tracking_z", "tracking_ab", "contour_ab", "leg_position")
+_THESIS_COLUMN = {"tracking_z": 0, "tracking_ab": 1, "contour_ab": 3, "leg_position": 4}
+
+
+def predict(m: Optional[Machine] = None) -> Dict[str, Any]:
+    """Every held-out chapter-4 cell, predicted with the rig model ``m``
+    (default: the identified one), beside the rig and the pure 0.1 s lag.
+    Returns ``cells`` (list of :class:`Cell`), ``runs`` (per table and
+    controller, the IAE dict of the run plus ``legs``), ``faults``."""
+    m = m or machine()
+    cells: List[Cell] = []
+    runs: Dict[str, Dict[str, Any]] = {}
+    faults: Dict[str, Any] = {}
+    # Fast circle, open loop (Tables 4.2/4.3, second row).
+    lag = _lagged(trajectory("fast_circle"), m)
+    ol = open_loop(m, "fast_circle")
+    for i in range(3):
+        cells.append(Cell("4.2", "fast circle", f"leg{i + 1}", TABLE_4_2["fast_circle"][i], float(ol["legs"][i]),
+                          float(lag["legs"][i])))
+    for k, col in enumerate(("tracking_z", "tracking_ab")):
+        cells.append(Cell("4.3", "fast circle", col, TABLE_4_3["fast_circle"][k], float(ol[col]), float(lag[col])))
+    runs["4.2"] = {"open_loop": {"legs": list(ol["legs"]), "tracking_z": ol["tracking_z"], "tracking_ab": ol["tracking_ab"]}}
+    # Tables 4.6 (PID row) and 4.7 (both rows): legs.
+    for key, name, rows in (("4.6", "trajectory2", ("pid",)), ("4.7", "line", ("open_loop", "pid"))):
+        lag = _lagged(trajectory(name), m)
+        runs[key] = {}
+        for c in rows:
+            run = simulate(name, c, dt=DT, machine=m, **OPTIONS)
+            legs = _legs_mm(run)
+            runs[key][c] = {"legs": list(legs), **run.iae("thesis")}
+            if run.fault:
+                faults[f"{key}/{c}"] = run.fault
+            measured = _TABLES[key]["thesis"][c]
+            for i in range(3):
+                cells.append(Cell(key, c, f"leg{i + 1}", measured[i], float(legs[i]), float(lag["legs"][i])))
+    # Tables 4.8–4.13: CCS, CCPM (and the thesis's CCPM as written, shown beside).
+    for key, name in CONTOUR_TABLES.items():
+        lag = _lagged(trajectory(name), m)
+        runs[key] = {}
+        for c in ("ccs", "ccpm", "ccpm_thesis"):
+            run = simulate(name, c, dt=DT, machine=m, gains=preset(name, "ccs" if c == "ccs" else "ccpm"), **OPTIONS)
+            iae = run.iae("thesis")
+            runs[key][c] = dict(iae, legs=list(_legs_mm(run)))
+            if run.fault:
+                faults[f"{key}/{c}"] = run.fault
+            if c == "ccpm_thesis":
+                continue
+            measured = _TABLES[key]["thesis"][c]
+            for col in CONTOUR_COLUMNS:
+                cells.append(Cell(key, c, col, measured[_THESIS_COLUMN[col]], float(iae[col]), float(lag[col]),
+                                  true_distance=float(iae["path_distance_ab"]) if col == "contour_ab" else None))
+    return {"cells": cells, "runs": runs, "faults": faults}
+
+
+def score(cells: Sequence[Cell]) -> Dict[str, Any]:
+    """Shares within 1.5× and 2×, median and worst ratio (by |log|), and the
+    CCPM-vs-CCS direction count over Tables 4.8–4.13, for the model and the
+    pure lag."""
+    out: Dict[str, Any] = {"cells": len(cells)}
+    for name, get in (("model", lambda c: c.ratio), ("pure_lag", lambda c: c.lag_ratio)):
+        r = np.array([get(c) for c in cells])
+        with np.errstate(divide="ignore"):
+            fold = np.where(r > 0, np.maximum(r, 1.0 / np.where(r > 0, r, 1.0)), np.inf)
+        worst = r[int(np.argmax(fold))]
+        out[name] = {"within_1_5": float(np.mean(fold <= 1.5)), "within_2": float(np.mean(fold <= 2.0)),
+                     "median_ratio": float(np.median(r)), "worst_ratio": float(worst)}
+    pairs = right = right_lag = 0
+    by = {(c.table, c.row, c.column): c for c in cells}
+    for key in CONTOUR_TABLES:
+        for col in CONTOUR_COLUMNS:
+            ccs, ccpm = by[(key, "ccs", col)], by[(key, "ccpm", col)]
+            pairs += 1
+            rig = np.sign(ccpm.measured - ccs.measured)
+            # Right: the same nonzero sign (a tie is never right).
+            right += int(rig != 0 and np.sign(ccpm.predicted - ccs.predicted) == rig)
+            right_lag += int(rig != 0 and np.sign(ccpm.pure_lag - ccs.pure_lag) == rig)
+    out["direction"] = {"pairs": pairs, "model": right, "pure_lag": right_lag}
+    return out
+
+
+def add_arguments(parser: Any) -> None:
+    """``rps3 rig fit [--write [FILE ...]]`` and ``rps3 rig predict``."""
+    sub = parser.add_subparsers(dest="rig_command", required=True)
+    f = sub.add_parser("fit", help="identify the drive parameters (scipy) from Table 4.1 and the trajectory-2 open loop")
+    f.add_argument("--write", nargs="*", metavar="FILE",
+                   help="write the thesis machine with them to these files (none given: the package's thesis.toml)")
+    f.add_argument("--reading", choices=sorted(READINGS), default=READING, help="how commands reached the card")
+    sub.add_parser("predict", help="every held-out chapter-4 cell with the identified model, and the score")
+
+
+def command(args: Any) -> int:
+    """Run ``rps3 rig fit`` or ``rps3 rig predict`` from parsed arguments."""
+    import json
+
+    if args.rig_command == "fit":
+        r = fit(reading=args.reading)
+        print(json.dumps({"reading": r.reading, "delay": list(r.delay), "frequency": list(r.frequency),
+                          "damping": list(r.damping), "cost": r.cost}, indent=1))
+        for what, measured, model in r.table:
+            print(f"{what}: rig {measured:.4g}, model {model:.4g}")
+        if args.write is not None:
+            paths = args.write or [THESIS_MACHINE_FILE]
+            write(r.params, paths, r.reading)
+            print("wrote " + ", ".join(paths))
+        return 0
+    p = predict()
+    print(json.dumps(score(p["cells"]), indent=1))
+    for c in p["cells"]:
+        print(f"{c.table} {c.row} {c.column}: rig {c.measured:.4g} model {c.predicted:.4g} ({c.ratio:.2f}×) "
+              f"pure lag {c.pure_lag:.4g} ({c.lag_ratio:.2f}×)")
+    return 0

@@ -1,0 +1,84 @@
+"""The rig drive model from Python (plant='rig'): the machine file's [rig]
+group, the card's quantization and saturation seen in a run, the numbers in
+the shipped file reproduced by the identification script, and the pure-lag
+baseline's arithmetic. (Its agreement with the thesis is the report's job.)"""
+
+import numpy as np
+import pytest
+
+import rps3
+from rps3 import rig
+
+
+def test_plant_rig_needs_a_rig_and_refuses_bad_files(tmp_path):
+    with pytest.raises(rps3.Rps3Error, match="rig"):
+        rps3.simulate("trajectory2", "open_loop", plant="rig")
+    with pytest.raises(rps3.Rps3Error, match="plant"):
+        rps3.simulate("trajectory2", "fc_ccs", plant="rig", machine=rig.machine())
+    text = open(rps3.THESIS_MACHINE_FILE).read()
+    for old, new, key in (("damping = [", "damping = [-0.5, ", "rig.damping"),
+                          ("pulse = 1e-6", "pulse = 0.0", "rig.pulse"),
+                          ("substep = 0.001", "substep = 0.001\nspeed = 3", "rig.speed")):
+        p = tmp_path / "bad.toml"
+        p.write_text(text.replace(old, new, 1))
+        with pytest.raises(rps3.Rps3Error, match=key):
+            rps3.Machine.from_file(p)
+
+
+def test_a_rig_run_moves_the_legs_in_whole_pulses_read_in_whole_micrometres():
+    m = rig.machine()
+    run = rps3.simulate("trajectory2", "ccpm", dt=rig.DT, machine=m, **rig.OPTIONS)
+    assert run.fault is None
+    # The command is a leg target in pulses, the scale reads whole µm.
+    steps = (run.lengths - run.lengths[0]) * 1e6
+    np.testing.assert_allclose(steps, np.round(steps), atol=1e-6)
+    # The card takes a new target only every 0.1 s: the commands the legs
+    # follow change at those instants; between them the true lengths move
+    # smoothly toward the last target.
+    assert not run.saturated.any()
+
+
+def test_a_command_beyond_the_cards_pulse_rate_sets_the_saturation_flag(tmp_path):
+    # A card 1000× slower than the thesis's: trajectory 2 needs more than it can send.
+    p = tmp_path / "slow.toml"
+    p.write_text(open(rps3.THESIS_MACHINE_FILE).read().replace("max_pulse_rate = 2400000.0", "max_pulse_rate = 2400.0"))
+    run = rps3.simulate("trajectory2", "open_loop", dt=rig.DT, machine=rps3.Machine.from_file(p), **rig.OPTIONS)
+    assert run.saturated.any()
+    # Saturated, the legs fall behind the fast card's run.
+    fast = rps3.simulate("trajectory2", "open_loop", dt=rig.DT, machine=rig.machine(), **rig.OPTIONS)
+    assert np.abs(run.leg_position_error).mean() > 2 * np.abs(fast.leg_position_error).mean()
+
+
+def test_the_shipped_parameters_are_what_the_identification_finds():
+    pytest.importorskip("scipy")
+    fit = rig.fit()
+    shipped = rig.machine().rig
+    np.testing.assert_allclose(fit.delay, shipped["delay"], rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(fit.frequency, shipped["frequency"], rtol=1e-6)
+    np.testing.assert_allclose(fit.damping, shipped["damping"], rtol=1e-6)
+    # The fit meets its main data: trajectory 2's open-loop leg IAEs within 15 %.
+    legs = [model / measured for what, measured, model in fit.table if what.startswith("Table 4.2")]
+    assert all(0.85 < r < 1.15 for r in legs), legs
+
+
+def test_pure_lag_is_the_reference_shifted_by_its_lag():
+    m = rps3.Machine.thesis()
+    lag = rig._lagged(rps3.trajectory("line"), m)
+    # The line is z = 255 + 0.5 t² mm: lagging 0.1 s the z error is ż·0.1 − 0.005 on average.
+    t = np.arange(0.0, 7.0 + 1e-9, rig.DT)
+    z = 0.5 * t ** 2
+    expect = np.mean(np.abs(z - 0.5 * np.maximum(t - 0.1, 0) ** 2))
+    assert lag["tracking_z"] == pytest.approx(expect, rel=1e-6)
+    assert lag["contour_ab"] == 0.0
+
+
+def test_score_counts_shares_and_directions():
+    cells = [rig.Cell("4.8", "ccs", c, 1.0, 1.2, 1.0) for c in rig.CONTOUR_COLUMNS]
+    cells += [rig.Cell("4.8", "ccpm", c, 0.5, 0.9, 1.0) for c in rig.CONTOUR_COLUMNS]
+    for key in list(rig.CONTOUR_TABLES)[1:]:
+        cells += [rig.Cell(key, r, c, 1.0, 3.0, 1.0) for r in ("ccs", "ccpm") for c in rig.CONTOUR_COLUMNS]
+    sc = rig.score(cells)
+    assert sc["cells"] == 40
+    assert sc["model"]["within_1_5"] == pytest.approx(4 / 40)
+    assert sc["model"]["within_2"] == pytest.approx(8 / 40)
+    assert sc["direction"] == {"pairs": 20, "model": 4, "pure_lag": 0}
