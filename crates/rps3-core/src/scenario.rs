@@ -1420,20 +1420,10 @@ impl<T: Trajectory> Scenario<T> {
                         cfg.open_loop_gain = Vector3::new(g, g, g);
                         cfg.reference_feedforward = true;
                         cfg.feed_point_period = params.card.point_period;
-                        let c = PositionController::new(self.model, cfg)?;
-                        let plant = RigPlant::new(params, self.dt)?;
-                        let mut sim =
-                            Simulator::new(m, self.model, c, plant, &self.trajectory, options)?;
-                        sim.set_truth(self.truth);
-                        Ok(sim.run(sink))
+                        self.run_position(cfg, RigPlant::new(params, self.dt)?, options, sink)
                     }
                     PlantSpec::Arx { legs } => {
-                        let c = PositionController::new(self.model, cfg)?;
-                        let plant = ArxPlant::new(legs, self.dt)?;
-                        let mut sim =
-                            Simulator::new(m, self.model, c, plant, &self.trajectory, options)?;
-                        sim.set_truth(self.truth);
-                        Ok(sim.run(sink))
+                        self.run_position(cfg, ArxPlant::new(legs, self.dt)?, options, sink)
                     }
                     PlantSpec::Rigid { .. } => Err(Error::NotApplicable {
                         option: "plant",
@@ -1487,6 +1477,27 @@ impl<T: Trajectory> Scenario<T> {
                 Ok(sim.run(sink))
             }
         }
+    }
+
+    /// A position law's loop on either of its plants.
+    fn run_position<P: crate::sim::Plant, S: Sink + ?Sized>(
+        &self,
+        cfg: PositionConfig,
+        plant: P,
+        options: SimulationOptions,
+        sink: &mut S,
+    ) -> Result<RunSummary> {
+        let c = PositionController::new(self.model, cfg)?;
+        let mut sim = Simulator::new(
+            &self.machine,
+            self.model,
+            c,
+            plant,
+            &self.trajectory,
+            options,
+        )?;
+        sim.set_truth(self.truth);
+        Ok(sim.run(sink))
     }
 
     /// Whether the plant reports actuator forces (the rigid-body plant does).
