@@ -30,6 +30,8 @@ pub struct TaskSpaceModel {
     pub e: Vector3<f64>,
     /// Length Jacobian `∂l/∂q` at `r`.
     pub jacobian: Matrix3<f64>,
+    /// Leg lengths at `r`, m (the geometry the model was built on).
+    pub lengths: crate::kinematics::LegLengths,
 }
 
 /// Joint-space model `f = A·l̈ + B + G` (3.44), joint coordinates = leg lengths.
@@ -47,10 +49,16 @@ pub struct JointSpaceModel {
 pub fn task_space_model(machine: &Machine, q: &Pose, qd: &Vector3<f64>) -> Result<TaskSpaceModel> {
     ensure_finite(q, "pose")?;
     ensure_finite(qd, "velocity")?;
-    let (c, d, e, jacobian) = model_terms(machine, q, qd);
+    let (c, d, e, jacobian, lengths) = model_terms(machine, q, qd);
     // Symmetrize away rounding so that Cholesky sees an exactly symmetric matrix.
     let c = (c + c.transpose()) * 0.5;
-    Ok(TaskSpaceModel { c, d, e, jacobian })
+    Ok(TaskSpaceModel {
+        c,
+        d,
+        e,
+        jacobian,
+        lengths,
+    })
 }
 
 /// The joint-space model at `(q, q̇)`. Errors: non-finite input, singular Jacobian.

@@ -88,15 +88,7 @@ pub fn inverse_dynamics(
     projected[0] += force.z;
 
     let j = length_jacobian_of(geo);
-    crate::kinematics::jacobian::check_regular(&j)?;
-    let axial = match j.transpose().lu().solve(&projected) {
-        Some(s) if s.iter().all(|x| x.is_finite()) => s,
-        _ => {
-            return Err(Error::Singular {
-                determinant: j.determinant(),
-            })
-        }
-    };
+    let axial = crate::kinematics::jacobian::solve_transposed(&j, &projected)?;
     let leg = upper_axial - axial; // (2.40)–(2.41)
     Ok(ActuatorForces {
         leg,

@@ -15,12 +15,22 @@
 //! gives the actuator forces `f` (2.69)–(2.74). `J_P` here is the platform
 //! twist Jacobian `(ṫ, ω) = (e_z ż, E(β) q̇)` and `J_l = ∂l/∂q` is the
 //! thesis's platform Jacobian (2.59).
+//!
+//! **The link terms, with the Jacobians' zeros taken out.** Every row of the
+//! link Jacobians (2.60)–(2.62) is a multiple of a row of the leg's
+//! ball-joint Jacobian `ⁱJᵢ = (J_x; J_y; J_z)`: lower `(r_d J_x, r_d J_y, 0,
+//! −J_y, J_x, 0)/l`, upper `((l−r_u) J_x/l, (l−r_u) J_y/l, J_z, −J_y/l,
+//! J_x/l, 0)`. So `ⁱJ_idᵀ ⁱF_id + ⁱJ_iuᵀ ⁱF_iu = ⁱJᵢᵀ c` with three
+//! scalars `c` — the same sum (2.68), 9 products per leg instead of 36. And
+//! the links' gyroscopic terms `w × (I w)` vanish: their inertia is
+//! transverse-isotropic and `ⁱw` has no axial part, so `I w ∥ w`.
 
 use super::{ActuatorForces, Wrench};
 use crate::error::{ensure_finite, Error, Result};
-use crate::kinematics::{link_jacobians, LegGeometry, PlatformMotion, Pose};
+use crate::kinematics::jacobian::{ball_joint_jacobian_with, leg_frame};
+use crate::kinematics::{LegGeometry, LegLengths, PlatformMotion, Pose};
 use crate::machine::Machine;
-use nalgebra::{Matrix3, Vector3, Vector6};
+use nalgebra::{Matrix3, Vector3};
 
 /// Generalized force on `q` the actuators must supply, `τ_q = J_lᵀ f`, for
 /// motion `(q, q̇, q̈)` with gravity `gravity` and an external wrench.
@@ -34,14 +44,38 @@ pub fn generalized_actuator_force(
     wrench: &Wrench,
 ) -> (Vector3<f64>, Matrix3<f64>) {
     let geo = LegGeometry::at(machine, q);
-    let jac = link_jacobians(machine, &geo, q[2]);
-    let tau = actuator_force_at(machine, q, qd, qdd, gravity, wrench, &geo, &jac);
-    (tau, jac.platform)
+    let mut legs = [(Matrix3::zeros(), Matrix3::zeros()); 3];
+    let mut platform = Matrix3::zeros();
+    leg_jacobians(&geo, &mut legs, &mut platform);
+    let tau = actuator_force_at(machine, q, qd, qdd, gravity, wrench, &geo, &legs);
+    (tau, platform)
 }
 
-/// [`generalized_actuator_force`] on a geometry and link Jacobians already
-/// at hand (the dynamic model needs them for its mass matrix too).
+/// Each leg's frame `ⁱR` (2.44)–(2.46) and ball-joint Jacobian in it `ⁱJᵢ`
+/// (2.55)–(2.56) into `legs`, and the platform Jacobian (2.59) — their third
+/// rows, `∂l/∂q` — into `platform` (written in place: the caller's arrays,
+/// no copies of the six matrices).
+#[inline(always)]
+fn leg_jacobians(
+    geo: &LegGeometry,
+    legs: &mut [(Matrix3<f64>, Matrix3<f64>); 3],
+    platform: &mut Matrix3<f64>,
+) {
+    let (sb, cb) = geo.sin_cos_beta();
+    let e = crate::kinematics::jacobian::angular_velocity_map_of(sb, cb);
+    for (i, leg) in legs.iter_mut().enumerate() {
+        let ir = leg_frame(&geo.unit[i]);
+        let ij = ir * ball_joint_jacobian_with(geo, &e, i);
+        platform.set_row(i, &ij.row(2));
+        *leg = (ir, ij);
+    }
+}
+
+/// [`generalized_actuator_force`] on a geometry and each leg's frame `ⁱR` and
+/// ball-joint Jacobian `ⁱJᵢ` already at hand ([`leg_jacobians`]; the dynamic
+/// model needs them for its mass matrix too).
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn actuator_force_at(
     machine: &Machine,
     q: &Pose,
@@ -50,17 +84,19 @@ fn actuator_force_at(
     gravity: &Vector3<f64>,
     wrench: &Wrench,
     geo: &LegGeometry,
-    jac: &crate::kinematics::LinkJacobians,
+    legs: &[(Matrix3<f64>, Matrix3<f64>); 3],
 ) -> Vector3<f64> {
     let mass = &machine.mass;
     let p = PlatformMotion::at(q, qd, qdd);
 
     // Platform resultant (2.63) and its generalized force J_Pᵀ F_P.
-    let inertia = geo.rotation * mass.platform_inertia * geo.rotation.transpose();
+    // R I Rᵀ applied to each vector (cheaper than forming it for two).
+    let (r, i_p) = (&geo.rotation, &mass.platform_inertia);
+    let inertia = |v: &Vector3<f64>| r * (i_p * (r.tr_mul(v)));
     let f_hat = wrench.force + gravity * mass.platform_mass - p.acceleration * mass.platform_mass;
     let n_hat = wrench.moment
-        - inertia * p.angular_acceleration
-        - p.angular_velocity.cross(&(inertia * p.angular_velocity));
+        - inertia(&p.angular_acceleration)
+        - p.angular_velocity.cross(&inertia(&p.angular_velocity));
     let (sb, cb) = geo.sin_cos_beta(); // no second sin/cos
     let e = crate::kinematics::jacobian::angular_velocity_map_of(sb, cb);
     let mut applied = Wrench {
@@ -69,54 +105,46 @@ fn actuator_force_at(
     }
     .generalized_with(&e);
 
-    let transverse = |i: f64| Matrix3::from_diagonal(&Vector3::new(i, i, 0.0));
-    let i_d = transverse(mass.lower_inertia);
-    let i_u = transverse(mass.upper_inertia);
     let (r_d, r_u) = (mass.lower_com, mass.upper_com);
+    let inertia_links = mass.lower_inertia + mass.upper_inertia;
+    #[allow(clippy::needless_range_loop)] // unrolled: the index reads four arrays
     for i in 0..3 {
-        let ir = jac.leg_frame[i];
+        let (ir, ij) = &legs[i];
         let l = geo.length[i];
-        let sd = ir * (p.velocity + p.angular_velocity.cross(&geo.arm[i]));
+        let sd = ij * qd; // ball-joint velocity in the leg frame, ⁱJᵢ q̇ (2.55)
         let sdd = ir
             * (p.acceleration
                 + p.angular_acceleration.cross(&geo.arm[i])
                 + p.angular_velocity
                     .cross(&p.angular_velocity.cross(&geo.arm[i])));
-        let l2 = l * l;
+        // One division per leg: the rest multiply by 1/l (divisions are slow).
+        let inv_l = 1.0 / l;
+        let inv_l2 = inv_l * inv_l;
         let tangential2 = sd.x * sd.x + sd.y * sd.y;
-        let w = Vector3::new(-sd.y, sd.x, 0.0) / l; // (2.50)
-        let alpha = Vector3::new(
-            -l * sdd.y + 2.0 * sd.z * sd.y,
-            l * sdd.x - 2.0 * sd.z * sd.x,
-            0.0,
-        ) / l2; // (2.52)
-        let a_d = Vector3::new(
-            l * sdd.x - 2.0 * sd.z * sd.x,
-            l * sdd.y - 2.0 * sd.z * sd.y,
-            -tangential2,
-        ) * (r_d / l2); // (2.54)
+        // l·S̈ − 2Ṡ_z Ṡ (x, y): the shared part of (2.52) and (2.54).
+        let kx = l * sdd.x - 2.0 * sd.z * sd.x;
+        let ky = l * sdd.y - 2.0 * sd.z * sd.y;
+        let alpha = Vector3::new(-ky, kx, 0.0) * inv_l2; // (2.52)
+        let a_d = Vector3::new(kx, ky, -tangential2) * (r_d * inv_l2); // (2.54)
         let a_u = Vector3::new(
-            l * (l - r_u) * sdd.x + 2.0 * r_u * sd.z * sd.x,
-            l * (l - r_u) * sdd.y + 2.0 * r_u * sd.z * sd.y,
-            l2 * sdd.z + r_u * tangential2,
-        ) / l2; // (2.54)
+            (l - r_u) * sdd.x * inv_l + 2.0 * r_u * sd.z * sd.x * inv_l2,
+            (l - r_u) * sdd.y * inv_l + 2.0 * r_u * sd.z * sd.y * inv_l2,
+            sdd.z + r_u * tangential2 * inv_l2,
+        ); // (2.54)
         let g_leg = ir * gravity;
-        let lower = stack(
-            &((g_leg - a_d) * mass.lower_mass),
-            &(-(i_d * alpha) - w.cross(&(i_d * w))),
-        ); // (2.64)
-        let upper = stack(
-            &((g_leg - a_u) * mass.upper_mass),
-            &(-(i_u * alpha) - w.cross(&(i_u * w))),
-        ); // (2.65)
-        applied += jac.lower[i].transpose() * lower + jac.upper[i].transpose() * upper;
+        let f_d = (g_leg - a_d) * mass.lower_mass; // (2.64), force
+        let f_u = (g_leg - a_u) * mass.upper_mass; // (2.65), force
+                                                   // Moments −I α of both links (2.64)–(2.65), projected with the
+                                                   // rotation rows (−J_y, J_x)/l of the links' twist.
+        let c = Vector3::new(
+            (r_d * f_d.x + (l - r_u) * f_u.x - inertia_links * alpha.y) * inv_l,
+            (r_d * f_d.y + (l - r_u) * f_u.y + inertia_links * alpha.x) * inv_l,
+            f_u.z,
+        );
+        applied += ij.transpose() * c;
     }
     // (2.68): J_lᵀ f + applied = 0.
     -applied
-}
-
-fn stack(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector6<f64> {
-    Vector6::new(a.x, a.y, a.z, b.x, b.y, b.z)
 }
 
 /// Actuator forces for motion `(q, q̇, q̈)` under an external platform wrench,
@@ -147,47 +175,98 @@ pub fn inverse_dynamics(
         return Err(Error::NonFinite { input: "wrench" });
     }
     let (workspace, j) = generalized_actuator_force(machine, q, qd, qdd, &machine.gravity, wrench);
-    crate::kinematics::jacobian::check_regular(&j)?;
-    match j.transpose().lu().solve(&workspace) {
-        Some(leg) if leg.iter().all(|x| x.is_finite()) => Ok(ActuatorForces { leg, workspace }),
-        _ => Err(Error::Singular {
-            determinant: j.determinant(),
-        }),
-    }
+    let leg = crate::kinematics::jacobian::solve_transposed(&j, &workspace)?;
+    Ok(ActuatorForces { leg, workspace })
 }
 
 /// The terms of `τ_q = C q̈ + D + E` straight from the link Jacobians
 /// (2.58)–(2.62): the virtual-work sum (2.68) is linear in `q̈` and in `g`,
 /// so `C = Σ Jᵀ M J` over the seven bodies, `E = −Σ J_vᵀ m g`, and `D` is one
-/// pass at `q̈ = 0` without gravity. Returns `(C, D, E, ∂l/∂q)`.
+/// pass at `q̈ = 0` without gravity. With the link Jacobians' rows written
+/// through `ⁱJᵢ` (module docs), a leg's two links add
+/// `ⁱJᵢᵀ diag(s, s, m_u) ⁱJᵢ` to `C`, `s = m_d r_d²/l² + m_u (l − r_u)²/l² +
+/// (I_d + I_u)/l²`. Returns `(C, D, E, ∂l/∂q, l)`.
 pub fn model_terms(
     machine: &Machine,
     q: &Pose,
     qd: &Vector3<f64>,
-) -> (Matrix3<f64>, Vector3<f64>, Vector3<f64>, Matrix3<f64>) {
+) -> (
+    Matrix3<f64>,
+    Vector3<f64>,
+    Vector3<f64>,
+    Matrix3<f64>,
+    LegLengths,
+) {
     let mass = &machine.mass;
     let g = machine.gravity;
     let geo = LegGeometry::at(machine, q);
-    let jac = link_jacobians(machine, &geo, q[2]);
-    let e_map = crate::kinematics::angular_velocity_map(q[2]);
+    let mut legs = [(Matrix3::zeros(), Matrix3::zeros()); 3];
+    let mut platform = Matrix3::zeros();
+    leg_jacobians(&geo, &mut legs, &mut platform);
+    let (sb, cb) = geo.sin_cos_beta();
+    let e_map = crate::kinematics::jacobian::angular_velocity_map_of(sb, cb);
     let inertia = geo.rotation * mass.platform_inertia * geo.rotation.transpose();
     // Platform: v = e_z ż, ω = E(β) q̇.
     let mut c = e_map.transpose() * inertia * e_map;
     c[(0, 0)] += mass.platform_mass;
     let mut e = Vector3::new(-mass.platform_mass * g.z, 0.0, 0.0);
-    for i in 0..3 {
-        let g_leg = jac.leg_frame[i] * g;
-        for (link, m_link, i_link) in [
-            (&jac.lower[i], mass.lower_mass, mass.lower_inertia),
-            (&jac.upper[i], mass.upper_mass, mass.upper_inertia),
-        ] {
-            let jv = link.fixed_rows::<3>(0);
-            let jw = link.fixed_rows::<3>(3);
-            c += jv.transpose() * jv * m_link + jw.transpose() * jw * i_link;
-            e -= jv.transpose() * g_leg * m_link;
-        }
+    let (r_d, r_u) = (mass.lower_com, mass.upper_com);
+    let (m_d, m_u) = (mass.lower_mass, mass.upper_mass);
+    let inertia_links = mass.lower_inertia + mass.upper_inertia;
+    for (i, (ir, ij)) in legs.iter().enumerate() {
+        let l = geo.length[i];
+        let l2 = l * l;
+        let s = (m_d * r_d * r_d + m_u * (l - r_u) * (l - r_u) + inertia_links) / l2;
+        c += ij.transpose() * Matrix3::from_diagonal(&Vector3::new(s, s, m_u)) * ij;
+        let g_leg = ir * g;
+        let k = (m_d * r_d + m_u * (l - r_u)) / l;
+        e -= ij.transpose() * Vector3::new(k * g_leg.x, k * g_leg.y, m_u * g_leg.z);
     }
     let zero = Vector3::zeros();
-    let d = actuator_force_at(machine, q, qd, &zero, &zero, &Wrench::zero(), &geo, &jac);
-    (c, d, e, jac.platform)
+    let d = actuator_force_at(machine, q, qd, &zero, &zero, &Wrench::zero(), &geo, &legs);
+    (c, d, e, platform, geo.length)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::link_jacobians;
+
+    /// The compact link terms are the full link-Jacobian sums (2.60)–(2.62):
+    /// the mass matrix `Σ Jᵀ M J` over the seven bodies built from the 6×3
+    /// Jacobians equals `model_terms`' `ⁱJᵢᵀ diag(s, s, m_u) ⁱJᵢ` form, and so
+    /// does the gravity term.
+    #[test]
+    fn compact_link_terms_equal_the_full_link_jacobian_sums() {
+        let m = Machine::thesis();
+        for q in [
+            Pose::new(0.27, 0.1, -0.05),
+            Pose::new(0.29, -0.2, 0.15),
+            Pose::new(0.255, 0.0, 0.3),
+        ] {
+            let geo = LegGeometry::at(&m, &q);
+            let jac = link_jacobians(&m, &geo, q.beta());
+            let e_map = crate::kinematics::angular_velocity_map(q.beta());
+            let inertia = geo.rotation * m.mass.platform_inertia * geo.rotation.transpose();
+            let mut c = e_map.transpose() * inertia * e_map;
+            c[(0, 0)] += m.mass.platform_mass;
+            let mut e = Vector3::new(-m.mass.platform_mass * m.gravity.z, 0.0, 0.0);
+            for i in 0..3 {
+                let g_leg = jac.leg_frame[i] * m.gravity;
+                for (link, mass, inertia) in [
+                    (&jac.lower[i], m.mass.lower_mass, m.mass.lower_inertia),
+                    (&jac.upper[i], m.mass.upper_mass, m.mass.upper_inertia),
+                ] {
+                    let jv = link.fixed_rows::<3>(0);
+                    let jw = link.fixed_rows::<3>(3);
+                    c += jv.transpose() * jv * mass + jw.transpose() * jw * inertia;
+                    e -= jv.transpose() * g_leg * mass;
+                }
+            }
+            let (c2, _, e2, j, _) = model_terms(&m, &q, &Vector3::zeros());
+            assert!((c - c2).amax() < 1e-14 * c.amax(), "{c} vs {c2}");
+            assert!((e - e2).amax() < 1e-12 * e.amax(), "{e} vs {e2}");
+            assert_eq!(j, jac.platform);
+        }
+    }
 }

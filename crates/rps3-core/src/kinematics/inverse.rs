@@ -75,7 +75,8 @@ impl LegGeometry {
         for i in 0..3 {
             let l = self.length[i];
             if l > 0.0 {
-                self.unit[i] = self.leg[i] / l;
+                // One division, three multiplies (a division costs several).
+                self.unit[i] = self.leg[i] * (1.0 / l);
             }
         }
     }

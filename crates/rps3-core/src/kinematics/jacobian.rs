@@ -36,6 +36,26 @@ pub fn check_regular(j: &Matrix3<f64>) -> crate::Result<()> {
     }
 }
 
+/// The statics map inverted: `x` with `jᵀ x = b` (leg forces from a
+/// generalized force on `q`). `Err(Singular)` as [`check_regular`]; the
+/// solve is the adjugate of `jᵀ` (closed form for 3×3: one determinant,
+/// three cross products), and a non-finite result is refused too.
+pub fn solve_transposed(j: &Matrix3<f64>, b: &Vector3<f64>) -> crate::Result<Vector3<f64>> {
+    // Rows of jᵀ are the columns of j; (jᵀ)⁻¹ has columns c₁×c₂, c₂×c₀, c₀×c₁ over det.
+    let (c0, c1, c2) = (j.column(0), j.column(1), j.column(2));
+    let (k0, k1, k2) = (c1.cross(&c2), c2.cross(&c0), c0.cross(&c1));
+    let determinant = c0.dot(&k0);
+    if !(determinant.is_finite() && determinant.abs() > MIN_DETERMINANT) {
+        return Err(crate::Error::Singular { determinant });
+    }
+    let x = (k0 * b.x + k1 * b.y + k2 * b.z) / determinant;
+    if x.iter().all(|v| v.is_finite()) {
+        Ok(x)
+    } else {
+        Err(crate::Error::Singular { determinant })
+    }
+}
+
 /// The Euler-rate map `E(β)`: `ω = E·q̇` for `q̇ = (ż, α̇, β̇)` (first column zero).
 pub fn angular_velocity_map(beta: f64) -> Matrix3<f64> {
     let (sb, cb) = libm::sincos(beta);
@@ -54,7 +74,11 @@ pub fn ball_joint_jacobian(geometry: &LegGeometry, beta: f64, leg: usize) -> Mat
 
 /// [`ball_joint_jacobian`] with the Euler-rate map `E(β)` already at hand.
 #[inline]
-fn ball_joint_jacobian_with(geometry: &LegGeometry, e: &Matrix3<f64>, leg: usize) -> Matrix3<f64> {
+pub fn ball_joint_jacobian_with(
+    geometry: &LegGeometry,
+    e: &Matrix3<f64>,
+    leg: usize,
+) -> Matrix3<f64> {
     // Ṡ = ṫ + ω × q = e_z ż − [q]× E q̇
     let mut js = -geometry.arm[leg].cross_matrix() * e;
     js[(2, 0)] += 1.0;

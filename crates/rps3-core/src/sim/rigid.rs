@@ -174,7 +174,7 @@ impl RigidBodyPlant {
     ) -> Result<(RigidDerivative, Vector3<f64>)> {
         let m = &self.options.machine;
         let model = task_space_model(m, &s.q, &s.qd)?;
-        let lengths = leg_lengths(m, &s.q);
+        let lengths = model.lengths;
         let rates = model.jacobian * s.qd;
         let force = self.leg_force(s, command, &lengths, &rates);
         let contact = self
