@@ -35,22 +35,24 @@ def _thesis_2_2() -> Dict[str, Tuple[float, float]]:
 THESIS_2_2 = _thesis_2_2()
 
 TABLE_2_2_WHY = """Why the ratio is what it is (operation counts: `benches/instructions.sh`, rows
-`virtual_work`, `newton_euler`, one call at trajectory 2, t = 0.5 s). Both start from the same
-leg geometry (one rotation, three leg vectors and lengths, two sin/cos pairs) and end with the same
-3×3 solve against the length Jacobian. Between them, Newton-Euler (2.27)–(2.43) works per leg in
-3-vectors: the leg's angular velocity and acceleration from the platform motion, one moment balance
-of the two links about the universal joint for the normal force (2.30)/(2.34), the upper link's axial
-force, then the platform's force and moment balance — about 20 cross and dot products per leg.
-Virtual work (2.44)–(2.74) instead builds every body's Jacobian onto q̇ — the leg frame, the 3×3
-ball-joint Jacobian and two 6×3 link Jacobians per leg (2.58)–(2.62), 108 entries — and projects each
-of the six links' inertial wrenches (2.64)–(2.65) through its 6×3 transpose (18 multiply-adds each):
-the projections NE never needs, because it eliminates the joint forces by geometry rather than
-summing virtual powers over all seven bodies. Compiled, every one of those multiplies costs, so VW
-takes ~1.5× NE's instructions here. The thesis's MATLAB timing (VW/NE = 0.58) measures the other
-thing: an interpreter pays per statement, and a virtual-work program is a few large matrix
-statements where Newton-Euler is many small ones — an interpretation; the thesis prints no
-operation counts. The two stay separate implementations (their agreement to 1e-12 is a test),
-so neither borrows the other's shortcut."""
+`virtual_work`, `newton_euler`, one call at trajectory 2, t = 0.5 s). Both start from the same leg
+geometry (one rotation, three leg vectors, lengths and unit vectors) and end with the same 3×3 solve
+against the length Jacobian (its adjugate: `kinematics::jacobian::solve_transposed`). Between them,
+Newton-Euler (2.27)–(2.43) works per leg in 3-vectors: the leg's angular velocity and acceleration
+from the platform motion, one moment balance of the two links about the universal joint for the
+normal force (2.30)/(2.34), the upper link's axial force, then the platform's force and moment balance
+— about 20 cross and dot products per leg. Virtual work (2.44)–(2.74) sums virtual powers over the
+seven bodies through their Jacobians onto q̇; built as printed — the leg frame, the ball-joint
+Jacobian and two 6×3 link Jacobians per leg (2.58)–(2.62), each link's wrench projected through its
+6×3 transpose — that took 1.5× Newton-Euler's instructions (3845 against 2488 in session 4). But
+every row of (2.60)–(2.62) is a multiple of a row of the ball-joint Jacobian `ⁱJᵢ`, so a leg's two
+projections are `ⁱJᵢᵀ c` with three scalars (9 products instead of 36), and the links' gyroscopic
+terms `w × (I w)` vanish (transverse-isotropic links, no axial spin): the same sum, now ~0.94× NE's
+instructions and ~0.88× its time. That is the thesis's side of 1 (its MATLAB VW/NE = 0.58), for a
+reason of the same kind: virtual work is a few fixed projections, Newton-Euler a chain of balances
+that each need the previous one. The two stay separate implementations (their agreement to 1e-12 is
+a test; the compact projection is tested against the full 6×3 sums), so neither borrows the other's
+shortcut."""
 
 TARGETS = [  # (benchmark id, target in ns, label): issue 14's "at the limit" targets
     ("cycle/ccpm", 500.0, "full CCPM cycle ≤ 0.5 µs — second cycle after a reset, 10 ms step"),
