@@ -164,25 +164,15 @@ POSITION_FILE = position.txt
 JOINTS = 3
 # machine.hal loads rps3kins with the machine's parameters.
 KINEMATICS = rps3kins
+{axes}{joints}"""
 
-[AXIS_Z]
-MIN_LIMIT = {z_min}
-MAX_LIMIT = {z_max}
-MAX_VELOCITY = {z_speed}
-MAX_ACCELERATION = {z_accel}
-
-[AXIS_A]
-MIN_LIMIT = {a_min}
-MAX_LIMIT = {a_max}
-MAX_VELOCITY = {tilt_speed}
-MAX_ACCELERATION = {tilt_accel}
-
-[AXIS_B]
-MIN_LIMIT = {b_min}
-MAX_LIMIT = {b_max}
-MAX_VELOCITY = {tilt_speed}
-MAX_ACCELERATION = {tilt_accel}
-{joints}"""
+_AXIS = """
+[AXIS_{name}]
+MIN_LIMIT = {lo!r}
+MAX_LIMIT = {hi!r}
+MAX_VELOCITY = {speed!r}
+MAX_ACCELERATION = {accel!r}
+"""
 
 _JOINT = """
 [JOINT_{i}]
@@ -228,14 +218,16 @@ def write_config(directory: "os.PathLike[str] | str", machine: Optional[Machine]
                       leg_speed=repr(mot["leg_speed"] * 1e3), leg_accel=repr(mot["leg_acceleration"] * 1e3),
                       home=repr(float(home[i])), ferror=FERROR_MM)
         for i in range(3))
+    # Z in mm, A and B in degrees, from the machine's TOW and pose-rate limits.
+    tilt = (float(deg(mot["tilt_speed"])), float(deg(mot["tilt_acceleration"])))
+    axes = "".join(_AXIS.format(name=name, lo=lo, hi=hi, speed=v, accel=a) for name, lo, hi, v, a in (
+        ("Z", lim["z"][0] * 1e3, lim["z"][1] * 1e3, mot["z_speed"] * 1e3, mot["z_acceleration"] * 1e3),
+        ("A", float(deg(lim["alpha"][0])), float(deg(lim["alpha"][1])), *tilt),
+        ("B", float(deg(lim["beta"][0])), float(deg(lim["beta"][1])), *tilt)))
     ini = _INI.format(
-        law=controller, period=SERVO_PERIOD_NS,
-        z_min=repr(lim["z"][0] * 1e3), z_max=repr(lim["z"][1] * 1e3),
-        a_min=repr(float(deg(lim["alpha"][0]))), a_max=repr(float(deg(lim["alpha"][1]))),
-        b_min=repr(float(deg(lim["beta"][0]))), b_max=repr(float(deg(lim["beta"][1]))),
+        law=controller, period=SERVO_PERIOD_NS, axes=axes,
         z_speed=repr(mot["z_speed"] * 1e3), z_accel=repr(mot["z_acceleration"] * 1e3),
-        tilt_speed=repr(float(deg(mot["tilt_speed"]))), tilt_accel=repr(float(deg(mot["tilt_acceleration"]))),
-        joints=joints)
+        tilt_speed=repr(tilt[0]), joints=joints)
     (out / "rps3.ini").write_text(ini)
     # Literal loadrt lines: halcmd cuts a line with long INI substitutions.
     machine_args = " ".join(f"{k}={v}" for k, v in params.items())
