@@ -38,6 +38,7 @@ test-python:
 lint:
 	cargo fmt --all --check
 	cargo clippy --workspace --all-targets -- -D warnings
+	RUSTDOCFLAGS="-D warnings" cargo doc --no-deps -q -p rps3-core -p rps3-ffi
 
 # Proves rps3-core is no_std: a dependency that pulls in std fails here.
 baremetal:

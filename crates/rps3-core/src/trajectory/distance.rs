@@ -205,7 +205,7 @@ fn segment_distance_squared(
 #[cfg(feature = "std")]
 const BLOCK: usize = 64;
 
-/// A polyline with a bounding box per [`BLOCK`] segments, for nearest-point
+/// A polyline with a bounding box per `BLOCK` (64) segments, for nearest-point
 /// queries that skip every block farther than the best segment found so far.
 /// For a series sampled on the path's own time base (a run's tool tip
 /// against its desired tool path) the best segment is found near the
