@@ -72,17 +72,10 @@ def unavailable() -> Optional[str]:
     return None
 
 
-def _description(machine: Machine) -> Dict[str, Any]:
-    """The machine description file's content (the one source of its numbers)."""
-    try:
-        import tomllib
-    except ImportError:  # Python < 3.11
-        import tomli as tomllib  # type: ignore[no-redef]
-    with tempfile.TemporaryDirectory() as d:
-        path = Path(d) / "machine.toml"
-        machine.to_file(path)
-        with open(path, "rb") as f:
-            return tomllib.load(f)
+def _limits(machine: Machine) -> Dict[str, Any]:
+    """The machine's limits and motion limits, SI, as its description file holds them."""
+    return {"stroke": machine.stroke, "z": machine.z_range, "alpha": machine.alpha_range,
+            "beta": machine.beta_range, "motion": machine.motion}
 
 
 def _numbers(values: Sequence[float]) -> str:
@@ -94,13 +87,11 @@ def module_parameters(machine: Optional[Machine] = None) -> Dict[str, str]:
     """The machine as the modules' parameters (model, base, platform,
     stroke, workspace), values as loadrt takes them."""
     machine = machine or Machine.thesis()
-    d = _description(machine)
-    g, lim = d["geometry"], d["limits"]
-    flat = lambda rows: [x for row in rows for x in row]  # noqa: E731
+    lim = _limits(machine)
     return {
         "model": machine.model,
-        "base": _numbers(flat(g["base_joints"])),
-        "platform": _numbers(flat(g["platform_joints"])),
+        "base": _numbers(np.ravel(machine.base_joints)),
+        "platform": _numbers(np.ravel(machine.platform_joints)),
         "stroke": _numbers(lim["stroke"]),
         "workspace": _numbers([*lim["z"], *lim["alpha"], *lim["beta"]]),
     }
@@ -208,8 +199,8 @@ def write_config(directory: "os.PathLike[str] | str", machine: Optional[Machine]
     machine = machine or Machine.thesis()
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
-    d = _description(machine)
-    lim, mot = d["limits"], d["motion"]
+    lim = _limits(machine)
+    mot = lim["motion"]
     deg = np.degrees
     home = home_lengths_mm(machine)
     params = module_parameters(machine)

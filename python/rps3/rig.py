@@ -107,19 +107,6 @@ def machine(params: Optional[np.ndarray] = None, reading: str = READING) -> Mach
     return Machine(description=_base_text() + rig_text(p[0:3], p[3:6], p[6:9], reading))
 
 
-def identified() -> Dict[str, List[float]]:
-    """The rig parameters the shipped machine file holds (``[rig]``)."""
-    try:
-        import tomllib
-    except ImportError:  # Python < 3.11
-        import tomli as tomllib  # type: ignore[no-redef]
-    with open(THESIS_MACHINE_FILE, "rb") as f:
-        doc = tomllib.load(f)
-    if "rig" not in doc:
-        raise LookupError(f"{THESIS_MACHINE_FILE} has no [rig] group: run `rps3 rig fit --write`")
-    return dict(doc["rig"])
-
-
 # -- measures ------------------------------------------------------------------
 
 
