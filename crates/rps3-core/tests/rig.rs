@@ -56,7 +56,7 @@ fn targets_are_whole_pulses_spread_over_the_period_and_never_overshot() {
     }
     // The whole difference by the end of the command period, exactly.
     assert_eq!(p.emitted(), [12346, -700, 3]);
-    assert!(!p.card_saturated());
+    assert!(!p.saturated());
 }
 
 #[test]
@@ -91,18 +91,18 @@ fn a_command_beyond_the_pulse_rate_saturates_with_the_flag_set() {
     let u = Vector3::new(1e6, 10.0, -10.0);
     for _ in 0..10 {
         p.step(&m, &u, 1e-2).unwrap();
-        assert!(p.card_saturated() && p.saturated());
+        assert!(p.saturated());
     }
     let sent = p.emitted()[0];
     assert!((sent - 240_000).abs() <= 1, "{sent}");
     // The rest goes on in the next period, still at the limit.
     p.step(&m, &u, 1e-2).unwrap();
-    assert!(p.card_saturated());
+    assert!(p.saturated());
     assert!(p.emitted()[0] > sent);
     // Within the rate: no flag.
     let mut q = plant(1e-2, 0.0);
     q.step(&m, &Vector3::new(2.0e5, 0.0, 0.0), 1e-2).unwrap();
-    assert!(!q.card_saturated());
+    assert!(!q.saturated());
 }
 
 #[test]

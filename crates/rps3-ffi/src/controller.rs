@@ -295,12 +295,12 @@ pub extern "C" fn rps3_controller_reset(
 #[allow(unsafe_code)]
 pub extern "C" fn rps3_controller_set_gains(handle: i32, gains: Rps3Gains) -> i32 {
     let g = gains.gains();
-    let all = gains
+    let mut all = gains
         .position
         .iter()
         .chain(&gains.contour)
         .chain(&gains.precompensation);
-    if !(g.is_valid() && all.clone().all(|x| x.is_finite() && *x >= 0.0)) {
+    if !(g.is_valid() && all.all(|x| x.is_finite() && *x >= 0.0)) {
         return RPS3_E_INVALID;
     }
     match CONTROLLERS.with(handle, |c| c.controller.law.gains = g) {

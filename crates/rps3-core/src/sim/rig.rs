@@ -144,12 +144,6 @@ impl RigPlant {
         self.target
     }
 
-    /// Whether a target could not be reached within its period at the card's
-    /// largest pulse rate (the latest command period).
-    pub fn card_saturated(&self) -> bool {
-        self.saturated
-    }
-
     /// Take a new target (at a command-period boundary).
     fn new_train(&mut self, command: &Vector3<f64>) {
         let c = &self.params.card;
@@ -252,6 +246,8 @@ impl Plant for RigPlant {
         Ok(())
     }
 
+    /// Whether the latest target could not be reached within its command
+    /// period at the card's largest pulse rate.
     fn saturated(&self) -> bool {
         self.saturated
     }
