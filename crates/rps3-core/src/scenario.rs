@@ -574,6 +574,9 @@ pub struct Scenario<T> {
     /// Tell CCPM the command delay (its precompensation then limits its
     /// bandwidth to it, [`PositionConfig::told_delay`]).
     pub tell_delay: bool,
+    /// CCPM on the rig plant: feed the precompensated target to the card,
+    /// not only the reference ([`PositionConfig::feed_precompensation`]).
+    pub feed_precompensation: bool,
     /// The environment (hybrid laws only).
     pub contact: Option<ContactSpec>,
     /// Whether the `jacobian` option was given: it acts only with the
@@ -586,7 +589,7 @@ pub struct Scenario<T> {
 pub const RIG_MAX_COMMAND: f64 = 1e6;
 
 /// Every option [`Scenario::set_option`] takes, with what it means.
-pub const OPTIONS: [(&str, &str); 34] = [
+pub const OPTIONS: [(&str, &str); 35] = [
     ("truth", "model for the true pose: 'thesis' or 'exact'"),
     ("quantization", "sensor resolution, m (e.g. 1e-6)"),
     ("noise_std", "sensor noise, m"),
@@ -635,6 +638,10 @@ pub const OPTIONS: [(&str, &str); 34] = [
     (
         "tell_delay",
         "CCPM: tell it the command delay, so its precompensation slows to it (True/False)",
+    ),
+    (
+        "feed_precompensation",
+        "CCPM with plant='rig': feed the precompensated target to the card as well as acting through the PID (True/False; default False, the thesis's steps)",
     ),
     (
         "max_command",
@@ -780,6 +787,7 @@ impl<T: Trajectory> Scenario<T> {
             after_fault: 0.0,
             contour_direction: ContourDirection::Thesis,
             tell_delay: false,
+            feed_precompensation: false,
             contact,
             jacobian_given: false,
         }
@@ -805,6 +813,7 @@ impl<T: Trajectory> Scenario<T> {
             after_fault: self.after_fault,
             contour_direction: self.contour_direction,
             tell_delay: self.tell_delay,
+            feed_precompensation: self.feed_precompensation,
             contact: self.contact,
             jacobian_given: self.jacobian_given,
         }
@@ -987,6 +996,18 @@ impl<T: Trajectory> Scenario<T> {
                     return Err(self.not_applicable("tell_delay"));
                 }
                 self.tell_delay = value.flag("tell_delay")?;
+            }
+            "feed_precompensation" => {
+                if !matches!(
+                    self.law,
+                    LawSpec::Position {
+                        law: PositionLaw::Ccpm,
+                        ..
+                    }
+                ) {
+                    return Err(self.not_applicable("feed_precompensation"));
+                }
+                self.feed_precompensation = value.flag("feed_precompensation")?;
             }
             "projection" => {
                 let refused = self.not_applicable("projection");
@@ -1319,6 +1340,12 @@ impl<T: Trajectory> Scenario<T> {
                 });
             }
         }
+        if self.feed_precompensation && !matches!(self.plant, PlantSpec::Rig { .. }) {
+            return Err(Error::NotApplicable {
+                option: "feed_precompensation (it acts only with plant='rig')",
+                law: self.law_kind.name(),
+            });
+        }
         if (self.family() == Family::Hybrid) != self.contact.is_some() {
             return Err(Error::NotApplicable {
                 option: "contact",
@@ -1419,7 +1446,13 @@ impl<T: Trajectory> Scenario<T> {
                         let g = 1.0 / params.card.pulse;
                         cfg.open_loop_gain = Vector3::new(g, g, g);
                         cfg.reference_feedforward = true;
+                        cfg.feed_precompensation = self.feed_precompensation;
                         cfg.feed_point_period = params.card.point_period;
+                        // The card moves to each point itself; only the
+                        // law's corrections wait a command period.
+                        if params.card.point_period > 0.0 {
+                            cfg.feed_lead = params.card.command_period;
+                        }
                         self.run_position(cfg, RigPlant::new(params, self.dt)?, options, sink)
                     }
                     PlantSpec::Arx { legs } => {

@@ -172,8 +172,9 @@ fn plant_rig_needs_a_machine_with_a_rig_and_refuses_arx_options() {
 }
 
 /// With a point period the open loop feeds the planned points one period
-/// late: the commanded legs lag the reference by that period, whatever the
-/// card's own (here fast) period.
+/// late: the legs lag the reference by that period, whatever the card's own
+/// (here fast) command period — the card moves to each point itself, so the
+/// law's command runs one command period ahead of the feed.
 #[test]
 fn the_point_feed_lags_the_reference_by_one_point_period() {
     use rps3_core::kinematics::leg_lengths;
@@ -196,12 +197,69 @@ fn the_point_feed_lags_the_reference_by_one_point_period() {
     let traj = ThesisTrajectory::Trajectory2;
     let m = s.machine;
     // At each point time t_j (after the first) the legs are where the
-    // reference was at t_j − 0.1 s, to the drive's lag and a few pulses.
-    for j in 2..60 {
-        let k = j * 10 + 10; // the card has carried the point by the next 0.01 s
-        let t = records[k].t;
-        let then = leg_lengths(&m, &traj.sample(t - 0.11).q);
-        let err = (records[k].lengths_true.as_vector() - then.as_vector()).amax();
-        assert!(err < 2e-5, "t = {t}: {err} m");
-    }
+    // reference was at t_j − 0.1 s (linear interpolation is exact there), to
+    // the drive's ~1 ms lag (legs move up to ~18 mm/s here, so a 10 ms
+    // error in the lag shows as ~0.18 mm).
+    let gap = |lag: f64| {
+        (2..69)
+            .map(|j| {
+                let r = &records[j * 10];
+                let then = leg_lengths(&m, &traj.sample(r.t - lag).q);
+                (r.lengths_true.as_vector() - then.as_vector()).amax()
+            })
+            .fold(0.0_f64, f64::max)
+    };
+    let worst = gap(0.1);
+    let (early, late) = (gap(0.09), gap(0.11));
+    assert!(
+        worst < 0.1 * early.min(late),
+        "{worst} vs {early}, {late} m"
+    );
+}
+
+/// CCPM on the rig: by default the card gets the planned trajectory and the
+/// control signal only, so with the position PID and the contour PI at zero
+/// the precompensation has no way to the legs and the run is the open loop's;
+/// `feed_precompensation` sends the precompensated target to the card as well.
+#[test]
+fn ccpm_precompensation_reaches_the_card_only_through_the_pid_unless_fed() {
+    let run = |law: LawKind, fed: Option<bool>| {
+        let mut s = Scenario::thesis_run(ThesisTrajectory::Trajectory2, law);
+        s.machine.rig = Some(params(0.0));
+        s.set_option("plant", OptionValue::Text("rig")).unwrap();
+        if law == LawKind::Ccpm {
+            for k in ["kp", "ki", "kd", "contour_kp", "contour_ki"] {
+                s.set_gain(k, OptionValue::Number(0.0)).unwrap();
+            }
+        }
+        if let Some(f) = fed {
+            s.set_option("feed_precompensation", OptionValue::Flag(f))
+                .unwrap();
+        }
+        let mut records = vec![rps3_core::sim::CycleRecord::default(); 701];
+        let mut sink = rps3_core::sim::SliceSink::new(&mut records);
+        s.run(&mut sink).unwrap();
+        records
+    };
+    let open = run(LawKind::OpenLoop, None);
+    let through_pid = run(LawKind::Ccpm, None);
+    let fed = run(LawKind::Ccpm, Some(true));
+    let gap = |a: &[rps3_core::sim::CycleRecord], b: &[rps3_core::sim::CycleRecord]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x.lengths_true.as_vector() - y.lengths_true.as_vector()).amax())
+            .fold(0.0_f64, f64::max)
+    };
+    assert!(gap(&open, &through_pid) < 1e-12);
+    // Fed, the precompensation moves the legs (K_v = 25/s on trajectory 2).
+    assert!(gap(&open, &fed) > 1e-5, "{}", gap(&open, &fed));
+    // Refused where it means nothing.
+    let mut s = Scenario::thesis_run(ThesisTrajectory::Trajectory2, LawKind::Ccs);
+    assert!(s
+        .set_option("feed_precompensation", OptionValue::Flag(true))
+        .is_err());
+    let mut s = Scenario::thesis_run(ThesisTrajectory::Trajectory2, LawKind::Ccpm);
+    s.set_option("feed_precompensation", OptionValue::Flag(true))
+        .unwrap();
+    assert!(s.run(&mut NullSink).is_err(), "ARX plant: not applicable");
 }

@@ -181,15 +181,28 @@ pub struct PositionConfig {
     /// the contour error d periods ahead was tried first and made the margin
     /// worse.)
     pub told_delay: u32,
-    /// Feed the target's displacement (× `open_loop_gain`) forward into the
-    /// feedback laws' command (position-input actuators such as the rig's
+    /// Feed the reference's displacement (× `open_loop_gain`) forward into
+    /// the feedback laws' command (position-input actuators such as the rig's
     /// card); default off.
     pub reference_feedforward: bool,
+    /// With [`Self::reference_feedforward`], CCPM: feed its precompensated
+    /// target `L_f` forward instead of the reference. Default off: the card
+    /// gets the planned trajectory and the control signal only, and the
+    /// precompensation acts through the position PID's error `L_f − L`
+    /// (3.23)–(3.24), as the thesis's experiment steps run it (§4.4, steps 2,
+    /// 5, 9–10). On, the precompensation reaches the card at once as well
+    /// (the rig model of session 5).
+    pub feed_precompensation: bool,
     /// The feed's point period, s: with a positive period the fed-forward
     /// reference is the reference sampled at that period and reached one
     /// period later (linear in between), as the thesis's PC fed its card
     /// planned points; 0: the reference itself (default).
     pub feed_point_period: f64,
+    /// How far ahead of the point feed the law's command must run, s: the
+    /// latency of the command path (the rig card's command period) that the
+    /// card's own point moves do not see. Within a point period the feed is
+    /// extrapolated linearly by it. 0 (default): none.
+    pub feed_lead: f64,
 }
 
 impl PositionConfig {
@@ -213,7 +226,9 @@ impl PositionConfig {
             jacobian: JacobianForm::Exact,
             told_delay: 0,
             reference_feedforward: false,
+            feed_precompensation: false,
             feed_point_period: 0.0,
+            feed_lead: 0.0,
         }
     }
 
@@ -271,8 +286,12 @@ pub struct PositionControl {
     /// position (the rig's card), the law's output is then an offset on the
     /// next commanded position.
     pub reference_feedforward: bool,
+    /// CCPM: feed the precompensated target forward, not the reference.
+    pub feed_precompensation: bool,
     /// The feed's point period, s (0: none).
     pub feed_point_period: f64,
+    /// The command-path latency the feed runs ahead of, s.
+    pub feed_lead: f64,
     /// The last two planned points and when the newer one was taken.
     feed_points: [LegLengths; 2],
     feed_time: f64,
@@ -296,7 +315,9 @@ impl PositionControl {
             jacobian: config.jacobian,
             told_delay: config.told_delay,
             reference_feedforward: config.reference_feedforward,
+            feed_precompensation: config.feed_precompensation,
             feed_point_period: config.feed_point_period,
+            feed_lead: config.feed_lead,
             feed_points: [LegLengths::default(); 2],
             feed_time: f64::NEG_INFINITY,
             position_pid: [IncrementalPid::new(); 3],
@@ -430,7 +451,8 @@ impl Law for PositionControl {
                     input.time
                 };
             }
-            let s = ((input.time - self.feed_time) / period).clamp(0.0, 1.0);
+            let lead = self.feed_lead.clamp(0.0, period);
+            let s = ((input.time + lead - self.feed_time) / period).clamp(0.0, 1.0 + lead / period);
             let [a, b] = self.feed_points;
             a + (b.as_vector() - a.as_vector()) * s
         } else {
@@ -450,8 +472,13 @@ impl Law for PositionControl {
                 }
             };
             if self.reference_feedforward && self.law != PositionLaw::OpenLoop {
-                // The feed, plus CCPM's precompensation (target − reference) at once.
-                let fed = feed[i] + (target[i] - l_ref[i]);
+                // The planned feed; CCPM's precompensation (target − reference)
+                // with it only when told to (else it acts through `e` alone).
+                let fed = if self.feed_precompensation {
+                    feed[i] + (target[i] - l_ref[i])
+                } else {
+                    feed[i]
+                };
                 u[i] += (fed - self.start_lengths[i]) * self.open_loop_gain[i];
             }
             saturated |= self.position_pid[i].saturated || self.contour_pid[i].saturated;
