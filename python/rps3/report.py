@@ -426,7 +426,9 @@ class _Study:
                 "`machines/thesis.toml` `[rig]`, fitted to Table 4.1 and the open-loop row of Tables 4.2/4.3 "
                 "only). The thesis's rows are measurements on the rig. The contour α+β column is the "
                 "controller's estimate (3.13) from its measurements, as the rig's is; the bold columns are the "
-                "true distance. The old rig-like stand-in (`rps3_core::study::RIG`: 1 µm noise, a period of "
+                "true distance. The rig ran the thesis's CCPM: compare its CCPM row with our `ccpm_thesis` "
+                "row (this project's `ccpm` beside it never ran there). The card gets the planned trajectory "
+                "and the control signal (§4.4's steps). The old rig-like stand-in (`rps3_core::study::RIG`: 1 µm noise, a period of "
                 "delay, leg 2 slowed) stays available as sensor options.")
         self.leg_table("4.6", "uncoupled PID vs open loop, trajectory 2 (Table 4.4 gains), rig model", "trajectory2",
                        note, kd_variant=False, **opts)
@@ -450,21 +452,35 @@ class _Study:
             "card takes the latest command as each leg's target in whole 1 µm pulses and emits the difference as "
             "a pulse train over the next 0.1 s (at most 2.4 Mpps, else the run's `saturated` flag); each "
             "position-mode drive follows its pulse count through a delay τ and a second-order loop (ω, ζ); the "
-            "scale reads 1 µm every 10 ms and the controller runs on each reading (T = 10 ms). The law's output "
-            "is an offset on the next commanded position (the reference target plus the correction, in pulses): "
-            "the thesis's gains are per mm, 250/mm then corrects a 1 mm error by 0.25 mm, while as an added "
-            "pulse rate the same gain would move 0.025 mm per point — too weak to halve the open-loop error "
-            "as Table 4.6 shows. Why this structure: the open-loop leg IAE over the mean leg speed is 0.100 s on "
-            "all three legs and all three trajectories (trajectory 2: 1.1717 mm at 11.74 mm/s; fast circle "
-            "2.6845 at 27.4; line 0.343 at 3.45), the period at which the thesis sent points; a drive of its "
-            "own adds little (the thesis: “the servo motors respond very fast”).\n")
+            "scale reads 1 µm every 10 ms and the controller runs on each reading (T = 10 ms). Why this structure: "
+            "the open-loop leg IAE over the mean leg speed is 0.100 s on all three legs and all three trajectories "
+            "(trajectory 2: 1.1717 mm at 11.74 mm/s; fast circle 2.6845 at 27.4; line 0.343 at 3.45), the period "
+            "at which the thesis sent points; a drive of its own adds little (the thesis: “the servo motors "
+            "respond very fast”).\n")
+        self.md.append(
+            "**What the card gets** follows the thesis's own list of experiment steps (§4.4): the planned "
+            "trajectory through inverse kinematics, in pulses (step 2), plus the control signal the PID "
+            "computes from the errors (steps 5, 7 and, for CCPM, 10). The law's output is therefore an offset on "
+            "the next commanded position: the gains are per mm, so 250/mm corrects a 1 mm error by 0.25 mm, "
+            "while as an added pulse rate the same gain would move 0.025 mm per point — too weak to halve the "
+            "open-loop error as Table 4.6 shows. CCPM's precompensated leg reference `L_f` (3.22) enters through "
+            "the position error `L_f − L` (3.23)–(3.24) only; step 2 sends the planned trajectory, not `L_f`. "
+            "Session 5's model also fed `L_f` to the card directly (scenario option `feed_precompensation=True`), "
+            "which gives the precompensation the full K_v = 25/s through the card's 0.1 s hold — an integrator "
+            "loop with K_v·0.1 s = 2.5 > π/2, which oscillates (its CCPM contour estimates were 4–5× the rig's).\n")
+        self.md.append(
+            f"**The rig's CCPM row is predicted by the thesis's CCPM** (`{rig.RIG_CCPM}`: leg-space Euler sums, "
+            "Jacobian (2.20), no normal projection): that is the algorithm that ran on the rig. This project's "
+            "`ccpm` (pose-space integration, accumulators kept normal to the path) never ran there; its numbers "
+            "on the rig model are shown beside and scored apart.\n")
         self.md.append(
             "**Table 4.1 is weighted low** (×0.1 on delay and rise, 0 on settling; the overshoot kept at weight "
             "1): leg 3's step (delay 0.25 s, rise 0.5 s) would make it lag about three times leg 1 on a "
             "trajectory, yet its open-loop IAE equals leg 1's to 0.1 %; leg 1's settling time (0.1 s) is "
             "shorter than its own rise time (0.2 s); the step's size and sampling are not given. The steps "
             "cannot describe the drives as they move on trajectories, so they may not pull the fit there.\n")
-        self.md.append("Fitted (`rps3 rig fit --write`, scipy least squares, 9 parameters):\n")
+        self.md.append("Fitted (`rps3 rig fit --write`, scipy least squares, 9 parameters, from three starts — slow, "
+                       "medium and fast drives — the lowest cost kept):\n")
         self.md.append("| leg | delay τ (ms) | ω (rad/s) | ζ |")
         self.md.append("|---|---|---|---|")
         for i in range(3):
@@ -479,47 +495,96 @@ class _Study:
             self.md.append(f"| {what} | {_fmt(measured)} | {_fmt(model)} | {ratio} |")
         pred = rig.predict(m)
         cells, sc = pred["cells"], rig.score(pred["cells"])
+        own = {(c.table, c.row, c.column): c for c in pred["other_ccpm"]}
+        alt = rig.score([own.get((c.table, c.row, c.column), c) for c in cells])
         self.md.append(f"\n**Prediction** — {sc['cells']} held-out cells: the fast circle (Tables 4.2/4.3, second "
                        "row), Table 4.6's PID row, Table 4.7's two rows, and Tables 4.8–4.10, 4.12, 4.13, rows CCS "
                        "and CCPM, columns tracking z, tracking α+β, contour α+β (the estimate, like the rig's) and "
                        "legs (contour z left out: ~1e-9 mm). Beside the model, a pure 0.1 s lag of the reference "
                        "(the controller ignored: the same numbers for every law; its contour and z errors on a "
-                       "still z are zero).\n")
-        self.md.append("| | within 1.5× | within 2× | median ratio | worst ratio | CCPM-vs-CCS direction right |")
-        self.md.append("|---|---|---|---|---|---|")
-        d = sc["direction"]
-        for name, label in (("model", "rig model"), ("pure_lag", "pure 0.1 s lag")):
-            r = sc[name]
+                       "still z are zero). Targets: 70 % within 1.5×, 14 of 20 directions.\n")
+        self.md.append("| | within 1.5× | within 2× | median ratio | worst ratio | CCPM-vs-CCS direction right | "
+                       "of the pairs the rig tells apart (> 10 %) |")
+        self.md.append("|---|---|---|---|---|---|---|")
+        for label, s_, name in ((f"rig model, CCPM row by `{rig.RIG_CCPM}`", sc, "model"),
+                                ("rig model, CCPM row by this project's `ccpm`", alt, "model"),
+                                ("pure 0.1 s lag", sc, "pure_lag")):
+            r, d = s_[name], s_["direction"]
+            clear = rig.clear_directions([own.get((c.table, c.row, c.column), c) for c in cells]
+                                         if s_ is alt else cells)
             self.md.append(f"| {label} | {r['within_1_5']:.0%} | {r['within_2']:.0%} | {_fmt(r['median_ratio'])} | "
-                           f"{_fmt(r['worst_ratio'])} | {d[name]} of {d['pairs']} |")
-        self.md.append("\n| table | row | column | rig | model | model/rig | true distance | pure lag | lag/rig |")
-        self.md.append("|---|---|---|---|---|---|---|---|---|")
+                           f"{_fmt(r['worst_ratio'])} | {d[name]} of {d['pairs']} | {clear[name]} of {clear['pairs']} |")
+        self.md.append("\n**Every structure scored so far**, in the order tried (`rps3.rig.STRUCTURES`; each scored "
+                       "again here). Session 5 scored the first two; this session chose the third on the grounds "
+                       "above — the thesis's steps and the algorithm the rig ran — before its score was known, but "
+                       "after seeing, while diagnosing the first, how `ccpm_thesis` ran under the 10 ms reading on "
+                       "three trajectories; its sibling (fourth) was scored in the same run. Five structures have "
+                       "been scored against the same 54 cells: read the chosen one's margin (one cell over the 70 % "
+                       "line) with that in mind.\n")
+        self.md.append("| structure | within 1.5× | within 2× | median | worst | directions | runs that faulted |")
+        self.md.append("|---|---|---|---|---|---|---|")
+        history = rig.structures()
+        for h in history:
+            r, d = h["score"]["model"], h["score"]["direction"]
+            self.md.append(f"| {h['label']} | {r['within_1_5']:.0%} | {r['within_2']:.0%} | {_fmt(r['median_ratio'])} | "
+                           f"{_fmt(r['worst_ratio'])} | {d['model']} of {d['pairs']} | {', '.join(h['faults']) or '—'} |")
+        self.md.append("\n**Robustness to the fit**: the cost has several nearly equal minima (the data pin the total "
+                       "lag, not how the drive shares it). The chosen structure from each start:\n")
+        self.md.append("| start (τ, ω, ζ) | cost | τ (ms) | ω (rad/s) | within 1.5× | within 2× | directions |")
+        self.md.append("|---|---|---|---|---|---|---|")
+        starts = []
+        for x0 in rig.STARTS:
+            f = rig.fit_from(x0)
+            s_ = rig.score(rig.predict(rig.machine(f.params))["cells"])
+            starts.append({"start": list(x0), "cost": f.cost, "params": list(f.params), "score": s_})
+            self.md.append(f"| {x0[0] * 1e3:g} ms, {x0[3]:g}, {x0[6]:g} | {f.cost:.4f} | "
+                           + ", ".join(f"{v * 1e3:.2g}" for v in f.delay) + " | "
+                           + ", ".join(f"{v:.0f}" for v in f.frequency)
+                           + f" | {s_['model']['within_1_5']:.0%} | {s_['model']['within_2']:.0%} | "
+                           f"{s_['direction']['model']} of 20 |")
+        self.md.append("\n| table | row | column | rig | model | by | model/rig | true distance | this project's "
+                       "ccpm | its ratio | pure lag | lag/rig |")
+        self.md.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
         for c in cells:
+            o = own.get((c.table, c.row, c.column))
             self.md.append(f"| {c.table} | {c.row} | {c.column} | {_fmt(c.measured)} | {_fmt(c.predicted)} | "
-                           f"{_fmt(c.ratio)} | {_fmt(c.true_distance)} | {_fmt(c.pure_lag)} | {_fmt(c.lag_ratio)} |")
+                           f"{c.controller} | {_fmt(c.ratio)} | {_fmt(c.true_distance)} | "
+                           f"{_fmt(o.predicted) if o else '—'} | {_fmt(o.ratio) if o else '—'} | "
+                           f"{_fmt(c.pure_lag)} | {_fmt(c.lag_ratio)} |")
         if pred["faults"]:
             self.md.append("\nRuns that faulted (metrics over the cycles before): " + "; ".join(
                 f"{k}: {v['message']} at {v['time']:.2f} s" for k, v in pred["faults"].items()) + ".")
         self.md.append(
             "\n**Where it predicts the rig and where not.** The open loop and the straight line are the card's "
             "0.1 s lag and are predicted to within ~10 % (fast circle, Table 4.7); CCS on the smooth paths "
-            "lands its tracking and leg columns within ~1.3×. It misses: (1) CCPM, whose precompensation "
-            "(K_v = 25/s from §3.4) acts through the card's 0.1 s targets, more than the loop can take — the "
-            "model's CCPM contour estimate on the circles comes out several times the rig's, where the rig "
-            "shows CCPM improving it: the real card must have passed the correction faster than one target per "
-            "0.1 s; (2) the uncoupled PID of Table 4.4 (k_d = 45/mm) rings on legs 2 and 3 through the same "
-            "0.1 s hold; (3) the spiral's z tracking (rig 0.18 mm with z commanded still): the rig's z error "
-            "comes from per-leg differences (screws, scales) this model has only through the three drives; "
-            "(4) the CCS contour estimate comes out about half the rig's on the circles. A second reading — "
-            "the PC's points every 0.1 s, corrections to the card every 10 ms (`rps3.rig.READINGS['points']`) — "
-            "was tried after these results were known (so its score is not a clean prediction): 61–65 % within "
-            "1.5× and 11–12 of 20 directions, no better; it is not used.\n")
+            "lands its tracking and leg columns within ~1.3×; the thesis's CCPM on one lap of trajectory 2, on "
+            "trajectory 4 and on the corner lands its tracking α+β, contour estimate and leg columns within "
+            "~1.25× (corner legs and tracking ~1.9×). It misses: (1) **the second lap of the validation circle**: "
+            "the thesis's CCPM keeps no projection, so its leg-space offset drifts along the path — by tens of mm "
+            "in `L_f` by the second lap in the model, the platform's z error growing to ~2 mm (z 14× the rig's, "
+            "contour 10×) — while the rig ran both laps with a bounded, periodic error (§4.4 (5)). So the model "
+            "does not reproduce how the rig's CCPM stayed bounded, and its agreement on one lap may owe part "
+            "to that drift; (2) the CCS contour estimate comes out about half the rig's on the circles (0.09× "
+            "on the spiral): the rig's estimate has a floor the model lacks — the thesis says its reads came "
+            "later than their set sampling times by a trajectory-dependent amount, which the model does not "
+            "have (its size is not given, so it cannot be identified here). That floor is also why most wrong "
+            "directions are in the contour column: the model's CCPM estimate lands near the rig's, but its CCS "
+            "estimate lies below both; (3) the uncoupled PID of Table 4.4 (k_d = 45/mm at T = 10 ms) rings on "
+            "legs 2 and 3 (1.3–1.9×; the run leaves the stroke at 2.4 s); (4) the spiral's z tracking (rig "
+            "0.18 mm with z commanded still) is a per-leg hardware error the model has only through the three "
+            "drives; (5) the z directions are coin flips where the rig's two rows differ by 0.5 % (4.9) or 9 % "
+            "(4.10).\n")
         self.tables["rig_model"] = {
             "parameters": p, "calibration": [{"what": w, "rig": a, "model": b} for w, a, b in table],
+            "ccpm_row": rig.RIG_CCPM,
             "cells": [{"table": c.table, "row": c.row, "column": c.column, "rig": c.measured, "model": c.predicted,
-                       "ratio": c.ratio, "true_distance": c.true_distance, "pure_lag": c.pure_lag,
-                       "pure_lag_ratio": c.lag_ratio} for c in cells],
-            "score": sc, "faults": {k: v["message"] for k, v in pred["faults"].items()}}
+                       "controller": c.controller, "ratio": c.ratio, "true_distance": c.true_distance,
+                       "pure_lag": c.pure_lag, "pure_lag_ratio": c.lag_ratio} for c in cells],
+            "other_ccpm": [{"table": c.table, "row": c.row, "column": c.column, "rig": c.measured,
+                            "model": c.predicted, "controller": c.controller, "ratio": c.ratio}
+                           for c in pred["other_ccpm"]],
+            "score": sc, "score_project_ccpm": alt, "structures": history, "fit_starts": starts,
+            "faults": {k: v["message"] for k, v in pred["faults"].items()}}
 
     def timing(self) -> None:
         self.progress("Table 2.2: Newton-Euler vs virtual work timing")

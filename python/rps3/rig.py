@@ -9,18 +9,29 @@ leg's position-mode drive follows its pulse count through a pure delay τ and
 a second-order loop (ω, ζ); the scale reads 1 µm. The controller runs
 on every 10 ms reading of the scale (T = 10 ms, the thesis's (4.2) and
 §3.4 gains), the card taking the latest command as its next target every
-0.1 s; the position laws' output is an offset on the next
-commanded position (``reference_feedforward``: the reference target plus
-the correction, in pulses — the thesis's gains are per mm of error, so
+0.1 s. What the card gets follows the thesis's experiment steps (§4.4): the
+planned trajectory through inverse kinematics in pulses (step 2) plus the
+control signal (steps 5, 7, 10) — ``reference_feedforward``, the law's output
+an offset on the next commanded position (the gains are per mm of error:
 250/mm corrects a 1 mm error by 0.25 mm; read as a pulse rate the same gain
 would move 0.025 mm per point, far too weak to halve the open-loop error as
-Table 4.6 shows).
+Table 4.6 shows). CCPM's precompensated leg reference ``L_f`` (3.22) enters
+through the position error ``L_f − L`` (3.23)–(3.24) only, not the card's
+feed (``feed_precompensation=False``; session 5's model fed it to the card
+as well).
+
+The rig's CCPM row is predicted by the thesis's CCPM as written
+(``ccpm_thesis``, :data:`RIG_CCPM`): that is the algorithm that ran on the
+rig. This project's ``ccpm`` (normal projection, pose-space integration)
+never ran there; its numbers on the rig model are shown beside, scored
+apart.
 
 Identification (:func:`fit`, scipy's least squares — a test/optional
 dependency): the nine drive parameters (τ, ω, ζ per leg) against the
 trajectory-2 row of Tables 4.2/4.3 (open loop: three leg IAEs, z and α+β)
-and Table 4.1 (step metrics), nothing else. Table 4.1 is weighted low
-(×0.1 on delay and rise, 0 on settling): it cannot describe the drives as
+and Table 4.1 (step metrics), nothing else, from three starts (slow, medium
+and fast drives, :data:`STARTS`), the lowest cost kept. Table 4.1 is weighted
+low (×0.1 on delay and rise, 0 on settling): it cannot describe the drives as
 they move on trajectories — leg 3's step (delay 0.25 s, rise 0.5 s) would
 lag about three times leg 1's, yet its open-loop IAE equals leg 1's to
 0.1 %, and leg 1's settling time (0.1 s) is shorter than its own rise time
@@ -31,6 +42,8 @@ on the overshoot in %).
 Prediction (:func:`predict`): with those parameters fixed, every other
 chapter-4 experiment, beside the rig's numbers and beside a pure 0.1 s lag
 of the reference (a model that ignores the controller altogether).
+:data:`STRUCTURES` lists every structure scored so far, in the order they
+were tried, and :func:`structures` scores each again.
 """
 
 from __future__ import annotations
@@ -65,6 +78,12 @@ READINGS: Dict[str, Dict[str, float]] = {
     "card": dict(command_period=0.1, point_period=0.0, pulse=1e-6, max_pulse_rate=2.4e6),
 }
 READING = "card"
+#: The model controller that predicts the rig's CCPM row: the thesis's CCPM
+#: as written, the algorithm the rig ran.
+RIG_CCPM = "ccpm_thesis"
+#: The fit's starts (τ s, ω rad/s, ζ per leg): slow, medium and fast drives.
+STARTS = ([0.01] * 3 + [60.0] * 3 + [1.0] * 3, [1e-3] * 3 + [150.0] * 3 + [0.8] * 3,
+          [2e-3] * 3 + [300.0] * 3 + [0.7] * 3)
 SUBSTEP = 1e-3
 #: The pure-lag model's lag, s.
 PURE_LAG = 0.1
@@ -157,6 +176,9 @@ class Cell:
     pure_lag: float
     #: The true contour distance beside a contour estimate (None elsewhere).
     true_distance: Optional[float] = None
+    #: The model controller whose run gave ``predicted`` (the row's own law
+    #: but for the rig's CCPM row: :data:`RIG_CCPM`).
+    controller: str = ""
 
     @property
     def ratio(self) -> float:
@@ -260,10 +282,19 @@ def calibration_table(params: np.ndarray, reading: str = READING) -> List[Tuple[
 def fit(start: Optional[Sequence[float]] = None, reading: str = READING) -> Fit:
     """Identify τ, ω, ζ per leg by least squares (scipy) from the calibration
     data only (Table 4.1, the trajectory-2 rows of Tables 4.2/4.3), under
-    ``reading`` (see :data:`READINGS`)."""
+    ``reading`` (see :data:`READINGS`): from ``start``, or from each of
+    :data:`STARTS`, keeping the lowest cost (the cost surface has several
+    nearly equal minima: the data pin the total lag, not how the drives
+    share it)."""
+    fits = [fit_from(x0, reading) for x0 in ([start] if start is not None else STARTS)]
+    return min(fits, key=lambda f: f.cost)
+
+
+def fit_from(start: Sequence[float], reading: str = READING) -> Fit:
+    """One least-squares fit from ``start`` (see :func:`fit`)."""
     from scipy.optimize import least_squares
 
-    x0 = np.array(start if start is not None else [0.01] * 3 + [60.0] * 3 + [1.0] * 3, dtype=float)
+    x0 = np.array(start, dtype=float)
     r = least_squares(residuals, x0, args=(reading,), bounds=BOUNDS, diff_step=1e-2, x_scale=np.array([0.01] * 3 + [20.0] * 3 + [0.2] * 3),
                       max_nfev=400)
     return Fit(params=r.x, cost=float(r.cost), reading=reading, table=calibration_table(r.x, reading))
@@ -286,13 +317,18 @@ CONTOUR_COLUMNS = ("tracking_z", "tracking_ab", "contour_ab", "leg_position")
 _THESIS_COLUMN = {"tracking_z": 0, "tracking_ab": 1, "contour_ab": 3, "leg_position": 4}
 
 
-def predict(m: Optional[Machine] = None) -> Dict[str, Any]:
+def predict(m: Optional[Machine] = None, ccpm_row: str = RIG_CCPM, feed_precompensation: bool = False) -> Dict[str, Any]:
     """Every held-out chapter-4 cell, predicted with the rig model ``m``
     (default: the identified one), beside the rig and the pure 0.1 s lag.
-    Returns ``cells`` (list of :class:`Cell`), ``runs`` (per table and
-    controller, the IAE dict of the run plus ``legs``), ``faults``."""
+    The rig's CCPM row is predicted by ``ccpm_row`` ("ccpm_thesis": what ran
+    on the rig; "ccpm": this project's); ``feed_precompensation``: CCPM's
+    precompensated target fed to the card too (session 5's model).
+    Returns ``cells`` (list of :class:`Cell`), ``other_ccpm`` (the CCPM row's
+    cells by the other CCPM, not scored with ``cells``), ``runs`` (per table
+    and controller, the IAE dict of the run plus ``legs``), ``faults``."""
     m = m or machine()
     cells: List[Cell] = []
+    other: List[Cell] = []
     runs: Dict[str, Dict[str, Any]] = {}
     faults: Dict[str, Any] = {}
     # Fast circle, open loop (Tables 4.2/4.3, second row).
@@ -300,9 +336,10 @@ def predict(m: Optional[Machine] = None) -> Dict[str, Any]:
     ol = open_loop(m, "fast_circle")
     for i in range(3):
         cells.append(Cell("4.2", "fast circle", f"leg{i + 1}", TABLE_4_2["fast_circle"][i], float(ol["legs"][i]),
-                          float(lag["legs"][i])))
+                          float(lag["legs"][i]), controller="open_loop"))
     for k, col in enumerate(("tracking_z", "tracking_ab")):
-        cells.append(Cell("4.3", "fast circle", col, TABLE_4_3["fast_circle"][k], float(ol[col]), float(lag[col])))
+        cells.append(Cell("4.3", "fast circle", col, TABLE_4_3["fast_circle"][k], float(ol[col]), float(lag[col]),
+                          controller="open_loop"))
     runs["4.2"] = {"open_loop": {"legs": list(ol["legs"]), "tracking_z": ol["tracking_z"], "tracking_ab": ol["tracking_ab"]}}
     # Tables 4.6 (PID row) and 4.7 (both rows): legs.
     for key, name, rows in (("4.6", "trajectory2", ("pid",)), ("4.7", "line", ("open_loop", "pid"))):
@@ -316,24 +353,61 @@ def predict(m: Optional[Machine] = None) -> Dict[str, Any]:
                 faults[f"{key}/{c}"] = run.fault
             measured = _TABLES[key]["thesis"][c]
             for i in range(3):
-                cells.append(Cell(key, c, f"leg{i + 1}", measured[i], float(legs[i]), float(lag["legs"][i])))
-    # Tables 4.8–4.13: CCS, CCPM (and the thesis's CCPM as written, shown beside).
+                cells.append(Cell(key, c, f"leg{i + 1}", measured[i], float(legs[i]), float(lag["legs"][i]),
+                                  controller=c))
+    # Tables 4.8–4.13: the rig's CCS and CCPM rows; CCPM by both algorithms.
     for key, name in CONTOUR_TABLES.items():
         lag = _lagged(trajectory(name), m)
         runs[key] = {}
         for c in ("ccs", "ccpm", "ccpm_thesis"):
-            run = simulate(name, c, dt=DT, machine=m, gains=preset(name, "ccs" if c == "ccs" else "ccpm"), **OPTIONS)
+            extra = dict(feed_precompensation=True) if feed_precompensation and c != "ccs" else {}
+            run = simulate(name, c, dt=DT, machine=m, gains=preset(name, "ccs" if c == "ccs" else "ccpm"),
+                           **OPTIONS, **extra)
             iae = run.iae("thesis")
             runs[key][c] = dict(iae, legs=list(_legs_mm(run)))
             if run.fault:
                 faults[f"{key}/{c}"] = run.fault
-            if c == "ccpm_thesis":
-                continue
-            measured = _TABLES[key]["thesis"][c]
+            row = "ccs" if c == "ccs" else "ccpm"
+            measured = _TABLES[key]["thesis"][row]
             for col in CONTOUR_COLUMNS:
-                cells.append(Cell(key, c, col, measured[_THESIS_COLUMN[col]], float(iae[col]), float(lag[col]),
-                                  true_distance=float(iae["path_distance_ab"]) if col == "contour_ab" else None))
-    return {"cells": cells, "runs": runs, "faults": faults}
+                cell = Cell(key, row, col, measured[_THESIS_COLUMN[col]], float(iae[col]), float(lag[col]),
+                            true_distance=float(iae["path_distance_ab"]) if col == "contour_ab" else None,
+                            controller=c)
+                (cells if c in ("ccs", ccpm_row) else other).append(cell)
+    return {"cells": cells, "other_ccpm": other, "runs": runs, "faults": faults}
+
+
+#: Every structure scored against the held-out cells, in the order tried:
+#: (label, reading, the CCPM row's controller, CCPM's target fed to the card).
+#: Session 5 scored the first two; this session the rest, choosing the third
+#: before scoring it, on the grounds in the module docs.
+STRUCTURES: Tuple[Tuple[str, str, str, bool], ...] = (
+    ("session 5: card, CCPM row by this project's ccpm, its target fed to the card", "card", "ccpm", True),
+    ("session 5, second: 10 ms corrections to the card, points every 0.1 s (as the plant now runs the point "
+     "feed, one point period late at the legs, and fitted from three starts)", "points", "ccpm", True),
+    ("chosen: card, thesis's steps (target not fed), CCPM row by ccpm_thesis", "card", "ccpm_thesis", False),
+    ("the same with this project's ccpm in the CCPM row", "card", "ccpm", False),
+    ("10 ms corrections, thesis's steps, CCPM row by ccpm_thesis", "points", "ccpm_thesis", False),
+)
+
+
+def structures(fits: Optional[Dict[str, Fit]] = None) -> List[Dict[str, Any]]:
+    """Score every entry of :data:`STRUCTURES` (each reading fitted once, or
+    taken from ``fits``; the card reading's fit is the shipped one).
+    Returns, per structure, its label, score and the faulted runs."""
+    fits = dict(fits or {})
+    out = []
+    for label, reading, ccpm_row, fed in STRUCTURES:
+        if reading == READING:
+            m = machine()
+        else:
+            if reading not in fits:
+                fits[reading] = fit(reading=reading)
+            m = machine(fits[reading].params, reading)
+        p = predict(m, ccpm_row=ccpm_row, feed_precompensation=fed)
+        out.append({"label": label, "reading": reading, "ccpm_row": ccpm_row, "feed_precompensation": fed,
+                    "score": score(p["cells"]), "faults": sorted(p["faults"])})
+    return out
 
 
 def score(cells: Sequence[Cell]) -> Dict[str, Any]:
@@ -348,18 +422,31 @@ def score(cells: Sequence[Cell]) -> Dict[str, Any]:
         worst = r[int(np.argmax(fold))]
         out[name] = {"within_1_5": float(np.mean(fold <= 1.5)), "within_2": float(np.mean(fold <= 2.0)),
                      "median_ratio": float(np.median(r)), "worst_ratio": float(worst)}
+    out["direction"] = _directions(cells, 0.0)
+    return out
+
+
+def clear_directions(cells: Sequence[Cell], threshold: float = 0.1) -> Dict[str, int]:
+    """The CCPM-vs-CCS direction count over the pairs the rig tells apart:
+    those whose two measured values differ by more than ``threshold``
+    (relative to CCS)."""
+    return _directions(cells, threshold)
+
+
+def _directions(cells: Sequence[Cell], threshold: float) -> Dict[str, int]:
     pairs = right = right_lag = 0
     by = {(c.table, c.row, c.column): c for c in cells}
     for key in CONTOUR_TABLES:
         for col in CONTOUR_COLUMNS:
             ccs, ccpm = by[(key, "ccs", col)], by[(key, "ccpm", col)]
+            if threshold > 0 and abs(ccpm.measured - ccs.measured) <= threshold * abs(ccs.measured):
+                continue
             pairs += 1
             rig = np.sign(ccpm.measured - ccs.measured)
             # Right: the same nonzero sign (a tie is never right).
             right += int(rig != 0 and np.sign(ccpm.predicted - ccs.predicted) == rig)
             right_lag += int(rig != 0 and np.sign(ccpm.pure_lag - ccs.pure_lag) == rig)
-    out["direction"] = {"pairs": pairs, "model": right, "pure_lag": right_lag}
-    return out
+    return {"pairs": pairs, "model": right, "pure_lag": right_lag}
 
 
 def add_arguments(parser: Any) -> None:
@@ -370,6 +457,7 @@ def add_arguments(parser: Any) -> None:
                    help="write the thesis machine with them to these files (none given: the package's thesis.toml)")
     f.add_argument("--reading", choices=sorted(READINGS), default=READING, help="how commands reached the card")
     sub.add_parser("predict", help="every held-out chapter-4 cell with the identified model, and the score")
+    sub.add_parser("structures", help="the score of every model structure tried so far (rps3.rig.STRUCTURES)")
 
 
 def command(args: Any) -> int:
@@ -387,9 +475,16 @@ def command(args: Any) -> int:
             write(r.params, paths, r.reading)
             print("wrote " + ", ".join(paths))
         return 0
+    if args.rig_command == "structures":
+        for h in structures():
+            r, d = h["score"]["model"], h["score"]["direction"]
+            print(f"{h['label']}: within 1.5x {r['within_1_5']:.1%}, within 2x {r['within_2']:.1%}, "
+                  f"median {r['median_ratio']:.3g}, worst {r['worst_ratio']:.3g}, directions {d['model']} of "
+                  f"{d['pairs']}, faulted {', '.join(h['faults']) or '-'}")
+        return 0
     p = predict()
-    print(json.dumps(score(p["cells"]), indent=1))
+    print(json.dumps(dict(score(p["cells"]), clear_directions=clear_directions(p["cells"])), indent=1))
     for c in p["cells"]:
-        print(f"{c.table} {c.row} {c.column}: rig {c.measured:.4g} model {c.predicted:.4g} ({c.ratio:.2f}×) "
-              f"pure lag {c.pure_lag:.4g} ({c.lag_ratio:.2f}×)")
+        print(f"{c.table} {c.row} {c.column}: rig {c.measured:.4g} model ({c.controller}) {c.predicted:.4g} "
+              f"({c.ratio:.2f}×) pure lag {c.pure_lag:.4g} ({c.lag_ratio:.2f}×)")
     return 0

@@ -82,3 +82,37 @@ def test_score_counts_shares_and_directions():
     assert sc["model"]["within_1_5"] == pytest.approx(4 / 40)
     assert sc["model"]["within_2"] == pytest.approx(8 / 40)
     assert sc["direction"] == {"pairs": 20, "model": 4, "pure_lag": 0}
+
+
+def test_the_rigs_ccpm_row_is_predicted_by_the_algorithm_the_rig_ran():
+    p = rig.predict()
+    rows = {(c.table, c.row): c.controller for c in p["cells"] if c.table in rig.CONTOUR_TABLES}
+    assert {v for (t, r), v in rows.items() if r == "ccpm"} == {rig.RIG_CCPM} == {"ccpm_thesis"}
+    assert {v for (t, r), v in rows.items() if r == "ccs"} == {"ccs"}
+    assert len(p["cells"]) == 54
+    # This project's CCPM fills the same cells, kept apart.
+    assert {c.controller for c in p["other_ccpm"]} == {"ccpm"}
+    assert {(c.table, c.column) for c in p["other_ccpm"]} == {(t, c) for t in rig.CONTOUR_TABLES for c in rig.CONTOUR_COLUMNS}
+
+
+def test_feeding_ccpms_target_to_the_card_is_an_option_of_the_rig_plant_only():
+    m = rig.machine()
+    base = rps3.simulate("trajectory2", "ccpm", dt=rig.DT, machine=m, **rig.OPTIONS)
+    fed = rps3.simulate("trajectory2", "ccpm", dt=rig.DT, machine=m, feed_precompensation=True, **rig.OPTIONS)
+    # Fed at once, the precompensation's 0.1 s loop oscillates: the contour estimate grows.
+    assert fed.iae("thesis")["contour_ab"] > 2 * base.iae("thesis")["contour_ab"]
+    with pytest.raises(rps3.Rps3Error, match="feed_precompensation"):
+        rps3.simulate("trajectory2", "ccs", dt=rig.DT, machine=m, feed_precompensation=True, **rig.OPTIONS)
+    with pytest.raises(rps3.Rps3Error, match="feed_precompensation"):
+        rps3.simulate("trajectory2", "ccpm", feed_precompensation=True)
+
+
+def test_clear_directions_skip_the_pairs_the_rig_does_not_tell_apart():
+    cells = []
+    for key in rig.CONTOUR_TABLES:
+        for col in rig.CONTOUR_COLUMNS:
+            # The rig's CCPM 5 % below CCS in z (not told apart), 30 % below elsewhere; the model says lower everywhere.
+            m = 0.95 if col == "tracking_z" else 0.7
+            cells += [rig.Cell(key, "ccs", col, 1.0, 1.0, 1.0), rig.Cell(key, "ccpm", col, m, 0.9, 1.0)]
+    assert rig.score(cells)["direction"] == {"pairs": 20, "model": 20, "pure_lag": 0}
+    assert rig.clear_directions(cells) == {"pairs": 15, "model": 15, "pure_lag": 0}
