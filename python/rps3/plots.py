@@ -280,3 +280,35 @@ def plot_robustness(draws: Sequence[Any], gain_map: Any, title: str = "", path: 
     b.legend(fontsize=8)
     fig.suptitle(title)
     return _finish(fig, path)
+
+
+def plot_rig_prediction(cells: Sequence[Any], path: Optional[str] = None, title: str = "") -> Any:
+    """Predicted against measured for every held-out chapter-4 cell
+    (``rps3.rig.Cell``): the rig model (by table) and the pure lag, on
+    log axes each column scaled by the rig's value, with the 1.5× and 2×
+    bands. Cells the pure lag predicts as zero are drawn at the bottom."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7.5, 5.2))
+    labels = sorted({c.table for c in cells}, key=lambda k: float(k))
+    cmap = plt.get_cmap("tab10")
+    x = np.arange(len(cells))
+    floor = 0.05
+    for k, table in enumerate(labels):
+        idx = [i for i, c in enumerate(cells) if c.table == table]
+        ax.scatter(x[idx], [max(cells[i].ratio, floor) for i in idx], color=cmap(k), s=22, label=f"Table {table}",
+                   zorder=3)
+    ax.scatter(x, [max(c.lag_ratio, floor) for c in cells], marker="x", color="0.55", s=16,
+               label="pure 0.1 s lag", zorder=2)
+    for lo, hi, shade in ((1 / 1.5, 1.5, 0.18), (0.5, 2.0, 0.08)):
+        ax.axhspan(lo, hi, color="tab:green", alpha=shade, lw=0)
+    ax.axhline(1.0, color="k", lw=0.8)
+    ax.set_yscale("log")
+    ax.set_ylim(floor * 0.8, 30)
+    ax.set_xticks(x)
+    ax.set_xticklabels([f"{c.row} {c.column}" for c in cells], rotation=90, fontsize=5)
+    ax.set_ylabel("predicted / measured on the rig")
+    ax.set_title(title or "chapter 4 held out: model / rig (bands 1.5× and 2×)")
+    ax.legend(fontsize=7, ncol=2, loc="upper left")
+    ax.grid(alpha=0.3, which="both", axis="y")
+    fig.tight_layout()
+    return _finish(fig, path)

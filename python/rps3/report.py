@@ -542,7 +542,14 @@ class _Study:
                            + ", ".join(f"{v:.0f}" for v in f.frequency)
                            + f" | {s_['model']['within_1_5']:.0%} | {s_['model']['within_2']:.0%} | "
                            f"{s_['direction']['model']} of 20 |")
-        self.md.append("\n| table | row | column | rig | model | by | model/rig | true distance | this project's "
+        from . import plots
+
+        fig = os.path.join(self.out, "figures", "rig_prediction.png")
+        plots.plot_rig_prediction(cells, path=fig)
+        self.files.append(fig)
+        self.md.append("\nEvery cell (figure `figures/rig_prediction.png`: model/rig per cell, pure lag beside, the "
+                       "1.5× and 2× bands):\n")
+        self.md.append("| table | row | column | rig | model | by | model/rig | true distance | this project's "
                        "ccpm | its ratio | pure lag | lag/rig |")
         self.md.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
         for c in cells:

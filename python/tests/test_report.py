@@ -39,6 +39,12 @@ def test_report_writes_every_promised_file(tmp_path):
     assert len(rig["cells"]) == 54 and rig["score"]["direction"]["pairs"] == 20
     cell = next(c for c in rig["cells"] if (c["table"], c["row"], c["column"]) == ("4.8", "ccs", "tracking_ab"))
     assert cell["model"] == pytest.approx(data["4.8"]["ccs"]["tracking_ab"], rel=1e-12)
+    # The rig's CCPM row is the thesis's CCPM run (what the rig ran), found in the same table.
+    cell = next(c for c in rig["cells"] if (c["table"], c["row"], c["column"]) == ("4.9", "ccpm", "leg_position"))
+    assert cell["controller"] == rig["ccpm_row"] == "ccpm_thesis"
+    assert cell["model"] == pytest.approx(data["4.9"]["ccpm_thesis"]["leg_position"], rel=1e-12)
+    assert len(rig["other_ccpm"]) == 20 and len(rig["structures"]) >= 5 and len(rig["fit_starts"]) == 3
+    assert "rig_prediction.png" in figures
     assert "The rig model" in text
 
 
