@@ -21,6 +21,30 @@
 //! here: a leg target in pulses from the start length (the position laws'
 //! `reference_feedforward` adds the reference to their correction, so the
 //! correction is an offset on the next commanded position).
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use rps3_core::actuator::{RigCard, RigLeg, RigParameters};
+//! use rps3_core::kinematics::{LegLengths, Pose};
+//! use rps3_core::sim::{Plant, RigPlant};
+//! use rps3_core::Machine;
+//!
+//! let leg = RigLeg { delay: 1e-3, frequency: 250.0, damping: 0.8 };
+//! let params = RigParameters { legs: [leg; 3], card: RigCard::thesis(), substep: 1e-3 };
+//! let machine = Machine::thesis();
+//! let start = LegLengths::new(0.28, 0.28, 0.28);
+//! let mut rig = RigPlant::new(params, 0.01)?; // the controller's period, s
+//! rig.reset(&machine, &Pose::default(), &start);
+//! // Command leg 1 to 100.4 pulses (µm) past its start: the card takes whole
+//! // pulses at its next 0.1 s target and spreads them over the period.
+//! for _ in 0..30 {
+//!     rig.step(&machine, &Vector3::new(100.4, 0.0, 0.0), 0.01)?;
+//! }
+//! let moved = rig.lengths()[0] - start[0];
+//! assert!((moved - 100e-6).abs() < 1e-8, "{moved}");
+//! assert!(!rig.saturated());
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use super::plant::Plant;
 pub use crate::actuator::rig::{RigCard, RigLeg, RigParameters};
