@@ -521,27 +521,37 @@ class _Study:
                        "three trajectories; its sibling (fourth) was scored in the same run. Five structures have "
                        "been scored against the same 54 cells: read the chosen one's margin (one cell over the 70 % "
                        "line) with that in mind.\n")
+        # The fits below need scipy (a test dependency, `.[test]`): without it
+        # the section says so and keeps the rest.
+        try:
+            import scipy.optimize  # noqa: F401
+
+            history, fits_ok = rig.structures(), True
+        except ImportError:
+            history, fits_ok = rig.structures(fit_missing=False), False
+            self.md.append("(scipy is not installed: the structures whose reading needs its own fit are left out, "
+                           "and so is the fit-start table; `pip install .[test]` adds them.)\n")
         self.md.append("| structure | within 1.5× | within 2× | median | worst | directions | runs that faulted |")
         self.md.append("|---|---|---|---|---|---|---|")
-        history = rig.structures()
         for h in history:
             r, d = h["score"]["model"], h["score"]["direction"]
             self.md.append(f"| {h['label']} | {r['within_1_5']:.0%} | {r['within_2']:.0%} | {_fmt(r['median_ratio'])} | "
                            f"{_fmt(r['worst_ratio'])} | {d['model']} of {d['pairs']} | {', '.join(h['faults']) or '—'} |")
-        self.md.append("\n**Robustness to the fit**: the cost has several nearly equal minima (the data pin the total "
-                       "lag, not how the drive shares it). The chosen structure from each start:\n")
-        self.md.append("| start (τ, ω, ζ) | cost | τ (ms) | ω (rad/s) | within 1.5× | within 2× | directions |")
-        self.md.append("|---|---|---|---|---|---|---|")
         starts = []
-        for x0 in rig.STARTS:
-            f = rig.fit_from(x0)
-            s_ = rig.score(rig.predict(rig.machine(f.params))["cells"])
-            starts.append({"start": list(x0), "cost": f.cost, "params": list(f.params), "score": s_})
-            self.md.append(f"| {x0[0] * 1e3:g} ms, {x0[3]:g}, {x0[6]:g} | {f.cost:.4f} | "
-                           + ", ".join(f"{v * 1e3:.2g}" for v in f.delay) + " | "
-                           + ", ".join(f"{v:.0f}" for v in f.frequency)
-                           + f" | {s_['model']['within_1_5']:.0%} | {s_['model']['within_2']:.0%} | "
-                           f"{s_['direction']['model']} of 20 |")
+        if fits_ok:
+            self.md.append("\n**Robustness to the fit**: the cost has several nearly equal minima (the data pin the total "
+                           "lag, not how the drive shares it). The chosen structure from each start:\n")
+            self.md.append("| start (τ, ω, ζ) | cost | τ (ms) | ω (rad/s) | within 1.5× | within 2× | directions |")
+            self.md.append("|---|---|---|---|---|---|---|")
+            for x0 in rig.STARTS:
+                f = rig.fit_from(x0)
+                s_ = rig.score(rig.predict(rig.machine(f.params))["cells"])
+                starts.append({"start": list(x0), "cost": f.cost, "params": list(f.params), "score": s_})
+                self.md.append(f"| {x0[0] * 1e3:g} ms, {x0[3]:g}, {x0[6]:g} | {f.cost:.4f} | "
+                               + ", ".join(f"{v * 1e3:.2g}" for v in f.delay) + " | "
+                               + ", ".join(f"{v:.0f}" for v in f.frequency)
+                               + f" | {s_['model']['within_1_5']:.0%} | {s_['model']['within_2']:.0%} | "
+                               f"{s_['direction']['model']} of 20 |")
         from . import plots
 
         fig = os.path.join(self.out, "figures", "rig_prediction.png")

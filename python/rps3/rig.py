@@ -391,16 +391,20 @@ STRUCTURES: Tuple[Tuple[str, str, str, bool], ...] = (
 )
 
 
-def structures(fits: Optional[Dict[str, Fit]] = None) -> List[Dict[str, Any]]:
+def structures(fits: Optional[Dict[str, Fit]] = None, fit_missing: bool = True) -> List[Dict[str, Any]]:
     """Score every entry of :data:`STRUCTURES` (each reading fitted once, or
-    taken from ``fits``; the card reading's fit is the shipped one).
-    Returns, per structure, its label, score and the faulted runs."""
+    taken from ``fits``; the card reading's fit is the shipped one; with
+    ``fit_missing`` false a reading without a fit is left out — fitting
+    needs scipy). Returns, per structure, its label, score and the faulted
+    runs."""
     fits = dict(fits or {})
     out = []
     for label, reading, ccpm_row, fed in STRUCTURES:
         if reading == READING:
             m = machine()
         else:
+            if reading not in fits and not fit_missing:
+                continue
             if reading not in fits:
                 fits[reading] = fit(reading=reading)
             m = machine(fits[reading].params, reading)
