@@ -985,7 +985,13 @@ impl<T: Trajectory> Scenario<T> {
                 };
                 *precompensation = p;
             }
-            "tell_delay" => {
+            "tell_delay" | "feed_precompensation" => {
+                // CCPM-only switches.
+                let name = if key == "tell_delay" {
+                    "tell_delay"
+                } else {
+                    "feed_precompensation"
+                };
                 if !matches!(
                     self.law,
                     LawSpec::Position {
@@ -993,21 +999,14 @@ impl<T: Trajectory> Scenario<T> {
                         ..
                     }
                 ) {
-                    return Err(self.not_applicable("tell_delay"));
+                    return Err(self.not_applicable(name));
                 }
-                self.tell_delay = value.flag("tell_delay")?;
-            }
-            "feed_precompensation" => {
-                if !matches!(
-                    self.law,
-                    LawSpec::Position {
-                        law: PositionLaw::Ccpm,
-                        ..
-                    }
-                ) {
-                    return Err(self.not_applicable("feed_precompensation"));
+                let on = value.flag(name)?;
+                if key == "tell_delay" {
+                    self.tell_delay = on;
+                } else {
+                    self.feed_precompensation = on;
                 }
-                self.feed_precompensation = value.flag("feed_precompensation")?;
             }
             "projection" => {
                 let refused = self.not_applicable("projection");
