@@ -571,6 +571,9 @@ class _Study:
         if pred["faults"]:
             self.md.append("\nRuns that faulted (metrics over the cycles before): " + "; ".join(
                 f"{k}: {v['message']} at {v['time']:.2f} s" for k, v in pred["faults"].items()) + ".")
+        offsets = ", ".join(
+            f"{pred['offsets'][k] * 1e3:.3g} mm (Table {k}; legs within {pred['leg_max'][k] * 1e3:.2g} mm)"
+            for k in rig.CONTOUR_TABLES)
         self.md.append(
             "\n**Where it predicts the rig and where not.** The open loop and the straight line are the card's "
             "0.1 s lag and are predicted to within ~10 % (fast circle, Table 4.7); CCS on the smooth paths "
@@ -581,7 +584,11 @@ class _Study:
             "in `L_f` by the second lap in the model, the platform's z error growing to ~2 mm (z 14× the rig's, "
             "contour 10×) — while the rig ran both laps with a bounded, periodic error (§4.4 (5)). So the model "
             "does not reproduce how the rig's CCPM stayed bounded, and its agreement on one lap may owe part "
-            "to that drift; (2) the CCS contour estimate comes out about half the rig's on the circles (0.09× "
+            "to that drift. Inside the model the thesis's precompensated reference `L_f` wanders far from the "
+            "planned one even on one lap — up to " + offsets + ": where it strays far, the legs stay much "
+            "closer to the reference, because the offset reaches them only through the PID's small gains. The thesis logs "
+            "errors only, so whether the rig's `L_f` did the same cannot be checked; if its CCPM leg column is "
+            "the feed error `L_f − L` (3.23) rather than `IK(q_d) − L`, it did not; (2) the CCS contour estimate comes out about half the rig's on the circles (0.09× "
             "on the spiral): the rig's estimate has a floor the model lacks — the thesis says its reads came "
             "later than their set sampling times by a trajectory-dependent amount, which the model does not "
             "have (its size is not given, so it cannot be identified here). That floor is also why most wrong "
@@ -601,6 +608,7 @@ class _Study:
                             "model": c.predicted, "controller": c.controller, "ratio": c.ratio}
                            for c in pred["other_ccpm"]],
             "score": sc, "score_project_ccpm": alt, "structures": history, "fit_starts": starts,
+            "ccpm_row_offsets": pred["offsets"], "ccpm_row_leg_max": pred["leg_max"],
             "faults": {k: v["message"] for k, v in pred["faults"].items()}}
 
     def timing(self) -> None:

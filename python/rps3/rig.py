@@ -325,12 +325,16 @@ def predict(m: Optional[Machine] = None, ccpm_row: str = RIG_CCPM, feed_precompe
     precompensated target fed to the card too (session 5's model).
     Returns ``cells`` (list of :class:`Cell`), ``other_ccpm`` (the CCPM row's
     cells by the other CCPM, not scored with ``cells``), ``runs`` (per table
-    and controller, the IAE dict of the run plus ``legs``), ``faults``."""
+    and controller, the IAE dict of the run plus ``legs``), ``faults``,
+    ``offsets`` and ``leg_max`` (per table, the largest |L_f − IK(q_d)| and
+    |IK(q_d) − L| of the CCPM row's run, m)."""
     m = m or machine()
     cells: List[Cell] = []
     other: List[Cell] = []
     runs: Dict[str, Dict[str, Any]] = {}
     faults: Dict[str, Any] = {}
+    offsets: Dict[str, float] = {}
+    leg_max: Dict[str, float] = {}
     # Fast circle, open loop (Tables 4.2/4.3, second row).
     lag = _lagged(trajectory("fast_circle"), m)
     ol = open_loop(m, "fast_circle")
@@ -365,6 +369,10 @@ def predict(m: Optional[Machine] = None, ccpm_row: str = RIG_CCPM, feed_precompe
                            **OPTIONS, **extra)
             iae = run.iae("thesis")
             runs[key][c] = dict(iae, legs=list(_legs_mm(run)))
+            if c == ccpm_row:
+                # How far the precompensated reference strays from the planned one, m.
+                offsets[key] = float(np.max(np.abs(run.lengths_target - run.lengths_reference)))
+                leg_max[key] = float(np.max(np.abs(run.leg_position_error)))
             if run.fault:
                 faults[f"{key}/{c}"] = run.fault
             row = "ccs" if c == "ccs" else "ccpm"
@@ -374,7 +382,8 @@ def predict(m: Optional[Machine] = None, ccpm_row: str = RIG_CCPM, feed_precompe
                             true_distance=float(iae["path_distance_ab"]) if col == "contour_ab" else None,
                             controller=c)
                 (cells if c in ("ccs", ccpm_row) else other).append(cell)
-    return {"cells": cells, "other_ccpm": other, "runs": runs, "faults": faults}
+    return {"cells": cells, "other_ccpm": other, "runs": runs, "faults": faults, "offsets": offsets,
+            "leg_max": leg_max}
 
 
 #: Every structure scored against the held-out cells, in the order tried:
