@@ -839,6 +839,17 @@ impl<T: Trajectory> Scenario<T> {
         }
     }
 
+    /// Refuse `option` unless the law is CCPM.
+    fn require_ccpm(&self, option: &'static str) -> Result<()> {
+        match self.law {
+            LawSpec::Position {
+                law: PositionLaw::Ccpm,
+                ..
+            } => Ok(()),
+            _ => Err(self.not_applicable(option)),
+        }
+    }
+
     /// A period given in seconds as a whole number of control periods.
     fn periods(&self, option: &'static str, seconds: f64) -> Result<u32> {
         let n = libm::round(seconds / self.dt);
@@ -985,28 +996,13 @@ impl<T: Trajectory> Scenario<T> {
                 };
                 *precompensation = p;
             }
-            "tell_delay" | "feed_precompensation" => {
-                // CCPM-only switches.
-                let name = if key == "tell_delay" {
-                    "tell_delay"
-                } else {
-                    "feed_precompensation"
-                };
-                if !matches!(
-                    self.law,
-                    LawSpec::Position {
-                        law: PositionLaw::Ccpm,
-                        ..
-                    }
-                ) {
-                    return Err(self.not_applicable(name));
-                }
-                let on = value.flag(name)?;
-                if key == "tell_delay" {
-                    self.tell_delay = on;
-                } else {
-                    self.feed_precompensation = on;
-                }
+            "tell_delay" => {
+                self.require_ccpm("tell_delay")?;
+                self.tell_delay = value.flag("tell_delay")?;
+            }
+            "feed_precompensation" => {
+                self.require_ccpm("feed_precompensation")?;
+                self.feed_precompensation = value.flag("feed_precompensation")?;
             }
             "projection" => {
                 let refused = self.not_applicable("projection");
