@@ -496,7 +496,8 @@ class _Study:
         pred = rig.predict(m)
         cells, sc = pred["cells"], rig.score(pred["cells"])
         own = {(c.table, c.row, c.column): c for c in pred["other_ccpm"]}
-        alt = rig.score([own.get((c.table, c.row, c.column), c) for c in cells])
+        alt_cells = [own.get((c.table, c.row, c.column), c) for c in cells]
+        alt = rig.score(alt_cells)
         self.md.append(f"\n**Prediction** — {sc['cells']} held-out cells: the fast circle (Tables 4.2/4.3, second "
                        "row), Table 4.6's PID row, Table 4.7's two rows, and Tables 4.8–4.10, 4.12, 4.13, rows CCS "
                        "and CCPM, columns tracking z, tracking α+β, contour α+β (the estimate, like the rig's) and "
@@ -510,8 +511,7 @@ class _Study:
                                 ("rig model, CCPM row by this project's `ccpm`", alt, "model"),
                                 ("pure 0.1 s lag", sc, "pure_lag")):
             r, d = s_[name], s_["direction"]
-            clear = rig.clear_directions([own.get((c.table, c.row, c.column), c) for c in cells]
-                                         if s_ is alt else cells)
+            clear = rig.clear_directions(alt_cells if s_ is alt else cells)
             self.md.append(f"| {label} | {r['within_1_5']:.0%} | {r['within_2']:.0%} | {_fmt(r['median_ratio'])} | "
                            f"{_fmt(r['worst_ratio'])} | {d[name]} of {d['pairs']} | {clear[name]} of {clear['pairs']} |")
         self.md.append("\n**Every structure scored so far**, in the order tried (`rps3.rig.STRUCTURES`; each scored "

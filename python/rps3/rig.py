@@ -400,19 +400,18 @@ STRUCTURES: Tuple[Tuple[str, str, str, bool], ...] = (
 )
 
 
-def structures(fits: Optional[Dict[str, Fit]] = None, fit_missing: bool = True) -> List[Dict[str, Any]]:
-    """Score every entry of :data:`STRUCTURES` (each reading fitted once, or
-    taken from ``fits``; the card reading's fit is the shipped one; with
-    ``fit_missing`` false a reading without a fit is left out — fitting
-    needs scipy). Returns, per structure, its label, score and the faulted
-    runs."""
-    fits = dict(fits or {})
+def structures(fit_missing: bool = True) -> List[Dict[str, Any]]:
+    """Score every entry of :data:`STRUCTURES` (each other reading fitted
+    once; the card reading's fit is the shipped one; with ``fit_missing``
+    false the other readings are left out — fitting needs scipy). Returns,
+    per structure, its label, score and the faulted runs."""
+    fits: Dict[str, Fit] = {}
     out = []
     for label, reading, ccpm_row, fed in STRUCTURES:
         if reading == READING:
             m = machine()
         else:
-            if reading not in fits and not fit_missing:
+            if not fit_missing:
                 continue
             if reading not in fits:
                 fits[reading] = fit(reading=reading)
@@ -435,18 +434,14 @@ def score(cells: Sequence[Cell]) -> Dict[str, Any]:
         worst = r[int(np.argmax(fold))]
         out[name] = {"within_1_5": float(np.mean(fold <= 1.5)), "within_2": float(np.mean(fold <= 2.0)),
                      "median_ratio": float(np.median(r)), "worst_ratio": float(worst)}
-    out["direction"] = _directions(cells, 0.0)
+    out["direction"] = clear_directions(cells, 0.0)
     return out
 
 
 def clear_directions(cells: Sequence[Cell], threshold: float = 0.1) -> Dict[str, int]:
     """The CCPM-vs-CCS direction count over the pairs the rig tells apart:
     those whose two measured values differ by more than ``threshold``
-    (relative to CCS)."""
-    return _directions(cells, threshold)
-
-
-def _directions(cells: Sequence[Cell], threshold: float) -> Dict[str, int]:
+    (relative to CCS); 0: every pair (:func:`score`'s count)."""
     pairs = right = right_lag = 0
     by = {(c.table, c.row, c.column): c for c in cells}
     for key in CONTOUR_TABLES:
