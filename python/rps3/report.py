@@ -552,6 +552,7 @@ class _Study:
                                + ", ".join(f"{v:.0f}" for v in f.frequency)
                                + f" | {s_['model']['within_1_5']:.0%} | {s_['model']['within_2']:.0%} | "
                                f"{s_['direction']['model']} of 20 |")
+        firm = self.rig_robustness(sc, cells)
         from . import plots
 
         fig = os.path.join(self.out, "figures", "rig_prediction.png")
@@ -589,11 +590,11 @@ class _Study:
             "closer to the reference, because the offset reaches them only through the PID's small gains. The thesis logs "
             "errors only, so whether the rig's `L_f` did the same cannot be checked; if its CCPM leg column is "
             "the feed error `L_f − L` (3.23) rather than `IK(q_d) − L`, it did not; (2) the CCS contour estimate comes out about half the rig's on the circles (0.09× "
-            "on the spiral): the rig's estimate has a floor the model lacks — the thesis says its reads came "
-            "later than their set sampling times by a trajectory-dependent amount, which the model does not "
-            "have (its size is not given, so it cannot be identified here). That floor is also why most wrong "
-            "directions are in the contour column: the model's CCPM estimate lands near the rig's, but its CCS "
-            "estimate lies below both; (3) the uncoupled PID of Table 4.4 (k_d = 45/mm at T = 10 ms) rings on "
+            "on the spiral), while the thesis's CCPM row lands near the rig's. Late reads, a longer card period "
+            "and scale noise — the thesis names the first two without a size — raise both rows together (see "
+            "“How firmly the prediction stands”), so no floor under the estimate explains it: most wrong "
+            "directions are in the contour column because in the model the thesis's CCPM through this card "
+            "does not beat CCS at the contour on most paths, where on the rig it did on every one; (3) the uncoupled PID of Table 4.4 (k_d = 45/mm at T = 10 ms) rings on "
             "legs 2 and 3 (1.3–1.9×; the run leaves the stroke at 2.4 s); (4) the spiral's z tracking (rig "
             "0.18 mm with z commanded still) is a per-leg hardware error the model has only through the three "
             "drives; (5) the z directions are coin flips where the rig's two rows differ by 0.5 % (4.9) or 9 % "
@@ -607,9 +608,72 @@ class _Study:
             "other_ccpm": [{"table": c.table, "row": c.row, "column": c.column, "rig": c.measured,
                             "model": c.predicted, "controller": c.controller, "ratio": c.ratio}
                            for c in pred["other_ccpm"]],
-            "score": sc, "score_project_ccpm": alt, "structures": history, "fit_starts": starts,
+            "score": sc, "score_project_ccpm": alt, "structures": history, "fit_starts": starts, "robustness": firm,
             "ccpm_row_offsets": pred["offsets"], "ccpm_row_leg_max": pred["leg_max"],
             "faults": {k: v["message"] for k, v in pred["faults"].items()}}
+
+    def rig_robustness(self, identified: Dict[str, Any], cells: Sequence[Any]) -> Dict[str, Any]:
+        """How firmly the calibration data fix the prediction, and what the
+        effects the thesis names without a size would change
+        (``rps3.rig.robustness``)."""
+        from . import rig
+
+        self.progress("The rig model: calibration-equivalent models and unsized effects")
+        h = rig.robustness()
+        models = h["models"]
+        box = rig.EQUIVALENT_BOX
+        self.md.append(
+            f"\n**How firmly the prediction stands** (`rps3 rig robustness`). Of {h['drawn']} drive parameter sets "
+            f"drawn at random (per leg τ {box['delay'][0] * 1e3:g}–{box['delay'][1] * 1e3:g} ms, ω "
+            f"{box['frequency'][0]:g}–{box['frequency'][1]:g} rad/s log-uniform, ζ {box['damping'][0]:g}–"
+            f"{box['damping'][1]:g}; seed {h['seed']}), {len(models)} are *calibration-equivalent*: every "
+            f"trajectory-2 open-loop number within {rig.EQUIVALENT_TOLERANCE:g} in |log ratio| of the rig's and every "
+            f"overshoot within {rig.EQUIVALENT_OVERSHOOT:g} %-point of Table 4.1's, as the identified model is — the "
+            "calibration data cannot tell them apart. Each predicts the same 54 cells:\n")
+        self.md.append("| models | within 1.5× (min / median / max) | within 2× | directions (of 20) |")
+        self.md.append("|---|---|---|---|")
+        if models:
+            get = lambda k: np.array([x["score"]["model"][k] for x in models])  # noqa: E731
+            dirs = np.array([x["score"]["direction"]["model"] for x in models])
+            span = lambda a, f: f"{f(a.min())} / {f(float(np.median(a)))} / {f(a.max())}"  # noqa: E731
+            pct = lambda v: f"{v:.0%}"  # noqa: E731
+            self.md.append(f"| {len(models)} calibration-equivalent | {span(get('within_1_5'), pct)} | "
+                           f"{span(get('within_2'), pct)} | {span(dirs, lambda v: f'{v:g}')} |")
+            met = int(np.sum(get("within_1_5") >= 0.7 - 1e-12))
+        self.md.append(f"| identified | {identified['model']['within_1_5']:.0%} | {identified['model']['within_2']:.0%} | "
+                       f"{identified['direction']['model']} |")
+        if models:
+            self.md.append(f"\n{met} of the {len(models)} calibration-equivalent models put 70 % or more of the cells "
+                           f"within 1.5×: the identified model's {identified['model']['within_1_5']:.0%} is within "
+                           "what the calibration data leave open, not a firm margin over the target.")
+        self.md.append(
+            "\nThe effects the thesis names but does not size (§4.4, closing remarks), each on the closed-loop runs "
+            "only — the open-loop runs pin the 0.1 s lag — with the identified drives:\n")
+        self.md.append("| effect | value | within 1.5× | within 2× | directions | pairs missed beyond the identified "
+                       "model's | faulted |")
+        self.md.append("|---|---|---|---|---|---|---|")
+        shown = set()
+        for x in h["effects"]:
+            extra = [m for m in x["missed"] if m not in h["missed"]]
+            s_ = x["score"]
+            label = "″" if x["key"] in shown else x["effect"]
+            shown.add(x["key"])
+            self.md.append(f"| {label} | {x['value']:g} | {s_['model']['within_1_5']:.0%} | "
+                           f"{s_['model']['within_2']:.0%} | {s_['direction']['model']} of 20 | "
+                           f"{', '.join(extra) or '—'} | {', '.join(x['faults']) or '—'} |")
+        counts = [x["score"]["direction"]["model"] for x in models + h["effects"]]
+        by = {(c.table, c.row): c.measured for c in cells if c.column == "contour_ab"}
+        rig_better = sum(by[(k, "ccpm")] < by[(k, "ccs")] for k in rig.CONTOUR_TABLES)
+        contour = [m for m in h["missed_always"] if m.endswith("contour_ab")]
+        self.md.append(
+            f"\nThe identified model misses {', '.join(h['missed'])}; every variant above misses "
+            f"{', '.join(h['missed_always']) or 'none of them'} too, and no variant gets more than "
+            f"{max(counts + [identified['direction']['model']])} of the 20 directions right. So the direction "
+            "shortfall is not a matter of the parameters the data leave free, nor of these effects: "
+            f"{len(contour)} of the pairs every variant misses are contour estimates, where in the model the "
+            f"thesis's CCPM through this card lands above CCS's estimate, while on the rig it was below on "
+            f"{rig_better} of the {len(rig.CONTOUR_TABLES)} paths; none of the effects turns that order round.\n")
+        return h
 
     def timing(self) -> None:
         self.progress("Table 2.2: Newton-Euler vs virtual work timing")

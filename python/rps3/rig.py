@@ -44,6 +44,13 @@ chapter-4 experiment, beside the rig's numbers and beside a pure 0.1 s lag
 of the reference (a model that ignores the controller altogether).
 :data:`STRUCTURES` lists every structure scored so far, in the order they
 were tried, and :func:`structures` scores each again.
+
+How firmly it stands (:func:`robustness`): the same prediction by every
+calibration-equivalent drive parameter set (:func:`equivalent_models`: drawn
+at random, kept if the calibration data cannot reject them), and by the
+identified model under each effect the thesis names without a size
+(:data:`EFFECTS`, on the closed-loop runs only), with the direction pairs
+every variant misses (:func:`missed_pairs`).
 """
 
 from __future__ import annotations
@@ -100,9 +107,10 @@ BOUNDS = (np.array([0.0] * 3 + [2.0] * 3 + [0.3] * 3), np.array([0.3] * 3 + [100
 
 
 def rig_text(delay: Sequence[float], frequency: Sequence[float], damping: Sequence[float],
-             reading: str = READING) -> str:
-    """A ``[rig]`` group for a machine description file."""
-    card = READINGS[reading]
+             reading: str = READING, card: Optional[Dict[str, float]] = None) -> str:
+    """A ``[rig]`` group for a machine description file: the card of
+    ``reading`` (see :data:`READINGS`), or ``card`` if given."""
+    card = card or READINGS[reading]
     f = lambda v: "[" + ", ".join(repr(float(x)) for x in v) + "]"  # noqa: E731
     return ("\n[rig]\n"
             f"command_period = {card['command_period']!r}\npoint_period = {card['point_period']!r}\n"
@@ -124,6 +132,21 @@ def machine(params: Optional[np.ndarray] = None, reading: str = READING) -> Mach
         return Machine.from_file(THESIS_MACHINE_FILE)
     p = np.asarray(params, dtype=float)
     return Machine(description=_base_text() + rig_text(p[0:3], p[3:6], p[6:9], reading))
+
+
+def with_card(m: Machine, **card: float) -> Machine:
+    """``m`` with some of its card's settings (``command_period``,
+    ``point_period``, ``pulse``, ``max_pulse_rate``) changed, its drives and
+    everything else kept."""
+    r = m.rig
+    if r is None:
+        raise ValueError("with_card: the machine has no [rig] group")
+    unknown = set(card) - set(READINGS[READING])
+    if unknown:
+        raise ValueError(f"with_card: no card setting {sorted(unknown)[0]!r}")
+    settings = {k: float(card.get(k, r[k])) for k in READINGS[READING]}
+    base = m._to_toml().split("\n[rig]")[0].rstrip("\n") + "\n"
+    return Machine(model=m.model, description=base + rig_text(r["delay"], r["frequency"], r["damping"], card=settings))
 
 
 # -- measures ------------------------------------------------------------------
@@ -317,18 +340,27 @@ CONTOUR_COLUMNS = ("tracking_z", "tracking_ab", "contour_ab", "leg_position")
 _THESIS_COLUMN = {"tracking_z": 0, "tracking_ab": 1, "contour_ab": 3, "leg_position": 4}
 
 
-def predict(m: Optional[Machine] = None, ccpm_row: str = RIG_CCPM, feed_precompensation: bool = False) -> Dict[str, Any]:
+def predict(m: Optional[Machine] = None, ccpm_row: str = RIG_CCPM, feed_precompensation: bool = False,
+            closed_loop: Optional[Dict[str, Any]] = None) -> Dict[str, Any]:
     """Every held-out chapter-4 cell, predicted with the rig model ``m``
     (default: the identified one), beside the rig and the pure 0.1 s lag.
     The rig's CCPM row is predicted by ``ccpm_row`` ("ccpm_thesis": what ran
     on the rig; "ccpm": this project's); ``feed_precompensation``: CCPM's
-    precompensated target fed to the card too (session 5's model).
+    precompensated target fed to the card too (session 5's model);
+    ``closed_loop``: effects on the closed-loop runs only (PID, CCS, CCPM;
+    the open-loop cells keep the identified model) — run options such as
+    ``delay`` or ``noise_std``, and ``command_period`` (s, the card's; see
+    :data:`EFFECTS`).
     Returns ``cells`` (list of :class:`Cell`), ``other_ccpm`` (the CCPM row's
     cells by the other CCPM, not scored with ``cells``), ``runs`` (per table
     and controller, the IAE dict of the run plus ``legs``), ``faults``,
     ``offsets`` and ``leg_max`` (per table, the largest |L_f − IK(q_d)| and
     |IK(q_d) − L| of the CCPM row's run, m)."""
     m = m or machine()
+    effects = dict(closed_loop or {})
+    period = effects.pop("command_period", None)
+    m_closed = with_card(m, command_period=period) if period is not None else m
+    options_closed = {**OPTIONS, **effects}
     cells: List[Cell] = []
     other: List[Cell] = []
     runs: Dict[str, Dict[str, Any]] = {}
@@ -350,7 +382,8 @@ def predict(m: Optional[Machine] = None, ccpm_row: str = RIG_CCPM, feed_precompe
         lag = _lagged(trajectory(name), m)
         runs[key] = {}
         for c in rows:
-            run = simulate(name, c, dt=DT, machine=m, **OPTIONS)
+            run = (simulate(name, c, dt=DT, machine=m, **OPTIONS) if c == "open_loop" else
+                   simulate(name, c, dt=DT, machine=m_closed, **options_closed))
             legs = _legs_mm(run)
             runs[key][c] = {"legs": list(legs), **run.iae("thesis")}
             if run.fault:
@@ -365,8 +398,8 @@ def predict(m: Optional[Machine] = None, ccpm_row: str = RIG_CCPM, feed_precompe
         runs[key] = {}
         for c in ("ccs", "ccpm", "ccpm_thesis"):
             extra = dict(feed_precompensation=True) if feed_precompensation and c != "ccs" else {}
-            run = simulate(name, c, dt=DT, machine=m, gains=preset(name, "ccs" if c == "ccs" else "ccpm"),
-                           **OPTIONS, **extra)
+            run = simulate(name, c, dt=DT, machine=m_closed, gains=preset(name, "ccs" if c == "ccs" else "ccpm"),
+                           **options_closed, **extra)
             iae = run.iae("thesis")
             runs[key][c] = dict(iae, legs=list(_legs_mm(run)))
             if c == ccpm_row:
@@ -438,27 +471,114 @@ def score(cells: Sequence[Cell]) -> Dict[str, Any]:
     return out
 
 
+def _direction_pairs(cells: Sequence[Cell]) -> List[Tuple[str, Cell, Cell]]:
+    """Tables 4.8–4.13's (table/column, CCS cell, CCPM cell) pairs."""
+    by = {(c.table, c.row, c.column): c for c in cells}
+    return [(f"{key}/{col}", by[(key, "ccs", col)], by[(key, "ccpm", col)])
+            for key in CONTOUR_TABLES for col in CONTOUR_COLUMNS]
+
+
+def _right(ccs: Cell, ccpm: Cell, attr: str) -> bool:
+    """Whether ``attr`` (``predicted`` or ``pure_lag``) orders CCPM against
+    CCS as the rig does (the same nonzero sign: a tie is never right)."""
+    rig = np.sign(ccpm.measured - ccs.measured)
+    return bool(rig != 0 and np.sign(getattr(ccpm, attr) - getattr(ccs, attr)) == rig)
+
+
 def clear_directions(cells: Sequence[Cell], threshold: float = 0.1) -> Dict[str, int]:
     """The CCPM-vs-CCS direction count over the pairs the rig tells apart:
     those whose two measured values differ by more than ``threshold``
     (relative to CCS); 0: every pair (:func:`score`'s count)."""
     pairs = right = right_lag = 0
-    by = {(c.table, c.row, c.column): c for c in cells}
-    for key in CONTOUR_TABLES:
-        for col in CONTOUR_COLUMNS:
-            ccs, ccpm = by[(key, "ccs", col)], by[(key, "ccpm", col)]
-            if threshold > 0 and abs(ccpm.measured - ccs.measured) <= threshold * abs(ccs.measured):
-                continue
-            pairs += 1
-            rig = np.sign(ccpm.measured - ccs.measured)
-            # Right: the same nonzero sign (a tie is never right).
-            right += int(rig != 0 and np.sign(ccpm.predicted - ccs.predicted) == rig)
-            right_lag += int(rig != 0 and np.sign(ccpm.pure_lag - ccs.pure_lag) == rig)
+    for _, ccs, ccpm in _direction_pairs(cells):
+        if threshold > 0 and abs(ccpm.measured - ccs.measured) <= threshold * abs(ccs.measured):
+            continue
+        pairs += 1
+        right += int(_right(ccs, ccpm, "predicted"))
+        right_lag += int(_right(ccs, ccpm, "pure_lag"))
     return {"pairs": pairs, "model": right, "pure_lag": right_lag}
 
 
+def missed_pairs(cells: Sequence[Cell]) -> List[str]:
+    """The pairs ("table/column") whose CCPM-vs-CCS direction the model gets
+    wrong."""
+    return [name for name, ccs, ccpm in _direction_pairs(cells) if not _right(ccs, ccpm, "predicted")]
+
+
+# -- how firmly the prediction stands ------------------------------------------
+
+#: A parameter set the calibration data cannot reject: each trajectory-2
+#: open-loop number (three leg IAEs, z, α+β) within this |log ratio| of the
+#: rig's (the identified model's worst is 0.113, leg 3) ...
+EQUIVALENT_TOLERANCE = 0.15
+#: ... and each leg's step overshoot within this many %-points of Table 4.1's
+#: (Table 4.1's delay and rise times are not held to: see the module docs).
+EQUIVALENT_OVERSHOOT = 1.0
+#: Where candidates are drawn, per leg independently: τ uniform in this range
+#: (s), ω log-uniform (rad/s), ζ uniform — wide around every fit's optimum.
+EQUIVALENT_BOX = {"delay": (0.0, 0.005), "frequency": (50.0, 1000.0), "damping": (0.5, 1.5)}
+
+#: Effects the thesis names but gives no size for, each tried on the
+#: closed-loop runs only (the open-loop runs pin the 0.1 s lag):
+#: (label, :func:`predict` ``closed_loop`` key, values tried).
+EFFECTS: Tuple[Tuple[str, str, Tuple[float, ...]], ...] = (
+    ("card period of the closed-loop runs, s (§4.4: computing, reading the scales and calling subroutines made "
+     "the next point go out after more than 0.1 s)", "command_period", (0.11, 0.12, 0.13)),
+    ("late reads, whole 10 ms periods (§4.4: the timer's sampling time is not the actual read time, later by a "
+     "trajectory-dependent amount)", "delay", (1, 2)),
+    ("scale noise, m (std; not in the thesis: a floor under the contour estimate)", "noise_std", (1e-6, 2e-6, 4e-6)),
+)
+
+
+def calibration_equivalent(params: np.ndarray, reading: str = READING) -> bool:
+    """Whether the calibration data cannot reject ``params`` (see
+    :data:`EQUIVALENT_TOLERANCE`, :data:`EQUIVALENT_OVERSHOOT`)."""
+    r = residuals(np.asarray(params, dtype=float), reading)
+    # residuals(): five trajectory-2 log ratios, then three overshoot differences (weight 1).
+    return bool(np.max(np.abs(r[:5])) <= EQUIVALENT_TOLERANCE and np.max(np.abs(r[5:8])) <= EQUIVALENT_OVERSHOOT)
+
+
+def equivalent_models(n: int = 1000, seed: int = 1, reading: str = READING) -> List[np.ndarray]:
+    """The calibration-equivalent parameter sets among ``n`` drawn at random
+    (``seed``) from :data:`EQUIVALENT_BOX`."""
+    rng = np.random.default_rng(seed)
+    (t0, t1), (w0, w1), (z0, z1) = (EQUIVALENT_BOX[k] for k in ("delay", "frequency", "damping"))
+    out = []
+    for _ in range(n):
+        p = np.concatenate([rng.uniform(t0, t1, 3), np.exp(rng.uniform(np.log(w0), np.log(w1), 3)),
+                            rng.uniform(z0, z1, 3)])
+        if calibration_equivalent(p, reading):
+            out.append(p)
+    return out
+
+
+def robustness(n: int = 1000, seed: int = 1) -> Dict[str, Any]:
+    """How firmly the calibration data fix the prediction, and what the
+    effects the thesis names but does not size would change: the score and
+    missed direction pairs of every calibration-equivalent model
+    (:func:`equivalent_models`) and of the identified model under each of
+    :data:`EFFECTS`. ``missed_always``: the pairs missed by the identified
+    model and by every variant."""
+    missed = missed_pairs(predict()["cells"])
+    models = []
+    for p in equivalent_models(n, seed):
+        cells = predict(machine(p))["cells"]
+        models.append({"params": [float(x) for x in p], "score": score(cells), "missed": missed_pairs(cells)})
+    effects = []
+    for label, key, values in EFFECTS:
+        for v in values:
+            pr = predict(closed_loop={key: v})
+            effects.append({"effect": label, "key": key, "value": v, "score": score(pr["cells"]),
+                            "missed": missed_pairs(pr["cells"]), "faults": sorted(pr["faults"])})
+    always = set(missed)
+    for h in models + effects:
+        always &= set(h["missed"])
+    return {"drawn": n, "seed": seed, "missed": missed, "models": models, "effects": effects,
+            "missed_always": [x for x in missed if x in always]}
+
+
 def add_arguments(parser: Any) -> None:
-    """``rps3 rig fit [--write [FILE ...]]`` and ``rps3 rig predict``."""
+    """``rps3 rig fit [--write [FILE ...]]``, ``predict``, ``structures``, ``robustness``."""
     sub = parser.add_subparsers(dest="rig_command", required=True)
     f = sub.add_parser("fit", help="identify the drive parameters (scipy) from Table 4.1 and the trajectory-2 open loop")
     f.add_argument("--write", nargs="*", metavar="FILE",
@@ -466,10 +586,14 @@ def add_arguments(parser: Any) -> None:
     f.add_argument("--reading", choices=sorted(READINGS), default=READING, help="how commands reached the card")
     sub.add_parser("predict", help="every held-out chapter-4 cell with the identified model, and the score")
     sub.add_parser("structures", help="the score of every model structure tried so far (rps3.rig.STRUCTURES)")
+    r = sub.add_parser("robustness", help="the score of every calibration-equivalent model, and of the identified "
+                                          "one under the effects the thesis names but does not size (rps3.rig.EFFECTS)")
+    r.add_argument("--draws", type=int, default=1000, help="parameter sets drawn (default 1000)")
+    r.add_argument("--seed", type=int, default=1)
 
 
 def command(args: Any) -> int:
-    """Run ``rps3 rig fit`` or ``rps3 rig predict`` from parsed arguments."""
+    """Run an ``rps3 rig`` subcommand from parsed arguments."""
     import json
 
     if args.rig_command == "fit":
@@ -489,6 +613,18 @@ def command(args: Any) -> int:
             print(f"{h['label']}: within 1.5x {r['within_1_5']:.1%}, within 2x {r['within_2']:.1%}, "
                   f"median {r['median_ratio']:.3g}, worst {r['worst_ratio']:.3g}, directions {d['model']} of "
                   f"{d['pairs']}, faulted {', '.join(h['faults']) or '-'}")
+        return 0
+    if args.rig_command == "robustness":
+        h = robustness(args.draws, args.seed)
+        line = lambda s: (f"within 1.5x {s['model']['within_1_5']:.1%}, within 2x {s['model']['within_2']:.1%}, "  # noqa: E731
+                          f"directions {s['direction']['model']} of {s['direction']['pairs']}")
+        print(f"{len(h['models'])} of {h['drawn']} drawn parameter sets are calibration-equivalent")
+        for x in h["models"]:
+            print("  " + line(x["score"]) + "; missed " + ", ".join(x["missed"]))
+        for x in h["effects"]:
+            print(f"{x['key']} = {x['value']:g}: " + line(x["score"]) + "; missed " + ", ".join(x["missed"]))
+        print("missed by the identified model: " + ", ".join(h["missed"]))
+        print("missed by every variant: " + ", ".join(h["missed_always"]))
         return 0
     p = predict()
     print(json.dumps(dict(score(p["cells"]), clear_directions=clear_directions(p["cells"])), indent=1))

@@ -5,6 +5,7 @@ import sys
 
 import pytest
 
+import rps3.rig
 from rps3.cli import main
 from rps3.report import run_report
 
@@ -46,6 +47,11 @@ def test_report_writes_every_promised_file(tmp_path):
     assert len(rig["other_ccpm"]) == 20 and len(rig["structures"]) >= 5 and len(rig["fit_starts"]) == 3
     assert "rig_prediction.png" in figures
     assert "The rig model" in text
+    # How firmly it stands: every unsized effect at every value tried, and the pairs every variant misses
+    # among those the identified model misses.
+    firm = rig["robustness"]
+    assert len(firm["effects"]) == sum(len(v) for _, _, v in rps3.rig.EFFECTS)
+    assert set(firm["missed_always"]) <= set(firm["missed"]) and "How firmly the prediction stands" in text
 
 
 def test_cli_simulate_and_workspace(tmp_path, capsys):

@@ -116,3 +116,71 @@ def test_clear_directions_skip_the_pairs_the_rig_does_not_tell_apart():
             cells += [rig.Cell(key, "ccs", col, 1.0, 1.0, 1.0), rig.Cell(key, "ccpm", col, m, 0.9, 1.0)]
     assert rig.score(cells)["direction"] == {"pairs": 20, "model": 20, "pure_lag": 0}
     assert rig.clear_directions(cells) == {"pairs": 15, "model": 15, "pure_lag": 0}
+
+
+def test_with_card_changes_the_card_and_keeps_the_drives():
+    m = rig.machine()
+    slow = rig.with_card(m, command_period=0.12)
+    assert slow.rig["command_period"] == 0.12
+    assert {k: v for k, v in slow.rig.items() if k != "command_period"} == {
+        k: v for k, v in m.rig.items() if k != "command_period"}
+    # The longer period shows in a run: the open-loop legs lag further behind.
+    legs = lambda mm: rig.open_loop(mm, "trajectory2")["legs"]  # noqa: E731
+    assert np.all(legs(slow) > 1.1 * legs(m))
+    with pytest.raises(ValueError, match="speed"):
+        rig.with_card(m, speed=1.0)
+    with pytest.raises(ValueError, match="rig"):
+        rig.with_card(rps3.Machine.thesis(), command_period=0.1)
+
+
+def test_closed_loop_effects_leave_the_open_loop_cells_alone():
+    base = rig.predict()["cells"]
+    late = rig.predict(closed_loop={"delay": 2})["cells"]
+    slow = rig.predict(closed_loop={"command_period": 0.12})["cells"]
+    for effect in (late, slow):
+        for a, b in zip(base, effect):
+            assert (a.table, a.row, a.column) == (b.table, b.row, b.column)
+            if b.controller == "open_loop":
+                assert b.predicted == a.predicted
+        # Every closed-loop cell is run anew, and reading later or commanding less often tracks worse.
+        closed = [(a, b) for a, b in zip(base, effect) if b.controller != "open_loop"]
+        assert len(closed) == 46 and all(b.predicted != a.predicted for a, b in closed)
+        assert np.mean([b.predicted > a.predicted for a, b in closed if a.column == "leg_position"]) == 1.0
+    with pytest.raises(rps3.Rps3Error, match="speed"):
+        rig.predict(closed_loop={"speed": 1.0})
+
+
+def test_calibration_equivalent_models_meet_the_calibration_data_and_the_identified_one_is_among_them():
+    fitted = np.array(list(rig.machine().rig["delay"]) + list(rig.machine().rig["frequency"])
+                      + list(rig.machine().rig["damping"]))
+    assert rig.calibration_equivalent(fitted)
+    # Drives ten times slower lag far more than the rig did on trajectory 2.
+    slow = fitted.copy()
+    slow[3:6] /= 10
+    assert not rig.calibration_equivalent(slow)
+    models = rig.equivalent_models(n=150, seed=3)
+    assert models, "no calibration-equivalent model among 150 draws"
+    for p in models:
+        r = rig.residuals(p)
+        assert np.max(np.abs(r[:5])) <= rig.EQUIVALENT_TOLERANCE
+        lo, hi = rig.EQUIVALENT_BOX["frequency"]
+        assert np.all((p[3:6] >= lo) & (p[3:6] <= hi))
+    # The same seed draws the same models.
+    assert all(np.array_equal(a, b) for a, b in zip(models, rig.equivalent_models(n=150, seed=3)))
+
+
+def test_missed_pairs_are_the_pairs_the_direction_count_does_not_count():
+    p = rig.predict()
+    missed = rig.missed_pairs(p["cells"])
+    d = rig.score(p["cells"])["direction"]
+    assert len(missed) == d["pairs"] - d["model"]
+    assert all(m.split("/")[0] in rig.CONTOUR_TABLES and m.split("/")[1] in rig.CONTOUR_COLUMNS for m in missed)
+
+
+def test_cli_robustness_prints_the_variants_and_the_pairs_they_all_miss(capsys):
+    from rps3.cli import main
+
+    assert main(["rig", "robustness", "--draws", "40", "--seed", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "of 40 drawn parameter sets are calibration-equivalent" in out
+    assert "command_period = 0.11" in out and "missed by every variant" in out
