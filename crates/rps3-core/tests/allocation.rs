@@ -221,3 +221,41 @@ fn exact_model_does_not_allocate() {
     assert!(sink.is_finite());
     assert_eq!(n, 0);
 }
+
+/// The rig plant (card, pulse trains, drives) under every position law the
+/// report runs on it, the thesis's CCPM included, set up as the Python layer
+/// does (`rps3.rig.OPTIONS`): the whole run, sensor and controller included,
+/// never touches the heap.
+#[test]
+fn every_position_law_on_the_rig_plant_does_not_allocate() {
+    use rps3_core::machine_file::from_toml;
+    use rps3_core::scenario::{LawKind, OptionValue, Scenario};
+    use rps3_core::sim::NullSink;
+    use rps3_core::trajectory::ThesisTrajectory;
+    let text = include_str!(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../machines/thesis.toml"
+    ));
+    let machine = from_toml(text).unwrap();
+    assert!(machine.rig.is_some());
+    for law in [
+        LawKind::OpenLoop,
+        LawKind::Pid,
+        LawKind::Ccs,
+        LawKind::Ccpm,
+        LawKind::CcpmThesis,
+    ] {
+        let mut s = Scenario::thesis_run(ThesisTrajectory::Validation, law);
+        s.machine = machine;
+        s.set_option("plant", OptionValue::Text("rig")).unwrap();
+        s.set_option("quantization", OptionValue::Number(1e-6))
+            .unwrap();
+        s.set_option("read_period", OptionValue::Number(0.01))
+            .unwrap();
+        let n = allocations_in(|| {
+            let summary = s.run(&mut NullSink).unwrap();
+            assert!(summary.cycles > 100, "{law:?}: {} cycles", summary.cycles);
+        });
+        assert_eq!(n, 0, "{law:?} on the rig plant: {n} heap allocations");
+    }
+}
