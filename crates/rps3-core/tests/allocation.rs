@@ -259,3 +259,43 @@ fn every_position_law_on_the_rig_plant_does_not_allocate() {
         assert_eq!(n, 0, "{law:?} on the rig plant: {n} heap allocations");
     }
 }
+
+/// The fault path: Table 4.4's PID on the rig plant rings until a leg leaves
+/// its stroke (the report's 4.6 run); the latch, the fault record and a
+/// second of safe stop after it make no heap allocation either.
+#[test]
+fn a_latched_fault_and_the_safe_stop_after_it_do_not_allocate() {
+    use rps3_core::machine_file::from_toml;
+    use rps3_core::scenario::{LawKind, OptionValue, Scenario};
+    use rps3_core::sim::NullSink;
+    use rps3_core::trajectory::ThesisTrajectory;
+    let text = include_str!(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../machines/thesis.toml"
+    ));
+    let mut s = Scenario::thesis_run(ThesisTrajectory::Trajectory2, LawKind::Pid);
+    s.machine = from_toml(text).unwrap();
+    for (key, value) in [
+        ("plant", OptionValue::Text("rig")),
+        ("quantization", OptionValue::Number(1e-6)),
+        ("read_period", OptionValue::Number(0.01)),
+    ] {
+        s.set_option(key, value).unwrap();
+    }
+    // Without a safe-stop record the run ends at the fault.
+    let to_fault = s.run(&mut NullSink).unwrap();
+    assert!(
+        to_fault.fault.is_some(),
+        "Table 4.4's PID on the rig plant faults"
+    );
+    s.set_option("after_fault", OptionValue::Number(1.0))
+        .unwrap();
+    let mut summary = None;
+    let n = allocations_in(|| summary = Some(s.run(&mut NullSink).unwrap()));
+    let summary = summary.unwrap();
+    assert_eq!(summary.fault, to_fault.fault);
+    // It went on for the second of safe stop after the fault.
+    let extra = (summary.cycles - to_fault.cycles) as f64 * s.dt;
+    assert!((extra - 1.0).abs() < 0.015, "{extra} s after the fault");
+    assert_eq!(n, 0, "{n} heap allocations");
+}
