@@ -235,5 +235,78 @@ fn runs(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, cycles, runs);
+/// The rig plant's own cost: one 10 ms control period of `RigPlant::step`
+/// (the card's pulse train, ten 1 ms substeps of the three drives) with the
+/// shipped `[rig]` drives, beside `ArxPlant::step` at the same period; then
+/// what `rps3.rig.predict` runs per cell — trajectory 2 (7 s) at 10 ms on the
+/// rig plant into the IAE accumulator (the true path distance included, as
+/// every scenario run computes it), and the same run on the ARX legs.
+fn rig_runs(c: &mut Criterion) {
+    use rps3_core::kinematics::LegLengths;
+    use rps3_core::machine_file::from_toml;
+    use rps3_core::scenario::OptionValue;
+    use rps3_core::sim::{Plant, RigPlant};
+    let text = include_str!("../machines/thesis.toml");
+    let Ok(machine) = from_toml(text) else {
+        return;
+    };
+    let Some(params) = machine.rig else {
+        return;
+    };
+    let mut g = c.benchmark_group("rig_plant_step_10ms");
+    let home = LegLengths::new(0.28, 0.28, 0.28);
+    // A 50 µm leg move every period, alternating, so the drives always move.
+    let pulses = 50e-6 / params.card.pulse;
+    if let Ok(mut p) = RigPlant::new(params, 0.01) {
+        p.reset(&machine, &Default::default(), &home);
+        let mut k = 0u64;
+        g.bench_function("rig", |b| {
+            b.iter(|| {
+                k += 1;
+                let u = Vector3::repeat(if k.is_multiple_of(2) { pulses } else { 0.0 });
+                p.step(&machine, black_box(&u), 0.01)
+            })
+        });
+    }
+    if let Ok(mut p) = ArxPlant::thesis(0.01) {
+        p.reset(&machine, &Default::default(), &home);
+        let mut k = 0u64;
+        g.bench_function("arx", |b| {
+            b.iter(|| {
+                k += 1;
+                let u = Vector3::repeat(if k.is_multiple_of(2) { 1.0 } else { -1.0 });
+                p.step(&machine, black_box(&u), 0.01)
+            })
+        });
+    }
+    g.finish();
+    let mut g = c.benchmark_group("run_rig_7s_10ms");
+    g.sample_size(20);
+    for (name, law, rig) in [
+        ("open_loop_rig", LawKind::OpenLoop, true),
+        ("ccs_rig", LawKind::Ccs, true),
+        ("ccpm_thesis_rig", LawKind::CcpmThesis, true),
+        ("ccpm_thesis_arx", LawKind::CcpmThesis, false),
+    ] {
+        let mut s = Scenario::thesis_run(ThesisTrajectory::Trajectory2, law);
+        s.machine = machine;
+        let ok = s
+            .set_option("quantization", OptionValue::Number(1e-6))
+            .is_ok()
+            && s.set_option("read_period", OptionValue::Number(0.01))
+                .is_ok()
+            && (!rig || s.set_option("plant", OptionValue::Text("rig")).is_ok());
+        if ok {
+            g.bench_function(name, |b| {
+                b.iter(|| {
+                    let mut iae = IaeAccumulator::new();
+                    s.run(&mut iae).map(|_| iae.summary())
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, cycles, runs, rig_runs);
 criterion_main!(benches);

@@ -130,6 +130,19 @@ def main() -> int:
     if ratios:
         lines += ["", f"Mean VW/NE here: {sum(ratios) / len(ratios):.2f}; thesis: 0.58 (MATLAB)."]
     lines += ["", TABLE_2_2_WHY]
+    rig, arx = data.get("rig_plant_step_10ms/rig"), data.get("rig_plant_step_10ms/arx")
+    run_rig, run_arx = data.get("run_rig_7s_10ms/ccpm_thesis_rig"), data.get("run_rig_7s_10ms/ccpm_thesis_arx")
+    metrics, bare = data.get("run_7s_1khz/ccpm_arx_metrics"), data.get("run_7s_1khz/ccpm_arx")
+    if rig and arx and run_rig and run_arx:
+        lines += ["", "## The rig plant (`rps3.rig`)", "",
+                  f"One 10 ms period of `RigPlant::step` (the card's pulse train, ten 1 ms substeps of three "
+                  f"delayed second-order drives) takes {fmt(rig[0])}, {rig[0] / arx[0]:.0f}× `ArxPlant::step` "
+                  f"({fmt(arx[0])}). A whole rig run of `rps3.rig.predict` (trajectory 2, 7 s at 10 ms, the thesis's "
+                  f"CCPM, into the IAE accumulator) takes {fmt(run_rig[0])}, {run_rig[0] / run_arx[0]:.2f}× the same "
+                  f"run on the ARX legs: the plant's extra ~{(rig[0] - arx[0]) * 701 / 1e3:.0f} µs per run is small beside "
+                  "the true path distance, which every scenario run computes each cycle"
+                  + (f" (at 1 kHz it makes a run {metrics[0] / bare[0]:.0f}× slower: run_7s_1khz ccpm_arx_metrics "
+                     "against ccpm_arx)." if metrics and bare else ".")]
     sweep = os.path.join(ROOT, "target", "sweep.md")  # written by benches/sweep.py (make bench)
     if os.path.exists(sweep):
         with open(sweep, encoding="utf-8") as f:
