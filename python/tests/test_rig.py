@@ -151,8 +151,8 @@ def test_closed_loop_effects_leave_the_open_loop_cells_alone():
 
 
 def test_calibration_equivalent_models_meet_the_calibration_data_and_the_identified_one_is_among_them():
-    fitted = np.array(list(rig.machine().rig["delay"]) + list(rig.machine().rig["frequency"])
-                      + list(rig.machine().rig["damping"]))
+    shipped = rig.machine().rig
+    fitted = np.array(list(shipped["delay"]) + list(shipped["frequency"]) + list(shipped["damping"]))
     assert rig.calibration_equivalent(fitted)
     # Drives ten times slower lag far more than the rig did on trajectory 2.
     slow = fitted.copy()

@@ -222,22 +222,27 @@ fn exact_model_does_not_allocate() {
     assert_eq!(n, 0);
 }
 
+/// The shipped thesis machine, its identified `[rig]` drives included.
+fn shipped_machine() -> Machine {
+    let text = include_str!(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../machines/thesis.toml"
+    ));
+    let machine = rps3_core::machine_file::from_toml(text).unwrap();
+    assert!(machine.rig.is_some());
+    machine
+}
+
 /// The rig plant (card, pulse trains, drives) under every position law the
 /// report runs on it, the thesis's CCPM included, set up as the Python layer
 /// does (`rps3.rig.OPTIONS`): the whole run, sensor and controller included,
 /// never touches the heap.
 #[test]
 fn every_position_law_on_the_rig_plant_does_not_allocate() {
-    use rps3_core::machine_file::from_toml;
     use rps3_core::scenario::{LawKind, OptionValue, Scenario};
     use rps3_core::sim::NullSink;
     use rps3_core::trajectory::ThesisTrajectory;
-    let text = include_str!(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../machines/thesis.toml"
-    ));
-    let machine = from_toml(text).unwrap();
-    assert!(machine.rig.is_some());
+    let machine = shipped_machine();
     for law in [
         LawKind::OpenLoop,
         LawKind::Pid,
@@ -265,16 +270,11 @@ fn every_position_law_on_the_rig_plant_does_not_allocate() {
 /// second of safe stop after it make no heap allocation either.
 #[test]
 fn a_latched_fault_and_the_safe_stop_after_it_do_not_allocate() {
-    use rps3_core::machine_file::from_toml;
     use rps3_core::scenario::{LawKind, OptionValue, Scenario};
     use rps3_core::sim::NullSink;
     use rps3_core::trajectory::ThesisTrajectory;
-    let text = include_str!(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../machines/thesis.toml"
-    ));
     let mut s = Scenario::thesis_run(ThesisTrajectory::Trajectory2, LawKind::Pid);
-    s.machine = from_toml(text).unwrap();
+    s.machine = shipped_machine();
     for (key, value) in [
         ("plant", OptionValue::Text("rig")),
         ("quantization", OptionValue::Number(1e-6)),
