@@ -14,7 +14,7 @@ use rps3_core::kinematics::{
     inverse_kinematics, leg_lengths, ForwardOptions, KinematicModel, LegLengths, Pose, ThesisModel,
 };
 use rps3_core::trajectory::{ThesisTrajectory, Trajectory, TrajectorySample};
-use rps3_core::Machine;
+use rps3_core::{Machine, Real};
 
 /// Most result values a case reports.
 pub const MAX_VALUES: usize = 4;
@@ -27,10 +27,9 @@ pub type Ccpm = PositionController<ThesisModel>;
 
 /// Everything the cases need, built once before counting.
 pub struct Workload {
+    f64: Kinematics<f64>,
+    f32: Kinematics<f32>,
     machine: Machine,
-    pose: Pose,
-    pose_before: Pose,
-    lengths: LegLengths,
     /// CCPM one cycle after its reset (trajectory 2 at 0.5 s, 10 ms preset):
     /// the next step is the second cycle after a reset, as `examples/cycle_count.rs` counts it.
     ccpm_second: Ccpm,
@@ -45,11 +44,84 @@ pub struct Workload {
     ccpm_faulted: Ccpm,
 }
 
+/// The kinematics cases in one scalar: the f64 machine and trajectory
+/// data rounded once into `T`.
+pub struct Kinematics<T: Real> {
+    machine: Machine<T>,
+    pose: Pose<T>,
+    pose_before: Pose<T>,
+    lengths: LegLengths<T>,
+}
+
+impl<T: Real> Kinematics<T> {
+    fn new(machine: &Machine, pose: &Pose, pose_before: &Pose) -> Self {
+        // The lengths are the f64 ones rounded (a sensor reading), not f32 IK.
+        Self {
+            machine: machine.cast(),
+            pose: pose.cast(),
+            pose_before: pose_before.cast(),
+            lengths: leg_lengths(machine, pose).cast(),
+        }
+    }
+
+    #[inline(never)]
+    fn leg_lengths(&self) -> Values {
+        let l = leg_lengths(&self.machine, black_box(&self.pose));
+        values3(&l.to_vector().map(T::to_f64), 0.0)
+    }
+
+    #[inline(never)]
+    fn inverse_kinematics_checked(&self) -> Values {
+        match inverse_kinematics(&self.machine, black_box(&self.pose)) {
+            Ok(legs) => values3(
+                &legs.length.to_vector().map(T::to_f64),
+                legs.unit[0][0].to_f64(),
+            ),
+            Err(_) => [f64::NAN; MAX_VALUES],
+        }
+    }
+
+    #[inline(never)]
+    fn forward_warm(&self) -> Values {
+        let options = ForwardOptions::servo();
+        let l = black_box(&self.lengths);
+        match ThesisModel.forward(&self.machine, l, &self.pose_before, &options) {
+            Ok(s) => values3(&s.pose.to_vector().map(T::to_f64), f64::from(s.iterations)),
+            Err(_) => [f64::NAN; MAX_VALUES],
+        }
+    }
+
+    /// Cold start from the home pose with a zero tolerance: every one of
+    /// the servo's eight Newton steps runs, then the cap's error.
+    #[inline(never)]
+    fn forward_at_cap(&self) -> Values {
+        let options = ForwardOptions {
+            tolerance: T::zero(),
+            ..ForwardOptions::servo()
+        };
+        let guess = self.machine.home_pose();
+        match ThesisModel.forward(&self.machine, black_box(&self.lengths), &guess, &options) {
+            Err(rps3_core::Error::NotConverged { iterations, .. }) => {
+                [f64::from(iterations), 0.0, 0.0, 0.0]
+            }
+            _ => [f64::NAN; MAX_VALUES],
+        }
+    }
+}
+
 /// The cases, in the order they are reported.
 #[derive(Clone, Copy, Debug)]
 pub enum Case {
     /// `leg_lengths`: inverse kinematics, lengths only.
     LegLengths,
+    /// The same in f32.
+    LegLengthsF32,
+    /// Checked inverse kinematics in f32.
+    InverseKinematicsCheckedF32,
+    /// Warm forward kinematics in f32.
+    ForwardWarmF32,
+    /// Forward kinematics at its cap in f32.
+    ForwardAtCapF32,
     /// `inverse_kinematics`: lengths, unit vectors, limit checks.
     InverseKinematicsChecked,
     /// Forward kinematics warm-started from the pose 1 ms earlier (servo options).
@@ -68,8 +140,12 @@ pub enum Case {
 
 impl Case {
     /// Every case.
-    pub const ALL: [Case; 8] = [
+    pub const ALL: [Case; 12] = [
         Case::LegLengths,
+        Case::LegLengthsF32,
+        Case::InverseKinematicsCheckedF32,
+        Case::ForwardWarmF32,
+        Case::ForwardAtCapF32,
         Case::InverseKinematicsChecked,
         Case::ForwardWarm,
         Case::ForwardAtCap,
@@ -83,6 +159,10 @@ impl Case {
     pub fn name(self) -> &'static str {
         match self {
             Case::LegLengths => "leg_lengths",
+            Case::LegLengthsF32 => "f32/leg_lengths",
+            Case::InverseKinematicsCheckedF32 => "f32/inverse_kinematics_checked",
+            Case::ForwardWarmF32 => "f32/forward_kinematics_warm",
+            Case::ForwardAtCapF32 => "f32/forward_kinematics_at_cap",
             Case::InverseKinematicsChecked => "inverse_kinematics_checked",
             Case::ForwardWarm => "forward_kinematics_warm",
             Case::ForwardAtCap => "forward_kinematics_at_cap",
@@ -115,7 +195,6 @@ impl Workload {
         let t = ThesisTrajectory::Trajectory2;
         let pose = t.sample(0.5).q;
         let pose_before = t.sample(0.499).q;
-        let lengths = leg_lengths(&machine, &pose);
 
         // The second cycle after a reset (examples/cycle_count.rs).
         let mut ccpm_second = ccpm(0.01)?;
@@ -149,10 +228,9 @@ impl Workload {
         ccpm_faulted.fault()?;
 
         Some(Self {
+            f64: Kinematics::new(&machine, &pose, &pose_before),
+            f32: Kinematics::new(&machine, &pose, &pose_before),
             machine,
-            pose,
-            pose_before,
-            lengths,
             ccpm_second,
             second_reference: r1,
             second_measurement,
@@ -175,10 +253,14 @@ impl Workload {
     /// instructions nor its stack are the call's).
     pub fn run(&self, case: Case, ctrl: &mut Ccpm) -> Values {
         match case {
-            Case::LegLengths => self.leg_lengths(),
-            Case::InverseKinematicsChecked => self.inverse_kinematics_checked(),
-            Case::ForwardWarm => self.forward_warm(),
-            Case::ForwardAtCap => self.forward_at_cap(),
+            Case::LegLengths => self.f64.leg_lengths(),
+            Case::InverseKinematicsChecked => self.f64.inverse_kinematics_checked(),
+            Case::ForwardWarm => self.f64.forward_warm(),
+            Case::ForwardAtCap => self.f64.forward_at_cap(),
+            Case::LegLengthsF32 => self.f32.leg_lengths(),
+            Case::InverseKinematicsCheckedF32 => self.f32.inverse_kinematics_checked(),
+            Case::ForwardWarmF32 => self.f32.forward_warm(),
+            Case::ForwardAtCapF32 => self.f32.forward_at_cap(),
             Case::CcpmSecondCycle => Self::cycle(
                 ctrl,
                 &self.machine,
@@ -203,45 +285,6 @@ impl Workload {
                 &self.steady_reference,
                 &self.steady_measurement,
             ),
-        }
-    }
-
-    #[inline(never)]
-    fn leg_lengths(&self) -> Values {
-        let l = leg_lengths(&self.machine, black_box(&self.pose));
-        values3(l.as_vector(), 0.0)
-    }
-
-    #[inline(never)]
-    fn inverse_kinematics_checked(&self) -> Values {
-        match inverse_kinematics(&self.machine, black_box(&self.pose)) {
-            Ok(legs) => values3(legs.length.as_vector(), legs.unit[0][0]),
-            Err(_) => [f64::NAN; MAX_VALUES],
-        }
-    }
-
-    #[inline(never)]
-    fn forward_warm(&self) -> Values {
-        let options = ForwardOptions::servo();
-        let l = black_box(&self.lengths);
-        match ThesisModel.forward(&self.machine, l, &self.pose_before, &options) {
-            Ok(s) => values3(s.pose.as_vector(), f64::from(s.iterations)),
-            Err(_) => [f64::NAN; MAX_VALUES],
-        }
-    }
-
-    #[inline(never)]
-    fn forward_at_cap(&self) -> Values {
-        let options = ForwardOptions {
-            tolerance: 0.0,
-            ..ForwardOptions::servo()
-        };
-        let guess = self.machine.home_pose();
-        match ThesisModel.forward(&self.machine, black_box(&self.lengths), &guess, &options) {
-            Err(rps3_core::Error::NotConverged { iterations, .. }) => {
-                [f64::from(iterations), 0.0, 0.0, 0.0]
-            }
-            _ => [f64::NAN; MAX_VALUES],
         }
     }
 

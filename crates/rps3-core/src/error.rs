@@ -251,11 +251,11 @@ pub type Result<T> = core::result::Result<T, Error>;
 /// common path (it runs in every kinematics call): `x·0` is 0 for finite `x`
 /// and NaN otherwise, so one comparison checks them all.
 #[inline]
-pub(crate) fn ensure_finite<'a>(
-    v: impl IntoIterator<Item = &'a f64>,
+pub(crate) fn ensure_finite<'a, T: crate::scalar::Real>(
+    v: impl IntoIterator<Item = &'a T>,
     input: &'static str,
 ) -> Result<()> {
-    if v.into_iter().fold(0.0, |acc, x| acc + x * 0.0) == 0.0 {
+    if v.into_iter().fold(T::zero(), |acc, x| acc + *x * T::zero()) == T::zero() {
         Ok(())
     } else {
         Err(Error::NonFinite { input })

@@ -77,6 +77,7 @@ pub mod machine;
 pub mod machine_file;
 #[cfg(feature = "std")]
 pub mod record;
+pub mod scalar;
 pub mod scenario;
 pub mod sim;
 pub mod study;
@@ -84,4 +85,5 @@ pub mod trajectory;
 
 pub use error::{Bound, Error, PoseCoordinate, Result};
 pub use machine::Machine;
+pub use scalar::Real;
 pub use scenario::Scenario;

@@ -11,6 +11,7 @@
 //! `r_id` (universal joint → lower-link centre of mass), `r_iu` (ball joint →
 //! upper-link centre of mass), `G` → [`Machine::gravity`].
 
+use crate::scalar::Real;
 use nalgebra::{Matrix3, Vector3};
 
 /// Joint angles θᵢ about z of the three legs, thesis Fig. 2.3: −90°, 30°, 150°.
@@ -22,41 +23,58 @@ pub const THESIS_PLATFORM_RADIUS: f64 = 0.105;
 
 /// Closed interval `[min, max]` with a unit documented where it is used.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Range {
+pub struct Range<T: Real = f64> {
     /// Lower bound.
-    pub min: f64,
+    pub min: T,
     /// Upper bound.
-    pub max: f64,
+    pub max: T,
 }
 
-impl Range {
+impl<T: Real> Range<T> {
     /// A range from its bounds.
-    pub const fn new(min: f64, max: f64) -> Self {
+    pub const fn new(min: T, max: T) -> Self {
         Self { min, max }
     }
 
     /// Whether `x` lies strictly inside (the thesis states the limits as strict).
-    pub fn contains(&self, x: f64) -> bool {
+    pub fn contains(&self, x: T) -> bool {
         x > self.min && x < self.max
     }
 
     /// Whether `x` lies inside or on the bounds.
-    pub fn contains_closed(&self, x: f64) -> bool {
+    pub fn contains_closed(&self, x: T) -> bool {
         x >= self.min && x <= self.max
+    }
+
+    /// The same range in another scalar.
+    pub fn cast<U: Real>(&self) -> Range<U> {
+        Range::new(U::of(self.min.to_f64()), U::of(self.max.to_f64()))
     }
 }
 
 /// Stroke and total-orientation-workspace (TOW) limits (thesis §2.6).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Limits {
+pub struct Limits<T: Real = f64> {
     /// Leg length range, m (thesis: 250 < lᵢ < 315 mm).
-    pub stroke: Range,
+    pub stroke: Range<T>,
     /// Platform height range of the TOW, m (thesis: 246 < z < 310 mm).
-    pub z: Range,
+    pub z: Range<T>,
     /// Rotation about x, rad (|α| < 0.38).
-    pub alpha: Range,
+    pub alpha: Range<T>,
     /// Rotation about y, rad (|β| < 0.38).
-    pub beta: Range,
+    pub beta: Range<T>,
+}
+
+impl<T: Real> Limits<T> {
+    /// The same limits in another scalar.
+    pub fn cast<U: Real>(&self) -> Limits<U> {
+        Limits {
+            stroke: self.stroke.cast(),
+            z: self.z.cast(),
+            alpha: self.alpha.cast(),
+            beta: self.beta.cast(),
+        }
+    }
 }
 
 /// Masses (kg) and inertias (kg·m²) of the moving bodies (thesis Table 2.1).
@@ -65,23 +83,40 @@ pub struct Limits {
 /// centre of mass, which sits at the platform centre `t`. The links are slender
 /// and do not spin about their own axis, so only their transverse inertia matters.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MassProperties {
+pub struct MassProperties<T: Real = f64> {
     /// Platform mass `m_p`, kg.
-    pub platform_mass: f64,
+    pub platform_mass: T,
     /// Platform inertia about its centre of mass in platform coordinates, kg·m².
-    pub platform_inertia: Matrix3<f64>,
+    pub platform_inertia: Matrix3<T>,
     /// Upper (sliding) link mass `m_iu`, kg.
-    pub upper_mass: f64,
+    pub upper_mass: T,
     /// Upper link transverse inertia about its centre of mass `I_u`, kg·m².
-    pub upper_inertia: f64,
+    pub upper_inertia: T,
     /// Lower (cylinder) link mass `m_id`, kg.
-    pub lower_mass: f64,
+    pub lower_mass: T,
     /// Lower link transverse inertia about its centre of mass `I_d`, kg·m².
-    pub lower_inertia: f64,
+    pub lower_inertia: T,
     /// Distance universal joint → lower-link centre of mass `r_id`, m.
-    pub lower_com: f64,
+    pub lower_com: T,
     /// Distance ball joint → upper-link centre of mass `r_iu`, m.
-    pub upper_com: f64,
+    pub upper_com: T,
+}
+
+impl<T: Real> MassProperties<T> {
+    /// The same properties in another scalar.
+    pub fn cast<U: Real>(&self) -> MassProperties<U> {
+        let c = |x: T| U::of(x.to_f64());
+        MassProperties {
+            platform_mass: c(self.platform_mass),
+            platform_inertia: self.platform_inertia.map(c),
+            upper_mass: c(self.upper_mass),
+            upper_inertia: c(self.upper_inertia),
+            lower_mass: c(self.lower_mass),
+            lower_inertia: c(self.lower_inertia),
+            lower_com: c(self.lower_com),
+            upper_com: c(self.upper_com),
+        }
+    }
 }
 
 /// Rated speed of the thesis's Panasonic MINAS 50 W-class servo motors,
@@ -152,23 +187,60 @@ impl MotionLimits {
 /// Build the thesis's instance with [`Machine::thesis`]; change any field of a
 /// copy to study another machine (all fields are public and plain data).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Machine {
+pub struct Machine<T: Real = f64> {
     /// Base joint positions `bᵢ` in base coordinates, m (columns are legs 1..3).
-    pub base_joint: [Vector3<f64>; 3],
+    pub base_joint: [Vector3<T>; 3],
     /// Platform joint positions `aᵢ` in platform coordinates, m.
-    pub platform_joint: [Vector3<f64>; 3],
+    pub platform_joint: [Vector3<T>; 3],
     /// Stroke and workspace limits.
-    pub limits: Limits,
+    pub limits: Limits<T>,
     /// Masses and inertias.
-    pub mass: MassProperties,
+    pub mass: MassProperties<T>,
     /// Gravity acceleration vector in base coordinates, m/s² (thesis: 9.8 along −z).
-    pub gravity: Vector3<f64>,
+    pub gravity: Vector3<T>,
     /// Motion limits for planning.
     pub motion: MotionLimits,
     /// The drive chain of a real machine (the thesis's rig: card and
     /// position-mode drives), identified from measurements; `None` when the
     /// machine description has no `[rig]` group (`plant="rig"` then refuses).
     pub rig: Option<crate::actuator::RigParameters>,
+}
+
+impl<T: Real> Machine<T> {
+    /// The same machine in another scalar: every constant rounded once from
+    /// its value here (build it in f64, then cast, so that f32 constants are
+    /// the correctly rounded f64 ones).
+    pub fn cast<U: Real>(&self) -> Machine<U> {
+        let v = |x: &Vector3<T>| x.map(|c| U::of(c.to_f64()));
+        Machine {
+            base_joint: [
+                v(&self.base_joint[0]),
+                v(&self.base_joint[1]),
+                v(&self.base_joint[2]),
+            ],
+            platform_joint: [
+                v(&self.platform_joint[0]),
+                v(&self.platform_joint[1]),
+                v(&self.platform_joint[2]),
+            ],
+            limits: self.limits.cast(),
+            mass: self.mass.cast(),
+            gravity: v(&self.gravity),
+            motion: self.motion,
+            rig: self.rig,
+        }
+    }
+
+    /// A pose in the middle of the workspace, (z mid-range, 0, 0): a safe
+    /// default start and forward-kinematics guess.
+    pub fn home_pose(&self) -> crate::kinematics::Pose<T> {
+        let half = T::of(0.5);
+        crate::kinematics::Pose::new(
+            half * (self.limits.z.min + self.limits.z.max),
+            T::zero(),
+            T::zero(),
+        )
+    }
 }
 
 impl Machine {
@@ -208,12 +280,6 @@ impl Machine {
             motion: MotionLimits::thesis(),
             rig: None,
         }
-    }
-
-    /// A pose in the middle of the workspace, (z mid-range, 0, 0): a safe
-    /// default start and forward-kinematics guess.
-    pub fn home_pose(&self) -> crate::kinematics::Pose {
-        crate::kinematics::Pose::new(0.5 * (self.limits.z.min + self.limits.z.max), 0.0, 0.0)
     }
 }
 

@@ -247,7 +247,10 @@ fn jacobian_is_well_conditioned_in_the_workspace() {
         let c = condition_number(&j);
         assert!((1.0..100.0).contains(&c), "cond {c}");
     }
-    assert_eq!(condition_number(&nalgebra::Matrix3::zeros()), f64::INFINITY);
+    assert_eq!(
+        condition_number(&nalgebra::Matrix3::<f64>::zeros()),
+        f64::INFINITY
+    );
 }
 
 #[test]
@@ -281,5 +284,5 @@ fn workspace_bounds_are_tight() {
     assert!(reachable > 100);
     assert!(z_range(&m, 0.5, 0.0).is_none());
     assert!(z_range(&m, f64::NAN, 0.0).is_none());
-    let _ = kinematics::check_pose;
+    let _ = kinematics::check_pose::<f64>;
 }

@@ -309,7 +309,7 @@ fn servo_fk_cap_is_single_digit_and_reaching_it_faults() {
     assert!(cfg.forward.max_iterations < 10);
     assert_eq!(cfg.forward, ForwardOptions::servo());
     // Generous default for cold starts.
-    assert!(ForwardOptions::default().max_iterations >= 100);
+    assert!(ForwardOptions::<f64>::default().max_iterations >= 100);
     // A measurement 5 mm from the warm start needs more than the cap of 2.
     let m = Machine::thesis();
     let mut cfg = cfg;

@@ -26,6 +26,7 @@
 use super::{KinematicModel, LegLengths, Pose};
 use crate::error::{ensure_finite, Error, Result};
 use crate::machine::Machine;
+use crate::scalar::Real;
 use nalgebra::{Matrix3, Vector3};
 
 /// Direction of each base joint's revolute axis.
@@ -60,79 +61,87 @@ impl Default for ExactModel {
 
 /// Full pose of the exact model at independent coordinates `q`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FullPose {
+pub struct FullPose<T: Real = f64> {
     /// Platform centre `t = (x, y, z)`, m.
-    pub position: Vector3<f64>,
+    pub position: Vector3<T>,
     /// `(α, β, γ)`, rad: `R = R_z(γ) R_y(β) R_x(α)`.
-    pub orientation: Vector3<f64>,
+    pub orientation: Vector3<T>,
     /// The rotation matrix.
-    pub rotation: Matrix3<f64>,
+    pub rotation: Matrix3<T>,
     /// Largest constraint residual `|gᵢ|` at the solution, m.
-    pub residual: f64,
+    pub residual: T,
     /// Inner Newton iterations used.
     pub iterations: u32,
 }
 
-impl FullPose {
+impl<T: Real> FullPose<T> {
     /// `(x, y, z, α, β, γ)`.
-    pub fn as_array(&self) -> [f64; 6] {
+    pub fn as_array(&self) -> [T; 6] {
         let (p, o) = (self.position, self.orientation);
         [p.x, p.y, p.z, o.x, o.y, o.z]
     }
 
     /// A point fixed to the platform at `offset` (platform coordinates), in base coordinates.
-    pub fn point(&self, offset: &Vector3<f64>) -> Vector3<f64> {
+    pub fn point(&self, offset: &Vector3<T>) -> Vector3<T> {
         self.position + self.rotation * offset
     }
 }
 
-fn rx(a: f64) -> Matrix3<f64> {
-    let (s, c) = libm::sincos(a);
-    Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+fn rx<T: Real>(a: T) -> Matrix3<T> {
+    let (s, c) = a.sincos();
+    let (o, i) = (T::zero(), T::one());
+    Matrix3::new(i, o, o, o, c, -s, o, s, c)
 }
 
-fn ry(b: f64) -> Matrix3<f64> {
-    let (s, c) = libm::sincos(b);
-    Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+fn ry<T: Real>(b: T) -> Matrix3<T> {
+    let (s, c) = b.sincos();
+    let (o, i) = (T::zero(), T::one());
+    Matrix3::new(c, o, s, o, i, o, -s, o, c)
 }
 
-fn rz(g: f64) -> Matrix3<f64> {
-    let (s, c) = libm::sincos(g);
-    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+fn rz<T: Real>(g: T) -> Matrix3<T> {
+    let (s, c) = g.sincos();
+    let (o, i) = (T::zero(), T::one());
+    Matrix3::new(c, -s, o, s, c, o, o, o, i)
 }
 
 /// Per-leg quantities at a full pose: ball-joint position derivatives.
-struct Partials {
+struct Partials<T: Real> {
     /// `∂Sᵢ/∂(z, α, β)` as columns.
-    dq: [Matrix3<f64>; 3],
+    dq: [Matrix3<T>; 3],
     /// `∂Sᵢ/∂(x, y, γ)` as columns.
-    ds: [Matrix3<f64>; 3],
+    ds: [Matrix3<T>; 3],
     /// Leg vectors `Sᵢ − bᵢ`.
-    leg: [Vector3<f64>; 3],
+    leg: [Vector3<T>; 3],
 }
 
 impl ExactModel {
-    fn axis(&self, machine: &Machine, i: usize) -> Vector3<f64> {
+    fn axis<T: Real>(&self, machine: &Machine<T>, i: usize) -> Vector3<T> {
         let u = match self.axes {
             RevoluteAxes::Tangent => Vector3::z().cross(&machine.base_joint[i]),
-            RevoluteAxes::Custom(a) => a[i],
+            RevoluteAxes::Custom(a) => crate::scalar::vector(&a[i]),
         };
         let n = u.norm();
-        if n > 0.0 {
+        if n > T::zero() {
             u / n
         } else {
             u
         }
     }
 
-    fn partials(machine: &Machine, q: &Pose, s: &Vector3<f64>) -> Partials {
+    /// The inner solve's tolerance in `T`: the setting, raised to the scalar's resolution.
+    fn tolerance<T: Real>(&self) -> T {
+        T::of(self.tolerance).max(T::resolution(T::of(0.35)))
+    }
+
+    fn partials<T: Real>(machine: &Machine<T>, q: &Pose<T>, s: &Vector3<T>) -> Partials<T> {
         let (a, b, g) = (q[1], q[2], s[2]);
         let (mx, my, mz) = (rx(a), ry(b), rz(g));
         let r = mz * my * mx;
         let t = Vector3::new(s[0], s[1], q[0]);
-        let ex = Vector3::<f64>::x().cross_matrix();
-        let ey = Vector3::<f64>::y().cross_matrix();
-        let ez = Vector3::<f64>::z().cross_matrix();
+        let ex = Vector3::<T>::x().cross_matrix();
+        let ey = Vector3::<T>::y().cross_matrix();
+        let ez = Vector3::<T>::z().cross_matrix();
         let d_alpha = mz * my * mx * ex;
         let d_beta = mz * my * ey * mx;
         let d_gamma = ez * r;
@@ -152,7 +161,7 @@ impl ExactModel {
 
     /// Solve the constraints for the parasitic coordinates at `q`.
     /// Errors: non-finite `q`, a singular constraint Jacobian, no convergence.
-    pub fn solve(&self, machine: &Machine, q: &Pose) -> Result<FullPose> {
+    pub fn solve<T: Real>(&self, machine: &Machine<T>, q: &Pose<T>) -> Result<FullPose<T>> {
         ensure_finite(q, "pose")?;
         let u = [
             self.axis(machine, 0),
@@ -168,14 +177,15 @@ impl ExactModel {
             if !residual.is_finite() {
                 return Err(Error::Diverged {
                     iterations,
-                    residual,
+                    residual: residual.to_f64(),
                 });
             }
-            if residual <= self.tolerance || (iterations > 0 && iterations >= self.max_iterations) {
-                if residual > 1e3 * self.tolerance.max(1e-15) {
+            let tolerance = self.tolerance::<T>();
+            if residual <= tolerance || (iterations > 0 && iterations >= self.max_iterations) {
+                if residual > T::of(1e3) * tolerance.max(T::of(1e-15)) {
                     return Err(Error::NotConverged {
                         iterations,
-                        residual,
+                        residual: residual.to_f64(),
                     });
                 }
                 let rotation = rz(s[2]) * ry(q[2]) * rx(q[1]);
@@ -189,7 +199,7 @@ impl ExactModel {
             }
             let gs = Matrix3::from_fn(|i, k| u[i].dot(&p.ds[i].column(k)));
             let step = gs.lu().solve(&g).ok_or(Error::Singular {
-                determinant: gs.determinant(),
+                determinant: gs.determinant().to_f64(),
             })?;
             s -= step;
             iterations += 1;
@@ -197,16 +207,16 @@ impl ExactModel {
     }
 
     /// Full pose `(x, y, z, α, β, γ)` at `q`.
-    pub fn full_pose(&self, machine: &Machine, q: &Pose) -> Result<FullPose> {
+    pub fn full_pose<T: Real>(&self, machine: &Machine<T>, q: &Pose<T>) -> Result<FullPose<T>> {
         self.solve(machine, q)
     }
 
     /// Leg lengths and exact `dl/dq` at `q`.
-    pub fn try_lengths_and_jacobian(
+    pub fn try_lengths_and_jacobian<T: Real>(
         &self,
-        machine: &Machine,
-        q: &Pose,
-    ) -> Result<(LegLengths, Matrix3<f64>)> {
+        machine: &Machine<T>,
+        q: &Pose<T>,
+    ) -> Result<(LegLengths<T>, Matrix3<T>)> {
         let fp = self.solve(machine, q)?;
         let s = Vector3::new(fp.position.x, fp.position.y, fp.orientation.z);
         let p = Self::partials(machine, q, &s);
@@ -223,7 +233,7 @@ impl ExactModel {
         for i in 0..3 {
             let l = p.leg[i].norm();
             lengths[i] = l;
-            let n = if l > 0.0 {
+            let n = if l > T::zero() {
                 p.leg[i] / l
             } else {
                 Vector3::zeros()
@@ -234,7 +244,7 @@ impl ExactModel {
             gs.set_row(i, &(u[i].transpose() * p.ds[i]));
         }
         let ds_dq = gs.lu().solve(&gq).ok_or(Error::Singular {
-            determinant: gs.determinant(),
+            determinant: gs.determinant().to_f64(),
         })?;
         let jacobian = lq - ls * ds_dq;
         if !(lengths.iter().chain(jacobian.iter()).all(|x| x.is_finite())) {
@@ -246,20 +256,20 @@ impl ExactModel {
     }
 }
 
-impl KinematicModel for ExactModel {
-    fn lengths(&self, machine: &Machine, q: &Pose) -> Result<LegLengths> {
+impl<T: Real> KinematicModel<T> for ExactModel {
+    fn lengths(&self, machine: &Machine<T>, q: &Pose<T>) -> Result<LegLengths<T>> {
         Ok(self.try_lengths_and_jacobian(machine, q)?.0)
     }
 
-    fn jacobian(&self, machine: &Machine, q: &Pose) -> Result<Matrix3<f64>> {
+    fn jacobian(&self, machine: &Machine<T>, q: &Pose<T>) -> Result<Matrix3<T>> {
         Ok(self.try_lengths_and_jacobian(machine, q)?.1)
     }
 
     fn lengths_and_jacobian(
         &self,
-        machine: &Machine,
-        q: &Pose,
-    ) -> Result<(LegLengths, Matrix3<f64>)> {
+        machine: &Machine<T>,
+        q: &Pose<T>,
+    ) -> Result<(LegLengths<T>, Matrix3<T>)> {
         self.try_lengths_and_jacobian(machine, q)
     }
 }
@@ -282,16 +292,16 @@ impl Default for AnyModel {
 impl AnyModel {
     /// Full pose `(x, y, z, α, β, γ)` of either model (the thesis model's
     /// parasitic part is zero).
-    pub fn full_pose(&self, machine: &Machine, q: &Pose) -> Result<FullPose> {
+    pub fn full_pose<T: Real>(&self, machine: &Machine<T>, q: &Pose<T>) -> Result<FullPose<T>> {
         match self {
             AnyModel::Exact(e) => e.full_pose(machine, q),
             AnyModel::Thesis(_) => {
                 ensure_finite(q, "pose")?;
                 Ok(FullPose {
-                    position: Vector3::new(0.0, 0.0, q[0]),
-                    orientation: Vector3::new(q[1], q[2], 0.0),
+                    position: Vector3::new(T::zero(), T::zero(), q[0]),
+                    orientation: Vector3::new(q[1], q[2], T::zero()),
                     rotation: super::inverse::rotation(q[1], q[2]),
-                    residual: 0.0,
+                    residual: T::zero(),
                     iterations: 0,
                 })
             }
@@ -299,15 +309,15 @@ impl AnyModel {
     }
 }
 
-impl KinematicModel for AnyModel {
-    fn lengths(&self, machine: &Machine, q: &Pose) -> Result<LegLengths> {
+impl<T: Real> KinematicModel<T> for AnyModel {
+    fn lengths(&self, machine: &Machine<T>, q: &Pose<T>) -> Result<LegLengths<T>> {
         match self {
             AnyModel::Thesis(m) => m.lengths(machine, q),
             AnyModel::Exact(m) => m.lengths(machine, q),
         }
     }
 
-    fn jacobian(&self, machine: &Machine, q: &Pose) -> Result<Matrix3<f64>> {
+    fn jacobian(&self, machine: &Machine<T>, q: &Pose<T>) -> Result<Matrix3<T>> {
         match self {
             AnyModel::Thesis(m) => m.jacobian(machine, q),
             AnyModel::Exact(m) => m.jacobian(machine, q),
@@ -316,21 +326,21 @@ impl KinematicModel for AnyModel {
 
     fn lengths_and_jacobian(
         &self,
-        machine: &Machine,
-        q: &Pose,
-    ) -> Result<(LegLengths, Matrix3<f64>)> {
+        machine: &Machine<T>,
+        q: &Pose<T>,
+    ) -> Result<(LegLengths<T>, Matrix3<T>)> {
         match self {
             AnyModel::Thesis(m) => m.lengths_and_jacobian(machine, q),
-            AnyModel::Exact(m) => KinematicModel::lengths_and_jacobian(m, machine, q),
+            AnyModel::Exact(m) => KinematicModel::<T>::lengths_and_jacobian(m, machine, q),
         }
     }
 
     fn lengths_then_jacobian(
         &self,
-        machine: &Machine,
-        q: &Pose,
-        wanted: &mut dyn FnMut(&LegLengths) -> bool,
-    ) -> Result<(LegLengths, Option<Matrix3<f64>>)> {
+        machine: &Machine<T>,
+        q: &Pose<T>,
+        wanted: &mut dyn FnMut(&LegLengths<T>) -> bool,
+    ) -> Result<(LegLengths<T>, Option<Matrix3<T>>)> {
         match self {
             AnyModel::Thesis(m) => m.lengths_then_jacobian(machine, q, wanted),
             AnyModel::Exact(m) => m.lengths_then_jacobian(machine, q, wanted),

@@ -6,91 +6,125 @@
 //! (Euclidean norm, m), which is what the measurement constrains. Servo use
 //! warm-starts from the previous cycle's pose and converges in one or two
 //! iterations.
+//!
+//! **Precision.** The same code runs in f32 and f64. An f32 length at 0.3 m
+//! is resolved to ~3e-8 m, so a residual below a few ulps cannot be asked
+//! for: the options' defaults are per scalar ([`ForwardOptions::servo`]:
+//! 1e-14 m in f64, 4.2e-8 m in f32), and an iteration that stops making
+//! progress at the scalar's rounding floor (residual within
+//! [`ForwardOptions::floor`] and not halved by the last step, or still
+//! there at the cap) has converged — at the floor a further step only
+//! reshuffles rounding, and faulting there would fault a sound measurement.
 
 use super::{KinematicModel, LegLengths, Pose};
 use crate::error::{ensure_finite, Error, Result};
 use crate::kinematics::check_lengths;
 use crate::machine::Machine;
+use crate::scalar::Real;
 use nalgebra::Vector3;
 
 /// Newton-Raphson settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ForwardOptions {
+pub struct ForwardOptions<T: Real = f64> {
     /// Converged when the length residual norm is at most this, m. The pose
     /// error is about `‖(∂l/∂q)⁻¹‖·tolerance` (≈ 50× in the thesis workspace),
-    /// so the default 1e-14 m gives poses to ~1e-12; the floating-point floor
-    /// of the residual is ~1e-16 m.
-    pub tolerance: f64,
+    /// so the f64 default 1e-14 m gives poses to ~1e-12; the floating-point
+    /// floor of the residual is ~1e-16 m in f64, ~1e-7 m in f32.
+    pub tolerance: T,
     /// Iteration cap (LinuxCNC's genhexkins uses 120).
     pub max_iterations: u32,
     /// Reject measured lengths outside the stroke before iterating.
     pub check_stroke: bool,
     /// Diverged when the residual exceeds this multiple of the starting residual.
-    pub divergence_factor: f64,
+    pub divergence_factor: T,
     /// Singular when `|det ∂l/∂q|` falls below this (m²/rad² scale; the
     /// thesis machine has |det| ≈ 1e-2 in its workspace).
-    pub min_determinant: f64,
+    pub min_determinant: T,
 }
 
-impl Default for ForwardOptions {
+/// The default tolerance, m: 1e-14 in f64; in a coarser scalar one ulp of
+/// the longest leg a machine tool of this size has (0.35 m; f32: 4.2e-8 m),
+/// below which only the floor rule stops the iteration.
+fn default_tolerance<T: Real>() -> T {
+    T::of(1e-14).max(T::epsilon() * T::of(0.35))
+}
+
+impl<T: Real> Default for ForwardOptions<T> {
     fn default() -> Self {
         Self {
-            tolerance: 1e-14,
+            tolerance: default_tolerance(),
             max_iterations: 120,
             check_stroke: true,
-            divergence_factor: 1e3,
-            min_determinant: super::jacobian::MIN_DETERMINANT,
+            divergence_factor: T::of(1e3),
+            min_determinant: T::of(super::jacobian::MIN_DETERMINANT),
         }
     }
 }
 
-impl ForwardOptions {
+impl<T: Real> ForwardOptions<T> {
+    /// The same options in another scalar; a tolerance below one ulp of
+    /// 0.35 m there is raised to that (f32: 4.2e-8 m; f64: 7.8e-17 m).
+    pub fn cast<U: Real>(&self) -> ForwardOptions<U> {
+        ForwardOptions {
+            tolerance: U::of(self.tolerance.to_f64()).max(U::epsilon() * U::of(0.35)),
+            max_iterations: self.max_iterations,
+            check_stroke: self.check_stroke,
+            divergence_factor: U::of(self.divergence_factor.to_f64()),
+            min_determinant: U::of(self.min_determinant.to_f64()),
+        }
+    }
+
+    /// The rounding floor of the length residual at leg length `scale`, m:
+    /// sixteen ulps (f64: 1.1e-15 m, f32: 5.7e-7 m at 0.3 m). A residual
+    /// inside it that the last step did not halve is as converged as the
+    /// scalar allows.
+    pub fn floor(scale: T) -> T {
+        T::of(4.0) * T::resolution(scale)
+    }
+
     /// Servo settings: the defaults with an iteration cap of 8. A warm start
     /// from the previous cycle needs one or two iterations, so the cap bounds
     /// the worst-case cycle without ever acting in normal operation; reaching
     /// it is a fault ([`Error::NotConverged`]). Cold starts (a Python user's
     /// `forward_kinematics`) keep the generous default of 120.
-    pub const fn servo() -> Self {
+    pub fn servo() -> Self {
         Self {
-            tolerance: 1e-14,
             max_iterations: 8,
-            check_stroke: true,
-            divergence_factor: 1e3,
-            min_determinant: super::jacobian::MIN_DETERMINANT,
+            ..Self::default()
         }
     }
 }
 
 /// A converged forward-kinematics solution.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ForwardSolution {
+pub struct ForwardSolution<T: Real = f64> {
     /// The pose `(z, α, β)`.
-    pub pose: Pose,
+    pub pose: Pose<T>,
     /// Newton-Raphson updates taken (0 if the guess already satisfied the tolerance).
     pub iterations: u32,
     /// Final length residual norm, m.
-    pub residual: f64,
+    pub residual: T,
 }
 
 /// Whether an iterate is still a pose the mechanism could have: platform
 /// above the base and tilts below 90°. Anything else means the iteration ran off.
-fn plausible(q: &Pose) -> bool {
+fn plausible<T: Real>(q: &Pose<T>) -> bool {
     q.iter().all(|x| x.is_finite())
-        && q[0] > 0.0
-        && q[1].abs() < core::f64::consts::FRAC_PI_2
-        && q[2].abs() < core::f64::consts::FRAC_PI_2
+        && q[0] > T::zero()
+        && q[1].abs() < T::frac_pi_2()
+        && q[2].abs() < T::frac_pi_2()
 }
 
 /// `x` in (−π, π].
-fn wrap_angle(x: f64) -> f64 {
-    use core::f64::consts::{PI, TAU};
-    if x > -PI && x <= PI {
+fn wrap_angle<T: Real>(x: T) -> T {
+    let (pi, tau) = (T::pi(), T::two_pi());
+    if x > -pi && x <= pi {
         return x; // every warm start from a plausible pose
     }
-    let r = x - TAU * libm::floor((x + PI) / TAU);
+    let r = x - tau * ((x + pi) / tau).floor();
     // floor puts exactly π at −π; keep the half-open interval's upper end.
-    if r <= -PI {
-        r + TAU
+    if r <= -pi {
+        r + tau
     } else {
         r
     }
@@ -112,29 +146,31 @@ fn wrap_angle(x: f64) -> f64 {
 /// assert!((sol.pose - q).norm() < 1e-12);
 /// # Ok::<(), rps3_core::Error>(())
 /// ```
-pub fn forward_kinematics<K: KinematicModel + ?Sized>(
+pub fn forward_kinematics<T: Real, K: KinematicModel<T> + ?Sized>(
     model: &K,
-    machine: &Machine,
-    lengths: &LegLengths,
-    guess: &Pose,
-    options: &ForwardOptions,
-) -> Result<ForwardSolution> {
+    machine: &Machine<T>,
+    lengths: &LegLengths<T>,
+    guess: &Pose<T>,
+    options: &ForwardOptions<T>,
+) -> Result<ForwardSolution<T>> {
     ensure_finite(lengths, "lengths")?;
     ensure_finite(guess, "guess")?;
-    if !(options.tolerance >= 0.0 && options.tolerance.is_finite()) {
+    let zero = T::zero();
+    if !(options.tolerance >= zero && options.tolerance.is_finite()) {
         return Err(Error::InvalidParameter { name: "tolerance" });
     }
-    let factor_ok = options.divergence_factor.is_finite() && options.divergence_factor > 1.0;
-    if !factor_ok || options.min_determinant.is_nan() || options.min_determinant < 0.0 {
+    let factor_ok = options.divergence_factor.is_finite() && options.divergence_factor > T::one();
+    let determinant_ok = options.min_determinant >= zero; // false for NaN
+    if !factor_ok || !determinant_ok {
         return Err(Error::InvalidParameter {
             name: "divergence_factor/min_determinant",
         });
     }
     for i in 0..3 {
-        if lengths[i] <= 0.0 {
+        if lengths[i] <= zero {
             return Err(Error::NonPositiveLength {
                 leg: i + 1,
-                length: lengths[i],
+                length: lengths[i].to_f64(),
             });
         }
     }
@@ -148,26 +184,35 @@ pub fn forward_kinematics<K: KinematicModel + ?Sized>(
         wrap_angle(guess.alpha()),
         wrap_angle(guess.beta()),
     );
-    let mut first_residual = f64::NAN;
+    let floor = ForwardOptions::floor(lengths.amax());
+    let half = T::of(0.5);
+    let mut first_residual = T::zero();
+    let mut previous_residual = T::zero();
     let mut iterations = 0;
     loop {
         let mut r = Vector3::zeros();
-        let mut residual = f64::NAN;
+        let mut residual = T::zero();
+        let mut converged = false;
         // The Jacobian only where another step follows.
         let (_, j) = model.lengths_then_jacobian(machine, &q, &mut |current| {
             r = current - lengths;
             residual = r.norm();
-            residual.is_finite()
-                && residual > options.tolerance
-                && iterations < options.max_iterations
+            // (A zero tolerance asks for an exact zero: no floor rule, the
+            // iteration runs to the cap — how the worst case is measured.)
+            let at_floor = iterations > 0 && residual <= floor && options.tolerance > T::zero();
+            let stalled =
+                residual > half * previous_residual || iterations >= options.max_iterations;
+            converged = residual <= options.tolerance || (at_floor && stalled);
+            residual.is_finite() && !converged && iterations < options.max_iterations
         })?;
+        let residual_f64 = residual.to_f64();
         if !residual.is_finite() {
             return Err(Error::Diverged {
                 iterations,
-                residual,
+                residual: residual_f64,
             });
         }
-        if residual <= options.tolerance {
+        if converged {
             return Ok(ForwardSolution {
                 pose: q,
                 iterations,
@@ -179,36 +224,41 @@ pub fn forward_kinematics<K: KinematicModel + ?Sized>(
         } else if residual > options.divergence_factor * first_residual {
             return Err(Error::Diverged {
                 iterations,
-                residual,
+                residual: residual_f64,
             });
         }
         if iterations >= options.max_iterations {
             return Err(Error::NotConverged {
                 iterations,
-                residual,
+                residual: residual_f64,
             });
         }
         let Some(j) = j else {
             return Err(Error::Diverged {
                 iterations,
-                residual,
+                residual: residual_f64,
             });
         };
         let determinant = j.determinant();
-        if determinant.is_nan() || determinant.abs() <= options.min_determinant {
-            return Err(Error::Singular { determinant });
+        let singular = Error::Singular {
+            determinant: determinant.to_f64(),
+        };
+        let regular = determinant.abs() > options.min_determinant; // false for NaN
+        if !regular {
+            return Err(singular);
         }
         // Closed-form 3×3 inverse (cofactors): cheaper than LU here.
         let step = match j.try_inverse() {
             Some(inv) => inv * r,
-            None => return Err(Error::Singular { determinant }),
+            None => return Err(singular),
         };
         q -= step;
+        previous_residual = residual;
         iterations += 1;
         if !plausible(&q) {
             return Err(Error::Diverged {
                 iterations,
-                residual,
+                residual: residual_f64,
             });
         }
     }

@@ -9,37 +9,48 @@
 use super::{LegLengths, Pose};
 use crate::error::{ensure_finite, Bound, Error, PoseCoordinate, Result};
 use crate::machine::{Machine, Range};
+use crate::scalar::Real;
 use nalgebra::{Matrix3, Vector3};
 
 /// Platform orientation `R = R_y(β)·R_x(α)` (thesis (2.2)–(2.5), θ = 0).
-pub fn rotation(alpha: f64, beta: f64) -> Matrix3<f64> {
-    let (sa, ca) = libm::sincos(alpha);
-    let (sb, cb) = libm::sincos(beta);
+pub fn rotation<T: Real>(alpha: T, beta: T) -> Matrix3<T> {
+    let (sa, ca) = alpha.sincos();
+    let (sb, cb) = beta.sincos();
     // R_y(β)·R_x(α) multiplied out.
-    Matrix3::new(cb, sb * sa, sb * ca, 0.0, ca, -sa, -sb, cb * sa, cb * ca)
+    Matrix3::new(
+        cb,
+        sb * sa,
+        sb * ca,
+        T::zero(),
+        ca,
+        -sa,
+        -sb,
+        cb * sa,
+        cb * ca,
+    )
 }
 
 /// Leg geometry at one pose: everything (2.6) defines.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LegGeometry {
+pub struct LegGeometry<T: Real = f64> {
     /// Platform orientation R.
-    pub rotation: Matrix3<f64>,
+    pub rotation: Matrix3<T>,
     /// Platform centre `t = (0, 0, z)`, m.
-    pub centre: Vector3<f64>,
+    pub centre: Vector3<T>,
     /// Ball joints relative to the platform centre in base axes, `qᵢ = R·aᵢ`, m.
-    pub arm: [Vector3<f64>; 3],
+    pub arm: [Vector3<T>; 3],
     /// Leg vectors `Lᵢ = qᵢ + t − bᵢ`, m.
-    pub leg: [Vector3<f64>; 3],
+    pub leg: [Vector3<T>; 3],
     /// Leg lengths `lᵢ`, m.
-    pub length: LegLengths,
+    pub length: LegLengths<T>,
     /// Leg unit vectors `nᵢ` (base joint → ball joint).
-    pub unit: [Vector3<f64>; 3],
+    pub unit: [Vector3<T>; 3],
 }
 
-impl LegGeometry {
+impl<T: Real> LegGeometry<T> {
     /// Geometry at pose `q` without any check. A leg of zero length (not
     /// reachable by any real machine) gets a zero unit vector, never NaN.
-    pub fn at(machine: &Machine, q: &Pose) -> Self {
+    pub fn at(machine: &Machine<T>, q: &Pose<T>) -> Self {
         let mut g = Self::without_units(machine, q);
         g.fill_units();
         g
@@ -49,9 +60,9 @@ impl LegGeometry {
     /// only the lengths needs (the units' three divisions per leg are a
     /// sizeable part of an inverse kinematics). [`LegGeometry::fill_units`]
     /// completes it to exactly what `at` gives.
-    pub fn without_units(machine: &Machine, q: &Pose) -> Self {
+    pub fn without_units(machine: &Machine<T>, q: &Pose<T>) -> Self {
         let rotation = rotation(q[1], q[2]);
-        let centre = Vector3::new(0.0, 0.0, q[0]);
+        let centre = Vector3::new(T::zero(), T::zero(), q[0]);
         let mut arm = [Vector3::zeros(); 3];
         let mut leg = [Vector3::zeros(); 3];
         let mut length = Vector3::zeros();
@@ -74,9 +85,9 @@ impl LegGeometry {
     pub fn fill_units(&mut self) {
         for i in 0..3 {
             let l = self.length[i];
-            if l > 0.0 {
+            if l > T::zero() {
                 // One division, three multiplies (a division costs several).
-                self.unit[i] = self.leg[i] * (1.0 / l);
+                self.unit[i] = self.leg[i] * (T::one() / l);
             }
         }
     }
@@ -84,26 +95,26 @@ impl LegGeometry {
     /// `(sin β, cos β)` of the pose, read from the rotation
     /// (`R₂₀ = −sin β`, `R₀₀ = cos β`, exactly as [`rotation`] wrote them):
     /// what a Jacobian or the Euler-rate map needs, without computing them again.
-    pub fn sin_cos_beta(&self) -> (f64, f64) {
+    pub fn sin_cos_beta(&self) -> (T, T) {
         (-self.rotation[(2, 0)], self.rotation[(0, 0)])
     }
 
     /// Ball-joint positions `Sᵢ = t + qᵢ` (2.7), m.
-    pub fn ball_joint(&self, i: usize) -> Vector3<f64> {
+    pub fn ball_joint(&self, i: usize) -> Vector3<T> {
         self.centre + self.arm[i]
     }
 }
 
 /// Leg lengths at `q` (pure geometry, no checks), m.
-pub fn leg_lengths(machine: &Machine, q: &Pose) -> LegLengths {
+pub fn leg_lengths<T: Real>(machine: &Machine<T>, q: &Pose<T>) -> LegLengths<T> {
     LegGeometry::without_units(machine, q).length
 }
 
-fn range_violation(r: &Range, x: f64) -> Option<(Bound, f64)> {
+fn range_violation<T: Real>(r: &Range<T>, x: T) -> Option<(Bound, f64)> {
     if x <= r.min {
-        Some((Bound::Min, r.min))
+        Some((Bound::Min, r.min.to_f64()))
     } else if x >= r.max {
-        Some((Bound::Max, r.max))
+        Some((Bound::Max, r.max.to_f64()))
     } else {
         None
     }
@@ -111,7 +122,7 @@ fn range_violation(r: &Range, x: f64) -> Option<(Bound, f64)> {
 
 /// `Ok` if `q` is finite and inside the total orientation workspace (TOW,
 /// strict limits as in the thesis); otherwise the first coordinate at fault.
-pub fn check_pose(machine: &Machine, q: &Pose) -> Result<()> {
+pub fn check_pose<T: Real>(machine: &Machine<T>, q: &Pose<T>) -> Result<()> {
     ensure_finite(q, "pose")?;
     let l = &machine.limits;
     let ranges = [
@@ -124,7 +135,7 @@ pub fn check_pose(machine: &Machine, q: &Pose) -> Result<()> {
         if let Some((bound, limit)) = range_violation(range, value) {
             return Err(Error::WorkspaceLimit {
                 coordinate,
-                value,
+                value: value.to_f64(),
                 bound,
                 limit,
             });
@@ -135,13 +146,13 @@ pub fn check_pose(machine: &Machine, q: &Pose) -> Result<()> {
 
 /// `Ok` if every length is finite and strictly inside the stroke; otherwise
 /// the first leg at fault.
-pub fn check_lengths(machine: &Machine, lengths: &LegLengths) -> Result<()> {
+pub fn check_lengths<T: Real>(machine: &Machine<T>, lengths: &LegLengths<T>) -> Result<()> {
     ensure_finite(lengths, "lengths")?;
     for i in 0..3 {
         if let Some((bound, limit)) = range_violation(&machine.limits.stroke, lengths[i]) {
             return Err(Error::StrokeLimit {
                 leg: i + 1,
-                length: lengths[i],
+                length: lengths[i].to_f64(),
                 bound,
                 limit,
             });
@@ -162,7 +173,7 @@ pub fn check_lengths(machine: &Machine, lengths: &LegLengths) -> Result<()> {
 /// assert!((legs.length[0] - 0.25628).abs() < 5e-6);
 /// # Ok::<(), rps3_core::Error>(())
 /// ```
-pub fn inverse_kinematics(machine: &Machine, q: &Pose) -> Result<LegGeometry> {
+pub fn inverse_kinematics<T: Real>(machine: &Machine<T>, q: &Pose<T>) -> Result<LegGeometry<T>> {
     check_pose(machine, q)?;
     let geometry = LegGeometry::at(machine, q);
     check_lengths(machine, &geometry.length)?;

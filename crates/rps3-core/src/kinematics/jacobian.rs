@@ -20,6 +20,7 @@
 use super::inverse::LegGeometry;
 use super::Pose;
 use crate::machine::Machine;
+use crate::scalar::Real;
 use nalgebra::{Matrix3, Matrix6x3, Vector3};
 
 /// Below this `|det ∂l/∂q|` the configuration counts as singular (the
@@ -27,12 +28,14 @@ use nalgebra::{Matrix3, Matrix6x3, Vector3};
 pub const MIN_DETERMINANT: f64 = 1e-9;
 
 /// `Err(Singular)` when `|det j|` is below [`MIN_DETERMINANT`] or not finite.
-pub fn check_regular(j: &Matrix3<f64>) -> crate::Result<()> {
+pub fn check_regular<T: Real>(j: &Matrix3<T>) -> crate::Result<()> {
     let determinant = j.determinant();
-    if determinant.is_finite() && determinant.abs() > MIN_DETERMINANT {
+    if determinant.is_finite() && determinant.abs() > T::of(MIN_DETERMINANT) {
         Ok(())
     } else {
-        Err(crate::Error::Singular { determinant })
+        Err(crate::Error::Singular {
+            determinant: determinant.to_f64(),
+        })
     }
 }
 
@@ -40,59 +43,63 @@ pub fn check_regular(j: &Matrix3<f64>) -> crate::Result<()> {
 /// generalized force on `q`). `Err(Singular)` as [`check_regular`]; the
 /// solve is the adjugate of `jᵀ` (closed form for 3×3: one determinant,
 /// three cross products), and a non-finite result is refused too.
-pub fn solve_transposed(j: &Matrix3<f64>, b: &Vector3<f64>) -> crate::Result<Vector3<f64>> {
+pub fn solve_transposed<T: Real>(j: &Matrix3<T>, b: &Vector3<T>) -> crate::Result<Vector3<T>> {
     // Rows of jᵀ are the columns of j; (jᵀ)⁻¹ has columns c₁×c₂, c₂×c₀, c₀×c₁ over det.
     let (c0, c1, c2) = (j.column(0), j.column(1), j.column(2));
     let (k0, k1, k2) = (c1.cross(&c2), c2.cross(&c0), c0.cross(&c1));
     let determinant = c0.dot(&k0);
-    if !(determinant.is_finite() && determinant.abs() > MIN_DETERMINANT) {
-        return Err(crate::Error::Singular { determinant });
+    let singular = crate::Error::Singular {
+        determinant: determinant.to_f64(),
+    };
+    if !(determinant.is_finite() && determinant.abs() > T::of(MIN_DETERMINANT)) {
+        return Err(singular);
     }
     let x = (k0 * b.x + k1 * b.y + k2 * b.z) / determinant;
     if x.iter().all(|v| v.is_finite()) {
         Ok(x)
     } else {
-        Err(crate::Error::Singular { determinant })
+        Err(singular)
     }
 }
 
 /// The Euler-rate map `E(β)`: `ω = E·q̇` for `q̇ = (ż, α̇, β̇)` (first column zero).
-pub fn angular_velocity_map(beta: f64) -> Matrix3<f64> {
-    let (sb, cb) = libm::sincos(beta);
+pub fn angular_velocity_map<T: Real>(beta: T) -> Matrix3<T> {
+    let (sb, cb) = beta.sincos();
     angular_velocity_map_of(sb, cb)
 }
 
 /// [`angular_velocity_map`] from `sin β`, `cos β` already at hand.
-pub fn angular_velocity_map_of(sb: f64, cb: f64) -> Matrix3<f64> {
-    Matrix3::new(0.0, cb, 0.0, 0.0, 0.0, 1.0, 0.0, -sb, 0.0)
+pub fn angular_velocity_map_of<T: Real>(sb: T, cb: T) -> Matrix3<T> {
+    let (o, i) = (T::zero(), T::one());
+    Matrix3::new(o, cb, o, o, o, i, o, -sb, o)
 }
 
 /// `∂Ṡᵢ/∂q̇`: ball-joint velocity per unit pose rate (columns z, α, β).
-pub fn ball_joint_jacobian(geometry: &LegGeometry, beta: f64, leg: usize) -> Matrix3<f64> {
+pub fn ball_joint_jacobian<T: Real>(geometry: &LegGeometry<T>, beta: T, leg: usize) -> Matrix3<T> {
     ball_joint_jacobian_with(geometry, &angular_velocity_map(beta), leg)
 }
 
 /// [`ball_joint_jacobian`] with the Euler-rate map `E(β)` already at hand.
 #[inline]
-pub fn ball_joint_jacobian_with(
-    geometry: &LegGeometry,
-    e: &Matrix3<f64>,
+pub fn ball_joint_jacobian_with<T: Real>(
+    geometry: &LegGeometry<T>,
+    e: &Matrix3<T>,
     leg: usize,
-) -> Matrix3<f64> {
+) -> Matrix3<T> {
     // Ṡ = ṫ + ω × q = e_z ż − [q]× E q̇
     let mut js = -geometry.arm[leg].cross_matrix() * e;
-    js[(2, 0)] += 1.0;
+    js[(2, 0)] += T::one();
     js
 }
 
 /// Exact `∂l/∂q` from precomputed geometry at a pose with tilt `beta`.
-pub fn length_jacobian_from(geometry: &LegGeometry, beta: f64) -> Matrix3<f64> {
-    let (sb, cb) = libm::sincos(beta);
+pub fn length_jacobian_from<T: Real>(geometry: &LegGeometry<T>, beta: T) -> Matrix3<T> {
+    let (sb, cb) = beta.sincos();
     jacobian_with(geometry, sb, cb)
 }
 
 /// The rows `(n_z, (a × n)·(cos β, 0, −sin β), (a × n)_y)` of each leg.
-fn jacobian_with(geometry: &LegGeometry, sb: f64, cb: f64) -> Matrix3<f64> {
+fn jacobian_with<T: Real>(geometry: &LegGeometry<T>, sb: T, cb: T) -> Matrix3<T> {
     let mut j = Matrix3::zeros();
     for i in 0..3 {
         let n = &geometry.unit[i];
@@ -106,7 +113,7 @@ fn jacobian_with(geometry: &LegGeometry, sb: f64, cb: f64) -> Matrix3<f64> {
 
 /// [`length_jacobian_from`] at the geometry's own β, its sine and cosine read
 /// from the rotation ([`LegGeometry::sin_cos_beta`]) rather than computed again.
-pub fn length_jacobian_of(geometry: &LegGeometry) -> Matrix3<f64> {
+pub fn length_jacobian_of<T: Real>(geometry: &LegGeometry<T>) -> Matrix3<T> {
     let (sb, cb) = geometry.sin_cos_beta();
     jacobian_with(geometry, sb, cb)
 }
@@ -122,7 +129,7 @@ pub fn length_jacobian_of(geometry: &LegGeometry) -> Matrix3<f64> {
 /// let fd = (leg_lengths(&m, &(q + dq)) - leg_lengths(&m, &(q - dq))) / 2e-6;
 /// assert!((length_jacobian(&m, &q).column(2) - fd).norm() < 1e-8);
 /// ```
-pub fn length_jacobian(machine: &Machine, q: &Pose) -> Matrix3<f64> {
+pub fn length_jacobian<T: Real>(machine: &Machine<T>, q: &Pose<T>) -> Matrix3<T> {
     length_jacobian_of(&LegGeometry::at(machine, q))
 }
 
@@ -131,8 +138,8 @@ pub fn length_jacobian(machine: &Machine, q: &Pose) -> Matrix3<f64> {
 /// angular velocity's x and y components. Kept so the thesis's CCPM can run
 /// as written (`ccpm_thesis`); it differs from [`length_jacobian`] by
 /// `O(|β|)` in the α column.
-pub fn thesis_length_jacobian(machine: &Machine, q: &Pose) -> Matrix3<f64> {
-    length_jacobian_from(&LegGeometry::at(machine, q), 0.0)
+pub fn thesis_length_jacobian<T: Real>(machine: &Machine<T>, q: &Pose<T>) -> Matrix3<T> {
+    length_jacobian_from(&LegGeometry::at(machine, q), T::zero())
 }
 
 /// Which length Jacobian a law uses where it maps pose rates to leg rates.
@@ -145,14 +152,14 @@ pub enum JacobianForm {
 }
 
 /// 2-norm condition number of a 3×3 matrix (σ_max/σ_min); ∞ when singular.
-pub fn condition_number(j: &Matrix3<f64>) -> f64 {
+pub fn condition_number<T: Real>(j: &Matrix3<T>) -> T {
     let sv = j.singular_values();
     let max = sv.max();
     let min = sv.min();
-    if min > 0.0 && min.is_finite() {
+    if min > T::zero() && min.is_finite() {
         max / min
     } else {
-        f64::INFINITY
+        T::of(f64::INFINITY)
     }
 }
 
@@ -161,31 +168,42 @@ pub fn condition_number(j: &Matrix3<f64>) -> f64 {
 ///
 /// The angles are not needed explicitly: `cos θ = n_z`, `sin θ = |n_xy|`,
 /// `(cos φ, sin φ) = n_xy/|n_xy|` (φ = 0 for a vertical leg).
-pub fn leg_frame(unit: &Vector3<f64>) -> Matrix3<f64> {
+pub fn leg_frame<T: Real>(unit: &Vector3<T>) -> Matrix3<T> {
     let ct = unit.z;
-    let st = libm::sqrt(unit.x * unit.x + unit.y * unit.y);
-    let (cp, sp) = if st > 0.0 {
+    let st = (unit.x * unit.x + unit.y * unit.y).sqrt();
+    let (cp, sp) = if st > T::zero() {
         (unit.x / st, unit.y / st)
     } else {
-        (1.0, 0.0)
+        (T::one(), T::zero())
     };
     // Columns of (2.44) are the leg axes in base coordinates; ⁱR is its transpose.
-    Matrix3::new(cp * ct, -sp, cp * st, sp * ct, cp, sp * st, -st, 0.0, ct).transpose()
+    Matrix3::new(
+        cp * ct,
+        -sp,
+        cp * st,
+        sp * ct,
+        cp,
+        sp * st,
+        -st,
+        T::zero(),
+        ct,
+    )
+    .transpose()
 }
 
 /// The link Jacobians of (2.55)–(2.62) at one pose.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LinkJacobians {
+pub struct LinkJacobians<T: Real = f64> {
     /// `ⁱR`: base axes → leg frame, per leg.
-    pub leg_frame: [Matrix3<f64>; 3],
+    pub leg_frame: [Matrix3<T>; 3],
     /// `ⁱJᵢ = ⁱR·∂Ṡᵢ/∂q̇` (2.55)–(2.56): ball-joint velocity in the leg frame.
-    pub ball: [Matrix3<f64>; 3],
+    pub ball: [Matrix3<T>; 3],
     /// Platform Jacobian `J_p` (2.58)–(2.59): rows `ⁱJ_{i,z}`; equals `∂l/∂q`.
-    pub platform: Matrix3<f64>,
+    pub platform: Matrix3<T>,
     /// Lower link twist `(ⁱv_id, ⁱwᵢ)` per unit `q̇`, leg frame (2.60)–(2.62).
-    pub lower: [Matrix6x3<f64>; 3],
+    pub lower: [Matrix6x3<T>; 3],
     /// Upper link twist `(ⁱv_iu, ⁱwᵢ)` per unit `q̇`, leg frame (2.60)–(2.62).
-    pub upper: [Matrix6x3<f64>; 3],
+    pub upper: [Matrix6x3<T>; 3],
 }
 
 /// Link Jacobians (2.55)–(2.62) from geometry at a pose with tilt `beta`.
@@ -193,7 +211,11 @@ pub struct LinkJacobians {
 /// The thesis's (2.60) prints `lᵢ ⁱJ_{i,y}` in the third row of `ⁱv_iu`; the
 /// derivation (2.53) gives `lᵢ ⁱJ_{i,z}`, used here.
 #[inline]
-pub fn link_jacobians(machine: &Machine, geometry: &LegGeometry, beta: f64) -> LinkJacobians {
+pub fn link_jacobians<T: Real>(
+    machine: &Machine<T>,
+    geometry: &LegGeometry<T>,
+    beta: T,
+) -> LinkJacobians<T> {
     let mut out = LinkJacobians {
         leg_frame: [Matrix3::zeros(); 3],
         ball: [Matrix3::zeros(); 3],

@@ -39,14 +39,15 @@ pub use workspace::{z_range, ZRange};
 
 use crate::error::ensure_finite;
 use crate::machine::Machine;
+use crate::scalar::Real;
 use nalgebra::{Matrix3, Vector3};
 
 pub use types::{LegLengths, Pose};
 
 /// The unit vector of the z coordinate in pose space, `(1, 0, 0)`: a
 /// pose-space direction (in `q = (z, α, β)` z is the *first* component).
-pub const fn pose_z_axis() -> Vector3<f64> {
-    Vector3::new(1.0, 0.0, 0.0)
+pub fn pose_z_axis<T: Real>() -> Vector3<T> {
+    Vector3::x()
 }
 
 /// What controllers and simulators need of a mechanism model.
@@ -57,21 +58,21 @@ pub const fn pose_z_axis() -> Vector3<f64> {
 /// Every method is fallible: a model that cannot evaluate a pose (the exact
 /// model's constraint solve fails, an input is non-finite, the result
 /// overflows) says so with a typed error; no NaN is ever returned as a value.
-pub trait KinematicModel {
+pub trait KinematicModel<T: Real = f64> {
     /// Leg lengths at pose `q`, m (pure geometry, no limit checks).
     /// Errors: non-finite `q` or result, a failed model solve.
-    fn lengths(&self, machine: &Machine, q: &Pose) -> crate::Result<LegLengths>;
+    fn lengths(&self, machine: &Machine<T>, q: &Pose<T>) -> crate::Result<LegLengths<T>>;
 
     /// Exact Jacobian `∂l/∂q` at `q` (rows: legs; columns: z, α, β).
-    fn jacobian(&self, machine: &Machine, q: &Pose) -> crate::Result<Matrix3<f64>>;
+    fn jacobian(&self, machine: &Machine<T>, q: &Pose<T>) -> crate::Result<Matrix3<T>>;
 
     /// Both at once; models override it to share the geometry (forward
     /// kinematics needs both every iteration).
     fn lengths_and_jacobian(
         &self,
-        machine: &Machine,
-        q: &Pose,
-    ) -> crate::Result<(LegLengths, Matrix3<f64>)> {
+        machine: &Machine<T>,
+        q: &Pose<T>,
+    ) -> crate::Result<(LegLengths<T>, Matrix3<T>)> {
         Ok((self.lengths(machine, q)?, self.jacobian(machine, q)?))
     }
 
@@ -81,10 +82,10 @@ pub trait KinematicModel {
     /// between the two (the thesis model's leg geometry) override this.
     fn lengths_then_jacobian(
         &self,
-        machine: &Machine,
-        q: &Pose,
-        wanted: &mut dyn FnMut(&LegLengths) -> bool,
-    ) -> crate::Result<(LegLengths, Option<Matrix3<f64>>)> {
+        machine: &Machine<T>,
+        q: &Pose<T>,
+        wanted: &mut dyn FnMut(&LegLengths<T>) -> bool,
+    ) -> crate::Result<(LegLengths<T>, Option<Matrix3<T>>)> {
         let l = self.lengths(machine, q)?;
         if wanted(&l) {
             Ok((l, Some(self.jacobian(machine, q)?)))
@@ -97,22 +98,22 @@ pub trait KinematicModel {
     /// Newton-Raphson from `guess` (see [`forward_kinematics`]).
     fn forward(
         &self,
-        machine: &Machine,
-        lengths: &LegLengths,
-        guess: &Pose,
-        options: &ForwardOptions,
-    ) -> crate::Result<ForwardSolution> {
+        machine: &Machine<T>,
+        lengths: &LegLengths<T>,
+        guess: &Pose<T>,
+        options: &ForwardOptions<T>,
+    ) -> crate::Result<ForwardSolution<T>> {
         forward_kinematics(self, machine, lengths, guess, options)
     }
 }
 
 /// Checked inverse kinematics for any model: `Ok(lengths)` if `q` is finite,
 /// inside the TOW, and every leg inside its stroke; otherwise the first fault.
-pub fn checked_lengths<K: KinematicModel + ?Sized>(
+pub fn checked_lengths<T: Real, K: KinematicModel<T> + ?Sized>(
     model: &K,
-    machine: &Machine,
-    q: &Pose,
-) -> crate::Result<LegLengths> {
+    machine: &Machine<T>,
+    q: &Pose<T>,
+) -> crate::Result<LegLengths<T>> {
     check_pose(machine, q)?;
     let lengths = model.lengths(machine, q)?;
     check_lengths(machine, &lengths)?;
@@ -132,10 +133,10 @@ impl ThesisModel {
     /// needs a check. (A closure, not a returned geometry: the geometry is
     /// large and stays where it is.)
     #[inline]
-    fn with_checked_geometry<R>(
-        machine: &Machine,
-        q: &Pose,
-        f: impl FnOnce(&mut LegGeometry) -> R,
+    fn with_checked_geometry<T: Real, R>(
+        machine: &Machine<T>,
+        q: &Pose<T>,
+        f: impl FnOnce(&mut LegGeometry<T>) -> R,
     ) -> crate::Result<R> {
         ensure_finite(q, "pose")?;
         let mut geometry = LegGeometry::without_units(machine, q);
@@ -146,38 +147,38 @@ impl ThesisModel {
 
 /// The Jacobian of a geometry from [`LegGeometry::without_units`].
 #[inline]
-fn jacobian_of(g: &mut LegGeometry) -> Matrix3<f64> {
+fn jacobian_of<T: Real>(g: &mut LegGeometry<T>) -> Matrix3<T> {
     g.fill_units();
     jacobian::length_jacobian_of(g)
 }
 
-impl KinematicModel for ThesisModel {
+impl<T: Real> KinematicModel<T> for ThesisModel {
     #[inline]
-    fn lengths(&self, machine: &Machine, q: &Pose) -> crate::Result<LegLengths> {
+    fn lengths(&self, machine: &Machine<T>, q: &Pose<T>) -> crate::Result<LegLengths<T>> {
         Self::with_checked_geometry(machine, q, |g| g.length)
     }
 
     #[inline]
-    fn jacobian(&self, machine: &Machine, q: &Pose) -> crate::Result<Matrix3<f64>> {
+    fn jacobian(&self, machine: &Machine<T>, q: &Pose<T>) -> crate::Result<Matrix3<T>> {
         Self::with_checked_geometry(machine, q, jacobian_of)
     }
 
     #[inline]
     fn lengths_and_jacobian(
         &self,
-        machine: &Machine,
-        q: &Pose,
-    ) -> crate::Result<(LegLengths, Matrix3<f64>)> {
+        machine: &Machine<T>,
+        q: &Pose<T>,
+    ) -> crate::Result<(LegLengths<T>, Matrix3<T>)> {
         Self::with_checked_geometry(machine, q, |g| (g.length, jacobian_of(g)))
     }
 
     #[inline]
     fn lengths_then_jacobian(
         &self,
-        machine: &Machine,
-        q: &Pose,
-        wanted: &mut dyn FnMut(&LegLengths) -> bool,
-    ) -> crate::Result<(LegLengths, Option<Matrix3<f64>>)> {
+        machine: &Machine<T>,
+        q: &Pose<T>,
+        wanted: &mut dyn FnMut(&LegLengths<T>) -> bool,
+    ) -> crate::Result<(LegLengths<T>, Option<Matrix3<T>>)> {
         // The units (for the Jacobian) only when another step follows.
         Self::with_checked_geometry(machine, q, |g| {
             let j = wanted(&g.length).then(|| jacobian_of(g));

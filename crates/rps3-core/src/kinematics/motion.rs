@@ -11,30 +11,31 @@ use super::inverse::LegGeometry;
 use super::jacobian::angular_velocity_map_of;
 use super::Pose;
 use crate::machine::Machine;
+use crate::scalar::Real;
 use nalgebra::Vector3;
 
 /// Platform velocity and acceleration in base axes.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PlatformMotion {
+pub struct PlatformMotion<T: Real = f64> {
     /// Centre velocity `ṫ`, m/s.
-    pub velocity: Vector3<f64>,
+    pub velocity: Vector3<T>,
     /// Centre acceleration `ẗ`, m/s².
-    pub acceleration: Vector3<f64>,
+    pub acceleration: Vector3<T>,
     /// Angular velocity `ω`, rad/s.
-    pub angular_velocity: Vector3<f64>,
+    pub angular_velocity: Vector3<T>,
     /// Angular acceleration `ω̇`, rad/s².
-    pub angular_acceleration: Vector3<f64>,
+    pub angular_acceleration: Vector3<T>,
 }
 
-impl PlatformMotion {
+impl<T: Real> PlatformMotion<T> {
     /// Platform motion for pose `q` with rates `qd` and accelerations `qdd`.
-    pub fn at(q: &Pose, qd: &Vector3<f64>, qdd: &Vector3<f64>) -> Self {
-        let (sb, cb) = libm::sincos(q[2]);
+    pub fn at(q: &Pose<T>, qd: &Vector3<T>, qdd: &Vector3<T>) -> Self {
+        let (sb, cb) = q[2].sincos();
         let e = angular_velocity_map_of(sb, cb);
-        let de_alpha = Vector3::new(-sb, 0.0, -cb);
+        let de_alpha = Vector3::new(-sb, T::zero(), -cb);
         Self {
-            velocity: Vector3::new(0.0, 0.0, qd[0]),
-            acceleration: Vector3::new(0.0, 0.0, qdd[0]),
+            velocity: Vector3::new(T::zero(), T::zero(), qd[0]),
+            acceleration: Vector3::new(T::zero(), T::zero(), qdd[0]),
             angular_velocity: e * qd,
             angular_acceleration: e * qdd + de_alpha * (qd[1] * qd[2]),
         }
@@ -43,27 +44,32 @@ impl PlatformMotion {
 
 /// Everything (2.7)–(2.13) gives at one state `(q, q̇, q̈)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LegMotion {
+pub struct LegMotion<T: Real = f64> {
     /// The leg geometry at `q`.
-    pub geometry: LegGeometry,
+    pub geometry: LegGeometry<T>,
     /// The platform's motion.
-    pub platform: PlatformMotion,
+    pub platform: PlatformMotion<T>,
     /// Ball-joint velocities `Ṡᵢ`, m/s.
-    pub ball_velocity: [Vector3<f64>; 3],
+    pub ball_velocity: [Vector3<T>; 3],
     /// Ball-joint accelerations `S̈ᵢ`, m/s².
-    pub ball_acceleration: [Vector3<f64>; 3],
+    pub ball_acceleration: [Vector3<T>; 3],
     /// Leg axial velocities `l̇ᵢ`, m/s.
-    pub length_rate: Vector3<f64>,
+    pub length_rate: Vector3<T>,
     /// Leg axial accelerations `l̈ᵢ`, m/s².
-    pub length_acceleration: Vector3<f64>,
+    pub length_acceleration: Vector3<T>,
     /// Leg angular velocities `wᵢ`, rad/s.
-    pub angular_velocity: [Vector3<f64>; 3],
+    pub angular_velocity: [Vector3<T>; 3],
     /// Leg angular accelerations `αᵢ`, rad/s².
-    pub angular_acceleration: [Vector3<f64>; 3],
+    pub angular_acceleration: [Vector3<T>; 3],
 }
 
 /// Velocity and acceleration kinematics of platform, ball joints and legs.
-pub fn leg_motion(machine: &Machine, q: &Pose, qd: &Vector3<f64>, qdd: &Vector3<f64>) -> LegMotion {
+pub fn leg_motion<T: Real>(
+    machine: &Machine<T>,
+    q: &Pose<T>,
+    qd: &Vector3<T>,
+    qdd: &Vector3<T>,
+) -> LegMotion<T> {
     let geometry = LegGeometry::at(machine, q);
     let platform = PlatformMotion::at(q, qd, qdd);
     let w = platform.angular_velocity;
@@ -91,7 +97,7 @@ pub fn leg_motion(machine: &Machine, q: &Pose, qd: &Vector3<f64>, qdd: &Vector3<
         out.length_rate[i] = ld;
         out.length_acceleration[i] = n.dot(&sdd) + (sd.norm_squared() - ld * ld) / l;
         out.angular_velocity[i] = wi;
-        out.angular_acceleration[i] = (n.cross(&sdd) - wi * (2.0 * ld)) / l;
+        out.angular_acceleration[i] = (n.cross(&sdd) - wi * (T::of(2.0) * ld)) / l;
     }
     out
 }

@@ -1,7 +1,8 @@
 //! What a value is: a [`Pose`] `(z, α, β)` and [`LegLengths`] `(l₁, l₂, l₃)`
 //! are distinct types, so one cannot be passed where the other is expected
 //! and `.x` never silently means z. nalgebra is inside: `as_vector()` gives
-//! the `Vector3<f64>`, and differences and rates are plain `Vector3<f64>`
+//! the `Vector3<T>` (`T` the scalar, f64 by default), and differences and
+//! rates are plain `Vector3<T>`
 //! (a pose minus a pose is a pose-space difference, not a pose).
 //!
 //! Indexing follows the documented order (pose: 0 = z, 1 = α, 2 = β; legs:
@@ -22,34 +23,35 @@
 //! let _ = leg_lengths(&Machine::thesis(), &nalgebra::Vector3::new(0.27, 0.0, 0.0));
 //! ```
 
+use crate::scalar::Real;
 use core::ops::{Add, AddAssign, Index, Sub, SubAssign};
 use nalgebra::Vector3;
 
 /// Pose `q = (z, α, β)`: platform height z in m, rotations α (about x) and
 /// β (about y) in rad.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Pose(Vector3<f64>);
+pub struct Pose<T: Real = f64>(Vector3<T>);
 
 /// Leg lengths `(l₁, l₂, l₃)`, m.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct LegLengths(Vector3<f64>);
+pub struct LegLengths<T: Real = f64>(Vector3<T>);
 
-impl Pose {
+impl<T: Real> Pose<T> {
     /// The pose `(z, α, β)`.
     #[inline]
-    pub const fn new(z: f64, alpha: f64, beta: f64) -> Self {
+    pub const fn new(z: T, alpha: T, beta: T) -> Self {
         Self(Vector3::new(z, alpha, beta))
     }
 
     /// A pose from a pose-space vector `(z, α, β)`.
     #[inline]
-    pub const fn from_vector(v: Vector3<f64>) -> Self {
+    pub const fn from_vector(v: Vector3<T>) -> Self {
         Self(v)
     }
 
     /// Platform height z, m.
     #[inline]
-    pub fn z(&self) -> f64 {
+    pub fn z(&self) -> T {
         // z is the first component of q = (z, α, β): exactly the confusion
         // this type exists to hide.
         self.0[0]
@@ -57,33 +59,33 @@ impl Pose {
 
     /// Rotation about x, α, rad.
     #[inline]
-    pub fn alpha(&self) -> f64 {
+    pub fn alpha(&self) -> T {
         self.0[1]
     }
 
     /// Rotation about y, β, rad.
     #[inline]
-    pub fn beta(&self) -> f64 {
+    pub fn beta(&self) -> T {
         self.0[2]
     }
 }
 
-impl LegLengths {
+impl<T: Real> LegLengths<T> {
     /// Lengths of legs 1, 2, 3, m.
     #[inline]
-    pub const fn new(l1: f64, l2: f64, l3: f64) -> Self {
+    pub const fn new(l1: T, l2: T, l3: T) -> Self {
         Self(Vector3::new(l1, l2, l3))
     }
 
     /// Lengths from a leg-space vector.
     #[inline]
-    pub const fn from_vector(v: Vector3<f64>) -> Self {
+    pub const fn from_vector(v: Vector3<T>) -> Self {
         Self(v)
     }
 
     /// Length of leg `leg` (1, 2 or 3), m; `None` for another number.
     #[inline]
-    pub fn leg(&self, leg: usize) -> Option<f64> {
+    pub fn leg(&self, leg: usize) -> Option<T> {
         match leg {
             1..=3 => Some(self.0[leg - 1]),
             _ => None,
@@ -92,29 +94,35 @@ impl LegLengths {
 
     /// Each length mapped by `f`.
     #[inline]
-    pub fn map(&self, f: impl FnMut(f64) -> f64) -> Self {
+    pub fn map(&self, f: impl FnMut(T) -> T) -> Self {
         Self(self.0.map(f))
     }
 }
 
 macro_rules! vector_newtype {
     ($t:ident) => {
-        impl $t {
+        impl<T: Real> $t<T> {
+            /// The same value in another scalar (rounded once).
+            #[inline]
+            pub fn cast<U: Real>(&self) -> $t<U> {
+                $t(self.0.map(|x| U::of(x.to_f64())))
+            }
+
             /// The underlying vector.
             #[inline]
-            pub const fn as_vector(&self) -> &Vector3<f64> {
+            pub const fn as_vector(&self) -> &Vector3<T> {
                 &self.0
             }
 
             /// The underlying vector, by value.
             #[inline]
-            pub const fn to_vector(self) -> Vector3<f64> {
+            pub const fn to_vector(self) -> Vector3<T> {
                 self.0
             }
 
             /// The three components in order.
             #[inline]
-            pub fn iter(&self) -> impl Iterator<Item = &f64> {
+            pub fn iter(&self) -> impl Iterator<Item = &T> {
                 self.0.iter()
             }
 
@@ -126,108 +134,108 @@ macro_rules! vector_newtype {
 
             /// Largest absolute component.
             #[inline]
-            pub fn amax(&self) -> f64 {
+            pub fn amax(&self) -> T {
                 self.0.amax()
             }
 
             /// The components as an array.
             #[inline]
-            pub fn as_array(&self) -> [f64; 3] {
+            pub fn as_array(&self) -> [T; 3] {
                 [self.0.x, self.0.y, self.0.z]
             }
         }
 
-        impl Index<usize> for $t {
-            type Output = f64;
+        impl<T: Real> Index<usize> for $t<T> {
+            type Output = T;
             #[inline]
-            fn index(&self, i: usize) -> &f64 {
+            fn index(&self, i: usize) -> &T {
                 &self.0[i]
             }
         }
 
-        impl<'a> IntoIterator for &'a $t {
-            type Item = &'a f64;
-            type IntoIter = core::slice::Iter<'a, f64>;
+        impl<'a, T: Real> IntoIterator for &'a $t<T> {
+            type Item = &'a T;
+            type IntoIter = core::slice::Iter<'a, T>;
             #[inline]
             fn into_iter(self) -> Self::IntoIter {
                 self.0.as_slice().iter()
             }
         }
 
-        impl From<$t> for Vector3<f64> {
+        impl<T: Real> From<$t<T>> for Vector3<T> {
             #[inline]
-            fn from(v: $t) -> Self {
+            fn from(v: $t<T>) -> Self {
                 v.0
             }
         }
 
-        impl Add<Vector3<f64>> for $t {
-            type Output = $t;
+        impl<T: Real> Add<Vector3<T>> for $t<T> {
+            type Output = $t<T>;
             #[inline]
-            fn add(self, d: Vector3<f64>) -> $t {
+            fn add(self, d: Vector3<T>) -> $t<T> {
                 $t(self.0 + d)
             }
         }
 
-        impl Add<&Vector3<f64>> for &$t {
-            type Output = $t;
+        impl<T: Real> Add<&Vector3<T>> for &$t<T> {
+            type Output = $t<T>;
             #[inline]
-            fn add(self, d: &Vector3<f64>) -> $t {
+            fn add(self, d: &Vector3<T>) -> $t<T> {
                 $t(self.0 + d)
             }
         }
 
-        impl Sub<Vector3<f64>> for $t {
-            type Output = $t;
+        impl<T: Real> Sub<Vector3<T>> for $t<T> {
+            type Output = $t<T>;
             #[inline]
-            fn sub(self, d: Vector3<f64>) -> $t {
+            fn sub(self, d: Vector3<T>) -> $t<T> {
                 $t(self.0 - d)
             }
         }
 
-        impl AddAssign<Vector3<f64>> for $t {
+        impl<T: Real> AddAssign<Vector3<T>> for $t<T> {
             #[inline]
-            fn add_assign(&mut self, d: Vector3<f64>) {
+            fn add_assign(&mut self, d: Vector3<T>) {
                 self.0 += d;
             }
         }
 
-        impl SubAssign<Vector3<f64>> for $t {
+        impl<T: Real> SubAssign<Vector3<T>> for $t<T> {
             #[inline]
-            fn sub_assign(&mut self, d: Vector3<f64>) {
+            fn sub_assign(&mut self, d: Vector3<T>) {
                 self.0 -= d;
             }
         }
 
         /// The difference of two values: a vector, not a value of the type.
-        impl Sub for $t {
-            type Output = Vector3<f64>;
+        impl<T: Real> Sub for $t<T> {
+            type Output = Vector3<T>;
             #[inline]
-            fn sub(self, o: $t) -> Vector3<f64> {
+            fn sub(self, o: $t<T>) -> Vector3<T> {
                 self.0 - o.0
             }
         }
 
-        impl Sub<&$t> for &$t {
-            type Output = Vector3<f64>;
+        impl<T: Real> Sub<&$t<T>> for &$t<T> {
+            type Output = Vector3<T>;
             #[inline]
-            fn sub(self, o: &$t) -> Vector3<f64> {
+            fn sub(self, o: &$t<T>) -> Vector3<T> {
                 self.0 - o.0
             }
         }
 
-        impl Sub<$t> for &$t {
-            type Output = Vector3<f64>;
+        impl<T: Real> Sub<$t<T>> for &$t<T> {
+            type Output = Vector3<T>;
             #[inline]
-            fn sub(self, o: $t) -> Vector3<f64> {
+            fn sub(self, o: $t<T>) -> Vector3<T> {
                 self.0 - o.0
             }
         }
 
-        impl Sub<&$t> for $t {
-            type Output = Vector3<f64>;
+        impl<T: Real> Sub<&$t<T>> for $t<T> {
+            type Output = Vector3<T>;
             #[inline]
-            fn sub(self, o: &$t) -> Vector3<f64> {
+            fn sub(self, o: &$t<T>) -> Vector3<T> {
                 self.0 - o.0
             }
         }

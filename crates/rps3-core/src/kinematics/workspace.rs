@@ -8,20 +8,21 @@
 
 use super::inverse::rotation;
 use crate::machine::Machine;
+use crate::scalar::Real;
 
 /// A closed interval of reachable platform heights, m.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ZRange {
+pub struct ZRange<T: Real = f64> {
     /// Lowest reachable z, m.
-    pub min: f64,
+    pub min: T,
     /// Highest reachable z, m.
-    pub max: f64,
+    pub max: T,
 }
 
 /// The z range reachable at tilt `(alpha, beta)` under the stroke and TOW
 /// limits (bounds included), or `None` if no z is (tilt outside the TOW,
 /// non-finite input, or the legs cannot reach).
-pub fn z_range(machine: &Machine, alpha: f64, beta: f64) -> Option<ZRange> {
+pub fn z_range<T: Real>(machine: &Machine<T>, alpha: T, beta: T) -> Option<ZRange<T>> {
     let lim = &machine.limits;
     if !alpha.is_finite() || !beta.is_finite() {
         return None;
@@ -41,11 +42,11 @@ pub fn z_range(machine: &Machine, alpha: f64, beta: f64) -> Option<ZRange> {
         }
         // Above the base: z + c_z ≥ 0; the shortest leg there is ρ.
         let z_low = if lmin * lmin > rho2 {
-            libm::sqrt(lmin * lmin - rho2) - c.z
+            (lmin * lmin - rho2).sqrt() - c.z
         } else {
             -c.z
         };
-        let z_high = libm::sqrt(lmax * lmax - rho2) - c.z;
+        let z_high = (lmax * lmax - rho2).sqrt() - c.z;
         lo = lo.max(z_low);
         hi = hi.min(z_high);
     }

@@ -1,0 +1,122 @@
+//! The scalar the firmware path computes in: [`Real`], implemented for `f32`
+//! (what a Cortex-M4F's single-precision FPU runs) and `f64` (the reference).
+//!
+//! Every type of the firmware path takes its scalar as a parameter that
+//! defaults to `f64` (`Pose<T = f64>`, `Machine<T = f64>`, …), so f64 code
+//! names no parameter at all. Constants are written once in f64 and rounded
+//! once into the scalar ([`Real::of`]); settings are converted once, at
+//! construction, with the types' `cast` methods.
+//!
+//! Where f32 needs care, the scalar says how small a thing can be resolved:
+//! [`Real::resolution`] scales tolerances (a forward-kinematics tolerance of
+//! 1e-14 m is below an f32 ulp at 0.3 m, ~3e-8 m).
+
+use core::fmt::Debug;
+use nalgebra::RealField;
+
+/// A real scalar of the firmware path: nalgebra's `RealField` (its
+/// arithmetic and `libm` functions), copyable, and convertible from the f64
+/// constants and settings it is given.
+pub trait Real: RealField + Copy + Default + Debug + 'static {
+    /// `x` rounded to this scalar (a constant or a setting, converted once).
+    fn of(x: f64) -> Self;
+    /// The value as f64 (exact for f32 and f64): errors and logs carry f64.
+    fn to_f64(self) -> f64;
+    /// Machine epsilon of the scalar (f32: 1.19e-7, f64: 2.22e-16).
+    fn epsilon() -> Self;
+    /// `(sin x, cos x)` as the firmware path computes them: f64 through
+    /// `libm` (as nalgebra's `sin_cos`); f32 by [`sin_cos_f32`], in f32
+    /// throughout (`libm`'s `sinf`/`cosf` work in f64 inside: on a
+    /// single-precision FPU that is software, ~2 000 instructions a pair).
+    fn sincos(self) -> (Self, Self);
+    /// The smallest length residual worth asking for at magnitude `scale`
+    /// (m): a few ulps of `scale`. Tolerances below it are raised to it.
+    fn resolution(scale: Self) -> Self {
+        Self::of(4.0) * Self::epsilon() * scale.abs()
+    }
+}
+
+impl Real for f64 {
+    #[inline(always)]
+    fn of(x: f64) -> Self {
+        x
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self
+    }
+    #[inline(always)]
+    fn epsilon() -> Self {
+        f64::EPSILON
+    }
+    #[inline(always)]
+    fn sincos(self) -> (Self, Self) {
+        nalgebra::ComplexField::sin_cos(self)
+    }
+}
+
+impl Real for f32 {
+    #[inline(always)]
+    fn of(x: f64) -> Self {
+        x as f32
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        f64::from(self)
+    }
+    #[inline(always)]
+    fn epsilon() -> Self {
+        f32::EPSILON
+    }
+    #[inline(always)]
+    fn sincos(self) -> (Self, Self) {
+        sin_cos_f32(self)
+    }
+}
+
+/// `π/2` in three parts for Cody–Waite reduction: the first two have few
+/// significant bits, so `k·PIO2_1` and `k·PIO2_2` are exact for `|k| < 2¹⁶`.
+const PIO2_1: f32 = 1.570_312_5;
+const PIO2_2: f32 = 4.837_513e-4;
+const PIO2_3: f32 = 7.549_79e-8;
+/// Beyond this `|x|` (rad) the reduction would lose its exactness; such an
+/// angle is no pose of any machine here (the API bounds angles to 1e3 rad).
+const SIN_COS_MAX: f32 = 1.0e4;
+
+/// `(sin x, cos x)` in pure f32: `x = k·π/2 + r`, `|r| ≤ π/4`, by
+/// three-part Cody–Waite reduction, then the minimax polynomials of Cephes'
+/// `sinf`/`cosf` on `r` and the quadrant's signs. Its error against
+/// f64 over `|x| ≤ 1e3` stays within one f32 ulp of 1, 1.2e-7 absolute
+/// (tested, `tests/precision.rs`). About 40 single-precision instructions on a
+/// Cortex-M4F. Non-finite `x` and `|x| > 1e4` give NaN.
+pub fn sin_cos_f32(x: f32) -> (f32, f32) {
+    let in_range = x.abs() <= SIN_COS_MAX; // false for NaN
+    if !in_range {
+        return (f32::NAN, f32::NAN);
+    }
+    // Nearest quadrant (round half away from zero; `as` truncates).
+    let k = (x * core::f32::consts::FRAC_2_PI + 0.5f32.copysign(x)) as i32;
+    let kf = k as f32;
+    let r = ((x - kf * PIO2_1) - kf * PIO2_2) - kf * PIO2_3;
+    let z = r * r;
+    let sin = r + r * z * (-1.666_665_5e-1 + z * (8.332_161e-3 + z * -1.951_529_6e-4));
+    let cos = 1.0 - 0.5 * z + z * z * (4.166_664_6e-2 + z * (-1.388_731_6e-3 + z * 2.443_315_7e-5));
+    match k & 3 {
+        0 => (sin, cos),
+        1 => (cos, -sin),
+        2 => (-sin, -cos),
+        _ => (-cos, sin),
+    }
+}
+
+/// `Vector3<f64>` to any scalar, component by component.
+#[inline]
+pub fn vector<T: Real>(v: &nalgebra::Vector3<f64>) -> nalgebra::Vector3<T> {
+    v.map(T::of)
+}
+
+/// Any scalar's `Vector3` to f64.
+#[inline]
+pub fn vector_f64<T: Real>(v: &nalgebra::Vector3<T>) -> nalgebra::Vector3<f64> {
+    v.map(T::to_f64)
+}

@@ -1,0 +1,184 @@
+//! f32 against f64: the one generic firmware path in both precisions. The
+//! f64 result is the reference; each test states the bound f32 must hold.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests may panic
+mod common;
+
+use common::{random_feasible_pose, rng};
+use nalgebra::Vector3;
+use rps3_core::kinematics::{
+    exact::ExactModel, forward_kinematics, inverse_kinematics, leg_lengths, length_jacobian,
+    ForwardOptions, KinematicModel, LegLengths, Pose, ThesisModel,
+};
+use rps3_core::Machine;
+
+/// Every pose of a 13³ grid over the total orientation workspace whose legs
+/// are inside the stroke (the workspace of Fig. 2.22).
+fn workspace_grid(m: &Machine) -> Vec<Pose> {
+    let n = 13;
+    let at = |k: usize, r: &rps3_core::machine::Range| {
+        r.min + (r.max - r.min) * (k as f64 + 0.5) / n as f64
+    };
+    let mut out = Vec::new();
+    for iz in 0..n {
+        for ia in 0..n {
+            for ib in 0..n {
+                let q = Pose::new(
+                    at(iz, &m.limits.z),
+                    at(ia, &m.limits.alpha),
+                    at(ib, &m.limits.beta),
+                );
+                if inverse_kinematics(m, &q).is_ok() {
+                    out.push(q);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Per-cycle motions a warm start sees: a 1 kHz and a 10 ms servo on the
+/// fastest thesis paths (z 5 mm/s, tilts 0.2 rad/s), both directions.
+fn warm_offsets() -> [Vector3<f64>; 4] {
+    [
+        Vector3::new(5e-6, 2e-4, -2e-4),
+        Vector3::new(-5e-6, -2e-4, 2e-4),
+        Vector3::new(5e-5, 2e-3, 2e-3),
+        Vector3::new(-5e-5, -2e-3, -2e-3),
+    ]
+}
+
+#[test]
+fn f32_forward_kinematics_agrees_with_f64_over_the_workspace_grid() {
+    let m64 = Machine::thesis();
+    let m32: Machine<f32> = m64.cast();
+    let grid = workspace_grid(&m64);
+    assert!(grid.len() > 500, "{} grid poses", grid.len());
+    let (mut worst_z, mut worst_angle, mut most_iterations) = (0.0f64, 0.0f64, 0);
+    for q in &grid {
+        let l64 = leg_lengths(&m64, q);
+        let l32: LegLengths<f32> = l64.cast();
+        for d in warm_offsets() {
+            let guess = *q - d;
+            let exact =
+                forward_kinematics(&ThesisModel, &m64, &l64, &guess, &ForwardOptions::servo())
+                    .unwrap();
+            let sol = forward_kinematics(
+                &ThesisModel,
+                &m32,
+                &l32,
+                &guess.cast(),
+                &ForwardOptions::servo(),
+            )
+            .unwrap_or_else(|e| panic!("f32 FK at {q:?} from {guess:?}: {e}"));
+            let p: Pose = sol.pose.cast();
+            worst_z = worst_z.max((p.z() - exact.pose.z()).abs());
+            worst_angle = worst_angle
+                .max((p.alpha() - exact.pose.alpha()).abs())
+                .max((p.beta() - exact.pose.beta()).abs());
+            most_iterations = most_iterations.max(sol.iterations);
+        }
+    }
+    eprintln!(
+        "f32 FK, {} poses x 4 warm starts: z within {worst_z:e} m, angles {worst_angle:e} rad, \
+         at most {most_iterations} iterations",
+        grid.len()
+    );
+    assert!(worst_z <= 1e-7, "z off by {worst_z:e} m");
+    assert!(worst_angle <= 1e-6, "angle off by {worst_angle:e} rad");
+    // The cap (8) never acts: a warm start converges in a few steps.
+    assert!(most_iterations <= 4, "{most_iterations} iterations");
+}
+
+#[test]
+fn f32_forward_kinematics_stops_at_the_rounding_floor_instead_of_the_cap() {
+    // Lengths of an exact pose, f32 guess equal to it: the residual is
+    // rounding only; FK must accept it (0 or 1 steps), not step to the cap.
+    let m64 = Machine::thesis();
+    let m32: Machine<f32> = m64.cast();
+    let mut r = rng(32);
+    for _ in 0..200 {
+        let q = random_feasible_pose(&m64, &mut r);
+        let l32: LegLengths<f32> = leg_lengths(&m64, &q).cast();
+        let sol = forward_kinematics(
+            &ThesisModel,
+            &m32,
+            &l32,
+            &q.cast(),
+            &ForwardOptions::servo(),
+        )
+        .unwrap();
+        assert!(sol.iterations <= 2, "{} iterations", sol.iterations);
+    }
+    // The servo tolerance is one ulp of 0.35 m in f32, 1e-14 m in f64.
+    assert_eq!(
+        ForwardOptions::<f32>::servo().tolerance,
+        f32::EPSILON * 0.35
+    );
+    assert_eq!(ForwardOptions::<f64>::servo().tolerance, 1e-14);
+}
+
+#[test]
+fn f32_inverse_kinematics_and_jacobian_track_f64() {
+    let m64 = Machine::thesis();
+    let m32: Machine<f32> = m64.cast();
+    let mut r = rng(33);
+    for _ in 0..500 {
+        let q = random_feasible_pose(&m64, &mut r);
+        let q32: Pose<f32> = q.cast();
+        let l64 = leg_lengths(&m64, &q);
+        let l32: LegLengths = leg_lengths(&m32, &q32).cast();
+        // Lengths: a few ulps of 0.3 m in f32 (ulp 3e-8 m).
+        assert!((l32 - l64).amax() < 1e-7, "{:e}", (l32 - l64).amax());
+        let j64 = length_jacobian(&m64, &q);
+        let j32 = length_jacobian(&m32, &q32).map(f64::from);
+        assert!(
+            (j32 - j64).amax() < 1e-6 * j64.amax(),
+            "{:e}",
+            (j32 - j64).amax()
+        );
+    }
+}
+
+#[test]
+fn f32_exact_model_tracks_f64() {
+    let m64 = Machine::thesis();
+    let m32: Machine<f32> = m64.cast();
+    let model = ExactModel::default();
+    let mut r = rng(34);
+    for _ in 0..100 {
+        let q = random_feasible_pose(&m64, &mut r);
+        let (l64, _) = model.lengths_and_jacobian(&m64, &q).unwrap();
+        let (l32, _) = model.lengths_and_jacobian(&m32, &q.cast()).unwrap();
+        let l32: LegLengths = l32.cast();
+        assert!((l32 - l64).amax() < 2e-7, "{:e}", (l32 - l64).amax());
+        let guess = q - Vector3::new(1e-5, 1e-3, -1e-3);
+        let fk = model
+            .forward(&m32, &l64.cast(), &guess.cast(), &ForwardOptions::servo())
+            .unwrap();
+        let p: Pose = fk.pose.cast();
+        assert!((p - q).amax() < 2e-6, "{:e}", (p - q).amax());
+    }
+}
+
+#[test]
+fn f32_sine_and_cosine_are_within_one_ulp_of_one_of_f64() {
+    use rps3_core::scalar::sin_cos_f32;
+    let mut worst = 0.0f64;
+    // Dense over the poses' range, sparser out to the API's angle bound.
+    let xs = (-200_000..=200_000)
+        .map(|k| k as f64 * 1e-5)
+        .chain((-100_000..=100_000).map(|k| k as f64 * 1e-2));
+    for x in xs {
+        let x32 = x as f32;
+        let (s, c) = sin_cos_f32(x32);
+        let (s64, c64) = libm::sincos(f64::from(x32));
+        worst = worst
+            .max((f64::from(s) - s64).abs())
+            .max((f64::from(c) - c64).abs());
+    }
+    eprintln!("sin_cos_f32: largest error {worst:e}");
+    assert!(worst <= f64::from(f32::EPSILON), "{worst:e}");
+    assert!(sin_cos_f32(f32::NAN).0.is_nan() && sin_cos_f32(f32::INFINITY).1.is_nan());
+    assert!(sin_cos_f32(2e4).0.is_nan());
+    assert_eq!(sin_cos_f32(0.0), (0.0, 1.0));
+}
