@@ -24,6 +24,8 @@ pub trait Real: RealField + Copy + Default + Debug + 'static {
     fn to_f64(self) -> f64;
     /// Machine epsilon of the scalar (f32: 1.19e-7, f64: 2.22e-16).
     fn epsilon() -> Self;
+    /// Whether the value is NaN.
+    fn is_nan(self) -> bool;
     /// `(sin x, cos x)` as the firmware path computes them: f64 through
     /// `libm` (as nalgebra's `sin_cos`); f32 by [`sin_cos_f32`], in f32
     /// throughout (`libm`'s `sinf`/`cosf` work in f64 inside: on a
@@ -50,6 +52,10 @@ impl Real for f64 {
         f64::EPSILON
     }
     #[inline(always)]
+    fn is_nan(self) -> bool {
+        f64::is_nan(self)
+    }
+    #[inline(always)]
     fn sincos(self) -> (Self, Self) {
         nalgebra::ComplexField::sin_cos(self)
     }
@@ -67,6 +73,10 @@ impl Real for f32 {
     #[inline(always)]
     fn epsilon() -> Self {
         f32::EPSILON
+    }
+    #[inline(always)]
+    fn is_nan(self) -> bool {
+        f32::is_nan(self)
     }
     #[inline(always)]
     fn sincos(self) -> (Self, Self) {
@@ -120,3 +130,22 @@ pub fn vector<T: Real>(v: &nalgebra::Vector3<f64>) -> nalgebra::Vector3<T> {
 pub fn vector_f64<T: Real>(v: &nalgebra::Vector3<T>) -> nalgebra::Vector3<f64> {
     v.map(T::to_f64)
 }
+
+/// `cast::<U>()` for a struct generic over the scalar: each field named with
+/// how it converts — `scalar` (rounded once), `vector` (each component),
+/// `cast` (its own `cast`), `copy` (no number in it).
+macro_rules! impl_cast {
+    ($ty:ident { $($field:ident: $kind:ident),* $(,)? }) => {
+        impl<T: $crate::scalar::Real> $ty<T> {
+            /// The same value in another scalar (every number rounded once).
+            pub fn cast<U: $crate::scalar::Real>(&self) -> $ty<U> {
+                $ty { $($field: impl_cast!(@$kind self.$field),)* }
+            }
+        }
+    };
+    (@scalar $e:expr) => { U::of($crate::scalar::Real::to_f64($e)) };
+    (@vector $e:expr) => { $e.map(|c| U::of($crate::scalar::Real::to_f64(c))) };
+    (@cast $e:expr) => { $e.cast() };
+    (@copy $e:expr) => { $e };
+}
+pub(crate) use impl_cast;

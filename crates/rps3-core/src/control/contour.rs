@@ -22,6 +22,7 @@
 
 use crate::kinematics::{KinematicModel, LegLengths, Pose};
 use crate::machine::Machine;
+use crate::scalar::{impl_cast, Real};
 use nalgebra::Vector3;
 
 /// Thresholds of the contour-error computation.
@@ -32,11 +33,11 @@ use nalgebra::Vector3;
 /// sensor, or at standstill V̄ follows quantization noise
 /// ([`ContourOptions::for_sensor`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ContourOptions {
+pub struct ContourOptions<T: Real = f64> {
     /// Threshold on `|ż_a + ż_d|` for the path (z) part, m/s.
-    pub min_speed_path: f64,
+    pub min_speed_path: T,
     /// Threshold on `|(α̇, β̇)_a + (α̇, β̇)_d|` for the orientation part, rad/s.
-    pub min_speed_orientation: f64,
+    pub min_speed_orientation: T,
     /// Which rates define the path direction V̄.
     pub direction: ContourDirection,
 }
@@ -63,18 +64,18 @@ pub enum ContourDirection {
 /// below 1e-9 are floating-point residue of forward kinematics, not motion.
 pub const IDEAL_SENSOR_MIN_SPEED: f64 = 1e-9;
 
-impl Default for ContourOptions {
+impl<T: Real> Default for ContourOptions<T> {
     /// The ideal-sensor floor for both parts.
     fn default() -> Self {
         Self {
-            min_speed_path: IDEAL_SENSOR_MIN_SPEED,
-            min_speed_orientation: IDEAL_SENSOR_MIN_SPEED,
+            min_speed_path: T::of(IDEAL_SENSOR_MIN_SPEED),
+            min_speed_orientation: T::of(IDEAL_SENSOR_MIN_SPEED),
             direction: ContourDirection::Thesis,
         }
     }
 }
 
-impl ContourOptions {
+impl<T: Real> ContourOptions<T> {
     /// Thresholds above the rate noise of a leg sensor with `resolution`
     /// (m, quantization step; 0 for none) and Gaussian noise `noise_std` (m),
     /// differenced every `dt` s, on a platform whose joint circle has radius
@@ -92,68 +93,97 @@ impl ContourOptions {
     /// Never below [`IDEAL_SENSOR_MIN_SPEED`]. With the thesis's 1 µm scale at
     /// T = 10 ms: 2e-4 m/s and 1.9e-3 rad/s, well below the trajectories'
     /// 0.18 rad/s tilt rate and above the standstill noise.
-    pub fn for_sensor(resolution: f64, noise_std: f64, dt: f64, platform_radius: f64) -> Self {
-        let r = if resolution.is_finite() && resolution > 0.0 {
+    pub fn for_sensor(resolution: T, noise_std: T, dt: T, platform_radius: T) -> Self {
+        let r = if resolution.is_finite() && resolution > T::zero() {
             resolution
         } else {
-            0.0
+            T::zero()
         };
-        let s = if noise_std.is_finite() && noise_std > 0.0 {
+        let s = if noise_std.is_finite() && noise_std > T::zero() {
             noise_std
         } else {
-            0.0
+            T::zero()
         };
-        let eps = if dt.is_finite() && dt > 0.0 {
-            (r + 3.0 * core::f64::consts::SQRT_2 * s) / dt
+        let eps = if dt.is_finite() && dt > T::zero() {
+            (r + T::of(3.0 * core::f64::consts::SQRT_2) * s) / dt
         } else {
-            0.0
+            T::zero()
         };
-        let rho = if platform_radius.is_finite() && platform_radius > 0.0 {
+        let rho = if platform_radius.is_finite() && platform_radius > T::zero() {
             platform_radius
         } else {
-            1.0
+            T::one()
         };
         Self {
-            min_speed_path: (2.0 * eps).max(IDEAL_SENSOR_MIN_SPEED),
-            min_speed_orientation: (2.0 * eps / rho).max(IDEAL_SENSOR_MIN_SPEED),
+            min_speed_path: (T::of(2.0) * eps).max(T::of(IDEAL_SENSOR_MIN_SPEED)),
+            min_speed_orientation: (T::of(2.0) * eps / rho).max(T::of(IDEAL_SENSOR_MIN_SPEED)),
             direction: ContourDirection::Thesis,
         }
+    }
+
+    /// The thresholds raised to the rate noise of the scalar itself: a rate
+    /// is a backward difference of poses over `dt`, and a pose is resolved
+    /// to a few ulps of the leg lengths (f32 at 0.35 m: 1.7e-7 m), so rates
+    /// below `2·resolution/dt` (and `/ρ` for tilts, ρ = 0.105 m) are
+    /// rounding, not motion. In f64 that is ~1e-12: the thresholds stand.
+    pub fn above_rounding(mut self, dt: T) -> Self {
+        if dt.is_finite() && dt > T::zero() {
+            let eps = T::of(2.0) * T::resolution(T::of(0.35)) / dt;
+            self.min_speed_path = self.min_speed_path.max(eps);
+            self.min_speed_orientation = self.min_speed_orientation.max(eps / T::of(0.105));
+        }
+        self
     }
 
     /// Whether both thresholds are finite and non-negative.
     pub fn is_valid(&self) -> bool {
         [self.min_speed_path, self.min_speed_orientation]
             .iter()
-            .all(|x| x.is_finite() && *x >= 0.0)
+            .all(|x| x.is_finite() && *x >= T::zero())
     }
 }
 
+impl_cast!(ContourOptions {
+    min_speed_path: scalar,
+    min_speed_orientation: scalar,
+    direction: copy,
+});
+
 /// Tracking and contour error at one instant, in pose coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ContourError {
+pub struct ContourError<T: Real = f64> {
     /// Tracking error `q_d − q_a = (E_z, E_α, E_β)`.
-    pub tracking: Vector3<f64>,
+    pub tracking: Vector3<T>,
     /// Contour error `(E_rz, E_orα, E_orβ)` (3.13).
-    pub contour: Vector3<f64>,
+    pub contour: Vector3<T>,
     /// Whether the path direction V̄ was defined (false: fallback used).
     pub path_direction_defined: bool,
     /// Whether the orientation direction V̄_o was defined.
     pub orientation_direction_defined: bool,
     /// V̄ of the path part (unit, or zero when undefined), `(x, y, z)`.
-    pub path_direction: Vector3<f64>,
+    pub path_direction: Vector3<T>,
     /// V̄_o of the orientation part (unit, or zero when undefined), `(α, β, γ)`.
-    pub orientation_direction: Vector3<f64>,
+    pub orientation_direction: Vector3<T>,
 }
 
-impl ContourError {
+impl_cast!(ContourError {
+    tracking: vector,
+    contour: vector,
+    path_direction_defined: copy,
+    orientation_direction_defined: copy,
+    path_direction: vector,
+    orientation_direction: vector,
+});
+
+impl<T: Real> ContourError<T> {
     /// The part of a pose-space vector `v = (z, α, β)` normal to the path:
     /// `(I − V̄V̄ᵀ)` applied to the path and orientation parts separately
     /// (identity where a direction is undefined). CCPM keeps its accumulated
     /// precompensation in this space: a component along the path is a lead or
     /// lag that the contour error cannot see, so it would drift unobserved.
-    pub fn normal_part(&self, v: &Vector3<f64>) -> Vector3<f64> {
-        let p = Vector3::new(0.0, 0.0, v[0]);
-        let o = Vector3::new(v[1], v[2], 0.0);
+    pub fn normal_part(&self, v: &Vector3<T>) -> Vector3<T> {
+        let p = Vector3::new(T::zero(), T::zero(), v[0]);
+        let o = Vector3::new(v[1], v[2], T::zero());
         let pn = p - self.path_direction * p.dot(&self.path_direction);
         let on = o - self.orientation_direction * o.dot(&self.orientation_direction);
         Vector3::new(pn.z, on.x, on.y)
@@ -161,7 +191,7 @@ impl ContourError {
 
     /// [`ContourError::normal_part`] when `project`, else `v` unchanged (the
     /// CCPM accumulators with and without this project's projection).
-    pub fn normal_part_if(&self, project: bool, v: &Vector3<f64>) -> Vector3<f64> {
+    pub fn normal_part_if(&self, project: bool, v: &Vector3<T>) -> Vector3<T> {
         if project {
             self.normal_part(v)
         } else {
@@ -172,11 +202,11 @@ impl ContourError {
 
 /// `E − (E·V̄)V̄` with `V̄` from `rate_sum`, or `E` at standstill (3.5), (3.11).
 /// Returns the contour vector and V̄ (zero when undefined).
-pub fn normal_component(
-    error: &Vector3<f64>,
-    rate_sum: &Vector3<f64>,
-    min_speed: f64,
-) -> (Vector3<f64>, Vector3<f64>) {
+pub fn normal_component<T: Real>(
+    error: &Vector3<T>,
+    rate_sum: &Vector3<T>,
+    min_speed: T,
+) -> (Vector3<T>, Vector3<T>) {
     let speed = rate_sum.norm();
     if speed.is_finite() && speed > min_speed {
         let v = rate_sum / speed;
@@ -188,29 +218,29 @@ pub fn normal_component(
 
 /// Contour error of the thesis model, whose path is `P = (0, 0, z)` and
 /// orientation `O = (α, β, 0)`.
-pub fn contour_error(
-    desired: &Pose,
-    desired_rate: &Vector3<f64>,
-    actual: &Pose,
-    actual_rate: &Vector3<f64>,
-    options: &ContourOptions,
-) -> ContourError {
+pub fn contour_error<T: Real>(
+    desired: &Pose<T>,
+    desired_rate: &Vector3<T>,
+    actual: &Pose<T>,
+    actual_rate: &Vector3<T>,
+    options: &ContourOptions<T>,
+) -> ContourError<T> {
     let tracking = desired - actual;
-    let e_path = Vector3::new(0.0, 0.0, tracking[0]);
-    let e_or = Vector3::new(tracking[1], tracking[2], 0.0);
+    let e_path = Vector3::new(T::zero(), T::zero(), tracking[0]);
+    let e_or = Vector3::new(tracking[1], tracking[2], T::zero());
     let mut rate = desired_rate + actual_rate;
     if options.direction == ContourDirection::Reference {
         // The desired rate alone, per part, where it is defined.
-        if libm::fabs(desired_rate[0]) > options.min_speed_path {
+        if desired_rate[0].abs() > options.min_speed_path {
             rate[0] = desired_rate[0];
         }
-        if libm::hypot(desired_rate[1], desired_rate[2]) > options.min_speed_orientation {
+        if desired_rate[1].hypot(desired_rate[2]) > options.min_speed_orientation {
             rate[1] = desired_rate[1];
             rate[2] = desired_rate[2];
         }
     }
-    let v_path = Vector3::new(0.0, 0.0, rate[0]);
-    let v_or = Vector3::new(rate[1], rate[2], 0.0);
+    let v_path = Vector3::new(T::zero(), T::zero(), rate[0]);
+    let v_or = Vector3::new(rate[1], rate[2], T::zero());
     let (er, vp) = normal_component(&e_path, &v_path, options.min_speed_path);
     let (eo, vo) = normal_component(&e_or, &v_or, options.min_speed_orientation);
     ContourError {
@@ -224,13 +254,13 @@ pub fn contour_error(
 }
 
 /// Leg contour error (3.14): `model.lengths(q_a + E_r) − measured`.
-pub fn leg_contour_error<K: KinematicModel + ?Sized>(
+pub fn leg_contour_error<T: Real, K: KinematicModel<T> + ?Sized>(
     model: &K,
-    machine: &Machine,
-    actual: &Pose,
-    contour: &Vector3<f64>,
-    measured: &LegLengths,
-) -> crate::Result<Vector3<f64>> {
+    machine: &Machine<T>,
+    actual: &Pose<T>,
+    contour: &Vector3<T>,
+    measured: &LegLengths<T>,
+) -> crate::Result<Vector3<T>> {
     Ok(model.lengths(machine, &(actual + contour))? - measured)
 }
 
@@ -243,7 +273,7 @@ mod tests {
 
     #[test]
     fn zero_on_the_path_and_orthogonal_to_the_direction() {
-        let o = ContourOptions::default();
+        let o = ContourOptions::<f64>::default();
         let q = Pose::new(0.27, 0.1, 0.2);
         let v = Vector3::new(0.0, 0.3, -0.1);
         let c = contour_error(&q, &v, &q, &v, &o);
@@ -269,7 +299,7 @@ mod tests {
 
     #[test]
     fn standstill_falls_back_to_the_whole_error() {
-        let o = ContourOptions::default();
+        let o = ContourOptions::<f64>::default();
         let q = Pose::new(0.27, 0.0, 0.0);
         let a = q + Vector3::new(1e-5, 1e-3, -2e-3);
         let z = Vector3::zeros();
@@ -290,7 +320,7 @@ mod tests {
         let actual = q + Vector3::new(0.0, 0.004, -0.003);
         // A late, noisy actual rate tilts the thesis's V̄ …
         let lagging = Vector3::new(0.0, 0.25, -0.02);
-        let thesis = ContourOptions::default();
+        let thesis = ContourOptions::<f64>::default();
         let reference = ContourOptions {
             direction: ContourDirection::Reference,
             ..thesis
@@ -313,7 +343,7 @@ mod tests {
     fn sensor_thresholds_sit_above_quantization_rate_noise() {
         let m = Machine::thesis();
         let (r, dt) = (1e-6, 0.01);
-        let o = ContourOptions::for_sensor(r, 0.0, dt, 0.105);
+        let o = ContourOptions::<f64>::for_sensor(r, 0.0, dt, 0.105);
         assert!((o.min_speed_path - 2e-4).abs() < 1e-12);
         // Rest at a pose, measurements quantized: the pose rate from
         // differencing two quantized readings one step apart stays below.
@@ -334,7 +364,7 @@ mod tests {
         let _ = l0;
         // Ideal sensor: the floor.
         let ideal = ContourOptions::for_sensor(0.0, 0.0, dt, 0.105);
-        assert_eq!(ideal, ContourOptions::default());
+        assert_eq!(ideal, ContourOptions::<f64>::default());
         // A trajectory's tilt rate (0.18 rad/s on trajectory 2) is far above.
         assert!(o.min_speed_orientation < 0.01);
     }

@@ -13,38 +13,39 @@ use crate::kinematics::{
     check_lengths, checked_lengths, ForwardOptions, KinematicModel, LegLengths, Pose,
 };
 use crate::machine::Machine;
+use crate::scalar::Real;
 use crate::trajectory::TrajectorySample;
 use nalgebra::Vector3;
 
 /// Pose estimate carried from cycle to cycle.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PoseEstimator {
+pub struct PoseEstimator<T: Real = f64> {
     /// Last pose (the next warm start).
-    pub pose: Pose,
+    pub pose: Pose<T>,
     /// Last leg lengths.
-    pub lengths: LegLengths,
+    pub lengths: LegLengths<T>,
     /// Last pose rate (backward difference), for the next warm start.
-    pub rate: Vector3<f64>,
+    pub rate: Vector3<T>,
     /// Cycles since reset.
     pub cycles: u64,
 }
 
 /// One cycle's estimate.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Estimate {
+pub struct Estimate<T: Real = f64> {
     /// Pose from forward kinematics.
-    pub pose: Pose,
+    pub pose: Pose<T>,
     /// Pose rate by backward difference (zero in the first cycle).
-    pub pose_rate: Vector3<f64>,
+    pub pose_rate: Vector3<T>,
     /// Leg rates by backward difference, m/s.
-    pub length_rate: Vector3<f64>,
+    pub length_rate: Vector3<T>,
     /// Forward-kinematics iterations.
     pub iterations: u32,
 }
 
-impl PoseEstimator {
+impl<T: Real> PoseEstimator<T> {
     /// At rest at `pose` with `lengths`.
-    pub fn new(pose: Pose, lengths: LegLengths) -> Self {
+    pub fn new(pose: Pose<T>, lengths: LegLengths<T>) -> Self {
         Self {
             pose,
             lengths,
@@ -55,14 +56,14 @@ impl PoseEstimator {
 
     /// Check `measured`, solve forward kinematics, difference for rates.
     /// The estimator only advances on success.
-    pub fn update<K: KinematicModel + ?Sized>(
+    pub fn update<K: KinematicModel<T> + ?Sized>(
         &mut self,
         model: &K,
-        machine: &Machine,
-        measured: &LegLengths,
-        options: &ForwardOptions,
-        dt: f64,
-    ) -> Result<Estimate, Fault> {
+        machine: &Machine<T>,
+        measured: &LegLengths<T>,
+        options: &ForwardOptions<T>,
+        dt: T,
+    ) -> Result<Estimate<T>, Fault> {
         check_lengths(machine, measured).map_err(|error| Fault {
             cause: FaultCause::Measurement,
             error,
@@ -99,35 +100,35 @@ impl PoseEstimator {
 
 /// What every law computes before its own part of the cycle.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CycleFront {
+pub struct CycleFront<T: Real = f64> {
     /// Pose estimate and rates.
-    pub estimate: Estimate,
+    pub estimate: Estimate<T>,
     /// Checked `IK(q_d)`, m.
-    pub reference_lengths: LegLengths,
+    pub reference_lengths: LegLengths<T>,
     /// Tracking and contour error.
-    pub error: ContourError,
+    pub error: ContourError<T>,
     /// Leg contour error (3.14), m.
-    pub leg_contour_error: Vector3<f64>,
+    pub leg_contour_error: Vector3<T>,
 }
 
-impl PoseEstimator {
+impl<T: Real> PoseEstimator<T> {
     /// The shared front half of a control cycle: measurement checks, forward
     /// kinematics, the checked reference, tracking and contour error (3.13)
     /// and leg contour error (3.14). `diag` is filled in place as far as the
     /// cycle gets (the caller returns it, so nothing large is copied); a
     /// failure comes back as the fault to enter.
     #[allow(clippy::too_many_arguments)]
-    pub fn front<K: KinematicModel + ?Sized>(
+    pub fn front<K: KinematicModel<T> + ?Sized>(
         &mut self,
         model: &K,
-        machine: &Machine,
-        reference: &TrajectorySample,
-        measured: &LegLengths,
-        forward: &ForwardOptions,
-        contour: &ContourOptions,
-        dt: f64,
-        diag: &mut Diagnostics,
-    ) -> Result<CycleFront, Fault> {
+        machine: &Machine<T>,
+        reference: &TrajectorySample<T>,
+        measured: &LegLengths<T>,
+        forward: &ForwardOptions<T>,
+        contour: &ContourOptions<T>,
+        dt: T,
+        diag: &mut Diagnostics<T>,
+    ) -> Result<CycleFront<T>, Fault> {
         let est = self.update(model, machine, measured, forward, dt)?;
         diag.pose = est.pose;
         diag.pose_rate = est.pose_rate;
@@ -165,11 +166,11 @@ impl PoseEstimator {
 
 /// Leg lengths of the reference pose, checked: finite reference (pose, rate
 /// and acceleration) inside the stroke and TOW limits. Shared by every law.
-pub fn reference_lengths<K: KinematicModel + ?Sized>(
+pub fn reference_lengths<T: Real, K: KinematicModel<T> + ?Sized>(
     model: &K,
-    machine: &Machine,
-    reference: &TrajectorySample,
-) -> CoreResult<LegLengths> {
+    machine: &Machine<T>,
+    reference: &TrajectorySample<T>,
+) -> CoreResult<LegLengths<T>> {
     let finite = reference
         .q
         .iter()

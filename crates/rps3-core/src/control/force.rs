@@ -40,6 +40,7 @@ use crate::dynamics::joint_space_model;
 use crate::error::{Error, Result};
 use crate::kinematics::{leg_motion, ForwardOptions, KinematicModel, LegLengths, Pose};
 use crate::machine::Machine;
+use crate::scalar::{impl_cast, Real};
 use nalgebra::Vector3;
 
 /// Which force law.
@@ -66,22 +67,22 @@ impl ForceLaw {
 
 /// Gains of the computed-torque laws.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ForceGains {
+pub struct ForceGains<T: Real = f64> {
     /// Position gain K_p, 1/s².
-    pub kp: f64,
+    pub kp: T,
     /// Velocity gain K_v, 1/s.
-    pub kv: f64,
+    pub kv: T,
     /// Contour PI proportional gain, 1/s².
-    pub contour_p: f64,
+    pub contour_p: T,
     /// Contour PI integral gain, 1/s³.
-    pub contour_i: f64,
+    pub contour_i: T,
     /// Precompensation K_v, 1/s.
-    pub precompensation_p: f64,
+    pub precompensation_p: T,
     /// Precompensation K_i, 1/s².
-    pub precompensation_i: f64,
+    pub precompensation_i: T,
 }
 
-impl ForceGains {
+impl<T: Real> ForceGains<T> {
     /// Whether every gain is finite.
     pub fn is_valid(&self) -> bool {
         [
@@ -97,28 +98,37 @@ impl ForceGains {
     }
 }
 
+impl_cast!(ForceGains {
+    kp: scalar,
+    kv: scalar,
+    contour_p: scalar,
+    contour_i: scalar,
+    precompensation_p: scalar,
+    precompensation_i: scalar,
+});
+
 /// Default leg force limit of the force and hybrid laws, N.
 pub const MAX_FORCE: f64 = 500.0;
 
 /// Configuration of a computed-torque controller.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ForceConfig {
+pub struct ForceConfig<T: Real = f64> {
     /// The law.
     pub law: ForceLaw,
     /// Gains.
-    pub gains: ForceGains,
+    pub gains: ForceGains<T>,
     /// Control period, s.
-    pub dt: f64,
+    pub dt: T,
     /// Leg force limit, N (the final clamp).
-    pub max_force: f64,
+    pub max_force: T,
     /// Contour-error thresholds.
-    pub contour: ContourOptions,
+    pub contour: ContourOptions<T>,
     /// Forward-kinematics settings (servo default: cap 8).
-    pub forward: ForwardOptions,
+    pub forward: ForwardOptions<T>,
     /// Safe stop after a fault (ramp to the gravity forces by default).
-    pub safe_stop: SafeStop,
+    pub safe_stop: SafeStop<T>,
     /// Back-calculation gain of the anti-windup, `[0, 1]`.
-    pub anti_windup: f64,
+    pub anti_windup: T,
     /// FC+CCPM: keep the accumulated precompensation normal to the path (this
     /// project's change; `false` is the thesis's FC+CCPM).
     pub projection: bool,
@@ -130,7 +140,8 @@ pub struct ForceConfig {
 }
 
 impl ForceConfig {
-    /// Defaults: T = 0.01 s, force limit 500 N.
+    /// Defaults: T = 0.01 s, force limit 500 N (in f64; `cast` gives
+    /// another scalar's).
     pub fn new(law: ForceLaw, gains: ForceGains) -> Self {
         let servo = ServoConfig::new(0.01, MAX_FORCE);
         Self {
@@ -146,9 +157,24 @@ impl ForceConfig {
             reference_feedforward: true,
         }
     }
+}
 
+impl_cast!(ForceConfig {
+    law: copy,
+    gains: cast,
+    dt: scalar,
+    max_force: scalar,
+    contour: cast,
+    forward: cast,
+    safe_stop: cast,
+    anti_windup: scalar,
+    projection: copy,
+    reference_feedforward: copy,
+});
+
+impl<T: Real> ForceConfig<T> {
     /// The shared part.
-    pub fn servo(&self) -> ServoConfig {
+    pub fn servo(&self) -> ServoConfig<T> {
         ServoConfig {
             dt: self.dt,
             max_command: self.max_force,
@@ -168,23 +194,23 @@ impl ForceConfig {
 
 /// The computed-torque laws as a [`Law`]: gains and state.
 #[derive(Clone, Copy, Debug)]
-pub struct ComputedTorque {
+pub struct ComputedTorque<T: Real = f64> {
     /// The law.
     pub law: ForceLaw,
     /// Gains.
-    pub gains: ForceGains,
+    pub gains: ForceGains<T>,
     /// FC+CCPM: project the accumulators normal to the path.
     pub projection: bool,
     /// Feed `l̇_d`, `l̈_d` forward ([`ForceConfig::reference_feedforward`]).
     pub reference_feedforward: bool,
-    leg_contour_integral: Vector3<f64>,
-    contour_integral: Vector3<f64>,
-    precompensation: Vector3<f64>,
+    leg_contour_integral: Vector3<T>,
+    contour_integral: Vector3<T>,
+    precompensation: Vector3<T>,
 }
 
-impl ComputedTorque {
+impl<T: Real> ComputedTorque<T> {
     /// The law part of `config`, in its initial state.
-    pub fn new(config: &ForceConfig) -> Self {
+    pub fn new(config: &ForceConfig<T>) -> Self {
         Self {
             law: config.law,
             gains: config.gains,
@@ -198,7 +224,11 @@ impl ComputedTorque {
 }
 
 /// The force a force law ramps to after a fault.
-pub(crate) fn stop_force(machine: &Machine, pose: &Pose, target: ForceStopTarget) -> Vector3<f64> {
+pub(crate) fn stop_force<T: Real>(
+    machine: &Machine<T>,
+    pose: &Pose<T>,
+    target: ForceStopTarget,
+) -> Vector3<T> {
     let z = Vector3::zeros();
     match target {
         ForceStopTarget::Zero => z,
@@ -209,13 +239,13 @@ pub(crate) fn stop_force(machine: &Machine, pose: &Pose, target: ForceStopTarget
 }
 
 /// The force-law stop: a ramp from the last command to the stop force.
-pub(crate) fn ramp_stop<K>(input: &StopInput<'_, K>) -> Vector3<f64> {
+pub(crate) fn ramp_stop<T: Real, K>(input: &StopInput<'_, K, T>) -> Vector3<T> {
     let target = stop_force(input.machine, &input.hold_pose, input.stop.force_target);
     let s = input.stop.fraction(input.since_fault);
     input.fault_command + (target - input.fault_command) * s
 }
 
-impl Law for ComputedTorque {
+impl<T: Real> Law<T> for ComputedTorque<T> {
     fn name(&self) -> &'static str {
         self.law.name()
     }
@@ -227,28 +257,28 @@ impl Law for ComputedTorque {
         Ok(())
     }
 
-    fn reset<K: KinematicModel>(
+    fn reset<K: KinematicModel<T>>(
         &mut self,
         _model: &K,
-        _machine: &Machine,
-        _start: &Pose,
-        _start_lengths: &LegLengths,
+        _machine: &Machine<T>,
+        _start: &Pose<T>,
+        _start_lengths: &LegLengths<T>,
     ) {
         self.leg_contour_integral = Vector3::zeros();
         self.contour_integral = Vector3::zeros();
         self.precompensation = Vector3::zeros();
     }
 
-    fn initial_command(&self, machine: &Machine, start: &Pose) -> Vector3<f64> {
+    fn initial_command(&self, machine: &Machine<T>, start: &Pose<T>) -> Vector3<T> {
         // Hold the machine against gravity until the first good cycle.
         stop_force(machine, start, ForceStopTarget::Gravity)
     }
 
-    fn command<K: KinematicModel>(
+    fn command<K: KinematicModel<T>>(
         &mut self,
-        input: &LawInput<'_, K>,
-        diag: &mut Diagnostics,
-    ) -> core::result::Result<LawCommand, Fault> {
+        input: &LawInput<'_, K, T>,
+        diag: &mut Diagnostics<T>,
+    ) -> core::result::Result<LawCommand<T>, Fault> {
         let (machine, reference, dt) = (input.machine, input.reference, input.dt);
         let front = input.front;
         let est = front.estimate;
@@ -297,10 +327,10 @@ impl Law for ComputedTorque {
         })
     }
 
-    fn unwind(&mut self, machine: &Machine, pose: &Pose, excess: &Vector3<f64>, gain: f64) {
+    fn unwind(&mut self, machine: &Machine<T>, pose: &Pose<T>, excess: &Vector3<T>, gain: T) {
         // f = A·a + …: a force excess is an acceleration excess A⁻¹·Δf, of
         // which the contour integral's part is taken back (A depends on q only).
-        if self.law == ForceLaw::Fc || self.gains.contour_i == 0.0 {
+        if self.law == ForceLaw::Fc || self.gains.contour_i == T::zero() {
             return;
         }
         let Ok(model) = joint_space_model(machine, pose, &Vector3::zeros()) else {
@@ -314,17 +344,17 @@ impl Law for ComputedTorque {
         }
     }
 
-    fn safe_stop<K: KinematicModel>(&mut self, input: &StopInput<'_, K>) -> Vector3<f64> {
+    fn safe_stop<K: KinematicModel<T>>(&mut self, input: &StopInput<'_, K, T>) -> Vector3<T> {
         ramp_stop(input)
     }
 }
 
 /// A computed-torque controller: [`ComputedTorque`] in the [`Servo`] skeleton.
-pub type ComputedTorqueController<K> = Servo<ComputedTorque, K>;
+pub type ComputedTorqueController<K, T = f64> = Servo<ComputedTorque<T>, K, T>;
 
-impl<K: KinematicModel> Servo<ComputedTorque, K> {
+impl<T: Real, K: KinematicModel<T>> Servo<ComputedTorque<T>, K, T> {
     /// A controller in its initial state. Errors: invalid configuration.
-    pub fn new(model: K, config: ForceConfig) -> Result<Self> {
+    pub fn new(model: K, config: ForceConfig<T>) -> Result<Self> {
         Servo::from_parts(model, ComputedTorque::new(&config), config.servo())
     }
 }

@@ -32,37 +32,38 @@ use crate::dynamics::task_space_model;
 use crate::error::{Error, Result};
 use crate::kinematics::{ForwardOptions, KinematicModel, LegLengths, Pose};
 use crate::machine::Machine;
+use crate::scalar::{impl_cast, Real};
 use nalgebra::{Matrix3, Vector3};
 
 /// A desired contact-force magnitude over time (N along the surface normal).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum ForceProfile {
+pub enum ForceProfile<T: Real = f64> {
     /// Constant force, N.
-    Constant(f64),
+    Constant(T),
     /// Linear ramp from 0 to `force` over `duration` s, then constant.
     Ramp {
         /// Final force, N.
-        force: f64,
+        force: T,
         /// Ramp time, s (> 0).
-        duration: f64,
+        duration: T,
     },
     /// 0 until `time`, then `force`.
     Step {
         /// Force after the step, N.
-        force: f64,
+        force: T,
         /// Step time, s.
-        time: f64,
+        time: T,
     },
 }
 
-impl ForceProfile {
+impl<T: Real> ForceProfile<T> {
     /// Desired force at time `t`, N.
-    pub fn at(&self, t: f64) -> f64 {
+    pub fn at(&self, t: T) -> T {
         match *self {
             ForceProfile::Constant(f) => f,
             ForceProfile::Ramp { force, duration } => {
-                if duration > 0.0 {
-                    force * (t / duration).clamp(0.0, 1.0)
+                if duration > T::zero() {
+                    force * (t / duration).clamp(T::zero(), T::one())
                 } else {
                     force
                 }
@@ -71,9 +72,25 @@ impl ForceProfile {
                 if t >= time {
                     force
                 } else {
-                    0.0
+                    T::zero()
                 }
             }
+        }
+    }
+
+    /// The same profile in another scalar.
+    pub fn cast<U: Real>(&self) -> ForceProfile<U> {
+        let c = |x: T| U::of(x.to_f64());
+        match *self {
+            ForceProfile::Constant(f) => ForceProfile::Constant(c(f)),
+            ForceProfile::Ramp { force, duration } => ForceProfile::Ramp {
+                force: c(force),
+                duration: c(duration),
+            },
+            ForceProfile::Step { force, time } => ForceProfile::Step {
+                force: c(force),
+                time: c(time),
+            },
         }
     }
 
@@ -81,7 +98,7 @@ impl ForceProfile {
         match *self {
             ForceProfile::Constant(f) => f.is_finite(),
             ForceProfile::Ramp { force, duration } => {
-                force.is_finite() && duration.is_finite() && duration > 0.0
+                force.is_finite() && duration.is_finite() && duration > T::zero()
             }
             ForceProfile::Step { force, time } => force.is_finite() && time.is_finite(),
         }
@@ -90,24 +107,24 @@ impl ForceProfile {
 
 /// Gains of the hybrid regulator (task space, per coordinate z, α, β).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct HybridGains {
+pub struct HybridGains<T: Real = f64> {
     /// Desired inertia `M_d` (diagonal), kg and kg·m².
-    pub md: Vector3<f64>,
+    pub md: Vector3<T>,
     /// Position gain `k_p` (N/m, N·m/rad).
-    pub kp: Vector3<f64>,
+    pub kp: Vector3<T>,
     /// Velocity gain `k_v` (N·s/m, N·m·s/rad).
-    pub kv: Vector3<f64>,
+    pub kv: Vector3<T>,
     /// Force proportional gain `k_w` (unitless).
-    pub kw: f64,
+    pub kw: T,
     /// Force integral gain `k_i`, 1/s.
-    pub ki: f64,
+    pub ki: T,
     /// CCS contour PI proportional gain (as `k_p`), Fig. 3.32.
-    pub contour_p: Vector3<f64>,
+    pub contour_p: Vector3<T>,
     /// CCS contour PI integral gain, per s.
-    pub contour_i: Vector3<f64>,
+    pub contour_i: Vector3<T>,
 }
 
-impl Default for HybridGains {
+impl<T: Real> Default for HybridGains<T> {
     /// This project's gains (the thesis prints none): with unit desired
     /// inertia the free directions get `s² + 40 s + 400` (ω = 20 rad/s,
     /// ζ = 1); along a normal of stiffness k_f the loop (3.58) is
@@ -116,42 +133,53 @@ impl Default for HybridGains {
     /// `k_i = 1 /s` (continuous time; at T = 10 ms keep `k_w k_f ≲ 5000`).
     fn default() -> Self {
         Self {
-            md: Vector3::new(1.0, 1.0, 1.0),
-            kp: Vector3::new(400.0, 400.0, 400.0),
-            kv: Vector3::new(40.0, 40.0, 40.0),
-            kw: 0.05,
-            ki: 1.0,
+            md: Vector3::new(T::one(), T::one(), T::one()),
+            kp: Vector3::new(T::of(400.0), T::of(400.0), T::of(400.0)),
+            kv: Vector3::new(T::of(40.0), T::of(40.0), T::of(40.0)),
+            kw: T::of(0.05),
+            ki: T::one(),
             contour_p: Vector3::zeros(),
             contour_i: Vector3::zeros(),
         }
     }
 }
 
+impl_cast!(HybridGains {
+    md: vector,
+    kp: vector,
+    kv: vector,
+    kw: scalar,
+    ki: scalar,
+    contour_p: vector,
+    contour_i: vector,
+});
+
 /// Configuration of a hybrid controller.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct HybridConfig {
+pub struct HybridConfig<T: Real = f64> {
     /// Gains; set the contour gains for hybrid + CCS (Fig. 3.32).
-    pub gains: HybridGains,
+    pub gains: HybridGains<T>,
     /// Contact normal in pose coordinates (unit), pointing into the environment.
-    pub normal: Vector3<f64>,
+    pub normal: Vector3<T>,
     /// Desired contact force along the normal.
-    pub force: ForceProfile,
+    pub force: ForceProfile<T>,
     /// Control period, s.
-    pub dt: f64,
+    pub dt: T,
     /// Leg force limit, N (the final clamp).
-    pub max_force: f64,
+    pub max_force: T,
     /// Contour-error thresholds.
-    pub contour: ContourOptions,
+    pub contour: ContourOptions<T>,
     /// Forward-kinematics settings (servo default: cap 8).
-    pub forward: ForwardOptions,
+    pub forward: ForwardOptions<T>,
     /// Safe stop after a fault (withdraw along the normal).
-    pub safe_stop: SafeStop,
+    pub safe_stop: SafeStop<T>,
     /// Back-calculation gain of the anti-windup, `[0, 1]`.
-    pub anti_windup: f64,
+    pub anti_windup: T,
 }
 
 impl HybridConfig {
-    /// Hybrid control pressing along `normal` with `force`; T = 0.01 s, 500 N limit.
+    /// Hybrid control pressing along `normal` with `force`; T = 0.01 s, 500 N
+    /// limit (in f64; `cast` gives another scalar's).
     pub fn new(gains: HybridGains, normal: Vector3<f64>, force: ForceProfile) -> Self {
         let servo = ServoConfig::new(0.01, MAX_FORCE);
         Self {
@@ -166,9 +194,23 @@ impl HybridConfig {
             anti_windup: servo.anti_windup,
         }
     }
+}
 
+impl_cast!(HybridConfig {
+    gains: cast,
+    normal: vector,
+    force: cast,
+    dt: scalar,
+    max_force: scalar,
+    contour: cast,
+    forward: cast,
+    safe_stop: cast,
+    anti_windup: scalar,
+});
+
+impl<T: Real> HybridConfig<T> {
     /// The shared part.
-    pub fn servo(&self) -> ServoConfig {
+    pub fn servo(&self) -> ServoConfig<T> {
         ServoConfig {
             dt: self.dt,
             max_command: self.max_force,
@@ -188,22 +230,22 @@ impl HybridConfig {
 
 /// Hybrid position/force control (± CCS) as a [`Law`]: gains and state.
 #[derive(Clone, Copy, Debug)]
-pub struct HybridControl {
+pub struct HybridControl<T: Real = f64> {
     /// Gains.
-    pub gains: HybridGains,
+    pub gains: HybridGains<T>,
     /// Contact normal (unit, pose coordinates).
-    pub normal: Vector3<f64>,
+    pub normal: Vector3<T>,
     /// Desired force profile.
-    pub force: ForceProfile,
-    force_integral: Vector3<f64>,
-    contour_integral: Vector3<f64>,
+    pub force: ForceProfile<T>,
+    force_integral: Vector3<T>,
+    contour_integral: Vector3<T>,
     /// Whether the last cycle wanted contact but measured none.
     pub contact_lost: bool,
 }
 
-impl HybridControl {
+impl<T: Real> HybridControl<T> {
     /// The law part of `config`, in its initial state.
-    pub fn new(config: &HybridConfig) -> Self {
+    pub fn new(config: &HybridConfig<T>) -> Self {
         Self {
             gains: config.gains,
             normal: config.normal,
@@ -219,7 +261,7 @@ impl HybridControl {
     }
 }
 
-impl Law for HybridControl {
+impl<T: Real> Law<T> for HybridControl<T> {
     fn name(&self) -> &'static str {
         if self.uses_contour() {
             "hybrid_ccs"
@@ -234,11 +276,11 @@ impl Law for HybridControl {
         let finite = vectors.iter().all(|v| v.iter().all(|x| x.is_finite()))
             && g.kw.is_finite()
             && g.ki.is_finite();
-        if !finite || !g.md.iter().all(|x| *x > 0.0) {
+        if !finite || !g.md.iter().all(|x| *x > T::zero()) {
             return Err(Error::InvalidParameter { name: "gains" });
         }
         let n = self.normal.norm();
-        if !(n.is_finite() && (n - 1.0).abs() < 1e-9) {
+        if !(n.is_finite() && (n - T::one()).abs() < T::of(1e-9)) {
             return Err(Error::InvalidParameter {
                 name: "normal (must be a unit vector)",
             });
@@ -251,27 +293,27 @@ impl Law for HybridControl {
         Ok(())
     }
 
-    fn reset<K: KinematicModel>(
+    fn reset<K: KinematicModel<T>>(
         &mut self,
         _model: &K,
-        _machine: &Machine,
-        _start: &Pose,
-        _start_lengths: &LegLengths,
+        _machine: &Machine<T>,
+        _start: &Pose<T>,
+        _start_lengths: &LegLengths<T>,
     ) {
         self.force_integral = Vector3::zeros();
         self.contour_integral = Vector3::zeros();
         self.contact_lost = false;
     }
 
-    fn initial_command(&self, machine: &Machine, start: &Pose) -> Vector3<f64> {
+    fn initial_command(&self, machine: &Machine<T>, start: &Pose<T>) -> Vector3<T> {
         super::force::stop_force(machine, start, super::ForceStopTarget::Gravity)
     }
 
-    fn command<K: KinematicModel>(
+    fn command<K: KinematicModel<T>>(
         &mut self,
-        input: &LawInput<'_, K>,
-        diag: &mut Diagnostics,
-    ) -> core::result::Result<LawCommand, Fault> {
+        input: &LawInput<'_, K, T>,
+        diag: &mut Diagnostics<T>,
+    ) -> core::result::Result<LawCommand<T>, Fault> {
         let (machine, reference, dt) = (input.machine, input.reference, input.dt);
         let est = input.front.estimate;
         let r = est.pose;
@@ -291,7 +333,7 @@ impl Law for HybridControl {
         let g = self.gains;
         let f_desired = self.normal * self.force.at(input.time);
         diag.contact_force_desired = f_desired;
-        self.contact_lost = f_desired.norm() > 0.0 && contact.norm() == 0.0;
+        self.contact_lost = f_desired.norm() > T::zero() && contact.norm() == T::zero();
         // (3.52) position part, with the CCS contour PI of Fig. 3.32.
         let e_p = reference.q - r;
         let e_v = reference.qd - est.pose_rate;
@@ -310,12 +352,12 @@ impl Law for HybridControl {
             cause: FaultCause::Command,
             error,
         })?;
-        let md_inv = Matrix3::from_diagonal(&g.md.map(|x| 1.0 / x));
+        let md_inv = Matrix3::from_diagonal(&g.md.map(|x| T::one() / x));
         let f_e = model.c * (md_inv * (f_p + f_f)) + model.d + model.e + contact;
         let singular = || Fault {
             cause: FaultCause::Command,
             error: Error::Singular {
-                determinant: model.jacobian.determinant(),
+                determinant: model.jacobian.determinant().to_f64(),
             },
         };
         let tau = model
@@ -333,10 +375,10 @@ impl Law for HybridControl {
         })
     }
 
-    fn unwind(&mut self, machine: &Machine, pose: &Pose, excess: &Vector3<f64>, gain: f64) {
+    fn unwind(&mut self, machine: &Machine<T>, pose: &Pose<T>, excess: &Vector3<T>, gain: T) {
         // τ excess → f̃ excess (M_d C⁻¹ Jᵀ, C and J depend on q only); the
         // force integral's part is taken back.
-        if self.gains.ki == 0.0 {
+        if self.gains.ki == T::zero() {
             return;
         }
         let Ok(model) = task_space_model(machine, pose, &Vector3::zeros()) else {
@@ -354,7 +396,7 @@ impl Law for HybridControl {
         }
     }
 
-    fn safe_stop<K: KinematicModel>(&mut self, input: &StopInput<'_, K>) -> Vector3<f64> {
+    fn safe_stop<K: KinematicModel<T>>(&mut self, input: &StopInput<'_, K, T>) -> Vector3<T> {
         let Some(est) = input.estimate else {
             return ramp_stop(input);
         };
@@ -373,7 +415,7 @@ impl Law for HybridControl {
         let Ok(model) = task_space_model(input.machine, &est.pose, &est.pose_rate) else {
             return ramp_stop(input);
         };
-        let md_inv = Matrix3::from_diagonal(&g.md.map(|x| 1.0 / x));
+        let md_inv = Matrix3::from_diagonal(&g.md.map(|x| T::one() / x));
         let f_e = model.c * (md_inv * f_p) + model.d + model.e + contact;
         match model.jacobian.transpose().lu().solve(&f_e) {
             Some(t) if t.iter().all(|x| x.is_finite()) => t,
@@ -383,11 +425,11 @@ impl Law for HybridControl {
 }
 
 /// A hybrid controller: [`HybridControl`] in the [`Servo`] skeleton.
-pub type HybridController<K> = Servo<HybridControl, K>;
+pub type HybridController<K, T = f64> = Servo<HybridControl<T>, K, T>;
 
-impl<K: KinematicModel> Servo<HybridControl, K> {
+impl<T: Real, K: KinematicModel<T>> Servo<HybridControl<T>, K, T> {
     /// A controller in its initial state. Errors: invalid configuration.
-    pub fn new(model: K, config: HybridConfig) -> Result<Self> {
+    pub fn new(model: K, config: HybridConfig<T>) -> Result<Self> {
         Servo::from_parts(model, HybridControl::new(&config), config.servo())
     }
 }

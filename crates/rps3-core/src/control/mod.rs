@@ -44,35 +44,36 @@ pub use servo::{ForceStopTarget, Law, SafeStop, Servo, ServoConfig};
 
 use crate::kinematics::{LegLengths, Pose};
 use crate::machine::Machine;
+use crate::scalar::{impl_cast, Real};
 use crate::trajectory::TrajectorySample;
 use nalgebra::Vector3;
 
 /// What a controller reports besides its command, for logging and metrics.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Diagnostics {
+pub struct Diagnostics<T: Real = f64> {
     /// Pose estimated from the measurement by forward kinematics.
-    pub pose: Pose,
+    pub pose: Pose<T>,
     /// Its rate, by backward difference, m/s and rad/s.
-    pub pose_rate: Vector3<f64>,
+    pub pose_rate: Vector3<T>,
     /// Tracking and contour error.
-    pub error: ContourError,
+    pub error: ContourError<T>,
     /// Leg lengths of the desired pose, `IK(q_d)`, m.
-    pub lengths_reference: LegLengths,
+    pub lengths_reference: LegLengths<T>,
     /// The leg reference the position loop follows (CCPM: precompensated `L_f`), m.
-    pub lengths_target: LegLengths,
+    pub lengths_target: LegLengths<T>,
     /// Leg position error `IK(q_d) − L`, m.
-    pub leg_position_error: Vector3<f64>,
+    pub leg_position_error: Vector3<T>,
     /// Leg contour error (3.14), m.
-    pub leg_contour_error: Vector3<f64>,
+    pub leg_contour_error: Vector3<T>,
     /// Forward-kinematics iterations this cycle.
     pub fk_iterations: u32,
     /// Desired contact force (hybrid laws), pose coordinates.
-    pub contact_force_desired: Vector3<f64>,
+    pub contact_force_desired: Vector3<T>,
 }
 
-impl Diagnostics {
+impl<T: Real> Diagnostics<T> {
     /// Diagnostics of a cycle that could not be evaluated (all zero but the pose).
-    pub fn empty(pose: Pose) -> Self {
+    pub fn empty(pose: Pose<T>) -> Self {
         let z = Vector3::zeros();
         Self {
             pose,
@@ -95,68 +96,96 @@ impl Diagnostics {
     }
 }
 
+impl_cast!(Diagnostics {
+    pose: cast,
+    pose_rate: vector,
+    error: cast,
+    lengths_reference: cast,
+    lengths_target: cast,
+    leg_position_error: vector,
+    leg_contour_error: vector,
+    fk_iterations: copy,
+    contact_force_desired: vector,
+});
+
 /// Result of one control cycle.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct StepOutput {
+pub struct StepOutput<T: Real = f64> {
     /// Command to the three legs (control units of the actuator model, or N
     /// for force laws); always finite and within the configured limit.
-    pub command: Vector3<f64>,
+    pub command: Vector3<T>,
     /// Set when the controller is in its fault state.
     pub fault: Option<Fault>,
     /// Whether the command was limited this cycle (force saturation for force laws).
     pub saturated: bool,
     /// Values computed on the way.
-    pub diagnostics: Diagnostics,
+    pub diagnostics: Diagnostics<T>,
 }
+
+impl_cast!(StepOutput {
+    command: vector,
+    fault: copy,
+    saturated: copy,
+    diagnostics: cast,
+});
 
 /// What the controller is given each cycle.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Measurement {
+pub struct Measurement<T: Real = f64> {
     /// Measured leg lengths, m.
-    pub lengths: LegLengths,
+    pub lengths: LegLengths<T>,
     /// Measured contact force on the environment, generalized in pose
     /// coordinates (N for z, N·m for α, β), where a force sensor exists.
-    pub contact_force: Option<Vector3<f64>>,
+    pub contact_force: Option<Vector3<T>>,
 }
 
-impl Measurement {
+impl<T: Real> Measurement<T> {
     /// Leg lengths only.
-    pub const fn lengths(lengths: LegLengths) -> Self {
+    pub const fn lengths(lengths: LegLengths<T>) -> Self {
         Self {
             lengths,
             contact_force: None,
         }
     }
+
+    /// The same measurement in another scalar (what an f32 controller reads).
+    pub fn cast<U: Real>(&self) -> Measurement<U> {
+        Measurement {
+            lengths: self.lengths.cast(),
+            contact_force: self.contact_force.map(|f| f.map(|c| U::of(c.to_f64()))),
+        }
+    }
 }
 
 /// A discrete controller of the machine.
-pub trait Controller {
+pub trait Controller<T: Real = f64> {
     /// Prepare for a run that starts at rest at pose `start` with leg lengths
     /// `start_lengths`; clears any fault.
-    fn reset(&mut self, machine: &Machine, start: &Pose, start_lengths: &LegLengths);
+    fn reset(&mut self, machine: &Machine<T>, start: &Pose<T>, start_lengths: &LegLengths<T>);
     /// One cycle: reference at this instant and the measurement.
     fn step(
         &mut self,
-        machine: &Machine,
-        reference: &TrajectorySample,
-        measurement: &Measurement,
-    ) -> StepOutput;
+        machine: &Machine<T>,
+        reference: &TrajectorySample<T>,
+        measurement: &Measurement<T>,
+    ) -> StepOutput<T>;
     /// One cycle with the whole path at hand, `t` the reference time: what
     /// a controller that measures its contour error geometrically needs
     /// ([`ContourDirection::Geometric`]). Default: [`Controller::step`] on the
     /// sample at `t`.
     fn step_on_path(
         &mut self,
-        machine: &Machine,
+        machine: &Machine<T>,
         path: &dyn crate::trajectory::Trajectory,
         t: f64,
-        measurement: &Measurement,
-    ) -> StepOutput {
-        self.step(machine, &path.sample(t), measurement)
+        measurement: &Measurement<T>,
+    ) -> StepOutput<T> {
+        self.step(machine, &path.sample(t).cast(), measurement)
     }
     /// The current fault, if any.
     fn fault(&self) -> Option<Fault>;
     /// The control period the controller was built for, s. A simulator or
-    /// scenario with another period refuses it.
+    /// scenario with another period refuses it. (f64 in every scalar: it
+    /// is configuration, compared against the simulator's.)
     fn period(&self) -> f64;
 }

@@ -19,29 +19,32 @@
 //!
 //! State is three numbers and two flags; the struct is `Copy`.
 
+use crate::scalar::{impl_cast, Real};
+
 /// PID gains and limits. Units: output per unit error (k_p), per unit error
 /// and second (k_i), per unit error rate (k_d, s); `ff1` output per unit
 /// reference velocity.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PidGains {
+pub struct PidGains<T: Real = f64> {
     /// Proportional gain k_p.
-    pub kp: f64,
+    pub kp: T,
     /// Integral gain k_i (per second).
-    pub ki: f64,
+    pub ki: T,
     /// Derivative gain k_d (seconds).
-    pub kd: f64,
+    pub kd: T,
     /// Velocity feed-forward gain.
-    pub ff1: f64,
+    pub ff1: T,
     /// Largest magnitude of the output (> 0; ∞ for none).
-    pub max_output: f64,
+    pub max_output: T,
     /// Largest magnitude of the error used (> 0; ∞ for none).
-    pub max_error: f64,
+    pub max_error: T,
     /// Errors with magnitude below this count as zero (≥ 0).
-    pub deadband: f64,
+    pub deadband: T,
 }
 
 impl PidGains {
-    /// P, I, D gains without limits, deadband or feed-forward.
+    /// P, I, D gains without limits, deadband or feed-forward (in f64, as
+    /// every setting is made; `cast` gives another scalar's).
     pub const fn new(kp: f64, ki: f64, kd: f64) -> Self {
         Self {
             kp,
@@ -53,16 +56,18 @@ impl PidGains {
             deadband: 0.0,
         }
     }
+}
 
+impl<T: Real> PidGains<T> {
     /// The same gains with an output limit.
-    pub const fn with_max_output(mut self, max_output: f64) -> Self {
+    pub const fn with_max_output(mut self, max_output: T) -> Self {
         self.max_output = max_output;
         self
     }
 
     /// All gains scaled by `k` (limits unchanged); used to convert the
     /// thesis's per-mm gains to per-m.
-    pub fn scaled(mut self, k: f64) -> Self {
+    pub fn scaled(mut self, k: T) -> Self {
         self.kp *= k;
         self.ki *= k;
         self.kd *= k;
@@ -75,35 +80,45 @@ impl PidGains {
         [self.kp, self.ki, self.kd, self.ff1]
             .iter()
             .all(|x| x.is_finite())
-            && self.max_output > 0.0
-            && self.max_error > 0.0
-            && self.deadband >= 0.0
+            && self.max_output > T::zero()
+            && self.max_error > T::zero()
+            && self.deadband >= T::zero()
             && self.deadband.is_finite()
     }
 }
 
+impl_cast!(PidGains {
+    kp: scalar,
+    ki: scalar,
+    kd: scalar,
+    ff1: scalar,
+    max_output: scalar,
+    max_error: scalar,
+    deadband: scalar,
+});
+
 /// State of one incremental PID.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct IncrementalPid {
+pub struct IncrementalPid<T: Real = f64> {
     /// Last output `Uₙ₋₁` (without feed-forward), after the output limit.
-    pub output: f64,
+    pub output: T,
     /// Integral term `k_i T Σe` (after anti-windup).
-    pub integral: f64,
+    pub integral: T,
     /// Previous error `eₙ₋₁`.
-    pub e1: f64,
+    pub e1: T,
     /// Whether the last output was limited.
     pub saturated: bool,
     /// Disabled controllers output zero and keep their state cleared.
     pub disabled: bool,
 }
 
-impl IncrementalPid {
+impl<T: Real> IncrementalPid<T> {
     /// A fresh, enabled controller.
-    pub const fn new() -> Self {
+    pub fn new() -> Self {
         Self {
-            output: 0.0,
-            integral: 0.0,
-            e1: 0.0,
+            output: T::zero(),
+            integral: T::zero(),
+            e1: T::zero(),
             saturated: false,
             disabled: false,
         }
@@ -127,16 +142,16 @@ impl IncrementalPid {
     /// One step with error `error`, reference velocity `velocity` (for `ff1`)
     /// and period `dt` (s, > 0). Non-finite inputs leave the state unchanged
     /// and return the previous output, so the result is always finite.
-    pub fn step(&mut self, gains: &PidGains, error: f64, velocity: f64, dt: f64) -> f64 {
+    pub fn step(&mut self, gains: &PidGains<T>, error: T, velocity: T, dt: T) -> T {
         if self.disabled {
-            return 0.0;
+            return T::zero();
         }
-        if !(error.is_finite() && velocity.is_finite() && dt.is_finite() && dt > 0.0) {
+        if !(error.is_finite() && velocity.is_finite() && dt.is_finite() && dt > T::zero()) {
             return self.output;
         }
         let mut e = error.clamp(-gains.max_error, gains.max_error);
         if e.abs() < gains.deadband {
-            e = 0.0;
+            e = T::zero();
         }
         let proportional = gains.kp * e;
         let integral = self.integral + gains.ki * e * dt;
@@ -171,16 +186,16 @@ impl IncrementalPid {
     /// the last output. Only windup is removed: the integral is backed off
     /// towards zero and never past it, since what P and D alone put beyond
     /// the limit is not stored anywhere.
-    pub fn unwind(&mut self, amount: f64) {
+    pub fn unwind(&mut self, amount: T) {
         if !amount.is_finite() {
             return;
         }
-        let cut = if amount > 0.0 && self.integral > 0.0 {
+        let cut = if amount > T::zero() && self.integral > T::zero() {
             amount.min(self.integral)
-        } else if amount < 0.0 && self.integral < 0.0 {
+        } else if amount < T::zero() && self.integral < T::zero() {
             amount.max(self.integral)
         } else {
-            0.0
+            T::zero()
         };
         self.integral -= cut;
         self.output -= cut;

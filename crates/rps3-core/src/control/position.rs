@@ -72,6 +72,7 @@ use crate::kinematics::{
     thesis_length_jacobian, ForwardOptions, JacobianForm, KinematicModel, LegLengths, Pose,
 };
 use crate::machine::Machine;
+use crate::scalar::{impl_cast, Real};
 use nalgebra::Vector3;
 
 /// Which position law runs.
@@ -123,18 +124,18 @@ impl Precompensation {
 
 /// Gains of the position laws.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ContourGains {
+pub struct ContourGains<T: Real = f64> {
     /// PID on the leg position error (control units per m).
-    pub position: PidGains,
+    pub position: PidGains<T>,
     /// PI on the leg contour error (control units per m; k_d unused by the thesis).
-    pub contour: PidGains,
+    pub contour: PidGains<T>,
     /// Precompensation proportional gain K_v = K_ov, 1/s.
-    pub precompensation_p: f64,
+    pub precompensation_p: T,
     /// Precompensation integral gain K_i = K_oi, 1/s².
-    pub precompensation_i: f64,
+    pub precompensation_i: T,
 }
 
-impl ContourGains {
+impl<T: Real> ContourGains<T> {
     /// Whether all gains are finite and limits admissible.
     pub fn is_valid(&self) -> bool {
         self.position.is_valid()
@@ -144,30 +145,37 @@ impl ContourGains {
     }
 }
 
+impl_cast!(ContourGains {
+    position: cast,
+    contour: cast,
+    precompensation_p: scalar,
+    precompensation_i: scalar,
+});
+
 /// Configuration of a position controller (constant during a run).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PositionConfig {
+pub struct PositionConfig<T: Real = f64> {
     /// The law.
     pub law: PositionLaw,
     /// Its gains.
-    pub gains: ContourGains,
+    pub gains: ContourGains<T>,
     /// Control period T, s (thesis: 0.01 s on the PCI-8134).
-    pub dt: f64,
+    pub dt: T,
     /// Largest command magnitude, control units (the final clamp).
-    pub max_command: f64,
+    pub max_command: T,
     /// Open-loop gain per leg: control units per m of displacement (the
     /// inverse DC gain of the leg model).
-    pub open_loop_gain: Vector3<f64>,
+    pub open_loop_gain: Vector3<T>,
     /// Contour-error thresholds.
-    pub contour: ContourOptions,
+    pub contour: ContourOptions<T>,
     /// Forward-kinematics settings (servo default: cap 8).
-    pub forward: ForwardOptions,
+    pub forward: ForwardOptions<T>,
     /// CCPM integration of the precompensation.
     pub precompensation: Precompensation,
     /// Safe stop after a fault (position laws hold the measured position).
-    pub safe_stop: SafeStop,
+    pub safe_stop: SafeStop<T>,
     /// Back-calculation gain of the anti-windup, `[0, 1]` (see [`ServoConfig`]).
-    pub anti_windup: f64,
+    pub anti_windup: T,
     /// CCPM: keep the accumulated precompensation normal to the path (this
     /// project's change; `false` is the thesis as written).
     pub projection: bool,
@@ -197,17 +205,18 @@ pub struct PositionConfig {
     /// reference is the reference sampled at that period and reached one
     /// period later (linear in between), as the thesis's PC fed its card
     /// planned points; 0: the reference itself (default).
-    pub feed_point_period: f64,
+    pub feed_point_period: T,
     /// How far ahead of the point feed the law's command must run, s: the
     /// latency of the command path (the rig card's command period) that the
     /// card's own point moves do not see. Within a point period the feed is
     /// extrapolated linearly by it. 0 (default): none.
-    pub feed_lead: f64,
+    pub feed_lead: T,
 }
 
 impl PositionConfig {
     /// A configuration with the thesis's defaults for `law` and `gains`:
     /// T = 0.01 s, command limit 1000 u, open-loop gain 1/DC gain of (3.26).
+    /// In f64, as every setting is made; `cast` gives another scalar's.
     pub fn new(law: PositionLaw, gains: ContourGains) -> Self {
         let g = 1.0 / crate::actuator::LegTransferFunction::thesis().dc_gain();
         let servo = ServoConfig::new(0.01, super::presets::MAX_COMMAND);
@@ -244,9 +253,31 @@ impl PositionConfig {
             ..Self::new(PositionLaw::Ccpm, gains)
         }
     }
+}
 
+impl_cast!(PositionConfig {
+    law: copy,
+    gains: cast,
+    dt: scalar,
+    max_command: scalar,
+    open_loop_gain: vector,
+    contour: cast,
+    forward: cast,
+    precompensation: copy,
+    safe_stop: cast,
+    anti_windup: scalar,
+    projection: copy,
+    jacobian: copy,
+    told_delay: copy,
+    reference_feedforward: copy,
+    feed_precompensation: copy,
+    feed_point_period: scalar,
+    feed_lead: scalar,
+});
+
+impl<T: Real> PositionConfig<T> {
     /// The shared part.
-    pub fn servo(&self) -> ServoConfig {
+    pub fn servo(&self) -> ServoConfig<T> {
         ServoConfig {
             dt: self.dt,
             max_command: self.max_command,
@@ -266,15 +297,15 @@ impl PositionConfig {
 
 /// The position laws (open loop, PID, CCS, CCPM) as a [`Law`]: gains and state.
 #[derive(Clone, Copy, Debug)]
-pub struct PositionControl {
+pub struct PositionControl<T: Real = f64> {
     /// The law.
     pub law: PositionLaw,
     /// Its gains.
-    pub gains: ContourGains,
+    pub gains: ContourGains<T>,
     /// CCPM integration.
     pub precompensation: Precompensation,
     /// Open-loop gain per leg, control units per m.
-    pub open_loop_gain: Vector3<f64>,
+    pub open_loop_gain: Vector3<T>,
     /// CCPM: project the accumulators normal to the path.
     pub projection: bool,
     /// CCPM leg-space integration: which Jacobian.
@@ -289,23 +320,23 @@ pub struct PositionControl {
     /// CCPM: feed the precompensated target forward, not the reference.
     pub feed_precompensation: bool,
     /// The feed's point period, s (0: none).
-    pub feed_point_period: f64,
+    pub feed_point_period: T,
     /// The command-path latency the feed runs ahead of, s.
-    pub feed_lead: f64,
+    pub feed_lead: T,
     /// The last two planned points and when the newer one was taken.
-    feed_points: [LegLengths; 2],
-    feed_time: f64,
-    position_pid: [IncrementalPid; 3],
-    contour_pid: [IncrementalPid; 3],
-    start_lengths: LegLengths,
-    contour_integral: Vector3<f64>,
+    feed_points: [LegLengths<T>; 2],
+    feed_time: T,
+    position_pid: [IncrementalPid<T>; 3],
+    contour_pid: [IncrementalPid<T>; 3],
+    start_lengths: LegLengths<T>,
+    contour_integral: Vector3<T>,
     /// CCPM accumulator: pose offset (`Pose`) or leg offset (`LegEuler`).
-    offset: Vector3<f64>,
+    offset: Vector3<T>,
 }
 
-impl PositionControl {
+impl<T: Real> PositionControl<T> {
     /// The law part of `config`, in its initial state.
-    pub fn new(config: &PositionConfig) -> Self {
+    pub fn new(config: &PositionConfig<T>) -> Self {
         Self {
             law: config.law,
             gains: config.gains,
@@ -319,7 +350,7 @@ impl PositionControl {
             feed_point_period: config.feed_point_period,
             feed_lead: config.feed_lead,
             feed_points: [LegLengths::default(); 2],
-            feed_time: f64::NEG_INFINITY,
+            feed_time: T::of(f64::NEG_INFINITY),
             position_pid: [IncrementalPid::new(); 3],
             contour_pid: [IncrementalPid::new(); 3],
             start_lengths: LegLengths::default(),
@@ -334,7 +365,7 @@ impl PositionControl {
 }
 
 /// Clamp `target` into the stroke; whether it had to be.
-fn clamp_to_stroke(machine: &Machine, target: &mut LegLengths) -> bool {
+fn clamp_to_stroke<T: Real>(machine: &Machine<T>, target: &mut LegLengths<T>) -> bool {
     let s = machine.limits.stroke;
     let inside = target.map(|x| x.clamp(s.min, s.max));
     let clamped = inside != *target;
@@ -342,7 +373,7 @@ fn clamp_to_stroke(machine: &Machine, target: &mut LegLengths) -> bool {
     clamped
 }
 
-impl Law for PositionControl {
+impl<T: Real> Law<T> for PositionControl<T> {
     fn name(&self) -> &'static str {
         self.law.name()
     }
@@ -354,27 +385,27 @@ impl Law for PositionControl {
         Ok(())
     }
 
-    fn reset<K: KinematicModel>(
+    fn reset<K: KinematicModel<T>>(
         &mut self,
         _model: &K,
-        _machine: &Machine,
-        _start: &Pose,
-        start_lengths: &LegLengths,
+        _machine: &Machine<T>,
+        _start: &Pose<T>,
+        start_lengths: &LegLengths<T>,
     ) {
         self.position_pid = [IncrementalPid::new(); 3];
         self.contour_pid = [IncrementalPid::new(); 3];
         self.start_lengths = *start_lengths;
         self.feed_points = [*start_lengths; 2];
-        self.feed_time = f64::NEG_INFINITY;
+        self.feed_time = T::of(f64::NEG_INFINITY);
         self.contour_integral = Vector3::zeros();
         self.offset = Vector3::zeros();
     }
 
-    fn command<K: KinematicModel>(
+    fn command<K: KinematicModel<T>>(
         &mut self,
-        input: &LawInput<'_, K>,
-        diag: &mut Diagnostics,
-    ) -> core::result::Result<LawCommand, Fault> {
+        input: &LawInput<'_, K, T>,
+        diag: &mut Diagnostics<T>,
+    ) -> core::result::Result<LawCommand<T>, Fault> {
         let (machine, model, reference, dt) =
             (input.machine, input.model, input.reference, input.dt);
         let front = input.front;
@@ -388,7 +419,7 @@ impl Law for PositionControl {
         };
         let g = self.gains;
         // The reference leg rate only feeds ff1; skip the Jacobian when it is off.
-        let leg_rate_ref = if g.position.ff1 != 0.0 {
+        let leg_rate_ref = if g.position.ff1 != T::zero() {
             model
                 .jacobian(machine, &reference.q)
                 .map_err(command_fault)?
@@ -403,11 +434,11 @@ impl Law for PositionControl {
             // bandwidth below 1/(10(d+1)T): K_v is scaled down to that, K_i by
             // the square of the same factor (the loop's shape kept).
             let (kv, ki) = if self.told_delay > 0 {
-                let cap = 1.0 / (10.0 * f64::from(self.told_delay + 1) * dt);
+                let cap = T::one() / (T::of(10.0 * f64::from(self.told_delay + 1)) * dt);
                 let s = if g.precompensation_p > cap {
                     cap / g.precompensation_p
                 } else {
-                    1.0
+                    T::one()
                 };
                 (g.precompensation_p * s, g.precompensation_i * s * s)
             } else {
@@ -441,9 +472,9 @@ impl Law for PositionControl {
         diag.lengths_target = target;
         // The fed-forward reference: the reference itself, or the planned
         // points one point period late, linear in between.
-        let feed = if self.feed_point_period > 0.0 {
+        let feed = if self.feed_point_period > T::zero() {
             let period = self.feed_point_period;
-            if input.time >= self.feed_time + period - 1e-9 * period {
+            if input.time >= self.feed_time + period - T::of(1e-9) * period {
                 self.feed_points = [self.feed_points[1], l_ref];
                 self.feed_time = if self.feed_time.is_finite() {
                     self.feed_time + period
@@ -451,8 +482,9 @@ impl Law for PositionControl {
                     input.time
                 };
             }
-            let lead = self.feed_lead.clamp(0.0, period);
-            let s = ((input.time + lead - self.feed_time) / period).clamp(0.0, 1.0 + lead / period);
+            let lead = self.feed_lead.clamp(T::zero(), period);
+            let s = ((input.time + lead - self.feed_time) / period)
+                .clamp(T::zero(), T::one() + lead / period);
             let [a, b] = self.feed_points;
             a + (b.as_vector() - a.as_vector()) * s
         } else {
@@ -468,7 +500,7 @@ impl Law for PositionControl {
                 }
                 PositionLaw::Ccs | PositionLaw::Ccpm => {
                     self.position_pid[i].step(&g.position, e, leg_rate_ref[i], dt)
-                        + self.contour_pid[i].step(&g.contour, e_rl[i], 0.0, dt)
+                        + self.contour_pid[i].step(&g.contour, e_rl[i], T::zero(), dt)
                 }
             };
             if self.reference_feedforward && self.law != PositionLaw::OpenLoop {
@@ -489,13 +521,13 @@ impl Law for PositionControl {
         })
     }
 
-    fn unwind(&mut self, _machine: &Machine, _pose: &Pose, excess: &Vector3<f64>, gain: f64) {
+    fn unwind(&mut self, _machine: &Machine<T>, _pose: &Pose<T>, excess: &Vector3<T>, gain: T) {
         if self.law == PositionLaw::OpenLoop {
             return;
         }
         // Only integrators that exist (k_i ≠ 0) are backed off.
-        let pos = self.gains.position.ki != 0.0;
-        let contour = self.uses_contour() && self.gains.contour.ki != 0.0;
+        let pos = self.gains.position.ki != T::zero();
+        let contour = self.uses_contour() && self.gains.contour.ki != T::zero();
         if !pos && !contour {
             return;
         }
@@ -503,27 +535,27 @@ impl Law for PositionControl {
             let p = if pos {
                 self.position_pid[i].integral.abs()
             } else {
-                0.0
+                T::zero()
             };
             let c = if contour {
                 self.contour_pid[i].integral.abs()
             } else {
-                0.0
+                T::zero()
             };
             // Share the excess between the two integrators by their size.
-            let share = if p + c > 0.0 {
+            let share = if p + c > T::zero() {
                 p / (p + c)
             } else if pos {
-                1.0
+                T::one()
             } else {
-                0.0
+                T::zero()
             };
             let cut = gain * excess[i];
             if pos {
                 self.position_pid[i].unwind(cut * share);
             }
             if contour {
-                self.contour_pid[i].unwind(cut * (1.0 - share));
+                self.contour_pid[i].unwind(cut * (T::one() - share));
             }
         }
     }
@@ -538,7 +570,7 @@ impl Law for PositionControl {
         }
     }
 
-    fn safe_stop<K: KinematicModel>(&mut self, input: &StopInput<'_, K>) -> Vector3<f64> {
+    fn safe_stop<K: KinematicModel<T>>(&mut self, input: &StopInput<'_, K, T>) -> Vector3<T> {
         if self.law == PositionLaw::OpenLoop {
             // Open loop holds by commanding the held displacement.
             return (input.hold_lengths - self.start_lengths).component_mul(&self.open_loop_gain);
@@ -548,19 +580,24 @@ impl Law for PositionControl {
         }
         let measured = input.measurement.lengths;
         let mut gains = self.gains.position;
-        gains.ff1 = 0.0;
+        gains.ff1 = T::zero();
         Vector3::from_fn(|i, _| {
-            self.position_pid[i].step(&gains, input.hold_lengths[i] - measured[i], 0.0, input.dt)
+            self.position_pid[i].step(
+                &gains,
+                input.hold_lengths[i] - measured[i],
+                T::zero(),
+                input.dt,
+            )
         })
     }
 }
 
 /// A position controller: [`PositionControl`] in the [`Servo`] skeleton.
-pub type PositionController<K> = Servo<PositionControl, K>;
+pub type PositionController<K, T = f64> = Servo<PositionControl<T>, K, T>;
 
-impl<K: KinematicModel> Servo<PositionControl, K> {
+impl<T: Real, K: KinematicModel<T>> Servo<PositionControl<T>, K, T> {
     /// A controller in its initial state. Errors: invalid configuration.
-    pub fn new(model: K, config: PositionConfig) -> Result<Self> {
+    pub fn new(model: K, config: PositionConfig<T>) -> Result<Self> {
         Servo::from_parts(model, PositionControl::new(&config), config.servo())
     }
 }

@@ -46,6 +46,7 @@ use super::{Controller, Diagnostics, Measurement, StepOutput};
 use crate::error::{Error, Result};
 use crate::kinematics::{ForwardOptions, KinematicModel, LegLengths, Pose};
 use crate::machine::Machine;
+use crate::scalar::{impl_cast, Real};
 use crate::trajectory::TrajectorySample;
 use nalgebra::Vector3;
 
@@ -60,84 +61,90 @@ pub enum ForceStopTarget {
 
 /// How a law stops after a fault.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SafeStop {
+pub struct SafeStop<T: Real = f64> {
     /// Ramp time of force laws and withdraw time of hybrid laws, s (≥ 0; 0: at once).
-    pub ramp_time: f64,
+    pub ramp_time: T,
     /// Where force laws ramp to.
     pub force_target: ForceStopTarget,
     /// How far hybrid laws withdraw along the contact normal, pose units (m for z).
-    pub withdraw_distance: f64,
+    pub withdraw_distance: T,
 }
 
-impl Default for SafeStop {
+impl<T: Real> Default for SafeStop<T> {
     /// 0.2 s ramp to the gravity-holding forces; withdraw 2 mm.
     fn default() -> Self {
         Self {
-            ramp_time: 0.2,
+            ramp_time: T::of(0.2),
             force_target: ForceStopTarget::Gravity,
-            withdraw_distance: 2e-3,
+            withdraw_distance: T::of(2e-3),
         }
     }
 }
 
-impl SafeStop {
+impl<T: Real> SafeStop<T> {
     /// Whether the settings are admissible.
     pub fn is_valid(&self) -> bool {
         self.ramp_time.is_finite()
-            && self.ramp_time >= 0.0
+            && self.ramp_time >= T::zero()
             && self.withdraw_distance.is_finite()
-            && self.withdraw_distance >= 0.0
+            && self.withdraw_distance >= T::zero()
     }
 
     /// Ramp fraction in `[0, 1]` after `since` s.
-    pub fn fraction(&self, since: f64) -> f64 {
-        if self.ramp_time > 0.0 {
-            (since / self.ramp_time).clamp(0.0, 1.0)
+    pub fn fraction(&self, since: T) -> T {
+        if self.ramp_time > T::zero() {
+            (since / self.ramp_time).clamp(T::zero(), T::one())
         } else {
-            1.0
+            T::one()
         }
     }
 }
 
+impl_cast!(SafeStop {
+    ramp_time: scalar,
+    force_target: copy,
+    withdraw_distance: scalar,
+});
+
 /// What every law shares: period, final clamp, estimator and stop settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ServoConfig {
+pub struct ServoConfig<T: Real = f64> {
     /// Control period T, s.
-    pub dt: f64,
+    pub dt: T,
     /// Final clamp of every command component (control units, or N for force laws).
-    pub max_command: f64,
+    pub max_command: T,
     /// Forward-kinematics settings of the estimator (servo default: cap 8).
-    pub forward: ForwardOptions,
+    pub forward: ForwardOptions<T>,
     /// Contour-error thresholds.
-    pub contour: ContourOptions,
+    pub contour: ContourOptions<T>,
     /// Safe stop after a fault.
-    pub safe_stop: SafeStop,
+    pub safe_stop: SafeStop<T>,
     /// Back-calculation gain in `[0, 1]`: the fraction of the clamp excess
     /// removed from the law's integrators per cycle (1: integrators held
     /// exactly at the limit; 0: no anti-windup).
-    pub anti_windup: f64,
+    pub anti_windup: T,
 }
 
-impl ServoConfig {
+impl<T: Real> ServoConfig<T> {
     /// Period `dt`, limit `max_command`, servo FK, default contour
     /// thresholds and safe stop, full back-calculation.
-    pub fn new(dt: f64, max_command: f64) -> Self {
+    pub fn new(dt: T, max_command: T) -> Self {
         Self {
             dt,
             max_command,
             forward: ForwardOptions::servo(),
             contour: ContourOptions::default(),
             safe_stop: SafeStop::default(),
-            anti_windup: 1.0,
+            anti_windup: T::one(),
         }
     }
 
     /// Errors naming the first inadmissible setting.
     pub fn validate(&self) -> Result<()> {
-        if !(self.dt.is_finite() && self.dt > 0.0) {
+        if !(self.dt.is_finite() && self.dt > T::zero()) {
             return Err(Error::InvalidParameter { name: "dt" });
         }
-        if self.max_command.is_nan() || self.max_command <= 0.0 {
+        if self.max_command.is_nan() || self.max_command <= T::zero() {
             return Err(Error::InvalidParameter {
                 name: "max_command",
             });
@@ -150,7 +157,7 @@ impl ServoConfig {
         if !self.safe_stop.is_valid() {
             return Err(Error::InvalidParameter { name: "safe_stop" });
         }
-        if !(0.0..=1.0).contains(&self.anti_windup) {
+        if !(T::zero()..=T::one()).contains(&self.anti_windup) {
             return Err(Error::InvalidParameter {
                 name: "anti_windup",
             });
@@ -164,120 +171,133 @@ impl ServoConfig {
     }
 }
 
+impl_cast!(ServoConfig {
+    dt: scalar,
+    max_command: scalar,
+    forward: cast,
+    contour: cast,
+    safe_stop: cast,
+    anti_windup: scalar,
+});
+
 /// One cycle as a law sees it.
 #[derive(Clone, Copy, Debug)]
-pub struct LawInput<'a, K> {
+pub struct LawInput<'a, K, T: Real = f64> {
     /// The controller's kinematic model.
     pub model: &'a K,
     /// The machine.
-    pub machine: &'a Machine,
+    pub machine: &'a Machine<T>,
     /// The reference at this instant.
-    pub reference: &'a TrajectorySample,
+    pub reference: &'a TrajectorySample<T>,
     /// The measurement.
-    pub measurement: &'a Measurement,
+    pub measurement: &'a Measurement<T>,
     /// The shared front half: estimate, checked `IK(q_d)`, errors.
-    pub front: &'a CycleFront,
+    pub front: &'a CycleFront<T>,
     /// Control period, s.
-    pub dt: f64,
+    pub dt: T,
     /// Time since reset, s (cycles × T).
-    pub time: f64,
+    pub time: T,
     /// The contour-error settings of the cycle.
-    pub contour: &'a ContourOptions,
+    pub contour: &'a ContourOptions<T>,
 }
 
 /// A law's command before the final clamp.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LawCommand {
+pub struct LawCommand<T: Real = f64> {
     /// The command.
-    pub command: Vector3<f64>,
+    pub command: Vector3<T>,
     /// Whether one of the law's own limits acted this cycle.
     pub saturated: bool,
 }
 
 /// A safe-stop cycle as a law sees it.
 #[derive(Clone, Copy, Debug)]
-pub struct StopInput<'a, K> {
+pub struct StopInput<'a, K, T: Real = f64> {
     /// The controller's kinematic model.
     pub model: &'a K,
     /// The machine.
-    pub machine: &'a Machine,
+    pub machine: &'a Machine<T>,
     /// This cycle's estimate, when the measurement could be used.
-    pub estimate: Option<&'a Estimate>,
+    pub estimate: Option<&'a Estimate<T>>,
     /// This cycle's measurement.
-    pub measurement: &'a Measurement,
+    pub measurement: &'a Measurement<T>,
     /// Time since the fault, s.
-    pub since_fault: f64,
+    pub since_fault: T,
     /// The last command before the fault.
-    pub fault_command: Vector3<f64>,
+    pub fault_command: Vector3<T>,
     /// Pose estimate at the fault.
-    pub hold_pose: Pose,
+    pub hold_pose: Pose<T>,
     /// Measured lengths at the fault (the last good ones).
-    pub hold_lengths: LegLengths,
+    pub hold_lengths: LegLengths<T>,
     /// Control period, s.
-    pub dt: f64,
+    pub dt: T,
     /// The stop settings.
-    pub stop: &'a SafeStop,
+    pub stop: &'a SafeStop<T>,
 }
 
 /// A control law: computes its command from one cycle's estimate. The
 /// estimator, fault latch, clamp and stop sequencing live in [`Servo`].
-pub trait Law {
+pub trait Law<T: Real = f64> {
     /// Name used by the Python API and logs ("ccpm", "fc_ccs", …).
     fn name(&self) -> &'static str;
     /// Errors: inadmissible gains or settings.
     fn validate(&self) -> Result<()>;
     /// Clear the law's state for a run starting at rest at `start`.
-    fn reset<K: KinematicModel>(
+    fn reset<K: KinematicModel<T>>(
         &mut self,
         model: &K,
-        machine: &Machine,
-        start: &Pose,
-        start_lengths: &LegLengths,
+        machine: &Machine<T>,
+        start: &Pose<T>,
+        start_lengths: &LegLengths<T>,
     );
     /// The command held if the very first cycle faults (force laws: gravity).
-    fn initial_command(&self, _machine: &Machine, _start: &Pose) -> Vector3<f64> {
+    fn initial_command(&self, _machine: &Machine<T>, _start: &Pose<T>) -> Vector3<T> {
         Vector3::zeros()
     }
     /// This cycle's command (before the final clamp); may write diagnostics.
-    fn command<K: KinematicModel>(
+    fn command<K: KinematicModel<T>>(
         &mut self,
-        input: &LawInput<'_, K>,
-        diagnostics: &mut Diagnostics,
-    ) -> core::result::Result<LawCommand, Fault>;
+        input: &LawInput<'_, K, T>,
+        diagnostics: &mut Diagnostics<T>,
+    ) -> core::result::Result<LawCommand<T>, Fault>;
     /// Back-calculation: remove `gain · excess` (command units, `u − sat(u)`)
     /// from the integrators that produced it; `pose` is this cycle's estimate
     /// (laws whose map back goes through the dynamics evaluate it there, so
     /// nothing is cached on the common, unsaturated path).
-    fn unwind(&mut self, machine: &Machine, pose: &Pose, excess: &Vector3<f64>, gain: f64);
+    fn unwind(&mut self, machine: &Machine<T>, pose: &Pose<T>, excess: &Vector3<T>, gain: T);
     /// Called once when a fault is latched, before the first stop cycle.
     fn enter_safe_stop(&mut self) {}
     /// The safe-stop command of one cycle after a fault.
-    fn safe_stop<K: KinematicModel>(&mut self, input: &StopInput<'_, K>) -> Vector3<f64>;
+    fn safe_stop<K: KinematicModel<T>>(&mut self, input: &StopInput<'_, K, T>) -> Vector3<T>;
 }
 
 /// A controller: a [`Law`] inside the shared skeleton, with the kinematic
 /// model it believes in.
 #[derive(Clone, Copy, Debug)]
-pub struct Servo<L, K> {
+pub struct Servo<L, K, T: Real = f64> {
     /// The law (configuration and state).
     pub law: L,
     /// The kinematic model.
     pub model: K,
     /// Shared settings.
-    pub config: ServoConfig,
-    estimator: PoseEstimator,
+    pub config: ServoConfig<T>,
+    estimator: PoseEstimator<T>,
     fault: Option<Fault>,
     /// The last good command; after a fault, the command the stop starts from.
-    last_command: Vector3<f64>,
-    hold_pose: Pose,
-    hold_lengths: LegLengths,
+    last_command: Vector3<T>,
+    hold_pose: Pose<T>,
+    hold_lengths: LegLengths<T>,
     stop_cycles: u64,
 }
 
-impl<L: Law, K: KinematicModel> Servo<L, K> {
+impl<T: Real, L: Law<T>, K: KinematicModel<T>> Servo<L, K, T> {
     /// A controller in its initial state. Errors: invalid law or settings.
-    pub fn from_parts(model: K, law: L, config: ServoConfig) -> Result<Self> {
+    ///
+    /// The contour thresholds are raised to the scalar's rate-noise floor
+    /// ([`ContourOptions::above_rounding`]; no change in f64).
+    pub fn from_parts(model: K, law: L, mut config: ServoConfig<T>) -> Result<Self> {
         config.validate()?;
+        config.contour = config.contour.above_rounding(config.dt);
         law.validate()?;
         let z = Vector3::zeros();
         Ok(Self {
@@ -296,7 +316,7 @@ impl<L: Law, K: KinematicModel> Servo<L, K> {
     /// Latch `fault` and return this cycle's output (the first stop cycle,
     /// without feedback: the measurement may be what failed).
     #[cold]
-    fn trip(&mut self, machine: &Machine, fault: Fault, diag: Diagnostics) -> StepOutput {
+    fn trip(&mut self, machine: &Machine<T>, fault: Fault, diag: Diagnostics<T>) -> StepOutput<T> {
         self.fault = Some(fault);
         self.hold_pose = self.estimator.pose;
         self.hold_lengths = self.estimator.lengths;
@@ -308,19 +328,19 @@ impl<L: Law, K: KinematicModel> Servo<L, K> {
 
     fn stop_output(
         &mut self,
-        machine: &Machine,
-        estimate: Option<&Estimate>,
-        measurement: &Measurement,
+        machine: &Machine<T>,
+        estimate: Option<&Estimate<T>>,
+        measurement: &Measurement<T>,
         fault: Fault,
-        diagnostics: Diagnostics,
-    ) -> StepOutput {
+        diagnostics: Diagnostics<T>,
+    ) -> StepOutput<T> {
         let cfg = self.config;
         let input = StopInput {
             model: &self.model,
             machine,
             estimate,
             measurement,
-            since_fault: self.stop_cycles as f64 * cfg.dt,
+            since_fault: T::of(self.stop_cycles as f64) * cfg.dt,
             fault_command: self.last_command,
             hold_pose: self.hold_pose,
             hold_lengths: self.hold_lengths,
@@ -342,12 +362,12 @@ impl<L: Law, K: KinematicModel> Servo<L, K> {
     }
 
     /// The final clamp and back-calculation.
-    fn clamp(&mut self, machine: &Machine, u: Vector3<f64>) -> (Vector3<f64>, bool) {
+    fn clamp(&mut self, machine: &Machine<T>, u: Vector3<T>) -> (Vector3<T>, bool) {
         let limit = self.config.max_command;
         let clamped = u.map(|x| x.clamp(-limit, limit));
         let excess = u - clamped;
         let saturated = excess != Vector3::zeros();
-        if saturated && self.config.anti_windup > 0.0 {
+        if saturated && self.config.anti_windup > T::zero() {
             let pose = self.estimator.pose;
             self.law
                 .unwind(machine, &pose, &excess, self.config.anti_windup);
@@ -360,10 +380,10 @@ impl<L: Law, K: KinematicModel> Servo<L, K> {
     #[cold]
     fn stop_cycle(
         &mut self,
-        machine: &Machine,
-        measurement: &Measurement,
+        machine: &Machine<T>,
+        measurement: &Measurement<T>,
         fault: Fault,
-    ) -> StepOutput {
+    ) -> StepOutput<T> {
         let cfg = self.config;
         self.stop_cycles += 1;
         let previous = self.estimator.pose;
@@ -392,8 +412,8 @@ impl<L: Law, K: KinematicModel> Servo<L, K> {
     }
 }
 
-impl<L: Law, K: KinematicModel> Controller for Servo<L, K> {
-    fn reset(&mut self, machine: &Machine, start: &Pose, start_lengths: &LegLengths) {
+impl<T: Real, L: Law<T>, K: KinematicModel<T>> Controller<T> for Servo<L, K, T> {
+    fn reset(&mut self, machine: &Machine<T>, start: &Pose<T>, start_lengths: &LegLengths<T>) {
         self.estimator = PoseEstimator::new(*start, *start_lengths);
         self.law.reset(&self.model, machine, start, start_lengths);
         self.fault = None;
@@ -408,39 +428,39 @@ impl<L: Law, K: KinematicModel> Controller for Servo<L, K> {
     }
 
     fn period(&self) -> f64 {
-        self.config.dt
+        self.config.dt.to_f64()
     }
 
     fn step(
         &mut self,
-        machine: &Machine,
-        reference: &TrajectorySample,
-        measurement: &Measurement,
-    ) -> StepOutput {
+        machine: &Machine<T>,
+        reference: &TrajectorySample<T>,
+        measurement: &Measurement<T>,
+    ) -> StepOutput<T> {
         self.cycle(machine, reference, None, measurement)
     }
 
     fn step_on_path(
         &mut self,
-        machine: &Machine,
+        machine: &Machine<T>,
         path: &dyn crate::trajectory::Trajectory,
         t: f64,
-        measurement: &Measurement,
-    ) -> StepOutput {
-        let reference = path.sample(t);
+        measurement: &Measurement<T>,
+    ) -> StepOutput<T> {
+        let reference = path.sample(t).cast();
         self.cycle(machine, &reference, Some((path, t)), measurement)
     }
 }
 
-impl<L: Law, K: KinematicModel> Servo<L, K> {
+impl<T: Real, L: Law<T>, K: KinematicModel<T>> Servo<L, K, T> {
     /// One cycle; with the path when the caller has it.
     fn cycle(
         &mut self,
-        machine: &Machine,
-        reference: &TrajectorySample,
+        machine: &Machine<T>,
+        reference: &TrajectorySample<T>,
         path: Option<(&dyn crate::trajectory::Trajectory, f64)>,
-        measurement: &Measurement,
-    ) -> StepOutput {
+        measurement: &Measurement<T>,
+    ) -> StepOutput<T> {
         let dt = self.config.dt;
         if let Some(fault) = self.fault {
             return self.stop_cycle(machine, measurement, fault);
@@ -453,7 +473,7 @@ impl<L: Law, K: KinematicModel> Servo<L, K> {
             diagnostics: Diagnostics::empty(self.estimator.pose),
         };
         // Cycles are counted by the estimator: this is cycle `cycles` (from 0).
-        let time = self.estimator.cycles as f64 * dt;
+        let time = T::of(self.estimator.cycles as f64) * dt;
         let mut front = match self.estimator.front(
             &self.model,
             machine,
@@ -513,21 +533,22 @@ impl<L: Law, K: KinematicModel> Servo<L, K> {
     /// tangent there (normalized; zero where the path stands still).
     fn geometric_contour(
         &self,
-        machine: &Machine,
+        machine: &Machine<T>,
         path: &dyn crate::trajectory::Trajectory,
         t: f64,
-        measurement: &Measurement,
-        front: &mut CycleFront,
-        diag: &mut Diagnostics,
+        measurement: &Measurement<T>,
+        front: &mut CycleFront<T>,
+        diag: &mut Diagnostics<T>,
     ) -> core::result::Result<(), Fault> {
         let pose = front.estimate.pose;
-        let d = crate::trajectory::path_distance(path, t, &pose);
-        let contour = Vector3::new(d.error_z, d.error_ab.x, d.error_ab.y);
+        // The path is the caller's, in f64: the search runs there.
+        let d = crate::trajectory::path_distance(path, t, &pose.cast());
+        let contour = Vector3::new(d.error_z, d.error_ab.x, d.error_ab.y).map(T::of);
         if !contour.iter().all(|x| x.is_finite()) {
             return Ok(());
         }
-        let tangent = path.sample(d.time_ab).qd;
-        let ab = Vector3::new(tangent[1], tangent[2], 0.0);
+        let tangent = path.sample(d.time_ab).qd.map(T::of);
+        let ab = Vector3::new(tangent[1], tangent[2], T::zero());
         let min = &self.config.contour;
         let e = &mut front.error;
         e.contour = contour;
@@ -536,8 +557,8 @@ impl<L: Law, K: KinematicModel> Servo<L, K> {
         } else {
             Vector3::zeros()
         };
-        e.path_direction = if libm::fabs(tangent[0]) > min.min_speed_path {
-            Vector3::new(0.0, 0.0, libm::copysign(1.0, tangent[0]))
+        e.path_direction = if tangent[0].abs() > min.min_speed_path {
+            Vector3::new(T::zero(), T::zero(), T::one().copysign(tangent[0]))
         } else {
             Vector3::zeros()
         };

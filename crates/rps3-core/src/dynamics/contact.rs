@@ -10,23 +10,24 @@
 
 use crate::error::{Error, Result};
 use crate::kinematics::Pose;
+use crate::scalar::Real;
 use nalgebra::Vector3;
 
 /// An elastic surface.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ContactSurface {
+pub struct ContactSurface<T: Real = f64> {
     /// Unit normal `n_c` in pose coordinates, pointing into the environment.
-    pub normal: Vector3<f64>,
+    pub normal: Vector3<T>,
     /// Rest (undeformed) point `r_o`.
-    pub rest: Pose,
+    pub rest: Pose<T>,
     /// Stiffness `k_f` (N/m along z).
-    pub stiffness: f64,
+    pub stiffness: T,
 }
 
-impl ContactSurface {
+impl<T: Real> ContactSurface<T> {
     /// A surface; the normal is normalized. Errors: non-finite values, a zero
     /// normal, non-positive stiffness.
-    pub fn new(normal: Vector3<f64>, rest: Pose, stiffness: f64) -> Result<Self> {
+    pub fn new(normal: Vector3<T>, rest: Pose<T>, stiffness: T) -> Result<Self> {
         let finite =
             normal.iter().chain(rest.iter()).all(|x| x.is_finite()) && stiffness.is_finite();
         if !finite {
@@ -35,12 +36,12 @@ impl ContactSurface {
             });
         }
         let n = normal.norm();
-        if n <= 0.0 {
+        if n <= T::zero() {
             return Err(Error::InvalidParameter {
                 name: "contact normal",
             });
         }
-        if stiffness <= 0.0 {
+        if stiffness <= T::zero() {
             return Err(Error::InvalidParameter {
                 name: "contact stiffness",
             });
@@ -53,14 +54,14 @@ impl ContactSurface {
     }
 
     /// Penetration `δ = n_c·(r − r_o)` (negative: free).
-    pub fn penetration(&self, r: &Pose) -> f64 {
+    pub fn penetration(&self, r: &Pose<T>) -> T {
         self.normal.dot(&(r - self.rest))
     }
 
     /// Force the machine exerts on the environment at `r` (zero when free).
-    pub fn force(&self, r: &Pose) -> Vector3<f64> {
+    pub fn force(&self, r: &Pose<T>) -> Vector3<T> {
         let d = self.penetration(r);
-        if d > 0.0 {
+        if d > T::zero() {
             self.normal * (self.stiffness * d)
         } else {
             Vector3::zeros()

@@ -30,6 +30,7 @@ pub mod model;
 pub mod newton_euler;
 pub mod virtual_work;
 
+use crate::scalar::Real;
 use nalgebra::Vector3;
 
 pub use contact::ContactSurface;
@@ -40,19 +41,19 @@ pub use model::{
 
 /// An external wrench on the platform, in base axes, about the platform centre.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Wrench {
+pub struct Wrench<T: Real = f64> {
     /// Force, N.
-    pub force: Vector3<f64>,
+    pub force: Vector3<T>,
     /// Moment about the platform centre, N·m.
-    pub moment: Vector3<f64>,
+    pub moment: Vector3<T>,
 }
 
-impl Wrench {
+impl<T: Real> Wrench<T> {
     /// No external load.
-    pub const fn zero() -> Self {
+    pub fn zero() -> Self {
         Self {
-            force: Vector3::new(0.0, 0.0, 0.0),
-            moment: Vector3::new(0.0, 0.0, 0.0),
+            force: Vector3::zeros(),
+            moment: Vector3::zeros(),
         }
     }
 
@@ -66,12 +67,12 @@ impl Wrench {
 
     /// Generalized force of the wrench on `q = (z, α, β)`: `J_Pᵀ·(f, n)`,
     /// with the platform twist `(ṫ, ω) = (e_z ż, E(β) q̇)`.
-    pub fn generalized(&self, beta: f64) -> Vector3<f64> {
+    pub fn generalized(&self, beta: T) -> Vector3<T> {
         self.generalized_with(&crate::kinematics::angular_velocity_map(beta))
     }
 
     /// [`Wrench::generalized`] with the Euler-rate map `E(β)` at hand.
-    pub fn generalized_with(&self, e: &nalgebra::Matrix3<f64>) -> Vector3<f64> {
+    pub fn generalized_with(&self, e: &nalgebra::Matrix3<T>) -> Vector3<T> {
         let mut g = e.transpose() * self.moment;
         g[0] += self.force.z;
         g
@@ -80,9 +81,9 @@ impl Wrench {
 
 /// Result of an inverse-dynamics call.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ActuatorForces {
+pub struct ActuatorForces<T: Real = f64> {
     /// Actuator force along each leg, N (positive extends the leg).
-    pub leg: Vector3<f64>,
+    pub leg: Vector3<T>,
     /// Workspace force `(f_z, τ_α, τ_β) = (∂l/∂q)ᵀ·f` (2.42), N and N·m.
-    pub workspace: Vector3<f64>,
+    pub workspace: Vector3<T>,
 }

@@ -17,41 +17,46 @@ use super::Wrench;
 use crate::error::{ensure_finite, Error, Result};
 use crate::kinematics::{leg_motion, Pose};
 use crate::machine::Machine;
+use crate::scalar::Real;
 use nalgebra::{Matrix3, Vector3};
 
 /// Task-space model `F = C·r̈ + D + E` (3.46)–(3.49), plus `∂l/∂q` at `r`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TaskSpaceModel {
+pub struct TaskSpaceModel<T: Real = f64> {
     /// Mass matrix `C(r)` (symmetric positive definite), kg and kg·m units per coordinate.
-    pub c: Matrix3<f64>,
+    pub c: Matrix3<T>,
     /// Velocity (Coriolis and centripetal) term `D(r, ṙ)`.
-    pub d: Vector3<f64>,
+    pub d: Vector3<T>,
     /// Gravity term `E(r)`.
-    pub e: Vector3<f64>,
+    pub e: Vector3<T>,
     /// Length Jacobian `∂l/∂q` at `r`.
-    pub jacobian: Matrix3<f64>,
+    pub jacobian: Matrix3<T>,
     /// Leg lengths at `r`, m (the geometry the model was built on).
-    pub lengths: crate::kinematics::LegLengths,
+    pub lengths: crate::kinematics::LegLengths<T>,
 }
 
 /// Joint-space model `f = A·l̈ + B + G` (3.44), joint coordinates = leg lengths.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct JointSpaceModel {
+pub struct JointSpaceModel<T: Real = f64> {
     /// `A = J_l⁻ᵀ C J_l⁻¹`, kg.
-    pub a: Matrix3<f64>,
+    pub a: Matrix3<T>,
     /// `B = J_l⁻ᵀ (D − C J_l⁻¹ J̇_l q̇)`, N.
-    pub b: Vector3<f64>,
+    pub b: Vector3<T>,
     /// `G = J_l⁻ᵀ E`, N.
-    pub g: Vector3<f64>,
+    pub g: Vector3<T>,
 }
 
 /// The task-space model at `(q, q̇)`. Errors: non-finite input.
-pub fn task_space_model(machine: &Machine, q: &Pose, qd: &Vector3<f64>) -> Result<TaskSpaceModel> {
+pub fn task_space_model<T: Real>(
+    machine: &Machine<T>,
+    q: &Pose<T>,
+    qd: &Vector3<T>,
+) -> Result<TaskSpaceModel<T>> {
     ensure_finite(q, "pose")?;
     ensure_finite(qd, "velocity")?;
     let (c, d, e, jacobian, lengths) = model_terms(machine, q, qd);
     // Symmetrize away rounding so that Cholesky sees an exactly symmetric matrix.
-    let c = (c + c.transpose()) * 0.5;
+    let c = (c + c.transpose()) * T::of(0.5);
     Ok(TaskSpaceModel {
         c,
         d,
@@ -62,15 +67,15 @@ pub fn task_space_model(machine: &Machine, q: &Pose, qd: &Vector3<f64>) -> Resul
 }
 
 /// The joint-space model at `(q, q̇)`. Errors: non-finite input, singular Jacobian.
-pub fn joint_space_model(
-    machine: &Machine,
-    q: &Pose,
-    qd: &Vector3<f64>,
-) -> Result<JointSpaceModel> {
+pub fn joint_space_model<T: Real>(
+    machine: &Machine<T>,
+    q: &Pose<T>,
+    qd: &Vector3<T>,
+) -> Result<JointSpaceModel<T>> {
     let t = task_space_model(machine, q, qd)?;
     crate::kinematics::jacobian::check_regular(&t.jacobian)?;
     let singular = Error::Singular {
-        determinant: t.jacobian.determinant(),
+        determinant: t.jacobian.determinant().to_f64(),
     };
     let j_inv = t.jacobian.try_inverse().ok_or(singular)?;
     let j_inv_t = j_inv.transpose();
@@ -90,16 +95,16 @@ pub fn joint_space_model(
     }
 }
 
-impl TaskSpaceModel {
+impl<T: Real> TaskSpaceModel<T> {
     /// Accelerations `q̈` produced by actuator forces `leg_force` (N) and an
     /// external wrench. Errors: a mass matrix that is not positive definite
     /// (reported as singular), non-finite input.
     pub fn acceleration(
         &self,
-        leg_force: &Vector3<f64>,
-        wrench: &Wrench,
-        beta: f64,
-    ) -> Result<Vector3<f64>> {
+        leg_force: &Vector3<T>,
+        wrench: &Wrench<T>,
+        beta: T,
+    ) -> Result<Vector3<T>> {
         if !wrench.is_finite() {
             return Err(Error::NonFinite { input: "wrench" });
         }
@@ -110,14 +115,14 @@ impl TaskSpaceModel {
     /// on `q` (e.g. a contact modelled in pose space, (3.55)).
     pub fn acceleration_generalized(
         &self,
-        leg_force: &Vector3<f64>,
-        external: &Vector3<f64>,
-    ) -> Result<Vector3<f64>> {
+        leg_force: &Vector3<T>,
+        external: &Vector3<T>,
+    ) -> Result<Vector3<T>> {
         ensure_finite(leg_force, "forces")?;
         ensure_finite(external, "external force")?;
         let rhs = self.jacobian.transpose() * leg_force + external - self.d - self.e;
         let chol = self.c.cholesky().ok_or(Error::Singular {
-            determinant: self.c.determinant(),
+            determinant: self.c.determinant().to_f64(),
         })?;
         Ok(chol.solve(&rhs))
     }
@@ -125,12 +130,12 @@ impl TaskSpaceModel {
 
 /// Forward dynamics: `q̈` at `(q, q̇)` under actuator forces `leg_force` (N)
 /// and an external wrench.
-pub fn forward_dynamics(
-    machine: &Machine,
-    q: &Pose,
-    qd: &Vector3<f64>,
-    leg_force: &Vector3<f64>,
-    wrench: &Wrench,
-) -> Result<Vector3<f64>> {
+pub fn forward_dynamics<T: Real>(
+    machine: &Machine<T>,
+    q: &Pose<T>,
+    qd: &Vector3<T>,
+    leg_force: &Vector3<T>,
+    wrench: &Wrench<T>,
+) -> Result<Vector3<T>> {
     task_space_model(machine, q, qd)?.acceleration(leg_force, wrench, q[2])
 }

@@ -26,17 +26,18 @@ use crate::error::{ensure_finite, Error, Result};
 use crate::kinematics::jacobian::{angular_velocity_map_of, length_jacobian_of};
 use crate::kinematics::{leg_motion, Pose};
 use crate::machine::Machine;
+use crate::scalar::Real;
 use nalgebra::Vector3;
 
 /// Actuator forces for motion `(q, q̇, q̈)` under an external platform wrench,
 /// by Newton-Euler. Errors: non-finite input, singular Jacobian.
-pub fn inverse_dynamics(
-    machine: &Machine,
-    q: &Pose,
-    qd: &Vector3<f64>,
-    qdd: &Vector3<f64>,
-    wrench: &Wrench,
-) -> Result<ActuatorForces> {
+pub fn inverse_dynamics<T: Real>(
+    machine: &Machine<T>,
+    q: &Pose<T>,
+    qd: &Vector3<T>,
+    qdd: &Vector3<T>,
+    wrench: &Wrench<T>,
+) -> Result<ActuatorForces<T>> {
     ensure_finite(q, "pose")?;
     ensure_finite(qd, "velocity")?;
     ensure_finite(qdd, "acceleration")?;
@@ -61,7 +62,7 @@ pub fn inverse_dynamics(
         let n_ddot = alpha.cross(&n) + w.cross(&n_dot);
         let d_u = l - mass.upper_com;
         let d_d = mass.lower_com;
-        let a_u = n_ddot * d_u + n_dot * (2.0 * ld) + n * ldd; // (2.27)
+        let a_u = n_ddot * d_u + n_dot * (T::of(2.0) * ld) + n * ldd; // (2.27)
         let a_d = n_ddot * d_d; // (2.28)
         let moment = n.cross(&(a_u - g)) * (mass.upper_mass * d_u)
             + n.cross(&(a_d - g)) * (mass.lower_mass * d_d)

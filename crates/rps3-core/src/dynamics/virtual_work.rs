@@ -30,19 +30,20 @@ use crate::error::{ensure_finite, Error, Result};
 use crate::kinematics::jacobian::{ball_joint_jacobian_with, leg_frame};
 use crate::kinematics::{LegGeometry, LegLengths, PlatformMotion, Pose};
 use crate::machine::Machine;
+use crate::scalar::Real;
 use nalgebra::{Matrix3, Vector3};
 
 /// Generalized force on `q` the actuators must supply, `τ_q = J_lᵀ f`, for
 /// motion `(q, q̇, q̈)` with gravity `gravity` and an external wrench.
 /// No input checks; used by [`inverse_dynamics`] and the dynamic model.
-pub fn generalized_actuator_force(
-    machine: &Machine,
-    q: &Pose,
-    qd: &Vector3<f64>,
-    qdd: &Vector3<f64>,
-    gravity: &Vector3<f64>,
-    wrench: &Wrench,
-) -> (Vector3<f64>, Matrix3<f64>) {
+pub fn generalized_actuator_force<T: Real>(
+    machine: &Machine<T>,
+    q: &Pose<T>,
+    qd: &Vector3<T>,
+    qdd: &Vector3<T>,
+    gravity: &Vector3<T>,
+    wrench: &Wrench<T>,
+) -> (Vector3<T>, Matrix3<T>) {
     let geo = LegGeometry::at(machine, q);
     let mut legs = [(Matrix3::zeros(), Matrix3::zeros()); 3];
     let mut platform = Matrix3::zeros();
@@ -56,10 +57,10 @@ pub fn generalized_actuator_force(
 /// rows, `∂l/∂q` — into `platform` (written in place: the caller's arrays,
 /// no copies of the six matrices).
 #[inline(always)]
-fn leg_jacobians(
-    geo: &LegGeometry,
-    legs: &mut [(Matrix3<f64>, Matrix3<f64>); 3],
-    platform: &mut Matrix3<f64>,
+fn leg_jacobians<T: Real>(
+    geo: &LegGeometry<T>,
+    legs: &mut [(Matrix3<T>, Matrix3<T>); 3],
+    platform: &mut Matrix3<T>,
 ) {
     let (sb, cb) = geo.sin_cos_beta();
     let e = crate::kinematics::jacobian::angular_velocity_map_of(sb, cb);
@@ -76,23 +77,23 @@ fn leg_jacobians(
 /// model needs them for its mass matrix too).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn actuator_force_at(
-    machine: &Machine,
-    q: &Pose,
-    qd: &Vector3<f64>,
-    qdd: &Vector3<f64>,
-    gravity: &Vector3<f64>,
-    wrench: &Wrench,
-    geo: &LegGeometry,
-    legs: &[(Matrix3<f64>, Matrix3<f64>); 3],
-) -> Vector3<f64> {
+fn actuator_force_at<T: Real>(
+    machine: &Machine<T>,
+    q: &Pose<T>,
+    qd: &Vector3<T>,
+    qdd: &Vector3<T>,
+    gravity: &Vector3<T>,
+    wrench: &Wrench<T>,
+    geo: &LegGeometry<T>,
+    legs: &[(Matrix3<T>, Matrix3<T>); 3],
+) -> Vector3<T> {
     let mass = &machine.mass;
     let p = PlatformMotion::at(q, qd, qdd);
 
     // Platform resultant (2.63) and its generalized force J_Pᵀ F_P.
     // R I Rᵀ applied to each vector (cheaper than forming it for two).
     let (r, i_p) = (&geo.rotation, &mass.platform_inertia);
-    let inertia = |v: &Vector3<f64>| r * (i_p * (r.tr_mul(v)));
+    let inertia = |v: &Vector3<T>| r * (i_p * (r.tr_mul(v)));
     let f_hat = wrench.force + gravity * mass.platform_mass - p.acceleration * mass.platform_mass;
     let n_hat = wrench.moment
         - inertia(&p.angular_acceleration)
@@ -118,17 +119,17 @@ fn actuator_force_at(
                 + p.angular_velocity
                     .cross(&p.angular_velocity.cross(&geo.arm[i])));
         // One division per leg: the rest multiply by 1/l (divisions are slow).
-        let inv_l = 1.0 / l;
+        let inv_l = T::one() / l;
         let inv_l2 = inv_l * inv_l;
         let tangential2 = sd.x * sd.x + sd.y * sd.y;
         // l·S̈ − 2Ṡ_z Ṡ (x, y): the shared part of (2.52) and (2.54).
-        let kx = l * sdd.x - 2.0 * sd.z * sd.x;
-        let ky = l * sdd.y - 2.0 * sd.z * sd.y;
-        let alpha = Vector3::new(-ky, kx, 0.0) * inv_l2; // (2.52)
+        let kx = l * sdd.x - T::of(2.0) * sd.z * sd.x;
+        let ky = l * sdd.y - T::of(2.0) * sd.z * sd.y;
+        let alpha = Vector3::new(-ky, kx, T::zero()) * inv_l2; // (2.52)
         let a_d = Vector3::new(kx, ky, -tangential2) * (r_d * inv_l2); // (2.54)
         let a_u = Vector3::new(
-            (l - r_u) * sdd.x * inv_l + 2.0 * r_u * sd.z * sd.x * inv_l2,
-            (l - r_u) * sdd.y * inv_l + 2.0 * r_u * sd.z * sd.y * inv_l2,
+            (l - r_u) * sdd.x * inv_l + T::of(2.0) * r_u * sd.z * sd.x * inv_l2,
+            (l - r_u) * sdd.y * inv_l + T::of(2.0) * r_u * sd.z * sd.y * inv_l2,
             sdd.z + r_u * tangential2 * inv_l2,
         ); // (2.54)
         let g_leg = ir * gravity;
@@ -161,13 +162,13 @@ fn actuator_force_at(
 /// assert!((vw.leg - ne.leg).norm() < 1e-9 * vw.leg.norm());
 /// # Ok::<(), rps3_core::Error>(())
 /// ```
-pub fn inverse_dynamics(
-    machine: &Machine,
-    q: &Pose,
-    qd: &Vector3<f64>,
-    qdd: &Vector3<f64>,
-    wrench: &Wrench,
-) -> Result<ActuatorForces> {
+pub fn inverse_dynamics<T: Real>(
+    machine: &Machine<T>,
+    q: &Pose<T>,
+    qd: &Vector3<T>,
+    qdd: &Vector3<T>,
+    wrench: &Wrench<T>,
+) -> Result<ActuatorForces<T>> {
     ensure_finite(q, "pose")?;
     ensure_finite(qd, "velocity")?;
     ensure_finite(qdd, "acceleration")?;
@@ -179,6 +180,15 @@ pub fn inverse_dynamics(
     Ok(ActuatorForces { leg, workspace })
 }
 
+/// `(C, D, E, ∂l/∂q, l)` of [`model_terms`].
+pub type ModelTerms<T> = (
+    Matrix3<T>,
+    Vector3<T>,
+    Vector3<T>,
+    Matrix3<T>,
+    LegLengths<T>,
+);
+
 /// The terms of `τ_q = C q̈ + D + E` straight from the link Jacobians
 /// (2.58)–(2.62): the virtual-work sum (2.68) is linear in `q̈` and in `g`,
 /// so `C = Σ Jᵀ M J` over the seven bodies, `E = −Σ J_vᵀ m g`, and `D` is one
@@ -186,17 +196,7 @@ pub fn inverse_dynamics(
 /// through `ⁱJᵢ` (module docs), a leg's two links add
 /// `ⁱJᵢᵀ diag(s, s, m_u) ⁱJᵢ` to `C`, `s = m_d r_d²/l² + m_u (l − r_u)²/l² +
 /// (I_d + I_u)/l²`. Returns `(C, D, E, ∂l/∂q, l)`.
-pub fn model_terms(
-    machine: &Machine,
-    q: &Pose,
-    qd: &Vector3<f64>,
-) -> (
-    Matrix3<f64>,
-    Vector3<f64>,
-    Vector3<f64>,
-    Matrix3<f64>,
-    LegLengths,
-) {
+pub fn model_terms<T: Real>(machine: &Machine<T>, q: &Pose<T>, qd: &Vector3<T>) -> ModelTerms<T> {
     let mass = &machine.mass;
     let g = machine.gravity;
     let geo = LegGeometry::at(machine, q);
@@ -209,7 +209,7 @@ pub fn model_terms(
     // Platform: v = e_z ż, ω = E(β) q̇.
     let mut c = e_map.transpose() * inertia * e_map;
     c[(0, 0)] += mass.platform_mass;
-    let mut e = Vector3::new(-mass.platform_mass * g.z, 0.0, 0.0);
+    let mut e = Vector3::new(-mass.platform_mass * g.z, T::zero(), T::zero());
     let (r_d, r_u) = (mass.lower_com, mass.upper_com);
     let (m_d, m_u) = (mass.lower_mass, mass.upper_mass);
     let inertia_links = mass.lower_inertia + mass.upper_inertia;

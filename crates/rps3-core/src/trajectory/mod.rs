@@ -34,17 +34,30 @@ pub use thesis::ThesisTrajectory;
 pub use waypoints::WaypointTrajectory;
 
 use crate::kinematics::Pose;
+use crate::scalar::Real;
 use nalgebra::Vector3;
 
 /// Desired pose, velocity and acceleration at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TrajectorySample {
+pub struct TrajectorySample<T: Real = f64> {
     /// Pose `(z, α, β)`, m and rad.
-    pub q: Pose,
+    pub q: Pose<T>,
     /// Rate `(ż, α̇, β̇)`, m/s and rad/s.
-    pub qd: Vector3<f64>,
+    pub qd: Vector3<T>,
     /// Acceleration `(z̈, α̈, β̈)`, m/s² and rad/s².
-    pub qdd: Vector3<f64>,
+    pub qdd: Vector3<T>,
+}
+
+impl<T: Real> TrajectorySample<T> {
+    /// The same sample in another scalar (what an f32 controller is handed).
+    pub fn cast<U: Real>(&self) -> TrajectorySample<U> {
+        let v = |x: &Vector3<T>| x.map(|c| U::of(c.to_f64()));
+        TrajectorySample {
+            q: self.q.cast(),
+            qd: v(&self.qd),
+            qdd: v(&self.qdd),
+        }
+    }
 }
 
 /// A reference trajectory.
