@@ -14,7 +14,7 @@
 //! (`c + 1` iterations of two instructions).
 //!
 //! Output lines (space-separated):
-//! `value CASE i BITS` (f64 bits, hex), `count CASE INSTRUCTIONS_PER_CALL`,
+//! `value PRECISION/CALL i BITS` (the value as f64 bits, hex), `count CASE INSTRUCTIONS_PER_CALL`,
 //! `stack CASE BYTES`, `calibration INSTRUCTIONS_PER_TICK`, `done`.
 #![cfg_attr(target_os = "none", no_std, no_main)]
 
@@ -29,9 +29,10 @@ fn main() {
         eprintln!("workload setup failed");
         std::process::exit(1);
     };
-    for case in cases::Case::ALL {
+    for case in cases::Case::all() {
         for (i, v) in work.run(case, &mut work.fresh(case)).iter().enumerate() {
-            println!("value {} {} {:016x}", case.name(), i, v.to_bits());
+            let (p, c) = (case.precision_name(), case.call_name());
+            println!("value {p}/{c} {i} {:016x}", v.to_bits());
         }
     }
     println!("done");

@@ -6,7 +6,7 @@
 //! paint and read the stack below the stack pointer (the one `unsafe` here,
 //! in [`paint_and_measure`]); `rps3-core` itself stays `forbid(unsafe_code)`.
 
-use crate::cases::{Case, Ccpm, Workload};
+use crate::cases::{Case, Slot, Workload};
 use core::hint::black_box;
 use cortex_m::peripheral::{syst::SystClkSource, SYST};
 use cortex_m_rt::{entry, exception, ExceptionFrame};
@@ -99,7 +99,7 @@ fn paint_and_measure(work: &Workload, case: Case) -> usize {
 }
 
 #[inline(never)]
-fn run_once(work: &Workload, case: Case, k: &mut Ccpm) -> f64 {
+fn run_once(work: &Workload, case: Case, k: &mut Slot) -> f64 {
     work.run(case, k)[0]
 }
 
@@ -119,12 +119,13 @@ fn main() -> ! {
     let Some(work) = Workload::new() else {
         fail("workload setup failed");
     };
-    for case in Case::ALL {
+    for case in Case::all() {
+        let (p, c) = (case.precision_name(), case.call_name());
         for (i, v) in work.run(case, &mut work.fresh(case)).iter().enumerate() {
-            hprintln!("value {} {} {:016x}", case.name(), i, v.to_bits());
+            hprintln!("value {}/{} {} {:016x}", p, c, i, v.to_bits());
         }
-        hprintln!("stack {} {}", case.name(), paint_and_measure(&work, case));
-        hprintln!("count {} {:.0}", case.name(), count(&work, case, per_tick));
+        hprintln!("stack {}/{} {}", p, c, paint_and_measure(&work, case));
+        hprintln!("count {}/{} {:.0}", p, c, count(&work, case, per_tick));
     }
     hprintln!("done");
     debug::exit(debug::EXIT_SUCCESS);
