@@ -34,8 +34,11 @@ CORES = [
 ]
 
 
-def build(target_dir: Path, rustflags: str | None, target: str | None) -> Path:
-    cmd = ["cargo", "build", "--release", "-q", "--target-dir", str(target_dir)]
+def build(target_dir: Path, rustflags: str | None, target: str | None,
+          binary: str = "rps3-firmware", features: str | None = None) -> Path:
+    cmd = ["cargo", "build", "--release", "-q", "--target-dir", str(target_dir), "--bin", binary]
+    if features:
+        cmd += ["--features", features]
     env = dict(os.environ)
     env.pop("RUSTFLAGS", None)
     if target:
@@ -44,7 +47,23 @@ def build(target_dir: Path, rustflags: str | None, target: str | None) -> Path:
         env["RUSTFLAGS"] = rustflags
     subprocess.run(cmd, cwd=FIRMWARE, env=env, check=True)
     sub = Path(target) / "release" if target else Path("release")
-    return target_dir / sub / "rps3-firmware"
+    return target_dir / sub / binary
+
+
+def panic_paths(target_dir: Path, rustflags: str) -> list[str]:
+    """The functions that call into core::panicking in the panic_never
+    binary built with a plain panic handler (what the proof's link refuses)."""
+    elf = build(target_dir, rustflags, TARGET, "panic_never", "find-panics")
+    listing = subprocess.run(["llvm-objdump", "-d", "--demangle", "--no-show-raw-insn", str(elf)],
+                             capture_output=True, text=True, check=True).stdout
+    callers, fn = set(), ""
+    for line in listing.splitlines():
+        head = re.match(r"^[0-9a-f]+ <([^$].*)>:$", line)
+        if head:
+            fn = head.group(1)
+        elif "\tbl" in line and "core::panicking" in line and not fn.startswith("core::"):
+            callers.add(fn)
+    return sorted(callers)
 
 
 def parse(text: str) -> dict:
@@ -81,7 +100,14 @@ def text_size(elf: Path) -> int:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--qemu-timeout", type=float, default=600.0)
+    ap.add_argument("--find-panics", action="store_true",
+                    help="list the functions whose panic paths keep panic_never from linking")
     args = ap.parse_args()
+    if args.find_panics:
+        for name, _, _, flags in CORES:
+            for fn in panic_paths(ROOT / "target" / f"firmware-find-{name}", flags):
+                print(f"{name}: {fn}")
+        return 0
     if shutil.which("qemu-system-arm") is None:
         print("firmware: qemu-system-arm not found (apt-get install qemu-system-arm)", file=sys.stderr)
         return 1
@@ -96,7 +122,17 @@ def main() -> int:
 
     ok = True
     runs = {}
+    proof = Path("/nonexistent")
     for name, board, cpu, flags in CORES:
+        # The no-panic proof: panic_never links only if no panic path of the
+        # per-cycle calls survives optimisation.
+        try:
+            proof = build(ROOT / "target" / f"firmware-{name}", flags, TARGET, "panic_never")
+            print(f"firmware: {name}: panic_never links (no panic path in the per-cycle calls)")
+        except subprocess.CalledProcessError:
+            print(f"firmware: {name}: panic_never does not link: a panic path survives "
+                  "(firmware/run.py --find-panics lists where)", file=sys.stderr)
+            ok = False
         elf = build(ROOT / "target" / f"firmware-{name}", flags, TARGET)
         cmd = [
             "qemu-system-arm", "-machine", board, "-cpu", cpu, "-nographic",
@@ -115,6 +151,7 @@ def main() -> int:
         (out_dir / f"{name}.txt").write_text(proc.stdout)
         run = parse(proc.stdout)
         run["text"] = text_size(elf)
+        run["text_calls"] = text_size(proof) if proof.exists() else 0
         runs[name] = run
         if proc.returncode != 0 or not run["done"] or run["errors"]:
             print(f"firmware: {name}: exit {proc.returncode}; {run['errors']}", file=sys.stderr)
@@ -142,7 +179,9 @@ def main() -> int:
     lines.append("")
     lines.append("| binary | " + " | ".join(runs) + " |")
     lines.append("|---|" + "---|" * len(runs))
-    lines.append("| .text (B) | " + " | ".join(str(r["text"]) for r in runs.values()) + " |")
+    lines.append("| .text of the harness (B) | " + " | ".join(str(r["text"]) for r in runs.values()) + " |")
+    lines.append("| .text of every law and model in f32 and f64 (panic_never, B) | "
+                 + " | ".join(str(r["text_calls"]) for r in runs.values()) + " |")
     table = "\n".join(lines) + "\n"
     (out_dir / "budgets.md").write_text(table)
     print(table)

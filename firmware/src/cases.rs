@@ -122,6 +122,7 @@ impl Case {
 
 /// A copy of a prepared controller, in either precision.
 #[derive(Clone, Copy, Debug)]
+#[allow(clippy::large_enum_variant)] // controllers by value, as a servo holds them
 pub enum Slot {
     /// An f64 controller.
     F64(Ccpm<f64>),

@@ -216,7 +216,10 @@ def simulate(
     ``mcap`` (path: write the run as an MCAP log), ``metadata`` (dict stored
     in the MCAP metadata); ``truth`` ('thesis' or 'exact', default: the
     machine's model) — the model that turns the plant's true leg lengths into
-    ``run.pose_true``. The controller uses ``machine.model``. An option that
+    ``run.pose_true``; ``precision`` ('f64', default, or 'f32': the
+    controller computes in single precision, as on a Cortex-M4F, inside the
+    f64 plant — the sensor reading rounded into it, its command converted
+    back). The controller uses ``machine.model``. An option that
     does not apply to the controller or its plant raises :class:`rps3.Rps3Error`;
     an unknown option or gain name raises TypeError.
 

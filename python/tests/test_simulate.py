@@ -104,3 +104,19 @@ def test_preset_and_run_gains_round_trip(controller):
     assert rps3.simulate("trajectory2", controller, gains=base.gains).iae() == base.iae()
     with pytest.raises(rps3.Rps3Error, match="table"):
         rps3.simulate("trajectory2", controller, gains={"table": 3.7})
+
+
+@pytest.mark.parametrize("controller", ["ccpm", "fc_ccpm"])
+def test_an_f32_controller_runs_inside_the_f64_plant(controller):
+    # The f32 controller reads f32-rounded lengths: its pose estimate differs
+    # from the f64 one by rounding only, and the plant it drives follows
+    # the same path (within 2 % of the leg position IAE, or four f32 ulps).
+    f64 = rps3.simulate("trajectory2", controller, dt=1e-3)
+    f32 = rps3.simulate("trajectory2", controller, dt=1e-3, precision="f32")
+    assert f32.fault is None and len(f32) == len(f64)
+    ulp = float(np.spacing(np.float32(0.3)))
+    assert 0 < np.abs(f32.pose_actual - f64.pose_actual).max() < 1e-5
+    a, b = f64.iae()["leg_position"], f32.iae()["leg_position"]
+    assert abs(b - a) <= max(0.02 * a, 4 * ulp)
+    with pytest.raises(rps3.Rps3Error, match="precision"):
+        rps3.simulate("trajectory2", "ccpm", precision="f16")

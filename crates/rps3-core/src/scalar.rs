@@ -119,6 +119,38 @@ pub fn sin_cos_f32(x: f32) -> (f32, f32) {
     }
 }
 
+/// Which scalar a controller computes in, chosen at run time (a scenario's
+/// `precision`; the plant and the metrics are f64 either way).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Precision {
+    /// f64: the reference.
+    #[default]
+    F64,
+    /// f32: what a single-precision FPU (Cortex-M4F) runs.
+    F32,
+}
+
+impl Precision {
+    /// "f64" or "f32".
+    pub const fn name(self) -> &'static str {
+        match self {
+            Precision::F64 => "f64",
+            Precision::F32 => "f32",
+        }
+    }
+}
+
+impl core::str::FromStr for Precision {
+    type Err = crate::Error;
+    fn from_str(s: &str) -> crate::Result<Self> {
+        match s {
+            "f64" => Ok(Precision::F64),
+            "f32" => Ok(Precision::F32),
+            _ => Err(crate::Error::UnknownName { kind: "precision" }),
+        }
+    }
+}
+
 /// `Vector3<f64>` to any scalar, component by component.
 #[inline]
 pub fn vector<T: Real>(v: &nalgebra::Vector3<f64>) -> nalgebra::Vector3<T> {

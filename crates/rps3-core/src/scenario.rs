@@ -29,18 +29,20 @@
 
 use crate::actuator::{LegTransferFunction, MotorScrewParams};
 use crate::control::{
-    presets, ComputedTorqueController, ContourDirection, ContourGains, ContourOptions, ForceConfig,
-    ForceGains, ForceLaw, ForceProfile, ForceStopTarget, HybridConfig, HybridController,
-    HybridGains, PositionConfig, PositionController, PositionLaw, Precompensation, SafeStop,
+    presets, ComputedTorqueController, ContourDirection, ContourGains, ContourOptions, Controller,
+    ForceConfig, ForceGains, ForceLaw, ForceProfile, ForceStopTarget, HybridConfig,
+    HybridController, HybridGains, PositionConfig, PositionController, PositionLaw,
+    Precompensation, SafeStop,
 };
 use crate::dynamics::ContactSurface;
 use crate::error::{Error, Result};
 use crate::kinematics::exact::{AnyModel, ExactModel};
-use crate::kinematics::{pose_z_axis, ForwardOptions, JacobianForm, ThesisModel};
+use crate::kinematics::{pose_z_axis, ForwardOptions, JacobianForm, KinematicModel, ThesisModel};
 use crate::machine::Machine;
+use crate::scalar::Precision;
 use crate::sim::{
-    ArxPlant, RigPlant, RigidBodyPlant, RigidPlantOptions, RunSummary, Sensor, SimulationOptions,
-    Simulator, Sink,
+    ArxPlant, InPrecision, RigPlant, RigidBodyPlant, RigidPlantOptions, RunSummary, Sensor,
+    SimulationOptions, Simulator, Sink,
 };
 use crate::trajectory::{ThesisTrajectory, Trajectory};
 use core::str::FromStr;
@@ -579,6 +581,8 @@ pub struct Scenario<T> {
     pub feed_precompensation: bool,
     /// The environment (hybrid laws only).
     pub contact: Option<ContactSpec>,
+    /// The controller's arithmetic (the plant and metrics stay f64).
+    pub precision: Precision,
     /// Whether the `jacobian` option was given: it acts only with the
     /// leg-space precompensation, so [`Scenario::validate`] refuses it otherwise.
     pub jacobian_given: bool,
@@ -589,7 +593,7 @@ pub struct Scenario<T> {
 pub const RIG_MAX_COMMAND: f64 = 1e6;
 
 /// Every option [`Scenario::set_option`] takes, with what it means.
-pub const OPTIONS: [(&str, &str); 35] = [
+pub const OPTIONS: [(&str, &str); 36] = [
     ("truth", "model for the true pose: 'thesis' or 'exact'"),
     ("quantization", "sensor resolution, m (e.g. 1e-6)"),
     ("noise_std", "sensor noise, m"),
@@ -664,6 +668,10 @@ pub const OPTIONS: [(&str, &str); 35] = [
     ("force_ramp", "hybrid: ramp time of the desired force, s"),
     ("contact_offset", "hybrid: surface above the start z, m"),
     ("model", "controller's kinematic model: 'thesis' or 'exact'"),
+    (
+        "precision",
+        "controller arithmetic: 'f64' or 'f32' (the plant and the metrics stay f64)",
+    ),
 ];
 
 /// Gains each family takes by name (position gains per m).
@@ -789,6 +797,7 @@ impl<T: Trajectory> Scenario<T> {
             tell_delay: false,
             feed_precompensation: false,
             contact,
+            precision: Precision::F64,
             jacobian_given: false,
         }
     }
@@ -815,6 +824,7 @@ impl<T: Trajectory> Scenario<T> {
             tell_delay: self.tell_delay,
             feed_precompensation: self.feed_precompensation,
             contact: self.contact,
+            precision: self.precision,
             jacobian_given: self.jacobian_given,
         }
     }
@@ -895,6 +905,7 @@ impl<T: Trajectory> Scenario<T> {
         match key {
             "truth" => self.truth = value.text("truth")?.parse::<ModelKind>()?.model(),
             "model" => self.model = value.text("model")?.parse::<ModelKind>()?.model(),
+            "precision" => self.precision = value.text("precision")?.parse::<Precision>()?,
             "quantization" => self.sensor.resolution = Some(value.positive("quantization")?),
             "noise_std" => self.sensor.noise_std = value.non_negative("noise_std")?,
             "seed" => self.sensor.seed = value.integer("seed", 0, i64::MAX)? as u64,
@@ -1409,7 +1420,6 @@ impl<T: Trajectory> Scenario<T> {
         self.validate()?;
         let options = self.simulation_options();
         let contour = self.contour_options();
-        let m = &self.machine;
         match self.law {
             LawSpec::Position {
                 law,
@@ -1474,11 +1484,18 @@ impl<T: Trajectory> Scenario<T> {
                 cfg.forward = self.forward;
                 cfg.safe_stop = self.safe_stop;
                 cfg.anti_windup = self.anti_windup;
-                let c = ComputedTorqueController::new(ThesisModel, cfg)?;
                 let plant = RigidBodyPlant::new(self.rigid_options()?)?;
-                let mut sim = Simulator::new(m, ThesisModel, c, plant, &self.trajectory, options)?;
-                sim.set_truth(self.truth);
-                Ok(sim.run(sink))
+                match self.precision {
+                    Precision::F64 => {
+                        let c = ComputedTorqueController::new(ThesisModel, cfg)?;
+                        self.simulate(ThesisModel, c, plant, options, sink)
+                    }
+                    Precision::F32 => {
+                        let c = ComputedTorqueController::new(ThesisModel, cfg.cast::<f32>())?;
+                        let c = InPrecision::new(c, self.dt)?;
+                        self.simulate(ThesisModel, c, plant, options, sink)
+                    }
+                }
             }
             LawSpec::Hybrid { gains } => {
                 let c = self.contact.unwrap_or_default();
@@ -1497,12 +1514,18 @@ impl<T: Trajectory> Scenario<T> {
                 cfg.forward = self.forward;
                 cfg.safe_stop = self.safe_stop;
                 cfg.anti_windup = self.anti_windup;
-                let ctrl = HybridController::new(ThesisModel, cfg)?;
                 let plant = RigidBodyPlant::new(self.rigid_options()?)?;
-                let mut sim =
-                    Simulator::new(m, ThesisModel, ctrl, plant, &self.trajectory, options)?;
-                sim.set_truth(self.truth);
-                Ok(sim.run(sink))
+                match self.precision {
+                    Precision::F64 => {
+                        let c = HybridController::new(ThesisModel, cfg)?;
+                        self.simulate(ThesisModel, c, plant, options, sink)
+                    }
+                    Precision::F32 => {
+                        let c = HybridController::new(ThesisModel, cfg.cast::<f32>())?;
+                        let c = InPrecision::new(c, self.dt)?;
+                        self.simulate(ThesisModel, c, plant, options, sink)
+                    }
+                }
             }
         }
     }
@@ -1515,15 +1538,35 @@ impl<T: Trajectory> Scenario<T> {
         options: SimulationOptions,
         sink: &mut S,
     ) -> Result<RunSummary> {
-        let c = PositionController::new(self.model, cfg)?;
-        let mut sim = Simulator::new(
-            &self.machine,
-            self.model,
-            c,
-            plant,
-            &self.trajectory,
-            options,
-        )?;
+        match self.precision {
+            Precision::F64 => {
+                let c = PositionController::new(self.model, cfg)?;
+                self.simulate(self.model, c, plant, options, sink)
+            }
+            Precision::F32 => {
+                let c = PositionController::new(self.model, cfg.cast::<f32>())?;
+                let c = InPrecision::new(c, self.dt)?;
+                self.simulate(self.model, c, plant, options, sink)
+            }
+        }
+    }
+
+    /// One run of controller `c` (built for this scenario) on `plant`.
+    fn simulate<K, C, P, S>(
+        &self,
+        model: K,
+        c: C,
+        plant: P,
+        options: SimulationOptions,
+        sink: &mut S,
+    ) -> Result<RunSummary>
+    where
+        K: KinematicModel,
+        C: Controller,
+        P: crate::sim::Plant,
+        S: Sink + ?Sized,
+    {
+        let mut sim = Simulator::new(&self.machine, model, c, plant, &self.trajectory, options)?;
         sim.set_truth(self.truth);
         Ok(sim.run(sink))
     }

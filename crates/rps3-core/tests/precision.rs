@@ -182,3 +182,120 @@ fn f32_sine_and_cosine_are_within_one_ulp_of_one_of_f64() {
     assert!(sin_cos_f32(2e4).0.is_nan());
     assert_eq!(sin_cos_f32(0.0), (0.0, 1.0));
 }
+
+/// Leg position and true-contour IAE (z, (α, β)) of one scenario run in
+/// `precision`, ideal sensor.
+fn iaes(
+    trajectory: rps3_core::trajectory::ThesisTrajectory,
+    law: rps3_core::scenario::LawKind,
+    dt: f64,
+    precision: &str,
+) -> [f64; 3] {
+    use rps3_core::scenario::Scenario;
+    use rps3_core::sim::IaeAccumulator;
+    let mut s = Scenario::thesis_run(trajectory, law);
+    s.set_dt(dt).unwrap();
+    s.set_option("precision", precision.into()).unwrap();
+    let mut acc = IaeAccumulator::new();
+    let summary = s.run(&mut acc).unwrap();
+    assert!(
+        summary.fault.is_none(),
+        "{law:?} on {trajectory:?} at {dt} s in {precision}: {:?}",
+        summary.fault
+    );
+    let iae = acc.summary().iae;
+    [iae.leg_position, iae.path_distance_z, iae.path_distance_ab]
+}
+
+/// The f32 controller inside the f64 plant against the f64 controller, on
+/// trajectories 2, 4 and the corner at T = 1 ms and 10 ms, for every
+/// position law and the force laws, judged on what the plant did (leg
+/// position error, true distance to the path), not the controllers' own
+/// estimates:
+///
+/// Differences below what an f32 controller resolves at all — four f32
+/// ulps of a 0.35 m leg, 1.7e-7 m, and of a 0.38 rad tilt, 1.2e-7 rad —
+/// count as agreement (trajectory 4's true z distance is ~1e-12 m: the
+/// spiral's z passes every height, so there is nothing to compare).
+///
+/// * leg position IAE within 2 % everywhere;
+/// * true contour IAE in (α, β) within 2 % (the closest call is CCPM on
+///   trajectory 4 at 1 ms, whose difference is inside the floor: its V̄ is the direction of `q̇_a + q̇_d`, and `q̇_a`, a backward
+///   difference of f32 poses resolved to ~5e-7 rad, carries ~5e-4 rad/s of
+///   noise at 1 kHz);
+/// * true contour IAE in z within 2 % where z moves (trajectory 4); where
+///   the path's z is constant (trajectory 2, the corner) (3.5) switches at a
+///   z rate of 1e-9 m/s: f64 resolves the controller's own sub-nanometre z
+///   drift per cycle and keeps V̄ (the z contour estimate is then zero), f32
+///   reads z to 3e-8 m, sees no z motion in many cycles and falls back to
+///   the whole z error, which it then corrects — there f32 must be no worse
+///   than f64 (2 %), not equal.
+#[test]
+fn f32_controllers_track_f64_controllers() {
+    use rps3_core::scenario::LawKind;
+    use rps3_core::trajectory::ThesisTrajectory as Tr;
+    let laws = [
+        LawKind::Pid,
+        LawKind::Ccs,
+        LawKind::Ccpm,
+        LawKind::Fc,
+        LawKind::FcCcs,
+        LawKind::FcCcpm,
+    ];
+    let mut failures = Vec::new();
+    let mut worst = [0.0f64; 3];
+    for trajectory in [Tr::Trajectory2, Tr::Trajectory4, Tr::Corner] {
+        for law in laws {
+            for dt in [1e-3, 1e-2] {
+                let a = iaes(trajectory, law, dt, "f64");
+                let b = iaes(trajectory, law, dt, "f32");
+                let floor = [
+                    4.0 * f64::from(f32::EPSILON) * 0.35,
+                    4.0 * f64::from(f32::EPSILON) * 0.35,
+                    4.0 * f64::from(f32::EPSILON) * 0.38,
+                ];
+                // The difference beyond the floor, relative to the f64 IAE.
+                let rel = |k: usize| {
+                    let d = b[k] - a[k];
+                    if d.abs() <= floor[k] {
+                        0.0
+                    } else {
+                        d / a[k]
+                    }
+                };
+                let z_constant = trajectory != Tr::Trajectory4;
+                let checks = [
+                    ("leg position", rel(0).abs() <= 0.02),
+                    (
+                        "true contour z",
+                        if z_constant {
+                            rel(1) <= 0.02
+                        } else {
+                            rel(1).abs() <= 0.02
+                        },
+                    ),
+                    ("true contour ab", rel(2).abs() <= 0.02),
+                ];
+                for (k, (column, ok)) in checks.iter().enumerate() {
+                    if k != 1 || !z_constant {
+                        worst[k] = worst[k].max(rel(k).abs());
+                    }
+                    if !ok {
+                        failures.push(format!(
+                            "{law:?} {trajectory:?} {dt} s {column}: f64 {:e}, f32 {:e}",
+                            a[k], b[k]
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    eprintln!(
+        "f32 vs f64 controllers, largest relative IAE difference: leg position {:.2} %, \
+         true contour z where z moves {:.2} %, (alpha, beta) {:.2} %",
+        100.0 * worst[0],
+        100.0 * worst[1],
+        100.0 * worst[2]
+    );
+    assert!(failures.is_empty(), "{failures:#?}");
+}

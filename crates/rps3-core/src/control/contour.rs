@@ -121,20 +121,6 @@ impl<T: Real> ContourOptions<T> {
         }
     }
 
-    /// The thresholds raised to the rate noise of the scalar itself: a rate
-    /// is a backward difference of poses over `dt`, and a pose is resolved
-    /// to a few ulps of the leg lengths (f32 at 0.35 m: 1.7e-7 m), so rates
-    /// below `2·resolution/dt` (and `/ρ` for tilts, ρ = 0.105 m) are
-    /// rounding, not motion. In f64 that is ~1e-12: the thresholds stand.
-    pub fn above_rounding(mut self, dt: T) -> Self {
-        if dt.is_finite() && dt > T::zero() {
-            let eps = T::of(2.0) * T::resolution(T::of(0.35)) / dt;
-            self.min_speed_path = self.min_speed_path.max(eps);
-            self.min_speed_orientation = self.min_speed_orientation.max(eps / T::of(0.105));
-        }
-        self
-    }
-
     /// Whether both thresholds are finite and non-negative.
     pub fn is_valid(&self) -> bool {
         [self.min_speed_path, self.min_speed_orientation]

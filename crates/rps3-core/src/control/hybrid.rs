@@ -30,6 +30,7 @@ use super::servo::{Law, LawCommand, LawInput, SafeStop, Servo, ServoConfig, Stop
 use super::Diagnostics;
 use crate::dynamics::task_space_model;
 use crate::error::{Error, Result};
+use crate::kinematics::jacobian::solve_transposed;
 use crate::kinematics::{ForwardOptions, KinematicModel, LegLengths, Pose};
 use crate::machine::Machine;
 use crate::scalar::{impl_cast, Real};
@@ -354,21 +355,12 @@ impl<T: Real> Law<T> for HybridControl<T> {
         })?;
         let md_inv = Matrix3::from_diagonal(&g.md.map(|x| T::one() / x));
         let f_e = model.c * (md_inv * (f_p + f_f)) + model.d + model.e + contact;
-        let singular = || Fault {
+        // Jᵀ τ = F_e by the closed-form adjugate (refuses a singular or
+        // non-finite solve).
+        let tau = solve_transposed(&model.jacobian, &f_e).map_err(|error| Fault {
             cause: FaultCause::Command,
-            error: Error::Singular {
-                determinant: model.jacobian.determinant().to_f64(),
-            },
-        };
-        let tau = model
-            .jacobian
-            .transpose()
-            .lu()
-            .solve(&f_e)
-            .ok_or_else(singular)?;
-        if !tau.iter().all(|x| x.is_finite()) {
-            return Err(singular());
-        }
+            error,
+        })?;
         Ok(LawCommand {
             command: tau,
             saturated: false,
@@ -417,10 +409,7 @@ impl<T: Real> Law<T> for HybridControl<T> {
         };
         let md_inv = Matrix3::from_diagonal(&g.md.map(|x| T::one() / x));
         let f_e = model.c * (md_inv * f_p) + model.d + model.e + contact;
-        match model.jacobian.transpose().lu().solve(&f_e) {
-            Some(t) if t.iter().all(|x| x.is_finite()) => t,
-            _ => ramp_stop(input),
-        }
+        solve_transposed(&model.jacobian, &f_e).unwrap_or_else(|_| ramp_stop(input))
     }
 }
 

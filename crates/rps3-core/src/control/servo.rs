@@ -292,12 +292,8 @@ pub struct Servo<L, K, T: Real = f64> {
 
 impl<T: Real, L: Law<T>, K: KinematicModel<T>> Servo<L, K, T> {
     /// A controller in its initial state. Errors: invalid law or settings.
-    ///
-    /// The contour thresholds are raised to the scalar's rate-noise floor
-    /// ([`ContourOptions::above_rounding`]; no change in f64).
-    pub fn from_parts(model: K, law: L, mut config: ServoConfig<T>) -> Result<Self> {
+    pub fn from_parts(model: K, law: L, config: ServoConfig<T>) -> Result<Self> {
         config.validate()?;
-        config.contour = config.contour.above_rounding(config.dt);
         law.validate()?;
         let z = Vector3::zeros();
         Ok(Self {

@@ -198,7 +198,8 @@ impl ExactModel {
                 });
             }
             let gs = Matrix3::from_fn(|i, k| u[i].dot(&p.ds[i].column(k)));
-            let step = gs.lu().solve(&g).ok_or(Error::Singular {
+            // Closed-form 3×3 inverse (cofactors): no LU, no panic path.
+            let step = gs.try_inverse().map(|inv| inv * g).ok_or(Error::Singular {
                 determinant: gs.determinant().to_f64(),
             })?;
             s -= step;
@@ -243,9 +244,12 @@ impl ExactModel {
             gq.set_row(i, &(u[i].transpose() * p.dq[i]));
             gs.set_row(i, &(u[i].transpose() * p.ds[i]));
         }
-        let ds_dq = gs.lu().solve(&gq).ok_or(Error::Singular {
-            determinant: gs.determinant().to_f64(),
-        })?;
+        let ds_dq = gs
+            .try_inverse()
+            .map(|inv| inv * gq)
+            .ok_or(Error::Singular {
+                determinant: gs.determinant().to_f64(),
+            })?;
         let jacobian = lq - ls * ds_dq;
         if !(lengths.iter().chain(jacobian.iter()).all(|x| x.is_finite())) {
             return Err(Error::NonFinite {

@@ -15,6 +15,7 @@
 
 pub mod metrics;
 pub mod plant;
+pub mod precision;
 pub mod rig;
 pub mod rigid;
 pub mod sensor;
@@ -23,6 +24,7 @@ pub mod sink;
 
 pub use metrics::{IaeAccumulator, IaeSummary};
 pub use plant::{ArxPlant, Plant};
+pub use precision::InPrecision;
 pub use rig::RigPlant;
 pub use rigid::{Drive, RigidBodyPlant, RigidPlantOptions};
 pub use sensor::{Sensor, SplitMix64};
