@@ -56,6 +56,7 @@ firmware:
 	$(PYTHON) firmware/run.py
 
 bench: install
+	-$(PYTHON) firmware/run.py
 	cargo bench -p rps3-benches
 	-benches/instructions.sh > target/instructions.md
 	$(PY) benches/sweep.py > target/sweep.md

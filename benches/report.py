@@ -16,7 +16,7 @@ import os
 import platform
 import subprocess
 import sys
-from typing import Dict, Tuple
+from typing import Dict, List, Tuple
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CRITERION = os.path.join(ROOT, "target", "criterion")
@@ -89,6 +89,79 @@ def fmt(ns: float) -> str:
     if ns < 1e6:
         return f"{ns / 1e3:.3f} µs"
     return f"{ns / 1e6:.3f} ms"
+
+
+# The MCU budgets: (core, case, limit, what) — instructions unless stack.
+FIRMWARE_TARGETS = [
+    ("cortex-m4f", "f32/ccpm_second_cycle", 9000, "f32 CCPM cycle, second after a reset, Cortex-M4F"),
+    ("cortex-m4f", "f32/ccpm_steady_1khz", 6000, "f32 CCPM cycle, steady state of a 1 kHz servo, Cortex-M4F"),
+    ("cortex-m4f", "f32/forward_kinematics_warm", 3500, "f32 warm forward kinematics, Cortex-M4F"),
+    ("cortex-m7", "f64/ccpm_second_cycle", 8132, "f64 CCPM cycle, Cortex-M7 (no regression)"),
+]
+# Stack budget of one f32 control cycle on the Cortex-M4F, bytes.
+FIRMWARE_STACK = 4096
+# x86 callgrind instructions of the CCPM cycle before the scalar became generic, and the allowed regression.
+X86_CCPM_BEFORE, X86_REGRESSION = 4972, 1.05
+
+
+def firmware_section() -> List[str]:
+    """The emulated-MCU budgets from target/firmware/budgets.json (make firmware)."""
+    path = os.path.join(ROOT, "target", "firmware", "budgets.json")
+    if not os.path.exists(path):
+        return []
+    with open(path, encoding="utf-8") as f:
+        runs = json.load(f)
+    cores = list(runs)
+    cases = list(dict.fromkeys(c for r in runs.values() for c in r["count"]))
+    out = ["", "## On the servo MCU: instructions per call on QEMU's MPS2 boards (`make firmware`)", "",
+           "Counted, not timed: QEMU models no cycles. Under `-icount shift=0` its virtual clock advances one "
+           "nanosecond per executed instruction and SysTick counts that clock, calibrated on `asm::delay`'s "
+           "loop of known length, so a count is instructions executed, whatever the host does; a real core "
+           "takes more cycles than instructions (FPU latency, flash wait states). Cortex-M4F: `mps2-an386`, "
+           "`-C target-cpu=cortex-m4` (single-precision FPU: f64 is software). Cortex-M7: `mps2-an500`, "
+           "`-C target-cpu=cortex-m7` (FPv5 with double precision; the default `thumbv7em-none-eabihf` build "
+           "runs f64 in software there too). Every result value matches the host's bit for bit. Stack: the "
+           "deepest word a call wrote below its caller, on a painted stack. f32 computes its sines and "
+           "cosines in f32 (`scalar::sin_cos_f32`): `libm`'s `sinf`/`cosf` work in f64 inside, software on "
+           "a single-precision FPU.", "",
+           "| call | " + " | ".join(f"{c} instructions | {c} stack (B)" for c in cores) + " |",
+           "|---|" + "---|---|" * len(cores)]
+    for case in cases:
+        cells = []
+        for c in cores:
+            cells += [f"{runs[c]['count'].get(case, float('nan')):,.0f}".replace(",", " "),
+                      f"{runs[c]['stack'].get(case, float('nan')):.0f}"]
+        out.append(f"| {case} | " + " | ".join(cells) + " |")
+    out += ["", "| binary | " + " | ".join(cores) + " |", "|---|" + "---|" * len(cores),
+            "| `.text` of the measuring harness, B | " + " | ".join(str(runs[c]["text"]) for c in cores) + " |",
+            "| `.text` of `panic_never` (every law and model, f32 and f64), B | "
+            + " | ".join(str(runs[c]["text_calls"]) for c in cores) + " |",
+            "", "| budget | measured | limit | met |", "|---|---|---|---|"]
+    for core, case, limit, what in FIRMWARE_TARGETS:
+        n = runs.get(core, {}).get("count", {}).get(case)
+        if n is not None:
+            num = lambda x: f"{x:,.0f}".replace(",", " ")
+            out.append(f"| {what} | {num(n)} | {num(limit)} | {'yes' if n <= limit else 'no'} |")
+    stack = max((v for k, v in runs.get("cortex-m4f", {}).get("stack", {}).items()
+                 if k.startswith("f32/ccpm")), default=None)
+    if stack is not None:
+        out.append(f"| stack of one f32 control cycle (deepest of the CCPM cases), Cortex-M4F | {stack:.0f} B | "
+                   f"{FIRMWARE_STACK} B | {'yes' if stack <= FIRMWARE_STACK else 'no'} |")
+    instructions = os.path.join(ROOT, "target", "instructions.md")
+    if os.path.exists(instructions):
+        with open(instructions, encoding="utf-8") as f:
+            row = next((l for l in f if l.startswith("| ccpm |")), None)
+        if row:
+            n = int(row.split("|")[2])
+            out.append(f"| x86 CCPM cycle, callgrind (before: {X86_CCPM_BEFORE}) | {n} | "
+                       f"{X86_CCPM_BEFORE * X86_REGRESSION:.0f} | {'yes' if n <= X86_CCPM_BEFORE * X86_REGRESSION else 'no'} |")
+    out += ["", "The worst cases: forward kinematics at its cap (eight Newton steps, then the error), the "
+            "cycle that latches a fault and the first safe-stop cycle are in the table above. No panic path "
+            "survives in the per-cycle calls: `firmware/src/bin/panic_never.rs` runs every law and model in "
+            "both precisions with opaque settings, and links on both cores only because its panic handler is "
+            "never referenced (`panic-never`); `firmware/run.py --find-panics` lists the callers when it does "
+            "not. No path survives, so there is none to argue unreachable."]
+    return out
 
 
 def main() -> int:
@@ -193,6 +266,7 @@ def main() -> int:
                   "constant-velocity warm start cannot act here; in a 1 kHz run it saves one Newton step in "
                   "98.7 % of cycles). With a baseline column: `benches/instructions.sh BIN BASELINE_BIN`, "
                   "the baseline built from the commit named in the closing note.", "", table]
+    lines += firmware_section()
     with open(OUT, "w", encoding="utf-8") as f:
         f.write("\n".join(lines) + "\n")
     print(f"wrote {OUT}")

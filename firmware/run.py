@@ -4,7 +4,8 @@
 Builds the harness in `firmware/` for the host and for each core, runs the
 core's build on its MPS2 board under `-icount shift=0` (virtual time counts
 instructions), compares every result value with the host's, and writes the
-instruction, stack and code-size table to `target/firmware/budgets.md`.
+instruction, stack and code-size table to `target/firmware/budgets.md`
+(and `budgets.json`, which `benches/report.py` reads).
 
 Exit status: 0 when every core ran and every value matched; 1 otherwise.
 Usage: firmware/run.py [--qemu-timeout SECONDS]
@@ -13,6 +14,7 @@ Usage: firmware/run.py [--qemu-timeout SECONDS]
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import re
 import shutil
@@ -184,6 +186,11 @@ def main() -> int:
                  + " | ".join(str(r["text_calls"]) for r in runs.values()) + " |")
     table = "\n".join(lines) + "\n"
     (out_dir / "budgets.md").write_text(table)
+    (out_dir / "budgets.json").write_text(json.dumps({
+        name: {"count": run["count"], "stack": run["stack"], "text": run["text"],
+               "text_calls": run["text_calls"], "calibration": run.get("calibration")}
+        for name, run in runs.items()
+    }, indent=1))
     print(table)
     return 0 if ok else 1
 
