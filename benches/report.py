@@ -47,8 +47,8 @@ Jacobian and two 6×3 link Jacobians per leg (2.58)–(2.62), each link's wrench
 6×3 transpose — that took 1.5× Newton-Euler's instructions (3845 against 2488 in session 4). But
 every row of (2.60)–(2.62) is a multiple of a row of the ball-joint Jacobian `ⁱJᵢ`, so a leg's two
 projections are `ⁱJᵢᵀ c` with three scalars (9 products instead of 36), and the links' gyroscopic
-terms `w × (I w)` vanish (transverse-isotropic links, no axial spin): the same sum, now ~0.94× NE's
-instructions and ~0.88× its time. That is the thesis's side of 1 (its MATLAB VW/NE = 0.58), for a
+terms `w × (I w)` vanish (transverse-isotropic links, no axial spin): the same sum, now {instructions} NE's
+instructions and {time} its time. That is the thesis's side of 1 (its MATLAB VW/NE = 0.58), for a
 reason of the same kind: virtual work is a few fixed projections, Newton-Euler a chain of balances
 that each need the previous one. The two stay separate implementations (their agreement to 1e-12 is
 a test; the compact projection is tested against the full 6×3 sums), so neither borrows the other's
@@ -104,6 +104,19 @@ FIRMWARE_STACK = 4096
 X86_CCPM_BEFORE, X86_REGRESSION = 4972, 1.05
 
 
+def instruction_counts() -> Dict[str, int]:
+    """benches/instructions.sh's table (target/instructions.md), by row."""
+    path = os.path.join(ROOT, "target", "instructions.md")
+    out: Dict[str, int] = {}
+    if os.path.exists(path):
+        with open(path, encoding="utf-8") as f:
+            for line in f:
+                cells = [c.strip() for c in line.strip().strip("|").split("|")]
+                if len(cells) >= 2 and cells[-1].isdigit():
+                    out[cells[0]] = int(cells[-1])
+    return out
+
+
 def firmware_section() -> List[str]:
     """The emulated-MCU budgets from target/firmware/budgets.json (make firmware)."""
     path = os.path.join(ROOT, "target", "firmware", "budgets.json")
@@ -147,14 +160,11 @@ def firmware_section() -> List[str]:
     if stack is not None:
         out.append(f"| stack of one f32 control cycle (deepest of the CCPM cases), Cortex-M4F | {stack:.0f} B | "
                    f"{FIRMWARE_STACK} B | {'yes' if stack <= FIRMWARE_STACK else 'no'} |")
-    instructions = os.path.join(ROOT, "target", "instructions.md")
-    if os.path.exists(instructions):
-        with open(instructions, encoding="utf-8") as f:
-            row = next((l for l in f if l.startswith("| ccpm |")), None)
-        if row:
-            n = int(row.split("|")[2])
-            out.append(f"| x86 CCPM cycle, callgrind (before: {X86_CCPM_BEFORE}) | {n} | "
-                       f"{X86_CCPM_BEFORE * X86_REGRESSION:.0f} | {'yes' if n <= X86_CCPM_BEFORE * X86_REGRESSION else 'no'} |")
+    n = instruction_counts().get("ccpm")
+    if n is not None:
+        limit = X86_CCPM_BEFORE * X86_REGRESSION
+        out.append(f"| x86 CCPM cycle, callgrind (before: {X86_CCPM_BEFORE}) | {n} | {limit:.0f} | "
+                   f"{'yes' if n <= limit else 'no'} |")
     out += ["", "The worst cases: forward kinematics at its cap (eight Newton steps, then the error), the "
             "cycle that latches a fault and the first safe-stop cycle are in the table above. No panic path "
             "survives in the per-cycle calls: `firmware/src/bin/panic_never.rs` runs every law and model in "
@@ -202,7 +212,11 @@ def main() -> int:
             lines.append(f"| {t} | {ne[0] / 1e3:.1f} | {vw[0] / 1e3:.1f} | {vw[0] / ne[0]:.2f} | {tne} | {tvw} | {tvw / tne:.2f} |")
     if ratios:
         lines += ["", f"Mean VW/NE here: {sum(ratios) / len(ratios):.2f}; thesis: 0.58 (MATLAB)."]
-    lines += ["", TABLE_2_2_WHY]
+    counts = instruction_counts()
+    vw_ne = (f"{counts['virtual_work'] / counts['newton_euler']:.2f}×"
+             if "virtual_work" in counts and "newton_euler" in counts else "fewer than")
+    time = f"{sum(ratios) / len(ratios):.2f}×" if ratios else "less than"
+    lines += ["", TABLE_2_2_WHY.format(instructions=vw_ne, time=time)]
     rig, arx = data.get("rig_plant_step_10ms/rig"), data.get("rig_plant_step_10ms/arx")
     run_rig, run_arx = data.get("run_rig_7s_10ms/ccpm_thesis_rig"), data.get("run_rig_7s_10ms/ccpm_thesis_arx")
     metrics, bare = data.get("run_7s_1khz/ccpm_arx_metrics"), data.get("run_7s_1khz/ccpm_arx")

@@ -7,6 +7,23 @@
 //! once into the scalar ([`Real::of`]); settings are converted once, at
 //! construction, with the types' `cast` methods.
 //!
+//! An f32 CCPM controller, from the thesis's f64 machine and gains:
+//!
+//! ```
+//! use rps3_core::{Machine, control::{presets, Controller, Measurement, PositionConfig, PositionController, PositionLaw}};
+//! use rps3_core::{kinematics::{leg_lengths, ThesisModel}, trajectory::{ThesisTrajectory, Trajectory}};
+//! let machine: Machine<f32> = Machine::thesis().cast(); // constants rounded once
+//! let gains = presets::position_preset(ThesisTrajectory::Trajectory2, PositionLaw::Ccpm);
+//! let config = PositionConfig::new(PositionLaw::Ccpm, gains).cast::<f32>();
+//! let mut ccpm = PositionController::new(ThesisModel, config)?;
+//! let reference = ThesisTrajectory::Trajectory2.sample(0.0).cast::<f32>();
+//! let lengths = leg_lengths(&machine, &reference.q);
+//! ccpm.reset(&machine, &reference.q, &lengths);
+//! let out = ccpm.step(&machine, &reference, &Measurement::lengths(lengths));
+//! assert!(out.fault.is_none() && out.command.iter().all(|u| u.is_finite()));
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
+//!
 //! Where f32 needs care, the scalar says how small a thing can be resolved:
 //! [`Real::resolution`] scales tolerances (a forward-kinematics tolerance of
 //! 1e-14 m is below an f32 ulp at 0.3 m, ~3e-8 m).
@@ -26,11 +43,15 @@ pub trait Real: RealField + Copy + Default + Debug + 'static {
     fn epsilon() -> Self;
     /// Whether the value is NaN.
     fn is_nan(self) -> bool;
-    /// `(sin x, cos x)` as the firmware path computes them: f64 through
-    /// `libm` (as nalgebra's `sin_cos`); f32 by [`sin_cos_f32`], in f32
-    /// throughout (`libm`'s `sinf`/`cosf` work in f64 inside: on a
-    /// single-precision FPU that is software, ~2 000 instructions a pair).
+    /// `(sin x, cos x)` as the firmware path computes them: f64 by `libm`'s
+    /// `sincos` (whatever nalgebra's `sin_cos` resolves to in a build with
+    /// `std`, the answer stays the same on every target); f32 by
+    /// [`sin_cos_f32`], in f32 throughout (`libm`'s `sinf`/`cosf` work in
+    /// f64 inside: on a single-precision FPU that is software).
     fn sincos(self) -> (Self, Self);
+    /// `√(x² + y²)`: f64 by `libm`'s `hypot`; f32 directly (its arguments
+    /// here are rates, far from overflow).
+    fn norm2(self, y: Self) -> Self;
     /// The smallest length residual worth asking for at magnitude `scale`
     /// (m): a few ulps of `scale`. Tolerances below it are raised to it.
     fn resolution(scale: Self) -> Self {
@@ -57,7 +78,11 @@ impl Real for f64 {
     }
     #[inline(always)]
     fn sincos(self) -> (Self, Self) {
-        nalgebra::ComplexField::sin_cos(self)
+        libm::sincos(self)
+    }
+    #[inline(always)]
+    fn norm2(self, y: Self) -> Self {
+        libm::hypot(self, y)
     }
 }
 
@@ -81,6 +106,10 @@ impl Real for f32 {
     #[inline(always)]
     fn sincos(self) -> (Self, Self) {
         sin_cos_f32(self)
+    }
+    #[inline(always)]
+    fn norm2(self, y: Self) -> Self {
+        nalgebra::ComplexField::sqrt(self * self + y * y)
     }
 }
 

@@ -299,3 +299,40 @@ fn f32_controllers_track_f64_controllers() {
     );
     assert!(failures.is_empty(), "{failures:#?}");
 }
+
+/// Both inverse-dynamics formulations and forward dynamics in f32 against
+/// f64 over random states in the workspace: the leg forces within 1e-5 of
+/// their largest magnitude, the accelerations within 1e-4 of theirs (forward
+/// dynamics solves with the mass matrix, whose conditioning the f32 rounding
+/// of the inverse's forces passes through).
+#[test]
+fn f32_dynamics_track_f64() {
+    use common::random_vec;
+    use rps3_core::dynamics::{forward_dynamics, newton_euler, virtual_work, Wrench};
+    let m64 = Machine::thesis();
+    let m32: Machine<f32> = m64.cast();
+    let mut r = rng(35);
+    let (mut worst_ne, mut worst_vw, mut worst_fd) = (0.0f64, 0.0f64, 0.0f64);
+    for _ in 0..500 {
+        let q = random_feasible_pose(&m64, &mut r);
+        let qd = random_vec(&mut r, [0.05, 0.5, 0.5]);
+        let qdd = random_vec(&mut r, [0.5, 5.0, 5.0]);
+        let cast = |v: &Vector3<f64>| v.map(|x| x as f32);
+        let (q32, qd32, qdd32) = (q.cast::<f32>(), cast(&qd), cast(&qdd));
+        let ne64 = newton_euler::inverse_dynamics(&m64, &q, &qd, &qdd, &Wrench::zero()).unwrap();
+        let vw64 = virtual_work::inverse_dynamics(&m64, &q, &qd, &qdd, &Wrench::zero()).unwrap();
+        let ne32 =
+            newton_euler::inverse_dynamics(&m32, &q32, &qd32, &qdd32, &Wrench::zero()).unwrap();
+        let vw32 =
+            virtual_work::inverse_dynamics(&m32, &q32, &qd32, &qdd32, &Wrench::zero()).unwrap();
+        let scale = ne64.leg.amax().max(1.0);
+        worst_ne = worst_ne.max((ne32.leg.map(f64::from) - ne64.leg).amax() / scale);
+        worst_vw = worst_vw.max((vw32.leg.map(f64::from) - vw64.leg).amax() / scale);
+        let fd64 = forward_dynamics(&m64, &q, &qd, &ne64.leg, &Wrench::zero()).unwrap();
+        let fd32 = forward_dynamics(&m32, &q32, &qd32, &ne32.leg, &Wrench::zero()).unwrap();
+        // Forward dynamics of the inverse's forces gives back q̈ (in either scalar).
+        worst_fd = worst_fd.max((fd32.map(f64::from) - fd64).amax() / qdd.amax().max(1.0));
+    }
+    eprintln!("f32 dynamics: Newton-Euler {worst_ne:e}, virtual work {worst_vw:e}, forward {worst_fd:e} (relative)");
+    assert!(worst_ne <= 1e-5 && worst_vw <= 1e-5 && worst_fd <= 1e-4);
+}

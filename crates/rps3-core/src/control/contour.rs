@@ -220,7 +220,7 @@ pub fn contour_error<T: Real>(
         if desired_rate[0].abs() > options.min_speed_path {
             rate[0] = desired_rate[0];
         }
-        if desired_rate[1].hypot(desired_rate[2]) > options.min_speed_orientation {
+        if desired_rate[1].norm2(desired_rate[2]) > options.min_speed_orientation {
             rate[1] = desired_rate[1];
             rate[2] = desired_rate[2];
         }
