@@ -12,7 +12,7 @@
 use core::hint::black_box;
 use nalgebra::Vector3;
 use rps3_core::control::{
-    presets, Controller, Measurement, PositionConfig, PositionController, PositionLaw,
+    presets, Controller, JointFed, Measurement, PositionConfig, PositionController, PositionLaw,
 };
 use rps3_core::kinematics::{
     inverse_kinematics, leg_lengths, ForwardOptions, KinematicModel, LegLengths, Pose, ThesisModel,
@@ -53,6 +53,9 @@ pub enum Call {
     CcpmSecondCycle,
     /// CCPM in the steady state of a 1 kHz servo (`cycle_steady_1khz`).
     CcpmSteady1kHz,
+    /// CCPM fed joint commands ([`JointFed`]: FK of the commands, their
+    /// differences, the cycle) in the steady state of a 1 kHz servo.
+    CcpmJointFed1kHz,
     /// CCPM: the cycle whose measurement is non-finite (latches the fault).
     CcpmFaultLatch,
     /// CCPM: the first safe-stop cycle after the latch.
@@ -60,13 +63,14 @@ pub enum Call {
 }
 
 impl Call {
-    const ALL: [Call; 8] = [
+    const ALL: [Call; 9] = [
         Call::LegLengths,
         Call::InverseKinematicsChecked,
         Call::ForwardWarm,
         Call::ForwardAtCap,
         Call::CcpmSecondCycle,
         Call::CcpmSteady1kHz,
+        Call::CcpmJointFed1kHz,
         Call::CcpmFaultLatch,
         Call::CcpmFirstSafeStop,
     ];
@@ -79,6 +83,7 @@ impl Call {
             Call::ForwardAtCap => "forward_kinematics_at_cap",
             Call::CcpmSecondCycle => "ccpm_second_cycle",
             Call::CcpmSteady1kHz => "ccpm_steady_1khz",
+            Call::CcpmJointFed1kHz => "ccpm_joint_fed_1khz",
             Call::CcpmFaultLatch => "ccpm_fault_latch",
             Call::CcpmFirstSafeStop => "ccpm_first_safe_stop",
         }
@@ -120,6 +125,9 @@ impl Case {
     }
 }
 
+/// The joint-fed controller of the joint-fed case.
+pub type JointFedCcpm<T> = JointFed<Ccpm<T>, ThesisModel, T>;
+
 /// A copy of a prepared controller, in either precision.
 #[derive(Clone, Copy, Debug)]
 #[allow(clippy::large_enum_variant)] // controllers by value, as a servo holds them
@@ -128,6 +136,10 @@ pub enum Slot {
     F64(Ccpm<f64>),
     /// An f32 controller.
     F32(Ccpm<f32>),
+    /// An f64 joint-fed controller.
+    JointF64(JointFedCcpm<f64>),
+    /// An f32 joint-fed controller.
+    JointF32(JointFedCcpm<f32>),
 }
 
 /// The data of one precision.
@@ -146,18 +158,24 @@ pub struct Scalar<T: Real> {
     steady_measurement: Measurement<T>,
     /// The steady controller after a non-finite measurement latched its fault.
     ccpm_faulted: Ccpm<T>,
+    /// CCPM fed joint commands, after 100 cycles of a 1 kHz servo.
+    joint_fed: JointFedCcpm<T>,
+    joint_commands: LegLengths<T>,
+    joint_measured: LegLengths<T>,
 }
 
 fn values3<T: Real>(v: &Vector3<T>, extra: f64) -> Values {
     [v[0].to_f64(), v[1].to_f64(), v[2].to_f64(), extra]
 }
 
-fn ccpm<T: Real>() -> Option<Ccpm<T>> {
+/// Trajectory 2's CCPM preset; `dt`: its period, `None` for the preset's.
+fn ccpm<T: Real>(dt: Option<f64>) -> Option<Ccpm<T>> {
     let t = ThesisTrajectory::Trajectory2;
-    let config = PositionConfig::new(
+    let mut config = PositionConfig::new(
         PositionLaw::Ccpm,
         presets::position_preset(t, PositionLaw::Ccpm),
     );
+    config.dt = dt.unwrap_or(config.dt);
     PositionController::new(ThesisModel, config.cast()).ok()
 }
 
@@ -173,7 +191,7 @@ impl<T: Real> Scalar<T> {
         let sensor = |q: &Pose| Measurement::lengths(leg_lengths(&m64, q).cast());
 
         // The second cycle after a reset (examples/cycle_count.rs).
-        let mut ccpm_second = ccpm::<T>()?;
+        let mut ccpm_second = ccpm::<T>(None)?;
         let (r0, r1) = (t.sample(0.5), t.sample(0.51));
         let l0 = sensor(&r0.q);
         ccpm_second.reset(&machine, &r0.q.cast(), &l0.lengths);
@@ -181,7 +199,7 @@ impl<T: Real> Scalar<T> {
         let second_measurement = sensor(&(r1.q - Vector3::new(1e-6, 2e-4, 1e-4)));
 
         // The steady state of a 1 kHz servo (benches/control.rs).
-        let mut ccpm_steady = ccpm::<T>()?;
+        let mut ccpm_steady = ccpm::<T>(None)?;
         let lag = Vector3::new(1e-6, 2e-5, 1e-5);
         let at = |k: u32| {
             let r = t.sample(0.4 + f64::from(k) * 1e-3);
@@ -194,6 +212,27 @@ impl<T: Real> Scalar<T> {
             ccpm_steady.step(&machine, &r, &meas);
         }
         let (steady_reference, steady_measurement) = at(100);
+
+        // The same servo fed joint commands (what LinuxCNC's rps3ccpm runs).
+        let joint = |k: u32| {
+            let r = t.sample(0.4 + f64::from(k) * 1e-3);
+            (sensor(&r.q).lengths, sensor(&(r.q - lag)).lengths)
+        };
+        let forward = ccpm_steady.config.forward;
+        let mut joint_fed = JointFed::new(
+            machine,
+            ThesisModel,
+            ccpm::<T>(Some(1e-3))?,
+            T::of(1e-3),
+            forward,
+        );
+        let (c0, _) = joint(0);
+        joint_fed.reset(&c0, &c0).ok()?;
+        for k in 0..100 {
+            let (c, m) = joint(k);
+            joint_fed.cycle(&c, &m);
+        }
+        let (joint_commands, joint_measured) = joint(100);
 
         let mut ccpm_faulted = ccpm_steady;
         ccpm_faulted.step(&machine, &steady_reference, &bad_measurement());
@@ -213,6 +252,9 @@ impl<T: Real> Scalar<T> {
             steady_reference,
             steady_measurement,
             ccpm_faulted,
+            joint_fed,
+            joint_commands,
+            joint_measured,
         })
     }
 
@@ -248,7 +290,16 @@ impl<T: Real> Scalar<T> {
                 &self.steady_reference,
                 &bad_measurement(),
             ),
+            // Run by `run_joint_fed` (its controller is another type).
+            Call::CcpmJointFed1kHz => [f64::NAN; MAX_VALUES],
         }
+    }
+
+    /// One joint-fed cycle of the copy `ctrl`.
+    #[inline(never)]
+    fn run_joint_fed(&self, ctrl: &mut JointFedCcpm<T>) -> Values {
+        let out = black_box(ctrl).cycle(&self.joint_commands, &self.joint_measured);
+        values3(&out.command, f64::from(u8::from(out.fault.is_some())))
     }
 
     #[inline(never)]
@@ -320,9 +371,11 @@ impl Workload {
 
     /// The prepared controller a case steps (any one for the other cases).
     pub fn fresh(&self, case: Case) -> Slot {
-        match case.precision {
-            Precision::F64 => Slot::F64(self.f64.fresh(case.call)),
-            Precision::F32 => Slot::F32(self.f32.fresh(case.call)),
+        match (case.precision, case.call) {
+            (Precision::F64, Call::CcpmJointFed1kHz) => Slot::JointF64(self.f64.joint_fed),
+            (Precision::F32, Call::CcpmJointFed1kHz) => Slot::JointF32(self.f32.joint_fed),
+            (Precision::F64, call) => Slot::F64(self.f64.fresh(call)),
+            (Precision::F32, call) => Slot::F32(self.f32.fresh(call)),
         }
     }
 
@@ -334,6 +387,8 @@ impl Workload {
         match slot {
             Slot::F64(ctrl) => self.f64.run(case.call, ctrl),
             Slot::F32(ctrl) => self.f32.run(case.call, ctrl),
+            Slot::JointF64(ctrl) => self.f64.run_joint_fed(ctrl),
+            Slot::JointF32(ctrl) => self.f32.run_joint_fed(ctrl),
         }
     }
 }

@@ -417,3 +417,74 @@ fn saturated_flags_every_clamped_cycle() {
         .iter()
         .all(|r| r.saturated == (r.command.amax() >= limit)));
 }
+
+/// Fed the leg lengths of a trajectory as joint commands, the adapter's
+/// reference is the trajectory's pose (forward kinematics inverts the
+/// commands' inverse kinematics) and its rate the backward difference of it,
+/// so the law commands exactly what it commands pose-fed with that
+/// reference, in either scalar.
+#[test]
+fn a_joint_fed_law_follows_the_pose_of_its_commands() {
+    use rps3_core::control::JointFed;
+    use rps3_core::kinematics::KinematicModel;
+    use rps3_core::Real;
+    /// `tolerance`: how far the commands' pose may be from the trajectory's
+    /// (forward kinematics' resolution in `T`).
+    fn check<T: Real>(tolerance: f64) {
+        let m64 = Machine::thesis();
+        let machine: Machine<T> = m64.cast();
+        let t = ThesisTrajectory::Trajectory2;
+        let dt = 1e-3;
+        let config = || {
+            let mut c = PositionConfig::new(
+                PositionLaw::Ccpm,
+                presets::position_preset(t, PositionLaw::Ccpm),
+            );
+            c.dt = dt;
+            c.cast::<T>()
+        };
+        let law = PositionController::new(ThesisModel, config()).unwrap();
+        let forward = law.config.forward;
+        let mut fed = JointFed::new(machine, ThesisModel, law, T::of(dt), forward);
+        let mut posed = PositionController::new(ThesisModel, config()).unwrap();
+        let lag = Vector3::new(1e-6, 2e-5, 1e-5);
+        let legs = |q: &Pose| leg_lengths(&m64, q).cast::<T>();
+        let start = t.sample(0.0).q;
+        fed.reset(&legs(&start), &legs(&start)).unwrap();
+        // Started where the adapter starts: the measured lengths' pose.
+        let cold = ForwardOptions {
+            check_stroke: false,
+            ..ForwardOptions::default()
+        };
+        let home = machine.home_pose();
+        let start_pose = ThesisModel
+            .forward(&machine, &legs(&start), &home, &cold)
+            .unwrap()
+            .pose;
+        posed.reset(&machine, &start_pose, &legs(&start));
+        // The adapter's own start reference: the commands' pose.
+        let (mut previous, mut rate) = (fed.reference(), Vector3::<T>::zeros());
+        for k in 1..200 {
+            let r = t.sample(f64::from(k) * dt);
+            let (commanded, measured) = (legs(&r.q), legs(&(r.q - lag)));
+            let a = fed.cycle(&commanded, &measured);
+            // The reference the adapter made: the commands' pose, within the
+            // forward kinematics' resolution of the trajectory's own.
+            let reference = fed.reference();
+            let off = (reference.cast::<f64>() - r.q).amax();
+            assert!(off < tolerance, "cycle {k}: reference off by {off:e}");
+            let qd = (reference - previous) / T::of(dt);
+            let sample = TrajectorySample {
+                q: reference,
+                qd,
+                qdd: (qd - rate) / T::of(dt),
+            };
+            (previous, rate) = (reference, qd);
+            let b = posed.step(&machine, &sample, &Measurement::lengths(measured));
+            assert!(a.fault.is_none() && b.fault.is_none());
+            assert_eq!(a.command, b.command, "cycle {k}");
+        }
+    }
+    check::<f64>(1e-12);
+    check::<f32>(1e-6);
+}

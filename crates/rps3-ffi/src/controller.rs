@@ -14,17 +14,11 @@
 use crate::kinematics::{with_kinematics, Rps3Legs, Rps3Pose};
 use crate::pool::Pool;
 use crate::status::{code, RPS3_E_FAULT, RPS3_E_INVALID, RPS3_OK};
-use nalgebra::Vector3;
 use rps3_core::control::fault::FaultCause;
 use rps3_core::control::pid::PidGains;
 use rps3_core::control::presets;
-use rps3_core::control::{
-    ContourGains, Controller, Measurement, PositionConfig, PositionController, PositionLaw,
-};
+use rps3_core::control::{ContourGains, JointFed, PositionConfig, PositionController, PositionLaw};
 use rps3_core::kinematics::exact::AnyModel;
-use rps3_core::kinematics::{ForwardOptions, KinematicModel, Pose};
-use rps3_core::trajectory::TrajectorySample;
-use rps3_core::Machine;
 
 /// Law code: uncoupled PID per leg (Fig. 4.16).
 pub const RPS3_LAW_PID: i32 = 0;
@@ -114,12 +108,7 @@ pub struct Rps3Cycle {
 /// A controller and the reference it recovers from joint commands.
 #[derive(Clone, Copy, Debug)]
 pub struct JointFedController {
-    machine: Machine,
-    controller: PositionController<AnyModel>,
-    dt: f64,
-    /// The last reference pose and rate (backward differences start here).
-    reference: Pose,
-    rate: Vector3<f64>,
+    inner: JointFed<PositionController<AnyModel>, AnyModel>,
 }
 
 fn fault_code(cause: FaultCause) -> i32 {
@@ -130,24 +119,6 @@ fn fault_code(cause: FaultCause) -> i32 {
         FaultCause::Command => 4,
         FaultCause::Plant => 5,
     }
-}
-
-/// Forward kinematics of a cold start (reset): generous cap, no stroke check
-/// (the servo checks the measurement itself).
-fn cold_forward(
-    model: &AnyModel,
-    machine: &Machine,
-    legs: &Rps3Legs,
-    guess: &Pose,
-) -> Result<Pose, i32> {
-    let options = ForwardOptions {
-        check_stroke: false,
-        ..ForwardOptions::default()
-    };
-    model
-        .forward(machine, &legs.legs(), guess, &options)
-        .map(|s| s.pose)
-        .map_err(|e| code(&e))
 }
 
 impl JointFedController {
@@ -165,63 +136,22 @@ impl JointFedController {
         pc.max_command = config.max_command;
         pc.validate().map_err(|e| code(&e))?;
         let controller = PositionController::new(model, pc).map_err(|e| code(&e))?;
-        let home = machine.home_pose();
+        let forward = controller.config.forward;
         Ok(Self {
-            machine,
-            controller,
-            dt: config.period,
-            reference: home,
-            rate: Vector3::zeros(),
+            inner: JointFed::new(machine, model, controller, config.period, forward),
         })
     }
 
     /// Start at rest: measured lengths `measured`, commanded `commanded`.
     pub fn reset(&mut self, measured: &Rps3Legs, commanded: &Rps3Legs) -> Result<(), i32> {
-        let model = self.controller.model;
-        let home = self.machine.home_pose();
-        let start = cold_forward(&model, &self.machine, measured, &home)?;
-        let reference = cold_forward(&model, &self.machine, commanded, &start)?;
-        self.controller
-            .reset(&self.machine, &start, &measured.legs());
-        self.reference = reference;
-        self.rate = Vector3::zeros();
-        Ok(())
+        self.inner
+            .reset(&measured.legs(), &commanded.legs())
+            .map_err(|e| code(&e))
     }
 
     /// One cycle.
     pub fn cycle(&mut self, commanded: &Rps3Legs, measured: &Rps3Legs) -> Rps3Cycle {
-        let options = self.controller.config.forward;
-        let solved = self.controller.model.forward(
-            &self.machine,
-            &commanded.legs(),
-            &self.reference,
-            &options,
-        );
-        let sample = match solved {
-            Ok(s) => {
-                let rate = (s.pose - self.reference) / self.dt;
-                let acceleration = (rate - self.rate) / self.dt;
-                self.reference = s.pose;
-                self.rate = rate;
-                TrajectorySample {
-                    q: s.pose,
-                    qd: rate,
-                    qdd: acceleration,
-                }
-            }
-            // No pose has these commands: hand the servo a reference it
-            // refuses, so that its fault latch and safe stop take over.
-            Err(_) => TrajectorySample {
-                q: Pose::new(f64::NAN, f64::NAN, f64::NAN),
-                qd: Vector3::zeros(),
-                qdd: Vector3::zeros(),
-            },
-        };
-        let out = self.controller.step(
-            &self.machine,
-            &sample,
-            &Measurement::lengths(measured.legs()),
-        );
+        let out = self.inner.cycle(&commanded.legs(), &measured.legs());
         let d = out.diagnostics;
         Rps3Cycle {
             status: if out.fault.is_some() {
@@ -233,7 +163,7 @@ impl JointFedController {
             saturated: i32::from(out.saturated),
             fk_iterations: d.fk_iterations,
             command: out.command.into(),
-            reference: Rps3Pose::of(&self.reference),
+            reference: Rps3Pose::of(&self.inner.reference()),
             pose: Rps3Pose::of(&d.pose),
             tracking_error: d.error.tracking.into(),
             contour_error: d.error.contour.into(),
@@ -303,7 +233,7 @@ pub extern "C" fn rps3_controller_set_gains(handle: i32, gains: Rps3Gains) -> i3
     if !(g.is_valid() && all.all(|x| x.is_finite() && *x >= 0.0)) {
         return RPS3_E_INVALID;
     }
-    match CONTROLLERS.with(handle, |c| c.controller.law.gains = g) {
+    match CONTROLLERS.with(handle, |c| c.inner.controller_mut().law.gains = g) {
         Ok(()) => RPS3_OK,
         Err(e) => e,
     }
@@ -337,7 +267,8 @@ pub extern "C" fn rps3_controller_close(handle: i32) -> i32 {
 mod tests {
     use super::*;
     use crate::kinematics::*;
-    use rps3_core::kinematics::leg_lengths;
+    use rps3_core::kinematics::{leg_lengths, Pose};
+    use rps3_core::Machine;
 
     fn legs(q: &Pose) -> Rps3Legs {
         Rps3Legs::of(&leg_lengths(&Machine::thesis(), q))

@@ -27,7 +27,7 @@ mod mcu {
     use nalgebra::Vector3;
     use rps3_core::control::{
         ComputedTorqueController, Controller, ForceConfig, ForceGains, ForceLaw, ForceProfile,
-        HybridConfig, HybridController, HybridGains, Measurement, PositionConfig,
+        HybridConfig, HybridController, HybridGains, JointFed, Measurement, PositionConfig,
         PositionController, PositionLaw,
     };
     use rps3_core::kinematics::exact::AnyModel;
@@ -84,6 +84,12 @@ mod mcu {
             black_box(PositionConfig::new(law, gains).cast::<T>()),
         ) {
             sum += cycles(&machine, &mut c);
+            // The same law fed joint commands.
+            let forward = c.config.forward;
+            let mut fed = JointFed::new(machine, model, c, T::of(1e-3), forward);
+            if fed.reset(&lengths, &lengths).is_ok() {
+                sum += fed.cycle(&black_box(lengths), &lengths).command[1];
+            }
         }
         let force = black_box(ForceGains {
             kp: 400.0,

@@ -11,6 +11,7 @@
 //! * [`servo`]: the skeleton every law runs in ([`Servo`] over a [`Law`]):
 //!   estimator, fault latch, final clamp with anti-windup, safe stop.
 //! * [`estimator`]: the measurement half of every cycle (checks, FK, rates).
+//! * [`joint_fed`]: a law run from joint (leg-length) commands, with its machine.
 //! * [`fault`]: the fault state every controller reports.
 //! * [`presets`]: the thesis's gain tables.
 //!
@@ -24,6 +25,7 @@ pub mod estimator;
 pub mod fault;
 pub mod force;
 pub mod hybrid;
+pub mod joint_fed;
 pub mod pid;
 pub mod position;
 pub mod presets;
@@ -36,6 +38,7 @@ pub use estimator::reference_lengths;
 pub use fault::{Fault, FaultCause};
 pub use force::{ComputedTorqueController, ForceConfig, ForceGains, ForceLaw};
 pub use hybrid::{ForceProfile, HybridConfig, HybridController, HybridGains};
+pub use joint_fed::JointFed;
 pub use pid::{IncrementalPid, PidGains};
 pub use position::{
     ContourGains, PositionConfig, PositionController, PositionLaw, Precompensation,

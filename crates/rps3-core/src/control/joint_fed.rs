@@ -1,0 +1,130 @@
+//! A law run from joint commands: what a drive, a CNC's motion planner
+//! (LinuxCNC's joint commands) or a PLC hands a controller is a leg position
+//! per leg and period, not a pose with its rates. [`JointFed`] holds the
+//! machine and the controller, turns each cycle's commanded lengths into the
+//! reference pose by forward kinematics (warm-started from the last one) and
+//! its rate and acceleration by backward differences, and steps the law.
+//!
+//! Commands no pose has (forward kinematics fails) hand the law a reference
+//! it refuses, so that its fault latch and safe stop take over; the
+//! differences are one and two periods late by construction (the price of a
+//! reference known only as positions).
+
+use super::{Controller, Measurement, StepOutput};
+use crate::error::Result;
+use crate::kinematics::{ForwardOptions, KinematicModel, LegLengths, Pose};
+use crate::machine::Machine;
+use crate::scalar::Real;
+use crate::trajectory::TrajectorySample;
+use nalgebra::Vector3;
+
+/// A controller fed leg-length commands, with its machine and model.
+#[derive(Clone, Copy, Debug)]
+pub struct JointFed<C, K, T: Real = f64> {
+    machine: Machine<T>,
+    model: K,
+    controller: C,
+    dt: T,
+    forward: ForwardOptions<T>,
+    /// The last reference pose and rate (the backward differences start here).
+    reference: Pose<T>,
+    rate: Vector3<T>,
+}
+
+impl<T: Real, K: KinematicModel<T>, C: Controller<T>> JointFed<C, K, T> {
+    /// `controller` on `machine` and `model`, one cycle every `dt` s (its
+    /// period); the commands' forward kinematics use `forward` (the servo's
+    /// options). It starts at the home pose: call [`JointFed::reset`] first.
+    pub fn new(
+        machine: Machine<T>,
+        model: K,
+        controller: C,
+        dt: T,
+        forward: ForwardOptions<T>,
+    ) -> Self {
+        let home = machine.home_pose();
+        Self {
+            machine,
+            model,
+            controller,
+            dt,
+            forward,
+            reference: home,
+            rate: Vector3::zeros(),
+        }
+    }
+
+    /// The machine.
+    pub fn machine(&self) -> &Machine<T> {
+        &self.machine
+    }
+
+    /// The controller inside.
+    pub fn controller(&self) -> &C {
+        &self.controller
+    }
+
+    /// The controller inside, to change its settings between cycles.
+    pub fn controller_mut(&mut self) -> &mut C {
+        &mut self.controller
+    }
+
+    /// The reference pose of the last cycle (from the commands).
+    pub fn reference(&self) -> Pose<T> {
+        self.reference
+    }
+
+    /// Forward kinematics of a cold start: the generous default cap, no
+    /// stroke check (the servo checks the measurement itself).
+    fn cold(&self, legs: &LegLengths<T>, guess: &Pose<T>) -> Result<Pose<T>> {
+        let options = ForwardOptions {
+            check_stroke: false,
+            ..ForwardOptions::default()
+        };
+        self.model
+            .forward(&self.machine, legs, guess, &options)
+            .map(|s| s.pose)
+    }
+
+    /// Start at rest with the legs measured at `measured` and commanded to
+    /// `commanded`. Errors: forward kinematics of either fails.
+    pub fn reset(&mut self, measured: &LegLengths<T>, commanded: &LegLengths<T>) -> Result<()> {
+        let start = self.cold(measured, &self.machine.home_pose())?;
+        let reference = self.cold(commanded, &start)?;
+        self.controller.reset(&self.machine, &start, measured);
+        self.reference = reference;
+        self.rate = Vector3::zeros();
+        Ok(())
+    }
+
+    /// One cycle: the legs commanded to `commanded`, measured at `measured`.
+    pub fn cycle(&mut self, commanded: &LegLengths<T>, measured: &LegLengths<T>) -> StepOutput<T> {
+        let solved = self
+            .model
+            .forward(&self.machine, commanded, &self.reference, &self.forward);
+        let sample = match solved {
+            Ok(s) => {
+                let rate = (s.pose - self.reference) / self.dt;
+                let acceleration = (rate - self.rate) / self.dt;
+                self.reference = s.pose;
+                self.rate = rate;
+                TrajectorySample {
+                    q: s.pose,
+                    qd: rate,
+                    qdd: acceleration,
+                }
+            }
+            // No pose has these commands: a reference the servo refuses.
+            Err(_) => {
+                let nan = T::of(f64::NAN);
+                TrajectorySample {
+                    q: Pose::new(nan, nan, nan),
+                    qd: Vector3::zeros(),
+                    qdd: Vector3::zeros(),
+                }
+            }
+        };
+        self.controller
+            .step(&self.machine, &sample, &Measurement::lengths(*measured))
+    }
+}
