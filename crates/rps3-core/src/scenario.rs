@@ -538,6 +538,21 @@ impl Default for ContactSpec {
     }
 }
 
+/// Build a controller with `$new(model, config)` in the scenario's
+/// precision (f32: the config cast once, the controller inside
+/// [`InPrecision`]) and run it on `$plant`.
+macro_rules! in_precision {
+    ($s:ident, $new:path, $model:expr, $cfg:expr, $plant:expr, $options:expr, $sink:expr) => {
+        match $s.precision {
+            Precision::F64 => $s.simulate($model, $new($model, $cfg)?, $plant, $options, $sink),
+            Precision::F32 => {
+                let c = InPrecision::new($new($model, $cfg.cast::<f32>())?, $s.dt)?;
+                $s.simulate($model, c, $plant, $options, $sink)
+            }
+        }
+    };
+}
+
 /// One closed-loop run, described completely.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scenario<T> {
@@ -1485,17 +1500,15 @@ impl<T: Trajectory> Scenario<T> {
                 cfg.safe_stop = self.safe_stop;
                 cfg.anti_windup = self.anti_windup;
                 let plant = RigidBodyPlant::new(self.rigid_options()?)?;
-                match self.precision {
-                    Precision::F64 => {
-                        let c = ComputedTorqueController::new(ThesisModel, cfg)?;
-                        self.simulate(ThesisModel, c, plant, options, sink)
-                    }
-                    Precision::F32 => {
-                        let c = ComputedTorqueController::new(ThesisModel, cfg.cast::<f32>())?;
-                        let c = InPrecision::new(c, self.dt)?;
-                        self.simulate(ThesisModel, c, plant, options, sink)
-                    }
-                }
+                in_precision!(
+                    self,
+                    ComputedTorqueController::new,
+                    ThesisModel,
+                    cfg,
+                    plant,
+                    options,
+                    sink
+                )
             }
             LawSpec::Hybrid { gains } => {
                 let c = self.contact.unwrap_or_default();
@@ -1515,17 +1528,15 @@ impl<T: Trajectory> Scenario<T> {
                 cfg.safe_stop = self.safe_stop;
                 cfg.anti_windup = self.anti_windup;
                 let plant = RigidBodyPlant::new(self.rigid_options()?)?;
-                match self.precision {
-                    Precision::F64 => {
-                        let c = HybridController::new(ThesisModel, cfg)?;
-                        self.simulate(ThesisModel, c, plant, options, sink)
-                    }
-                    Precision::F32 => {
-                        let c = HybridController::new(ThesisModel, cfg.cast::<f32>())?;
-                        let c = InPrecision::new(c, self.dt)?;
-                        self.simulate(ThesisModel, c, plant, options, sink)
-                    }
-                }
+                in_precision!(
+                    self,
+                    HybridController::new,
+                    ThesisModel,
+                    cfg,
+                    plant,
+                    options,
+                    sink
+                )
             }
         }
     }
@@ -1538,17 +1549,15 @@ impl<T: Trajectory> Scenario<T> {
         options: SimulationOptions,
         sink: &mut S,
     ) -> Result<RunSummary> {
-        match self.precision {
-            Precision::F64 => {
-                let c = PositionController::new(self.model, cfg)?;
-                self.simulate(self.model, c, plant, options, sink)
-            }
-            Precision::F32 => {
-                let c = PositionController::new(self.model, cfg.cast::<f32>())?;
-                let c = InPrecision::new(c, self.dt)?;
-                self.simulate(self.model, c, plant, options, sink)
-            }
-        }
+        in_precision!(
+            self,
+            PositionController::new,
+            self.model,
+            cfg,
+            plant,
+            options,
+            sink
+        )
     }
 
     /// One run of controller `c` (built for this scenario) on `plant`.
