@@ -8,13 +8,15 @@
 //! iterations.
 //!
 //! **Precision.** The same code runs in f32 and f64. An f32 length at 0.3 m
-//! is resolved to ~3e-8 m, so a residual below a few ulps cannot be asked
-//! for: the options' defaults are per scalar ([`ForwardOptions::servo`]:
-//! 1e-14 m in f64, 4.2e-8 m in f32), and an iteration that stops making
-//! progress at the scalar's rounding floor (residual within
-//! [`ForwardOptions::floor`] and not halved by the last step, or still
-//! there at the cap) has converged — at the floor a further step only
-//! reshuffles rounding, and faulting there would fault a sound measurement.
+//! is resolved to ~3e-8 m and its residual is rounding below a few ulps.
+//! The options' defaults are per scalar ([`ForwardOptions::servo`]: 1e-14 m
+//! in f64, one ulp of 0.35 m, 4.2e-8 m, in f32, which a residual reaches
+//! only now and then), and an iteration that stops making progress at the
+//! scalar's rounding floor (residual within [`ForwardOptions::floor`] and
+//! not halved by the last step, or still there at the cap) has converged:
+//! at the floor a further step only reshuffles rounding, and faulting there
+//! would fault a sound measurement. A zero tolerance asks for an exact zero
+//! and gets no floor rule (the iteration then runs to the cap).
 
 use super::{KinematicModel, LegLengths, Pose};
 use crate::error::{ensure_finite, Error, Result};
