@@ -124,10 +124,10 @@ def main() -> int:
 
     ok = True
     runs = {}
-    proof = Path("/nonexistent")
     for name, board, cpu, flags in CORES:
         # The no-panic proof: panic_never links only if no panic path of the
         # per-cycle calls survives optimisation.
+        proof: Path | None = None
         try:
             proof = build(ROOT / "target" / f"firmware-{name}", flags, TARGET, "panic_never")
             print(f"firmware: {name}: panic_never links (no panic path in the per-cycle calls)")
@@ -153,7 +153,7 @@ def main() -> int:
         (out_dir / f"{name}.txt").write_text(proc.stdout)
         run = parse(proc.stdout)
         run["text"] = text_size(elf)
-        run["text_calls"] = text_size(proof) if proof.exists() else 0
+        run["text_calls"] = text_size(proof) if proof else 0
         runs[name] = run
         if proc.returncode != 0 or not run["done"] or run["errors"]:
             print(f"firmware: {name}: exit {proc.returncode}; {run['errors']}", file=sys.stderr)

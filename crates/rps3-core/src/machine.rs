@@ -48,7 +48,7 @@ impl<T: Real> Range<T> {
 
     /// The same range in another scalar.
     pub fn cast<U: Real>(&self) -> Range<U> {
-        Range::new(U::of(self.min.to_f64()), U::of(self.max.to_f64()))
+        Range::new(crate::scalar::cast(self.min), crate::scalar::cast(self.max))
     }
 }
 
@@ -105,7 +105,7 @@ pub struct MassProperties<T: Real = f64> {
 impl<T: Real> MassProperties<T> {
     /// The same properties in another scalar.
     pub fn cast<U: Real>(&self) -> MassProperties<U> {
-        let c = |x: T| U::of(x.to_f64());
+        let c = crate::scalar::cast::<T, U>;
         MassProperties {
             platform_mass: c(self.platform_mass),
             platform_inertia: self.platform_inertia.map(c),
@@ -211,7 +211,7 @@ impl<T: Real> Machine<T> {
     /// its value here (build it in f64, then cast, so that f32 constants are
     /// the correctly rounded f64 ones).
     pub fn cast<U: Real>(&self) -> Machine<U> {
-        let v = |x: &Vector3<T>| x.map(|c| U::of(c.to_f64()));
+        let v = crate::scalar::cast_vector::<T, U>;
         Machine {
             base_joint: [
                 v(&self.base_joint[0]),

@@ -39,6 +39,9 @@ pub trait Real: RealField + Copy + Default + Debug + 'static {
     fn of(x: f64) -> Self;
     /// The value as f64 (exact for f32 and f64): errors and logs carry f64.
     fn to_f64(self) -> f64;
+    /// A count (of cycles) as this scalar, converted directly (`n as f32`:
+    /// through f64 that is software on a single-precision FPU).
+    fn of_count(n: u64) -> Self;
     /// Machine epsilon of the scalar (f32: 1.19e-7, f64: 2.22e-16).
     fn epsilon() -> Self;
     /// Whether the value is NaN.
@@ -69,6 +72,10 @@ impl Real for f64 {
         self
     }
     #[inline(always)]
+    fn of_count(n: u64) -> Self {
+        n as f64
+    }
+    #[inline(always)]
     fn epsilon() -> Self {
         f64::EPSILON
     }
@@ -94,6 +101,10 @@ impl Real for f32 {
     #[inline(always)]
     fn to_f64(self) -> f64 {
         f64::from(self)
+    }
+    #[inline(always)]
+    fn of_count(n: u64) -> Self {
+        n as f32
     }
     #[inline(always)]
     fn epsilon() -> Self {
@@ -180,16 +191,16 @@ impl core::str::FromStr for Precision {
     }
 }
 
-/// `Vector3<f64>` to any scalar, component by component.
+/// `x` in another scalar (rounded once; exact into a wider one).
 #[inline]
-pub fn vector<T: Real>(v: &nalgebra::Vector3<f64>) -> nalgebra::Vector3<T> {
-    v.map(T::of)
+pub fn cast<T: Real, U: Real>(x: T) -> U {
+    U::of(x.to_f64())
 }
 
-/// Any scalar's `Vector3` to f64.
+/// A `Vector3` in another scalar, component by component.
 #[inline]
-pub fn vector_f64<T: Real>(v: &nalgebra::Vector3<T>) -> nalgebra::Vector3<f64> {
-    v.map(T::to_f64)
+pub fn cast_vector<T: Real, U: Real>(v: &nalgebra::Vector3<T>) -> nalgebra::Vector3<U> {
+    v.map(cast)
 }
 
 /// `cast::<U>()` for a struct generic over the scalar: each field named with
@@ -204,8 +215,8 @@ macro_rules! impl_cast {
             }
         }
     };
-    (@scalar $e:expr) => { U::of($crate::scalar::Real::to_f64($e)) };
-    (@vector $e:expr) => { $e.map(|c| U::of($crate::scalar::Real::to_f64(c))) };
+    (@scalar $e:expr) => { $crate::scalar::cast($e) };
+    (@vector $e:expr) => { $crate::scalar::cast_vector(&$e) };
     (@cast $e:expr) => { $e.cast() };
     (@copy $e:expr) => { $e };
 }

@@ -546,7 +546,7 @@ macro_rules! in_precision {
         match $s.precision {
             Precision::F64 => $s.simulate($model, $new($model, $cfg)?, $plant, $options, $sink),
             Precision::F32 => {
-                let c = InPrecision::new($new($model, $cfg.cast::<f32>())?, $s.dt)?;
+                let c = InPrecision::new($new($model, $cfg.cast::<f32>())?, &$s.machine, $s.dt)?;
                 $s.simulate($model, c, $plant, $options, $sink)
             }
         }

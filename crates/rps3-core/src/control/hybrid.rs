@@ -81,7 +81,7 @@ impl<T: Real> ForceProfile<T> {
 
     /// The same profile in another scalar.
     pub fn cast<U: Real>(&self) -> ForceProfile<U> {
-        let c = |x: T| U::of(x.to_f64());
+        let c = crate::scalar::cast::<T, U>;
         match *self {
             ForceProfile::Constant(f) => ForceProfile::Constant(c(f)),
             ForceProfile::Ramp { force, duration } => ForceProfile::Ramp {

@@ -155,7 +155,7 @@ impl<T: Real> Measurement<T> {
     pub fn cast<U: Real>(&self) -> Measurement<U> {
         Measurement {
             lengths: self.lengths.cast(),
-            contact_force: self.contact_force.map(|f| f.map(|c| U::of(c.to_f64()))),
+            contact_force: self.contact_force.as_ref().map(crate::scalar::cast_vector),
         }
     }
 }

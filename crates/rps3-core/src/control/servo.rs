@@ -336,7 +336,7 @@ impl<T: Real, L: Law<T>, K: KinematicModel<T>> Servo<L, K, T> {
             machine,
             estimate,
             measurement,
-            since_fault: T::of(self.stop_cycles as f64) * cfg.dt,
+            since_fault: T::of_count(self.stop_cycles) * cfg.dt,
             fault_command: self.last_command,
             hold_pose: self.hold_pose,
             hold_lengths: self.hold_lengths,
@@ -469,7 +469,7 @@ impl<T: Real, L: Law<T>, K: KinematicModel<T>> Servo<L, K, T> {
             diagnostics: Diagnostics::empty(self.estimator.pose),
         };
         // Cycles are counted by the estimator: this is cycle `cycles` (from 0).
-        let time = T::of(self.estimator.cycles as f64) * dt;
+        let time = T::of_count(self.estimator.cycles) * dt;
         let mut front = match self.estimator.front(
             &self.model,
             machine,

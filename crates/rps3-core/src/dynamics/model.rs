@@ -74,10 +74,10 @@ pub fn joint_space_model<T: Real>(
 ) -> Result<JointSpaceModel<T>> {
     let t = task_space_model(machine, q, qd)?;
     crate::kinematics::jacobian::check_regular(&t.jacobian)?;
-    let singular = Error::Singular {
+    let singular = || Error::Singular {
         determinant: t.jacobian.determinant().to_f64(),
     };
-    let j_inv = t.jacobian.try_inverse().ok_or(singular)?;
+    let j_inv = t.jacobian.try_inverse().ok_or_else(singular)?;
     let j_inv_t = j_inv.transpose();
     // J̇_l q̇ is the leg acceleration at zero pose acceleration.
     let jdot_qd = leg_motion(machine, q, qd, &Vector3::zeros()).length_acceleration;
@@ -91,7 +91,7 @@ pub fn joint_space_model<T: Real>(
     {
         Ok(JointSpaceModel { a, b, g })
     } else {
-        Err(singular)
+        Err(singular())
     }
 }
 
@@ -121,7 +121,7 @@ impl<T: Real> TaskSpaceModel<T> {
         ensure_finite(leg_force, "forces")?;
         ensure_finite(external, "external force")?;
         let rhs = self.jacobian.transpose() * leg_force + external - self.d - self.e;
-        let chol = self.c.cholesky().ok_or(Error::Singular {
+        let chol = self.c.cholesky().ok_or_else(|| Error::Singular {
             determinant: self.c.determinant().to_f64(),
         })?;
         Ok(chol.solve(&rhs))

@@ -119,7 +119,7 @@ impl ExactModel {
     fn axis<T: Real>(&self, machine: &Machine<T>, i: usize) -> Vector3<T> {
         let u = match self.axes {
             RevoluteAxes::Tangent => Vector3::z().cross(&machine.base_joint[i]),
-            RevoluteAxes::Custom(a) => crate::scalar::vector(&a[i]),
+            RevoluteAxes::Custom(a) => crate::scalar::cast_vector(&a[i]),
         };
         let n = u.norm();
         if n > T::zero() {
@@ -199,9 +199,12 @@ impl ExactModel {
             }
             let gs = Matrix3::from_fn(|i, k| u[i].dot(&p.ds[i].column(k)));
             // Closed-form 3×3 inverse (cofactors): no LU, no panic path.
-            let step = gs.try_inverse().map(|inv| inv * g).ok_or(Error::Singular {
-                determinant: gs.determinant().to_f64(),
-            })?;
+            let step = gs
+                .try_inverse()
+                .map(|inv| inv * g)
+                .ok_or_else(|| Error::Singular {
+                    determinant: gs.determinant().to_f64(),
+                })?;
             s -= step;
             iterations += 1;
         }
@@ -247,7 +250,7 @@ impl ExactModel {
         let ds_dq = gs
             .try_inverse()
             .map(|inv| inv * gq)
-            .ok_or(Error::Singular {
+            .ok_or_else(|| Error::Singular {
                 determinant: gs.determinant().to_f64(),
             })?;
         let jacobian = lq - ls * ds_dq;

@@ -22,7 +22,7 @@ use super::{KinematicModel, LegLengths, Pose};
 use crate::error::{ensure_finite, Error, Result};
 use crate::kinematics::check_lengths;
 use crate::machine::Machine;
-use crate::scalar::Real;
+use crate::scalar::{cast, Real};
 use nalgebra::Vector3;
 
 /// Newton-Raphson settings.
@@ -68,11 +68,11 @@ impl<T: Real> ForwardOptions<T> {
     /// 0.35 m there is raised to that (f32: 4.2e-8 m; f64: 7.8e-17 m).
     pub fn cast<U: Real>(&self) -> ForwardOptions<U> {
         ForwardOptions {
-            tolerance: U::of(self.tolerance.to_f64()).max(U::epsilon() * U::of(0.35)),
+            tolerance: cast::<T, U>(self.tolerance).max(U::epsilon() * U::of(0.35)),
             max_iterations: self.max_iterations,
             check_stroke: self.check_stroke,
-            divergence_factor: U::of(self.divergence_factor.to_f64()),
-            min_determinant: U::of(self.min_determinant.to_f64()),
+            divergence_factor: cast(self.divergence_factor),
+            min_determinant: cast(self.min_determinant),
         }
     }
 
@@ -207,11 +207,11 @@ pub fn forward_kinematics<T: Real, K: KinematicModel<T> + ?Sized>(
             converged = residual <= options.tolerance || (at_floor && stalled);
             residual.is_finite() && !converged && iterations < options.max_iterations
         })?;
-        let residual_f64 = residual.to_f64();
+        // Errors carry f64; converted only on their (cold) paths.
         if !residual.is_finite() {
             return Err(Error::Diverged {
                 iterations,
-                residual: residual_f64,
+                residual: residual.to_f64(),
             });
         }
         if converged {
@@ -226,33 +226,33 @@ pub fn forward_kinematics<T: Real, K: KinematicModel<T> + ?Sized>(
         } else if residual > options.divergence_factor * first_residual {
             return Err(Error::Diverged {
                 iterations,
-                residual: residual_f64,
+                residual: residual.to_f64(),
             });
         }
         if iterations >= options.max_iterations {
             return Err(Error::NotConverged {
                 iterations,
-                residual: residual_f64,
+                residual: residual.to_f64(),
             });
         }
         let Some(j) = j else {
             return Err(Error::Diverged {
                 iterations,
-                residual: residual_f64,
+                residual: residual.to_f64(),
             });
         };
         let determinant = j.determinant();
-        let singular = Error::Singular {
+        let singular = || Error::Singular {
             determinant: determinant.to_f64(),
         };
         let regular = determinant.abs() > options.min_determinant; // false for NaN
         if !regular {
-            return Err(singular);
+            return Err(singular());
         }
         // Closed-form 3×3 inverse (cofactors): cheaper than LU here.
         let step = match j.try_inverse() {
             Some(inv) => inv * r,
-            None => return Err(singular),
+            None => return Err(singular()),
         };
         q -= step;
         previous_residual = residual;
@@ -260,7 +260,7 @@ pub fn forward_kinematics<T: Real, K: KinematicModel<T> + ?Sized>(
         if !plausible(&q) {
             return Err(Error::Diverged {
                 iterations,
-                residual: residual_f64,
+                residual: residual.to_f64(),
             });
         }
     }

@@ -48,17 +48,17 @@ pub fn solve_transposed<T: Real>(j: &Matrix3<T>, b: &Vector3<T>) -> crate::Resul
     let (c0, c1, c2) = (j.column(0), j.column(1), j.column(2));
     let (k0, k1, k2) = (c1.cross(&c2), c2.cross(&c0), c0.cross(&c1));
     let determinant = c0.dot(&k0);
-    let singular = crate::Error::Singular {
+    let singular = || crate::Error::Singular {
         determinant: determinant.to_f64(),
     };
     if !(determinant.is_finite() && determinant.abs() > T::of(MIN_DETERMINANT)) {
-        return Err(singular);
+        return Err(singular());
     }
     let x = (k0 * b.x + k1 * b.y + k2 * b.z) / determinant;
     if x.iter().all(|v| v.is_finite()) {
         Ok(x)
     } else {
-        Err(singular)
+        Err(singular())
     }
 }
 

@@ -105,7 +105,7 @@ macro_rules! vector_newtype {
             /// The same value in another scalar (rounded once).
             #[inline]
             pub fn cast<U: Real>(&self) -> $t<U> {
-                $t(self.0.map(|x| U::of(x.to_f64())))
+                $t(crate::scalar::cast_vector(&self.0))
             }
 
             /// The underlying vector.

@@ -3,9 +3,9 @@
 //! reading and the reference are rounded into its scalar at the boundary,
 //! its command and diagnostics converted back, and nothing else crosses.
 //!
-//! The machine is taken (and rounded, once) at [`Controller::reset`]; the
-//! machine a later `step` is handed is the same one and is not converted
-//! again. The period is the f64 one the controller was built for, so the
+//! The machine is rounded once, at construction, and again at each
+//! [`Controller::reset`] (the run's machine); the machine a later `step` is
+//! handed is that one and is not converted again. The period is the f64 one the controller was built for, so the
 //! simulator's period check compares like with like.
 
 use crate::control::{Controller, Fault, Measurement, StepOutput};
@@ -24,9 +24,9 @@ pub struct InPrecision<C, T: Real> {
 }
 
 impl<T: Real, C: Controller<T>> InPrecision<C, T> {
-    /// Wrap `inner`, built for the f64 period `period` (s). Errors: the
-    /// inner controller's period is not `period` rounded to `T`.
-    pub fn new(inner: C, period: f64) -> Result<Self> {
+    /// Wrap `inner`, built for `machine` and the f64 period `period` (s).
+    /// Errors: the inner controller's period is not `period` rounded to `T`.
+    pub fn new(inner: C, machine: &Machine, period: f64) -> Result<Self> {
         let rounded = T::of(period).to_f64();
         if inner.period() != rounded {
             return Err(Error::InvalidParameter {
@@ -35,7 +35,7 @@ impl<T: Real, C: Controller<T>> InPrecision<C, T> {
         }
         Ok(Self {
             inner,
-            machine: Machine::thesis().cast(),
+            machine: machine.cast(),
             period,
         })
     }

@@ -51,11 +51,10 @@ pub struct TrajectorySample<T: Real = f64> {
 impl<T: Real> TrajectorySample<T> {
     /// The same sample in another scalar (what an f32 controller is handed).
     pub fn cast<U: Real>(&self) -> TrajectorySample<U> {
-        let v = |x: &Vector3<T>| x.map(|c| U::of(c.to_f64()));
         TrajectorySample {
             q: self.q.cast(),
-            qd: v(&self.qd),
-            qdd: v(&self.qdd),
+            qd: crate::scalar::cast_vector(&self.qd),
+            qdd: crate::scalar::cast_vector(&self.qdd),
         }
     }
 }
