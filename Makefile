@@ -38,15 +38,16 @@ test-python:
 lint:
 	cargo fmt --all --check
 	cargo clippy --workspace --all-targets -- -D warnings
-	RUSTDOCFLAGS="-D warnings" cargo doc --no-deps -q -p rps3-core -p rps3-ffi
+	RUSTDOCFLAGS="-D warnings" cargo doc --no-deps -q -p rps3-core -p rps3-sim -p rps3-ffi
 	cargo fmt --manifest-path firmware/Cargo.toml --check
 	cargo clippy --manifest-path firmware/Cargo.toml --target-dir target/firmware-host -- -D warnings
 	if rustup target list --installed 2>/dev/null | grep -q thumbv7em-none-eabihf; then \
 	  cargo clippy --manifest-path firmware/Cargo.toml --target-dir target/firmware-cortex-m4f --target thumbv7em-none-eabihf -- -D warnings; fi
 
-# Proves rps3-core is no_std: a dependency that pulls in std fails here.
+# Proves rps3-core (the firmware path) and rps3-sim's plants and simulator
+# are no_std: a dependency that pulls in std fails here.
 baremetal:
-	cargo build -p rps3-core --no-default-features --target thumbv7em-none-eabihf
+	cargo build -p rps3-core -p rps3-sim --no-default-features --target thumbv7em-none-eabihf
 
 # rps3-core on QEMU's Cortex-M4F (mps2-an386) and Cortex-M7 (mps2-an500):
 # results checked bit for bit against the host, instructions per call,

@@ -3,19 +3,19 @@
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use nalgebra::Vector3;
 use rps3_core::control::{
-    presets, ComputedTorqueController, Controller, ForceConfig, ForceLaw, ForceProfile,
-    HybridConfig, HybridController, HybridGains, Measurement, PositionConfig, PositionController,
-    PositionLaw,
+    ComputedTorqueController, Controller, ForceConfig, ForceLaw, ForceProfile, HybridConfig,
+    HybridController, HybridGains, Measurement, PositionController, PositionLaw,
 };
 use rps3_core::dynamics::ContactSurface;
 use rps3_core::kinematics::{leg_lengths, pose_z_axis, ThesisModel};
-use rps3_core::scenario::{LawKind, Scenario};
-use rps3_core::sim::{
+use rps3_core::Machine;
+use rps3_sim::presets;
+use rps3_sim::scenario::{LawKind, Scenario};
+use rps3_sim::sim::{
     ArxPlant, IaeAccumulator, NullSink, RigidBodyPlant, RigidPlantOptions, SimulationOptions,
     Simulator,
 };
-use rps3_core::trajectory::{ThesisTrajectory, Trajectory};
-use rps3_core::Machine;
+use rps3_sim::trajectory::{ThesisTrajectory, Trajectory};
 use std::hint::black_box;
 
 /// A controller reset at t = 0.5 s of trajectory 2 and stepped once so its
@@ -137,11 +137,11 @@ fn cycles(c: &mut Criterion) {
     ] {
         if let Ok(ctrl) = PositionController::new(
             ThesisModel,
-            PositionConfig::new(law, presets::position_preset(t, law)),
+            presets::position_config(law, presets::position_preset(t, law)),
         ) {
             bench_cycle(c, name, ctrl);
         }
-        let mut cfg = PositionConfig::new(law, presets::position_preset(t, law));
+        let mut cfg = presets::position_config(law, presets::position_preset(t, law));
         cfg.dt = 1e-3;
         if let Ok(ctrl) = PositionController::new(ThesisModel, cfg) {
             bench_cycle_steady(c, name, ctrl);
@@ -174,7 +174,7 @@ fn runs(c: &mut Criterion) {
     };
     let mut g = c.benchmark_group("run_7s_1khz");
     g.sample_size(20);
-    let mut cfg = PositionConfig::new(PositionLaw::Ccpm, presets::TABLE_3_1_CCPM);
+    let mut cfg = presets::position_config(PositionLaw::Ccpm, presets::TABLE_3_1_CCPM);
     cfg.dt = 1e-3;
     if let (Ok(ctrl), Ok(plant)) = (
         PositionController::new(ThesisModel, cfg),
@@ -243,14 +243,14 @@ fn runs(c: &mut Criterion) {
 /// every scenario run computes it), and the same run on the ARX legs.
 fn rig_runs(c: &mut Criterion) {
     use rps3_core::kinematics::LegLengths;
-    use rps3_core::machine_file::from_toml;
-    use rps3_core::scenario::OptionValue;
-    use rps3_core::sim::{Plant, RigPlant};
+    use rps3_sim::machine_file::from_toml;
+    use rps3_sim::scenario::OptionValue;
+    use rps3_sim::sim::{Plant, RigPlant};
     let text = include_str!("../machines/thesis.toml");
-    let Ok(machine) = from_toml(text) else {
+    let Ok(description) = from_toml(text) else {
         return;
     };
-    let Some(params) = machine.rig else {
+    let (machine, Some(params)) = (description.machine, description.rig) else {
         return;
     };
     let mut g = c.benchmark_group("rig_plant_step_10ms");
@@ -289,7 +289,7 @@ fn rig_runs(c: &mut Criterion) {
         ("ccpm_thesis_arx", LawKind::CcpmThesis, false),
     ] {
         let mut s = Scenario::thesis_run(ThesisTrajectory::Trajectory2, law);
-        s.machine = machine;
+        (s.machine, s.rig) = (machine, Some(params));
         let ok = s
             .set_option("quantization", OptionValue::Number(1e-6))
             .is_ok()

@@ -7,13 +7,13 @@
 //! Run: `cargo run --release -p rps3-core --example cycle_count -- ccpm 1000`
 use nalgebra::Vector3;
 use rps3_core::control::{
-    presets, ComputedTorqueController, Controller, ForceConfig, ForceLaw, ForceProfile,
-    HybridConfig, HybridController, HybridGains, Measurement, PositionConfig, PositionController,
-    PositionLaw,
+    ComputedTorqueController, Controller, ForceConfig, ForceLaw, ForceProfile, HybridConfig,
+    HybridController, HybridGains, Measurement, PositionController, PositionLaw,
 };
 use rps3_core::kinematics::{leg_lengths, pose_z_axis, ThesisModel};
-use rps3_core::trajectory::{ThesisTrajectory, Trajectory};
 use rps3_core::{Error, Machine};
+use rps3_sim::presets;
+use rps3_sim::trajectory::{ThesisTrajectory, Trajectory};
 use std::hint::black_box;
 
 fn cycles<C: Controller + Copy>(mut ctrl: C, n: usize) -> f64 {
@@ -71,7 +71,7 @@ fn main() -> Result<(), Error> {
     let position = |law| {
         PositionController::new(
             ThesisModel,
-            PositionConfig::new(law, presets::position_preset(t, law)),
+            presets::position_config(law, presets::position_preset(t, law)),
         )
     };
     let force = |law| {

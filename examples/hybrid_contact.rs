@@ -5,11 +5,11 @@
 use rps3_core::control::{ForceProfile, HybridConfig, HybridController, HybridGains};
 use rps3_core::dynamics::ContactSurface;
 use rps3_core::kinematics::{pose_z_axis, ThesisModel};
-use rps3_core::sim::{
+use rps3_core::Machine;
+use rps3_sim::sim::{
     CycleRecord, RigidBodyPlant, RigidPlantOptions, SimulationOptions, Simulator, SliceSink,
 };
-use rps3_core::trajectory::{ThesisTrajectory, Trajectory};
-use rps3_core::Machine;
+use rps3_sim::trajectory::{ThesisTrajectory, Trajectory};
 
 fn main() -> Result<(), rps3_core::Error> {
     let machine = Machine::thesis();

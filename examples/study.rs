@@ -47,8 +47,8 @@ fn main() -> Result<(), rps3_core::Error> {
 /// Tables 3.2, 3.4, 3.6: each table's runs as the core's `study` defines
 /// them (a `Scenario` per controller), beside the thesis's printed numbers.
 fn contour_tables() -> Result<(), rps3_core::Error> {
-    use rps3_core::sim::IaeAccumulator;
-    use rps3_core::study::Table;
+    use rps3_sim::sim::IaeAccumulator;
+    use rps3_sim::study::Table;
     for table in [Table::T3_2, Table::T3_4, Table::T3_6] {
         println!(
             "\nTable {} ({}): IAE in mm and rad, ours / thesis",

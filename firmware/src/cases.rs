@@ -11,14 +11,13 @@
 
 use core::hint::black_box;
 use nalgebra::Vector3;
-use rps3_core::control::{
-    presets, Controller, JointFed, Measurement, PositionConfig, PositionController, PositionLaw,
-};
+use rps3_core::control::{Controller, JointFed, Measurement, PositionController, PositionLaw};
 use rps3_core::kinematics::{
     inverse_kinematics, leg_lengths, ForwardOptions, KinematicModel, LegLengths, Pose, ThesisModel,
 };
 use rps3_core::trajectory::{ThesisTrajectory, Trajectory, TrajectorySample};
 use rps3_core::{Error, Machine, Real};
+use rps3_sim::presets;
 
 /// Most result values a case reports.
 pub const MAX_VALUES: usize = 4;
@@ -171,7 +170,7 @@ fn values3<T: Real>(v: &Vector3<T>, extra: f64) -> Values {
 /// Trajectory 2's CCPM preset; `dt`: its period, `None` for the preset's.
 fn ccpm<T: Real>(dt: Option<f64>) -> Option<Ccpm<T>> {
     let t = ThesisTrajectory::Trajectory2;
-    let mut config = PositionConfig::new(
+    let mut config = presets::position_config(
         PositionLaw::Ccpm,
         presets::position_preset(t, PositionLaw::Ccpm),
     );

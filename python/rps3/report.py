@@ -34,10 +34,10 @@ PATH_HEADERS = ["**path z (mm)**", "**path α+β (rad)**"]
 _TABLES: Dict[str, Dict[str, Any]] = {t["key"]: t for t in _rps3._thesis_tables()}
 
 #: The thesis's printed numbers (IAE in mm and rad; Table 2.2 in MATLAB seconds),
-#: from ``rps3_core::study``.
+#: from ``rps3_sim::study``.
 THESIS: Dict[str, Dict[str, Any]] = {k: dict(t["thesis"]) for k, t in _TABLES.items()}
 
-#: Simulation stand-in for the rig of chapter 4 (``rps3_core::study::RIG``): 1 µm
+#: Simulation stand-in for the rig of chapter 4 (``rps3_sim::study::RIG``): 1 µm
 #: optical scale, 1 µm noise, one period of command delay, leg 2 twice as slow.
 RIG: Dict[str, Any] = dict(_TABLES["4.8"]["options"])
 
@@ -428,7 +428,7 @@ class _Study:
                 "controller's estimate (3.13) from its measurements, as the rig's is; the bold columns are the "
                 "true distance. The rig ran the thesis's CCPM: compare its CCPM row with our `ccpm_thesis` "
                 "row (this project's `ccpm` beside it never ran there). The card gets the planned trajectory "
-                "and the control signal (§4.4's steps). The old rig-like stand-in (`rps3_core::study::RIG`: 1 µm noise, a period of "
+                "and the control signal (§4.4's steps). The old rig-like stand-in (`rps3_sim::study::RIG`: 1 µm noise, a period of "
                 "delay, leg 2 slowed) stays available as sensor options.")
         self.leg_table("4.6", "uncoupled PID vs open loop, trajectory 2 (Table 4.4 gains), rig model", "trajectory2",
                        note, kd_variant=False, **opts)
@@ -448,7 +448,7 @@ class _Study:
         p = m.rig
         self.md.append("\n## The rig model — identified from Table 4.1 and the open loop, chapter 4 predicted\n")
         self.md.append(
-            "What a command went through on the rig (§4.1, §4.4), as `rps3_core::sim::RigPlant`: every 0.1 s the "
+            "What a command went through on the rig (§4.1, §4.4), as `rps3_sim::sim::RigPlant`: every 0.1 s the "
             "card takes the latest command as each leg's target in whole 1 µm pulses and emits the difference as "
             "a pulse train over the next 0.1 s (at most 2.4 Mpps, else the run's `saturated` flag); each "
             "position-mode drive follows its pulse count through a delay τ and a second-order loop (ω, ζ); the "

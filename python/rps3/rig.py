@@ -1,7 +1,7 @@
 """The rig as it was: a drive model identified from the thesis's own
 measurements, and chapter 4 predicted with it (issue 15).
 
-The model (``rps3_core::sim::RigPlant``, ``plant="rig"``): every command
+The model (``rps3_sim::sim::RigPlant``, ``plant="rig"``): every command
 period (0.1 s: the thesis sent a point every 0.1 s) the PC hands the card one
 target per leg in whole pulses (1 µm); the card spreads the difference as a
 pulse train over the next period (at most 2.4 Mpps, else saturated); each

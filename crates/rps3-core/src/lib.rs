@@ -3,8 +3,14 @@
 //! Motion-control core for the 3RPS parallel machine tool of the thesis *The
 //! Development and Experiments of Continuous Path Contour Control on a 3RPS
 //! Parallel Machine Tool*: kinematics, Newton-Raphson forward kinematics,
-//! Newton-Euler and virtual-work dynamics, written to run on a servo
-//! controller — `no_std`, no heap, no `unsafe`, no panics.
+//! Newton-Euler and virtual-work dynamics and the contour-control laws,
+//! written to run on a servo controller — `no_std`, no heap, no `unsafe`, no
+//! panics, generic over the scalar ([`Real`]: `f32` or `f64`).
+//!
+//! This crate is what a servo MCU runs and nothing else: no plant model, no
+//! thesis gain table, no recorder, no option names. The plants, the
+//! simulator, scenarios, the G-code planner, the machine file, the thesis's
+//! gain presets and its study are in `rps3-sim`.
 //!
 //! ## Units and conventions
 //!
@@ -35,16 +41,10 @@
 //! | (2.27)–(2.43) | [`dynamics::newton_euler`] |
 //! | (2.44)–(2.74) | [`dynamics::virtual_work`] |
 //! | (3.44), (3.46)–(3.49) | [`dynamics::model`] |
-//! | (3.26) | [`actuator::leg`] |
-//! | §4.1, §4.4 the rig (card, drives) | [`actuator::rig`], [`sim::rig`] |
 //! | (4.2) | [`control::pid`] |
 //! | (3.1)–(3.14) | [`control::contour`] |
 //! | Fig. 3.3, 3.4, 4.16, (3.15)–(3.24) | [`control::position`] |
-//! | Tables 3.1, 3.3, 3.5, 4.4, 4.5, 4.11 | [`control::presets`] |
 //! | §2.2, §3.4, §4.2–4.4 trajectories | [`trajectory`] |
-//! | §3.4 IAE, closed loop | [`sim`] |
-//! | one run, described completely | [`scenario`] |
-//! | Tables 2.2, 3.2–3.10, 4.6–4.13 (runs and printed values) | [`study`] |
 //!
 //! ## Example
 //!
@@ -65,25 +65,15 @@
 #[cfg(feature = "std")]
 extern crate std;
 
-pub mod actuator;
 pub mod bounds;
 pub mod control;
 pub mod dynamics;
 pub mod error;
-pub mod gcode;
 pub mod kinematics;
 pub mod machine;
-#[cfg(feature = "std")]
-pub mod machine_file;
-#[cfg(feature = "std")]
-pub mod record;
 pub mod scalar;
-pub mod scenario;
-pub mod sim;
-pub mod study;
 pub mod trajectory;
 
 pub use error::{Bound, Error, PoseCoordinate, Result};
 pub use machine::Machine;
 pub use scalar::Real;
-pub use scenario::Scenario;

@@ -133,7 +133,8 @@ pub const SCREW_LEAD: f64 = 0.637e-3;
 /// this project's choice: 0.5 m/s² and 10 m/s³ per leg, 0.05 m/s and
 /// 1.5 rad/s in pose space — every thesis trajectory with a smooth velocity
 /// stays inside them (the sharp corner's velocity step is, by its definition,
-/// outside any finite acceleration limit; tested in `tests/machine_file.rs`).
+/// outside any finite acceleration limit; tested in rps3-sim's
+/// `tests/machine_file.rs`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MotionLimits {
     /// Largest leg speed, m/s.
@@ -200,10 +201,6 @@ pub struct Machine<T: Real = f64> {
     pub gravity: Vector3<T>,
     /// Motion limits for planning.
     pub motion: MotionLimits,
-    /// The drive chain of a real machine (the thesis's rig: card and
-    /// position-mode drives), identified from measurements; `None` when the
-    /// machine description has no `[rig]` group (`plant="rig"` then refuses).
-    pub rig: Option<crate::actuator::RigParameters>,
 }
 
 impl<T: Real> Machine<T> {
@@ -227,7 +224,6 @@ impl<T: Real> Machine<T> {
             mass: self.mass.cast(),
             gravity: v(&self.gravity),
             motion: self.motion,
-            rig: self.rig,
         }
     }
 
@@ -278,7 +274,6 @@ impl Machine {
             },
             gravity: Vector3::new(0.0, 0.0, -9.8),
             motion: MotionLimits::thesis(),
-            rig: None,
         }
     }
 }

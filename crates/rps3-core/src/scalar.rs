@@ -7,14 +7,22 @@
 //! once into the scalar ([`Real::of`]); settings are converted once, at
 //! construction, with the types' `cast` methods.
 //!
-//! An f32 CCPM controller, from the thesis's f64 machine and gains:
+//! An f32 CCPM controller, from the thesis's f64 machine and gains set in f64
+//! (the gains of the thesis's Table 3.1, per m; a drive taking ±1000 command
+//! units, 2·10⁵ units per m of leg displacement, at 1 kHz):
 //!
 //! ```
-//! use rps3_core::{Machine, control::{presets, Controller, Measurement, PositionConfig, PositionController, PositionLaw}};
+//! use rps3_core::{Machine, control::{Controller, ContourGains, Measurement, PidGains, PositionConfig, PositionController, PositionLaw, ServoConfig}};
 //! use rps3_core::{kinematics::{leg_lengths, ThesisModel}, trajectory::{ThesisTrajectory, Trajectory}};
 //! let machine: Machine<f32> = Machine::thesis().cast(); // constants rounded once
-//! let gains = presets::position_preset(ThesisTrajectory::Trajectory2, PositionLaw::Ccpm);
-//! let config = PositionConfig::new(PositionLaw::Ccpm, gains).cast::<f32>();
+//! let gains = ContourGains {
+//!     position: PidGains::new(1000.0 * 1.2, 1000.0 * 0.1, 0.0),
+//!     contour: PidGains::new(1000.0 * 2.0, 1000.0 * 0.1, 0.0),
+//!     precompensation_p: 1.0,
+//!     precompensation_i: 0.1,
+//! };
+//! let drive = ServoConfig::new(1e-3, 1000.0);
+//! let config = PositionConfig::new(PositionLaw::Ccpm, gains, drive, 2e5).cast::<f32>();
 //! let mut ccpm = PositionController::new(ThesisModel, config)?;
 //! let reference = ThesisTrajectory::Trajectory2.sample(0.0).cast::<f32>();
 //! let lengths = leg_lengths(&machine, &reference.q);

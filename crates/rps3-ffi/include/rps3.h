@@ -1,4 +1,4 @@
-/* rps3.h — C ABI of rps3-core (crates/rps3-ffi): 3RPS kinematics, the
+/* rps3.h — C ABI of rps3-core and rps3-sim (crates/rps3-ffi): 3RPS kinematics, the
  * position controller cycle (PID, CCS, CCPM) and the identified leg model.
  *
  * Units are SI: m, rad, s. Poses are q = (z, alpha, beta), platform centre

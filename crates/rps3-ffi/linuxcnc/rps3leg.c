@@ -1,5 +1,5 @@
 /* rps3leg — a simulated leg drive as a realtime HAL component: the three
- * legs of the identified model (3.26), rps3-core's ARX plant discretized at
+ * legs of the identified model (3.26), rps3-sim's ARX plant discretized at
  * the servo period (zero-order hold), so a loop closes inside LinuxCNC
  * without hardware. The same model `rps3.simulate` runs.
  *

@@ -16,9 +16,9 @@ use crate::pool::Pool;
 use crate::status::{code, RPS3_E_FAULT, RPS3_E_INVALID, RPS3_OK};
 use rps3_core::control::fault::FaultCause;
 use rps3_core::control::pid::PidGains;
-use rps3_core::control::presets;
-use rps3_core::control::{ContourGains, JointFed, PositionConfig, PositionController, PositionLaw};
+use rps3_core::control::{ContourGains, JointFed, PositionController, PositionLaw};
 use rps3_core::kinematics::exact::AnyModel;
+use rps3_sim::presets;
 
 /// Law code: uncoupled PID per leg (Fig. 4.16).
 pub const RPS3_LAW_PID: i32 = 0;
@@ -131,7 +131,7 @@ impl JointFedController {
             RPS3_LAW_CCPM => PositionLaw::Ccpm,
             _ => return Err(RPS3_E_INVALID),
         };
-        let mut pc = PositionConfig::new(law, config.gains.gains());
+        let mut pc = presets::position_config(law, config.gains.gains());
         pc.dt = config.period;
         pc.max_command = config.max_command;
         pc.validate().map_err(|e| code(&e))?;

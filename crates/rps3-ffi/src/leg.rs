@@ -7,10 +7,10 @@ use crate::kinematics::{Rps3Legs, Rps3Vector};
 use crate::pool::Pool;
 use crate::status::{code, RPS3_E_INVALID, RPS3_OK};
 use nalgebra::Vector3;
-use rps3_core::actuator::LegTransferFunction;
 use rps3_core::kinematics::Pose;
-use rps3_core::sim::{ArxPlant, Plant};
 use rps3_core::Machine;
+use rps3_sim::actuator::LegTransferFunction;
+use rps3_sim::sim::{ArxPlant, Plant};
 
 /// How many leg-model handles can be open at once.
 pub const LEG_SLOTS: usize = 8;

@@ -1,4 +1,4 @@
-//! # rps3-ffi — the C ABI of rps3-core
+//! # rps3-ffi — the C ABI of rps3-core (and of rps3-sim's identified leg model)
 //!
 //! What a C host (LinuxCNC's kinematics module `rps3kins`, the HAL components
 //! `rps3ccpm` and `rps3leg`, or any servo firmware) calls: inverse and

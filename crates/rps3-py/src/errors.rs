@@ -57,9 +57,9 @@ create_exception!(
 );
 
 /// The Python exception for a bad program, with `line` and `column` set.
-pub fn gcode_err(py: pyo3::Python<'_>, error: rps3_core::gcode::GcodeError) -> PyErr {
+pub fn gcode_err(py: pyo3::Python<'_>, error: rps3_sim::gcode::GcodeError) -> PyErr {
     use pyo3::types::PyAnyMethods;
-    if let rps3_core::gcode::GcodeErrorKind::Limit(Error::BufferTooSmall { .. }) = error.kind {
+    if let rps3_sim::gcode::GcodeErrorKind::Limit(Error::BufferTooSmall { .. }) = error.kind {
         return ResourceLimitError::new_err(format!(
             "{error} (raise rps3.limits.max_samples or the sample period)"
         ));

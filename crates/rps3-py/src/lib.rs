@@ -1,4 +1,4 @@
-//! Python bindings of `rps3-core` (import name `rps3`, native module
+//! Python bindings of `rps3-core` and `rps3-sim` (import name `rps3`, native module
 //! `rps3._rps3`). Thin by design: conversion, GIL release, exceptions; the
 //! user-facing API, shapes and docs live in the pure-Python layer
 //! `python/rps3/`.
@@ -46,7 +46,7 @@ fn _rps3(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("OPTIONS", simulate::options())?;
     m.add(
         "TRAJECTORIES",
-        rps3_core::trajectory::ThesisTrajectory::ALL
+        rps3_sim::trajectory::ThesisTrajectory::ALL
             .iter()
             .map(|t| t.name())
             .collect::<Vec<_>>(),

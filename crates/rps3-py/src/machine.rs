@@ -18,14 +18,18 @@ use rps3_core::kinematics::exact::AnyModel;
 use rps3_core::kinematics::Pose;
 use rps3_core::kinematics::{self, ForwardOptions, KinematicModel};
 use rps3_core::machine::{Range, THESIS_JOINT_ANGLES_DEG};
-use rps3_core::scenario::ModelKind;
 use rps3_core::Machine;
+use rps3_sim::actuator::RigParameters;
+use rps3_sim::machine_file::MachineDescription;
+use rps3_sim::scenario::ModelKind;
 
 /// The machine's constant parameters (SI).
 #[pyclass(subclass, frozen, module = "rps3._rps3", name = "Machine")]
 #[derive(Clone)]
 pub struct PyMachine {
     pub inner: Machine,
+    /// The drive chain identified for it (the description file's `[rig]`), if any.
+    pub rig: Option<RigParameters>,
     /// The kinematic model (thesis by default; "exact" adds parasitic motion).
     pub model: AnyModel,
 }
@@ -77,6 +81,14 @@ fn state_in_scale(q: &Pose, qd: &Vector3<f64>) -> Result<(), rps3_core::Error> {
 }
 
 impl PyMachine {
+    /// What its description file holds.
+    pub fn description(&self) -> MachineDescription {
+        MachineDescription {
+            machine: self.inner,
+            rig: self.rig,
+        }
+    }
+
     /// The dynamics are the thesis model's: refuse them on an exact machine
     /// rather than silently mixing models.
     fn thesis_dynamics(&self) -> PyResult<()> {
@@ -94,17 +106,17 @@ impl PyMachine {
 impl PyMachine {
     /// Write this machine's description file.
     fn _to_file(&self, path: std::path::PathBuf) -> PyResult<()> {
-        rps3_core::machine_file::write(&self.inner, &path)
+        rps3_sim::machine_file::write(&self.description(), &path)
             .map_err(|e| pyo3::exceptions::PyOSError::new_err(e.to_string()))
     }
 
     /// This machine's description as TOML text.
     fn _to_toml(&self) -> String {
-        rps3_core::machine_file::to_toml(&self.inner)
+        rps3_sim::machine_file::to_toml(&self.description())
     }
 
     fn __eq__(&self, other: &Self) -> bool {
-        self.inner == other.inner && self.model == other.model
+        self.inner == other.inner && self.rig == other.rig && self.model == other.model
     }
 
     #[new]
@@ -157,9 +169,13 @@ impl PyMachine {
                     "description= takes no other machine parameter",
                 ));
             }
-            let inner = rps3_core::machine_file::from_toml(text)
+            let d = rps3_sim::machine_file::from_toml(text)
                 .map_err(|e| crate::errors::argument(format!("description: {e}")))?;
-            return Ok(Self { inner, model });
+            return Ok(Self {
+                inner: d.machine,
+                rig: d.rig,
+                model,
+            });
         }
         let mut m = Machine::thesis();
         let rb = positive(
@@ -215,7 +231,11 @@ impl PyMachine {
             m.gravity = Vector3::new(0.0, 0.0, -g);
         }
         m.validate().map_err(to_py_named)?;
-        Ok(Self { inner: m, model })
+        Ok(Self {
+            inner: m,
+            rig: None,
+            model,
+        })
     }
 
     /// All parameters as a dict (SI units).
@@ -260,11 +280,11 @@ impl PyMachine {
             motion.set_item(k, v)?;
         }
         d.set_item("motion", motion)?;
-        match &m.rig {
+        match &self.rig {
             None => d.set_item("rig", py.None())?,
             Some(r) => {
                 let rig = PyDict::new(py);
-                let per_leg = |f: fn(&rps3_core::actuator::RigLeg) -> f64| {
+                let per_leg = |f: fn(&rps3_sim::actuator::RigLeg) -> f64| {
                     [f(&r.legs[0]), f(&r.legs[1]), f(&r.legs[2])]
                 };
                 rig.set_item("command_period", r.card.command_period)?;

@@ -13,16 +13,17 @@ use numpy::IntoPyArray;
 use pyo3::exceptions::{PyOSError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
-use rps3_core::control::presets;
 use rps3_core::kinematics::exact::AnyModel;
 use rps3_core::kinematics::{ForwardOptions, KinematicModel};
-use rps3_core::record::{McapRecorder, RunInfo};
-use rps3_core::scenario::{
+use rps3_core::{Error, Machine};
+use rps3_sim::presets;
+use rps3_sim::record::{McapRecorder, RunInfo};
+use rps3_sim::scenario::{
     Family, GainValue, LawKind, OptionValue, FORCE_GAINS, HYBRID_GAINS, POSITION_GAINS,
 };
-use rps3_core::sim::{CycleRecord, IaeAccumulator, IaeSummary, RunSummary, Sink};
-use rps3_core::trajectory::{OwnedTrajectory, ThesisTrajectory};
-use rps3_core::{Error, Machine, Scenario};
+use rps3_sim::sim::{CycleRecord, IaeAccumulator, IaeSummary, RunSummary, Sink};
+use rps3_sim::trajectory::{OwnedTrajectory, ThesisTrajectory};
+use rps3_sim::Scenario;
 use std::path::PathBuf;
 
 /// Every controller name `simulate` accepts.
@@ -32,7 +33,7 @@ pub fn controllers() -> Vec<&'static str> {
 
 /// Options `simulate` accepts: the scenario's, plus the recording ones.
 pub fn options() -> Vec<&'static str> {
-    let mut v: Vec<&str> = rps3_core::scenario::OPTIONS
+    let mut v: Vec<&str> = rps3_sim::scenario::OPTIONS
         .iter()
         .map(|(n, _)| *n)
         .collect();
@@ -157,14 +158,14 @@ pub fn scenario(
 ) -> PyResult<Scenario<OwnedTrajectory>> {
     let law = law_of(controller)?;
     let mut s = Scenario::new(trajectory.kind.clone(), law, table_trajectory(trajectory));
-    s.machine = machine.inner;
+    (s.machine, s.rig) = (machine.inner, machine.rig);
     s.model = machine.model;
     s.truth = machine.model;
     s.set_dt(dt).map_err(|_| {
         crate::errors::argument(format!(
             "dt must be finite and lie in [{}, {}] s, got {dt} s",
-            rps3_core::scenario::MIN_DT,
-            rps3_core::scenario::MAX_DT
+            rps3_sim::scenario::MIN_DT,
+            rps3_sim::scenario::MAX_DT
         ))
     })?;
     let accepted = self::options();
@@ -253,7 +254,7 @@ pub fn _preset<'py>(
 /// controllers, options (as `simulate` keyword arguments) and the printed values.
 #[pyfunction]
 pub fn _thesis_tables(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
-    use rps3_core::study::{Table, TABLE_2_2, TABLE_4_1, TABLE_4_2, TABLE_4_3};
+    use rps3_sim::study::{Table, TABLE_2_2, TABLE_4_1, TABLE_4_2, TABLE_4_3};
     let out = PyList::empty(py);
     for table in Table::ALL {
         let d = PyDict::new(py);
@@ -388,7 +389,7 @@ impl AtomicLog {
             Ok(()) => true,
             Err(_) => std::fs::read(&self.temp)
                 .ok()
-                .is_some_and(|b| rps3_core::record::mcap::validate(&b).is_ok()),
+                .is_some_and(|b| rps3_sim::record::mcap::validate(&b).is_ok()),
         };
         if keep {
             if let Err(e) = std::fs::rename(&self.temp, &self.target) {

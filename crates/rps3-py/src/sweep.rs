@@ -10,9 +10,9 @@ use crate::trajectory::PyTrajectory;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rayon::prelude::*;
-use rps3_core::sim::{CycleRecord, IaeAccumulator, Sink};
-use rps3_core::trajectory::OwnedTrajectory;
-use rps3_core::Scenario;
+use rps3_sim::sim::{CycleRecord, IaeAccumulator, Sink};
+use rps3_sim::trajectory::OwnedTrajectory;
+use rps3_sim::Scenario;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
@@ -38,7 +38,7 @@ impl Sink for MetricsSink<'_> {
 /// What one row comes back as.
 enum Outcome {
     Ran {
-        summary: Box<rps3_core::sim::IaeSummary>,
+        summary: Box<rps3_sim::sim::IaeSummary>,
         fault: Option<(&'static str, String, f64, u64)>,
     },
     Failed(String),

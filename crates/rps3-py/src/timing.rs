@@ -7,8 +7,8 @@ use crate::trajectory::PyTrajectory;
 use numpy::ndarray::Array1;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
-use rps3_core::actuator::LegTransferFunction;
 use rps3_core::dynamics::{newton_euler, virtual_work, Wrench};
+use rps3_sim::actuator::LegTransferFunction;
 
 use std::time::Instant;
 

@@ -9,10 +9,10 @@ use nalgebra::Vector3;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rps3_core::trajectory::{
+use rps3_core::Error;
+use rps3_sim::trajectory::{
     check_steps, first_violation_between, OwnedTrajectory, ThesisTrajectory, Trajectory,
 };
-use rps3_core::Error;
 
 /// The trajectory data: the core's owned trajectory.
 pub type Kind = OwnedTrajectory;
@@ -96,7 +96,7 @@ impl PyTrajectory {
         })
     }
 
-    /// Plan a G-code program (see `rps3_core::trajectory::planned`); the
+    /// Plan a G-code program (see `rps3_sim::trajectory::planned`); the
     /// result is a samples trajectory. The GIL is released while planning.
     #[staticmethod]
     #[allow(clippy::too_many_arguments)]
@@ -112,9 +112,9 @@ impl PyTrajectory {
         name: String,
         max_samples: usize,
     ) -> PyResult<Self> {
-        use rps3_core::gcode::PathMode;
         use rps3_core::kinematics::Pose;
-        use rps3_core::trajectory::{PlanOptions, PlannedTrajectory};
+        use rps3_sim::gcode::PathMode;
+        use rps3_sim::trajectory::{PlanOptions, PlannedTrajectory};
         let options = PlanOptions {
             start: Pose::new(start.0, start.1, start.2),
             path: if exact_stop {
@@ -138,7 +138,7 @@ impl PyTrajectory {
     }
 
     /// This trajectory as G93 blocks every `step` s (see
-    /// `rps3_core::trajectory::to_gcode`).
+    /// `rps3_sim::trajectory::to_gcode`).
     fn _to_gcode(
         &self,
         py: Python<'_>,
@@ -149,7 +149,7 @@ impl PyTrajectory {
         let (m, model) = (machine.inner, machine.model);
         let kind = &self.kind;
         let name = self.name.clone();
-        py.detach(|| rps3_core::trajectory::to_gcode(kind, &model, &m, step, tolerance_mm, &name))
+        py.detach(|| rps3_sim::trajectory::to_gcode(kind, &model, &m, step, tolerance_mm, &name))
             .map_err(|e| to_py(e, Some("to_gcode")))
     }
 
@@ -300,7 +300,7 @@ pub fn _polyline_distance<'py>(
     if q.is_empty() {
         return Err(crate::errors::argument("path must have at least one point"));
     }
-    let index = rps3_core::trajectory::PolylineIndex::new(&q);
+    let index = rps3_sim::trajectory::PolylineIndex::new(&q);
     let d = crate::interrupt::batch(py, p.len(), 1, "point", |i| {
         let (from, to) = match window {
             Some(w) => (i.saturating_sub(w), i.saturating_add(w)),

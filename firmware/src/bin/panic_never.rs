@@ -28,7 +28,7 @@ mod mcu {
     use rps3_core::control::{
         ComputedTorqueController, Controller, ForceConfig, ForceGains, ForceLaw, ForceProfile,
         HybridConfig, HybridController, HybridGains, JointFed, Measurement, PositionConfig,
-        PositionController, PositionLaw,
+        PositionController, PositionLaw, ServoConfig,
     };
     use rps3_core::kinematics::exact::AnyModel;
     use rps3_core::kinematics::{
@@ -81,7 +81,10 @@ mod mcu {
         let law = black_box(PositionLaw::Ccpm);
         if let Ok(mut c) = PositionController::new(
             model,
-            black_box(PositionConfig::new(law, gains).cast::<T>()),
+            black_box(
+                PositionConfig::new(law, gains, black_box(ServoConfig::new(1e-3, 1e3)), 2e5)
+                    .cast::<T>(),
+            ),
         ) {
             sum += cycles(&machine, &mut c);
             // The same law fed joint commands.

@@ -13,7 +13,6 @@
 //! * [`estimator`]: the measurement half of every cycle (checks, FK, rates).
 //! * [`joint_fed`]: a law run from joint (leg-length) commands, with its machine.
 //! * [`fault`]: the fault state every controller reports.
-//! * [`presets`]: the thesis's gain tables.
 //!
 //! A controller is a small `Copy` struct: configuration plus state. Its
 //! [`Controller::step`] is a fixed-size, allocation-free function of the
@@ -28,7 +27,6 @@ pub mod hybrid;
 pub mod joint_fed;
 pub mod pid;
 pub mod position;
-pub mod presets;
 pub mod servo;
 
 pub use contour::{

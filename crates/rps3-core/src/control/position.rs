@@ -8,8 +8,9 @@
 //! 4. tracking and contour error `E_c = (E_rz, E_orα, E_orβ)` (3.13), leg
 //!    contour error `E_rL = IK(q_a + E_c) − L` (3.14);
 //! 5. the law:
-//!    * open loop: `u = (IK(q_d) − L₀)/g₀`, the reference displacement over
-//!      the leg's DC gain (what the thesis's rig did with pulse commands);
+//!    * open loop: `u = (IK(q_d) − L₀)·g₀`, the reference displacement times
+//!      the drive's open-loop gain (what the thesis's rig did with pulse
+//!      commands; for the identified legs `g₀` is the inverse DC gain of (3.26));
 //!    * uncoupled PID (Fig. 4.16): `u = PID(IK(q_d) − L)`;
 //!    * CCS (Fig. 3.3): `u = PID(IK(q_d) − L) + PI(E_rL)`;
 //!    * CCPM (Fig. 3.4): the workspace velocity command (3.21)
@@ -59,8 +60,10 @@
 //! actuator's.
 //!
 //! Units: lengths in m, so the thesis's per-mm PID gains are multiplied by
-//! 1000 (see [`super::presets`]); the precompensation gains are per second
-//! and carry over unchanged.
+//! 1000 (see `rps3_sim::presets`); the precompensation gains are per second
+//! and carry over unchanged. The command is in the drive's unit (the
+//! identified legs' control units, the rig card's pulses), set by
+//! `max_command` and `open_loop_gain`.
 
 use super::contour::ContourOptions;
 use super::fault::{Fault, FaultCause};
@@ -198,8 +201,7 @@ pub struct PositionConfig<T: Real = f64> {
     /// gets the planned trajectory and the control signal only, and the
     /// precompensation acts through the position PID's error `L_f − L`
     /// (3.23)–(3.24), as the thesis's experiment steps run it (§4.4, steps 2,
-    /// 5, 9–10). On, the precompensation reaches the card at once as well
-    /// (the rig model of session 5).
+    /// 5, 9–10). On, the precompensation reaches the card at once as well.
     pub feed_precompensation: bool,
     /// The feed's point period, s: with a positive period the fed-forward
     /// reference is the reference sampled at that period and reached one
@@ -214,18 +216,27 @@ pub struct PositionConfig<T: Real = f64> {
 }
 
 impl PositionConfig {
-    /// A configuration with the thesis's defaults for `law` and `gains`:
-    /// T = 0.01 s, command limit 1000 u, open-loop gain 1/DC gain of (3.26).
-    /// In f64, as every setting is made; `cast` gives another scalar's.
-    pub fn new(law: PositionLaw, gains: ContourGains) -> Self {
-        let g = 1.0 / crate::actuator::LegTransferFunction::thesis().dc_gain();
-        let servo = ServoConfig::new(0.01, super::presets::MAX_COMMAND);
+    /// A configuration for `law` and `gains` on a drive whose command is
+    /// described by `servo` (period, command limit and the servo defaults of
+    /// [`ServoConfig::new`]) and `open_loop_gain` (command units per m of leg
+    /// displacement, every leg; the field holds one per leg). The rest is
+    /// this project's default: pose-space precompensation with the normal
+    /// projection and the exact Jacobian, no told delay, no feed-forward.
+    /// In f64, as every setting is made; `cast` gives another scalar's. The
+    /// thesis's drives (the identified ARX legs, the rig's card) are
+    /// described in `rps3_sim::presets`.
+    pub fn new(
+        law: PositionLaw,
+        gains: ContourGains,
+        servo: ServoConfig,
+        open_loop_gain: f64,
+    ) -> Self {
         Self {
             law,
             gains,
             dt: servo.dt,
             max_command: servo.max_command,
-            open_loop_gain: Vector3::new(g, g, g),
+            open_loop_gain: Vector3::repeat(open_loop_gain),
             contour: servo.contour,
             forward: servo.forward,
             precompensation: Precompensation::Pose,
@@ -241,16 +252,17 @@ impl PositionConfig {
         }
     }
 
-    /// The thesis's CCPM as written: (3.21)–(3.22) integrated in leg space
-    /// by Euler sums with the Jacobian (2.20), no normal projection, the
-    /// (3.13) estimate with backward-difference rates, (3.23) read as
-    /// `E_L = L_f − L_t` (see the module docs).
-    pub fn ccpm_thesis(gains: ContourGains) -> Self {
+    /// This configuration as the thesis wrote CCPM: (3.21)–(3.22) integrated
+    /// in leg space by Euler sums with the Jacobian (2.20), no normal
+    /// projection, the (3.13) estimate with backward-difference rates, (3.23)
+    /// read as `E_L = L_f − L_t` (see the module docs).
+    pub fn as_thesis_ccpm(self) -> Self {
         Self {
+            law: PositionLaw::Ccpm,
             precompensation: Precompensation::LegEuler,
             projection: false,
             jacobian: JacobianForm::Thesis,
-            ..Self::new(PositionLaw::Ccpm, gains)
+            ..self
         }
     }
 }
@@ -599,5 +611,18 @@ impl<T: Real, K: KinematicModel<T>> Servo<PositionControl<T>, K, T> {
     /// A controller in its initial state. Errors: invalid configuration.
     pub fn new(model: K, config: PositionConfig<T>) -> Result<Self> {
         Servo::from_parts(model, PositionControl::new(&config), config.servo())
+    }
+}
+
+impl core::str::FromStr for Precompensation {
+    type Err = crate::error::Error;
+    fn from_str(s: &str) -> crate::error::Result<Self> {
+        match s {
+            "pose" => Ok(Self::Pose),
+            "leg_euler" => Ok(Self::LegEuler),
+            _ => Err(crate::error::Error::UnknownName {
+                kind: "precompensation",
+            }),
+        }
     }
 }

@@ -1,37 +1,22 @@
 //! Reference trajectories in pose space `q = (z, α, β)` with analytic
-//! velocity and acceleration (SI; t in s).
+//! velocity and acceleration (SI; t in s): what a servo follows.
 //!
+//! * [`Trajectory`]: the interface a controller samples each cycle.
 //! * [`thesis`]: the ten trajectories of the thesis (§2.2, §2.6, §3.4, §4.2–4.4).
-//! * [`samples`]: user trajectories from samples (t, q, q̇, q̈).
-//! * [`waypoints`]: straight lines between waypoints at a feed rate.
 //! * [`distance`]: the true contour error, the distance from a pose to the path.
-//! * [`feasibility`]: the first stroke or TOW violation along a trajectory.
-//! * `owned` (std): [`OwnedTrajectory`], any of the above owning its data
-//!   (what a [`crate::scenario::Scenario`] carries across threads).
+//!
+//! User trajectories (samples, waypoints, planned G-code moves) and the
+//! feasibility checks live in the simulation crate, `rps3-sim`.
 //!
 //! Every trajectory is sampled on `[0, duration]`; a time outside is clamped.
 
 pub mod distance;
-pub mod feasibility;
-#[cfg(feature = "std")]
-pub mod owned;
-#[cfg(feature = "std")]
-pub mod planned;
-pub mod samples;
 pub mod thesis;
-pub mod waypoints;
 
 #[cfg(feature = "std")]
 pub use distance::PolylineIndex;
 pub use distance::{path_distance, PathDistance};
-pub use feasibility::{check_steps, first_violation, first_violation_between, Violation};
-#[cfg(feature = "std")]
-pub use owned::OwnedTrajectory;
-#[cfg(feature = "std")]
-pub use planned::{to_gcode, PlanOptions, PlannedMove, PlannedTrajectory};
-pub use samples::SampledTrajectory;
 pub use thesis::ThesisTrajectory;
-pub use waypoints::WaypointTrajectory;
 
 use crate::kinematics::Pose;
 use crate::scalar::Real;
@@ -76,8 +61,9 @@ impl<T: Trajectory + ?Sized> Trajectory for &T {
     }
 }
 
-/// `t` clamped to `[0, duration]`; NaN maps to 0.
-pub(crate) fn clamp_time(t: f64, duration: f64) -> f64 {
+/// `t` clamped to `[0, duration]`; NaN maps to 0: how every [`Trajectory`]
+/// treats a time outside its span.
+pub fn clamp_time(t: f64, duration: f64) -> f64 {
     if t.is_nan() || t <= 0.0 {
         0.0
     } else if t >= duration {

@@ -16,7 +16,7 @@
 //! The sharp corner's exact figure (Fig. 3.17) is not recoverable from the
 //! text; the row above is this project's definition (constant velocity per
 //! segment, the velocity jumps at the corner). Trajectory 3 starts outside the
-//! stroke (see [`super::feasibility`]).
+//! stroke (see `rps3_sim::trajectory::feasibility`).
 
 use super::{clamp_time, Trajectory, TrajectorySample};
 use core::f64::consts::PI;
@@ -158,6 +158,13 @@ impl Trajectory for ThesisTrajectory {
                 assemble([0.270, 0.0, 0.0], ab)
             }
         }
+    }
+}
+
+impl core::str::FromStr for ThesisTrajectory {
+    type Err = crate::error::Error;
+    fn from_str(s: &str) -> crate::error::Result<Self> {
+        Self::from_name(s).ok_or(crate::error::Error::UnknownName { kind: "trajectory" })
     }
 }
 

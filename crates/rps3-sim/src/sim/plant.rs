@@ -1,0 +1,109 @@
+//! The plant interface and the ARX leg plant.
+//!
+//! A [`Plant`] takes one command per control period and reports the true leg
+//! lengths. The ARX plant runs the identified leg model (3.26), ZOH-discretized
+//! at the control period, per leg, in deviation coordinates: each leg's output
+//! is its displacement from the start length. The rigid-body plant of force
+//! control (and a real drive) implement the same trait.
+
+use crate::actuator::{DiscreteLeg, LegTransferFunction};
+use nalgebra::Vector3;
+use rps3_core::error::{Error, Result};
+use rps3_core::kinematics::{LegLengths, Pose};
+use rps3_core::machine::Machine;
+
+/// What the simulator drives.
+pub trait Plant {
+    /// Put the plant at rest at pose `start` with leg lengths `start_lengths`.
+    fn reset(&mut self, machine: &Machine, start: &Pose, start_lengths: &LegLengths);
+    /// True leg lengths now, m.
+    fn lengths(&self) -> LegLengths;
+    /// Advance one control period `dt` under `command`. Errors: a non-finite
+    /// state (the simulator faults the run).
+    fn step(&mut self, machine: &Machine, command: &Vector3<f64>, dt: f64) -> Result<()>;
+    /// Actuator forces, N, where the plant has them.
+    fn forces(&self) -> Option<Vector3<f64>> {
+        None
+    }
+    /// Contact force on the environment in pose coordinates, where the plant
+    /// models contact.
+    fn contact_force(&self) -> Option<Vector3<f64>> {
+        None
+    }
+    /// Whether one of the plant's own limits acted in the last step (the
+    /// rig's card pulse rate); the run's `saturated` flag includes it.
+    fn saturated(&self) -> bool {
+        false
+    }
+}
+
+/// Three ARX legs (3.26), each with its own transfer function.
+#[derive(Clone, Copy, Debug)]
+pub struct ArxPlant {
+    /// The legs' transfer functions (kept to re-discretize on a new period).
+    pub legs: [LegTransferFunction; 3],
+    discrete: [DiscreteLeg; 3],
+    state: [Vector3<f64>; 3],
+    start: LegLengths,
+}
+
+impl ArxPlant {
+    /// Legs with transfer functions `legs`, discretized at period `dt`.
+    /// Errors: invalid `dt` or coefficients.
+    pub fn new(legs: [LegTransferFunction; 3], dt: f64) -> Result<Self> {
+        let discrete = [
+            legs[0].discretize(dt)?,
+            legs[1].discretize(dt)?,
+            legs[2].discretize(dt)?,
+        ];
+        Ok(Self {
+            legs,
+            discrete,
+            state: [Vector3::zeros(); 3],
+            start: LegLengths::default(),
+        })
+    }
+
+    /// Three identical thesis legs (3.26) at period `dt`.
+    pub fn thesis(dt: f64) -> Result<Self> {
+        Self::new([LegTransferFunction::thesis(); 3], dt)
+    }
+
+    /// The discretized legs.
+    pub fn discrete(&self) -> &[DiscreteLeg; 3] {
+        &self.discrete
+    }
+}
+
+impl Plant for ArxPlant {
+    fn reset(&mut self, _machine: &Machine, _start: &Pose, start_lengths: &LegLengths) {
+        self.state = [Vector3::zeros(); 3];
+        self.start = *start_lengths;
+    }
+
+    fn lengths(&self) -> LegLengths {
+        LegLengths::new(
+            self.start[0] + self.discrete[0].output(&self.state[0]),
+            self.start[1] + self.discrete[1].output(&self.state[1]),
+            self.start[2] + self.discrete[2].output(&self.state[2]),
+        )
+    }
+
+    fn step(&mut self, _machine: &Machine, command: &Vector3<f64>, dt: f64) -> Result<()> {
+        if (dt - self.discrete[0].dt).abs() > 1e-12 * dt.abs().max(1.0) {
+            return Err(Error::InvalidParameter {
+                name: "dt (plant was discretized at another period)",
+            });
+        }
+        for i in 0..3 {
+            let next = self.discrete[i].step(&self.state[i], command[i]);
+            if !next.iter().all(|x| x.is_finite()) {
+                return Err(Error::NonFinite {
+                    input: "plant state",
+                });
+            }
+            self.state[i] = next;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,444 @@
+//! The closed loop, one control period per step.
+//!
+//! Cycle k at `t = k·T`: sample the reference, measure the plant through the
+//! sensor, run the controller, push its command through the delay line (the
+//! thesis's rig lagged by whole periods), advance the plant one period, and
+//! emit a [`CycleRecord`]. The run stops at the end of the trajectory, when
+//! the sink asks to stop, or after a fault: at once by default, or after
+//! [`SimulationOptions::after_fault`] seconds of the controller's safe stop.
+//!
+//! One control period `dt` runs everything. The sensor may be read only every
+//! [`SimulationOptions::read_every`] periods (the reading is held in between)
+//! and the actuator may take a new command only every
+//! [`SimulationOptions::update_every`] periods (the last one is held: a
+//! zero-order hold), as on a rig whose card read positions every 10 ms and
+//! took points every 0.1 s. A controller built for another period is refused.
+
+use super::plant::Plant;
+use super::sensor::Sensor;
+use super::sink::Sink;
+use crate::trajectory::{path_distance, Trajectory};
+use nalgebra::Vector3;
+use rps3_core::control::{Controller, Fault, FaultCause, Measurement};
+use rps3_core::error::{Error, Result};
+use rps3_core::kinematics::exact::AnyModel;
+use rps3_core::kinematics::{checked_lengths, ForwardOptions, KinematicModel, LegLengths, Pose};
+use rps3_core::machine::Machine;
+
+/// Longest command delay, in control periods.
+pub const MAX_DELAY: usize = 16;
+
+/// Settings of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimulationOptions {
+    /// Control period T, s (default 0.01 s; down to 1e-4 s).
+    pub dt: f64,
+    /// The leg-length sensor.
+    pub sensor: Sensor,
+    /// Command delay in whole periods, 0..=[`MAX_DELAY`].
+    pub delay: usize,
+    /// The sensor is read every this many periods (≥ 1).
+    pub read_every: u32,
+    /// The actuator takes a new command every this many periods (≥ 1).
+    pub update_every: u32,
+    /// Seconds the run goes on after a fault, so the safe stop is seen (0: stop at once).
+    pub after_fault: f64,
+    /// Compute the true pose and its distance to the path every cycle
+    /// (`CycleRecord::pose_true`, `path_distance_*`, `path_error`); ~10–30 µs
+    /// a cycle, so off by default for raw speed, on in every [`crate::Scenario`].
+    pub path_metrics: bool,
+}
+
+impl Default for SimulationOptions {
+    fn default() -> Self {
+        Self {
+            dt: 0.01,
+            sensor: Sensor::ideal(),
+            delay: 0,
+            read_every: 1,
+            update_every: 1,
+            after_fault: 0.0,
+            path_metrics: false,
+        }
+    }
+}
+
+impl SimulationOptions {
+    /// Errors naming the first inadmissible setting.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.dt.is_finite() && self.dt >= 1e-5) {
+            return Err(Error::InvalidParameter { name: "dt" });
+        }
+        if self.delay > MAX_DELAY {
+            return Err(Error::InvalidParameter { name: "delay" });
+        }
+        if self.read_every == 0 {
+            return Err(Error::InvalidParameter { name: "read_every" });
+        }
+        if self.update_every == 0 {
+            return Err(Error::InvalidParameter {
+                name: "update_every",
+            });
+        }
+        if !(self.after_fault.is_finite() && self.after_fault >= 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "after_fault",
+            });
+        }
+        self.sensor.validate()
+    }
+}
+
+/// Everything about one cycle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CycleRecord {
+    /// Cycle index.
+    pub index: u64,
+    /// Time, s.
+    pub t: f64,
+    /// Desired pose `q_d`.
+    pub pose_desired: Pose,
+    /// Desired rate `q̇_d`.
+    pub velocity_desired: Vector3<f64>,
+    /// Pose from forward kinematics of the measurement.
+    pub pose_actual: Pose,
+    /// `IK(q_d)`, m.
+    pub lengths_reference: LegLengths,
+    /// Reference the position loop follows (CCPM: `L_f`), m.
+    pub lengths_target: LegLengths,
+    /// Measured lengths, m.
+    pub lengths: LegLengths,
+    /// True lengths, m.
+    pub lengths_true: LegLengths,
+    /// True pose: forward kinematics of the true lengths under the truth
+    /// model (zero unless `path_metrics`).
+    pub pose_true: Pose,
+    /// True contour error, z: distance of the true z from the path's z values, m.
+    pub path_distance_z: f64,
+    /// True contour error, (α, β): distance from the path's (α, β) curve, rad.
+    pub path_distance_ab: f64,
+    /// Nearest path point minus the true pose, (z, α, β).
+    pub path_error: Vector3<f64>,
+    /// Command sent this cycle (before the delay line).
+    pub command: Vector3<f64>,
+    /// Command the actuator applied this cycle (after the delay line and the
+    /// update-period hold).
+    pub command_applied: Vector3<f64>,
+    /// Tracking error `q_d − q_a`.
+    pub tracking_error: Vector3<f64>,
+    /// Contour error `(E_rz, E_orα, E_orβ)`.
+    pub contour_error: Vector3<f64>,
+    /// Leg position error `IK(q_d) − L`, m.
+    pub leg_position_error: Vector3<f64>,
+    /// Leg contour error (3.14), m.
+    pub leg_contour_error: Vector3<f64>,
+    /// Actuator forces, N (zero where the plant has none; see `has_forces`).
+    pub forces: Vector3<f64>,
+    /// Whether `forces` holds plant forces.
+    pub has_forces: bool,
+    /// Contact force on the environment (pose coordinates), zero without contact model.
+    pub contact_force: Vector3<f64>,
+    /// Desired contact force (hybrid control), zero otherwise.
+    pub contact_force_desired: Vector3<f64>,
+    /// Whether the command was limited this cycle.
+    pub saturated: bool,
+    /// Forward-kinematics iterations.
+    pub fk_iterations: u32,
+    /// The fault, when this cycle is in the fault state.
+    pub fault: Option<Fault>,
+}
+
+impl Default for CycleRecord {
+    fn default() -> Self {
+        let z = Vector3::zeros();
+        Self {
+            index: 0,
+            t: 0.0,
+            pose_desired: Pose::default(),
+            velocity_desired: z,
+            pose_actual: Pose::default(),
+            lengths_reference: LegLengths::default(),
+            lengths_target: LegLengths::default(),
+            lengths: LegLengths::default(),
+            lengths_true: LegLengths::default(),
+            pose_true: Pose::default(),
+            path_distance_z: 0.0,
+            path_distance_ab: 0.0,
+            path_error: z,
+            command: z,
+            command_applied: z,
+            tracking_error: z,
+            contour_error: z,
+            leg_position_error: z,
+            leg_contour_error: z,
+            forces: z,
+            has_forces: false,
+            contact_force: z,
+            contact_force_desired: z,
+            saturated: false,
+            fk_iterations: 0,
+            fault: None,
+        }
+    }
+}
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunSummary {
+    /// Cycles recorded.
+    pub cycles: u64,
+    /// The fault that stopped it, if any.
+    pub fault: Option<Fault>,
+    /// Whether the sink stopped it.
+    pub stopped_by_sink: bool,
+}
+
+/// A closed-loop simulation. Borrows the machine; owns small `Copy` parts.
+#[derive(Clone, Copy, Debug)]
+pub struct Simulator<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> {
+    machine: &'m Machine,
+    /// The controller (inspect its state between steps).
+    pub controller: C,
+    /// The plant.
+    pub plant: P,
+    trajectory: T,
+    model: K,
+    options: SimulationOptions,
+    sensor: Sensor,
+    index: u64,
+    cycles: u64,
+    delay_line: [Vector3<f64>; MAX_DELAY],
+    fault: Option<Fault>,
+    /// Cycles left after a fault before the run ends.
+    stop_left: u64,
+    measured: LegLengths,
+    applied: Vector3<f64>,
+    truth: Option<AnyModel>,
+    pose_true: Pose,
+}
+
+impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m, K, C, P, T> {
+    /// A simulation at rest at the trajectory's start. Errors: invalid
+    /// options, a controller built for another period, a trajectory of
+    /// non-positive or non-finite duration, a start pose outside the limits
+    /// (named by the error).
+    pub fn new(
+        machine: &'m Machine,
+        model: K,
+        controller: C,
+        plant: P,
+        trajectory: T,
+        options: SimulationOptions,
+    ) -> Result<Self> {
+        options.validate()?;
+        let period = controller.period();
+        if libm::fabs(period - options.dt).is_nan()
+            || libm::fabs(period - options.dt) > 1e-12 * options.dt
+        {
+            return Err(Error::InvalidParameter {
+                name: "controller period (differs from the simulation's dt)",
+            });
+        }
+        let duration = trajectory.duration();
+        if !(duration.is_finite() && duration > 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "trajectory duration",
+            });
+        }
+        let cycles = libm::floor(duration / options.dt + 1e-9) as u64 + 1;
+        let mut sim = Self {
+            machine,
+            controller,
+            plant,
+            trajectory,
+            model,
+            options,
+            sensor: options.sensor,
+            index: 0,
+            cycles,
+            delay_line: [Vector3::zeros(); MAX_DELAY],
+            fault: None,
+            stop_left: 0,
+            measured: LegLengths::default(),
+            applied: Vector3::zeros(),
+            truth: None,
+            pose_true: Pose::default(),
+        };
+        sim.reset()?;
+        Ok(sim)
+    }
+
+    /// Back to the start (controller, plant, sensor noise, delay line).
+    pub fn reset(&mut self) -> Result<()> {
+        let start = self.trajectory.sample(0.0).q;
+        let lengths = checked_lengths(&self.model, self.machine, &start)?;
+        self.controller.reset(self.machine, &start, &lengths);
+        self.plant.reset(self.machine, &start, &lengths);
+        self.sensor = self.options.sensor;
+        self.index = 0;
+        self.delay_line = [Vector3::zeros(); MAX_DELAY];
+        self.fault = None;
+        self.stop_left = 0;
+        self.measured = lengths;
+        self.applied = Vector3::zeros();
+        self.pose_true = start;
+        Ok(())
+    }
+
+    /// The model that turns the plant's true lengths into the true pose
+    /// (default: the simulator's model).
+    pub fn set_truth(&mut self, truth: AnyModel) {
+        self.truth = Some(truth);
+    }
+
+    /// Number of cycles a full run has.
+    pub fn cycles(&self) -> u64 {
+        self.cycles
+    }
+
+    /// Whether the run is over (end of trajectory, or a fault and its
+    /// after-fault time spent).
+    pub fn finished(&self) -> bool {
+        self.index >= self.cycles || (self.fault.is_some() && self.stop_left == 0)
+    }
+
+    /// One control period; `None` once finished.
+    pub fn step(&mut self) -> Option<CycleRecord> {
+        if self.finished() {
+            return None;
+        }
+        let dt = self.options.dt;
+        let t = self.index as f64 * dt;
+        let reference = self.trajectory.sample(t);
+        let lengths_true = self.plant.lengths();
+        let every = u64::from(self.options.read_every);
+        if self.index.is_multiple_of(every) {
+            self.measured = self.sensor.measure(&lengths_true);
+        }
+        let measured = self.measured;
+        let measurement = Measurement {
+            lengths: measured,
+            contact_force: self.plant.contact_force(),
+        };
+        let out = self
+            .controller
+            .step_on_path(self.machine, &self.trajectory, t, &measurement);
+        // Delay line: the command computed now is applied `delay` periods later.
+        let delayed = if self.options.delay == 0 {
+            out.command
+        } else {
+            let d = self.options.delay;
+            let slot = (self.index as usize) % d;
+            let old = self.delay_line[slot];
+            self.delay_line[slot] = out.command;
+            old
+        };
+        // Zero-order hold: a new command only every `update_every` periods.
+        if self
+            .index
+            .is_multiple_of(u64::from(self.options.update_every))
+        {
+            self.applied = delayed;
+        }
+        let applied = self.applied;
+        let mut fault = out.fault;
+        let mut plant_failed = false;
+        if let Err(error) = self.plant.step(self.machine, &applied, dt) {
+            plant_failed = true;
+            fault = Some(Fault {
+                cause: FaultCause::Plant,
+                error,
+            });
+        }
+        if self.fault.is_none() {
+            if fault.is_some() {
+                // First fault: the safe stop runs for `after_fault` s, unless
+                // the plant itself failed.
+                self.fault = fault;
+                self.stop_left = if plant_failed {
+                    0
+                } else {
+                    libm::floor(self.options.after_fault / dt + 1e-9) as u64
+                };
+            }
+        } else {
+            self.stop_left = if plant_failed {
+                0
+            } else {
+                self.stop_left.saturating_sub(1)
+            };
+        }
+        let (mut path_z, mut path_ab, mut path_error) = (0.0, 0.0, Vector3::zeros());
+        if self.options.path_metrics {
+            // The independent measure: the plant's true lengths through the
+            // truth model, warm-started; a failed solve keeps the last pose.
+            let opts = ForwardOptions {
+                check_stroke: false,
+                ..ForwardOptions::default()
+            };
+            let truth: &dyn KinematicModel = match &self.truth {
+                Some(t) => t,
+                None => &self.model,
+            };
+            if let Ok(s) = truth.forward(self.machine, &lengths_true, &self.pose_true, &opts) {
+                self.pose_true = s.pose;
+            }
+            let d = path_distance(&self.trajectory, t, &self.pose_true);
+            path_z = d.z;
+            path_ab = d.ab;
+            path_error = Vector3::new(d.error_z, d.error_ab.x, d.error_ab.y);
+        }
+        let d = out.diagnostics;
+        let forces = self.plant.forces();
+        let record = CycleRecord {
+            index: self.index,
+            t,
+            pose_desired: reference.q,
+            velocity_desired: reference.qd,
+            pose_actual: d.pose,
+            lengths_reference: d.lengths_reference,
+            lengths_target: d.lengths_target,
+            lengths: measured,
+            lengths_true,
+            pose_true: self.pose_true,
+            path_distance_z: path_z,
+            path_distance_ab: path_ab,
+            path_error,
+            command: out.command,
+            command_applied: applied,
+            tracking_error: d.error.tracking,
+            contour_error: d.error.contour,
+            leg_position_error: d.leg_position_error,
+            leg_contour_error: d.leg_contour_error,
+            forces: forces.unwrap_or_else(Vector3::zeros),
+            has_forces: forces.is_some(),
+            contact_force: measurement.contact_force.unwrap_or_else(Vector3::zeros),
+            contact_force_desired: d.contact_force_desired,
+            saturated: out.saturated || self.plant.saturated(),
+            fk_iterations: d.fk_iterations,
+            fault,
+        };
+        self.index += 1;
+        Some(record)
+    }
+
+    /// Run to the end (or the first fault) into `sink`.
+    pub fn run<S: Sink + ?Sized>(&mut self, sink: &mut S) -> RunSummary {
+        let mut cycles = 0;
+        while let Some(record) = self.step() {
+            cycles += 1;
+            if !sink.record(&record) {
+                return RunSummary {
+                    cycles,
+                    fault: self.fault,
+                    stopped_by_sink: true,
+                };
+            }
+        }
+        RunSummary {
+            cycles,
+            fault: self.fault,
+            stopped_by_sink: false,
+        }
+    }
+}

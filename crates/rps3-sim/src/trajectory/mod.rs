@@ -1,0 +1,31 @@
+//! Reference trajectories beyond the thesis's: user samples, waypoints,
+//! planned G-code moves, and the feasibility checks run before a run.
+//!
+//! The interface ([`Trajectory`], [`TrajectorySample`]), the thesis's paths
+//! ([`ThesisTrajectory`]) and the distance to a path ([`path_distance`]) are
+//! the firmware crate's, re-exported here so that one path names them all.
+//!
+//! * [`samples`]: user trajectories from samples (t, q, q̇, q̈).
+//! * [`waypoints`]: straight lines between waypoints at a feed rate.
+//! * [`feasibility`]: the first stroke or TOW violation along a trajectory.
+//! * `planned` (std): G-code moves planned into a trajectory.
+//! * `owned` (std): [`OwnedTrajectory`], any of the above owning its data
+//!   (what a [`crate::scenario::Scenario`] carries across threads).
+
+pub use rps3_core::trajectory::*;
+
+pub mod feasibility;
+#[cfg(feature = "std")]
+pub mod owned;
+#[cfg(feature = "std")]
+pub mod planned;
+pub mod samples;
+pub mod waypoints;
+
+pub use feasibility::{check_steps, first_violation, first_violation_between, Violation};
+#[cfg(feature = "std")]
+pub use owned::OwnedTrajectory;
+#[cfg(feature = "std")]
+pub use planned::{to_gcode, PlanOptions, PlannedMove, PlannedTrajectory};
+pub use samples::SampledTrajectory;
+pub use waypoints::WaypointTrajectory;

@@ -1,0 +1,244 @@
+//! G-code in: the interpreter's modal state and errors, the planner's
+//! durations and limits, and the writer's round trip.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests may panic
+use rps3_core::kinematics::{KinematicModel, Pose, ThesisModel};
+use rps3_core::Machine;
+use rps3_sim::gcode::{interpret, GcodeErrorKind, GcodeMove, MoveKind, PathMode, ProgramStart};
+use rps3_sim::trajectory::{
+    to_gcode, PlanOptions, PlannedTrajectory, ThesisTrajectory, Trajectory,
+};
+
+const DEG: f64 = core::f64::consts::PI / 180.0;
+
+fn start() -> ProgramStart {
+    ProgramStart {
+        pose: Pose::new(0.27, 0.0, 0.0),
+        path: PathMode::ExactStop,
+    }
+}
+
+fn moves(src: &str) -> Vec<GcodeMove> {
+    let mut v = Vec::new();
+    interpret(src, &start(), |m| {
+        v.push(*m);
+        Ok(())
+    })
+    .unwrap();
+    v
+}
+
+fn feed_duration(m: &GcodeMove) -> f64 {
+    match m.kind {
+        MoveKind::Feed { duration } => duration,
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn feeds_follow_linuxcnc() {
+    // G94 mm: 10 mm of z at 120 mm/min = 5 s, A coordinated with it.
+    let m = moves("G21 G90 G94 G1 Z280 A5 F120\n");
+    assert!((feed_duration(&m[0]) - 5.0).abs() < 1e-12);
+    assert!((m[0].end.alpha() - 5.0 * DEG).abs() < 1e-15);
+    // A pure A/B move: F in degrees per minute along √(ΔA² + ΔB²) = 5°.
+    let m = moves("G1 A3 B4 F60\n");
+    assert!((feed_duration(&m[0]) - 5.0).abs() < 1e-12);
+    // Inch and incremental: 0.1 in = 2.54 mm at 1 in/min = 6 s.
+    let m = moves("G20 G91 G1 Z0.1 F1\nZ0.1\n");
+    assert!((feed_duration(&m[0]) - 6.0).abs() < 1e-12);
+    assert!((m[1].end.z() - (0.27 + 2.0 * 2.54e-3)).abs() < 1e-15);
+    // G93: each G1 takes 1/F minutes, whatever its length.
+    let m = moves("G93 G1 Z275 F30\nG1 A10 F6\n");
+    assert!((feed_duration(&m[0]) - 2.0).abs() < 1e-12);
+    assert!((feed_duration(&m[1]) - 10.0).abs() < 1e-12);
+    // Dwell, rapid, path modes, and M2 ends the program.
+    let m = moves("N10 G0 Z275 (rapid)\nG4 P0.5 ; wait\nG64 P0.02 G1 A1 F10\nM2\nG1 A50\n");
+    assert_eq!(m.len(), 3);
+    assert_eq!(m[0].kind, MoveKind::Rapid);
+    assert_eq!(m[1].kind, MoveKind::Dwell { seconds: 0.5 });
+    assert_eq!(m[2].path, PathMode::Blend(0.02e-3));
+    assert_eq!((m[1].line, m[2].line), (2, 3));
+}
+
+fn error(src: &str) -> (u32, u32, GcodeErrorKind) {
+    let mut reached = 0;
+    let e = interpret(src, &start(), |_| {
+        reached += 1;
+        Ok(())
+    })
+    .unwrap_err();
+    (e.line, e.column, e.kind)
+}
+
+#[test]
+fn bad_programs_name_line_and_column() {
+    assert_eq!(
+        error("G1 Z280 F100\nG1 X5\n"),
+        (2, 4, GcodeErrorKind::UnsupportedWord { letter: 'X' })
+    );
+    assert_eq!(
+        error("G2 Z1 A1\n"),
+        (
+            1,
+            1,
+            GcodeErrorKind::UnsupportedCode {
+                letter: 'G',
+                number: 20
+            }
+        )
+    );
+    assert_eq!(error("G93\nG1 Z275\n").2, GcodeErrorKind::MissingFeed);
+    assert_eq!(error("G1 Z275\n").2, GcodeErrorKind::MissingFeed);
+    assert_eq!(error("Z275\n").2, GcodeErrorKind::NoMotionMode);
+    assert_eq!(error("G0 G1 Z275\n").2, GcodeErrorKind::ModalConflict);
+    assert_eq!(
+        error("G1 Z275 Z276 F1\n").2,
+        GcodeErrorKind::RepeatedWord { letter: 'Z' }
+    );
+    assert!(matches!(
+        error("G1 Z#1 F1\n").2,
+        GcodeErrorKind::BadNumber | GcodeErrorKind::Syntax { .. }
+    ));
+    assert_eq!(error("G1.23 Z1\n").2, GcodeErrorKind::BadNumber);
+    assert_eq!(error("G1 Z275 F0\n").2, GcodeErrorKind::NonPositiveFeed);
+    assert_eq!(error("G4\n").2, GcodeErrorKind::BadDwell);
+    assert_eq!(
+        error("M3\n").2,
+        GcodeErrorKind::UnsupportedCode {
+            letter: 'M',
+            number: 30
+        }
+    );
+    assert_eq!(error("").2, GcodeErrorKind::EmptyProgram);
+    assert_eq!(
+        error("(only a comment)\n%\n").2,
+        GcodeErrorKind::EmptyProgram
+    );
+    // Columns count characters, not bytes.
+    assert_eq!(error("(αβ) G1 Y1\n").1, 9);
+    // Nothing after the error reaches the sink.
+    let mut seen = 0;
+    let _ = interpret("G1 Z275 F60\nG1 X1\nG1 Z276\n", &start(), |_| {
+        seen += 1;
+        Ok(())
+    });
+    assert_eq!(seen, 1);
+}
+
+fn leg_rates(p: &PlannedTrajectory, m: &Machine) -> f64 {
+    let mut worst: f64 = 0.0;
+    for &t in p.times() {
+        let s = p.sample(t);
+        let j = ThesisModel.jacobian(m, &s.q).unwrap();
+        worst = worst.max((j * s.qd).amax());
+    }
+    worst
+}
+
+#[test]
+fn planned_moves_meet_leg_limits_and_feeds() {
+    let m = Machine::thesis();
+    let opts = PlanOptions {
+        path: PathMode::ExactStop,
+        ..PlanOptions::default()
+    };
+    // A slow z move cruises at its feed: 6 mm/min = 0.1 mm/s.
+    let p = PlannedTrajectory::from_gcode("G1 Z271 F6\n", &m, &ThesisModel, &opts).unwrap();
+    let peak = p
+        .times()
+        .iter()
+        .map(|&t| p.sample(t).qd.x)
+        .fold(0.0, f64::max);
+    assert!((peak - 1e-4).abs() < 1e-12, "{peak}");
+    assert!(p.duration() >= 10.0 && p.duration() < 10.01);
+    // A fast tilt program: the legs, not the feed, set the speed.
+    let src = "G0 Z280\nG1 A10 F100000\nB10\nA-10\nB-10\n";
+    let p = PlannedTrajectory::from_gcode(src, &m, &ThesisModel, &opts).unwrap();
+    let worst = leg_rates(&p, &m);
+    assert!(worst <= m.motion.leg_speed * (1.0 + 1e-9), "{worst}");
+    assert!(worst > 0.5 * m.motion.leg_speed, "{worst}");
+    // Out of the stroke: refused naming the line.
+    let e = PlannedTrajectory::from_gcode("G1 A5 F100\nG1 Z400\n", &m, &ThesisModel, &opts)
+        .unwrap_err();
+    assert_eq!(e.line, 2);
+    assert!(matches!(e.kind, GcodeErrorKind::Limit(_)), "{e}");
+}
+
+#[test]
+fn blending_stays_within_the_tolerance_and_saves_time() {
+    let m = Machine::thesis();
+    let src = |mode: &str| format!("{mode}\nG1 A10 F600\nB10\nA0\nB0\n");
+    let opts = PlanOptions::default();
+    let stop = PlannedTrajectory::from_gcode(&src("G61"), &m, &ThesisModel, &opts).unwrap();
+    let tol_mm = 0.05;
+    let blend =
+        PlannedTrajectory::from_gcode(&src(&format!("G64 P{tol_mm}")), &m, &ThesisModel, &opts)
+            .unwrap();
+    assert!(blend.duration() < stop.duration());
+    // Deviation of the tool point (0.1 m below) from the square's edges.
+    let d = opts.tool_length;
+    let corners = [
+        (0.0, 0.0),
+        (10.0, 0.0),
+        (10.0, 10.0),
+        (0.0, 10.0),
+        (0.0, 0.0),
+    ];
+    let mut worst: f64 = 0.0;
+    for &t in blend.times() {
+        let q = blend.sample(t).q;
+        let p = (q.alpha() / DEG, q.beta() / DEG);
+        let dist = corners
+            .windows(2)
+            .map(|w| {
+                let (a, b) = (w[0], w[1]);
+                let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+                let s =
+                    (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+                ((p.0 - a.0 - s * dx).powi(2) + (p.1 - a.1 - s * dy).powi(2)).sqrt()
+            })
+            .fold(f64::INFINITY, f64::min);
+        worst = worst.max(dist * DEG * d);
+    }
+    assert!(worst <= tol_mm * 1e-3 * (1.0 + 1e-6), "{worst}");
+    assert!(
+        worst > 0.2 * tol_mm * 1e-3,
+        "blends use the tolerance: {worst}"
+    );
+}
+
+#[test]
+fn a_thesis_trajectory_written_and_planned_back_follows_the_original() {
+    let m = Machine::thesis();
+    let t2 = ThesisTrajectory::Trajectory2;
+    let text = to_gcode(&t2, &ThesisModel, &m, 0.05, 0.01, "trajectory2").unwrap();
+    let opts = PlanOptions {
+        start: t2.sample(0.0).q,
+        ..PlanOptions::default()
+    };
+    let p = PlannedTrajectory::from_gcode(&text, &m, &ThesisModel, &opts).unwrap();
+    // The planned path stays near the circle (chord sag + tolerance at the tool).
+    let mut worst: f64 = 0.0;
+    for &t in p.times() {
+        let q = p.sample(t).q;
+        let r = (q.alpha().powi(2) + q.beta().powi(2)).sqrt();
+        worst = worst.max((r - 0.2).abs() * 0.1);
+    }
+    assert!(
+        worst < 0.01e-3 + 0.2 * (0.05f64 * 0.9).powi(2) / 8.0 * 0.1 + 1e-9,
+        "{worst}"
+    );
+    // Each move accelerates within itself (no junction-velocity lookahead
+    // yet): short blocks run slower than programmed, never faster.
+    assert!(p.duration() >= t2.duration() - 1e-9, "{}", p.duration());
+    // Trajectory 3 leaves the stroke: refused with its violation.
+    assert!(to_gcode(
+        &ThesisTrajectory::Trajectory3,
+        &ThesisModel,
+        &m,
+        0.05,
+        0.01,
+        "t3"
+    )
+    .is_err());
+}
