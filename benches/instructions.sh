@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 bin=${1:-}
 base=${2:-}
 if [ -z "$bin" ]; then
-  cargo build --release -q -p rps3-core --example cycle_count
+  cargo build --release -q -p rps3-sim --example cycle_count
   bin=target/release/examples/cycle_count
 fi
 count() {

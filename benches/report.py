@@ -170,7 +170,11 @@ def firmware_section() -> List[str]:
             "survives in the per-cycle calls: `firmware/src/bin/panic_never.rs` runs every law and model in "
             "both precisions with opaque settings, and links on both cores only because its panic handler is "
             "never referenced (`panic-never`); `firmware/run.py --find-panics` lists the callers when it does "
-            "not. No path survives, so there is none to argue unreachable."]
+            "not. No path survives, so there is none to argue unreachable. Beside the link proof, clippy's "
+            "`indexing_slicing` is denied in `rps3-core` (per-leg loops iterate or destructure instead of "
+            "indexing; the one `Index` impl, `Pose[i]`/`LegLengths[i]` for callers, panics past 2 by the "
+            "trait's contract; the laws index it only inside their three-leg loops, where the link proof "
+            "shows the check optimized away)."]
     return out
 
 

@@ -61,6 +61,8 @@
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
+// No panicking index on the firmware path (the unit tests may index).
+#![cfg_attr(not(test), deny(clippy::indexing_slicing))]
 
 #[cfg(feature = "std")]
 extern crate std;

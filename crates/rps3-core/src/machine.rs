@@ -244,18 +244,15 @@ impl Machine {
     /// stroke 250–315 mm, TOW 246–310 mm and |α|, |β| < 0.38 rad, Table 2.1
     /// masses, g = 9.8 m/s².
     pub fn thesis() -> Self {
-        let mut base_joint = [Vector3::zeros(); 3];
-        let mut platform_joint = [Vector3::zeros(); 3];
-        for (i, deg) in THESIS_JOINT_ANGLES_DEG.iter().enumerate() {
-            let th = deg.to_radians();
-            let (s, c) = libm::sincos(th);
-            base_joint[i] = Vector3::new(THESIS_BASE_RADIUS * c, THESIS_BASE_RADIUS * s, 0.0);
-            platform_joint[i] =
-                Vector3::new(THESIS_PLATFORM_RADIUS * c, THESIS_PLATFORM_RADIUS * s, 0.0);
-        }
+        let on_circle = |radius: f64| {
+            THESIS_JOINT_ANGLES_DEG.map(|deg| {
+                let (s, c) = libm::sincos(deg.to_radians());
+                Vector3::new(radius * c, radius * s, 0.0)
+            })
+        };
         Self {
-            base_joint,
-            platform_joint,
+            base_joint: on_circle(THESIS_BASE_RADIUS),
+            platform_joint: on_circle(THESIS_PLATFORM_RADIUS),
             limits: Limits {
                 stroke: Range::new(0.250, 0.315),
                 z: Range::new(0.246, 0.310),

@@ -227,7 +227,7 @@ fn link_jacobians_reproduce_link_velocities() {
             assert!((lower.fixed_rows::<3>(3) - ir * w).amax() < 1e-12);
             assert!((upper.fixed_rows::<3>(0) - ir * v_u).amax() < 1e-13);
             assert!(
-                (ball_joint_jacobian(&mo.geometry, q[2], i) * qd - mo.ball_velocity[i]).amax()
+                (ball_joint_jacobian(&mo.geometry.arm[i], q[2]) * qd - mo.ball_velocity[i]).amax()
                     < 1e-15
             );
         }

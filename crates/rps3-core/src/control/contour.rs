@@ -168,8 +168,8 @@ impl<T: Real> ContourError<T> {
     /// precompensation in this space: a component along the path is a lead or
     /// lag that the contour error cannot see, so it would drift unobserved.
     pub fn normal_part(&self, v: &Vector3<T>) -> Vector3<T> {
-        let p = Vector3::new(T::zero(), T::zero(), v[0]);
-        let o = Vector3::new(v[1], v[2], T::zero());
+        let p = Vector3::new(T::zero(), T::zero(), v.x);
+        let o = Vector3::new(v.y, v.z, T::zero());
         let pn = p - self.path_direction * p.dot(&self.path_direction);
         let on = o - self.orientation_direction * o.dot(&self.orientation_direction);
         Vector3::new(pn.z, on.x, on.y)
@@ -212,21 +212,21 @@ pub fn contour_error<T: Real>(
     options: &ContourOptions<T>,
 ) -> ContourError<T> {
     let tracking = desired - actual;
-    let e_path = Vector3::new(T::zero(), T::zero(), tracking[0]);
-    let e_or = Vector3::new(tracking[1], tracking[2], T::zero());
+    let e_path = Vector3::new(T::zero(), T::zero(), tracking.x);
+    let e_or = Vector3::new(tracking.y, tracking.z, T::zero());
     let mut rate = desired_rate + actual_rate;
     if options.direction == ContourDirection::Reference {
         // The desired rate alone, per part, where it is defined.
-        if desired_rate[0].abs() > options.min_speed_path {
-            rate[0] = desired_rate[0];
+        if desired_rate.x.abs() > options.min_speed_path {
+            rate.x = desired_rate.x;
         }
-        if desired_rate[1].norm2(desired_rate[2]) > options.min_speed_orientation {
-            rate[1] = desired_rate[1];
-            rate[2] = desired_rate[2];
+        if desired_rate.y.norm2(desired_rate.z) > options.min_speed_orientation {
+            rate.y = desired_rate.y;
+            rate.z = desired_rate.z;
         }
     }
-    let v_path = Vector3::new(T::zero(), T::zero(), rate[0]);
-    let v_or = Vector3::new(rate[1], rate[2], T::zero());
+    let v_path = Vector3::new(T::zero(), T::zero(), rate.x);
+    let v_or = Vector3::new(rate.y, rate.z, T::zero());
     let (er, vp) = normal_component(&e_path, &v_path, options.min_speed_path);
     let (eo, vo) = normal_component(&e_or, &v_or, options.min_speed_orientation);
     ContourError {
@@ -272,14 +272,14 @@ mod tests {
         // A general error: the contour part is orthogonal to V̄ and no longer than E.
         let actual = q + Vector3::new(1e-4, 0.002, 0.003);
         let c = contour_error(&q, &v, &actual, &(v * 0.9), &o);
-        let vbar = Vector3::new(v[1], v[2], 0.0).normalize();
-        let eo = Vector3::new(c.contour[1], c.contour[2], 0.0);
+        let vbar = Vector3::new(v.y, v.z, 0.0).normalize();
+        let eo = Vector3::new(c.contour.y, c.contour.z, 0.0);
         assert!(eo.dot(&vbar).abs() < 1e-16);
-        assert!(eo.norm() <= Vector3::new(c.tracking[1], c.tracking[2], 0.0).norm());
+        assert!(eo.norm() <= Vector3::new(c.tracking.y, c.tracking.z, 0.0).norm());
         // z moves: the 1-D path part vanishes.
         let vz = Vector3::new(0.003, 0.3, -0.1);
         let c = contour_error(&q, &vz, &actual, &vz, &o);
-        assert_eq!(c.contour[0], 0.0);
+        assert_eq!(c.contour.x, 0.0);
         assert!(c.path_direction_defined);
     }
 
@@ -314,9 +314,9 @@ mod tests {
         let ct = contour_error(&q, &v, &actual, &lagging, &thesis);
         let cr = contour_error(&q, &v, &actual, &lagging, &reference);
         // … the reference direction keeps the contour error normal to q̇_d.
-        let dir = Vector3::new(v[1], v[2], 0.0).normalize();
-        let er = Vector3::new(cr.contour[1], cr.contour[2], 0.0);
-        let et = Vector3::new(ct.contour[1], ct.contour[2], 0.0);
+        let dir = Vector3::new(v.y, v.z, 0.0).normalize();
+        let er = Vector3::new(cr.contour.y, cr.contour.z, 0.0);
+        let et = Vector3::new(ct.contour.y, ct.contour.z, 0.0);
         assert!(er.dot(&dir).abs() < 1e-16);
         assert!(et.dot(&dir).abs() > 1e-5);
         // At a standing reference it falls back to the thesis's sum.
@@ -342,9 +342,9 @@ mod tests {
             let d = Vector3::new((k & 1) as f64, ((k >> 1) & 1) as f64, ((k >> 2) & 1) as f64) * r;
             let j = crate::kinematics::length_jacobian(&m, &q);
             let rate = j.try_inverse().unwrap() * (d / dt);
-            let o_rate = Vector3::new(rate[1], rate[2], 0.0).norm();
+            let o_rate = Vector3::new(rate.y, rate.z, 0.0).norm();
             worst = worst.max(o_rate / o.min_speed_orientation);
-            assert!(rate[0].abs() < o.min_speed_path, "{rate}");
+            assert!(rate.x.abs() < o.min_speed_path, "{rate}");
         }
         assert!(worst < 1.0, "{worst}");
         let _ = l0;

@@ -502,30 +502,38 @@ impl<T: Real> Law<T> for PositionControl<T> {
         } else {
             l_ref
         };
+        let (law, gain, start) = (self.law, self.open_loop_gain, self.start_lengths);
+        let (feedforward, feed_precompensation) =
+            (self.reference_feedforward, self.feed_precompensation);
         let mut u = Vector3::zeros();
-        for i in 0..3 {
+        let pids = self
+            .position_pid
+            .iter_mut()
+            .zip(self.contour_pid.iter_mut());
+        let rates = leg_rate_ref.iter().zip(e_rl.iter()).zip(gain.iter());
+        for (i, ((u_i, (pid, contour_pid)), ((&rate, &e_rl_i), &gain_i))) in
+            u.iter_mut().zip(pids).zip(rates).enumerate()
+        {
             let e = target[i] - measured[i];
-            u[i] = match self.law {
-                PositionLaw::OpenLoop => (feed[i] - self.start_lengths[i]) * self.open_loop_gain[i],
-                PositionLaw::Uncoupled => {
-                    self.position_pid[i].step(&g.position, e, leg_rate_ref[i], dt)
-                }
+            *u_i = match law {
+                PositionLaw::OpenLoop => (feed[i] - start[i]) * gain_i,
+                PositionLaw::Uncoupled => pid.step(&g.position, e, rate, dt),
                 PositionLaw::Ccs | PositionLaw::Ccpm => {
-                    self.position_pid[i].step(&g.position, e, leg_rate_ref[i], dt)
-                        + self.contour_pid[i].step(&g.contour, e_rl[i], T::zero(), dt)
+                    pid.step(&g.position, e, rate, dt)
+                        + contour_pid.step(&g.contour, e_rl_i, T::zero(), dt)
                 }
             };
-            if self.reference_feedforward && self.law != PositionLaw::OpenLoop {
+            if feedforward && law != PositionLaw::OpenLoop {
                 // The planned feed; CCPM's precompensation (target − reference)
                 // with it only when told to (else it acts through `e` alone).
-                let fed = if self.feed_precompensation {
+                let fed = if feed_precompensation {
                     feed[i] + (target[i] - l_ref[i])
                 } else {
                     feed[i]
                 };
-                u[i] += (fed - self.start_lengths[i]) * self.open_loop_gain[i];
+                *u_i += (fed - start[i]) * gain_i;
             }
-            saturated |= self.position_pid[i].saturated || self.contour_pid[i].saturated;
+            saturated |= pid.saturated || contour_pid.saturated;
         }
         Ok(LawCommand {
             command: u,
@@ -543,14 +551,14 @@ impl<T: Real> Law<T> for PositionControl<T> {
         if !pos && !contour {
             return;
         }
-        for i in 0..3 {
-            let p = if pos {
-                self.position_pid[i].integral.abs()
-            } else {
-                T::zero()
-            };
+        let pids = self
+            .position_pid
+            .iter_mut()
+            .zip(self.contour_pid.iter_mut());
+        for ((pid, contour_pid), &excess_i) in pids.zip(excess.iter()) {
+            let p = if pos { pid.integral.abs() } else { T::zero() };
             let c = if contour {
-                self.contour_pid[i].integral.abs()
+                contour_pid.integral.abs()
             } else {
                 T::zero()
             };
@@ -562,12 +570,12 @@ impl<T: Real> Law<T> for PositionControl<T> {
             } else {
                 T::zero()
             };
-            let cut = gain * excess[i];
+            let cut = gain * excess_i;
             if pos {
-                self.position_pid[i].unwind(cut * share);
+                pid.unwind(cut * share);
             }
             if contour {
-                self.contour_pid[i].unwind(cut * (T::one() - share));
+                contour_pid.unwind(cut * (T::one() - share));
             }
         }
     }
@@ -575,10 +583,14 @@ impl<T: Real> Law<T> for PositionControl<T> {
     fn enter_safe_stop(&mut self) {
         // Bumpless: the contour PI's last output moves into the position
         // PID's integral, which alone holds the position from here on.
-        for i in 0..3 {
-            self.position_pid[i].integral += self.contour_pid[i].output;
-            self.position_pid[i].output += self.contour_pid[i].output;
-            self.contour_pid[i] = IncrementalPid::new();
+        let pids = self
+            .position_pid
+            .iter_mut()
+            .zip(self.contour_pid.iter_mut());
+        for (pid, contour_pid) in pids {
+            pid.integral += contour_pid.output;
+            pid.output += contour_pid.output;
+            *contour_pid = IncrementalPid::new();
         }
     }
 
@@ -593,14 +605,12 @@ impl<T: Real> Law<T> for PositionControl<T> {
         let measured = input.measurement.lengths;
         let mut gains = self.gains.position;
         gains.ff1 = T::zero();
-        Vector3::from_fn(|i, _| {
-            self.position_pid[i].step(
-                &gains,
-                input.hold_lengths[i] - measured[i],
-                T::zero(),
-                input.dt,
-            )
-        })
+        let mut u = Vector3::zeros();
+        for (i, (u_i, pid)) in u.iter_mut().zip(self.position_pid.iter_mut()).enumerate() {
+            let hold_error = input.hold_lengths[i] - measured[i];
+            *u_i = pid.step(&gains, hold_error, T::zero(), input.dt);
+        }
+        u
     }
 }
 

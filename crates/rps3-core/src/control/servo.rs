@@ -544,7 +544,7 @@ impl<T: Real, L: Law<T>, K: KinematicModel<T>> Servo<L, K, T> {
             return Ok(());
         }
         let tangent = path.sample(d.time_ab).qd.map(T::of);
-        let ab = Vector3::new(tangent[1], tangent[2], T::zero());
+        let ab = Vector3::new(tangent.y, tangent.z, T::zero());
         let min = &self.config.contour;
         let e = &mut front.error;
         e.contour = contour;
@@ -553,8 +553,8 @@ impl<T: Real, L: Law<T>, K: KinematicModel<T>> Servo<L, K, T> {
         } else {
             Vector3::zeros()
         };
-        e.path_direction = if tangent[0].abs() > min.min_speed_path {
-            Vector3::new(T::zero(), T::zero(), T::one().copysign(tangent[0]))
+        e.path_direction = if tangent.x.abs() > min.min_speed_path {
+            Vector3::new(T::zero(), T::zero(), T::one().copysign(tangent.x))
         } else {
             Vector3::zeros()
         };

@@ -35,17 +35,21 @@ pub fn total_energy(machine: &Machine, q: &Pose, qd: &Vector3<f64>) -> Energy {
     let mut kinetic = 0.5 * mass.platform_mass * p.velocity.norm_squared()
         + 0.5 * p.angular_velocity.dot(&(inertia * p.angular_velocity));
     let mut potential = -mass.platform_mass * g.dot(&geo.centre);
-    for i in 0..3 {
-        let n = geo.unit[i];
-        let l = geo.length[i];
-        let w = motion.angular_velocity[i];
+    let legs = (geo.unit.iter().zip(geo.length.iter()))
+        .zip(
+            motion
+                .angular_velocity
+                .iter()
+                .zip(motion.length_rate.iter()),
+        )
+        .zip(&machine.base_joint);
+    for (((&n, &l), (w, &ld)), b) in legs {
         let n_dot = w.cross(&n);
         let v_d = n_dot * mass.lower_com;
-        let v_u = n * motion.length_rate[i] + n_dot * (l - mass.upper_com);
+        let v_u = n * ld + n_dot * (l - mass.upper_com);
         kinetic += 0.5 * mass.lower_mass * v_d.norm_squared()
             + 0.5 * mass.upper_mass * v_u.norm_squared()
             + 0.5 * (mass.lower_inertia + mass.upper_inertia) * w.norm_squared();
-        let b = machine.base_joint[i];
         potential -= mass.lower_mass * g.dot(&(b + n * mass.lower_com));
         potential -= mass.upper_mass * g.dot(&(b + n * (l - mass.upper_com)));
     }

@@ -74,7 +74,7 @@ impl<T: Real> Wrench<T> {
     /// [`Wrench::generalized`] with the Euler-rate map `E(β)` at hand.
     pub fn generalized_with(&self, e: &nalgebra::Matrix3<T>) -> Vector3<T> {
         let mut g = e.transpose() * self.moment;
-        g[0] += self.force.z;
+        g.x += self.force.z;
         g
     }
 }

@@ -137,5 +137,5 @@ pub fn forward_dynamics<T: Real>(
     leg_force: &Vector3<T>,
     wrench: &Wrench<T>,
 ) -> Result<Vector3<T>> {
-    task_space_model(machine, q, qd)?.acceleration(leg_force, wrench, q[2])
+    task_space_model(machine, q, qd)?.acceleration(leg_force, wrench, q.beta())
 }

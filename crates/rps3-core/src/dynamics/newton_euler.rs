@@ -49,15 +49,10 @@ pub fn inverse_dynamics<T: Real>(
     let motion = leg_motion(machine, q, qd, qdd);
     let geo = &motion.geometry;
 
-    let mut normal_force = [Vector3::zeros(); 3];
-    let mut upper_axial = Vector3::zeros();
-    for i in 0..3 {
-        let n = geo.unit[i];
-        let l = geo.length[i];
-        let w = motion.angular_velocity[i];
-        let alpha = motion.angular_acceleration[i];
-        let ld = motion.length_rate[i];
-        let ldd = motion.length_acceleration[i];
+    // One leg (2.27)–(2.34): its normal force on the platform and the upper
+    // link's axial inertia and gravity force, from its unit nᵢ, length lᵢ,
+    // angular velocity and acceleration, length rate and acceleration.
+    let leg = |n: Vector3<T>, l: T, w: &Vector3<T>, alpha: &Vector3<T>, ld: T, ldd: T| {
         let n_dot = w.cross(&n);
         let n_ddot = alpha.cross(&n) + w.cross(&n_dot);
         let d_u = l - mass.upper_com;
@@ -67,9 +62,23 @@ pub fn inverse_dynamics<T: Real>(
         let moment = n.cross(&(a_u - g)) * (mass.upper_mass * d_u)
             + n.cross(&(a_d - g)) * (mass.lower_mass * d_d)
             + alpha * (mass.upper_inertia + mass.lower_inertia); // (2.30)
-        normal_force[i] = moment.cross(&n) / l; // (2.34) with Mᵢ = 0
-        upper_axial[i] = mass.upper_mass * (a_u - g).dot(&n);
-    }
+                                                                 // (2.34) with Mᵢ = 0, and the upper link's axial force.
+        (moment.cross(&n) / l, mass.upper_mass * (a_u - g).dot(&n))
+    };
+    let (u, l, ld, ldd) = (
+        &geo.unit,
+        geo.length.as_vector(),
+        &motion.length_rate,
+        &motion.length_acceleration,
+    );
+    let (w, a) = (&motion.angular_velocity, &motion.angular_acceleration);
+    let [f1, f2, f3] = [
+        leg(u[0], l.x, &w[0], &a[0], ld.x, ldd.x),
+        leg(u[1], l.y, &w[1], &a[1], ld.y, ldd.y),
+        leg(u[2], l.z, &w[2], &a[2], ld.z, ldd.z),
+    ];
+    let normal_force = [f1.0, f2.0, f3.0];
+    let upper_axial = Vector3::new(f1.1, f2.1, f3.1);
 
     // Platform Newton-Euler (2.36)–(2.37); C of (2.39) with the exact gyroscopic term.
     let p = &motion.platform;
@@ -86,7 +95,7 @@ pub fn inverse_dynamics<T: Real>(
     let (sb, cb) = geo.sin_cos_beta(); // no second sin/cos
     let e = angular_velocity_map_of(sb, cb);
     let mut projected = e.transpose() * moment;
-    projected[0] += force.z;
+    projected.x += force.z;
 
     let j = length_jacobian_of(geo);
     let axial = crate::kinematics::jacobian::solve_transposed(&j, &projected)?;

@@ -64,9 +64,10 @@ fn leg_jacobians<T: Real>(
 ) {
     let (sb, cb) = geo.sin_cos_beta();
     let e = crate::kinematics::jacobian::angular_velocity_map_of(sb, cb);
-    for (i, leg) in legs.iter_mut().enumerate() {
-        let ir = leg_frame(&geo.unit[i]);
-        let ij = ir * ball_joint_jacobian_with(geo, &e, i);
+    let per_leg = geo.unit.iter().zip(&geo.arm).enumerate();
+    for (leg, (i, (n, arm))) in legs.iter_mut().zip(per_leg) {
+        let ir = leg_frame(n);
+        let ij = ir * ball_joint_jacobian_with(arm, &e);
         platform.set_row(i, &ij.row(2));
         *leg = (ir, ij);
     }
@@ -108,16 +109,12 @@ fn actuator_force_at<T: Real>(
 
     let (r_d, r_u) = (mass.lower_com, mass.upper_com);
     let inertia_links = mass.lower_inertia + mass.upper_inertia;
-    #[allow(clippy::needless_range_loop)] // unrolled: the index reads four arrays
-    for i in 0..3 {
-        let (ir, ij) = &legs[i];
-        let l = geo.length[i];
+    for ((ir, ij), (&l, arm)) in legs.iter().zip(geo.length.iter().zip(&geo.arm)) {
         let sd = ij * qd; // ball-joint velocity in the leg frame, ⁱJᵢ q̇ (2.55)
         let sdd = ir
             * (p.acceleration
-                + p.angular_acceleration.cross(&geo.arm[i])
-                + p.angular_velocity
-                    .cross(&p.angular_velocity.cross(&geo.arm[i])));
+                + p.angular_acceleration.cross(arm)
+                + p.angular_velocity.cross(&p.angular_velocity.cross(arm)));
         // One division per leg: the rest multiply by 1/l (divisions are slow).
         let inv_l = T::one() / l;
         let inv_l2 = inv_l * inv_l;
@@ -208,13 +205,12 @@ pub fn model_terms<T: Real>(machine: &Machine<T>, q: &Pose<T>, qd: &Vector3<T>) 
     let inertia = geo.rotation * mass.platform_inertia * geo.rotation.transpose();
     // Platform: v = e_z ż, ω = E(β) q̇.
     let mut c = e_map.transpose() * inertia * e_map;
-    c[(0, 0)] += mass.platform_mass;
+    c.m11 += mass.platform_mass;
     let mut e = Vector3::new(-mass.platform_mass * g.z, T::zero(), T::zero());
     let (r_d, r_u) = (mass.lower_com, mass.upper_com);
     let (m_d, m_u) = (mass.lower_mass, mass.upper_mass);
     let inertia_links = mass.lower_inertia + mass.upper_inertia;
-    for (i, (ir, ij)) in legs.iter().enumerate() {
-        let l = geo.length[i];
+    for ((ir, ij), &l) in legs.iter().zip(geo.length.iter()) {
         let l2 = l * l;
         let s = (m_d * r_d * r_d + m_u * (l - r_u) * (l - r_u) + inertia_links) / l2;
         c += ij.transpose() * Matrix3::from_diagonal(&Vector3::new(s, s, m_u)) * ij;

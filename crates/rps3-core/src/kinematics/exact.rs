@@ -27,7 +27,7 @@ use super::{KinematicModel, LegLengths, Pose};
 use crate::error::{ensure_finite, Error, Result};
 use crate::machine::Machine;
 use crate::scalar::Real;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, RowVector3, Vector3};
 
 /// Direction of each base joint's revolute axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -116,17 +116,20 @@ struct Partials<T: Real> {
 }
 
 impl ExactModel {
-    fn axis<T: Real>(&self, machine: &Machine<T>, i: usize) -> Vector3<T> {
-        let u = match self.axes {
-            RevoluteAxes::Tangent => Vector3::z().cross(&machine.base_joint[i]),
-            RevoluteAxes::Custom(a) => crate::scalar::cast_vector(&a[i]),
+    /// The three revolute axes, unit (a zero axis stays zero).
+    fn axes<T: Real>(&self, machine: &Machine<T>) -> [Vector3<T>; 3] {
+        let axes = match self.axes {
+            RevoluteAxes::Tangent => machine.base_joint.map(|b| Vector3::z().cross(&b)),
+            RevoluteAxes::Custom(a) => a.map(|u| crate::scalar::cast_vector(&u)),
         };
-        let n = u.norm();
-        if n > T::zero() {
-            u / n
-        } else {
-            u
-        }
+        axes.map(|u| {
+            let n = u.norm();
+            if n > T::zero() {
+                u / n
+            } else {
+                u
+            }
+        })
     }
 
     /// The inner solve's tolerance in `T`: the setting, raised to the scalar's resolution.
@@ -138,41 +141,43 @@ impl ExactModel {
         let (a, b, g) = (q[1], q[2], s[2]);
         let (mx, my, mz) = (rx(a), ry(b), rz(g));
         let r = mz * my * mx;
-        let t = Vector3::new(s[0], s[1], q[0]);
+        let t = Vector3::new(s.x, s.y, q.z());
         let ex = Vector3::<T>::x().cross_matrix();
         let ey = Vector3::<T>::y().cross_matrix();
         let ez = Vector3::<T>::z().cross_matrix();
         let d_alpha = mz * my * mx * ex;
         let d_beta = mz * my * ey * mx;
         let d_gamma = ez * r;
-        let mut p = Partials {
-            dq: [Matrix3::zeros(); 3],
-            ds: [Matrix3::zeros(); 3],
-            leg: [Vector3::zeros(); 3],
+        let leg = |ai: Vector3<T>, bi: &Vector3<T>| {
+            (
+                t + r * ai - bi,
+                Matrix3::from_columns(&[Vector3::z(), d_alpha * ai, d_beta * ai]),
+                Matrix3::from_columns(&[Vector3::x(), Vector3::y(), d_gamma * ai]),
+            )
         };
-        for i in 0..3 {
-            let ai = machine.platform_joint[i];
-            p.leg[i] = t + r * ai - machine.base_joint[i];
-            p.dq[i] = Matrix3::from_columns(&[Vector3::z(), d_alpha * ai, d_beta * ai]);
-            p.ds[i] = Matrix3::from_columns(&[Vector3::x(), Vector3::y(), d_gamma * ai]);
+        let (a, b) = (&machine.platform_joint, &machine.base_joint);
+        let [p1, p2, p3] = [leg(a[0], &b[0]), leg(a[1], &b[1]), leg(a[2], &b[2])];
+        Partials {
+            dq: [p1.1, p2.1, p3.1],
+            ds: [p1.2, p2.2, p3.2],
+            leg: [p1.0, p2.0, p3.0],
         }
-        p
     }
 
     /// Solve the constraints for the parasitic coordinates at `q`.
     /// Errors: non-finite `q`, a singular constraint Jacobian, no convergence.
     pub fn solve<T: Real>(&self, machine: &Machine<T>, q: &Pose<T>) -> Result<FullPose<T>> {
         ensure_finite(q, "pose")?;
-        let u = [
-            self.axis(machine, 0),
-            self.axis(machine, 1),
-            self.axis(machine, 2),
-        ];
+        let u = self.axes(machine);
         let mut s = Vector3::zeros();
         let mut iterations = 0;
         loop {
             let p = Self::partials(machine, q, &s);
-            let g = Vector3::from_fn(|i, _| u[i].dot(&p.leg[i]));
+            let g = Vector3::new(
+                u[0].dot(&p.leg[0]),
+                u[1].dot(&p.leg[1]),
+                u[2].dot(&p.leg[2]),
+            );
             let residual = g.amax();
             if !residual.is_finite() {
                 return Err(Error::Diverged {
@@ -188,16 +193,27 @@ impl ExactModel {
                         residual: residual.to_f64(),
                     });
                 }
-                let rotation = rz(s[2]) * ry(q[2]) * rx(q[1]);
+                let rotation = rz(s.z) * ry(q.beta()) * rx(q.alpha());
                 return Ok(FullPose {
-                    position: Vector3::new(s[0], s[1], q[0]),
-                    orientation: Vector3::new(q[1], q[2], s[2]),
+                    position: Vector3::new(s.x, s.y, q.z()),
+                    orientation: Vector3::new(q.alpha(), q.beta(), s.z),
                     rotation,
                     residual,
                     iterations,
                 });
             }
-            let gs = Matrix3::from_fn(|i, k| u[i].dot(&p.ds[i].column(k)));
+            let row = |ui: &Vector3<T>, ds: &Matrix3<T>| {
+                RowVector3::new(
+                    ui.dot(&ds.column(0)),
+                    ui.dot(&ds.column(1)),
+                    ui.dot(&ds.column(2)),
+                )
+            };
+            let gs = Matrix3::from_rows(&[
+                row(&u[0], &p.ds[0]),
+                row(&u[1], &p.ds[1]),
+                row(&u[2], &p.ds[2]),
+            ]);
             // Closed-form 3×3 inverse (cofactors): no LU, no panic path.
             let step = gs
                 .try_inverse()
@@ -224,29 +240,33 @@ impl ExactModel {
         let fp = self.solve(machine, q)?;
         let s = Vector3::new(fp.position.x, fp.position.y, fp.orientation.z);
         let p = Self::partials(machine, q, &s);
-        let u = [
-            self.axis(machine, 0),
-            self.axis(machine, 1),
-            self.axis(machine, 2),
-        ];
-        let mut lengths = Vector3::zeros();
-        let mut lq = Matrix3::zeros();
-        let mut ls = Matrix3::zeros();
-        let mut gq = Matrix3::zeros();
-        let mut gs = Matrix3::zeros();
-        for i in 0..3 {
-            let l = p.leg[i].norm();
-            lengths[i] = l;
+        let u = self.axes(machine);
+        // One leg's length and rows of ∂l/∂q, ∂l/∂s, ∂g/∂q, ∂g/∂s.
+        let leg = |leg: &Vector3<T>, dq: &Matrix3<T>, ds: &Matrix3<T>, ui: &Vector3<T>| {
+            let l = leg.norm();
             let n = if l > T::zero() {
-                p.leg[i] / l
+                leg / l
             } else {
                 Vector3::zeros()
             };
-            lq.set_row(i, &(n.transpose() * p.dq[i]));
-            ls.set_row(i, &(n.transpose() * p.ds[i]));
-            gq.set_row(i, &(u[i].transpose() * p.dq[i]));
-            gs.set_row(i, &(u[i].transpose() * p.ds[i]));
-        }
+            let rows = (
+                n.transpose() * dq,
+                n.transpose() * ds,
+                ui.transpose() * dq,
+                ui.transpose() * ds,
+            );
+            (l, rows)
+        };
+        let [(l1, r1), (l2, r2), (l3, r3)] = [
+            leg(&p.leg[0], &p.dq[0], &p.ds[0], &u[0]),
+            leg(&p.leg[1], &p.dq[1], &p.ds[1], &u[1]),
+            leg(&p.leg[2], &p.dq[2], &p.ds[2], &u[2]),
+        ];
+        let lengths = Vector3::new(l1, l2, l3);
+        let lq = Matrix3::from_rows(&[r1.0, r2.0, r3.0]);
+        let ls = Matrix3::from_rows(&[r1.1, r2.1, r3.1]);
+        let gq = Matrix3::from_rows(&[r1.2, r2.2, r3.2]);
+        let gs = Matrix3::from_rows(&[r1.3, r2.3, r3.3]);
         let ds_dq = gs
             .try_inverse()
             .map(|inv| inv * gq)

@@ -61,16 +61,15 @@ impl<T: Real> LegGeometry<T> {
     /// sizeable part of an inverse kinematics). [`LegGeometry::fill_units`]
     /// completes it to exactly what `at` gives.
     pub fn without_units(machine: &Machine<T>, q: &Pose<T>) -> Self {
-        let rotation = rotation(q[1], q[2]);
-        let centre = Vector3::new(T::zero(), T::zero(), q[0]);
-        let mut arm = [Vector3::zeros(); 3];
-        let mut leg = [Vector3::zeros(); 3];
-        let mut length = Vector3::zeros();
-        for i in 0..3 {
-            arm[i] = rotation * machine.platform_joint[i];
-            leg[i] = arm[i] + centre - machine.base_joint[i];
-            length[i] = leg[i].norm();
+        let rotation = rotation(q.alpha(), q.beta());
+        let centre = Vector3::new(T::zero(), T::zero(), q.z());
+        let arm = machine.platform_joint.map(|a| rotation * a);
+        let mut leg = arm;
+        for (l, b) in leg.iter_mut().zip(&machine.base_joint) {
+            *l = *l + centre - b;
         }
+        let [l1, l2, l3] = &leg;
+        let length = Vector3::new(l1.norm(), l2.norm(), l3.norm());
         Self {
             rotation,
             centre,
@@ -83,11 +82,11 @@ impl<T: Real> LegGeometry<T> {
 
     /// The unit leg vectors of a geometry from [`LegGeometry::without_units`].
     pub fn fill_units(&mut self) {
-        for i in 0..3 {
-            let l = self.length[i];
+        let legs = self.leg.iter().zip(self.length.iter());
+        for (unit, (leg, &l)) in self.unit.iter_mut().zip(legs) {
             if l > T::zero() {
                 // One division, three multiplies (a division costs several).
-                self.unit[i] = self.leg[i] * (T::one() / l);
+                *unit = leg * (T::one() / l);
             }
         }
     }
@@ -96,12 +95,12 @@ impl<T: Real> LegGeometry<T> {
     /// (`R₂₀ = −sin β`, `R₀₀ = cos β`, exactly as [`rotation`] wrote them):
     /// what a Jacobian or the Euler-rate map needs, without computing them again.
     pub fn sin_cos_beta(&self) -> (T, T) {
-        (-self.rotation[(2, 0)], self.rotation[(0, 0)])
+        (-self.rotation.m31, self.rotation.m11)
     }
 
-    /// Ball-joint positions `Sᵢ = t + qᵢ` (2.7), m.
-    pub fn ball_joint(&self, i: usize) -> Vector3<T> {
-        self.centre + self.arm[i]
+    /// Ball-joint positions `Sᵢ = t + qᵢ` (2.7) of legs 1, 2, 3, m.
+    pub fn ball_joints(&self) -> [Vector3<T>; 3] {
+        self.arm.map(|a| self.centre + a)
     }
 }
 
@@ -148,11 +147,11 @@ pub fn check_pose<T: Real>(machine: &Machine<T>, q: &Pose<T>) -> Result<()> {
 /// the first leg at fault.
 pub fn check_lengths<T: Real>(machine: &Machine<T>, lengths: &LegLengths<T>) -> Result<()> {
     ensure_finite(lengths, "lengths")?;
-    for i in 0..3 {
-        if let Some((bound, limit)) = range_violation(&machine.limits.stroke, lengths[i]) {
+    for (i, &l) in lengths.iter().enumerate() {
+        if let Some((bound, limit)) = range_violation(&machine.limits.stroke, l) {
             return Err(Error::StrokeLimit {
                 leg: i + 1,
-                length: lengths[i].to_f64(),
+                length: l.to_f64(),
                 bound,
                 limit,
             });

@@ -21,7 +21,7 @@ use super::inverse::LegGeometry;
 use super::Pose;
 use crate::machine::Machine;
 use crate::scalar::Real;
-use nalgebra::{Matrix3, Matrix6x3, Vector3};
+use nalgebra::{Matrix3, Matrix6x3, RowVector3, Vector3};
 
 /// Below this `|det ∂l/∂q|` the configuration counts as singular (the
 /// thesis machine has |det| ≈ 1e-2 in its workspace; units m²/rad²).
@@ -74,21 +74,18 @@ pub fn angular_velocity_map_of<T: Real>(sb: T, cb: T) -> Matrix3<T> {
     Matrix3::new(o, cb, o, o, o, i, o, -sb, o)
 }
 
-/// `∂Ṡᵢ/∂q̇`: ball-joint velocity per unit pose rate (columns z, α, β).
-pub fn ball_joint_jacobian<T: Real>(geometry: &LegGeometry<T>, beta: T, leg: usize) -> Matrix3<T> {
-    ball_joint_jacobian_with(geometry, &angular_velocity_map(beta), leg)
+/// `∂Ṡᵢ/∂q̇`: ball-joint velocity per unit pose rate (columns z, α, β) of
+/// the leg whose arm is `arm` (`qᵢ = R·aᵢ`, [`LegGeometry::arm`]).
+pub fn ball_joint_jacobian<T: Real>(arm: &Vector3<T>, beta: T) -> Matrix3<T> {
+    ball_joint_jacobian_with(arm, &angular_velocity_map(beta))
 }
 
 /// [`ball_joint_jacobian`] with the Euler-rate map `E(β)` already at hand.
 #[inline]
-pub fn ball_joint_jacobian_with<T: Real>(
-    geometry: &LegGeometry<T>,
-    e: &Matrix3<T>,
-    leg: usize,
-) -> Matrix3<T> {
+pub fn ball_joint_jacobian_with<T: Real>(arm: &Vector3<T>, e: &Matrix3<T>) -> Matrix3<T> {
     // Ṡ = ṫ + ω × q = e_z ż − [q]× E q̇
-    let mut js = -geometry.arm[leg].cross_matrix() * e;
-    js[(2, 0)] += T::one();
+    let mut js = -arm.cross_matrix() * e;
+    js.m31 += T::one();
     js
 }
 
@@ -100,15 +97,12 @@ pub fn length_jacobian_from<T: Real>(geometry: &LegGeometry<T>, beta: T) -> Matr
 
 /// The rows `(n_z, (a × n)·(cos β, 0, −sin β), (a × n)_y)` of each leg.
 fn jacobian_with<T: Real>(geometry: &LegGeometry<T>, sb: T, cb: T) -> Matrix3<T> {
-    let mut j = Matrix3::zeros();
-    for i in 0..3 {
-        let n = &geometry.unit[i];
-        let m = geometry.arm[i].cross(n);
-        j[(i, 0)] = n.z;
-        j[(i, 1)] = m.x * cb - m.z * sb;
-        j[(i, 2)] = m.y;
-    }
-    j
+    let row = |n: &Vector3<T>, arm: &Vector3<T>| {
+        let m = arm.cross(n);
+        RowVector3::new(n.z, m.x * cb - m.z * sb, m.y)
+    };
+    let (n, a) = (&geometry.unit, &geometry.arm);
+    Matrix3::from_rows(&[row(&n[0], &a[0]), row(&n[1], &a[1]), row(&n[2], &a[2])])
 }
 
 /// [`length_jacobian_from`] at the geometry's own β, its sine and cosine read
@@ -216,24 +210,15 @@ pub fn link_jacobians<T: Real>(
     geometry: &LegGeometry<T>,
     beta: T,
 ) -> LinkJacobians<T> {
-    let mut out = LinkJacobians {
-        leg_frame: [Matrix3::zeros(); 3],
-        ball: [Matrix3::zeros(); 3],
-        platform: Matrix3::zeros(),
-        lower: [Matrix6x3::zeros(); 3],
-        upper: [Matrix6x3::zeros(); 3],
-    };
     let r_d = machine.mass.lower_com;
     let r_u = machine.mass.upper_com;
     let e = angular_velocity_map(beta); // once for the three legs
-    for i in 0..3 {
-        let ir = leg_frame(&geometry.unit[i]);
-        let ij = ir * ball_joint_jacobian_with(geometry, &e, i);
-        let l = geometry.length[i];
+    let leg = |n: &Vector3<T>, arm: &Vector3<T>, l: T| {
+        let ir = leg_frame(n);
+        let ij = ir * ball_joint_jacobian_with(arm, &e);
         let jx = ij.row(0);
         let jy = ij.row(1);
         let jz = ij.row(2);
-        out.platform.set_row(i, &jz);
         let mut lower = Matrix6x3::zeros();
         let mut upper = Matrix6x3::zeros();
         // ⁱw = (−J_y, J_x, 0)/l  (2.50), (2.60)
@@ -248,10 +233,19 @@ pub fn link_jacobians<T: Real>(
         upper.set_row(2, &jz);
         upper.set_row(3, &wx);
         upper.set_row(4, &wy);
-        out.leg_frame[i] = ir;
-        out.ball[i] = ij;
-        out.lower[i] = lower;
-        out.upper[i] = upper;
+        (ir, ij, jz.into_owned(), lower, upper)
+    };
+    let (n, a, l) = (&geometry.unit, &geometry.arm, geometry.length.as_vector());
+    let [l1, l2, l3] = [
+        leg(&n[0], &a[0], l.x),
+        leg(&n[1], &a[1], l.y),
+        leg(&n[2], &a[2], l.z),
+    ];
+    LinkJacobians {
+        leg_frame: [l1.0, l2.0, l3.0],
+        ball: [l1.1, l2.1, l3.1],
+        platform: Matrix3::from_rows(&[l1.2, l2.2, l3.2]),
+        lower: [l1.3, l2.3, l3.3],
+        upper: [l1.4, l2.4, l3.4],
     }
-    out
 }

@@ -30,14 +30,14 @@ pub struct PlatformMotion<T: Real = f64> {
 impl<T: Real> PlatformMotion<T> {
     /// Platform motion for pose `q` with rates `qd` and accelerations `qdd`.
     pub fn at(q: &Pose<T>, qd: &Vector3<T>, qdd: &Vector3<T>) -> Self {
-        let (sb, cb) = q[2].sincos();
+        let (sb, cb) = q.beta().sincos();
         let e = angular_velocity_map_of(sb, cb);
         let de_alpha = Vector3::new(-sb, T::zero(), -cb);
         Self {
-            velocity: Vector3::new(T::zero(), T::zero(), qd[0]),
-            acceleration: Vector3::new(T::zero(), T::zero(), qdd[0]),
+            velocity: Vector3::new(T::zero(), T::zero(), qd.x),
+            acceleration: Vector3::new(T::zero(), T::zero(), qdd.x),
             angular_velocity: e * qd,
-            angular_acceleration: e * qdd + de_alpha * (qd[1] * qd[2]),
+            angular_acceleration: e * qdd + de_alpha * (qd.y * qd.z),
         }
     }
 }
@@ -74,30 +74,30 @@ pub fn leg_motion<T: Real>(
     let platform = PlatformMotion::at(q, qd, qdd);
     let w = platform.angular_velocity;
     let wd = platform.angular_acceleration;
-    let mut out = LegMotion {
-        geometry,
-        platform,
-        ball_velocity: [Vector3::zeros(); 3],
-        ball_acceleration: [Vector3::zeros(); 3],
-        length_rate: Vector3::zeros(),
-        length_acceleration: Vector3::zeros(),
-        angular_velocity: [Vector3::zeros(); 3],
-        angular_acceleration: [Vector3::zeros(); 3],
-    };
-    for i in 0..3 {
-        let arm = geometry.arm[i];
-        let n = geometry.unit[i];
-        let l = geometry.length[i];
-        let sd = platform.velocity + w.cross(&arm);
-        let sdd = platform.acceleration + wd.cross(&arm) + w.cross(&w.cross(&arm));
+    // One leg's rates from its arm qᵢ, unit nᵢ and length lᵢ.
+    let leg = |arm: &Vector3<T>, n: &Vector3<T>, l: T| {
+        let sd = platform.velocity + w.cross(arm);
+        let sdd = platform.acceleration + wd.cross(arm) + w.cross(&w.cross(arm));
         let ld = n.dot(&sd);
         let wi = n.cross(&sd) / l;
-        out.ball_velocity[i] = sd;
-        out.ball_acceleration[i] = sdd;
-        out.length_rate[i] = ld;
-        out.length_acceleration[i] = n.dot(&sdd) + (sd.norm_squared() - ld * ld) / l;
-        out.angular_velocity[i] = wi;
-        out.angular_acceleration[i] = (n.cross(&sdd) - wi * (T::of(2.0) * ld)) / l;
+        let ldd = n.dot(&sdd) + (sd.norm_squared() - ld * ld) / l;
+        let wdi = (n.cross(&sdd) - wi * (T::of(2.0) * ld)) / l;
+        (sd, sdd, ld, ldd, wi, wdi)
+    };
+    let (g, l) = (&geometry, geometry.length.as_vector());
+    let [a, b, c] = [
+        leg(&g.arm[0], &g.unit[0], l.x),
+        leg(&g.arm[1], &g.unit[1], l.y),
+        leg(&g.arm[2], &g.unit[2], l.z),
+    ];
+    LegMotion {
+        geometry,
+        platform,
+        ball_velocity: [a.0, b.0, c.0],
+        ball_acceleration: [a.1, b.1, c.1],
+        length_rate: Vector3::new(a.2, b.2, c.2),
+        length_acceleration: Vector3::new(a.3, b.3, c.3),
+        angular_velocity: [a.4, b.4, c.4],
+        angular_acceleration: [a.5, b.5, c.5],
     }
-    out
 }

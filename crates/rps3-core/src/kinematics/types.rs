@@ -51,22 +51,23 @@ impl<T: Real> Pose<T> {
 
     /// Platform height z, m.
     #[inline]
+    #[allow(clippy::misnamed_getters)] // z is stored first, in the vector's x
     pub fn z(&self) -> T {
         // z is the first component of q = (z, α, β): exactly the confusion
         // this type exists to hide.
-        self.0[0]
+        self.0.x
     }
 
     /// Rotation about x, α, rad.
     #[inline]
     pub fn alpha(&self) -> T {
-        self.0[1]
+        self.0.y
     }
 
     /// Rotation about y, β, rad.
     #[inline]
     pub fn beta(&self) -> T {
-        self.0[2]
+        self.0.z
     }
 }
 
@@ -87,7 +88,7 @@ impl<T: Real> LegLengths<T> {
     #[inline]
     pub fn leg(&self, leg: usize) -> Option<T> {
         match leg {
-            1..=3 => Some(self.0[leg - 1]),
+            1..=3 => self.0.get(leg - 1).copied(),
             _ => None,
         }
     }
@@ -148,6 +149,9 @@ macro_rules! vector_newtype {
         impl<T: Real> Index<usize> for $t<T> {
             type Output = T;
             #[inline]
+            // Indexing panics past 2 by the trait's contract, as nalgebra's
+            // does; the laws index only inside their three-leg loops.
+            #[allow(clippy::indexing_slicing)]
             fn index(&self, i: usize) -> &T {
                 &self.0[i]
             }

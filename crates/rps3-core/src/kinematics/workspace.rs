@@ -34,8 +34,8 @@ pub fn z_range<T: Real>(machine: &Machine<T>, alpha: T, beta: T) -> Option<ZRang
     let mut lo = lim.z.min;
     let mut hi = lim.z.max;
     let (lmin, lmax) = (lim.stroke.min, lim.stroke.max);
-    for i in 0..3 {
-        let c = r * machine.platform_joint[i] - machine.base_joint[i];
+    for (a, b) in machine.platform_joint.iter().zip(&machine.base_joint) {
+        let c = r * a - b;
         let rho2 = c.x * c.x + c.y * c.y;
         if lmax * lmax < rho2 {
             return None;

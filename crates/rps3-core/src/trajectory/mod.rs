@@ -13,8 +13,6 @@
 pub mod distance;
 pub mod thesis;
 
-#[cfg(feature = "std")]
-pub use distance::PolylineIndex;
 pub use distance::{path_distance, PathDistance};
 pub use thesis::ThesisTrajectory;
 

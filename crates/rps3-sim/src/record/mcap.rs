@@ -448,7 +448,7 @@ impl<W: Write + Seek> McapRecorder<W> {
                     [0.85, 0.55, 0.2],
                 ),
                 (
-                    geo.ball_joint(i) - n * (upper_len / 2.0),
+                    geo.ball_joints()[i] - n * (upper_len / 2.0),
                     upper_len,
                     0.018,
                     [0.8, 0.8, 0.82],

@@ -9,6 +9,7 @@
 //! * [`waypoints`]: straight lines between waypoints at a feed rate.
 //! * [`feasibility`]: the first stroke or TOW violation along a trajectory.
 //! * `planned` (std): G-code moves planned into a trajectory.
+//! * `polyline` (std): the distance to a recorded polyline ([`PolylineIndex`]).
 //! * `owned` (std): [`OwnedTrajectory`], any of the above owning its data
 //!   (what a [`crate::scenario::Scenario`] carries across threads).
 
@@ -19,6 +20,8 @@ pub mod feasibility;
 pub mod owned;
 #[cfg(feature = "std")]
 pub mod planned;
+#[cfg(feature = "std")]
+pub mod polyline;
 pub mod samples;
 pub mod waypoints;
 
@@ -27,5 +30,7 @@ pub use feasibility::{check_steps, first_violation, first_violation_between, Vio
 pub use owned::OwnedTrajectory;
 #[cfg(feature = "std")]
 pub use planned::{to_gcode, PlanOptions, PlannedMove, PlannedTrajectory};
+#[cfg(feature = "std")]
+pub use polyline::PolylineIndex;
 pub use samples::SampledTrajectory;
 pub use waypoints::WaypointTrajectory;
