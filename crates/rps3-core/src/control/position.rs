@@ -502,39 +502,68 @@ impl<T: Real> Law<T> for PositionControl<T> {
         } else {
             l_ref
         };
-        let (law, gain, start) = (self.law, self.open_loop_gain, self.start_lengths);
+        let (law, start, gain) = (
+            self.law,
+            self.start_lengths.to_vector(),
+            self.open_loop_gain,
+        );
         let (feedforward, feed_precompensation) =
             (self.reference_feedforward, self.feed_precompensation);
-        let mut u = Vector3::zeros();
-        let pids = self
-            .position_pid
-            .iter_mut()
-            .zip(self.contour_pid.iter_mut());
-        let rates = leg_rate_ref.iter().zip(e_rl.iter()).zip(gain.iter());
-        for (i, ((u_i, (pid, contour_pid)), ((&rate, &e_rl_i), &gain_i))) in
-            u.iter_mut().zip(pids).zip(rates).enumerate()
-        {
-            let e = target[i] - measured[i];
-            *u_i = match law {
-                PositionLaw::OpenLoop => (feed[i] - start[i]) * gain_i,
-                PositionLaw::Uncoupled => pid.step(&g.position, e, rate, dt),
-                PositionLaw::Ccs | PositionLaw::Ccpm => {
-                    pid.step(&g.position, e, rate, dt)
-                        + contour_pid.step(&g.contour, e_rl_i, T::zero(), dt)
-                }
-            };
-            if feedforward && law != PositionLaw::OpenLoop {
-                // The planned feed; CCPM's precompensation (target − reference)
-                // with it only when told to (else it acts through `e` alone).
-                let fed = if feed_precompensation {
-                    feed[i] + (target[i] - l_ref[i])
-                } else {
-                    feed[i]
+        let (target, measured) = (target.to_vector(), measured.to_vector());
+        let (feed, l_ref) = (feed.to_vector(), l_ref.to_vector());
+        // One leg's command, from that leg's components: three calls of
+        // straight-line code, as the thesis's per-leg loops are.
+        let leg =
+            |pid: &mut IncrementalPid<T>,
+             contour_pid: &mut IncrementalPid<T>,
+             [target, measured, feed, start, l_ref, rate, e_rl, gain]: [T; 8]| {
+                let e = target - measured;
+                let mut u = match law {
+                    PositionLaw::OpenLoop => (feed - start) * gain,
+                    PositionLaw::Uncoupled => pid.step(&g.position, e, rate, dt),
+                    PositionLaw::Ccs | PositionLaw::Ccpm => {
+                        pid.step(&g.position, e, rate, dt)
+                            + contour_pid.step(&g.contour, e_rl, T::zero(), dt)
+                    }
                 };
-                *u_i += (fed - start[i]) * gain_i;
-            }
-            saturated |= pid.saturated || contour_pid.saturated;
-        }
+                if feedforward && law != PositionLaw::OpenLoop {
+                    // The planned feed; CCPM's precompensation (target − reference)
+                    // with it only when told to (else it acts through `e` alone).
+                    let fed = if feed_precompensation {
+                        feed + (target - l_ref)
+                    } else {
+                        feed
+                    };
+                    u += (fed - start) * gain;
+                }
+                (u, pid.saturated || contour_pid.saturated)
+            };
+        let [p1, p2, p3] = &mut self.position_pid;
+        let [c1, c2, c3] = &mut self.contour_pid;
+        let (r, c) = (leg_rate_ref, e_rl);
+        let (x, s1) = leg(
+            p1,
+            c1,
+            [
+                target.x, measured.x, feed.x, start.x, l_ref.x, r.x, c.x, gain.x,
+            ],
+        );
+        let (y, s2) = leg(
+            p2,
+            c2,
+            [
+                target.y, measured.y, feed.y, start.y, l_ref.y, r.y, c.y, gain.y,
+            ],
+        );
+        let (z, s3) = leg(
+            p3,
+            c3,
+            [
+                target.z, measured.z, feed.z, start.z, l_ref.z, r.z, c.z, gain.z,
+            ],
+        );
+        saturated |= s1 || s2 || s3;
+        let u = Vector3::new(x, y, z);
         Ok(LawCommand {
             command: u,
             saturated,
