@@ -44,7 +44,7 @@ normal force (2.30)/(2.34), the upper link's axial force, then the platform's fo
 — about 20 cross and dot products per leg. Virtual work (2.44)–(2.74) sums virtual powers over the
 seven bodies through their Jacobians onto q̇; built as printed — the leg frame, the ball-joint
 Jacobian and two 6×3 link Jacobians per leg (2.58)–(2.62), each link's wrench projected through its
-6×3 transpose — that took 1.5× Newton-Euler's instructions (3845 against 2488 in session 4). But
+6×3 transpose — that took 1.5× Newton-Euler's instructions (3845 against 2488 as first built). But
 every row of (2.60)–(2.62) is a multiple of a row of the ball-joint Jacobian `ⁱJᵢ`, so a leg's two
 projections are `ⁱJᵢᵀ c` with three scalars (9 products instead of 36), and the links' gyroscopic
 terms `w × (I w)` vanish (transverse-isotropic links, no axial spin): the same sum, now {instructions} NE's

@@ -64,13 +64,18 @@ fn leg_jacobians<T: Real>(
 ) {
     let (sb, cb) = geo.sin_cos_beta();
     let e = crate::kinematics::jacobian::angular_velocity_map_of(sb, cb);
-    let per_leg = geo.unit.iter().zip(&geo.arm).enumerate();
-    for (leg, (i, (n, arm))) in legs.iter_mut().zip(per_leg) {
+    let (n, a) = (&geo.unit, &geo.arm);
+    let [l1, l2, l3] = &mut *legs;
+    for (leg, n, arm) in [(l1, &n[0], &a[0]), (l2, &n[1], &a[1]), (l3, &n[2], &a[2])] {
         let ir = leg_frame(n);
-        let ij = ir * ball_joint_jacobian_with(arm, &e);
-        platform.set_row(i, &ij.row(2));
-        *leg = (ir, ij);
+        *leg = (ir, ir * ball_joint_jacobian_with(arm, &e));
     }
+    let [(_, j1), (_, j2), (_, j3)] = legs;
+    *platform = Matrix3::from_rows(&[
+        j1.row(2).into_owned(),
+        j2.row(2).into_owned(),
+        j3.row(2).into_owned(),
+    ]);
 }
 
 /// [`generalized_actuator_force`] on a geometry and each leg's frame `ⁱR` and
@@ -109,7 +114,14 @@ fn actuator_force_at<T: Real>(
 
     let (r_d, r_u) = (mass.lower_com, mass.upper_com);
     let inertia_links = mass.lower_inertia + mass.upper_inertia;
-    for ((ir, ij), (&l, arm)) in legs.iter().zip(geo.length.iter().zip(&geo.arm)) {
+    // Each leg's frame, Jacobian, length and arm, in a fixed array (the
+    // three-trip loop unrolls as the indexed one did).
+    let (l, a) = (geo.length.as_vector(), &geo.arm);
+    for ((ir, ij), l, arm) in [
+        (&legs[0], l.x, &a[0]),
+        (&legs[1], l.y, &a[1]),
+        (&legs[2], l.z, &a[2]),
+    ] {
         let sd = ij * qd; // ball-joint velocity in the leg frame, ⁱJᵢ q̇ (2.55)
         let sdd = ir
             * (p.acceleration
@@ -210,7 +222,8 @@ pub fn model_terms<T: Real>(machine: &Machine<T>, q: &Pose<T>, qd: &Vector3<T>) 
     let (r_d, r_u) = (mass.lower_com, mass.upper_com);
     let (m_d, m_u) = (mass.lower_mass, mass.upper_mass);
     let inertia_links = mass.lower_inertia + mass.upper_inertia;
-    for ((ir, ij), &l) in legs.iter().zip(geo.length.iter()) {
+    let l = geo.length.as_vector();
+    for ((ir, ij), l) in [(&legs[0], l.x), (&legs[1], l.y), (&legs[2], l.z)] {
         let l2 = l * l;
         let s = (m_d * r_d * r_d + m_u * (l - r_u) * (l - r_u) + inertia_links) / l2;
         c += ij.transpose() * Matrix3::from_diagonal(&Vector3::new(s, s, m_u)) * ij;

@@ -63,13 +63,15 @@ impl<T: Real> LegGeometry<T> {
     pub fn without_units(machine: &Machine<T>, q: &Pose<T>) -> Self {
         let rotation = rotation(q.alpha(), q.beta());
         let centre = Vector3::new(T::zero(), T::zero(), q.z());
-        let arm = machine.platform_joint.map(|a| rotation * a);
-        let mut leg = arm;
-        for (l, b) in leg.iter_mut().zip(&machine.base_joint) {
-            *l = *l + centre - b;
-        }
-        let [l1, l2, l3] = &leg;
-        let length = Vector3::new(l1.norm(), l2.norm(), l3.norm());
+        let leg = |a: &Vector3<T>, b: &Vector3<T>| {
+            let arm = rotation * a;
+            let leg = arm + centre - b;
+            (arm, leg, leg.norm())
+        };
+        let (a, b) = (&machine.platform_joint, &machine.base_joint);
+        let [l1, l2, l3] = [leg(&a[0], &b[0]), leg(&a[1], &b[1]), leg(&a[2], &b[2])];
+        let (arm, leg) = ([l1.0, l2.0, l3.0], [l1.1, l2.1, l3.1]);
+        let length = Vector3::new(l1.2, l2.2, l3.2);
         Self {
             rotation,
             centre,
@@ -82,13 +84,16 @@ impl<T: Real> LegGeometry<T> {
 
     /// The unit leg vectors of a geometry from [`LegGeometry::without_units`].
     pub fn fill_units(&mut self) {
-        let legs = self.leg.iter().zip(self.length.iter());
-        for (unit, (leg, &l)) in self.unit.iter_mut().zip(legs) {
+        // One division, three multiplies (a division costs several).
+        let unit = |leg: &Vector3<T>, l: T, unit: &mut Vector3<T>| {
             if l > T::zero() {
-                // One division, three multiplies (a division costs several).
                 *unit = leg * (T::one() / l);
             }
-        }
+        };
+        let (l, [u1, u2, u3]) = (self.length.to_vector(), &mut self.unit);
+        unit(&self.leg[0], l.x, u1);
+        unit(&self.leg[1], l.y, u2);
+        unit(&self.leg[2], l.z, u3);
     }
 
     /// `(sin β, cos β)` of the pose, read from the rotation
