@@ -52,9 +52,9 @@ def test_convergence_and_singular_errors(machine):
         machine.forward_kinematics(lengths, max_iter=1)
     with pytest.raises((rps3.ConvergenceError, rps3.SingularError)):
         machine.forward_kinematics(lengths, guess=[0.02, 1.5, -1.5])
-    point = rps3.Machine(platform_radius=1e-12)
-    with pytest.raises(rps3.SingularError):
-        point.inverse_dynamics([0.27, 0.1, 0.1], [0, 0, 0], [0, 0, 0])
+    # A point platform is singular everywhere: refused when built, with the field named.
+    with pytest.raises(rps3.Rps3Error, match="platform joints"):
+        rps3.Machine(platform_radius=1e-12)
     with pytest.raises(rps3.Rps3Error):
         machine.forward_kinematics(lengths, tol=-1.0)
     with pytest.raises(ValueError, match="method"):

@@ -32,6 +32,15 @@ pub const MAX_INERTIA: f64 = 1e6;
 pub const MAX_GRAVITY: f64 = 1e3;
 /// Largest trajectory duration, s (about 11.6 days).
 pub const MAX_DURATION: f64 = 1e6;
+/// Smallest admissible joint spacing, m: a millimetre, far below any
+/// machine's. Each joint triangle's sides are at least this, and its area at
+/// least this squared (three joints on a line leave the platform undetermined).
+pub const MIN_LENGTH: f64 = 1e-3;
+/// Smallest admissible mass, kg (a gram).
+pub const MIN_MASS: f64 = 1e-3;
+/// Smallest admissible moment of inertia, kg·m² (a gram at a millimetre
+/// is 1e-9; the thesis's links have ~1e-4).
+pub const MIN_INERTIA: f64 = 1e-9;
 
 /// `Err(OutOfScale)` unless every entry is finite and `|x| ≤ bound`.
 pub fn within<'a>(
@@ -82,16 +91,27 @@ pub fn finite_result<'a>(v: impl IntoIterator<Item = &'a f64>, input: &'static s
 impl Machine {
     /// Errors naming the first parameter that is non-finite, out of scale
     /// (see [`crate::bounds`]) or inadmissible: joint positions within
-    /// [`MAX_LENGTH`], stroke positive, every range `min < max`, tilt ranges
-    /// inside ±π/2, masses and inertias positive (platform inertia symmetric
-    /// positive definite), centre-of-mass distances non-negative, gravity at
-    /// most [`MAX_GRAVITY`], motion limits positive and in scale.
+    /// [`MAX_LENGTH`], each joint triangle a triangle (sides at least
+    /// [`MIN_LENGTH`], area at least its square), stroke at least
+    /// [`MIN_LENGTH`], every range `min < max`, tilt ranges inside ±π/2,
+    /// masses at least [`MIN_MASS`] and inertias at least [`MIN_INERTIA`]
+    /// (platform inertia symmetric positive definite), centre-of-mass
+    /// distances non-negative, gravity at most [`MAX_GRAVITY`], motion limits
+    /// positive and in scale.
     pub fn validate(&self) -> Result<()> {
-        for j in self.base_joint.iter() {
-            within(j.iter(), MAX_LENGTH, "base joints")?;
-        }
-        for j in self.platform_joint.iter() {
-            within(j.iter(), MAX_LENGTH, "platform joints")?;
+        for (joints, name) in [
+            (&self.base_joint, "base joints"),
+            (&self.platform_joint, "platform joints"),
+        ] {
+            for j in joints.iter() {
+                within(j.iter(), MAX_LENGTH, name)?;
+            }
+            let [a, b, c] = joints;
+            let sides = [(b - a).norm(), (c - b).norm(), (a - c).norm()];
+            let area2 = (b - a).cross(&(c - a)).norm();
+            if sides.iter().any(|s| *s < MIN_LENGTH) || area2 < MIN_LENGTH * MIN_LENGTH {
+                return Err(Error::InvalidParameter { name });
+            }
         }
         let l = &self.limits;
         let ranges = [
@@ -106,26 +126,26 @@ impl Machine {
                 return Err(Error::InvalidParameter { name });
             }
         }
-        if l.stroke.min <= 0.0 {
+        if l.stroke.min < MIN_LENGTH {
             return Err(Error::InvalidParameter { name: "stroke" });
         }
         let m = &self.mass;
-        let positive = |x: f64, bound: f64, name: &'static str| -> Result<()> {
-            within(&[x], bound, name)?;
-            if x > 0.0 {
+        let at_least = |x: f64, min: f64, max: f64, name: &'static str| -> Result<()> {
+            within(&[x], max, name)?;
+            if x >= min {
                 Ok(())
             } else {
                 Err(Error::InvalidParameter { name })
             }
         };
-        positive(m.platform_mass, MAX_MASS, "platform mass")?;
-        positive(m.upper_mass, MAX_MASS, "upper mass")?;
-        positive(m.lower_mass, MAX_MASS, "lower mass")?;
-        positive(m.upper_inertia, MAX_INERTIA, "upper inertia")?;
-        positive(m.lower_inertia, MAX_INERTIA, "lower inertia")?;
+        at_least(m.platform_mass, MIN_MASS, MAX_MASS, "platform mass")?;
+        at_least(m.upper_mass, MIN_MASS, MAX_MASS, "upper mass")?;
+        at_least(m.lower_mass, MIN_MASS, MAX_MASS, "lower mass")?;
+        at_least(m.upper_inertia, MIN_INERTIA, MAX_INERTIA, "upper inertia")?;
+        at_least(m.lower_inertia, MIN_INERTIA, MAX_INERTIA, "lower inertia")?;
         within(m.platform_inertia.iter(), MAX_INERTIA, "platform inertia")?;
         let i = m.platform_inertia;
-        if (i - i.transpose()).amax() > 0.0 || i.symmetric_eigenvalues().min() <= 0.0 {
+        if (i - i.transpose()).amax() > 0.0 || i.symmetric_eigenvalues().min() < MIN_INERTIA {
             return Err(Error::InvalidParameter {
                 name: "platform inertia",
             });
@@ -138,6 +158,8 @@ impl Machine {
         }
         within(self.gravity.iter(), MAX_GRAVITY, "gravity")?;
         let mo = &self.motion;
+        let positive =
+            |x: f64, bound: f64, name: &'static str| at_least(x, f64::MIN_POSITIVE, bound, name);
         positive(mo.leg_speed, MAX_RATE, "leg speed")?;
         positive(mo.z_speed, MAX_RATE, "z speed")?;
         positive(mo.tilt_speed, MAX_RATE, "tilt speed")?;
@@ -184,6 +206,44 @@ mod tests {
                 ..
             })
         ));
+    }
+
+    #[test]
+    fn degenerate_machines_are_refused_with_the_field_named() {
+        let refused = |edit: &dyn Fn(&mut Machine), name: &'static str| {
+            let mut m = Machine::thesis();
+            edit(&mut m);
+            assert_eq!(
+                m.validate(),
+                Err(Error::InvalidParameter { name }),
+                "{name}"
+            );
+        };
+        // A point platform, coincident base joints, joints on a line.
+        refused(
+            &|m| m.platform_joint = [Vector3::zeros(); 3],
+            "platform joints",
+        );
+        refused(&|m| m.base_joint[1] = m.base_joint[0], "base joints");
+        refused(
+            &|m| {
+                m.base_joint = [
+                    Vector3::new(-0.1, 0.0, 0.0),
+                    Vector3::new(0.0, 0.0, 0.0),
+                    Vector3::new(0.1, 0.0, 0.0),
+                ]
+            },
+            "base joints",
+        );
+        // A platform of a microgram, links of no inertia, a zero stroke.
+        refused(&|m| m.mass.platform_mass = 1e-9, "platform mass");
+        refused(&|m| m.mass.upper_inertia = 1e-15, "upper inertia");
+        refused(&|m| m.limits.stroke.min = 0.0, "stroke");
+        // The smallest admissible values pass.
+        let mut m = Machine::thesis();
+        m.mass.lower_mass = MIN_MASS;
+        m.mass.lower_inertia = MIN_INERTIA;
+        assert_eq!(m.validate(), Ok(()));
     }
 
     #[test]
