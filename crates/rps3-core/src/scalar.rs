@@ -8,21 +8,23 @@
 //! construction, with the types' `cast` methods.
 //!
 //! An f32 CCPM controller, from the thesis's f64 machine and gains set in f64
-//! (the gains of the thesis's Table 3.1, per m; a drive taking ±1000 command
-//! units, 2·10⁵ units per m of leg displacement, at 1 kHz):
+//! (Table 3.1's gains, printed per mm in the identified legs' control units,
+//! in the laws' own m of commanded displacement per m: ×1000 per m, ×4.57e-4
+//! m of settled displacement per unit), at 1 kHz:
 //!
 //! ```
 //! use rps3_core::{Machine, control::{Controller, ContourGains, Measurement, PidGains, PositionConfig, PositionController, PositionLaw, ServoConfig}};
 //! use rps3_core::{kinematics::{leg_lengths, ThesisModel}, trajectory::{ThesisTrajectory, Trajectory}};
 //! let machine: Machine<f32> = Machine::thesis().cast(); // constants rounded once
+//! let per_mm_in_units = 1000.0 * 4.57e-4;
 //! let gains = ContourGains {
-//!     position: PidGains::new(1000.0 * 1.2, 1000.0 * 0.1, 0.0),
-//!     contour: PidGains::new(1000.0 * 2.0, 1000.0 * 0.1, 0.0),
-//!     precompensation_p: 1.0,
-//!     precompensation_i: 0.1,
+//!     position: PidGains::new(80.0, 60.0, 0.5).scaled(per_mm_in_units),
+//!     contour: PidGains::new(80.0, 40.0, 0.0).scaled(per_mm_in_units),
+//!     precompensation_p: 25.0,
+//!     precompensation_i: 15.0,
 //! };
-//! let drive = ServoConfig::new(1e-3, 1000.0);
-//! let config = PositionConfig::new(PositionLaw::Ccpm, gains, drive, 2e5).cast::<f32>();
+//! let servo = ServoConfig::new(1e-3, 0.457); // at most 0.457 m (1000 units)
+//! let config = PositionConfig::new(PositionLaw::Ccpm, gains, servo).cast::<f32>();
 //! let mut ccpm = PositionController::new(ThesisModel, config)?;
 //! let reference = ThesisTrajectory::Trajectory2.sample(0.0).cast::<f32>();
 //! let lengths = leg_lengths(&machine, &reference.q);

@@ -18,6 +18,7 @@ use rps3_core::control::fault::FaultCause;
 use rps3_core::control::pid::PidGains;
 use rps3_core::control::{ContourGains, JointFed, PositionController, PositionLaw};
 use rps3_core::kinematics::exact::AnyModel;
+use rps3_sim::actuator::metres_per_control_unit;
 use rps3_sim::presets;
 
 /// Law code: uncoupled PID per leg (Fig. 4.16).
@@ -91,7 +92,9 @@ pub struct Rps3Cycle {
     pub saturated: i32,
     /// Forward-kinematics iterations of the pose estimate this cycle.
     pub fk_iterations: u32,
-    /// Drive command of each leg, control units (always finite, within the clamp).
+    /// Drive command of each leg in the identified legs' control units (3.26):
+    /// the law's leg displacement (m) over their DC gain, m per unit, what
+    /// `rps3_leg_step` takes (always finite, within the clamp).
     pub command: [f64; 3],
     /// The reference pose recovered from the joint commands.
     pub reference: Rps3Pose,
@@ -131,9 +134,11 @@ impl JointFedController {
             RPS3_LAW_CCPM => PositionLaw::Ccpm,
             _ => return Err(RPS3_E_INVALID),
         };
+        // Gains and clamp in the identified legs' control units, converted
+        // once into the laws' own (m per m, m); the command back on output.
         let mut pc = presets::position_config(law, config.gains.gains());
         pc.dt = config.period;
-        pc.max_command = config.max_command;
+        pc.max_command = config.max_command * metres_per_control_unit();
         pc.validate().map_err(|e| code(&e))?;
         let controller = PositionController::new(model, pc).map_err(|e| code(&e))?;
         let forward = controller.config.forward;
@@ -162,7 +167,7 @@ impl JointFedController {
             fault: out.fault.map_or(0, |f| fault_code(f.cause)),
             saturated: i32::from(out.saturated),
             fk_iterations: d.fk_iterations,
-            command: out.command.into(),
+            command: (out.command / metres_per_control_unit()).into(),
             reference: Rps3Pose::of(&self.inner.reference()),
             pose: Rps3Pose::of(&d.pose),
             tracking_error: d.error.tracking.into(),

@@ -1,7 +1,8 @@
 //! The identified leg drive (3.26) through the C ABI: three ARX legs,
 //! discretized exactly (zero-order hold) at the host's period — what the
 //! `rps3leg` HAL component runs so a loop closes without hardware. The
-//! model is the core's [`ArxPlant`], the one `rps3.simulate` runs.
+//! model is rps3-sim's [`ArxPlant`], the one `rps3.simulate` runs, fed in
+//! its control units ([`ArxPlant::step_control_units`]).
 
 use crate::kinematics::{Rps3Legs, Rps3Vector};
 use crate::pool::Pool;
@@ -73,10 +74,9 @@ pub extern "C" fn rps3_legs_step(handle: i32, command: Rps3Vector) -> Rps3LegSta
             ..Default::default()
         };
     }
-    let m = Machine::thesis();
     let r = LEGS.with(handle, |l| {
         let before = l.plant;
-        match l.plant.step(&m, &Vector3::from(command), l.dt) {
+        match l.plant.step_control_units(&Vector3::from(command), l.dt) {
             Ok(()) => Ok(l.plant.lengths()),
             Err(e) => {
                 l.plant = before;
@@ -138,7 +138,7 @@ mod tests {
             let u = [10.0, -5.0, (n as f64 * 0.01).sin()];
             let s = rps3_legs_step(h, Rps3Vector { v: u });
             assert_eq!(s.status, RPS3_OK);
-            core.step(&Machine::thesis(), &Vector3::from(u), 1e-3)
+            core.step_control_units(&Vector3::from(u), 1e-3)
                 .unwrap_or_else(|e| panic!("{e}"));
             assert_eq!(s.legs.length, core.lengths().as_array());
         }

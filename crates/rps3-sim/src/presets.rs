@@ -1,12 +1,15 @@
 //! The thesis's gain tables, converted to SI once.
 //!
 //! The thesis's PID and contour-PI gains act on errors in mm; here errors are
-//! in m, so they are multiplied by [`PER_MM`] = 1000. Precompensation gains
+//! in m, so they are multiplied by [`PER_MM`] = 1000. The tables keep the
+//! thesis's output unit, the drive's (control units of the identified legs,
+//! pulses on the rig): a plant's drive converts them into the laws' own m
+//! per m ([`position_config`], the scenario). Precompensation gains
 //! map a contour error to a velocity (1/s, 1/s²) and carry over unchanged.
 //! The PID tables of chapter 4 (4.4, 4.5) were tuned on the rig for the
 //! uncoupled loop.
 
-use crate::actuator::LegTransferFunction;
+use crate::actuator::metres_per_control_unit;
 use crate::trajectory::ThesisTrajectory;
 use rps3_core::control::{
     ContourGains, ForceGains, ForceLaw, HybridGains, PidGains, PositionConfig, PositionLaw,
@@ -20,22 +23,17 @@ pub const MAX_COMMAND: f64 = 1000.0;
 /// The thesis's control period, s (the PCI-8134 card's, §4.1).
 pub const THESIS_PERIOD: f64 = 0.01;
 
-/// The open-loop gain of the identified legs (3.26): control units per m of
-/// leg displacement, the inverse of the leg model's DC gain.
-pub fn arx_open_loop_gain() -> f64 {
-    1.0 / LegTransferFunction::thesis().dc_gain()
-}
-
-/// A position-law configuration on the identified ARX legs, the thesis's
-/// defaults: T = 0.01 s, command limit [`MAX_COMMAND`] control units,
-/// open-loop gain [`arx_open_loop_gain`] (see [`PositionConfig::new`] for
-/// the rest).
+/// A position-law configuration for the identified ARX legs with `gains` in
+/// their control units per m (as this module's tables are), the thesis's
+/// defaults: T = 0.01 s, command limit [`MAX_COMMAND`] control units. Both
+/// convert once into the laws' own units (m of displacement) by the legs'
+/// [`metres_per_control_unit`] (see [`PositionConfig::new`] for the rest).
 pub fn position_config(law: PositionLaw, gains: ContourGains) -> PositionConfig {
+    let s = metres_per_control_unit();
     PositionConfig::new(
         law,
-        gains,
-        ServoConfig::new(THESIS_PERIOD, MAX_COMMAND),
-        arx_open_loop_gain(),
+        gains.with_output_scale(s),
+        ServoConfig::new(THESIS_PERIOD, MAX_COMMAND * s),
     )
 }
 

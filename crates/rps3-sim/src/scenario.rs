@@ -27,7 +27,9 @@
 //! # Ok::<(), rps3_core::Error>(())
 //! ```
 
-use crate::actuator::{LegTransferFunction, MotorScrewParams, RigParameters};
+use crate::actuator::{
+    metres_per_control_unit, LegTransferFunction, MotorScrewParams, RigParameters,
+};
 use crate::presets;
 use crate::sim::{
     ArxPlant, InPrecision, RigPlant, RigidBodyPlant, RigidPlantOptions, RunSummary, Sensor,
@@ -39,7 +41,7 @@ use nalgebra::{Matrix3, Vector3};
 use rps3_core::control::{
     ComputedTorqueController, ContourDirection, ContourGains, ContourOptions, Controller,
     ForceConfig, ForceGains, ForceLaw, ForceProfile, HybridConfig, HybridController, HybridGains,
-    PositionConfig, PositionController, PositionLaw, Precompensation, SafeStop,
+    PositionConfig, PositionController, PositionLaw, Precompensation, SafeStop, ServoConfig,
 };
 use rps3_core::dynamics::ContactSurface;
 use rps3_core::error::{Error, Result};
@@ -404,7 +406,8 @@ pub enum LawSpec {
     Position {
         /// The law.
         law: PositionLaw,
-        /// Gains (per m).
+        /// Gains in the drive's unit per m (control units, or pulses on the
+        /// rig), as the thesis printed them (per mm × 1000).
         gains: ContourGains,
         /// CCPM integration.
         precompensation: Precompensation,
@@ -541,7 +544,8 @@ pub struct Scenario<T> {
     pub law_kind: LawKind,
     /// The law's configuration.
     pub law: LawSpec,
-    /// Final command clamp (control units for position laws, N otherwise).
+    /// Final command clamp, in the drive's unit: control units of the
+    /// identified legs or the card's pulses for position laws, N otherwise.
     pub max_command: f64,
     /// The plant.
     pub plant: PlantSpec,
@@ -1418,9 +1422,15 @@ impl<T: Trajectory> Scenario<T> {
                 projection,
                 jacobian,
             } => {
-                let mut cfg = presets::position_config(law, gains);
-                cfg.dt = self.dt;
-                cfg.max_command = self.max_command;
+                // Gains and limit are in the drive's unit (control units of
+                // the identified legs, the card's pulses); the drive's
+                // metres per unit make them the laws' own (m per m, m).
+                let s = match self.plant {
+                    PlantSpec::Rig { params } => params.card.pulse,
+                    _ => metres_per_control_unit(),
+                };
+                let servo = ServoConfig::new(self.dt, self.max_command * s);
+                let mut cfg = PositionConfig::new(law, gains.with_output_scale(s), servo);
                 cfg.contour = contour;
                 cfg.forward = self.forward;
                 cfg.precompensation = precompensation;
@@ -1435,11 +1445,8 @@ impl<T: Trajectory> Scenario<T> {
                 cfg.anti_windup = self.anti_windup;
                 match self.plant {
                     PlantSpec::Rig { params } => {
-                        // The card takes leg targets in pulses: the open-loop
-                        // gain is pulses per m, and the feedback laws' output
-                        // is an offset on the fed-forward target.
-                        let g = 1.0 / params.card.pulse;
-                        cfg.open_loop_gain = Vector3::new(g, g, g);
+                        // The card takes leg targets: the feedback laws'
+                        // output is an offset on the fed-forward target.
                         cfg.reference_feedforward = true;
                         cfg.feed_precompensation = self.feed_precompensation;
                         cfg.feed_point_period = params.card.point_period;

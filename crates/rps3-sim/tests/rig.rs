@@ -40,7 +40,8 @@ fn plant(dt: f64, delay: f64) -> RigPlant {
 fn targets_are_whole_pulses_spread_over_the_period_and_never_overshot() {
     let m = Machine::thesis();
     let mut p = plant(1e-3, 0.0);
-    let u = Vector3::new(12345.6, -700.2, 3.0);
+    // Commands are leg targets in m; the card takes them in 1 µm pulses.
+    let u = Vector3::new(12345.6, -700.2, 3.0) * 1e-6;
     let mut last = [0i64; 3];
     for k in 0..100 {
         p.step(&m, &u, 1e-3).unwrap();
@@ -68,8 +69,8 @@ fn the_card_takes_a_new_target_only_every_command_period() {
     let mut changes = Vec::new();
     for k in 0..100 {
         let u = Vector3::new(
-            rng.random_range(-5e3..5e3),
-            rng.random_range(-5e3..5e3),
+            rng.random_range(-5e-3..5e-3),
+            rng.random_range(-5e-3..5e-3),
             0.0,
         );
         p.step(&m, &u, 1e-2).unwrap();
@@ -88,7 +89,7 @@ fn a_command_beyond_the_pulse_rate_saturates_with_the_flag_set() {
     let m = Machine::thesis();
     let mut p = plant(1e-2, 0.0);
     // 1e6 pulses in 0.1 s would be 1e7 pulses/s; the card does 2.4e6.
-    let u = Vector3::new(1e6, 10.0, -10.0);
+    let u = Vector3::new(1e6, 10.0, -10.0) * 1e-6;
     for _ in 0..10 {
         p.step(&m, &u, 1e-2).unwrap();
         assert!(p.saturated());
@@ -101,7 +102,7 @@ fn a_command_beyond_the_pulse_rate_saturates_with_the_flag_set() {
     assert!(p.emitted()[0] > sent);
     // Within the rate: no flag.
     let mut q = plant(1e-2, 0.0);
-    q.step(&m, &Vector3::new(2.0e5, 0.0, 0.0), 1e-2).unwrap();
+    q.step(&m, &Vector3::new(0.2, 0.0, 0.0), 1e-2).unwrap();
     assert!(!q.saturated());
 }
 
@@ -109,7 +110,7 @@ fn a_command_beyond_the_pulse_rate_saturates_with_the_flag_set() {
 fn the_drives_wait_their_delay_then_settle_on_the_target() {
     let m = Machine::thesis();
     let mut p = plant(1e-3, 0.05);
-    let u = Vector3::new(1000.0, 1000.0, 1000.0); // 1 mm
+    let u = Vector3::new(1e-3, 1e-3, 1e-3); // 1 mm
     for k in 1..=3000 {
         p.step(&m, &u, 1e-3).unwrap();
         let y = p.lengths()[0] - 0.28;

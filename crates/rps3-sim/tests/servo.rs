@@ -90,7 +90,7 @@ fn step_overshoot(anti_windup: f64) -> (f64, usize) {
         duration: 3.0,
     };
     let mut cfg = presets::position_config(PositionLaw::Uncoupled, presets::TABLE_3_1_CCS);
-    cfg.max_command = 150.0;
+    cfg.max_command = 150.0 * rps3_sim::actuator::metres_per_control_unit(); // 150 units
     cfg.anti_windup = anti_windup;
     let c = PositionController::new(ThesisModel, cfg).unwrap();
     let records = run(
@@ -396,7 +396,9 @@ fn saturated_flags_every_clamped_cycle() {
         law,
         presets::position_preset(ThesisTrajectory::Trajectory2, law),
     );
-    let limit = cfg.max_command;
+    // The records carry the command in the legs' control units; the clamp
+    // acts in m (the limit over the legs' m per unit, to the last bits).
+    let limit = presets::MAX_COMMAND * (1.0 - 1e-12);
     let c = PositionController::new(ThesisModel, cfg).unwrap();
     let tf = rps3_sim::actuator::LegTransferFunction::thesis();
     let plant = ArxPlant::new([tf, tf.slowed(2.0), tf], 0.01).unwrap();
@@ -488,4 +490,82 @@ fn a_joint_fed_law_follows_the_pose_of_its_commands() {
     }
     check::<f64>(1e-12);
     check::<f32>(1e-6);
+}
+
+/// A position law's command is a leg displacement, m: open loop on the
+/// identified legs commands the reference's displacement from the start,
+/// and the legs (type 0, DC gain `metres_per_control_unit`) settle on it.
+/// The run records the command in the legs' own control units.
+#[test]
+fn a_position_command_is_the_displacement_the_legs_settle_on() {
+    let start = Pose::new(0.27, 0.0, 0.0);
+    let traj = Step {
+        start,
+        step: Vector3::new(0.004, 0.05, -0.03),
+        at: 0.05,
+        duration: 30.0, // the legs' slow pole: τ ≈ 1.75 s
+    };
+    let law = PositionLaw::OpenLoop;
+    let cfg = presets::position_config(law, presets::TABLE_3_1_CCS);
+    let mut c = PositionController::new(ThesisModel, cfg).unwrap();
+    let m = Machine::thesis();
+    let l0 = leg_lengths(&m, &start);
+    let target = leg_lengths(&m, &traj.sample(1.0).q);
+    c.reset(&m, &start, &l0);
+    let out = c.step(&m, &traj.sample(1.0), &Measurement::lengths(l0));
+    // The command is the displacement itself, in m.
+    assert!(
+        (out.command - (target - l0)).amax() < 1e-15,
+        "{}",
+        out.command
+    );
+    let records = run(
+        PositionController::new(ThesisModel, cfg).unwrap(),
+        ArxPlant::thesis(0.01).unwrap(),
+        traj,
+        SimulationOptions::default(),
+    );
+    let last = records.last().unwrap();
+    let moved = last.lengths_true - l0;
+    assert!(
+        (moved - (target - l0)).amax() < 1e-9,
+        "settled {moved}, commanded {}",
+        target - l0
+    );
+    // Recorded in control units: the displacement over the DC gain.
+    let units = (target - l0) / rps3_sim::actuator::metres_per_control_unit();
+    assert!((last.command - units).amax() < 1e-9 * units.amax());
+}
+
+/// Gains in a drive's unit and the laws' own m per m are one conversion:
+/// `with_output_scale` by the drive's metres per unit, undone by its inverse.
+#[test]
+fn gains_convert_by_the_drive_unit_and_back() {
+    let g = presets::TABLE_3_3_CCPM;
+    let s = rps3_sim::actuator::metres_per_control_unit();
+    let si = g.with_output_scale(s);
+    assert!((si.position.kp - g.position.kp * s).abs() <= 1e-15 * si.position.kp);
+    assert_eq!(si.precompensation_p, g.precompensation_p);
+    let back = si.with_output_scale(1.0 / s);
+    for (a, b) in [
+        (back.position.kp, g.position.kp),
+        (back.position.ki, g.position.ki),
+        (back.position.kd, g.position.kd),
+        (back.contour.kp, g.contour.kp),
+        (back.contour.ki, g.contour.ki),
+    ] {
+        assert!((a - b).abs() <= 1e-12 * b.abs(), "{a} vs {b}");
+    }
+}
+
+/// The README states the identified legs' metres per control unit; it is
+/// the code's (3 significant digits).
+#[test]
+fn the_readme_states_the_legs_metres_per_unit() {
+    let readme = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md"));
+    let stated = format!(
+        "{:.2e} m per unit",
+        rps3_sim::actuator::metres_per_control_unit()
+    );
+    assert!(readme.contains(&stated), "README lacks {stated:?}");
 }

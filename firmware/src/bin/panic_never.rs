@@ -82,8 +82,7 @@ mod mcu {
         if let Ok(mut c) = PositionController::new(
             model,
             black_box(
-                PositionConfig::new(law, gains, black_box(ServoConfig::new(1e-3, 1e3)), 2e5)
-                    .cast::<T>(),
+                PositionConfig::new(law, gains, black_box(ServoConfig::new(1e-3, 0.5))).cast::<T>(),
             ),
         ) {
             sum += cycles(&machine, &mut c);

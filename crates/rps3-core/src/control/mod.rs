@@ -112,8 +112,9 @@ impl_cast!(Diagnostics {
 /// Result of one control cycle.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepOutput<T: Real = f64> {
-    /// Command to the three legs (control units of the actuator model, or N
-    /// for force laws); always finite and within the configured limit.
+    /// Command to the three legs, a physical drive command: position laws a
+    /// leg displacement from the lengths at reset, m; force and hybrid laws
+    /// a leg force, N. Always finite and within the configured limit.
     pub command: Vector3<T>,
     /// Set when the controller is in its fault state.
     pub fault: Option<Fault>,

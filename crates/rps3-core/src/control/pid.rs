@@ -59,6 +59,16 @@ impl PidGains {
 }
 
 impl<T: Real> PidGains<T> {
+    /// The same controller with its output expressed in a unit `s` times
+    /// smaller: every output-side gain and the output limit times `s`, the
+    /// error-side limits (`max_error`, `deadband`) unchanged. E.g. gains in a
+    /// drive's command units per m, times `s` m per unit, act in m per m.
+    pub fn with_output_scale(self, s: T) -> Self {
+        let mut g = self.scaled(s);
+        g.max_output *= s;
+        g
+    }
+
     /// The same gains with an output limit.
     pub const fn with_max_output(mut self, max_output: T) -> Self {
         self.max_output = max_output;
@@ -66,7 +76,8 @@ impl<T: Real> PidGains<T> {
     }
 
     /// All gains scaled by `k` (limits unchanged); used to convert the
-    /// thesis's per-mm gains to per-m.
+    /// thesis's per-mm gains to per-m (an error-unit change; for an
+    /// output-unit change see [`Self::with_output_scale`]).
     pub fn scaled(mut self, k: T) -> Self {
         self.kp *= k;
         self.ki *= k;

@@ -8,9 +8,8 @@
 //! 4. tracking and contour error `E_c = (E_rz, E_orα, E_orβ)` (3.13), leg
 //!    contour error `E_rL = IK(q_a + E_c) − L` (3.14);
 //! 5. the law:
-//!    * open loop: `u = (IK(q_d) − L₀)·g₀`, the reference displacement times
-//!      the drive's open-loop gain (what the thesis's rig did with pulse
-//!      commands; for the identified legs `g₀` is the inverse DC gain of (3.26));
+//!    * open loop: `u = IK(q_d) − L₀`, the reference displacement (what the
+//!      thesis's rig did with pulse commands);
 //!    * uncoupled PID (Fig. 4.16): `u = PID(IK(q_d) − L)`;
 //!    * CCS (Fig. 3.3): `u = PID(IK(q_d) − L) + PI(E_rL)`;
 //!    * CCPM (Fig. 3.4): the workspace velocity command (3.21)
@@ -61,9 +60,17 @@
 //!
 //! Units: lengths in m, so the thesis's per-mm PID gains are multiplied by
 //! 1000 (see `rps3_sim::presets`); the precompensation gains are per second
-//! and carry over unchanged. The command is in the drive's unit (the
-//! identified legs' control units, the rig card's pulses), set by
-//! `max_command` and `open_loop_gain`.
+//! and carry over unchanged.
+//!
+//! **The command** is a leg displacement, m: the leg position the drive is
+//! told to reach, relative to the lengths at reset — a position-mode
+//! drive's setpoint minus its start. The PID and contour gains are therefore
+//! m per m (k_i per s, k_d in s). A drive that takes another unit converts
+//! once, in its own model: the identified legs (3.26) take control units,
+//! `u / g` with `g` their DC gain in m per unit (a displacement the leg
+//! settles to), the rig's card pulses, `u / pulse`. Gains written in such
+//! a unit (the thesis's tables are in control units per mm) convert with
+//! [`ContourGains::with_output_scale`].
 
 use super::contour::ContourOptions;
 use super::fault::{Fault, FaultCause};
@@ -128,9 +135,10 @@ impl Precompensation {
 /// Gains of the position laws.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContourGains<T: Real = f64> {
-    /// PID on the leg position error (control units per m).
+    /// PID on the leg position error: m of commanded displacement per m
+    /// (k_i per s, k_d in s).
     pub position: PidGains<T>,
-    /// PI on the leg contour error (control units per m; k_d unused by the thesis).
+    /// PI on the leg contour error, m per m (k_d unused by the thesis).
     pub contour: PidGains<T>,
     /// Precompensation proportional gain K_v = K_ov, 1/s.
     pub precompensation_p: T,
@@ -139,6 +147,20 @@ pub struct ContourGains<T: Real = f64> {
 }
 
 impl<T: Real> ContourGains<T> {
+    /// The same gains with the command expressed in a unit `s` times smaller
+    /// (the PID and contour PI's output side, see
+    /// [`PidGains::with_output_scale`]; the precompensation acts on the
+    /// reference, in 1/s and 1/s², and is unchanged). Gains written in a
+    /// drive's command units per m, times its metres per unit, are the
+    /// laws' own.
+    pub fn with_output_scale(self, s: T) -> Self {
+        Self {
+            position: self.position.with_output_scale(s),
+            contour: self.contour.with_output_scale(s),
+            ..self
+        }
+    }
+
     /// Whether all gains are finite and limits admissible.
     pub fn is_valid(&self) -> bool {
         self.position.is_valid()
@@ -164,11 +186,9 @@ pub struct PositionConfig<T: Real = f64> {
     pub gains: ContourGains<T>,
     /// Control period T, s (thesis: 0.01 s on the PCI-8134).
     pub dt: T,
-    /// Largest command magnitude, control units (the final clamp).
+    /// Largest commanded displacement from the start lengths, m (the final
+    /// clamp).
     pub max_command: T,
-    /// Open-loop gain per leg: control units per m of displacement (the
-    /// inverse DC gain of the leg model).
-    pub open_loop_gain: Vector3<T>,
     /// Contour-error thresholds.
     pub contour: ContourOptions<T>,
     /// Forward-kinematics settings (servo default: cap 8).
@@ -192,7 +212,7 @@ pub struct PositionConfig<T: Real = f64> {
     /// the contour error d periods ahead was tried first and made the margin
     /// worse.)
     pub told_delay: u32,
-    /// Feed the reference's displacement (× `open_loop_gain`) forward into
+    /// Feed the reference's displacement forward into
     /// the feedback laws' command (position-input actuators such as the rig's
     /// card); default off.
     pub reference_feedforward: bool,
@@ -216,27 +236,21 @@ pub struct PositionConfig<T: Real = f64> {
 }
 
 impl PositionConfig {
-    /// A configuration for `law` and `gains` on a drive whose command is
-    /// described by `servo` (period, command limit and the servo defaults of
-    /// [`ServoConfig::new`]) and `open_loop_gain` (command units per m of leg
-    /// displacement, every leg; the field holds one per leg). The rest is
-    /// this project's default: pose-space precompensation with the normal
-    /// projection and the exact Jacobian, no told delay, no feed-forward.
-    /// In f64, as every setting is made; `cast` gives another scalar's. The
-    /// thesis's drives (the identified ARX legs, the rig's card) are
-    /// described in `rps3_sim::presets`.
-    pub fn new(
-        law: PositionLaw,
-        gains: ContourGains,
-        servo: ServoConfig,
-        open_loop_gain: f64,
-    ) -> Self {
+    /// A configuration for `law` and `gains` (in m per m, see
+    /// [`ContourGains`]) with the servo settings `servo` (period, the
+    /// displacement limit in m and the defaults of [`ServoConfig::new`]). The
+    /// rest is this project's default: pose-space precompensation with the
+    /// normal projection and the exact Jacobian, no told delay, no
+    /// feed-forward. In f64, as every setting is made; `cast` gives another
+    /// scalar's. Gains written for a drive's own command unit convert with
+    /// [`ContourGains::with_output_scale`]; the thesis's drives (the
+    /// identified ARX legs, the rig's card) are in `rps3_sim::presets`.
+    pub fn new(law: PositionLaw, gains: ContourGains, servo: ServoConfig) -> Self {
         Self {
             law,
             gains,
             dt: servo.dt,
             max_command: servo.max_command,
-            open_loop_gain: Vector3::repeat(open_loop_gain),
             contour: servo.contour,
             forward: servo.forward,
             precompensation: Precompensation::Pose,
@@ -272,7 +286,6 @@ impl_cast!(PositionConfig {
     gains: cast,
     dt: scalar,
     max_command: scalar,
-    open_loop_gain: vector,
     contour: cast,
     forward: cast,
     precompensation: copy,
@@ -316,8 +329,6 @@ pub struct PositionControl<T: Real = f64> {
     pub gains: ContourGains<T>,
     /// CCPM integration.
     pub precompensation: Precompensation,
-    /// Open-loop gain per leg, control units per m.
-    pub open_loop_gain: Vector3<T>,
     /// CCPM: project the accumulators normal to the path.
     pub projection: bool,
     /// CCPM leg-space integration: which Jacobian.
@@ -353,7 +364,6 @@ impl<T: Real> PositionControl<T> {
             law: config.law,
             gains: config.gains,
             precompensation: config.precompensation,
-            open_loop_gain: config.open_loop_gain,
             projection: config.projection,
             jacobian: config.jacobian,
             told_delay: config.told_delay,
@@ -391,7 +401,7 @@ impl<T: Real> Law<T> for PositionControl<T> {
     }
 
     fn validate(&self) -> Result<()> {
-        if !self.gains.is_valid() || !self.open_loop_gain.iter().all(|x| x.is_finite()) {
+        if !self.gains.is_valid() {
             return Err(Error::InvalidParameter { name: "gains" });
         }
         Ok(())
@@ -502,65 +512,54 @@ impl<T: Real> Law<T> for PositionControl<T> {
         } else {
             l_ref
         };
-        let (law, start, gain) = (
-            self.law,
-            self.start_lengths.to_vector(),
-            self.open_loop_gain,
-        );
+        let (law, start) = (self.law, self.start_lengths.to_vector());
         let (feedforward, feed_precompensation) =
             (self.reference_feedforward, self.feed_precompensation);
         let (target, measured) = (target.to_vector(), measured.to_vector());
         let (feed, l_ref) = (feed.to_vector(), l_ref.to_vector());
         // One leg's command, from that leg's components: three calls of
         // straight-line code, as the thesis's per-leg loops are.
-        let leg =
-            |pid: &mut IncrementalPid<T>,
-             contour_pid: &mut IncrementalPid<T>,
-             [target, measured, feed, start, l_ref, rate, e_rl, gain]: [T; 8]| {
-                let e = target - measured;
-                let mut u = match law {
-                    PositionLaw::OpenLoop => (feed - start) * gain,
-                    PositionLaw::Uncoupled => pid.step(&g.position, e, rate, dt),
-                    PositionLaw::Ccs | PositionLaw::Ccpm => {
-                        pid.step(&g.position, e, rate, dt)
-                            + contour_pid.step(&g.contour, e_rl, T::zero(), dt)
-                    }
-                };
-                if feedforward && law != PositionLaw::OpenLoop {
-                    // The planned feed; CCPM's precompensation (target − reference)
-                    // with it only when told to (else it acts through `e` alone).
-                    let fed = if feed_precompensation {
-                        feed + (target - l_ref)
-                    } else {
-                        feed
-                    };
-                    u += (fed - start) * gain;
+        let leg = |pid: &mut IncrementalPid<T>,
+                   contour_pid: &mut IncrementalPid<T>,
+                   [target, measured, feed, start, l_ref, rate, e_rl]: [T; 7]| {
+            let e = target - measured;
+            let mut u = match law {
+                PositionLaw::OpenLoop => feed - start,
+                PositionLaw::Uncoupled => pid.step(&g.position, e, rate, dt),
+                PositionLaw::Ccs | PositionLaw::Ccpm => {
+                    pid.step(&g.position, e, rate, dt)
+                        + contour_pid.step(&g.contour, e_rl, T::zero(), dt)
                 }
-                (u, pid.saturated || contour_pid.saturated)
             };
+            if feedforward && law != PositionLaw::OpenLoop {
+                // The planned feed; CCPM's precompensation (target − reference)
+                // with it only when told to (else it acts through `e` alone).
+                let fed = if feed_precompensation {
+                    feed + (target - l_ref)
+                } else {
+                    feed
+                };
+                u += fed - start;
+            }
+            (u, pid.saturated || contour_pid.saturated)
+        };
         let [p1, p2, p3] = &mut self.position_pid;
         let [c1, c2, c3] = &mut self.contour_pid;
         let (r, c) = (leg_rate_ref, e_rl);
         let (x, s1) = leg(
             p1,
             c1,
-            [
-                target.x, measured.x, feed.x, start.x, l_ref.x, r.x, c.x, gain.x,
-            ],
+            [target.x, measured.x, feed.x, start.x, l_ref.x, r.x, c.x],
         );
         let (y, s2) = leg(
             p2,
             c2,
-            [
-                target.y, measured.y, feed.y, start.y, l_ref.y, r.y, c.y, gain.y,
-            ],
+            [target.y, measured.y, feed.y, start.y, l_ref.y, r.y, c.y],
         );
         let (z, s3) = leg(
             p3,
             c3,
-            [
-                target.z, measured.z, feed.z, start.z, l_ref.z, r.z, c.z, gain.z,
-            ],
+            [target.z, measured.z, feed.z, start.z, l_ref.z, r.z, c.z],
         );
         saturated |= s1 || s2 || s3;
         let u = Vector3::new(x, y, z);
@@ -626,7 +625,7 @@ impl<T: Real> Law<T> for PositionControl<T> {
     fn safe_stop<K: KinematicModel<T>>(&mut self, input: &StopInput<'_, K, T>) -> Vector3<T> {
         if self.law == PositionLaw::OpenLoop {
             // Open loop holds by commanding the held displacement.
-            return (input.hold_lengths - self.start_lengths).component_mul(&self.open_loop_gain);
+            return input.hold_lengths - self.start_lengths;
         }
         if input.estimate.is_none() {
             return input.fault_command;

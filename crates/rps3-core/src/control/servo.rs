@@ -111,7 +111,8 @@ impl_cast!(SafeStop {
 pub struct ServoConfig<T: Real = f64> {
     /// Control period T, s.
     pub dt: T,
-    /// Final clamp of every command component (control units, or N for force laws).
+    /// Final clamp of every command component (m of leg displacement for the
+    /// position laws, N for the force laws).
     pub max_command: T,
     /// Forward-kinematics settings of the estimator (servo default: cap 8).
     pub forward: ForwardOptions<T>,

@@ -31,6 +31,14 @@ pub struct LegTransferFunction {
     pub denominator: [f64; 3],
 }
 
+/// The identified legs' drive conversion: metres of settled leg displacement
+/// per control unit, the DC gain of (3.26). A position law's command (a leg
+/// displacement, m) divided by it is the control signal these legs take; the
+/// thesis's gains (control units per mm) times it are the laws' own.
+pub fn metres_per_control_unit() -> f64 {
+    LegTransferFunction::thesis().dc_gain()
+}
+
 impl LegTransferFunction {
     /// The thesis's identified leg (3.26), output in m.
     pub fn thesis() -> Self {

@@ -13,6 +13,6 @@ pub mod motor;
 pub mod rig;
 
 pub use expm::expm;
-pub use leg::{DiscreteLeg, LegTransferFunction};
+pub use leg::{metres_per_control_unit, DiscreteLeg, LegTransferFunction};
 pub use motor::{MotorScrewParams, MotorState};
 pub use rig::{RigCard, RigLeg, RigParameters};

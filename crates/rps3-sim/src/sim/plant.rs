@@ -6,7 +6,7 @@
 //! is its displacement from the start length. The rigid-body plant of force
 //! control (and a real drive) implement the same trait.
 
-use crate::actuator::{DiscreteLeg, LegTransferFunction};
+use crate::actuator::{metres_per_control_unit, DiscreteLeg, LegTransferFunction};
 use nalgebra::Vector3;
 use rps3_core::error::{Error, Result};
 use rps3_core::kinematics::{LegLengths, Pose};
@@ -21,6 +21,13 @@ pub trait Plant {
     /// Advance one control period `dt` under `command`. Errors: a non-finite
     /// state (the simulator faults the run).
     fn step(&mut self, machine: &Machine, command: &Vector3<f64>, dt: f64) -> Result<()>;
+    /// `command` in the drive's own input unit, the one conversion the
+    /// plant's drive model makes (the identified legs' control units, the
+    /// rig card's pulses); the identity where the command is already it
+    /// (forces, N). What a run records as its command.
+    fn drive_command(&self, command: &Vector3<f64>) -> Vector3<f64> {
+        *command
+    }
     /// Actuator forces, N, where the plant has them.
     fn forces(&self) -> Option<Vector3<f64>> {
         None
@@ -37,7 +44,9 @@ pub trait Plant {
     }
 }
 
-/// Three ARX legs (3.26), each with its own transfer function.
+/// Three ARX legs (3.26), each with its own transfer function, driven by a
+/// leg displacement command (m), which the legs take as control units:
+/// the command over [`metres_per_control_unit`].
 #[derive(Clone, Copy, Debug)]
 pub struct ArxPlant {
     /// The legs' transfer functions (kept to re-discretize on a new period).
@@ -45,6 +54,7 @@ pub struct ArxPlant {
     discrete: [DiscreteLeg; 3],
     state: [Vector3<f64>; 3],
     start: LegLengths,
+    metres_per_unit: f64,
 }
 
 impl ArxPlant {
@@ -61,6 +71,7 @@ impl ArxPlant {
             discrete,
             state: [Vector3::zeros(); 3],
             start: LegLengths::default(),
+            metres_per_unit: metres_per_control_unit(),
         })
     }
 
@@ -73,12 +84,37 @@ impl ArxPlant {
     pub fn discrete(&self) -> &[DiscreteLeg; 3] {
         &self.discrete
     }
+
+    /// One period with the legs' own input, control units `u` (what a C host
+    /// driving the identified legs sends; [`Plant::step`] converts a
+    /// displacement command into it).
+    pub fn step_control_units(&mut self, u: &Vector3<f64>, dt: f64) -> Result<()> {
+        if (dt - self.discrete[0].dt).abs() > 1e-12 * dt.abs().max(1.0) {
+            return Err(Error::InvalidParameter {
+                name: "dt (plant was discretized at another period)",
+            });
+        }
+        for i in 0..3 {
+            let next = self.discrete[i].step(&self.state[i], u[i]);
+            if !next.iter().all(|x| x.is_finite()) {
+                return Err(Error::NonFinite {
+                    input: "plant state",
+                });
+            }
+            self.state[i] = next;
+        }
+        Ok(())
+    }
 }
 
 impl Plant for ArxPlant {
     fn reset(&mut self, _machine: &Machine, _start: &Pose, start_lengths: &LegLengths) {
         self.state = [Vector3::zeros(); 3];
         self.start = *start_lengths;
+    }
+
+    fn drive_command(&self, command: &Vector3<f64>) -> Vector3<f64> {
+        command / self.metres_per_unit
     }
 
     fn lengths(&self) -> LegLengths {
@@ -90,20 +126,6 @@ impl Plant for ArxPlant {
     }
 
     fn step(&mut self, _machine: &Machine, command: &Vector3<f64>, dt: f64) -> Result<()> {
-        if (dt - self.discrete[0].dt).abs() > 1e-12 * dt.abs().max(1.0) {
-            return Err(Error::InvalidParameter {
-                name: "dt (plant was discretized at another period)",
-            });
-        }
-        for i in 0..3 {
-            let next = self.discrete[i].step(&self.state[i], command[i]);
-            if !next.iter().all(|x| x.is_finite()) {
-                return Err(Error::NonFinite {
-                    input: "plant state",
-                });
-            }
-            self.state[i] = next;
-        }
-        Ok(())
+        self.step_control_units(&self.drive_command(command), dt)
     }
 }

@@ -18,7 +18,8 @@
 //!
 //! The scale (1 µm, read no faster than every 10 ms) is the sensor's part
 //! (`quantization`, `read_period`). What the controller's command means
-//! here: a leg target in pulses from the start length (the position laws'
+//! here: a leg target, m from the start length, which the card takes in
+//! whole pulses (the command over `pulse`; the position laws'
 //! `reference_feedforward` adds the reference to their correction, so the
 //! correction is an offset on the next commanded position).
 //!
@@ -35,10 +36,10 @@
 //! let start = LegLengths::new(0.28, 0.28, 0.28);
 //! let mut rig = RigPlant::new(params, 0.01)?; // the controller's period, s
 //! rig.reset(&machine, &Pose::default(), &start);
-//! // Command leg 1 to 100.4 pulses (µm) past its start: the card takes whole
-//! // pulses at its next 0.1 s target and spreads them over the period.
+//! // Command leg 1 to 100.4 µm past its start: the card takes whole pulses
+//! // (1 µm) at its next 0.1 s target and spreads them over the period.
 //! for _ in 0..30 {
-//!     rig.step(&machine, &Vector3::new(100.4, 0.0, 0.0), 0.01)?;
+//!     rig.step(&machine, &Vector3::new(100.4e-6, 0.0, 0.0), 0.01)?;
 //! }
 //! let moved = rig.lengths()[0] - start[0];
 //! assert!((moved - 100e-6).abs() < 1e-8, "{moved}");
@@ -211,6 +212,10 @@ impl Plant for RigPlant {
         )
     }
 
+    fn drive_command(&self, command: &Vector3<f64>) -> Vector3<f64> {
+        command / self.params.card.pulse
+    }
+
     fn step(&mut self, _machine: &Machine, command: &Vector3<f64>, dt: f64) -> Result<()> {
         if (dt - self.dt).abs() > 1e-12 * dt.abs().max(1.0) {
             return Err(Error::InvalidParameter {
@@ -223,9 +228,10 @@ impl Plant for RigPlant {
             });
         }
         let pulse = self.params.card.pulse;
+        let target = self.drive_command(command);
         for _ in 0..self.substeps {
             if self.tick.is_multiple_of(self.period_ticks) {
-                self.new_train(command);
+                self.new_train(&target);
             }
             self.tick += 1;
             // The train so far, in whole pulses, never past its target.

@@ -119,10 +119,11 @@ pub struct CycleRecord {
     pub path_distance_ab: f64,
     /// Nearest path point minus the true pose, (z, α, β).
     pub path_error: Vector3<f64>,
-    /// Command sent this cycle (before the delay line).
+    /// Command sent this cycle (before the delay line), in the drive's own
+    /// unit ([`Plant::drive_command`]: control units, pulses or N).
     pub command: Vector3<f64>,
     /// Command the actuator applied this cycle (after the delay line and the
-    /// update-period hold).
+    /// update-period hold), in the drive's unit.
     pub command_applied: Vector3<f64>,
     /// Tracking error `q_d − q_a`.
     pub tracking_error: Vector3<f64>,
@@ -404,8 +405,8 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
             path_distance_z: path_z,
             path_distance_ab: path_ab,
             path_error,
-            command: out.command,
-            command_applied: applied,
+            command: self.plant.drive_command(&out.command),
+            command_applied: self.plant.drive_command(&applied),
             tracking_error: d.error.tracking,
             contour_error: d.error.contour,
             leg_position_error: d.leg_position_error,
