@@ -337,3 +337,65 @@ fn f32_dynamics_track_f64() {
     eprintln!("f32 dynamics: Newton-Euler {worst_ne:e}, virtual work {worst_vw:e}, forward {worst_fd:e} (relative)");
     assert!(worst_ne <= 1e-5 && worst_vw <= 1e-5 && worst_fd <= 1e-4);
 }
+
+/// Differences of near-equal lengths: the leg contour error
+/// `IK(q_a + E_c) − L` (3.14) subtracts two ~0.3 m lengths to get a few µm.
+/// In f32 its error is absolute, a few ulps of the lengths (ulp 3e-8 m at
+/// 0.3 m) — 30× below the 1 µm scale the measurement already carries — not
+/// relative to the small difference; no reformulation is needed for it.
+#[test]
+fn f32_leg_contour_error_carries_an_absolute_error_of_a_few_length_ulps() {
+    use rps3_core::control::leg_contour_error;
+    let m64 = Machine::thesis();
+    let m32: Machine<f32> = m64.cast();
+    let mut r = rng(41);
+    let ulp = f64::from(f32::EPSILON) * 0.35;
+    let mut worst: f64 = 0.0;
+    for k in 0..2000 {
+        let q = random_feasible_pose(&m64, &mut r);
+        // Contour errors of 1–10 µm (rad at the 0.1 m arm), measured lengths
+        // a few µm off the pose's own.
+        let s = 1e-6 * (1.0 + (k % 10) as f64);
+        let e_c = Vector3::new(s, -0.5 * s * 10.0, 0.3 * s * 10.0);
+        let measured = leg_lengths(&m64, &q).map(|l| l + 2e-6);
+        let e64 = leg_contour_error(&ThesisModel, &m64, &q, &e_c, &measured).unwrap();
+        let e32 = leg_contour_error(
+            &ThesisModel,
+            &m32,
+            &q.cast(),
+            &e_c.map(|x| x as f32),
+            &measured.cast(),
+        )
+        .unwrap()
+        .map(f64::from);
+        worst = worst.max((e32 - e64).amax());
+    }
+    assert!(worst < 4.0 * ulp, "{worst:e} m against ulp {ulp:e} m");
+}
+
+/// Integrators: the PID's integral in f32 sums increments of ~1e-6 into a
+/// value of ~1e-3; each sum rounds by half an ulp of the integral. Fed the
+/// same error sequence open loop (no feedback to correct it: the worst
+/// case) for 100 000 cycles, 100 s at 1 kHz, f32 stays within a tenth of a
+/// µm of f64 — below the scale's resolution, so a plain sum suffices (a
+/// closed loop also removes the drift it sees).
+#[test]
+fn f32_integrators_drift_below_the_scale_resolution_over_100_s() {
+    use rps3_core::control::{IncrementalPid, PidGains};
+    let s = rps3_sim::actuator::metres_per_control_unit();
+    let g64 = rps3_sim::presets::TABLE_3_1_CCS
+        .position
+        .with_output_scale(s);
+    let g32: PidGains<f32> = g64.cast();
+    let (mut p64, mut p32) = (IncrementalPid::<f64>::new(), IncrementalPid::<f32>::new());
+    let mut r = rng(43);
+    let mut worst: f64 = 0.0;
+    for k in 0..100_000 {
+        // A µm-scale error with a slow bias, as a tracking error has.
+        let e = 2e-6 * (k as f64 * 1e-3).sin() + rand::Rng::random_range(&mut r, -1e-6..1e-6);
+        let u64 = p64.step(&g64, e, 0.0, 1e-3);
+        let u32 = p32.step(&g32, e as f32, 0.0, 1e-3);
+        worst = worst.max((f64::from(u32) - u64).abs());
+    }
+    assert!(worst < 1e-7, "{worst:e} m");
+}
