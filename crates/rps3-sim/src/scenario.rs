@@ -32,8 +32,8 @@ use crate::actuator::{
 };
 use crate::presets;
 use crate::sim::{
-    ArxPlant, InPrecision, RigPlant, RigidBodyPlant, RigidPlantOptions, RunSummary, Sensor,
-    SimulationOptions, Simulator, Sink,
+    ArxPlant, CardFeed, CardFeedOptions, InPrecision, RigPlant, RigidBodyPlant, RigidPlantOptions,
+    RunSummary, Sensor, SimulationOptions, Simulator, Sink,
 };
 use crate::trajectory::{ThesisTrajectory, Trajectory};
 use core::str::FromStr;
@@ -569,7 +569,7 @@ pub struct Scenario<T> {
     /// bandwidth to it, [`PositionConfig::told_delay`]).
     pub tell_delay: bool,
     /// CCPM on the rig plant: feed the precompensated target to the card,
-    /// not only the reference ([`PositionConfig::feed_precompensation`]).
+    /// not only the reference ([`CardFeedOptions::precompensation`]).
     pub feed_precompensation: bool,
     /// The environment (hybrid laws only).
     pub contact: Option<ContactSpec>,
@@ -1445,17 +1445,23 @@ impl<T: Trajectory> Scenario<T> {
                 cfg.anti_windup = self.anti_windup;
                 match self.plant {
                     PlantSpec::Rig { params } => {
-                        // The card takes leg targets: the feedback laws'
-                        // output is an offset on the fed-forward target.
-                        cfg.reference_feedforward = true;
-                        cfg.feed_precompensation = self.feed_precompensation;
-                        cfg.feed_point_period = params.card.point_period;
-                        // The card moves to each point itself; only the
-                        // law's corrections wait a command period.
-                        if params.card.point_period > 0.0 {
-                            cfg.feed_lead = params.card.command_period;
-                        }
-                        self.run_position(cfg, RigPlant::new(params, self.dt)?, options, sink)
+                        // The card takes leg targets: the PC feeds it the
+                        // planned points, and the feedback laws' output is
+                        // an offset on them. The card moves to each point
+                        // itself; only the law's corrections wait a command
+                        // period.
+                        let card = CardFeedOptions {
+                            point_period: params.card.point_period,
+                            lead: if params.card.point_period > 0.0 {
+                                params.card.command_period
+                            } else {
+                                0.0
+                            },
+                            precompensation: self.feed_precompensation,
+                            open_loop: law == PositionLaw::OpenLoop,
+                        };
+                        let plant = RigPlant::new(params, self.dt)?;
+                        self.run_on_card(cfg, card, plant, options, sink)
                     }
                     PlantSpec::Arx { legs } => {
                         self.run_position(cfg, ArxPlant::new(legs, self.dt)?, options, sink)
@@ -1540,6 +1546,30 @@ impl<T: Trajectory> Scenario<T> {
             options,
             sink
         )
+    }
+
+    /// A position law on the rig's card, fed the planned points
+    /// ([`CardFeed`], in f64 as the PC did, around the law in its precision).
+    fn run_on_card<S: Sink + ?Sized>(
+        &self,
+        cfg: PositionConfig,
+        card: CardFeedOptions,
+        plant: RigPlant,
+        options: SimulationOptions,
+        sink: &mut S,
+    ) -> Result<RunSummary> {
+        let model = self.model;
+        match self.precision {
+            Precision::F64 => {
+                let c = CardFeed::new(PositionController::new(model, cfg)?, card, self.dt);
+                self.simulate(model, c, plant, options, sink)
+            }
+            Precision::F32 => {
+                let c = PositionController::new(model, cfg.cast::<f32>())?;
+                let c = CardFeed::new(InPrecision::new(c, &self.machine, self.dt)?, card, self.dt);
+                self.simulate(model, c, plant, options, sink)
+            }
+        }
     }
 
     /// One run of controller `c` (built for this scenario) on `plant`.

@@ -88,7 +88,7 @@ use nalgebra::Vector3;
 /// Which position law runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum PositionLaw {
-    /// Reference displacement over the leg's DC gain, no feedback.
+    /// The reference's leg displacement from the start, no feedback.
     OpenLoop,
     /// Independent PID per leg (Fig. 4.16).
     Uncoupled,
@@ -212,27 +212,6 @@ pub struct PositionConfig<T: Real = f64> {
     /// the contour error d periods ahead was tried first and made the margin
     /// worse.)
     pub told_delay: u32,
-    /// Feed the reference's displacement forward into
-    /// the feedback laws' command (position-input actuators such as the rig's
-    /// card); default off.
-    pub reference_feedforward: bool,
-    /// With [`Self::reference_feedforward`], CCPM: feed its precompensated
-    /// target `L_f` forward instead of the reference. Default off: the card
-    /// gets the planned trajectory and the control signal only, and the
-    /// precompensation acts through the position PID's error `L_f − L`
-    /// (3.23)–(3.24), as the thesis's experiment steps run it (§4.4, steps 2,
-    /// 5, 9–10). On, the precompensation reaches the card at once as well.
-    pub feed_precompensation: bool,
-    /// The feed's point period, s: with a positive period the fed-forward
-    /// reference is the reference sampled at that period and reached one
-    /// period later (linear in between), as the thesis's PC fed its card
-    /// planned points; 0: the reference itself (default).
-    pub feed_point_period: T,
-    /// How far ahead of the point feed the law's command must run, s: the
-    /// latency of the command path (the rig card's command period) that the
-    /// card's own point moves do not see. Within a point period the feed is
-    /// extrapolated linearly by it. 0 (default): none.
-    pub feed_lead: T,
 }
 
 impl PositionConfig {
@@ -259,10 +238,6 @@ impl PositionConfig {
             projection: true,
             jacobian: JacobianForm::Exact,
             told_delay: 0,
-            reference_feedforward: false,
-            feed_precompensation: false,
-            feed_point_period: 0.0,
-            feed_lead: 0.0,
         }
     }
 
@@ -294,10 +269,6 @@ impl_cast!(PositionConfig {
     projection: copy,
     jacobian: copy,
     told_delay: copy,
-    reference_feedforward: copy,
-    feed_precompensation: copy,
-    feed_point_period: scalar,
-    feed_lead: scalar,
 });
 
 impl<T: Real> PositionConfig<T> {
@@ -335,20 +306,6 @@ pub struct PositionControl<T: Real = f64> {
     pub jacobian: JacobianForm,
     /// CCPM: the command delay it is told, periods.
     pub told_delay: u32,
-    /// Add the target's displacement from the start, times the open-loop
-    /// gain, to the feedback laws' command: for an actuator that takes a
-    /// position (the rig's card), the law's output is then an offset on the
-    /// next commanded position.
-    pub reference_feedforward: bool,
-    /// CCPM: feed the precompensated target forward, not the reference.
-    pub feed_precompensation: bool,
-    /// The feed's point period, s (0: none).
-    pub feed_point_period: T,
-    /// The command-path latency the feed runs ahead of, s.
-    pub feed_lead: T,
-    /// The last two planned points and when the newer one was taken.
-    feed_points: [LegLengths<T>; 2],
-    feed_time: T,
     position_pid: [IncrementalPid<T>; 3],
     contour_pid: [IncrementalPid<T>; 3],
     start_lengths: LegLengths<T>,
@@ -367,12 +324,6 @@ impl<T: Real> PositionControl<T> {
             projection: config.projection,
             jacobian: config.jacobian,
             told_delay: config.told_delay,
-            reference_feedforward: config.reference_feedforward,
-            feed_precompensation: config.feed_precompensation,
-            feed_point_period: config.feed_point_period,
-            feed_lead: config.feed_lead,
-            feed_points: [LegLengths::default(); 2],
-            feed_time: T::of(f64::NEG_INFINITY),
             position_pid: [IncrementalPid::new(); 3],
             contour_pid: [IncrementalPid::new(); 3],
             start_lengths: LegLengths::default(),
@@ -417,8 +368,6 @@ impl<T: Real> Law<T> for PositionControl<T> {
         self.position_pid = [IncrementalPid::new(); 3];
         self.contour_pid = [IncrementalPid::new(); 3];
         self.start_lengths = *start_lengths;
-        self.feed_points = [*start_lengths; 2];
-        self.feed_time = T::of(f64::NEG_INFINITY);
         self.contour_integral = Vector3::zeros();
         self.offset = Vector3::zeros();
     }
@@ -492,75 +441,31 @@ impl<T: Real> Law<T> for PositionControl<T> {
             saturated |= clamp_to_stroke(machine, &mut target);
         }
         diag.lengths_target = target;
-        // The fed-forward reference: the reference itself, or the planned
-        // points one point period late, linear in between.
-        let feed = if self.feed_point_period > T::zero() {
-            let period = self.feed_point_period;
-            if input.time >= self.feed_time + period - T::of(1e-9) * period {
-                self.feed_points = [self.feed_points[1], l_ref];
-                self.feed_time = if self.feed_time.is_finite() {
-                    self.feed_time + period
-                } else {
-                    input.time
-                };
-            }
-            let lead = self.feed_lead.clamp(T::zero(), period);
-            let s = ((input.time + lead - self.feed_time) / period)
-                .clamp(T::zero(), T::one() + lead / period);
-            let [a, b] = self.feed_points;
-            a + (b.as_vector() - a.as_vector()) * s
-        } else {
-            l_ref
-        };
         let (law, start) = (self.law, self.start_lengths.to_vector());
-        let (feedforward, feed_precompensation) =
-            (self.reference_feedforward, self.feed_precompensation);
         let (target, measured) = (target.to_vector(), measured.to_vector());
-        let (feed, l_ref) = (feed.to_vector(), l_ref.to_vector());
+        let l_ref = l_ref.to_vector();
         // One leg's command, from that leg's components: three calls of
         // straight-line code, as the thesis's per-leg loops are.
         let leg = |pid: &mut IncrementalPid<T>,
                    contour_pid: &mut IncrementalPid<T>,
-                   [target, measured, feed, start, l_ref, rate, e_rl]: [T; 7]| {
+                   [target, measured, start, l_ref, rate, e_rl]: [T; 6]| {
             let e = target - measured;
-            let mut u = match law {
-                PositionLaw::OpenLoop => feed - start,
+            let u = match law {
+                PositionLaw::OpenLoop => l_ref - start,
                 PositionLaw::Uncoupled => pid.step(&g.position, e, rate, dt),
                 PositionLaw::Ccs | PositionLaw::Ccpm => {
                     pid.step(&g.position, e, rate, dt)
                         + contour_pid.step(&g.contour, e_rl, T::zero(), dt)
                 }
             };
-            if feedforward && law != PositionLaw::OpenLoop {
-                // The planned feed; CCPM's precompensation (target − reference)
-                // with it only when told to (else it acts through `e` alone).
-                let fed = if feed_precompensation {
-                    feed + (target - l_ref)
-                } else {
-                    feed
-                };
-                u += fed - start;
-            }
             (u, pid.saturated || contour_pid.saturated)
         };
         let [p1, p2, p3] = &mut self.position_pid;
         let [c1, c2, c3] = &mut self.contour_pid;
         let (r, c) = (leg_rate_ref, e_rl);
-        let (x, s1) = leg(
-            p1,
-            c1,
-            [target.x, measured.x, feed.x, start.x, l_ref.x, r.x, c.x],
-        );
-        let (y, s2) = leg(
-            p2,
-            c2,
-            [target.y, measured.y, feed.y, start.y, l_ref.y, r.y, c.y],
-        );
-        let (z, s3) = leg(
-            p3,
-            c3,
-            [target.z, measured.z, feed.z, start.z, l_ref.z, r.z, c.z],
-        );
+        let (x, s1) = leg(p1, c1, [target.x, measured.x, start.x, l_ref.x, r.x, c.x]);
+        let (y, s2) = leg(p2, c2, [target.y, measured.y, start.y, l_ref.y, r.y, c.y]);
+        let (z, s3) = leg(p3, c3, [target.z, measured.z, start.z, l_ref.z, r.z, c.z]);
         saturated |= s1 || s2 || s3;
         let u = Vector3::new(x, y, z);
         Ok(LawCommand {

@@ -8,11 +8,13 @@
 //!
 //! * [`plant`]: the plant interface and the ARX leg plant (3.26).
 //! * [`rig`]: the thesis's rig: card pulse trains and position-mode drives.
+//! * [`card`]: what the PC fed the rig's card beside the law's output.
 //! * [`rigid`]: the rigid-body plant with ideal or motor/ball-screw drive and contact.
 //! * [`sensor`]: optical-scale quantization and seeded measurement noise.
 //! * [`simulator`]: the loop.
 //! * [`metrics`]: IAE as the thesis defines it, plus max and RMS.
 
+pub mod card;
 pub mod metrics;
 pub mod plant;
 pub mod precision;
@@ -22,6 +24,7 @@ pub mod sensor;
 pub mod simulator;
 pub mod sink;
 
+pub use card::{CardFeed, CardFeedOptions};
 pub use metrics::{IaeAccumulator, IaeSummary};
 pub use plant::{ArxPlant, Plant};
 pub use precision::InPrecision;

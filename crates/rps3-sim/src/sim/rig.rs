@@ -19,9 +19,9 @@
 //! The scale (1 µm, read no faster than every 10 ms) is the sensor's part
 //! (`quantization`, `read_period`). What the controller's command means
 //! here: a leg target, m from the start length, which the card takes in
-//! whole pulses (the command over `pulse`; the position laws'
-//! `reference_feedforward` adds the reference to their correction, so the
-//! correction is an offset on the next commanded position).
+//! whole pulses (the command over `pulse`; in a scenario the card is fed
+//! the planned points beside the law's correction, [`super::CardFeed`], so
+//! the correction is an offset on the next commanded position).
 //!
 //! ```
 //! use nalgebra::Vector3;
