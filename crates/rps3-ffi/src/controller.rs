@@ -112,6 +112,8 @@ pub struct Rps3Cycle {
 #[derive(Clone, Copy, Debug)]
 pub struct JointFedController {
     inner: JointFed<PositionController<AnyModel>, AnyModel>,
+    /// The identified legs' m per control unit: the command's conversion.
+    metres_per_unit: f64,
 }
 
 fn fault_code(cause: FaultCause) -> i32 {
@@ -136,14 +138,16 @@ impl JointFedController {
         };
         // Gains and clamp in the identified legs' control units, converted
         // once into the laws' own (m per m, m); the command back on output.
+        let metres_per_unit = metres_per_control_unit();
         let mut pc = presets::position_config(law, config.gains.gains());
         pc.dt = config.period;
-        pc.max_command = config.max_command * metres_per_control_unit();
+        pc.max_command = config.max_command * metres_per_unit;
         pc.validate().map_err(|e| code(&e))?;
         let controller = PositionController::new(model, pc).map_err(|e| code(&e))?;
         let forward = controller.config.forward;
         Ok(Self {
             inner: JointFed::new(machine, model, controller, config.period, forward),
+            metres_per_unit,
         })
     }
 
@@ -167,7 +171,7 @@ impl JointFedController {
             fault: out.fault.map_or(0, |f| fault_code(f.cause)),
             saturated: i32::from(out.saturated),
             fk_iterations: d.fk_iterations,
-            command: (out.command / metres_per_control_unit()).into(),
+            command: (out.command / self.metres_per_unit).into(),
             reference: Rps3Pose::of(&self.inner.reference()),
             pose: Rps3Pose::of(&d.pose),
             tracking_error: d.error.tracking.into(),

@@ -512,14 +512,22 @@ impl Default for ContactSpec {
 
 /// Build a controller with `$new(model, config)` in the scenario's
 /// precision (f32: the config cast once, the controller inside
-/// [`InPrecision`]) and run it on `$plant`.
+/// [`InPrecision`]), optionally wrapped in f64 by `$wrap` (a closure, pasted
+/// into each arm so that it takes that arm's controller type), and run it
+/// on `$plant`.
 macro_rules! in_precision {
     ($s:ident, $new:path, $model:expr, $cfg:expr, $plant:expr, $options:expr, $sink:expr) => {
+        in_precision!($s, $new, $model, $cfg, $plant, $options, $sink, |c| c)
+    };
+    ($s:ident, $new:path, $model:expr, $cfg:expr, $plant:expr, $options:expr, $sink:expr, $wrap:expr) => {
         match $s.precision {
-            Precision::F64 => $s.simulate($model, $new($model, $cfg)?, $plant, $options, $sink),
+            Precision::F64 => {
+                let c = ($wrap)($new($model, $cfg)?);
+                $s.simulate($model, c, $plant, $options, $sink)
+            }
             Precision::F32 => {
                 let c = InPrecision::new($new($model, $cfg.cast::<f32>())?, &$s.machine, $s.dt)?;
-                $s.simulate($model, c, $plant, $options, $sink)
+                $s.simulate($model, ($wrap)(c), $plant, $options, $sink)
             }
         }
     };
@@ -1558,18 +1566,16 @@ impl<T: Trajectory> Scenario<T> {
         options: SimulationOptions,
         sink: &mut S,
     ) -> Result<RunSummary> {
-        let model = self.model;
-        match self.precision {
-            Precision::F64 => {
-                let c = CardFeed::new(PositionController::new(model, cfg)?, card, self.dt);
-                self.simulate(model, c, plant, options, sink)
-            }
-            Precision::F32 => {
-                let c = PositionController::new(model, cfg.cast::<f32>())?;
-                let c = CardFeed::new(InPrecision::new(c, &self.machine, self.dt)?, card, self.dt);
-                self.simulate(model, c, plant, options, sink)
-            }
-        }
+        in_precision!(
+            self,
+            PositionController::new,
+            self.model,
+            cfg,
+            plant,
+            options,
+            sink,
+            |c| CardFeed::new(c, card, self.dt)
+        )
     }
 
     /// One run of controller `c` (built for this scenario) on `plant`.

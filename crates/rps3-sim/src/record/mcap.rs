@@ -436,19 +436,19 @@ impl<W: Write + Seek> McapRecorder<W> {
         b.push_str(",\"frame_id\":\"base\",\"id\":\"legs\",\"lifetime\":{\"sec\":0,\"nsec\":0},\"frame_locked\":false,\"metadata\":[],\"arrows\":[],\"cubes\":[],\"spheres\":[],\"lines\":[],\"triangles\":[],\"texts\":[],\"models\":[],\"cylinders\":[");
         let lower_len = 0.6 * m.limits.stroke.min;
         let upper_len = 0.6 * m.limits.stroke.min;
-        for i in 0..3 {
-            let n = geo.unit[i];
+        let legs = (geo.unit.iter().zip(&m.base_joint)).zip(geo.ball_joints());
+        for (i, ((&n, base), ball)) in legs.enumerate() {
             let q = UnitQuaternion::rotation_between(&Vector3::z(), &n)
                 .unwrap_or_else(UnitQuaternion::identity);
             let bodies = [
                 (
-                    m.base_joint[i] + n * (lower_len / 2.0),
+                    base + n * (lower_len / 2.0),
                     lower_len,
                     0.032,
                     [0.85, 0.55, 0.2],
                 ),
                 (
-                    geo.ball_joints()[i] - n * (upper_len / 2.0),
+                    ball - n * (upper_len / 2.0),
                     upper_len,
                     0.018,
                     [0.8, 0.8, 0.82],
