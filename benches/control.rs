@@ -244,7 +244,6 @@ fn runs(c: &mut Criterion) {
 fn rig_runs(c: &mut Criterion) {
     use rps3_core::kinematics::LegLengths;
     use rps3_sim::machine_file::from_toml;
-    use rps3_sim::scenario::OptionValue;
     use rps3_sim::sim::{Plant, RigPlant};
     let text = include_str!("../machines/thesis.toml");
     let Ok(description) = from_toml(text) else {
@@ -289,14 +288,12 @@ fn rig_runs(c: &mut Criterion) {
         ("ccpm_thesis_arx", LawKind::CcpmThesis, false),
     ] {
         let mut s = Scenario::thesis_run(ThesisTrajectory::Trajectory2, law);
-        (s.machine, s.rig) = (machine, Some(params));
-        let ok = s
-            .set_option("quantization", OptionValue::Number(1e-6))
-            .is_ok()
-            && s.set_option("read_period", OptionValue::Number(0.01))
-                .is_ok()
-            && (!rig || s.set_option("plant", OptionValue::Text("rig")).is_ok());
-        if ok {
+        s.machine = machine;
+        s.sensor.resolution = Some(1e-6);
+        if rig {
+            s.plant = rps3_sim::scenario::PlantSpec::Rig { params };
+        }
+        if s.validate().is_ok() {
             g.bench_function(name, |b| {
                 b.iter(|| {
                     let mut iae = IaeAccumulator::new();

@@ -36,7 +36,7 @@ def main() -> int:
     # Interleaved, so that a slow spell of the shared machine hits all three alike.
     rust_t, one_t, two_t = [], [], []
     for _ in range(REPEATS):
-        rust_t.append(_rps3._time_run(s.machine, s.trajectory._native, s.controller, s.dt, None, {}, RUNS))
+        rust_t.append(_rps3._time_run(s.machine, s.trajectory._native, s._settings, RUNS))
         one_t.append(per_run_sweep(1))
         two_t.append(per_run_sweep(2))
     rust, one, two = (statistics.median(x) for x in (rust_t, one_t, two_t))
@@ -72,7 +72,7 @@ def _median(f, n: int = 9) -> float:
 
 def overhead() -> list:
     s = rps3.Scenario(SCENARIO["trajectory"], SCENARIO["controller"], dt=SCENARIO["dt"])
-    rec = _rps3._time_run(s.machine, s.trajectory._native, s.controller, s.dt, None, {}, 9, True)
+    rec = _rps3._time_run(s.machine, s.trajectory._native, s._settings, 9, True)
     sim = _median(lambda: rps3.simulate(SCENARIO["trajectory"], SCENARIO["controller"], dt=SCENARIO["dt"]))
     return ["## simulate overhead", "",
             "`rps3.simulate(\"trajectory2\", \"ccpm\", dt=1e-3)` (checks, the run, numpy arrays, the true full "

@@ -4,7 +4,7 @@
 //! callgrind with N = 0 and N = 20000 and reports instructions per cycle — a
 //! count that, unlike time, does not depend on what else the machine runs.
 //!
-//! Run: `cargo run --release -p rps3-core --example cycle_count -- ccpm 1000`
+//! Run: `cargo run --release -p rps3-sim --example cycle_count -- ccpm 1000`
 use nalgebra::Vector3;
 use rps3_core::control::{
     ComputedTorqueController, Controller, ForceConfig, ForceLaw, ForceProfile, HybridConfig,

@@ -1,7 +1,7 @@
 //! Hybrid position/force control pressing on an elastic surface while the
 //! platform tilts around trajectory 2's circle.
 //!
-//! Run: `cargo run --release -p rps3-core --example hybrid_contact`
+//! Run: `cargo run --release -p rps3-sim --example hybrid_contact`
 use rps3_core::control::{ForceProfile, HybridConfig, HybridController, HybridGains};
 use rps3_core::dynamics::ContactSurface;
 use rps3_core::kinematics::{pose_z_axis, ThesisModel};

@@ -1,7 +1,7 @@
 //! A first look at the machine from Rust: the thesis's kinematics example,
 //! forward kinematics, both dynamics formulations and the workspace.
 //!
-//! Run: `cargo run --release -p rps3-core --example study`
+//! Run: `cargo run --release -p rps3-sim --example study`
 use core::f64::consts::PI;
 use nalgebra::Vector3;
 use rps3_core::dynamics::{newton_euler, virtual_work, Wrench};

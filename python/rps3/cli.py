@@ -38,8 +38,26 @@ def _simulate(args: argparse.Namespace) -> int:
         figure_path(args.out)
     if args.mcap:
         output_path(args.mcap, "--mcap")
+    from . import _rps3
+    from .simulation import Scenario
+
     traj = Trajectory.from_gcode_file(args.gcode) if args.gcode else args.trajectory
-    run = simulate(traj, args.controller, dt=args.dt, **({"mcap": args.mcap} if args.mcap else {}))
+    # One set of names: the scenario file, then --set, then the flags.
+    settings = _rps3.Settings({})
+    if args.scenario:
+        with open(args.scenario, encoding="utf-8") as f:
+            settings = _rps3.Settings.from_toml(f.read())
+    settings = settings.merged(_rps3.Settings.from_assignments(args.set or []))
+    flags = {k: v for k, v in (("controller", args.controller), ("dt", args.dt), ("preset", args.preset))
+             if v is not None}
+    settings = settings.merged(_rps3.Settings(flags)).to_dict()
+    if args.gcode:
+        settings.pop("trajectory", None)
+    machine = Machine.from_file(args.machine) if args.machine else None
+    scenario = Scenario._from_settings(settings, traj, machine, {"mcap": args.mcap} if args.mcap else {})
+    if args.save_scenario:
+        scenario.to_file(args.save_scenario)
+    run = scenario.run()
     print(f"{run!r}")
     if run.metric_cycles:
         iae = run.iae("thesis")
@@ -131,11 +149,18 @@ def main(argv: Optional[List[str]] = None) -> int:
     r.add_argument("--no-mcap", action="store_true", help="skip the MCAP logs")
     r.set_defaults(func=_report)
     s = sub.add_parser("simulate", help="one closed-loop run")
-    which = s.add_mutually_exclusive_group(required=True)
+    which = s.add_mutually_exclusive_group()
     which.add_argument("--trajectory", choices=TRAJECTORIES)
     which.add_argument("--gcode", metavar="PROGRAM", help="plan this G-code file (Z A B F) and run it")
-    s.add_argument("--controller", required=True, choices=CONTROLLERS)
-    s.add_argument("--dt", type=float, default=0.01, help="control period, s")
+    s.add_argument("--controller", choices=CONTROLLERS, help="the controller (or the scenario file's)")
+    s.add_argument("--dt", type=float, help="control period, s (default: the scenario file's, else 0.01)")
+    s.add_argument("--scenario", metavar="FILE", help="a scenario file (TOML, the settings' names, format = 1)")
+    s.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="one setting (repeatable; the names of rps3.Scenario.names(), gains as gains.kp=…)")
+    s.add_argument("--preset", choices=TRAJECTORIES,
+                   help="start from this thesis trajectory's table of gains (needed for --gcode without gains)")
+    s.add_argument("--machine", metavar="FILE", help="a machine description file (machines/thesis.toml)")
+    s.add_argument("--save-scenario", metavar="FILE", help="write the run's scenario file")
     s.add_argument("--out", help="write the error figure to this PNG")
     s.add_argument("--mcap", help="write the run to this MCAP file")
     s.set_defaults(func=_simulate)
@@ -183,7 +208,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     args = p.parse_args(argv)
     try:
         return int(args.func(args))
-    except (Rps3Error, OSError, LinuxCNCError) as exc:
+    except (Rps3Error, TypeError, OSError, LinuxCNCError) as exc:
         # A user error (bad input, an unwritable path, a full disk): one line,
         # exit code 2 — as argparse does for bad arguments.
         print(f"rps3 {args.command}: {_one_line(exc)}", file=sys.stderr)

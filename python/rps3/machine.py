@@ -115,6 +115,16 @@ class Machine(_rps3.Machine):
         # description file text, which round-trips exactly.
         return (_from_description, (self._to_toml(), self.model))
 
+    def with_rig(self, rig: Optional[Dict[str, Any]] = None) -> "Machine":
+        """This machine with the identified drive chain ``rig`` (a dict with
+        the keys of ``parameters()["rig"]``; keys left out keep this
+        machine's values, and a machine without one needs them all) — or
+        without one (``rig=None``). Checked as a description file's ``[rig]``
+        group is."""
+        if rig is not None and not isinstance(rig, dict):
+            raise TypeError(f"rig must be a dict or None, got {type(rig).__name__}")
+        return _from_description(self._with_rig(rig)._to_toml(), self.model)
+
     @property
     def model(self) -> str:
         """Kinematic model: "thesis" or "exact"."""
@@ -292,10 +302,6 @@ class Machine(_rps3.Machine):
         out = self._energy(q2, qd2)
         return out[0] if single else out
 
-    def home_pose(self) -> np.ndarray:
-        """Middle of the workspace, (z_mid, 0, 0)."""
-        zr = self.z_range
-        return np.array([0.5 * (zr[0] + zr[1]), 0.0, 0.0])
 
 
 def _from_description(text: str, model: str) -> Machine:

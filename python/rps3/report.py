@@ -260,7 +260,7 @@ class _Study:
         fig = os.path.join(self.out, "figures", "gcode_leg_speeds.png")
         plots.plot_leg_speeds(t, rates, limit, path=fig, title="engraving.ngc — planned leg speeds")
         self.files.append(fig)
-        run = self.sim("gcode", traj, "ccpm", figures=False)
+        run = self.sim("gcode", traj, "ccpm", figures=False, preset="trajectory2")
         iae = run.iae("thesis")
         self.md.append("\n## G-code — an engraving-like program through CCPM\n")
         self.md.append("`engraving.ngc` (in this folder): Z plunges at 120 mm/min, A/B strokes at 6000 °/min (faster than the tilt and leg limits allow: the planner slows them) "
@@ -269,7 +269,9 @@ class _Study:
                        "figure `figures/gcode_leg_speeds.png` shows the planned leg speeds against the drive "
                        "limit (speeds from the exact Jacobian on the planned samples, not from the planner). These "
                        "strokes are short: the acceleration limits (a share of the leg's 0.5 m/s², kept so two "
-                       "blended moves add up within it) bound them as triangles well below the speed limit.\n")
+                       "blended moves add up within it) bound them as triangles well below the speed limit. "
+                       "A program has no thesis table of gains: CCPM runs with trajectory 2's "
+                       "(`preset=\"trajectory2\"`).\n")
         self.md.append("| duration (s) | max leg speed (mm/s) | limit (mm/s) | CCPM path α+β IAE (rad) | CCPM tracking z (mm) |")
         self.md.append("|---|---|---|---|---|")
         self.md.append(f"| {traj.duration:.3f} | {np.max(np.abs(rates)) * 1e3:.2f} | {limit * 1e3:.2f} | "

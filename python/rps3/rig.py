@@ -106,47 +106,37 @@ STEP_WEIGHTS = np.array([1.0, 0.1, 0.1, 0.0])
 BOUNDS = (np.array([0.0] * 3 + [2.0] * 3 + [0.3] * 3), np.array([0.3] * 3 + [1000.0] * 3 + [3.0] * 3))
 
 
-def rig_text(delay: Sequence[float], frequency: Sequence[float], damping: Sequence[float],
-             reading: str = READING, card: Optional[Dict[str, float]] = None) -> str:
-    """A ``[rig]`` group for a machine description file: the card of
-    ``reading`` (see :data:`READINGS`), or ``card`` if given."""
+def rig_parameters(delay: Sequence[float], frequency: Sequence[float], damping: Sequence[float],
+                   reading: str = READING, card: Optional[Dict[str, float]] = None) -> Dict[str, Any]:
+    """A machine's identified drive chain (``Machine.with_rig``): the three
+    legs' delay, frequency and damping on the card of ``reading`` (see
+    :data:`READINGS`), or on ``card`` if given."""
     card = card or READINGS[reading]
-    f = lambda v: "[" + ", ".join(repr(float(x)) for x in v) + "]"  # noqa: E731
-    return ("\n[rig]\n"
-            f"command_period = {card['command_period']!r}\npoint_period = {card['point_period']!r}\n"
-            f"pulse = {card['pulse']!r}\nmax_pulse_rate = {card['max_pulse_rate']!r}\n"
-            f"delay = {f(delay)}\nfrequency = {f(frequency)}\ndamping = {f(damping)}\nsubstep = {SUBSTEP!r}\n")
-
-
-def _base_text() -> str:
-    """The thesis machine's description without any [rig] group."""
-    text = open(THESIS_MACHINE_FILE, encoding="utf-8").read()
-    return text.split("\n[rig]")[0].rstrip("\n") + "\n"
+    return dict(card, delay=[float(x) for x in delay], frequency=[float(x) for x in frequency],
+                damping=[float(x) for x in damping], substep=SUBSTEP)
 
 
 def machine(params: Optional[np.ndarray] = None, reading: str = READING) -> Machine:
     """The thesis machine with rig parameters ``params`` (τ₁₋₃, ω₁₋₃, ζ₁₋₃)
     under ``reading``; None: the identified ones, from the shipped machine
     description file."""
+    shipped = Machine.from_file(THESIS_MACHINE_FILE)
     if params is None:
-        return Machine.from_file(THESIS_MACHINE_FILE)
+        return shipped
     p = np.asarray(params, dtype=float)
-    return Machine(description=_base_text() + rig_text(p[0:3], p[3:6], p[6:9], reading))
+    return shipped.with_rig(rig_parameters(p[0:3], p[3:6], p[6:9], reading))
 
 
 def with_card(m: Machine, **card: float) -> Machine:
     """``m`` with some of its card's settings (``command_period``,
     ``point_period``, ``pulse``, ``max_pulse_rate``) changed, its drives and
     everything else kept."""
-    r = m.rig
-    if r is None:
+    if m.rig is None:
         raise ValueError("with_card: the machine has no [rig] group")
     unknown = set(card) - set(READINGS[READING])
     if unknown:
         raise ValueError(f"with_card: no card setting {sorted(unknown)[0]!r}")
-    settings = {k: float(card.get(k, r[k])) for k in READINGS[READING]}
-    base = m._to_toml().split("\n[rig]")[0].rstrip("\n") + "\n"
-    return Machine(model=m.model, description=base + rig_text(r["delay"], r["frequency"], r["damping"], card=settings))
+    return m.with_rig({k: float(v) for k, v in card.items()})
 
 
 # -- measures ------------------------------------------------------------------

@@ -21,6 +21,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from . import _rps3
 from ._io import atomic, write_text
 from ._rps3 import ArgumentError
 from .margins import judge
@@ -35,12 +36,13 @@ TOLERANCE = 2.0
 
 def gain_pair(controller: str) -> Tuple[str, str]:
     """The two gains the map spans for ``controller``."""
-    if controller.startswith("fc") or controller.startswith("hybrid"):
-        return ("kv", "kp") if not controller.startswith("hybrid") else ("contour_kp", "contour_ki")
-    if "ccpm" in controller:
-        return ("precomp_kp", "precomp_ki")
-    if controller == "ccs":
+    law = _rps3._law(controller)
+    if law["family"] == "force":
+        return ("kv", "kp")
+    if law["family"] == "hybrid" or law["law"] == "ccs":
         return ("contour_kp", "contour_ki")
+    if law["law"] == "ccpm":
+        return ("precomp_kp", "precomp_ki")
     return ("kp", "ki")
 
 
@@ -64,7 +66,7 @@ def monte_carlo(trajectory: str, controller: str, samples: int = 100, dt: float 
     friction 0–10 N·s/m (force laws). One dict per draw: the draw and its
     judgement."""
     rng = random.Random(seed)
-    force = controller.startswith(("fc", "hybrid"))
+    force = _rps3._law(controller)["family"] != "position"
     draws = []
     for i in range(samples):
         d: Dict[str, Any] = {"noise_std": rng.uniform(0, 5e-6), "seed": i}

@@ -31,11 +31,30 @@ def _as_trajectory(t: Union[str, Trajectory]) -> Trajectory:
 
 
 def preset(trajectory: Union[str, Trajectory], controller: str) -> Dict[str, Any]:
-    """The gains :func:`simulate` uses for ``gains=None`` (SI), with the thesis
-    table they come from under ``"table"``. Position PID and contour-PI gains
-    are per metre (the thesis's per-mm gains × 1000); force-control gains are
-    per second powers and carry over unchanged."""
+    """The gains of the thesis's table for a thesis ``trajectory`` and
+    ``controller`` (SI) — what :func:`simulate` runs with on that trajectory
+    for ``gains=None``, or on any trajectory with ``preset=`` its name —, with
+    the table they come from under ``"table"``. Position PID and contour-PI
+    gains are in the drive's unit per metre (the thesis's per-mm gains ×
+    1000); force-control gains are per second powers and carry over
+    unchanged. A user trajectory has no table: :class:`rps3.ArgumentError`."""
     return dict(_rps3._preset(_as_trajectory(trajectory)._native, controller))
+
+
+def _plain(value: Any) -> Any:
+    """numpy scalars and arrays as Python numbers and lists (what the
+    settings' parser reads); dicts and sequences element by element."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, np.generic):
+        return value.item()
+    if hasattr(value, "__index__") and not isinstance(value, (bool, int)):
+        return int(value.__index__())
+    return value
 
 
 class Run:
@@ -52,10 +71,14 @@ class Run:
     ``contact_force`` and ``contact_force_desired`` (pose coordinates, N);
     ``saturated`` (N,) bool; ``fk_iterations`` (N,). ``fault`` is None or a
     dict (cause, message, time, index) — a run stops at its first fault.
+    ``scenario`` is the :class:`Scenario` that produced the run.
     """
 
     def __init__(self, data: Dict[str, Any], trajectory: Trajectory, controller: str, dt: float,
-                 gains: Dict[str, Any], options: Dict[str, Any], machine: Machine) -> None:
+                 gains: Dict[str, Any], options: Dict[str, Any], machine: Machine,
+                 scenario: Optional["Scenario"] = None) -> None:
+        #: The scenario that produced the run (settings, trajectory, machine).
+        self.scenario = scenario
         self._metrics = dict(data.pop("metrics"))
         #: Cycles the metrics cover: those that ran before any fault.
         self.metric_cycles: int = int(data.pop("metric_cycles"))
@@ -96,6 +119,11 @@ class Run:
         #: True full pose (x, y, z, alpha, beta, gamma) of the plant's leg lengths
         #: under the ``truth`` model (N, 6).
         self.pose_true: np.ndarray = data.pop("pose_true")
+        #: Whether each row of :attr:`pose_true` is its cycle's (N,) bool:
+        #: where forward kinematics of the true lengths fails (independent
+        #: legs can reach lengths no platform takes) the row repeats the last
+        #: valid pose and this is False.
+        self.pose_true_valid: np.ndarray = data.pop("pose_true_valid")
         self.truth: str = data.pop("truth")
         self.mcap_path: Optional[str] = None
 
@@ -159,7 +187,7 @@ class Run:
 
     def arrays(self) -> Dict[str, np.ndarray]:
         """Every array of the run by name."""
-        names = ["t", "pose_desired", "velocity_desired", "pose_actual", "pose_true", "lengths_reference", "lengths_target",
+        names = ["t", "pose_desired", "velocity_desired", "pose_actual", "pose_true", "pose_true_valid", "lengths_reference", "lengths_target",
                  "lengths", "lengths_true", "command", "command_applied", "tracking_error", "contour_error", "leg_position_error",
                  "leg_contour_error", "path_distance", "path_error", "saturated", "fk_iterations", "forces", "contact_force",
                  "contact_force_desired"]
@@ -180,6 +208,7 @@ def simulate(
     gains: Optional[Dict[str, Any]] = None,
     dt: float = 0.01,
     machine: Optional[Machine] = None,
+    preset: Optional[str] = None,
     **options: Any,
 ) -> Run:
     """Simulate ``controller`` following ``trajectory``.
@@ -191,9 +220,14 @@ def simulate(
     ``fc_ccpm_thesis`` (the reading that reproduces the thesis's Tables
     3.8/3.10: no reference-rate feed-forward, no projection) and
     ``hybrid``, ``hybrid_ccs`` (3.50–3.58, Fig. 3.32) on the rigid-body plant.
-    ``gains=None`` takes the thesis's preset for the trajectory and controller
-    (see :func:`preset`); a dict overrides single gains. ``dt`` is the control
-    period in s (1e-4 … 0.1; thesis 0.01).
+    On a thesis trajectory ``gains=None`` takes the thesis's table for it and
+    the controller (see :func:`preset`), and a dict overrides single gains. A
+    user or G-code trajectory has no table: give ``preset=`` the name of the
+    thesis trajectory whose table to start from (e.g. ``"trajectory2"``), or
+    ``gains=`` every gain (those not given are zero). ``dt`` is the control
+    period in s (1e-4 … 0.1; thesis 0.01). The names of every setting are
+    the core's (``rps3.Scenario.names()``): the same in a scenario file
+    (:meth:`Scenario.to_file`) and on the command line (``--set``).
 
     Options: ``quantization`` (m, e.g. 1e-6 for the optical scale),
     ``noise_std`` (m), ``seed``, ``read_period`` (s, a multiple of ``dt``),
@@ -233,7 +267,7 @@ def simulate(
     (normally, on a fault, an error or an interrupt), so it is always a valid
     MCAP and a refused run leaves an existing file as it was.
     """
-    return Scenario(trajectory, controller, gains=gains, dt=dt, machine=machine, **options).run()
+    return Scenario(trajectory, controller, gains=gains, dt=dt, machine=machine, preset=preset, **options).run()
 
 
 def _checked(trajectory: Any, controller: Any, gains: Any, dt: Any, machine: Any) -> Tuple[Trajectory, str, Optional[Dict[str, Any]], float, Machine]:
@@ -279,60 +313,136 @@ def _check_log_options(options: Dict[str, Any]) -> None:
 
 class Scenario:
     """One closed-loop run, described completely: the arguments of
-    :func:`simulate`, checked by the core when the scenario is built (names,
-    ranges, options that do not apply to the controller or its plant), and
-    run with :meth:`run`. Picklable — the unit of a sweep.
+    :func:`simulate`, parsed once into the core's typed run settings and
+    checked when the scenario is built (names — an unknown one is refused
+    with the closest known —, ranges, settings that do not apply to the
+    controller or its plant), and run with :meth:`run`. Picklable — the unit
+    of a sweep. :meth:`to_file` writes the settings as a scenario file
+    (TOML, the same names), :meth:`from_file` reads one, :meth:`replace`
+    makes a changed copy.
 
     >>> s = Scenario("trajectory2", "ccpm", quantization=1e-6)
     >>> s.run().fault is None
     True
+    >>> s.replace(quantization=2e-6).settings()["quantization"]
+    2e-06
     """
 
     def __init__(self, trajectory: Union[str, Trajectory], controller: str, gains: Optional[Dict[str, Any]] = None,
-                 dt: float = 0.01, machine: Optional[Machine] = None, **options: Any) -> None:
+                 dt: float = 0.01, machine: Optional[Machine] = None, preset: Optional[str] = None,
+                 **options: Any) -> None:
         traj, controller, gains, dt, m = _checked(trajectory, controller, gains, dt, machine)
         self.trajectory = traj
         self.controller = controller
         self.gains = None if gains is None else dict(gains)
         self.dt = dt
         self.machine = m
+        self.preset = preset
         self.options = dict(options)
-        native = {k: v for k, v in options.items() if k not in ("mcap", "metadata")}
+        keywords = {k: v for k, v in options.items() if k not in ("mcap", "metadata")}
+        keywords.update(controller=controller, dt=dt, gains=self.gains, preset=preset)
+        #: The core's typed settings, parsed once.
+        self._settings = _rps3.Settings(_plain(keywords))
+        cycles, used = _rps3._check_scenario(m, traj._native, self._settings)
         #: The most records the run produces (its size against rps3.limits).
-        self.cycles: int = _rps3._check_scenario(m, traj._native, controller, dt, self.gains, native)
+        self.cycles: int = cycles
+        #: The gains the run uses (SI), with the table they started from under
+        #: ``"table"`` ("given": gains= whole, no table).
+        self.gains_used: Dict[str, Any] = dict(used)
         _check_log_options(options)
+
+    @staticmethod
+    def names() -> Tuple[str, ...]:
+        """Every setting's name, as the core defines it (scenario files and
+        ``--set`` take the same; ``gains`` is a dict of :meth:`gain_names`)."""
+        return tuple(_rps3.Settings.names())
+
+    @staticmethod
+    def gain_names() -> Tuple[str, ...]:
+        """Every gain's name (each law's family takes some of them)."""
+        return tuple(_rps3.Settings.gain_names())
+
+    def settings(self) -> Dict[str, Any]:
+        """The settings given (as the core parsed them), by name."""
+        return dict(self._settings.to_dict())
+
+    def replace(self, **changes: Any) -> "Scenario":
+        """A copy with ``changes`` (any argument of the constructor; an
+        option set to None goes back to its default)."""
+        kw: Dict[str, Any] = dict(trajectory=self.trajectory, controller=self.controller, gains=self.gains,
+                                  dt=self.dt, machine=self.machine, preset=self.preset, **self.options)
+        kw.update(changes)
+        kw = {k: v for k, v in kw.items() if v is not None or k in ("gains", "machine", "preset")}
+        return Scenario(**kw)
+
+    def to_file(self, path: Union[str, "os.PathLike[str]"]) -> None:
+        """Write the settings as a scenario file (TOML, ``format = 1``). A
+        thesis trajectory is written by name; a user trajectory and the
+        machine are not part of the file (give them to :meth:`from_file`)."""
+        settings = self._settings
+        if _is_thesis(self.trajectory):
+            settings = settings.merged(_rps3.Settings({"trajectory": self.trajectory.name}))
+        text = settings.to_toml()
+        with open(os.fspath(path), "w", encoding="utf-8") as f:
+            f.write(text)
+
+    @classmethod
+    def from_file(cls, path: Union[str, "os.PathLike[str]"], trajectory: Union[str, Trajectory, None] = None,
+                  machine: Optional[Machine] = None, **changes: Any) -> "Scenario":
+        """The scenario a scenario file describes (``trajectory`` given here
+        replaces the file's; ``changes`` as in :meth:`replace`)."""
+        with open(os.fspath(path), encoding="utf-8") as f:
+            settings = _rps3.Settings.from_toml(f.read()).to_dict()
+        return cls._from_settings(settings, trajectory, machine, changes)
+
+    @classmethod
+    def _from_settings(cls, settings: Dict[str, Any], trajectory: Union[str, Trajectory, None],
+                       machine: Optional[Machine], changes: Dict[str, Any]) -> "Scenario":
+        kw = dict(settings)
+        named = kw.pop("trajectory", None)
+        traj = trajectory if trajectory is not None else named
+        if traj is None:
+            raise ArgumentError("the scenario names no trajectory: give trajectory=")
+        if "controller" not in kw and "controller" not in changes:
+            raise ArgumentError("the scenario names no controller")
+        kw.update(changes)
+        return cls(traj, kw.pop("controller"), machine=machine, **kw)
 
     def __repr__(self) -> str:
         extra = "".join(f", {k}={v!r}" for k, v in self.options.items())
-        return f"Scenario({self.trajectory.name!r}, {self.controller!r}, dt={self.dt}{extra})"
+        p = "" if self.preset is None else f", preset={self.preset!r}"
+        return f"Scenario({self.trajectory.name!r}, {self.controller!r}, dt={self.dt}{p}{extra})"
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Scenario):
             return NotImplemented
-        return (self.trajectory == other.trajectory and self.controller == other.controller
-                and self.gains == other.gains and self.dt == other.dt and self.machine == other.machine
-                and self.options == other.options)
+        return (self.trajectory == other.trajectory and self._settings == other._settings
+                and self.machine == other.machine and self.options.get("mcap") == other.options.get("mcap")
+                and self.options.get("metadata") == other.options.get("metadata"))
 
     __hash__ = None  # type: ignore[assignment]
 
     def run(self) -> Run:
         """Simulate the scenario (GIL released; Ctrl-C raises KeyboardInterrupt)."""
-        traj, controller, gains, dt, m = self.trajectory, self.controller, self.gains, self.dt, self.machine
-        options = dict(self.options)
-        mcap_path = options.pop("mcap", None)
-        metadata = options.pop("metadata", None)
-        used = preset(traj, controller)
-        used.update(gains or {})
-        native_options = dict(options)
+        traj, m = self.trajectory, self.machine
+        options = {k: v for k, v in self.options.items() if k not in ("mcap", "metadata")}
+        mcap_path = self.options.get("mcap")
+        metadata = self.options.get("metadata")
+        used = dict(self.gains_used)
         max_cycles = limits.check("max_cycles", self.cycles, BYTES_PER_CYCLE, "simulation cycles")
+        run_json = None
         if mcap_path is not None:
-            native_options["mcap"] = os.fspath(mcap_path)
-            native_options["metadata"] = json.dumps(
-                {"gains": used, "options": options, "machine": m.parameters(), "user": metadata or {}},
+            run_json = json.dumps(
+                {"gains": used, "options": options, "scenario": self._settings.to_dict(),
+                 "machine": m.parameters(), "user": metadata or {}},
                 default=str, allow_nan=False)
-        data = _rps3._simulate(m, traj._native, controller, dt, gains, native_options, max_cycles)
-        run = Run(dict(data), traj, controller, dt, used, dict(options), m)
+        data = _rps3._simulate(m, traj._native, self._settings,
+                               None if mcap_path is None else os.fspath(mcap_path), run_json, max_cycles)
+        run = Run(dict(data), traj, self.controller, self.dt, used, options, m, scenario=self)
         run.mcap_path = None if mcap_path is None else os.fspath(mcap_path)
         return run
 
 
+def _is_thesis(t: Trajectory) -> bool:
+    """Whether ``t`` is the thesis trajectory of its name."""
+    return t.name in _rps3.TRAJECTORIES and _named(t.name) == t

@@ -27,6 +27,7 @@ import sys
 from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, List, Optional, Sequence
 
+from . import _rps3
 from ._io import atomic, output_path, write_text
 from ._rps3 import ArgumentError
 from .simulation import preset
@@ -54,7 +55,7 @@ def plants(controller: str, n: int, seed: int) -> List[Dict[str, Any]]:
     if n <= 0:
         return [{}]
     rng = random.Random(seed)
-    force = controller.startswith(("fc", "hybrid"))
+    force = _rps3._law(controller)["family"] != "position"
     out = []
     for _ in range(n):
         if force:

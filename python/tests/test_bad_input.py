@@ -58,7 +58,7 @@ def test_simulation_beyond_max_cycles_is_refused(restore_limits):
     long = rps3.Trajectory.from_waypoints(P, 2e-6)  # ~5000 s
     assert 1e3 < long.duration < 1e6
     with pytest.raises(rps3.ResourceLimitError, match="max_cycles"):
-        rps3.simulate(long, "ccpm", dt=1e-4)
+        rps3.simulate(long, "ccpm", dt=1e-4, preset="trajectory2")
     # The limit is the user's to raise or lower.
     restore_limits.max_cycles = 100
     with pytest.raises(rps3.ResourceLimitError, match="max_cycles = 100"):

@@ -132,7 +132,7 @@ def test_cli_runs_a_program_through_ccpm_with_mcap(tmp_path):
     prog.write_text(out)
     mcap = tmp_path / "run.mcap"
     r = subprocess.run([sys.executable, "-m", "rps3", "simulate", "--gcode", str(prog), "--controller", "ccpm",
-                        "--mcap", str(mcap)], capture_output=True, text=True)
+                        "--preset", "trajectory2", "--mcap", str(mcap)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert mcap.stat().st_size > 10_000
     bad = tmp_path / "bad.ngc"

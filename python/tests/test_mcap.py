@@ -78,7 +78,7 @@ def test_a_faulted_run_leaves_a_valid_file(tmp_path):
     t = np.linspace(0, 2, 201)
     q = np.column_stack([0.27 + 0.03 * t, 0 * t, 0 * t])
     path = tmp_path / "fault.mcap"
-    run = rps3.simulate(rps3.Trajectory.from_samples(t, q, name="rising"), "ccs", mcap=path)
+    run = rps3.simulate(rps3.Trajectory.from_samples(t, q, name="rising"), "ccs", preset="trajectory2", mcap=path)
     assert run.fault is not None
     _, _, messages = read(path)
     status = messages["/status"]

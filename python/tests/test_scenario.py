@@ -15,9 +15,11 @@ def test_options_that_do_not_apply_are_refused():
         rps3.simulate("trajectory2", "fc", leg_slowdown=[1, 2, 1])
     with pytest.raises(rps3.Rps3Error, match="precompensation"):
         rps3.simulate("trajectory2", "ccs", precompensation="leg_euler")
-    with pytest.raises(TypeError, match="unexpected option"):
+    with pytest.raises(TypeError, match="unknown setting 'bogus'"):
         rps3.simulate("trajectory2", "ccs", bogus=1)
-    with pytest.raises(TypeError, match="unexpected gain"):
+    with pytest.raises(TypeError, match="unknown gain 'kq'"):
+        rps3.simulate("trajectory2", "fc", gains={"kq": 1.0})
+    with pytest.raises(rps3.Rps3Error, match="ff1 does not apply to controller fc"):
         rps3.simulate("trajectory2", "fc", gains={"ff1": 1.0})
     with pytest.raises(rps3.Rps3Error, match="read_period"):
         rps3.simulate("trajectory2", "ccs", read_period=0.015)
@@ -38,7 +40,7 @@ def test_the_safe_stop_is_recorded_after_a_fault():
     q = np.column_stack([0.27 + 0.03 * t, np.zeros_like(t), np.zeros_like(t)])
     qd = np.column_stack([np.full_like(t, 0.03), np.zeros_like(t), np.zeros_like(t)])
     traj = rps3.Trajectory.from_samples(t, q, qd, np.zeros_like(q), name="rise")
-    run = rps3.simulate(traj, "fc_ccs", after_fault=0.5, stop_ramp=0.2)
+    run = rps3.simulate(traj, "fc_ccs", preset="trajectory2", after_fault=0.5, stop_ramp=0.2)
     assert run.fault is not None and run.fault["cause"] == "reference"
     k = run.fault["index"]
     # 50 cycles of safe stop after the fault cycle.

@@ -51,7 +51,7 @@ def test_gains_presets_and_overrides():
     base = rps3.simulate("trajectory2", "ccs")
     assert slow.gains["kp"] == 20e3
     assert slow.iae()["leg_position"] > base.iae()["leg_position"]
-    with pytest.raises(TypeError, match="unexpected gain"):
+    with pytest.raises(TypeError, match="unknown gain"):
         rps3.simulate("trajectory2", "ccs", gains={"kq": 1.0})
 
 
@@ -68,7 +68,7 @@ def test_options_and_bad_arguments():
         rps3.simulate("trajectory2", "ccs", dt="fast")
     with pytest.raises(ValueError, match="unknown controller"):
         rps3.simulate("trajectory2", "pidd")
-    with pytest.raises(TypeError, match="unexpected option"):
+    with pytest.raises(TypeError, match="unknown setting"):
         rps3.simulate("trajectory2", "ccs", quantisation=1e-6)
     with pytest.raises(rps3.LimitError, match="leg"):
         rps3.simulate("trajectory3", "ccs")
@@ -80,7 +80,7 @@ def test_a_fault_stops_the_run_and_is_reported():
     # A trajectory that leaves the workspace mid-way: the controller faults on the reference.
     t = np.linspace(0, 2, 201)
     q = np.column_stack([0.27 + 0.03 * t, 0 * t, 0 * t])
-    run = rps3.simulate(rps3.Trajectory.from_samples(t, q), "ccs")
+    run = rps3.simulate(rps3.Trajectory.from_samples(t, q), "ccs", preset="trajectory2")
     assert run.fault is not None and run.fault["cause"] == "reference"
     assert "z" in run.fault["message"]
     assert len(run) < 201 and np.isfinite(run.command).all()

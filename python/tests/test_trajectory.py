@@ -44,7 +44,7 @@ def test_from_samples_and_waypoints():
     w = rps3.Trajectory.from_waypoints(pts, feed=[0.01, 0.1, 0.1])
     assert w.duration == pytest.approx(4.0)
     np.testing.assert_allclose(w.sample(1.0).qd, [0, 0.1, 0.1], atol=1e-12)
-    run = rps3.simulate(w, "ccs")
+    run = rps3.simulate(w, "ccs", preset="trajectory2")
     assert len(run) == 401 and run.fault is None
 
 

@@ -136,8 +136,6 @@ pub enum Error {
         /// What was being named: "controller", "trajectory", "drive", …
         kind: &'static str,
     },
-    /// An option or gain that does not exist.
-    UnknownOption,
     /// An option or gain that exists but does not apply to the chosen law or plant.
     NotApplicable {
         /// The option.
@@ -223,7 +221,6 @@ impl fmt::Display for Error {
                 write!(f, "{input} is not strictly increasing at index {index}")
             }
             Error::UnknownName { kind } => write!(f, "unknown {kind} name"),
-            Error::UnknownOption => f.write_str("unknown option"),
             Error::NotApplicable { option, law } => {
                 write!(f, "option {option} does not apply to controller {law}")
             }

@@ -129,7 +129,6 @@ pub fn to_py(error: Error, context: Option<&str>) -> PyErr {
         | Error::UnknownName { .. }
         | Error::NotApplicable { .. }
         | Error::OutOfScale { .. } => ArgumentError::new_err(message),
-        Error::UnknownOption => unknown_option(message),
         Error::WrongValue { .. } => pyo3::exceptions::PyTypeError::new_err(message),
         Error::BufferTooSmall { .. } => ResourceLimitError::new_err(message),
     }

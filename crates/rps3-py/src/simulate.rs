@@ -6,23 +6,22 @@
 use crate::convert::to_array2;
 use crate::errors::to_py;
 use crate::machine::PyMachine;
+use crate::settings::PySettings;
 use crate::trajectory::PyTrajectory;
 use nalgebra::Vector3;
 use numpy::ndarray::Array1;
 use numpy::IntoPyArray;
-use pyo3::exceptions::{PyOSError, PyTypeError};
+use pyo3::exceptions::PyOSError;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList, PyString};
+use pyo3::types::{PyDict, PyList};
 use rps3_core::kinematics::exact::AnyModel;
-use rps3_core::kinematics::{ForwardOptions, KinematicModel};
-use rps3_core::{Error, Machine};
+use rps3_core::Machine;
 use rps3_sim::presets;
 use rps3_sim::record::{McapRecorder, RunInfo};
-use rps3_sim::scenario::{
-    Family, GainValue, LawKind, OptionValue, FORCE_GAINS, HYBRID_GAINS, POSITION_GAINS,
-};
+use rps3_sim::scenario::{LawKind, MAX_DT, MIN_DT};
+use rps3_sim::settings::RunSettings;
 use rps3_sim::sim::{CycleRecord, IaeAccumulator, IaeSummary, RunSummary, Sink};
-use rps3_sim::trajectory::{OwnedTrajectory, ThesisTrajectory};
+use rps3_sim::trajectory::OwnedTrajectory;
 use rps3_sim::Scenario;
 use std::path::PathBuf;
 
@@ -31,13 +30,15 @@ pub fn controllers() -> Vec<&'static str> {
     LawKind::ALL.iter().map(|l| l.name()).collect()
 }
 
-/// Options `simulate` accepts: the scenario's, plus the recording ones.
+/// Options `simulate` accepts: every run setting but those it takes as
+/// arguments, plus the recording ones.
 pub fn options() -> Vec<&'static str> {
-    let mut v: Vec<&str> = rps3_sim::scenario::OPTIONS
+    let mut v: Vec<&str> = rps3_sim::settings::setting_names()
         .iter()
-        .map(|(n, _)| *n)
+        .copied()
+        .filter(|n| !matches!(*n, "format" | "trajectory" | "controller" | "dt" | "gains"))
         .collect();
-    v.extend(["mcap", "metadata"]);
+    v.extend(crate::settings::LOG_KEYWORDS);
     v
 }
 
@@ -56,62 +57,6 @@ impl Sink for Recorder {
     }
 }
 
-/// A Python value as an option value (owned until the call).
-enum Value {
-    Number(f64),
-    Integer(i64),
-    Text(String),
-    Numbers(Vec<f64>),
-    Flag(bool),
-}
-
-impl Value {
-    fn extract(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let wrong = || {
-            PyTypeError::new_err(format!(
-                "option {key}: expected a number, a name or a sequence of numbers, got {}",
-                v.get_type()
-                    .name()
-                    .map(|n| n.to_string())
-                    .unwrap_or_default()
-            ))
-        };
-        if v.is_instance_of::<pyo3::types::PyBool>() {
-            return Ok(Self::Flag(v.extract()?));
-        }
-        if v.is_instance_of::<PyString>() {
-            return Ok(Self::Text(v.extract()?));
-        }
-        if let Ok(i) = v.extract::<i64>() {
-            if v.is_instance_of::<pyo3::types::PyInt>() || v.hasattr("__index__")? {
-                return Ok(Self::Integer(i));
-            }
-        }
-        if let Ok(x) = v.extract::<f64>() {
-            return Ok(Self::Number(x));
-        }
-        if v.is_instance_of::<pyo3::types::PyInt>() {
-            return Err(crate::errors::argument(format!(
-                "option {key}: {v} is beyond the float range"
-            )));
-        }
-        if let Ok(xs) = v.extract::<Vec<f64>>() {
-            return Ok(Self::Numbers(xs));
-        }
-        Err(wrong())
-    }
-
-    fn as_option(&self) -> OptionValue<'_> {
-        match self {
-            Self::Number(x) => OptionValue::Number(*x),
-            Self::Integer(i) => OptionValue::Integer(*i),
-            Self::Text(t) => OptionValue::Text(t),
-            Self::Numbers(v) => OptionValue::Numbers(v),
-            Self::Flag(b) => OptionValue::Flag(*b),
-        }
-    }
-}
-
 fn law_of(controller: &str) -> PyResult<LawKind> {
     controller.parse::<LawKind>().map_err(|_| {
         crate::errors::argument(format!(
@@ -121,105 +66,88 @@ fn law_of(controller: &str) -> PyResult<LawKind> {
     })
 }
 
-/// The thesis trajectory whose table applies (user trajectories: the circle's).
-fn table_trajectory(t: &PyTrajectory) -> ThesisTrajectory {
-    t.thesis().unwrap_or(ThesisTrajectory::Trajectory2)
+/// What the core knows of a controller: its family ("position", "force",
+/// "hybrid") and its position or force law ("pid", "ccs", "ccpm", "fc",
+/// "fc_ccs", "fc_ccpm"; None for the hybrid laws).
+#[pyfunction]
+pub fn _law<'py>(py: Python<'py>, controller: &str) -> PyResult<Bound<'py, PyDict>> {
+    let law = law_of(controller)?;
+    let d = PyDict::new(py);
+    d.set_item("family", law.family().name())?;
+    d.set_item(
+        "law",
+        law.position_law()
+            .map(|l| l.name())
+            .or(law.force_law().map(|l| l.name())),
+    )?;
+    Ok(d)
 }
 
-fn gain_names(law: LawKind) -> &'static [&'static str] {
-    match law.family() {
-        Family::Position => &POSITION_GAINS,
-        Family::Force => &FORCE_GAINS,
-        Family::Hybrid => &HYBRID_GAINS,
-    }
-}
-
-/// The option or gain error as Python sees it: unknown names are a
-/// TypeError (as for unexpected keyword arguments), the rest the core's.
-fn option_error(what: &str, key: &str, accepted: &[&str], e: Error) -> PyErr {
-    match e {
-        Error::UnknownOption => crate::errors::unknown_option(format!(
-            "unexpected {what} {key:?}; accepted: {}",
-            accepted.join(", ")
-        )),
-        Error::WrongValue { .. } => PyTypeError::new_err(format!("{what} {key}: {e}")),
-        _ => to_py(e, Some(&format!("{what} {key}"))),
-    }
-}
-
-/// The scenario a `simulate` call describes.
+/// The scenario of `settings` on `trajectory` and `machine` (its model and
+/// its `[rig]` drive chain): the trajectory names itself when it is a
+/// thesis one, so its table is the default preset.
 pub fn scenario(
     machine: &PyMachine,
     trajectory: &PyTrajectory,
-    controller: &str,
-    dt: f64,
-    gains: Option<&Bound<'_, PyDict>>,
-    options: Option<&Bound<'_, PyDict>>,
+    settings: &PySettings,
 ) -> PyResult<Scenario<OwnedTrajectory>> {
-    let law = law_of(controller)?;
-    let mut s = Scenario::new(trajectory.kind.clone(), law, table_trajectory(trajectory));
-    (s.machine, s.rig) = (machine.inner, machine.rig);
-    s.model = machine.model;
-    s.truth = machine.model;
-    s.set_dt(dt).map_err(|_| {
-        crate::errors::argument(format!(
-            "dt must be finite and lie in [{}, {}] s, got {dt} s",
-            rps3_sim::scenario::MIN_DT,
-            rps3_sim::scenario::MAX_DT
-        ))
-    })?;
-    let accepted = self::options();
-    if let Some(d) = options {
-        for (k, v) in d.iter() {
-            let key: String = k.extract()?;
-            if key == "mcap" || key == "metadata" || v.is_none() {
-                continue;
-            }
-            let value = Value::extract(&key, &v)?;
-            s.set_option(&key, value.as_option())
-                .map_err(|e| option_error("option", &key, &accepted, e))?;
+    let s = RunSettings {
+        trajectory: trajectory.thesis(),
+        ..settings.inner
+    };
+    if let Some(dt) = s.dt {
+        if !(dt.is_finite() && (MIN_DT..=MAX_DT).contains(&dt)) {
+            return Err(crate::errors::argument(format!(
+                "dt must be finite and lie in [{MIN_DT}, {MAX_DT}] s, got {dt} s"
+            )));
         }
     }
-    if let Some(d) = gains {
-        for (k, v) in d.iter() {
-            let key: String = k.extract()?;
-            if v.is_none() {
-                continue;
-            }
-            let value = Value::extract(&key, &v)?;
-            s.set_gain(&key, value.as_option())
-                .map_err(|e| option_error("gain", &key, gain_names(law), e))?;
-        }
-    }
-    s.validate().map_err(|e| to_py(e, Some("simulation")))?;
-    Ok(s)
+    Scenario::from_settings(
+        trajectory.kind.clone(),
+        &s,
+        machine.inner,
+        machine.model,
+        machine.rig,
+    )
+    .map_err(|e| to_py(e, Some("simulation")))
 }
 
-/// Check a `simulate` call without running it (the Python `Scenario`);
-/// returns the most records the run produces.
+/// The gains a scenario runs with, as a dict (SI, the family's names), with
+/// the table they started from under "table" ("given": none, gains= whole).
+pub fn gains_dict<'py, T: rps3_sim::trajectory::Trajectory>(
+    py: Python<'py>,
+    s: &Scenario<T>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let g = pythonize::pythonize(py, &s.gain_settings())
+        .map_err(|e| crate::errors::argument(format!("gains: {e}")))?;
+    let d = g.cast_into::<PyDict>()?;
+    let table = match s.preset {
+        None => "given",
+        Some(t) => match (s.law_kind.position_law(), s.law_kind.force_law()) {
+            (Some(p), _) => presets::position_table(t, p).name(),
+            (_, Some(_)) => presets::force_table(t).name(),
+            _ => presets::GainTable::Hybrid.name(),
+        },
+    };
+    d.set_item("table", table)?;
+    Ok(d)
+}
+
+/// Check a run's settings without running it (the Python `Scenario`):
+/// the most records it produces and the gains it runs with.
 #[pyfunction]
-#[pyo3(signature = (machine, trajectory, controller, dt, gains=None, options=None))]
-pub fn _check_scenario(
+pub fn _check_scenario<'py>(
+    py: Python<'py>,
     machine: &PyMachine,
     trajectory: &PyTrajectory,
-    controller: &str,
-    dt: f64,
-    gains: Option<Bound<'_, PyDict>>,
-    options: Option<Bound<'_, PyDict>>,
-) -> PyResult<u64> {
-    scenario(
-        machine,
-        trajectory,
-        controller,
-        dt,
-        gains.as_ref(),
-        options.as_ref(),
-    )
-    .map(|s| s.cycles())
+    settings: &PySettings,
+) -> PyResult<(u64, Bound<'py, PyDict>)> {
+    let s = scenario(machine, trajectory, settings)?;
+    Ok((s.cycles(), gains_dict(py, &s)?))
 }
 
-/// The gains `simulate` uses when `gains=None`, as a dict (SI), with the
-/// table they come from.
+/// The gains of the thesis's table for `trajectory` and `controller`, as a
+/// dict (SI), with the table they come from.
 #[pyfunction]
 pub fn _preset<'py>(
     py: Python<'py>,
@@ -227,27 +155,13 @@ pub fn _preset<'py>(
     controller: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let law = law_of(controller)?;
-    let t = table_trajectory(trajectory);
-    let s = Scenario::new(t, law, t);
-    let d = PyDict::new(py);
-    let table = match (law.position_law(), law.force_law()) {
-        (Some(p), _) => presets::position_table(t, p),
-        (_, Some(_)) => presets::force_table(t),
-        _ => presets::GainTable::Hybrid,
-    };
-    d.set_item("table", table.name())?;
-    let mut result = Ok(());
-    s.gains(|name, value| {
-        let r = match value {
-            GainValue::Scalar(x) => d.set_item(name, x),
-            GainValue::Vector(v) => d.set_item(name, (v[0], v[1], v[2])),
-        };
-        if result.is_ok() {
-            result = r;
-        }
-    });
-    result?;
-    Ok(d)
+    let t = trajectory.thesis().ok_or_else(|| {
+        crate::errors::argument(format!(
+            "{} is not a thesis trajectory: it has no table of gains (name one, e.g. preset(\"trajectory2\", ...))",
+            trajectory.name
+        ))
+    })?;
+    gains_dict(py, &Scenario::new(t, law, t))
 }
 
 /// The thesis's tables as the study runs them: key, trajectory,
@@ -262,16 +176,8 @@ pub fn _thesis_tables(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
         d.set_item("trajectory", table.trajectory().name())?;
         let laws: Vec<&str> = table.laws().iter().map(|l| l.name()).collect();
         d.set_item("controllers", laws)?;
-        let opts = PyDict::new(py);
-        for (k, v) in table.options() {
-            match v {
-                OptionValue::Number(x) => opts.set_item(k, x)?,
-                OptionValue::Integer(i) => opts.set_item(k, i)?,
-                OptionValue::Text(t) => opts.set_item(k, t)?,
-                OptionValue::Numbers(xs) => opts.set_item(k, xs.to_vec())?,
-                OptionValue::Flag(b) => opts.set_item(k, b)?,
-            }
-        }
+        let opts = pythonize::pythonize(py, &table.options())
+            .map_err(|e| crate::errors::argument(format!("table options: {e}")))?;
         d.set_item("options", opts)?;
         let values = PyDict::new(py);
         for law in LawKind::ALL {
@@ -428,48 +334,25 @@ impl Drop for AtomicLog {
 /// argument is checked, and the run's size against `max_cycles`, before
 /// any file is touched.
 #[pyfunction]
-#[pyo3(signature = (machine, trajectory, controller, dt, gains=None, options=None, max_cycles=u64::MAX))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (machine, trajectory, settings, mcap=None, metadata=None, max_cycles=u64::MAX))]
 pub fn _simulate<'py>(
     py: Python<'py>,
     machine: &PyMachine,
     trajectory: &PyTrajectory,
-    controller: &str,
-    dt: f64,
-    gains: Option<Bound<'py, PyDict>>,
-    options: Option<Bound<'py, PyDict>>,
+    settings: &PySettings,
+    mcap: Option<String>,
+    metadata: Option<String>,
     max_cycles: u64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let s = scenario(
-        machine,
-        trajectory,
-        controller,
-        dt,
-        gains.as_ref(),
-        options.as_ref(),
-    )?;
+    let s = scenario(machine, trajectory, settings)?;
     if s.cycles() > max_cycles {
         return Err(crate::errors::ResourceLimitError::new_err(format!(
             "the run has up to {} cycles, over rps3.limits.max_cycles = {max_cycles}",
             s.cycles()
         )));
     }
-    let get = |key: &str| -> PyResult<Option<String>> {
-        match options
-            .as_ref()
-            .map(|d| d.get_item(key))
-            .transpose()?
-            .flatten()
-        {
-            Some(v) if !v.is_none() => v
-                .extract()
-                .map(Some)
-                .map_err(|_| PyTypeError::new_err(format!("option {key} must be a string"))),
-            _ => Ok(None),
-        }
-    };
-    let mcap = get("mcap")?;
-    let run_json = get("metadata")?.unwrap_or_else(|| "{}".to_string());
+    let controller = s.law_kind.name();
+    let run_json = metadata.unwrap_or_else(|| "{}".to_string());
     // A start outside the limits is refused before the log is created.
     s.check_start()
         .map_err(|e| to_py(e, Some("simulation start")))?;
@@ -512,39 +395,44 @@ pub fn _simulate<'py>(
         summary,
     };
     let d = records_to_dict(py, &out)?;
-    d.set_item(
-        "pose_true",
-        crate::convert::to_array2_rows(py, &true_poses(&s.machine, &s.truth, &out.records), 6),
-    )?;
+    let (poses, valid) = true_poses(&s.machine, &s.truth, &out.records);
+    d.set_item("pose_true", crate::convert::to_array2_rows(py, &poses, 6))?;
+    d.set_item("pose_true_valid", Array1::from(valid).into_pyarray(py))?;
     d.set_item("truth", crate::machine::model_name(&s.truth))?;
     Ok(d)
 }
 
-/// Full poses (x, y, z, α, β, γ) of the true leg lengths under `truth`, by
-/// warm-started forward kinematics; a sample where it fails repeats the last
-/// good pose (it never happens for lengths a plant produced from a feasible start).
-fn true_poses(m: &Machine, truth: &AnyModel, records: &[CycleRecord]) -> Vec<[f64; 6]> {
-    let opts = ForwardOptions {
-        check_stroke: false,
-        ..Default::default()
-    };
-    let mut guess = records
+/// Full poses (x, y, z, α, β, γ) of the simulator's true poses under
+/// `truth`, and whether each is this cycle's: where forward kinematics of
+/// the true lengths failed (or the full pose cannot be formed) the row
+/// repeats the last valid one (the first cycles before any: the desired
+/// pose's) and the mask is false, so the array stays finite and says so.
+fn true_poses(
+    m: &Machine,
+    truth: &AnyModel,
+    records: &[CycleRecord],
+) -> (Vec<[f64; 6]>, Vec<bool>) {
+    let mut last = records
         .first()
-        .map(|r| r.pose_desired)
-        .unwrap_or_else(|| m.home_pose());
-    let mut last = [0.0; 6];
+        .and_then(|r| truth.full_pose(m, &r.pose_desired).ok())
+        .map(|p| p.as_array())
+        .unwrap_or([0.0; 6]);
     records
         .iter()
         .map(|r| {
-            if let Ok(s) = truth.forward(m, &r.lengths_true, &guess, &opts) {
-                guess = s.pose;
-                if let Ok(fp) = truth.full_pose(m, &s.pose) {
-                    last = fp.as_array();
+            let full = r
+                .pose_true_valid
+                .then(|| truth.full_pose(m, &r.pose_true).ok())
+                .flatten();
+            match full {
+                Some(p) => {
+                    last = p.as_array();
+                    (last, true)
                 }
+                None => (last, false),
             }
-            last
         })
-        .collect()
+        .unzip()
 }
 
 pub fn records_to_dict<'py>(py: Python<'py>, out: &RunOutput) -> PyResult<Bound<'py, PyDict>> {

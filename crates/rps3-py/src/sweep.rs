@@ -5,6 +5,7 @@
 //! watches Python's signals while the pool works: Ctrl-C stops every run.
 
 use crate::machine::PyMachine;
+use crate::settings::PySettings;
 use crate::simulate::{metrics_dict, scenario};
 use crate::trajectory::PyTrajectory;
 use pyo3::prelude::*;
@@ -67,14 +68,11 @@ fn run_one(s: &Scenario<OwnedTrajectory>, stop: &AtomicBool) -> Outcome {
 type Item<'py> = (
     PyRef<'py, PyMachine>,
     PyRef<'py, PyTrajectory>,
-    String,
-    f64,
-    Option<Bound<'py, PyDict>>,
-    Option<Bound<'py, PyDict>>,
+    PyRef<'py, PySettings>,
 );
 
-/// Run `items` — (machine, trajectory, controller, dt, gains, options) as
-/// `simulate` takes them — on `workers` threads. Returns, in order, one
+/// Run `items` — (machine, trajectory, settings) as `rps3.Scenario` holds
+/// them — on `workers` threads. Returns, in order, one
 /// dict per item: `metrics` (dict or None), `metric_cycles`, `fault` (dict
 /// or None), `error` (str or None).
 #[pyfunction]
@@ -88,9 +86,8 @@ pub fn _sweep<'py>(
     // Build every scenario with the GIL held; a refusal is that row's error.
     let built: Vec<Result<Scenario<OwnedTrajectory>, String>> = items
         .iter()
-        .map(|(m, t, c, dt, g, o)| {
-            let s = scenario(m, t, c, *dt, g.as_ref(), o.as_ref())
-                .map_err(|e| e.value(py).to_string())?;
+        .map(|(m, t, settings)| {
+            let s = scenario(m, t, settings).map_err(|e| e.value(py).to_string())?;
             if s.cycles() > max_cycles {
                 return Err(format!(
                     "the run has up to {} cycles, over rps3.limits.max_cycles = {max_cycles}",
@@ -179,27 +176,16 @@ pub fn _sweep<'py>(
 /// `record`, every cycle's record is kept instead (what `simulate` runs
 /// before building its arrays): the baseline of its overhead.
 #[pyfunction]
-#[pyo3(signature = (machine, trajectory, controller, dt, gains=None, options=None, repeats=5, record=false))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (machine, trajectory, settings, repeats=5, record=false))]
 pub fn _time_run(
     py: Python<'_>,
     machine: &PyMachine,
     trajectory: &PyTrajectory,
-    controller: &str,
-    dt: f64,
-    gains: Option<Bound<'_, PyDict>>,
-    options: Option<Bound<'_, PyDict>>,
+    settings: &PySettings,
     repeats: usize,
     record: bool,
 ) -> PyResult<f64> {
-    let s = scenario(
-        machine,
-        trajectory,
-        controller,
-        dt,
-        gains.as_ref(),
-        options.as_ref(),
-    )?;
+    let s = scenario(machine, trajectory, settings)?;
     let stop = AtomicBool::new(false);
     let mut times: Vec<f64> = py.detach(|| {
         (0..repeats.max(1))

@@ -49,6 +49,7 @@ pub mod presets;
 #[cfg(feature = "std")]
 pub mod record;
 pub mod scenario;
+pub mod settings;
 pub mod sim;
 pub mod study;
 pub mod trajectory;

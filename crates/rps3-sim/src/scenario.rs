@@ -4,14 +4,14 @@
 //! truth's kinematic models, trajectory, law and gains, plant, sensor,
 //! actuation, the one control period `dt`, contact, safe stop — and runs
 //! itself into any [`Sink`] with [`Scenario::run`]. It is the composition root
-//! for Rust users, for the Python binding (which only converts keyword
-//! arguments with [`Scenario::set_option`] and [`Scenario::set_gain`]) and for
-//! the study ([`crate::study`]).
+//! for Rust users, for the front ends (Python keywords, scenario files and
+//! the command line all give a [`RunSettings`], which
+//! [`Scenario::from_settings`] turns into a scenario in one fixed order) and
+//! for the study ([`crate::study`]).
 //!
-//! Names parse in one place ([`LawKind`], [`DriveKind`], [`ModelKind`],
-//! [`ThesisTrajectory`] via `FromStr`); validation happens once, here, with
-//! the crate's typed errors. Options that do not apply to the chosen law or
-//! plant are refused ([`Error::NotApplicable`]), never ignored.
+//! Validation happens once, in [`Scenario::validate`], with the crate's
+//! typed errors. Settings that do not apply to the chosen law or plant are
+//! refused ([`Error::NotApplicable`]), never ignored.
 //!
 //! ```
 //! use rps3_sim::scenario::{LawKind, Scenario};
@@ -19,7 +19,7 @@
 //! use rps3_sim::trajectory::ThesisTrajectory;
 //!
 //! let mut s = Scenario::thesis_run(ThesisTrajectory::Trajectory2, LawKind::Ccpm);
-//! s.set_option("quantization", 1e-6.into())?;
+//! s.sensor.resolution = Some(1e-6);
 //! let mut iae = IaeAccumulator::new();
 //! let summary = s.run(&mut iae)?;
 //! assert!(summary.fault.is_none());
@@ -31,6 +31,7 @@ use crate::actuator::{
     metres_per_control_unit, LegTransferFunction, MotorScrewParams, RigParameters,
 };
 use crate::presets;
+use crate::settings::{GainSettings, Named, PerAxis, PlantKind, RunSettings};
 use crate::sim::{
     ArxPlant, CardFeed, CardFeedOptions, InPrecision, RigPlant, RigidBodyPlant, RigidPlantOptions,
     RunSummary, Sensor, SimulationOptions, Simulator, Sink,
@@ -99,8 +100,19 @@ pub enum Family {
     Hybrid,
 }
 
+impl Family {
+    /// "position", "force" or "hybrid".
+    pub const fn name(self) -> &'static str {
+        match self {
+            Family::Position => "position",
+            Family::Force => "force",
+            Family::Hybrid => "hybrid",
+        }
+    }
+}
+
 impl LawKind {
-    /// All nine, in the order of the Python API's `CONTROLLERS`.
+    /// All twelve, in the order of the Python API's `CONTROLLERS`.
     pub const ALL: [LawKind; 12] = [
         Self::OpenLoop,
         Self::Pid,
@@ -172,10 +184,7 @@ impl LawKind {
 impl FromStr for LawKind {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {
-        Self::ALL
-            .into_iter()
-            .find(|l| l.name() == s)
-            .ok_or(Error::UnknownName { kind: "controller" })
+        <Self as Named>::from_name(s).ok_or(Error::UnknownName { kind: "controller" })
     }
 }
 
@@ -201,11 +210,7 @@ impl DriveKind {
 impl FromStr for DriveKind {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "ideal" => Ok(Self::Ideal),
-            "motor" => Ok(Self::Motor),
-            _ => Err(Error::UnknownName { kind: "drive" }),
-        }
+        <Self as Named>::from_name(s).ok_or(Error::UnknownName { kind: "drive" })
     }
 }
 
@@ -247,150 +252,7 @@ impl ModelKind {
 impl FromStr for ModelKind {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "thesis" => Ok(Self::Thesis),
-            "exact" => Ok(Self::Exact),
-            _ => Err(Error::UnknownName { kind: "model" }),
-        }
-    }
-}
-
-/// A value given to [`Scenario::set_option`] or [`Scenario::set_gain`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum OptionValue<'a> {
-    /// A real number.
-    Number(f64),
-    /// An integer (counts, seeds).
-    Integer(i64),
-    /// A name.
-    Text(&'a str),
-    /// One or three numbers.
-    Numbers(&'a [f64]),
-    /// A switch.
-    Flag(bool),
-}
-
-impl From<f64> for OptionValue<'_> {
-    fn from(x: f64) -> Self {
-        Self::Number(x)
-    }
-}
-
-impl From<i64> for OptionValue<'_> {
-    fn from(x: i64) -> Self {
-        Self::Integer(x)
-    }
-}
-
-impl<'a> From<&'a str> for OptionValue<'a> {
-    fn from(x: &'a str) -> Self {
-        Self::Text(x)
-    }
-}
-
-impl<'a> From<&'a [f64]> for OptionValue<'a> {
-    fn from(x: &'a [f64]) -> Self {
-        Self::Numbers(x)
-    }
-}
-
-impl OptionValue<'_> {
-    fn number(&self, option: &'static str) -> Result<f64> {
-        let x = match *self {
-            Self::Number(x) => x,
-            Self::Integer(i) => i as f64,
-            Self::Numbers(&[x]) => x,
-            _ => {
-                return Err(Error::WrongValue {
-                    option,
-                    expected: "a number",
-                })
-            }
-        };
-        rps3_core::bounds::within(&[x], MAX_SETTING, option)?;
-        Ok(x)
-    }
-
-    /// A gain: finite, non-negative, within [`MAX_SETTING`] (a negative gain
-    /// turns feedback into positive feedback: never what a caller means).
-    fn gain(&self, option: &'static str) -> Result<f64> {
-        self.non_negative(option)
-    }
-
-    /// A gain vector: each component as [`OptionValue::gain`].
-    fn gains3(&self, option: &'static str) -> Result<Vector3<f64>> {
-        let v = self.vector(option)?;
-        if v.iter().all(|x| *x >= 0.0) {
-            Ok(v)
-        } else {
-            Err(Error::InvalidParameter { name: option })
-        }
-    }
-
-    fn non_negative(&self, option: &'static str) -> Result<f64> {
-        let x = self.number(option)?;
-        if x >= 0.0 {
-            Ok(x)
-        } else {
-            Err(Error::InvalidParameter { name: option })
-        }
-    }
-
-    fn positive(&self, option: &'static str) -> Result<f64> {
-        let x = self.number(option)?;
-        if x > 0.0 {
-            Ok(x)
-        } else {
-            Err(Error::InvalidParameter { name: option })
-        }
-    }
-
-    fn integer(&self, option: &'static str, min: i64, max: i64) -> Result<i64> {
-        match *self {
-            Self::Integer(i) if (min..=max).contains(&i) => Ok(i),
-            Self::Integer(_) => Err(Error::InvalidParameter { name: option }),
-            _ => Err(Error::WrongValue {
-                option,
-                expected: "an integer",
-            }),
-        }
-    }
-
-    fn flag(&self, option: &'static str) -> Result<bool> {
-        match *self {
-            Self::Flag(b) => Ok(b),
-            _ => Err(Error::WrongValue {
-                option,
-                expected: "True or False",
-            }),
-        }
-    }
-
-    fn text(&self, option: &'static str) -> Result<&str> {
-        match *self {
-            Self::Text(t) => Ok(t),
-            _ => Err(Error::WrongValue {
-                option,
-                expected: "a name",
-            }),
-        }
-    }
-
-    fn vector(&self, option: &'static str) -> Result<Vector3<f64>> {
-        let v = match *self {
-            Self::Number(x) => Vector3::repeat(x),
-            Self::Integer(i) => Vector3::repeat(i as f64),
-            Self::Numbers(&[x]) => Vector3::repeat(x),
-            Self::Numbers(&[a, b, c]) => Vector3::new(a, b, c),
-            _ => {
-                return Err(Error::WrongValue {
-                    option,
-                    expected: "a number or 3 numbers",
-                })
-            }
-        };
-        rps3_core::bounds::within(v.iter(), MAX_SETTING, option)?;
-        Ok(v)
+        <Self as Named>::from_name(s).ok_or(Error::UnknownName { kind: "model" })
     }
 }
 
@@ -432,6 +294,42 @@ pub enum LawSpec {
         /// Gains.
         gains: HybridGains,
     },
+}
+
+impl LawSpec {
+    /// Every gain zero (hybrid md too: a run then needs it given).
+    pub fn zero_gains(&mut self) {
+        match self {
+            LawSpec::Position { gains, .. } => {
+                for pid in [&mut gains.position, &mut gains.contour] {
+                    (pid.kp, pid.ki, pid.kd, pid.ff1) = (0.0, 0.0, 0.0, 0.0);
+                }
+                (gains.precompensation_p, gains.precompensation_i) = (0.0, 0.0);
+            }
+            LawSpec::Force { gains, .. } => {
+                *gains = ForceGains {
+                    kp: 0.0,
+                    kv: 0.0,
+                    contour_p: 0.0,
+                    contour_i: 0.0,
+                    precompensation_p: 0.0,
+                    precompensation_i: 0.0,
+                };
+            }
+            LawSpec::Hybrid { gains } => {
+                let z = Vector3::zeros();
+                *gains = HybridGains {
+                    md: z,
+                    kp: z,
+                    kv: z,
+                    kw: 0.0,
+                    ki: 0.0,
+                    contour_p: z,
+                    contour_i: z,
+                };
+            }
+        }
+    }
 }
 
 /// The plant.
@@ -538,23 +436,24 @@ macro_rules! in_precision {
 pub struct Scenario<T> {
     /// The machine (the controller's model and the plant's, unless a payload differs).
     pub machine: Machine,
-    /// The machine's drive chain as identified from measurements (the
-    /// thesis's rig: card and position-mode drives), from its description's
-    /// `[rig]` group ([`crate::machine_file`]); `None`: `plant="rig"` refuses.
-    pub rig: Option<RigParameters>,
     /// The kinematic model the controller believes in.
     pub model: AnyModel,
     /// The model that turns the plant's true lengths into the true pose.
     pub truth: AnyModel,
     /// The reference.
     pub trajectory: T,
-    /// Which law, with its gains.
+    /// Which law (its name and family; [`Scenario::validate`] refuses a
+    /// `law` of another).
     pub law_kind: LawKind,
-    /// The law's configuration.
+    /// The law's configuration and gains.
     pub law: LawSpec,
-    /// Final command clamp, in the drive's unit: control units of the
-    /// identified legs or the card's pulses for position laws, N otherwise.
-    pub max_command: f64,
+    /// The thesis trajectory whose table the gains started from (`None`:
+    /// gains given whole).
+    pub preset: Option<ThesisTrajectory>,
+    /// Final command clamp: position laws in the drive's unit (control
+    /// units of the identified legs, the card's pulses), force and hybrid
+    /// laws in N. `None`: the plant's default ([`Scenario::command_limit`]).
+    pub command_limit: Option<f64>,
     /// The plant.
     pub plant: PlantSpec,
     /// The sensor.
@@ -583,128 +482,11 @@ pub struct Scenario<T> {
     pub contact: Option<ContactSpec>,
     /// The controller's arithmetic (the plant and metrics stay f64).
     pub precision: Precision,
-    /// Whether the `jacobian` option was given: it acts only with the
-    /// leg-space precompensation, so [`Scenario::validate`] refuses it otherwise.
-    pub jacobian_given: bool,
 }
 
 /// The command clamp with `plant="rig"`, pulses: commands are leg targets,
 /// so the clamp is far beyond any stroke (1 m at 1 µm per pulse).
 pub const RIG_MAX_COMMAND: f64 = 1e6;
-
-/// Every option [`Scenario::set_option`] takes, with what it means.
-pub const OPTIONS: [(&str, &str); 36] = [
-    ("truth", "model for the true pose: 'thesis' or 'exact'"),
-    ("quantization", "sensor resolution, m (e.g. 1e-6)"),
-    ("noise_std", "sensor noise, m"),
-    ("seed", "noise seed"),
-    (
-        "read_period",
-        "sensor read period, s (integer multiple of dt)",
-    ),
-    ("delay", "command delay, whole periods"),
-    (
-        "update_period",
-        "command update period, s (integer multiple of dt)",
-    ),
-    ("fk_tolerance", "estimator FK tolerance, m"),
-    (
-        "fk_max_iterations",
-        "estimator FK iteration cap (servo default 8)",
-    ),
-    ("after_fault", "seconds to run the safe stop after a fault"),
-    ("anti_windup", "back-calculation gain in [0, 1]"),
-    (
-        "contour_direction",
-        "contour error: 'thesis' (3.3)–(3.13), 'reference' (V̄ from q̇_d) or 'geometric' (to the nearest path point)",
-    ),
-    (
-        "leg_slowdown",
-        "ARX legs: 1 or 3 time-scale factors (position laws)",
-    ),
-    (
-        "plant",
-        "position laws: 'arx' (the identified legs (3.26)) or 'rig' (the machine's [rig] drive chain: card pulse trains, position-mode drives; commands in pulses)",
-    ),
-    ("precompensation", "CCPM: 'pose' or 'leg_euler'"),
-    (
-        "projection",
-        "CCPM, FC+CCPM: keep the precompensation normal to the path (True/False)",
-    ),
-    (
-        "feedforward",
-        "force laws: feed the reference leg rate and acceleration forward (True/False)",
-    ),
-    (
-        "jacobian",
-        "CCPM leg-space integration: 'exact' or 'thesis' (2.20)",
-    ),
-    (
-        "tell_delay",
-        "CCPM: tell it the command delay, so its precompensation slows to it (True/False)",
-    ),
-    (
-        "feed_precompensation",
-        "CCPM with plant='rig': feed the precompensated target to the card as well as acting through the PID (True/False; default False, the thesis's steps)",
-    ),
-    (
-        "max_command",
-        "command limit, control units (position laws)",
-    ),
-    ("drive", "rigid plant: 'ideal' or 'motor'"),
-    ("payload_mass", "rigid plant: payload, kg"),
-    ("payload_inertia", "rigid plant: payload inertia, kg·m²"),
-    ("leg_friction", "rigid plant: viscous leg friction, N·s/m"),
-    ("max_step", "rigid plant: largest integrator step, s"),
-    ("max_force", "leg force limit, N (force and hybrid laws)"),
-    ("stop_ramp", "safe stop: force ramp / withdraw time, s"),
-    (
-        "stop_target",
-        "safe stop of force laws: 'gravity' or 'zero'",
-    ),
-    ("withdraw", "safe stop of hybrid laws: withdraw distance, m"),
-    ("contact_stiffness", "hybrid: surface stiffness, N/m"),
-    ("contact_force", "hybrid: desired force, N"),
-    ("force_ramp", "hybrid: ramp time of the desired force, s"),
-    ("contact_offset", "hybrid: surface above the start z, m"),
-    ("model", "controller's kinematic model: 'thesis' or 'exact'"),
-    (
-        "precision",
-        "controller arithmetic: 'f64' or 'f32' (the plant and the metrics stay f64)",
-    ),
-];
-
-/// Gains each family takes by name (position gains per m).
-pub const POSITION_GAINS: [&str; 8] = [
-    "kp",
-    "ki",
-    "kd",
-    "contour_kp",
-    "contour_ki",
-    "precomp_kp",
-    "precomp_ki",
-    "ff1",
-];
-/// Gains of the computed-torque laws.
-pub const FORCE_GAINS: [&str; 6] = [
-    "kp",
-    "kv",
-    "contour_kp",
-    "contour_ki",
-    "precomp_kp",
-    "precomp_ki",
-];
-/// Gains of the hybrid laws (numbers or 3 numbers for z, α, β).
-pub const HYBRID_GAINS: [&str; 7] = ["md", "kp", "kv", "kw", "ki", "contour_kp", "contour_ki"];
-
-/// A gain value as [`Scenario::gains`] reports it.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum GainValue {
-    /// A scalar gain.
-    Scalar(f64),
-    /// Per pose coordinate (z, α, β).
-    Vector(Vector3<f64>),
-}
 
 impl Scenario<ThesisTrajectory> {
     /// A run of `law` on a thesis trajectory with the thesis's gains for it.
@@ -729,7 +511,7 @@ impl<T: Trajectory> Scenario<T> {
             leg_friction: 0.0,
             max_step: None,
         };
-        let (spec, plant, max_command, contact) = match law.family() {
+        let (spec, plant, contact) = match law.family() {
             Family::Position => {
                 let pl = law.position_law().unwrap_or(PositionLaw::Ccs);
                 let thesis = law == LawKind::CcpmThesis;
@@ -748,7 +530,7 @@ impl<T: Trajectory> Scenario<T> {
                         JacobianForm::Exact
                     },
                 };
-                (spec, arx, presets::MAX_COMMAND, None)
+                (spec, arx, None)
             }
             Family::Force => {
                 let fl = law.force_law().unwrap_or(ForceLaw::Fc);
@@ -758,26 +540,25 @@ impl<T: Trajectory> Scenario<T> {
                     projection: law != LawKind::FcCcpmThesis,
                     feedforward: !matches!(law, LawKind::FcCcsThesis | LawKind::FcCcpmThesis),
                 };
-                (spec, rigid, rps3_core::control::force::MAX_FORCE, None)
+                (spec, rigid, None)
             }
             Family::Hybrid => {
                 let spec = LawSpec::Hybrid {
                     gains: presets::hybrid_preset(law == LawKind::HybridCcs),
                 };
-                let max = rps3_core::control::force::MAX_FORCE;
-                (spec, rigid, max, Some(ContactSpec::default()))
+                (spec, rigid, Some(ContactSpec::default()))
             }
         };
         let thesis = AnyModel::Thesis(ThesisModel);
         Self {
             machine: Machine::thesis(),
-            rig: None,
             model: thesis,
             truth: thesis,
             trajectory,
             law_kind: law,
             law: spec,
-            max_command,
+            preset: Some(table_trajectory),
+            command_limit: None,
             plant,
             sensor: SensorSpec {
                 resolution: None,
@@ -799,7 +580,6 @@ impl<T: Trajectory> Scenario<T> {
             feed_precompensation: false,
             contact,
             precision: Precision::F64,
-            jacobian_given: false,
         }
     }
 
@@ -807,13 +587,13 @@ impl<T: Trajectory> Scenario<T> {
     pub fn with_trajectory<U>(self, trajectory: U) -> Scenario<U> {
         Scenario {
             machine: self.machine,
-            rig: self.rig,
             model: self.model,
             truth: self.truth,
             trajectory,
             law_kind: self.law_kind,
             law: self.law,
-            max_command: self.max_command,
+            preset: self.preset,
+            command_limit: self.command_limit,
             plant: self.plant,
             sensor: self.sensor,
             actuation: self.actuation,
@@ -827,7 +607,6 @@ impl<T: Trajectory> Scenario<T> {
             feed_precompensation: self.feed_precompensation,
             contact: self.contact,
             precision: self.precision,
-            jacobian_given: self.jacobian_given,
         }
     }
 
@@ -848,17 +627,6 @@ impl<T: Trajectory> Scenario<T> {
         Error::NotApplicable {
             option,
             law: self.law_kind.name(),
-        }
-    }
-
-    /// Refuse `option` unless the law is CCPM.
-    fn require_ccpm(&self, option: &'static str) -> Result<()> {
-        match self.law {
-            LawSpec::Position {
-                law: PositionLaw::Ccpm,
-                ..
-            } => Ok(()),
-            _ => Err(self.not_applicable(option)),
         }
     }
 
@@ -889,8 +657,8 @@ impl<T: Trajectory> Scenario<T> {
             .ok_or(Error::NotApplicable { option, law })
     }
 
-    /// Set the control period, s (in `[MIN_DT, MAX_DT]`). Set it before any
-    /// option given in seconds of periods (`read_period`, `update_period`).
+    /// Set the control period, s (in `[MIN_DT, MAX_DT]`). Counts of periods
+    /// ([`SensorSpec::read_every`], [`Actuation::update_every`]) stay counts.
     pub fn set_dt(&mut self, dt: f64) -> Result<()> {
         if !(dt.is_finite() && (MIN_DT..=MAX_DT).contains(&dt)) {
             return Err(Error::InvalidParameter { name: "dt" });
@@ -899,347 +667,393 @@ impl<T: Trajectory> Scenario<T> {
         Ok(())
     }
 
-    /// Set one option by name (see [`OPTIONS`]). Errors: an unknown name, an
-    /// option that does not apply to this law or plant, a value of the wrong
-    /// kind or out of range.
-    pub fn set_option(&mut self, key: &str, value: OptionValue<'_>) -> Result<()> {
+    /// The scenario `settings` describe on `trajectory`, on `machine` with
+    /// its kinematic model `model` and its identified drive chain `rig`
+    /// (`plant='rig'` needs it). `settings.trajectory` names the thesis
+    /// trajectory `trajectory` is, if it is one: its table's gains are the
+    /// default preset; another trajectory has none, and needs `preset` or
+    /// `gains` (given without a preset, the gains not given are zero).
+    ///
+    /// The settings apply in one fixed order (period, models, sensor,
+    /// actuation, plant and what acts on it, law options, limits, gains),
+    /// so the result does not depend on the order they were written in;
+    /// then the whole is [`Scenario::validate`]d. Errors name the setting:
+    /// out of range, of the wrong kind, or not applicable to the law or
+    /// its plant.
+    pub fn from_settings(
+        trajectory: T,
+        settings: &RunSettings,
+        machine: Machine,
+        model: AnyModel,
+        rig: Option<RigParameters>,
+    ) -> Result<Self> {
+        let law = settings.controller.ok_or(Error::InvalidParameter {
+            name: "controller (missing)",
+        })?;
+        let table = settings.preset.or(settings.trajectory);
+        // Open loop has no gains to take from a table.
+        if table.is_none() && settings.gains.is_none() && law != LawKind::OpenLoop {
+            return Err(Error::InvalidParameter {
+                name: "gains (a user or G-code trajectory has no thesis table to take them from: \
+                       give gains=, or preset= a thesis trajectory whose table's gains to use, \
+                       e.g. preset='trajectory2')",
+            });
+        }
+        let mut s = Scenario::new(
+            trajectory,
+            law,
+            table.unwrap_or(ThesisTrajectory::Trajectory2),
+        );
+        if table.is_none() {
+            s.law.zero_gains();
+            s.preset = None;
+        }
+        s.machine = machine;
+        s.model = model;
+        s.apply(settings, rig)?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Apply every setting `s` gives, in the one order [`Scenario::from_settings`] documents.
+    fn apply(&mut self, s: &RunSettings, rig: Option<RigParameters>) -> Result<()> {
         use Family::*;
-        match key {
-            "truth" => self.truth = value.text("truth")?.parse::<ModelKind>()?.model(),
-            "model" => self.model = value.text("model")?.parse::<ModelKind>()?.model(),
-            "precision" => self.precision = value.text("precision")?.parse::<Precision>()?,
-            "quantization" => self.sensor.resolution = Some(value.positive("quantization")?),
-            "noise_std" => self.sensor.noise_std = value.non_negative("noise_std")?,
-            "seed" => self.sensor.seed = value.integer("seed", 0, i64::MAX)? as u64,
-            "read_period" => {
-                self.sensor.read_every =
-                    self.periods("read_period", value.positive("read_period")?)?
+        if let Some(dt) = s.dt {
+            self.set_dt(dt)?;
+        }
+        if let Some(m) = s.model {
+            self.model = m.model();
+        }
+        self.truth = match s.truth {
+            Some(t) => t.model(),
+            None => self.model,
+        };
+        if let Some(p) = s.precision {
+            self.precision = p;
+        }
+        if let Some(x) = s.quantization {
+            self.sensor.resolution = Some(positive("quantization", x)?);
+        }
+        if let Some(x) = s.noise_std {
+            self.sensor.noise_std = non_negative("noise_std", x)?;
+        }
+        if let Some(x) = s.seed {
+            self.sensor.seed = x;
+        }
+        if let Some(x) = s.read_period {
+            self.sensor.read_every = self.periods("read_period", positive("read_period", x)?)?;
+        }
+        if let Some(d) = s.delay {
+            if d as usize > crate::sim::simulator::MAX_DELAY {
+                return Err(Error::InvalidParameter { name: "delay" });
             }
-            "delay" => {
-                let max = crate::sim::simulator::MAX_DELAY as i64;
-                self.actuation.delay = value.integer("delay", 0, max)? as usize;
+            self.actuation.delay = d as usize;
+        }
+        if let Some(x) = s.update_period {
+            self.actuation.update_every =
+                self.periods("update_period", positive("update_period", x)?)?;
+        }
+        if let Some(x) = s.fk_tolerance {
+            self.forward.tolerance = non_negative("fk_tolerance", x)?;
+        }
+        if let Some(n) = s.fk_max_iterations {
+            if !(1..=10_000).contains(&n) {
+                return Err(Error::InvalidParameter {
+                    name: "fk_max_iterations",
+                });
             }
-            "update_period" => {
-                self.actuation.update_every =
-                    self.periods("update_period", value.positive("update_period")?)?
+            self.forward.max_iterations = n;
+        }
+        if let Some(x) = s.after_fault {
+            self.after_fault = non_negative("after_fault", x)?;
+        }
+        if let Some(k) = s.anti_windup {
+            if !(0.0..=1.0).contains(&k) {
+                return Err(Error::InvalidParameter {
+                    name: "anti_windup",
+                });
             }
-            "fk_tolerance" => self.forward.tolerance = value.non_negative("fk_tolerance")?,
-            "fk_max_iterations" => {
-                self.forward.max_iterations = value.integer("fk_max_iterations", 1, 10_000)? as u32
-            }
-            "after_fault" => self.after_fault = value.non_negative("after_fault")?,
-            "contour_direction" => {
-                self.contour_direction = match value.text("contour_direction")? {
-                    "thesis" => ContourDirection::Thesis,
-                    "reference" => ContourDirection::Reference,
-                    "geometric" => ContourDirection::Geometric,
-                    _ => {
-                        return Err(Error::UnknownName {
-                            kind: "contour direction",
-                        })
-                    }
-                }
-            }
-            "anti_windup" => {
-                let k = value.non_negative("anti_windup")?;
-                if k > 1.0 {
-                    return Err(Error::InvalidParameter {
-                        name: "anti_windup",
-                    });
-                }
-                self.anti_windup = k;
-            }
-            "plant" => {
-                self.only("plant", &[Position])?;
-                match value.text("plant")? {
-                    "arx" => {
-                        self.plant = PlantSpec::Arx {
-                            legs: [LegTransferFunction::thesis(); 3],
-                        };
-                        self.max_command = presets::MAX_COMMAND;
-                    }
-                    "rig" => {
-                        let Some(params) = self.rig else {
-                            return Err(Error::NotApplicable {
-                                option:
-                                    "plant='rig' (the machine's description has no [rig] group)",
-                                law: self.law_kind.name(),
-                            });
-                        };
-                        self.plant = PlantSpec::Rig { params };
-                        // Commands are leg targets in pulses: no clamp short of the stroke.
-                        self.max_command = RIG_MAX_COMMAND;
-                    }
-                    _ => {
-                        return Err(Error::UnknownName {
-                            kind: "plant ('arx' or 'rig')",
-                        })
-                    }
-                }
-            }
-            "leg_slowdown" => {
-                self.only("leg_slowdown", &[Position])?;
-                if matches!(self.plant, PlantSpec::Rig { .. }) {
-                    return Err(Error::NotApplicable {
-                        option: "leg_slowdown (ARX legs only, not plant='rig')",
+            self.anti_windup = k;
+        }
+        if let Some(d) = s.contour_direction {
+            self.contour_direction = d;
+        }
+        if let Some(kind) = s.plant {
+            self.only("plant", &[Position])?;
+            self.plant = match kind {
+                PlantKind::Arx => PlantSpec::Arx {
+                    legs: [LegTransferFunction::thesis(); 3],
+                },
+                PlantKind::Rig => PlantSpec::Rig {
+                    params: rig.ok_or(Error::NotApplicable {
+                        option: "plant='rig' (the machine's description has no [rig] group)",
                         law: self.law_kind.name(),
-                    });
-                }
-                let f = value.vector("leg_slowdown")?;
-                if !f.iter().all(|x| *x > 0.0) {
-                    return Err(Error::InvalidParameter {
-                        name: "leg_slowdown",
-                    });
-                }
-                let tf = LegTransferFunction::thesis();
-                self.plant = PlantSpec::Arx {
-                    legs: [tf.slowed(f[0]), tf.slowed(f[1]), tf.slowed(f[2])],
-                };
+                    })?,
+                },
+            };
+        }
+        if let Some(f) = s.leg_slowdown {
+            self.only("leg_slowdown", &[Position])?;
+            if matches!(self.plant, PlantSpec::Rig { .. }) {
+                return Err(Error::NotApplicable {
+                    option: "leg_slowdown (ARX legs only, not plant='rig')",
+                    law: self.law_kind.name(),
+                });
             }
-            "precompensation" => {
-                let p = value.text("precompensation")?.parse::<Precompensation>()?;
-                let refused = self.not_applicable("precompensation");
-                let LawSpec::Position {
-                    law: PositionLaw::Ccpm,
-                    precompensation,
-                    ..
-                } = &mut self.law
-                else {
-                    return Err(refused);
-                };
+            let f = f.values();
+            for x in f {
+                positive("leg_slowdown", x)?;
+            }
+            let tf = LegTransferFunction::thesis();
+            self.plant = PlantSpec::Arx {
+                legs: [tf.slowed(f[0]), tf.slowed(f[1]), tf.slowed(f[2])],
+            };
+        }
+        let ccpm = matches!(
+            self.law,
+            LawSpec::Position {
+                law: PositionLaw::Ccpm,
+                ..
+            }
+        );
+        if let Some(p) = s.precompensation {
+            if let LawSpec::Position {
+                law: PositionLaw::Ccpm,
+                precompensation,
+                ..
+            } = &mut self.law
+            {
                 *precompensation = p;
+            } else {
+                return Err(self.not_applicable("precompensation"));
             }
-            "tell_delay" => {
-                self.require_ccpm("tell_delay")?;
-                self.tell_delay = value.flag("tell_delay")?;
-            }
-            "feed_precompensation" => {
-                self.require_ccpm("feed_precompensation")?;
-                self.feed_precompensation = value.flag("feed_precompensation")?;
-            }
-            "projection" => {
-                let refused = self.not_applicable("projection");
-                match &mut self.law {
-                    LawSpec::Position {
-                        law: PositionLaw::Ccpm,
-                        projection,
-                        ..
-                    }
-                    | LawSpec::Force {
-                        law: ForceLaw::FcCcpm,
-                        projection,
-                        ..
-                    } => *projection = value.flag("projection")?,
-                    _ => return Err(refused),
-                }
-            }
-            "jacobian" => {
-                let refused = self.not_applicable("jacobian");
-                let LawSpec::Position {
+        }
+        if let Some(j) = s.jacobian {
+            match &mut self.law {
+                LawSpec::Position {
                     law: PositionLaw::Ccpm,
+                    precompensation: Precompensation::LegEuler,
                     jacobian,
                     ..
-                } = &mut self.law
-                else {
-                    return Err(refused);
-                };
-                self.jacobian_given = true;
-                *jacobian = match value.text("jacobian")? {
-                    "exact" => JacobianForm::Exact,
-                    "thesis" => JacobianForm::Thesis,
-                    _ => return Err(Error::UnknownName { kind: "jacobian" }),
-                };
-            }
-            "feedforward" => {
-                let refused = self.not_applicable("feedforward");
-                let LawSpec::Force { feedforward, .. } = &mut self.law else {
-                    return Err(refused);
-                };
-                *feedforward = value.flag("feedforward")?;
-            }
-            "max_command" => {
-                self.only("max_command", &[Position])?;
-                self.max_command = value.positive("max_command")?;
-            }
-            "max_force" => {
-                self.only("max_force", &[Force, Hybrid])?;
-                self.max_command = value.positive("max_force")?;
-            }
-            "drive" => {
-                let d = value.text("drive")?.parse::<DriveKind>()?;
-                if let PlantSpec::Rigid { drive, .. } = self.rigid_mut("drive")? {
-                    *drive = d;
+                } => *jacobian = j,
+                LawSpec::Position {
+                    law: PositionLaw::Ccpm,
+                    ..
+                } => {
+                    return Err(self.not_applicable(
+                        "jacobian (it acts only with precompensation='leg_euler')",
+                    ))
                 }
+                _ => return Err(self.not_applicable("jacobian")),
             }
-            "payload_mass" => {
-                let x = value.non_negative("payload_mass")?;
-                if let PlantSpec::Rigid { payload_mass, .. } = self.rigid_mut("payload_mass")? {
-                    *payload_mass = x;
+        }
+        if let Some(b) = s.tell_delay {
+            if !ccpm {
+                return Err(self.not_applicable("tell_delay"));
+            }
+            self.tell_delay = b;
+        }
+        if let Some(b) = s.feed_precompensation {
+            if !ccpm {
+                return Err(self.not_applicable("feed_precompensation"));
+            }
+            self.feed_precompensation = b;
+        }
+        if let Some(b) = s.projection {
+            match &mut self.law {
+                LawSpec::Position {
+                    law: PositionLaw::Ccpm,
+                    projection,
+                    ..
                 }
+                | LawSpec::Force {
+                    law: ForceLaw::FcCcpm,
+                    projection,
+                    ..
+                } => *projection = b,
+                _ => return Err(self.not_applicable("projection")),
             }
-            "payload_inertia" => {
-                let x = value.non_negative("payload_inertia")?;
-                if let PlantSpec::Rigid {
-                    payload_inertia, ..
-                } = self.rigid_mut("payload_inertia")?
-                {
-                    *payload_inertia = x;
-                }
+        }
+        if let Some(b) = s.feedforward {
+            match &mut self.law {
+                LawSpec::Force { feedforward, .. } => *feedforward = b,
+                _ => return Err(self.not_applicable("feedforward")),
             }
-            "leg_friction" => {
-                let x = value.non_negative("leg_friction")?;
-                if let PlantSpec::Rigid { leg_friction, .. } = self.rigid_mut("leg_friction")? {
-                    *leg_friction = x;
-                }
+        }
+        if let Some(x) = s.max_command {
+            self.only("max_command", &[Position])?;
+            self.command_limit = Some(positive("max_command", x)?);
+        }
+        if let Some(x) = s.max_force {
+            self.only("max_force", &[Force, Hybrid])?;
+            self.command_limit = Some(positive("max_force", x)?);
+        }
+        if let Some(d) = s.drive {
+            if let PlantSpec::Rigid { drive, .. } = self.rigid_mut("drive")? {
+                *drive = d;
             }
-            "max_step" => {
-                let x = value.positive("max_step")?;
-                if let PlantSpec::Rigid { max_step, .. } = self.rigid_mut("max_step")? {
-                    *max_step = Some(x);
-                }
+        }
+        if let Some(x) = s.payload_mass {
+            let x = non_negative("payload_mass", x)?;
+            if let PlantSpec::Rigid { payload_mass, .. } = self.rigid_mut("payload_mass")? {
+                *payload_mass = x;
             }
-            "stop_ramp" => {
-                self.only("stop_ramp", &[Force, Hybrid])?;
-                self.safe_stop.ramp_time = value.non_negative("stop_ramp")?;
+        }
+        if let Some(x) = s.payload_inertia {
+            let x = non_negative("payload_inertia", x)?;
+            if let PlantSpec::Rigid {
+                payload_inertia, ..
+            } = self.rigid_mut("payload_inertia")?
+            {
+                *payload_inertia = x;
             }
-            "stop_target" => {
-                self.only("stop_target", &[Force, Hybrid])?;
-                self.safe_stop.force_target = value.text("stop_target")?.parse()?;
+        }
+        if let Some(x) = s.leg_friction {
+            let x = non_negative("leg_friction", x)?;
+            if let PlantSpec::Rigid { leg_friction, .. } = self.rigid_mut("leg_friction")? {
+                *leg_friction = x;
             }
-            "withdraw" => {
-                self.only("withdraw", &[Hybrid])?;
-                self.safe_stop.withdraw_distance = value.non_negative("withdraw")?;
+        }
+        if let Some(x) = s.max_step {
+            let x = positive("max_step", x)?;
+            if let PlantSpec::Rigid { max_step, .. } = self.rigid_mut("max_step")? {
+                *max_step = Some(x);
             }
-            "contact_stiffness" => {
-                let x = value.positive("contact_stiffness")?;
-                self.contact_mut("contact_stiffness")?.stiffness = x;
-            }
-            "contact_force" => {
-                let x = value.number("contact_force")?;
-                self.contact_mut("contact_force")?.force = x;
-            }
-            "force_ramp" => {
-                let x = value.non_negative("force_ramp")?;
-                self.contact_mut("force_ramp")?.ramp = x;
-            }
-            "contact_offset" => {
-                let x = value.number("contact_offset")?;
-                self.contact_mut("contact_offset")?.offset = x;
-            }
-            _ => return Err(Error::UnknownOption),
+        }
+        if let Some(x) = s.stop_ramp {
+            self.only("stop_ramp", &[Force, Hybrid])?;
+            self.safe_stop.ramp_time = non_negative("stop_ramp", x)?;
+        }
+        if let Some(t) = s.stop_target {
+            self.only("stop_target", &[Force, Hybrid])?;
+            self.safe_stop.force_target = t;
+        }
+        if let Some(x) = s.withdraw {
+            self.only("withdraw", &[Hybrid])?;
+            self.safe_stop.withdraw_distance = non_negative("withdraw", x)?;
+        }
+        if let Some(x) = s.contact_stiffness {
+            let x = positive("contact_stiffness", x)?;
+            self.contact_mut("contact_stiffness")?.stiffness = x;
+        }
+        if let Some(x) = s.contact_force {
+            let x = finite("contact_force", x)?;
+            self.contact_mut("contact_force")?.force = x;
+        }
+        if let Some(x) = s.force_ramp {
+            let x = non_negative("force_ramp", x)?;
+            self.contact_mut("force_ramp")?.ramp = x;
+        }
+        if let Some(x) = s.contact_offset {
+            let x = finite("contact_offset", x)?;
+            self.contact_mut("contact_offset")?.offset = x;
+        }
+        if let Some(g) = &s.gains {
+            self.apply_gains(g)?;
         }
         Ok(())
     }
 
-    /// Set one gain by name ([`POSITION_GAINS`], [`FORCE_GAINS`],
-    /// [`HYBRID_GAINS`] for the law's family).
-    pub fn set_gain(&mut self, key: &str, value: OptionValue<'_>) -> Result<()> {
+    /// Set the gains `g` gives (names the law's family does not take are refused).
+    pub fn apply_gains(&mut self, g: &GainSettings) -> Result<()> {
         let law = self.law_kind.name();
-        let inapplicable = |option: &'static str| Error::NotApplicable { option, law };
+        let refuse = |option: &'static str, v: Option<PerAxis>| match v {
+            Some(_) => Err(Error::NotApplicable { option, law }),
+            None => Ok(()),
+        };
         match &mut self.law {
             LawSpec::Position { gains, .. } => {
-                let name = POSITION_GAINS
-                    .into_iter()
-                    .find(|n| *n == key)
-                    .ok_or(Error::UnknownOption)?;
-                let x = value.gain(name)?;
-                match name {
-                    "kp" => gains.position.kp = x,
-                    "ki" => gains.position.ki = x,
-                    "kd" => gains.position.kd = x,
-                    "ff1" => gains.position.ff1 = x,
-                    "contour_kp" => gains.contour.kp = x,
-                    "contour_ki" => gains.contour.ki = x,
-                    "precomp_kp" => gains.precompensation_p = x,
-                    "precomp_ki" => gains.precompensation_i = x,
-                    _ => return Err(inapplicable(name)),
-                }
+                refuse("kv", g.kv)?;
+                refuse("kw", g.kw)?;
+                refuse("md", g.md)?;
+                set_scalar(&mut gains.position.kp, "kp", g.kp)?;
+                set_scalar(&mut gains.position.ki, "ki", g.ki)?;
+                set_scalar(&mut gains.position.kd, "kd", g.kd)?;
+                set_scalar(&mut gains.position.ff1, "ff1", g.ff1)?;
+                set_scalar(&mut gains.contour.kp, "contour_kp", g.contour_kp)?;
+                set_scalar(&mut gains.contour.ki, "contour_ki", g.contour_ki)?;
+                set_scalar(&mut gains.precompensation_p, "precomp_kp", g.precomp_kp)?;
+                set_scalar(&mut gains.precompensation_i, "precomp_ki", g.precomp_ki)?;
             }
             LawSpec::Force { gains, .. } => {
-                let name = FORCE_GAINS
-                    .into_iter()
-                    .find(|n| *n == key)
-                    .ok_or(Error::UnknownOption)?;
-                let x = value.gain(name)?;
-                match name {
-                    "kp" => gains.kp = x,
-                    "kv" => gains.kv = x,
-                    "contour_kp" => gains.contour_p = x,
-                    "contour_ki" => gains.contour_i = x,
-                    "precomp_kp" => gains.precompensation_p = x,
-                    "precomp_ki" => gains.precompensation_i = x,
-                    _ => return Err(inapplicable(name)),
-                }
+                refuse("ki", g.ki)?;
+                refuse("kd", g.kd)?;
+                refuse("ff1", g.ff1)?;
+                refuse("kw", g.kw)?;
+                refuse("md", g.md)?;
+                set_scalar(&mut gains.kp, "kp", g.kp)?;
+                set_scalar(&mut gains.kv, "kv", g.kv)?;
+                set_scalar(&mut gains.contour_p, "contour_kp", g.contour_kp)?;
+                set_scalar(&mut gains.contour_i, "contour_ki", g.contour_ki)?;
+                set_scalar(&mut gains.precompensation_p, "precomp_kp", g.precomp_kp)?;
+                set_scalar(&mut gains.precompensation_i, "precomp_ki", g.precomp_ki)?;
             }
             LawSpec::Hybrid { gains } => {
-                let name = HYBRID_GAINS
-                    .into_iter()
-                    .find(|n| *n == key)
-                    .ok_or(Error::UnknownOption)?;
-                match name {
-                    "md" => {
-                        gains.md = value.gains3(name)?;
-                        if gains.md.iter().any(|m| *m == 0.0) {
-                            return Err(Error::InvalidParameter { name });
-                        }
-                    }
-                    "kp" => gains.kp = value.gains3(name)?,
-                    "kv" => gains.kv = value.gains3(name)?,
-                    "kw" => gains.kw = value.gain(name)?,
-                    "ki" => gains.ki = value.gain(name)?,
-                    "contour_kp" => gains.contour_p = value.gains3(name)?,
-                    "contour_ki" => gains.contour_i = value.gains3(name)?,
-                    _ => return Err(inapplicable(name)),
-                }
+                refuse("kd", g.kd)?;
+                refuse("ff1", g.ff1)?;
+                refuse("precomp_kp", g.precomp_kp)?;
+                refuse("precomp_ki", g.precomp_ki)?;
+                set_vector(&mut gains.md, "md", g.md)?;
+                set_vector(&mut gains.kp, "kp", g.kp)?;
+                set_vector(&mut gains.kv, "kv", g.kv)?;
+                set_scalar(&mut gains.kw, "kw", g.kw)?;
+                set_scalar(&mut gains.ki, "ki", g.ki)?;
+                set_vector(&mut gains.contour_p, "contour_kp", g.contour_kp)?;
+                set_vector(&mut gains.contour_i, "contour_ki", g.contour_ki)?;
             }
         }
         Ok(())
     }
 
-    /// Every gain of the law by name, in the units the scenario uses.
-    pub fn gains(&self, mut f: impl FnMut(&'static str, GainValue)) {
-        use GainValue::{Scalar, Vector};
+    /// Every gain of the law, in the units the scenario uses (the drive's
+    /// unit per m for position laws).
+    pub fn gain_settings(&self) -> GainSettings {
+        let all = |x: f64| Some(PerAxis::All(x));
+        let each = |v: Vector3<f64>| Some(PerAxis::Each([v[0], v[1], v[2]]));
         match &self.law {
-            LawSpec::Position { gains: g, .. } => {
-                let values = [
-                    g.position.kp,
-                    g.position.ki,
-                    g.position.kd,
-                    g.contour.kp,
-                    g.contour.ki,
-                    g.precompensation_p,
-                    g.precompensation_i,
-                    g.position.ff1,
-                ];
-                POSITION_GAINS
-                    .into_iter()
-                    .zip(values)
-                    .for_each(|(n, v)| f(n, Scalar(v)));
-            }
-            LawSpec::Force { gains: g, .. } => {
-                let values = [
-                    g.kp,
-                    g.kv,
-                    g.contour_p,
-                    g.contour_i,
-                    g.precompensation_p,
-                    g.precompensation_i,
-                ];
-                FORCE_GAINS
-                    .into_iter()
-                    .zip(values)
-                    .for_each(|(n, v)| f(n, Scalar(v)));
-            }
-            LawSpec::Hybrid { gains: g } => {
-                f("md", Vector(g.md));
-                f("kp", Vector(g.kp));
-                f("kv", Vector(g.kv));
-                f("kw", Scalar(g.kw));
-                f("ki", Scalar(g.ki));
-                f("contour_kp", Vector(g.contour_p));
-                f("contour_ki", Vector(g.contour_i));
-            }
+            LawSpec::Position { gains: g, .. } => GainSettings {
+                kp: all(g.position.kp),
+                ki: all(g.position.ki),
+                kd: all(g.position.kd),
+                ff1: all(g.position.ff1),
+                contour_kp: all(g.contour.kp),
+                contour_ki: all(g.contour.ki),
+                precomp_kp: all(g.precompensation_p),
+                precomp_ki: all(g.precompensation_i),
+                ..GainSettings::NONE
+            },
+            LawSpec::Force { gains: g, .. } => GainSettings {
+                kp: all(g.kp),
+                kv: all(g.kv),
+                contour_kp: all(g.contour_p),
+                contour_ki: all(g.contour_i),
+                precomp_kp: all(g.precompensation_p),
+                precomp_ki: all(g.precompensation_i),
+                ..GainSettings::NONE
+            },
+            LawSpec::Hybrid { gains: g } => GainSettings {
+                md: each(g.md),
+                kp: each(g.kp),
+                kv: each(g.kv),
+                kw: all(g.kw),
+                ki: all(g.ki),
+                contour_kp: each(g.contour_p),
+                contour_ki: each(g.contour_i),
+                ..GainSettings::NONE
+            },
         }
+    }
+
+    /// The command clamp in force: [`Scenario::command_limit`]'s value or
+    /// the plant's default (the identified legs' [`presets::MAX_COMMAND`],
+    /// the rig's [`RIG_MAX_COMMAND`], the rigid plant's
+    /// [`rps3_core::control::force::MAX_FORCE`]).
+    pub fn command_limit(&self) -> f64 {
+        self.command_limit.unwrap_or(match self.plant {
+            PlantSpec::Arx { .. } => presets::MAX_COMMAND,
+            PlantSpec::Rig { .. } => RIG_MAX_COMMAND,
+            PlantSpec::Rigid { .. } => rps3_core::control::force::MAX_FORCE,
+        })
     }
 
     /// The contour thresholds the controller uses: above the sensor's rate
@@ -1336,17 +1150,21 @@ impl<T: Trajectory> Scenario<T> {
                 })
             }
         }
-        if let LawSpec::Position {
-            precompensation: Precompensation::Pose,
-            ..
-        } = self.law
-        {
-            if self.jacobian_given {
-                return Err(Error::NotApplicable {
-                    option: "jacobian (it acts only with precompensation='leg_euler')",
-                    law: self.law_kind.name(),
-                });
+        let consistent = match (&self.law, self.family()) {
+            (LawSpec::Position { law, .. }, Family::Position) => {
+                Some(*law) == self.law_kind.position_law()
             }
+            (LawSpec::Force { law, .. }, Family::Force) => Some(*law) == self.law_kind.force_law(),
+            (LawSpec::Hybrid { gains }, Family::Hybrid) => gains.md.iter().all(|m| *m > 0.0),
+            _ => false,
+        };
+        if !consistent {
+            return Err(Error::InvalidParameter {
+                name: "law (not a configuration of law_kind's law, or a hybrid md not > 0)",
+            });
+        }
+        if let Some(limit) = self.command_limit {
+            positive("command_limit", limit)?;
         }
         if self.feed_precompensation && !matches!(self.plant, PlantSpec::Rig { .. }) {
             return Err(Error::NotApplicable {
@@ -1437,7 +1255,7 @@ impl<T: Trajectory> Scenario<T> {
                     PlantSpec::Rig { params } => params.card.pulse,
                     _ => metres_per_control_unit(),
                 };
-                let servo = ServoConfig::new(self.dt, self.max_command * s);
+                let servo = ServoConfig::new(self.dt, self.command_limit() * s);
                 let mut cfg = PositionConfig::new(law, gains.with_output_scale(s), servo);
                 cfg.contour = contour;
                 cfg.forward = self.forward;
@@ -1490,7 +1308,7 @@ impl<T: Trajectory> Scenario<T> {
                 cfg.projection = projection;
                 cfg.reference_feedforward = feedforward;
                 cfg.dt = self.dt;
-                cfg.max_force = self.max_command;
+                cfg.max_force = self.command_limit();
                 cfg.contour = contour;
                 cfg.forward = self.forward;
                 cfg.safe_stop = self.safe_stop;
@@ -1518,7 +1336,7 @@ impl<T: Trajectory> Scenario<T> {
                 };
                 let mut cfg = HybridConfig::new(gains, pose_z_axis(), profile);
                 cfg.dt = self.dt;
-                cfg.max_force = self.max_command;
+                cfg.max_force = self.command_limit();
                 cfg.contour = contour;
                 cfg.forward = self.forward;
                 cfg.safe_stop = self.safe_stop;
@@ -1602,4 +1420,57 @@ impl<T: Trajectory> Scenario<T> {
     pub fn has_forces(&self) -> bool {
         matches!(self.plant, PlantSpec::Rigid { .. })
     }
+}
+
+/// `x`, finite and within [`MAX_SETTING`].
+fn finite(name: &'static str, x: f64) -> Result<f64> {
+    rps3_core::bounds::within(&[x], MAX_SETTING, name)?;
+    Ok(x)
+}
+
+/// `x`, finite, within [`MAX_SETTING`] and ≥ 0 (a negative gain turns
+/// feedback into positive feedback: never what a caller means).
+fn non_negative(name: &'static str, x: f64) -> Result<f64> {
+    if finite(name, x)? >= 0.0 {
+        Ok(x)
+    } else {
+        Err(Error::InvalidParameter { name })
+    }
+}
+
+/// `x`, finite, within [`MAX_SETTING`] and > 0.
+fn positive(name: &'static str, x: f64) -> Result<f64> {
+    if finite(name, x)? > 0.0 {
+        Ok(x)
+    } else {
+        Err(Error::InvalidParameter { name })
+    }
+}
+
+/// Set a scalar gain from one number (three are refused).
+fn set_scalar(gain: &mut f64, name: &'static str, v: Option<PerAxis>) -> Result<()> {
+    match v {
+        None => Ok(()),
+        Some(PerAxis::All(x)) => {
+            *gain = non_negative(name, x)?;
+            Ok(())
+        }
+        Some(PerAxis::Each(_)) => Err(Error::WrongValue {
+            option: name,
+            expected: "one number",
+        }),
+    }
+}
+
+/// Set a per-axis gain (z, α, β) from one number or three.
+fn set_vector(gain: &mut Vector3<f64>, name: &'static str, v: Option<PerAxis>) -> Result<()> {
+    if let Some(v) = v {
+        let [a, b, c] = v.values();
+        *gain = Vector3::new(
+            non_negative(name, a)?,
+            non_negative(name, b)?,
+            non_negative(name, c)?,
+        );
+    }
+    Ok(())
 }

@@ -8,30 +8,39 @@
 //! three legs' IAE, mm). They are what the study compares with, never what a
 //! test asserts about this library's output.
 
-use crate::scenario::{LawKind, OptionValue, Scenario};
+use crate::scenario::{DriveKind, LawKind, Scenario};
+use crate::settings::{PerAxis, RunSettings};
 use crate::trajectory::ThesisTrajectory;
 use rps3_core::error::Result;
+use rps3_core::kinematics::exact::AnyModel;
+use rps3_core::kinematics::ThesisModel;
+use rps3_core::Machine;
 
 /// Options that make a run "rig-like" for chapter 4: 1 µm scale, 1 µm
 /// noise (seed 4), one period of command delay, leg 2 twice as slow
 /// (Table 4.1's leg 2 oscillates most). This project's first stand-in for the
 /// rig, kept as sensor options; the report's chapter 4 runs the identified
 /// rig model (`plant = "rig"`, [`crate::sim::RigPlant`]) instead.
-pub const RIG: [(&str, OptionValue<'static>); 5] = [
-    ("quantization", OptionValue::Number(1e-6)),
-    ("noise_std", OptionValue::Number(1e-6)),
-    ("seed", OptionValue::Integer(4)),
-    ("delay", OptionValue::Integer(1)),
-    ("leg_slowdown", OptionValue::Numbers(&[1.0, 2.0, 1.0])),
-];
+pub const RIG: RunSettings = RunSettings {
+    quantization: Some(1e-6),
+    noise_std: Some(1e-6),
+    seed: Some(4),
+    delay: Some(1),
+    leg_slowdown: Some(PerAxis::Each([1.0, 2.0, 1.0])),
+    ..RunSettings::NONE
+};
 
-const MOTOR: [(&str, OptionValue<'static>); 1] = [("drive", OptionValue::Text("motor"))];
+const MOTOR: RunSettings = RunSettings {
+    drive: Some(DriveKind::Motor),
+    ..RunSettings::NONE
+};
 
-const MISMATCH: [(&str, OptionValue<'static>); 3] = [
-    ("payload_mass", OptionValue::Number(0.1)),
-    ("payload_inertia", OptionValue::Number(5e-4)),
-    ("leg_friction", OptionValue::Number(5.0)),
-];
+const MISMATCH: RunSettings = RunSettings {
+    payload_mass: Some(0.1),
+    payload_inertia: Some(5e-4),
+    leg_friction: Some(5.0),
+    ..RunSettings::NONE
+};
 
 /// A table of the thesis's study.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -130,14 +139,23 @@ impl Table {
         }
     }
 
-    /// The options its runs use besides the defaults (by name, as
-    /// [`Scenario::set_option`] and the Python `simulate` take them).
-    pub const fn options(self) -> &'static [(&'static str, OptionValue<'static>)] {
+    /// The settings its runs use besides the defaults (the trajectory and
+    /// the law are [`Table::settings`]'s).
+    pub const fn options(self) -> RunSettings {
         match self {
-            Self::T3_2 | Self::T3_4 | Self::T3_6 => &[],
-            Self::T3_8 | Self::T3_10 => &MOTOR,
-            Self::T3_8Ideal => &MISMATCH,
-            _ => &RIG,
+            Self::T3_2 | Self::T3_4 | Self::T3_6 => RunSettings::NONE,
+            Self::T3_8 | Self::T3_10 => MOTOR,
+            Self::T3_8Ideal => MISMATCH,
+            _ => RIG,
+        }
+    }
+
+    /// Every setting of its run of `law`: trajectory, controller and options.
+    pub const fn settings(self, law: LawKind) -> RunSettings {
+        RunSettings {
+            trajectory: Some(self.trajectory()),
+            controller: Some(law),
+            ..self.options()
         }
     }
 
@@ -157,11 +175,13 @@ impl Table {
 
     /// The run of `law` for this table.
     pub fn scenario(self, law: LawKind) -> Result<Scenario<ThesisTrajectory>> {
-        let mut s = Scenario::thesis_run(self.trajectory(), law);
-        for (key, value) in self.options() {
-            s.set_option(key, *value)?;
-        }
-        Ok(s)
+        Scenario::from_settings(
+            self.trajectory(),
+            &self.settings(law),
+            Machine::thesis(),
+            AnyModel::Thesis(ThesisModel),
+            None,
+        )
     }
 
     /// The values the thesis printed for `law` in this table (see the module

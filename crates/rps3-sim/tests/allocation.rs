@@ -241,7 +241,7 @@ fn shipped_machine() -> rps3_sim::machine_file::MachineDescription {
 /// never touches the heap.
 #[test]
 fn every_position_law_on_the_rig_plant_does_not_allocate() {
-    use rps3_sim::scenario::{LawKind, OptionValue, Scenario};
+    use rps3_sim::scenario::{LawKind, PlantSpec, Scenario};
     use rps3_sim::sim::NullSink;
     use rps3_sim::trajectory::ThesisTrajectory;
     let machine = shipped_machine();
@@ -253,12 +253,11 @@ fn every_position_law_on_the_rig_plant_does_not_allocate() {
         LawKind::CcpmThesis,
     ] {
         let mut s = Scenario::thesis_run(ThesisTrajectory::Validation, law);
-        (s.machine, s.rig) = (machine.machine, machine.rig);
-        s.set_option("plant", OptionValue::Text("rig")).unwrap();
-        s.set_option("quantization", OptionValue::Number(1e-6))
-            .unwrap();
-        s.set_option("read_period", OptionValue::Number(0.01))
-            .unwrap();
+        s.machine = machine.machine;
+        s.plant = PlantSpec::Rig {
+            params: machine.rig.unwrap(),
+        };
+        s.sensor.resolution = Some(1e-6);
         let n = allocations_in(|| {
             let summary = s.run(&mut NullSink).unwrap();
             assert!(summary.cycles > 100, "{law:?}: {} cycles", summary.cycles);
@@ -272,27 +271,23 @@ fn every_position_law_on_the_rig_plant_does_not_allocate() {
 /// second of safe stop after it make no heap allocation either.
 #[test]
 fn a_latched_fault_and_the_safe_stop_after_it_do_not_allocate() {
-    use rps3_sim::scenario::{LawKind, OptionValue, Scenario};
+    use rps3_sim::scenario::{LawKind, PlantSpec, Scenario};
     use rps3_sim::sim::NullSink;
     use rps3_sim::trajectory::ThesisTrajectory;
     let mut s = Scenario::thesis_run(ThesisTrajectory::Trajectory2, LawKind::Pid);
     let shipped = shipped_machine();
-    (s.machine, s.rig) = (shipped.machine, shipped.rig);
-    for (key, value) in [
-        ("plant", OptionValue::Text("rig")),
-        ("quantization", OptionValue::Number(1e-6)),
-        ("read_period", OptionValue::Number(0.01)),
-    ] {
-        s.set_option(key, value).unwrap();
-    }
+    s.machine = shipped.machine;
+    s.plant = PlantSpec::Rig {
+        params: shipped.rig.unwrap(),
+    };
+    s.sensor.resolution = Some(1e-6);
     // Without a safe-stop record the run ends at the fault.
     let to_fault = s.run(&mut NullSink).unwrap();
     assert!(
         to_fault.fault.is_some(),
         "Table 4.4's PID on the rig plant faults"
     );
-    s.set_option("after_fault", OptionValue::Number(1.0))
-        .unwrap();
+    s.after_fault = 1.0;
     let mut summary = None;
     let n = allocations_in(|| summary = Some(s.run(&mut NullSink).unwrap()));
     let summary = summary.unwrap();

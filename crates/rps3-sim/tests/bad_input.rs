@@ -11,7 +11,7 @@ use rps3_core::dynamics::{self, newton_euler, virtual_work, Wrench};
 use rps3_core::kinematics::{ForwardOptions, KinematicModel, LegLengths, Pose};
 use rps3_core::{Error, Machine};
 use rps3_sim::gcode::{interpret, PathMode, ProgramStart};
-use rps3_sim::scenario::{LawKind, OptionValue, Scenario, OPTIONS};
+use rps3_sim::scenario::{LawKind, Scenario};
 use rps3_sim::trajectory::{ThesisTrajectory, Trajectory, WaypointTrajectory};
 
 /// A number drawn from the cases that break code: anything from random bits
@@ -178,24 +178,24 @@ fn waypoint_durations_are_bounded() {
 }
 
 #[test]
-fn scenario_options_are_taken_or_refused_and_a_valid_scenario_is_bounded() {
+fn scenario_settings_are_taken_or_refused_and_a_valid_scenario_is_bounded() {
+    use rps3_core::kinematics::exact::AnyModel;
+    use rps3_core::kinematics::ThesisModel;
+    use rps3_sim::settings::{file, gain_names, setting_names};
     let mut rng = StdRng::seed_from_u64(11);
+    let names = setting_names();
+    let gains = gain_names();
+    let mut built = 0;
     for i in 0..20_000 {
         let law = LawKind::ALL[i % LawKind::ALL.len()];
-        let mut s = Scenario::new(
-            ThesisTrajectory::Trajectory2,
-            law,
-            ThesisTrajectory::Trajectory2,
-        );
-        for _ in 0..3 {
-            let (name, _) = OPTIONS[rng.random_range(0..OPTIONS.len())];
-            let xs = [nasty(&mut rng), nasty(&mut rng), nasty(&mut rng)];
-            let v = match rng.random_range(0..5) {
-                0 => OptionValue::Number(xs[0]),
-                1 => OptionValue::Integer(rng.random_range(-5..2_000_000)),
-                2 => OptionValue::Numbers(&xs),
-                3 => OptionValue::Flag(rng.random()),
-                _ => OptionValue::Text(
+        let value = |rng: &mut StdRng| -> toml::Value {
+            let xs = [nasty(rng), nasty(rng), nasty(rng)];
+            match rng.random_range(0..5) {
+                0 => toml::Value::Float(xs[0]),
+                1 => toml::Value::Integer(rng.random_range(-5..2_000_000)),
+                2 => toml::Value::Array(xs.iter().map(|x| toml::Value::Float(*x)).collect()),
+                3 => toml::Value::Boolean(rng.random()),
+                _ => toml::Value::String(
                     [
                         "ideal",
                         "motor",
@@ -205,18 +205,46 @@ fn scenario_options_are_taken_or_refused_and_a_valid_scenario_is_bounded() {
                         "exact",
                         "zero",
                         "",
-                    ][rng.random_range(0..8)],
+                        "rig",
+                        "arx",
+                    ][rng.random_range(0..10)]
+                    .into(),
                 ),
-            };
-            let _ = s.set_option(name, v);
+            }
+        };
+        let mut table = toml::Table::new();
+        for _ in 0..3 {
+            let name = names[rng.random_range(0..names.len())];
+            if !matches!(name, "controller" | "trajectory" | "gains") {
+                table.insert(name.into(), value(&mut rng));
+            }
         }
-        let (name, _) = OPTIONS[rng.random_range(0..OPTIONS.len())];
-        let _ = s.set_gain(name, OptionValue::Number(nasty(&mut rng)));
-        if s.validate().is_ok() {
+        if rng.random() {
+            let mut g = toml::Table::new();
+            g.insert(
+                gains[rng.random_range(0..gains.len())].into(),
+                value(&mut rng),
+            );
+            table.insert("gains".into(), toml::Value::Table(g));
+        }
+        let Ok(mut settings) = file::from_table(table) else {
+            continue;
+        };
+        settings.controller = Some(law);
+        settings.trajectory = Some(ThesisTrajectory::Trajectory2);
+        if let Ok(s) = Scenario::from_settings(
+            ThesisTrajectory::Trajectory2,
+            &settings,
+            rps3_core::Machine::thesis(),
+            AnyModel::Thesis(ThesisModel),
+            None,
+        ) {
+            built += 1;
             let n = s.cycles();
             assert!((1..1_000_000_000_000).contains(&n), "{n}");
         }
     }
+    assert!(built > 20, "{built} of the random scenarios were valid");
 }
 
 #[test]

@@ -196,7 +196,8 @@ fn iaes(
     use rps3_sim::sim::IaeAccumulator;
     let mut s = Scenario::thesis_run(trajectory, law);
     s.set_dt(dt).unwrap();
-    s.set_option("precision", precision.into()).unwrap();
+    s.precision =
+        <rps3_core::scalar::Precision as rps3_sim::settings::Named>::from_name(precision).unwrap();
     let mut acc = IaeAccumulator::new();
     let summary = s.run(&mut acc).unwrap();
     assert!(

@@ -9,7 +9,8 @@ use rps3_core::kinematics::{LegLengths, Pose};
 use rps3_core::Machine;
 use rps3_sim::actuator::{RigCard, RigLeg, RigParameters};
 use rps3_sim::machine_file::{from_toml, to_toml, MachineDescription};
-use rps3_sim::scenario::{LawKind, OptionValue, Scenario};
+use rps3_sim::scenario::{LawKind, Scenario};
+use rps3_sim::settings::{GainSettings, PerAxis, PlantKind, RunSettings};
 use rps3_sim::sim::{NullSink, Plant, RigPlant};
 use rps3_sim::trajectory::ThesisTrajectory;
 
@@ -160,19 +161,41 @@ fn the_machine_file_rig_group_round_trips_and_names_bad_keys() {
     );
 }
 
+/// `law` on trajectory 2 with `plant = "rig"` (the given settings over it)
+/// on the thesis machine with the drive chain `rig`.
+fn on_rig(
+    law: LawKind,
+    settings: RunSettings,
+    rig: Option<RigParameters>,
+) -> rps3_core::Result<Scenario<ThesisTrajectory>> {
+    let t = ThesisTrajectory::Trajectory2;
+    let s = RunSettings {
+        controller: Some(law),
+        trajectory: Some(t),
+        plant: Some(PlantKind::Rig),
+        ..RunSettings::NONE
+    }
+    .merged(&settings);
+    Scenario::from_settings(
+        t,
+        &s,
+        Machine::thesis(),
+        rps3_core::kinematics::exact::AnyModel::Thesis(rps3_core::kinematics::ThesisModel),
+        rig,
+    )
+}
+
 #[test]
 fn plant_rig_needs_a_machine_with_a_rig_and_refuses_arx_options() {
     let law = LawKind::OpenLoop;
-    let mut s = Scenario::thesis_run(ThesisTrajectory::Trajectory2, law);
-    assert!(s.set_option("plant", OptionValue::Text("rig")).is_err());
-    s.rig = Some(params(0.0));
-    s.set_option("plant", OptionValue::Text("rig")).unwrap();
-    assert!(s
-        .set_option("plant", OptionValue::Text("hydraulic"))
-        .is_err());
-    assert!(s
-        .set_option("leg_slowdown", OptionValue::Numbers(&[1.0, 2.0, 1.0]))
-        .is_err());
+    assert!(on_rig(law, RunSettings::NONE, None).is_err());
+    let s = on_rig(law, RunSettings::NONE, Some(params(0.0))).unwrap();
+    assert!(rps3_sim::settings::file::from_assignments(["plant=hydraulic"]).is_err());
+    let slow = RunSettings {
+        leg_slowdown: Some(PerAxis::Each([1.0, 2.0, 1.0])),
+        ..RunSettings::NONE
+    };
+    assert!(on_rig(law, slow, Some(params(0.0))).is_err());
     let summary = s.run(&mut NullSink).unwrap();
     assert!(summary.fault.is_none(), "{:?}", summary.fault);
 }
@@ -186,7 +209,6 @@ fn the_point_feed_lags_the_reference_by_one_point_period() {
     use rps3_core::kinematics::leg_lengths;
     use rps3_sim::sim::SliceSink;
     use rps3_sim::trajectory::Trajectory;
-    let mut s = Scenario::thesis_run(ThesisTrajectory::Trajectory2, LawKind::OpenLoop);
     let mut p = params(0.0);
     p.legs = [RigLeg {
         delay: 0.0,
@@ -195,8 +217,7 @@ fn the_point_feed_lags_the_reference_by_one_point_period() {
     }; 3];
     p.card.command_period = 0.01;
     p.card.point_period = 0.1;
-    s.rig = Some(p);
-    s.set_option("plant", OptionValue::Text("rig")).unwrap();
+    let s = on_rig(LawKind::OpenLoop, RunSettings::NONE, Some(p)).unwrap();
     let mut records = vec![rps3_sim::sim::CycleRecord::default(); 700];
     let mut sink = SliceSink::new(&mut records);
     s.run(&mut sink).unwrap();
@@ -230,18 +251,20 @@ fn the_point_feed_lags_the_reference_by_one_point_period() {
 #[test]
 fn ccpm_precompensation_reaches_the_card_only_through_the_pid_unless_fed() {
     let run = |law: LawKind, fed: Option<bool>| {
-        let mut s = Scenario::thesis_run(ThesisTrajectory::Trajectory2, law);
-        s.rig = Some(params(0.0));
-        s.set_option("plant", OptionValue::Text("rig")).unwrap();
-        if law == LawKind::Ccpm {
-            for k in ["kp", "ki", "kd", "contour_kp", "contour_ki"] {
-                s.set_gain(k, OptionValue::Number(0.0)).unwrap();
-            }
-        }
-        if let Some(f) = fed {
-            s.set_option("feed_precompensation", OptionValue::Flag(f))
-                .unwrap();
-        }
+        let zero = Some(PerAxis::All(0.0));
+        let settings = RunSettings {
+            gains: (law == LawKind::Ccpm).then_some(GainSettings {
+                kp: zero,
+                ki: zero,
+                kd: zero,
+                contour_kp: zero,
+                contour_ki: zero,
+                ..GainSettings::NONE
+            }),
+            feed_precompensation: fed,
+            ..RunSettings::NONE
+        };
+        let s = on_rig(law, settings, Some(params(0.0))).unwrap();
         let mut records = vec![rps3_sim::sim::CycleRecord::default(); 701];
         let mut sink = rps3_sim::sim::SliceSink::new(&mut records);
         s.run(&mut sink).unwrap();
@@ -260,12 +283,17 @@ fn ccpm_precompensation_reaches_the_card_only_through_the_pid_unless_fed() {
     // Fed, the precompensation moves the legs (K_v = 25/s on trajectory 2).
     assert!(gap(&open, &fed) > 1e-5, "{}", gap(&open, &fed));
     // Refused where it means nothing.
-    let mut s = Scenario::thesis_run(ThesisTrajectory::Trajectory2, LawKind::Ccs);
-    assert!(s
-        .set_option("feed_precompensation", OptionValue::Flag(true))
-        .is_err());
-    let mut s = Scenario::thesis_run(ThesisTrajectory::Trajectory2, LawKind::Ccpm);
-    s.set_option("feed_precompensation", OptionValue::Flag(true))
-        .unwrap();
-    assert!(s.run(&mut NullSink).is_err(), "ARX plant: not applicable");
+    let fed = RunSettings {
+        feed_precompensation: Some(true),
+        ..RunSettings::NONE
+    };
+    assert!(on_rig(LawKind::Ccs, fed, Some(params(0.0))).is_err());
+    let arx = RunSettings {
+        plant: Some(PlantKind::Arx),
+        ..fed
+    };
+    assert!(
+        on_rig(LawKind::Ccpm, arx, Some(params(0.0))).is_err(),
+        "ARX plant: not applicable"
+    );
 }

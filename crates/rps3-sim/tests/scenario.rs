@@ -3,86 +3,338 @@
 //! the same run wired by hand.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests may panic
 use rps3_core::control::{PositionController, PositionLaw};
+use rps3_core::kinematics::exact::AnyModel;
 use rps3_core::kinematics::ThesisModel;
 use rps3_core::{Error, Machine};
 use rps3_sim::presets;
-use rps3_sim::scenario::{DriveKind, LawKind, ModelKind, OptionValue, Scenario};
+use rps3_sim::scenario::{DriveKind, LawKind, LawSpec, ModelKind, PlantSpec, Scenario};
+use rps3_sim::settings::{self, file, GainSettings, Named, PerAxis, RunSettings};
 use rps3_sim::sim::{ArxPlant, IaeAccumulator, SimulationOptions, Simulator};
 use rps3_sim::study::Table;
 use rps3_sim::trajectory::ThesisTrajectory;
 
+/// The scenario a settings file's text describes on trajectory 2, for `law`.
+fn from_toml(law: LawKind, text: &str) -> rps3_core::Result<Scenario<ThesisTrajectory>> {
+    let t = ThesisTrajectory::Trajectory2;
+    let mut s = file::from_table(text.parse().unwrap()).unwrap();
+    s.controller = Some(law);
+    s.trajectory = Some(t);
+    // The shipped machine file: the thesis machine with its rig's drive chain.
+    let shipped = concat!(env!("CARGO_MANIFEST_DIR"), "/../../machines/thesis.toml");
+    let rig = rps3_sim::machine_file::read(shipped.as_ref()).unwrap().rig;
+    Scenario::from_settings(t, &s, Machine::thesis(), AnyModel::Thesis(ThesisModel), rig)
+}
+
 #[test]
 fn names_parse_in_one_place_and_round_trip() {
-    for law in LawKind::ALL {
-        assert_eq!(law.name().parse::<LawKind>().unwrap(), law);
+    fn round_trip<T: Named + core::fmt::Debug>() {
+        for v in T::ALL {
+            assert_eq!(T::from_name(v.name()), Some(*v));
+        }
+        assert_eq!(T::from_name("no such name"), None);
     }
-    for t in ThesisTrajectory::ALL {
-        assert_eq!(t.name().parse::<ThesisTrajectory>().unwrap(), t);
-    }
-    assert_eq!("motor".parse::<DriveKind>().unwrap(), DriveKind::Motor);
-    assert_eq!("exact".parse::<ModelKind>().unwrap(), ModelKind::Exact);
+    round_trip::<LawKind>();
+    round_trip::<ThesisTrajectory>();
+    round_trip::<DriveKind>();
+    round_trip::<ModelKind>();
+    round_trip::<rps3_sim::settings::PlantKind>();
+    round_trip::<rps3_core::scalar::Precision>();
+    round_trip::<rps3_core::control::Precompensation>();
+    round_trip::<rps3_core::control::ForceStopTarget>();
+    round_trip::<rps3_core::control::ContourDirection>();
+    round_trip::<rps3_core::kinematics::JacobianForm>();
+    assert_eq!(LawKind::ALL.len(), 12);
     assert_eq!(
         "ccpx".parse::<LawKind>(),
         Err(Error::UnknownName { kind: "controller" })
     );
+    // The names are the settings' serde names: the list has every setting once.
+    let names = settings::setting_names();
+    assert!(names.contains(&"quantization") && names.contains(&"gains"));
+    let mut sorted = names.to_vec();
+    sorted.sort_unstable();
+    sorted.dedup();
+    assert_eq!(sorted.len(), names.len());
+    assert_eq!(settings::gain_names().len(), 11);
 }
 
 #[test]
-fn options_that_do_not_apply_are_refused() {
-    let mut ccs = Scenario::thesis_run(ThesisTrajectory::Trajectory2, LawKind::Ccs);
-    for (key, value) in [
-        ("drive", OptionValue::Text("motor")),
-        ("max_force", OptionValue::Number(100.0)),
-        ("contact_force", OptionValue::Number(10.0)),
-        ("precompensation", OptionValue::Text("leg_euler")),
-        ("withdraw", OptionValue::Number(1e-3)),
-        ("feedforward", OptionValue::Flag(false)),
-        ("projection", OptionValue::Flag(false)),
+fn unknown_names_are_refused_with_the_closest_known_one() {
+    let e = settings::check_names("setting", ["dt", "quantisation"], &[]).unwrap_err();
+    assert_eq!((e.name, e.closest), ("quantisation", Some("quantization")));
+    assert_eq!(
+        e.to_string(),
+        "unknown setting 'quantisation' (did you mean 'quantization'?)"
+    );
+    let e = settings::check_names("gain", ["contour_kpp"], &[]).unwrap_err();
+    assert_eq!(e.closest, Some("contour_kp"));
+    assert_eq!(
+        settings::check_names("setting", ["zzzzzzzz"], &[])
+            .unwrap_err()
+            .closest,
+        None
+    );
+    // A file refuses them too, and values of the wrong kind or unknown names of values.
+    let e = file::from_toml("format = 1\nnoise_sdt = 1e-6").unwrap_err();
+    assert!(e.0.contains("'noise_std'"), "{e}");
+    let e = file::from_toml("format = 1\nquantization = \"fine\"").unwrap_err();
+    assert!(e.0.contains("quantization"), "{e}");
+    let e = file::from_toml("format = 1\ncontroller = \"ccpx\"").unwrap_err();
+    assert!(e.0.contains("did you mean 'ccpm'"), "{e}");
+    let e = file::from_toml("format = 1\n[gains]\nkq = 1").unwrap_err();
+    assert!(e.0.contains("unknown gain 'kq'"), "{e}");
+    assert!(file::from_toml("quantization = 1e-6").is_err(), "no format");
+    assert!(file::from_toml("format = 2").is_err(), "a newer format");
+}
+
+#[test]
+fn settings_that_do_not_apply_are_refused() {
+    for setting in [
+        "drive = \"motor\"",
+        "max_force = 100.0",
+        "contact_force = 10.0",
+        "precompensation = \"leg_euler\"",
+        "withdraw = 1e-3",
+        "feedforward = false",
+        "projection = false",
+        "jacobian = \"thesis\"",
+        "gains = { kv = 1.0 }",
     ] {
         assert!(
-            matches!(ccs.set_option(key, value), Err(Error::NotApplicable { .. })),
-            "{key}"
+            matches!(
+                from_toml(LawKind::Ccs, setting),
+                Err(Error::NotApplicable { .. })
+            ),
+            "{setting}"
         );
     }
-    assert_eq!(
-        ccs.set_option("bogus", 1.0.into()),
-        Err(Error::UnknownOption)
-    );
-    assert!(matches!(
-        ccs.set_option("quantization", "fine".into()),
-        Err(Error::WrongValue { .. })
-    ));
-    assert!(ccs.set_option("quantization", (-1.0).into()).is_err());
+    // The jacobian acts only with the leg-space precompensation.
+    assert!(from_toml(LawKind::Ccpm, "jacobian = \"thesis\"").is_err());
+    from_toml(
+        LawKind::Ccpm,
+        "jacobian = \"thesis\"\nprecompensation = \"leg_euler\"",
+    )
+    .unwrap();
+    assert!(from_toml(LawKind::Ccs, "quantization = -1.0").is_err());
     // Periods must be whole multiples of dt.
-    assert!(ccs.set_option("read_period", 0.015.into()).is_err());
-    ccs.set_option("read_period", 0.02.into()).unwrap();
-    assert_eq!(ccs.sensor.read_every, 2);
-    let mut fc = Scenario::thesis_run(ThesisTrajectory::Trajectory2, LawKind::Fc);
-    assert!(matches!(
-        fc.set_option("leg_slowdown", OptionValue::Numbers(&[1.0, 2.0, 1.0])),
-        Err(Error::NotApplicable { .. })
-    ));
-    assert!(matches!(
-        fc.set_gain("ff1", 1.0.into()),
-        Err(Error::UnknownOption)
-    ));
-    // Projection is a CCPM switch; feed-forward a computed-torque one.
-    assert!(matches!(
-        fc.set_option("projection", OptionValue::Flag(false)),
-        Err(Error::NotApplicable { .. })
-    ));
-    fc.set_option("feedforward", OptionValue::Flag(false))
-        .unwrap();
-    let mut fc_ccpm = Scenario::thesis_run(ThesisTrajectory::Trajectory2, LawKind::FcCcpm);
-    fc_ccpm
-        .set_option("projection", OptionValue::Flag(false))
-        .unwrap();
-    fc.set_option("drive", "motor".into()).unwrap();
+    assert!(from_toml(LawKind::Ccs, "read_period = 0.015").is_err());
+    assert_eq!(
+        from_toml(LawKind::Ccs, "read_period = 0.02")
+            .unwrap()
+            .sensor
+            .read_every,
+        2
+    );
+    for setting in [
+        "leg_slowdown = [1.0, 2.0, 1.0]",
+        "gains = { ff1 = 1.0 }",
+        "projection = false",
+    ] {
+        assert!(
+            matches!(
+                from_toml(LawKind::Fc, setting),
+                Err(Error::NotApplicable { .. })
+            ),
+            "{setting}"
+        );
+    }
+    from_toml(LawKind::Fc, "feedforward = false\ndrive = \"motor\"").unwrap();
+    from_toml(LawKind::FcCcpm, "projection = false").unwrap();
     // Force laws refuse the exact model (their dynamics are the thesis model's).
-    fc.set_option("model", "exact".into()).unwrap();
-    assert!(matches!(fc.validate(), Err(Error::NotApplicable { .. })));
-    let mut dt = Scenario::thesis_run(ThesisTrajectory::Trajectory2, LawKind::Ccpm);
-    assert!(dt.set_dt(1.0).is_err());
+    assert!(matches!(
+        from_toml(LawKind::Fc, "model = \"exact\""),
+        Err(Error::NotApplicable { .. })
+    ));
+    assert!(from_toml(LawKind::Ccpm, "dt = 1.0").is_err());
+    // Scalar gains take one number; hybrid ones one or three.
+    assert!(from_toml(LawKind::Ccs, "gains = { kp = [1.0, 2.0, 3.0] }").is_err());
+    from_toml(
+        LawKind::Hybrid,
+        "gains = { kp = [1.0, 2.0, 3.0], md = 2.0 }",
+    )
+    .unwrap();
+    assert!(from_toml(LawKind::Hybrid, "gains = { md = 0.0 }").is_err());
+    // A typed scenario whose law is another controller's is refused whole.
+    let mut s = Scenario::thesis_run(ThesisTrajectory::Trajectory2, LawKind::Ccs);
+    s.law_kind = LawKind::Fc;
+    assert!(s.validate().is_err());
+}
+
+#[test]
+fn settings_apply_in_one_order_whatever_order_they_are_written_in() {
+    // Periods in seconds are counted in the final dt, before or after it.
+    let a = from_toml(LawKind::Ccpm, "read_period = 0.02\ndt = 0.002").unwrap();
+    let b = from_toml(LawKind::Ccpm, "dt = 0.002\nread_period = 0.02").unwrap();
+    assert_eq!(a, b);
+    assert_eq!((a.dt, a.sensor.read_every), (0.002, 10));
+    // The ARX legs keep their slowdown whether the plant is named before or after.
+    let slow = from_toml(
+        LawKind::Ccpm,
+        "leg_slowdown = [1.0, 2.0, 1.0]\nplant = \"arx\"",
+    )
+    .unwrap();
+    assert_eq!(
+        slow,
+        from_toml(
+            LawKind::Ccpm,
+            "plant = \"arx\"\nleg_slowdown = [1.0, 2.0, 1.0]"
+        )
+        .unwrap()
+    );
+    let tf = rps3_sim::actuator::LegTransferFunction::thesis();
+    assert!(
+        matches!(slow.plant, PlantSpec::Arx { legs } if legs[1] == tf.slowed(2.0) && legs[0] == tf)
+    );
+    // The rig plant takes the description's rig, and its default clamp, at build time.
+    let rig = from_toml(LawKind::Ccpm, "plant = \"rig\"").unwrap();
+    assert!(matches!(rig.plant, PlantSpec::Rig { .. }));
+    assert_eq!(rig.command_limit(), rps3_sim::scenario::RIG_MAX_COMMAND);
+    assert!(from_toml(LawKind::Ccpm, "plant = \"rig\"\nleg_slowdown = 2.0").is_err());
+    // max_force is the force laws' limit, max_command the position laws'.
+    assert_eq!(
+        from_toml(LawKind::Fc, "max_force = 100.0")
+            .unwrap()
+            .command_limit(),
+        100.0
+    );
+    assert!(from_toml(LawKind::Fc, "max_command = 100.0").is_err());
+}
+
+#[test]
+fn a_user_trajectory_needs_gains_or_a_named_preset() {
+    use rps3_sim::trajectory::{OwnedTrajectory, Trajectory};
+    let path = ThesisTrajectory::Trajectory2;
+    let user = || {
+        let t: Vec<f64> = (0..=700).map(|i| i as f64 * 0.01).collect();
+        let s: Vec<_> = t.iter().map(|t| path.sample(*t)).collect();
+        OwnedTrajectory::samples(
+            t.clone(),
+            s.iter().map(|s| s.q).collect(),
+            s.iter().map(|s| s.qd).collect(),
+            s.iter().map(|s| s.qdd).collect(),
+        )
+        .unwrap()
+    };
+    let base = RunSettings {
+        controller: Some(LawKind::Ccpm),
+        ..RunSettings::NONE
+    };
+    let build = |s: &RunSettings| {
+        Scenario::from_settings(
+            user(),
+            s,
+            Machine::thesis(),
+            AnyModel::Thesis(ThesisModel),
+            None,
+        )
+    };
+    let e = build(&base).unwrap_err();
+    assert!(
+        e.to_string().contains("gains=") && e.to_string().contains("preset="),
+        "{e}"
+    );
+    let preset = build(&RunSettings {
+        preset: Some(path),
+        ..base
+    })
+    .unwrap();
+    assert_eq!(preset.preset, Some(path));
+    assert_eq!(
+        preset.law,
+        Scenario::thesis_run(path, LawKind::Ccpm).law,
+        "the named preset is the thesis table's"
+    );
+    // Gains given without a preset are the whole gains: the rest are zero.
+    let given = build(&RunSettings {
+        gains: Some(GainSettings {
+            kp: Some(PerAxis::All(3.0)),
+            ..GainSettings::NONE
+        }),
+        ..base
+    })
+    .unwrap();
+    assert_eq!(given.preset, None);
+    let g = given.gain_settings();
+    assert_eq!(
+        (g.kp, g.ki, g.precomp_kp),
+        (
+            Some(PerAxis::All(3.0)),
+            Some(PerAxis::All(0.0)),
+            Some(PerAxis::All(0.0))
+        )
+    );
+}
+
+#[test]
+fn one_scenario_from_rust_a_file_and_assignments_runs_bit_identically() {
+    use rps3_sim::sim::{CycleRecord, Sink};
+    struct All(Vec<CycleRecord>);
+    impl Sink for All {
+        fn record(&mut self, r: &CycleRecord) -> bool {
+            self.0.push(*r);
+            true
+        }
+    }
+    let run = |s: &Scenario<ThesisTrajectory>| {
+        let mut all = All(Vec::new());
+        s.run(&mut all).unwrap();
+        all.0
+    };
+    // Typed, in Rust.
+    let mut typed = Scenario::thesis_run(ThesisTrajectory::Trajectory4, LawKind::Ccpm);
+    typed.set_dt(0.005).unwrap();
+    typed.sensor.resolution = Some(1e-6);
+    typed.sensor.noise_std = 2e-7;
+    typed.sensor.seed = 3;
+    typed.actuation.delay = 1;
+    if let LawSpec::Position { gains, .. } = &mut typed.law {
+        gains.contour.kp = 900.0;
+    }
+    // A scenario file.
+    let text = "format = 1\ntrajectory = \"trajectory4\"\ncontroller = \"ccpm\"\ndt = 0.005\n\
+                quantization = 1e-6\nnoise_std = 2e-7\nseed = 3\ndelay = 1\n[gains]\ncontour_kp = 900.0\n";
+    let from_file = file::from_toml(text).unwrap();
+    // Command-line assignments, in another order.
+    let from_set = file::from_assignments([
+        "gains.contour_kp=900",
+        "delay=1",
+        "seed=3",
+        "controller=ccpm",
+        "noise_std=2e-7",
+        "trajectory=trajectory4",
+        "quantization=1e-6",
+        "dt=0.005",
+    ])
+    .unwrap();
+    assert_eq!(
+        from_set,
+        RunSettings {
+            format: None,
+            ..from_file
+        }
+    );
+    // The file written back reads back the same.
+    assert_eq!(
+        file::from_toml(&file::to_toml(&from_set).unwrap()).unwrap(),
+        from_file
+    );
+    let build = |s: &RunSettings| {
+        Scenario::from_settings(
+            ThesisTrajectory::Trajectory4,
+            s,
+            Machine::thesis(),
+            AnyModel::Thesis(ThesisModel),
+            None,
+        )
+        .unwrap()
+    };
+    let reference = run(&typed);
+    assert!(reference.len() > 1000);
+    for s in [&from_file, &from_set] {
+        let built = build(s);
+        assert_eq!(built, typed);
+        assert!(run(&built) == reference, "bit-identical records");
+    }
 }
 
 #[test]
@@ -164,11 +416,110 @@ fn the_geometric_contour_error_is_the_distance_to_the_path() {
     }
     for law in [LawKind::Ccs, LawKind::Ccpm] {
         let mut s = Scenario::thesis_run(ThesisTrajectory::Corner, law);
-        s.set_option("contour_direction", "geometric".into())
-            .unwrap();
+        s.contour_direction = rps3_core::control::ContourDirection::Geometric;
         let mut w = Worst(0.0, 0);
         let summary = s.run(&mut w).unwrap();
         assert!(summary.fault.is_none());
         assert!(w.1 > 600 && w.0 < 1e-9, "{law:?}: {}", w.0);
     }
+}
+
+#[test]
+fn the_shipped_example_scenario_file_reads_and_runs() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/scenarios/ccpm_optical_scale.toml"
+    );
+    let settings = file::from_toml(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let t = settings.trajectory.unwrap();
+    let s = Scenario::from_settings(
+        t,
+        &settings,
+        Machine::thesis(),
+        AnyModel::Thesis(ThesisModel),
+        None,
+    )
+    .unwrap();
+    assert_eq!(
+        (s.law_kind, s.dt, s.actuation.delay),
+        (LawKind::Ccpm, 0.001, 1)
+    );
+    assert!(s.tell_delay);
+    let mut iae = IaeAccumulator::new();
+    assert!(s.run(&mut iae).unwrap().fault.is_none());
+}
+
+/// Independent legs can reach lengths no platform takes: the true pose of
+/// those cycles is marked not valid (and stays finite), the cycles around
+/// them valid.
+#[test]
+fn a_true_pose_no_platform_can_take_is_marked_not_valid() {
+    use nalgebra::Vector3;
+    use rps3_core::kinematics::{LegLengths, Pose};
+    use rps3_sim::sim::{CycleRecord, Plant, Sink};
+    struct Broken {
+        arx: ArxPlant,
+        cycle: u32,
+    }
+    impl Plant for Broken {
+        fn reset(&mut self, m: &Machine, start: &Pose, lengths: &LegLengths) {
+            self.arx.reset(m, start, lengths);
+        }
+        fn lengths(&self) -> LegLengths {
+            let l = self.arx.lengths().to_vector();
+            if (100..150).contains(&self.cycle) {
+                // Leg 3 half a metre longer than any platform lets it be.
+                LegLengths::from_vector(l + Vector3::new(0.0, 0.0, 0.5))
+            } else {
+                LegLengths::from_vector(l)
+            }
+        }
+        fn step(&mut self, m: &Machine, command: &Vector3<f64>, dt: f64) -> rps3_core::Result<()> {
+            self.cycle += 1;
+            self.arx.step(m, command, dt)
+        }
+        fn drive_command(&self, command: &Vector3<f64>) -> Vector3<f64> {
+            self.arx.drive_command(command)
+        }
+    }
+    struct All(Vec<CycleRecord>);
+    impl Sink for All {
+        fn record(&mut self, r: &CycleRecord) -> bool {
+            self.0.push(*r);
+            true
+        }
+    }
+    let traj = ThesisTrajectory::Trajectory2;
+    let m = Machine::thesis();
+    let c = PositionController::new(
+        ThesisModel,
+        presets::position_config(
+            PositionLaw::Ccs,
+            presets::position_preset(traj, PositionLaw::Ccs),
+        ),
+    )
+    .unwrap();
+    let plant = Broken {
+        arx: ArxPlant::thesis(0.01).unwrap(),
+        cycle: 0,
+    };
+    let options = SimulationOptions {
+        path_metrics: true,
+        after_fault: 1.0,
+        ..Default::default()
+    };
+    let mut sim = Simulator::new(&m, ThesisModel, c, plant, traj, options).unwrap();
+    let mut all = All(Vec::new());
+    let summary = sim.run(&mut all);
+    assert!(summary.fault.is_some(), "the controller sees it too");
+    let r = &all.0;
+    assert!(r.len() > 160, "{} records", r.len());
+    let valid: Vec<bool> = r.iter().map(|x| x.pose_true_valid).collect();
+    assert!(valid[..100].iter().all(|v| *v));
+    assert!(valid[100..150].iter().all(|v| !*v));
+    assert!(valid[150..].iter().all(|v| *v));
+    assert!(r
+        .iter()
+        .all(|x| x.pose_true.to_vector().iter().all(|c| c.is_finite())
+            && x.path_distance_ab.is_finite()));
 }

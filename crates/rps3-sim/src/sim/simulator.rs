@@ -111,8 +111,14 @@ pub struct CycleRecord {
     /// True lengths, m.
     pub lengths_true: LegLengths,
     /// True pose: forward kinematics of the true lengths under the truth
-    /// model (zero unless `path_metrics`).
+    /// model (zero unless `path_metrics`). Where that fails
+    /// (`pose_true_valid` false: lengths no platform can take, which
+    /// independent legs can reach), the last pose it found.
     pub pose_true: Pose,
+    /// Whether forward kinematics of this cycle's true lengths succeeded
+    /// (false without `path_metrics`): `pose_true` and the path columns
+    /// describe this cycle only where it is true.
+    pub pose_true_valid: bool,
     /// True contour error, z: distance of the true z from the path's z values, m.
     pub path_distance_z: f64,
     /// True contour error, (α, β): distance from the path's (α, β) curve, rad.
@@ -163,6 +169,7 @@ impl Default for CycleRecord {
             lengths: LegLengths::default(),
             lengths_true: LegLengths::default(),
             pose_true: Pose::default(),
+            pose_true_valid: false,
             path_distance_z: 0.0,
             path_distance_ab: 0.0,
             path_error: z,
@@ -370,6 +377,7 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
             };
         }
         let (mut path_z, mut path_ab, mut path_error) = (0.0, 0.0, Vector3::zeros());
+        let mut pose_true_valid = false;
         if self.options.path_metrics {
             // The independent measure: the plant's true lengths through the
             // truth model, warm-started; a failed solve keeps the last pose.
@@ -383,6 +391,7 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
             };
             if let Ok(s) = truth.forward(self.machine, &lengths_true, &self.pose_true, &opts) {
                 self.pose_true = s.pose;
+                pose_true_valid = true;
             }
             let d = path_distance(&self.trajectory, t, &self.pose_true);
             path_z = d.z;
@@ -402,6 +411,7 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
             lengths: measured,
             lengths_true,
             pose_true: self.pose_true,
+            pose_true_valid,
             path_distance_z: path_z,
             path_distance_ab: path_ab,
             path_error,
