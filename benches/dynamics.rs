@@ -7,6 +7,7 @@ use rps3_benches::samples;
 use rps3_core::dynamics::{forward_dynamics, newton_euler, task_space_model, virtual_work, Wrench};
 use rps3_core::kinematics::Pose;
 use rps3_core::Machine;
+use rps3_sim::settings::Named;
 use rps3_sim::trajectory::ThesisTrajectory;
 use std::hint::black_box;
 

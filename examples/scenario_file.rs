@@ -8,7 +8,7 @@ use rps3_core::kinematics::exact::AnyModel;
 use rps3_core::kinematics::ThesisModel;
 use rps3_sim::machine_file;
 use rps3_sim::scenario::Scenario;
-use rps3_sim::settings::file;
+use rps3_sim::settings::{file, Named};
 use rps3_sim::sim::IaeAccumulator;
 
 const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");

@@ -7,6 +7,7 @@ use nalgebra::Vector3;
 use rps3_core::dynamics::{newton_euler, virtual_work, Wrench};
 use rps3_core::kinematics::{self, KinematicModel, Pose, ThesisModel};
 use rps3_core::Machine;
+use rps3_sim::settings::Named;
 
 fn main() -> Result<(), rps3_core::Error> {
     let m = Machine::thesis();

@@ -37,8 +37,8 @@ _TABLES: Dict[str, Dict[str, Any]] = {t["key"]: t for t in _rps3._thesis_tables(
 #: from ``rps3_sim::study``.
 THESIS: Dict[str, Dict[str, Any]] = {k: dict(t["thesis"]) for k, t in _TABLES.items()}
 
-#: Simulation stand-in for the rig of chapter 4 (``rps3_sim::study::RIG``): 1 µm
-#: optical scale, 1 µm noise, one period of command delay, leg 2 twice as slow.
+#: Chapter 4's run settings, the core's (``rps3_sim::study::RIG_PLANT``): the
+#: rig plant with the machine's identified drive chain, the 1 µm scale read every 10 ms.
 RIG: Dict[str, Any] = dict(_TABLES["4.8"]["options"])
 
 
@@ -421,7 +421,7 @@ class _Study:
         from . import rig
 
         m = rig.machine()
-        opts = dict(dt=rig.DT, machine=m, **rig.OPTIONS)
+        opts = dict(dt=rig.DT, machine=m, **RIG)
         note = ("Chapter 4 **predicted** by the rig model identified from the thesis's own measurements "
                 "(section “The rig model” below: `plant='rig'`, the card's 0.1 s targets in 1 µm pulses, "
                 "position-mode drives, the 1 µm scale read every 10 ms, T = 10 ms; parameters from "
@@ -430,17 +430,19 @@ class _Study:
                 "controller's estimate (3.13) from its measurements, as the rig's is; the bold columns are the "
                 "true distance. The rig ran the thesis's CCPM: compare its CCPM row with our `ccpm_thesis` "
                 "row (this project's `ccpm` beside it never ran there). The card gets the planned trajectory "
-                "and the control signal (§4.4's steps). The old rig-like stand-in (`rps3_sim::study::RIG`: 1 µm noise, a period of "
-                "delay, leg 2 slowed) stays available as sensor options.")
-        self.leg_table("4.6", "uncoupled PID vs open loop, trajectory 2 (Table 4.4 gains), rig model", "trajectory2",
-                       note, kd_variant=False, **opts)
-        self.leg_table("4.7", "uncoupled PID vs open loop, straight line (Table 4.5 gains), rig model", "line",
-                       note, kd_variant=False, **opts)
-        for key, traj, title in (("4.8", "trajectory2", "trajectory 2"), ("4.9", "trajectory4", "trajectory 4"),
-                                 ("4.10", "corner", "sharp corner"), ("4.12", "spiral", "spiral (Table 4.11 gains)"),
-                                 ("4.13", "validation", "validation, two laps")):
-            self.contour_table(key, f"{title}, CCS vs CCPM, rig model", traj, _TABLES[key]["controllers"], note,
-                               figures=False, **opts)
+                "and the control signal (§4.4's steps). These are the Rust study's chapter-4 runs "
+                "(`rps3_sim::study::Table::T4_*`, `RIG_PLANT`); the old rig-like stand-in on the ARX legs "
+                "(`rps3_sim::study::RIG`: 1 µm noise, a period of delay, leg 2 slowed) stays available as settings.")
+        # The runs are the core's chapter-4 tables (rps3_sim::study::Table::T4_*): trajectory,
+        # controllers and options from there.
+        self.leg_table("4.6", "uncoupled PID vs open loop, trajectory 2 (Table 4.4 gains), rig model",
+                       _TABLES["4.6"]["trajectory"], note, kd_variant=False, **opts)
+        self.leg_table("4.7", "uncoupled PID vs open loop, straight line (Table 4.5 gains), rig model",
+                       _TABLES["4.7"]["trajectory"], note, kd_variant=False, **opts)
+        for key, title in (("4.8", "trajectory 2"), ("4.9", "trajectory 4"), ("4.10", "sharp corner"),
+                           ("4.12", "spiral (Table 4.11 gains)"), ("4.13", "validation, two laps")):
+            self.contour_table(key, f"{title}, CCS vs CCPM, rig model", _TABLES[key]["trajectory"],
+                               _TABLES[key]["controllers"], note, figures=False, **opts)
         self.rig_model(m)
 
     def rig_model(self, m: Machine) -> None:

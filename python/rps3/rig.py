@@ -70,10 +70,12 @@ from .trajectory import Trajectory, trajectory
 #: go no faster), the controller runs on each reading (4.2) with T = 10 ms;
 #: the card takes the latest command as its next target every 0.1 s.
 DT = 0.01
+_TABLES = {t["key"]: t for t in _rps3._thesis_tables()}
+#: Options of every rig run — chapter 4's tables' (``rps3_sim::study::RIG_PLANT``):
+#: the rig plant, the 1 µm scale read every 10 ms.
+OPTIONS: Dict[str, Any] = dict(_TABLES["4.8"]["options"])
 #: The scale: 1 µm, read every 10 ms.
-SENSOR: Dict[str, Any] = dict(quantization=1e-6, read_period=0.01)
-#: Options of every rig run.
-OPTIONS: Dict[str, Any] = dict(plant="rig", **SENSOR)
+SENSOR: Dict[str, Any] = {k: v for k, v in OPTIONS.items() if k != "plant"}
 #: Two readings of how commands reached the card (1 µm pulses, 2.4 Mpps):
 #: ``card`` — every command, reference and correction, through a 0.1 s
 #: target period (the model the report uses); ``points`` — the PC's planned
@@ -95,7 +97,6 @@ SUBSTEP = 1e-3
 #: The pure-lag model's lag, s.
 PURE_LAG = 0.1
 
-_TABLES = {t["key"]: t for t in _rps3._thesis_tables()}
 #: Table 4.1 per leg: overshoot %, delay s, rise s, settling s.
 TABLE_4_1 = np.array([_TABLES["4.1"]["thesis"][f"leg{i}"] for i in (1, 2, 3)])
 TABLE_4_2: Dict[str, List[float]] = dict(_TABLES["4.2"]["thesis"])
@@ -323,11 +324,11 @@ def write(params: np.ndarray, paths: Sequence[str], reading: str = READING) -> N
 
 # -- prediction ----------------------------------------------------------------
 
-#: The held-out contour tables: key → trajectory.
-CONTOUR_TABLES = {"4.8": "trajectory2", "4.9": "trajectory4", "4.10": "corner", "4.12": "spiral", "4.13": "validation"}
+#: The held-out contour tables: key → trajectory (the core's tables).
+CONTOUR_TABLES = {k: _TABLES[k]["trajectory"] for k in ("4.8", "4.9", "4.10", "4.12", "4.13")}
 #: Their columns (the thesis's; contour z left out: ~1e-9 mm, no ratio means anything there).
 CONTOUR_COLUMNS = ("tracking_z", "tracking_ab", "contour_ab", "leg_position")
-_THESIS_COLUMN = {"tracking_z": 0, "tracking_ab": 1, "contour_ab": 3, "leg_position": 4}
+_THESIS_COLUMN = {c: i for i, c in enumerate(_TABLES["4.8"]["columns"])}
 
 
 def predict(m: Optional[Machine] = None, ccpm_row: str = RIG_CCPM, feed_precompensation: bool = False,
@@ -368,7 +369,8 @@ def predict(m: Optional[Machine] = None, ccpm_row: str = RIG_CCPM, feed_precompe
                           controller="open_loop"))
     runs["4.2"] = {"open_loop": {"legs": list(ol["legs"]), "tracking_z": ol["tracking_z"], "tracking_ab": ol["tracking_ab"]}}
     # Tables 4.6 (PID row) and 4.7 (both rows): legs.
-    for key, name, rows in (("4.6", "trajectory2", ("pid",)), ("4.7", "line", ("open_loop", "pid"))):
+    for key, rows in (("4.6", ("pid",)), ("4.7", ("open_loop", "pid"))):
+        name = _TABLES[key]["trajectory"]
         lag = _lagged(trajectory(name), m)
         runs[key] = {}
         for c in rows:
@@ -386,7 +388,7 @@ def predict(m: Optional[Machine] = None, ccpm_row: str = RIG_CCPM, feed_precompe
     for key, name in CONTOUR_TABLES.items():
         lag = _lagged(trajectory(name), m)
         runs[key] = {}
-        for c in ("ccs", "ccpm", "ccpm_thesis"):
+        for c in _TABLES[key]["controllers"]:
             extra = dict(feed_precompensation=True) if feed_precompensation and c != "ccs" else {}
             run = simulate(name, c, dt=DT, machine=m_closed, gains=preset(name, "ccs" if c == "ccs" else "ccpm"),
                            **options_closed, **extra)

@@ -57,22 +57,30 @@ def _plain(value: Any) -> Any:
     return value
 
 
-class Run:
-    """One simulated run: numpy arrays over the N control cycles.
+#: Every array of a run, by name, with what it holds (the core's one list).
+ARRAYS: Dict[str, str] = dict(_rps3.RUN_ARRAYS)
 
-    Arrays (N, 3) unless noted, SI units: ``t`` (N,) s; ``pose_desired``,
-    ``pose_actual`` (from forward kinematics of the measured lengths),
-    ``velocity_desired``; ``lengths_reference`` (IK of the desired pose),
-    ``lengths_target`` (what the loop follows; CCPM: precompensated),
-    ``lengths`` (measured), ``lengths_true``; ``command`` (control units for
-    position laws, N for force laws); ``tracking_error`` (q_d − q_a),
-    ``contour_error`` (E_rz, E_or_alpha, E_or_beta), ``leg_position_error``,
-    ``leg_contour_error``; for force laws ``forces`` (leg forces, N),
-    ``contact_force`` and ``contact_force_desired`` (pose coordinates, N);
-    ``saturated`` (N,) bool; ``fk_iterations`` (N,). ``fault`` is None or a
-    dict (cause, message, time, index) — a run stops at its first fault.
-    ``scenario`` is the :class:`Scenario` that produced the run.
+
+class Run:
+    """One simulated run: numpy arrays over the N control cycles, one
+    attribute per entry of :data:`rps3.simulation.ARRAYS` (names and what
+    each holds, SI units; (N, 3) unless noted): ``t``, ``pose_desired``,
+    ``pose_actual``, ``pose_true`` and its ``pose_true_valid`` mask,
+    ``lengths``, ``command``, ``tracking_error``, ``contour_error``,
+    ``path_distance`` (the true contour error) … and, for force laws,
+    ``forces``, ``contact_force``, ``contact_force_desired`` (None
+    otherwise). ``fault`` is None or a dict (cause, message, time, index) — a
+    run stops at its first fault. ``scenario`` is the :class:`Scenario` that
+    produced the run.
     """
+
+    t: np.ndarray
+    pose_true: np.ndarray
+    pose_true_valid: np.ndarray
+    lengths: np.ndarray
+    command: np.ndarray
+    path_distance: np.ndarray
+    forces: Optional[np.ndarray]
 
     def __init__(self, data: Dict[str, Any], trajectory: Trajectory, controller: str, dt: float,
                  gains: Dict[str, Any], options: Dict[str, Any], machine: Machine,
@@ -89,43 +97,14 @@ class Run:
         self.gains = gains
         self.options = options
         self.machine = machine
-        self.t: np.ndarray = data.pop("t")
-        self.pose_desired: np.ndarray = data.pop("pose_desired")
-        self.velocity_desired: np.ndarray = data.pop("velocity_desired")
-        self.pose_actual: np.ndarray = data.pop("pose_actual")
-        self.lengths_reference: np.ndarray = data.pop("lengths_reference")
-        self.lengths_target: np.ndarray = data.pop("lengths_target")
-        self.lengths: np.ndarray = data.pop("lengths")
-        self.lengths_true: np.ndarray = data.pop("lengths_true")
-        self.command: np.ndarray = data.pop("command")
-        #: What the actuator applied each cycle (after the delay line and the
-        #: update-period hold).
-        self.command_applied: np.ndarray = data.pop("command_applied")
-        self.tracking_error: np.ndarray = data.pop("tracking_error")
-        self.contour_error: np.ndarray = data.pop("contour_error")
-        self.leg_position_error: np.ndarray = data.pop("leg_position_error")
-        self.leg_contour_error: np.ndarray = data.pop("leg_contour_error")
-        #: True contour error (N, 2): distance of the true pose from the
-        #: reference path — z in m, (alpha, beta) in rad — over the path within
-        #: ±1 s of the reference time (``rps3_core::trajectory::path_distance``).
-        self.path_distance: np.ndarray = data.pop("path_distance")
-        #: Nearest path point minus the true pose (N, 3), (z, alpha, beta).
-        self.path_error: np.ndarray = data.pop("path_error")
-        self.saturated: np.ndarray = data.pop("saturated")
-        self.fk_iterations: np.ndarray = data.pop("fk_iterations")
-        self.forces: Optional[np.ndarray] = data.pop("forces", None)
-        self.contact_force: Optional[np.ndarray] = data.pop("contact_force", None)
-        self.contact_force_desired: Optional[np.ndarray] = data.pop("contact_force_desired", None)
-        #: True full pose (x, y, z, alpha, beta, gamma) of the plant's leg lengths
-        #: under the ``truth`` model (N, 6).
-        self.pose_true: np.ndarray = data.pop("pose_true")
-        #: Whether each row of :attr:`pose_true` is its cycle's (N,) bool:
-        #: where forward kinematics of the true lengths fails (independent
-        #: legs can reach lengths no platform takes) the row repeats the last
-        #: valid pose and this is False.
-        self.pose_true_valid: np.ndarray = data.pop("pose_true_valid")
+        for name in ARRAYS:
+            setattr(self, name, data.pop(name, None))
         self.truth: str = data.pop("truth")
         self.mcap_path: Optional[str] = None
+
+    def __getattr__(self, name: str) -> Any:
+        # Only reached for a missing attribute: name the arrays a run has.
+        raise AttributeError(f"Run has no {name!r}; its arrays: {', '.join(ARRAYS)}")
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -186,12 +165,8 @@ class Run:
         return _distance_to_polyline(pts["actual"], pts["desired"], window)
 
     def arrays(self) -> Dict[str, np.ndarray]:
-        """Every array of the run by name."""
-        names = ["t", "pose_desired", "velocity_desired", "pose_actual", "pose_true", "pose_true_valid", "lengths_reference", "lengths_target",
-                 "lengths", "lengths_true", "command", "command_applied", "tracking_error", "contour_error", "leg_position_error",
-                 "leg_contour_error", "path_distance", "path_error", "saturated", "fk_iterations", "forces", "contact_force",
-                 "contact_force_desired"]
-        return {n: getattr(self, n) for n in names if getattr(self, n) is not None}
+        """Every array of the run by name (:data:`ARRAYS`; those it has)."""
+        return {n: getattr(self, n) for n in ARRAYS if getattr(self, n) is not None}
 
 
 def _distance_to_polyline(points: np.ndarray, path: np.ndarray, window: Optional[int] = None) -> np.ndarray:

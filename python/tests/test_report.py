@@ -5,6 +5,7 @@ import sys
 
 import pytest
 
+import rps3
 import rps3.rig
 from rps3.cli import main
 from rps3.report import run_report
@@ -36,6 +37,15 @@ def test_report_writes_every_promised_file(tmp_path):
     # Chapter 4 is the rig model's prediction, found by table, row and column.
     for key in ("4.8", "4.9", "4.10", "4.12", "4.13"):
         assert {"ccs", "ccpm"} <= set(data[key]) and "tracking_ab" in data[key]["ccpm"]
+    # One chapter 4: the Rust study's runs (Table::T4_* on the shipped machine) give the report's numbers.
+    shipped = rps3.rig.machine()
+    thesis_units = ("tracking_z", "contour_z", "leg_", "path_distance_z")
+    for key in ("4.6", "4.7", "4.8", "4.9", "4.10", "4.12", "4.13"):
+        for c in rps3._rps3._thesis_tables()[[t["key"] for t in rps3._rps3._thesis_tables()].index(key)]["controllers"]:
+            rust = rps3._rps3._table_run(key, c, shipped)
+            for col in ("tracking_z", "tracking_ab", "contour_ab", "leg_position", "path_distance_ab"):
+                scale = 1e3 if col.startswith(thesis_units) else 1.0
+                assert data[key][c][col] == pytest.approx(rust[col] * scale, rel=1e-12), (key, c, col)
     rig = data["rig_model"]
     assert len(rig["cells"]) == 54 and rig["score"]["direction"]["pairs"] == 20
     cell = next(c for c in rig["cells"] if (c["table"], c["row"], c["column"]) == ("4.8", "ccs", "tracking_ab"))

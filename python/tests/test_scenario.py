@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import rps3
+import rps3.rig
 
 
 def test_options_that_do_not_apply_are_refused():
@@ -70,7 +71,13 @@ def test_thesis_tables_come_from_the_core():
     from rps3.report import RIG, THESIS
 
     assert THESIS["3.2"]["ccs"][3] == pytest.approx(5.106e-4)
-    assert RIG["quantization"] == 1e-6 and RIG["leg_slowdown"] == [1.0, 2.0, 1.0]
+    # Chapter 4 runs on the rig plant, as the core's tables say, and the rig module runs the same.
+    assert RIG["plant"] == "rig" and RIG == rps3.rig.OPTIONS
+    assert all(_rps3_table(k)["options"] == RIG for k in ("4.6", "4.7", "4.8", "4.9", "4.10", "4.12", "4.13"))
+
+
+def _rps3_table(key):
+    return next(t for t in rps3._rps3._thesis_tables() if t["key"] == key)
 
 
 def test_scenario_is_checked_when_built_and_runs_like_simulate():

@@ -112,3 +112,25 @@ def test_every_run_carries_its_scenario_into_its_log(tmp_path):
     if not stored:
         stored = [json.loads(v) for m in meta.values() for v in m.values() if v.startswith("{")]
     assert any(d.get("scenario", {}).get("quantization") == 1e-6 for d in stored), meta
+
+
+def test_a_machine_gains_and_loses_its_drive_chain_by_the_file_s_names():
+    import rps3.rig
+
+    shipped = rps3.rig.machine()
+    bare = rps3.Machine.thesis()
+    assert bare.rig is None
+    with pytest.raises(rps3.ArgumentError, match=r"\[rig\]"):
+        rps3.simulate("trajectory2", "ccpm", machine=bare, plant="rig")
+    rigged = bare.with_rig(shipped.rig)
+    assert rigged == shipped and rigged.rig == shipped.rig
+    _same_runs(rps3.simulate("trajectory2", "ccs", machine=rigged, plant="rig"),
+               rps3.simulate("trajectory2", "ccs", machine=shipped, plant="rig"))
+    slow = shipped.with_rig({"command_period": 0.2})
+    assert slow.rig["command_period"] == 0.2 and slow.rig["delay"] == shipped.rig["delay"]
+    assert shipped.with_rig(None).rig is None
+    with pytest.raises(rps3.ArgumentError, match="rig.typo"):
+        shipped.with_rig({"typo": 1.0})
+    with pytest.raises(rps3.ArgumentError, match="rig"):
+        bare.with_rig({"command_period": 0.1})
+    np.testing.assert_allclose(bare.home_pose(), [0.5 * sum(bare.z_range), 0.0, 0.0])

@@ -180,27 +180,6 @@ pub enum Precision {
     F32,
 }
 
-impl Precision {
-    /// "f64" or "f32".
-    pub const fn name(self) -> &'static str {
-        match self {
-            Precision::F64 => "f64",
-            Precision::F32 => "f32",
-        }
-    }
-}
-
-impl core::str::FromStr for Precision {
-    type Err = crate::Error;
-    fn from_str(s: &str) -> crate::Result<Self> {
-        match s {
-            "f64" => Ok(Precision::F64),
-            "f32" => Ok(Precision::F32),
-            _ => Err(crate::Error::UnknownName { kind: "precision" }),
-        }
-    }
-}
-
 /// `x` in another scalar (rounded once; exact into a wider one).
 #[inline]
 pub fn cast<T: Real, U: Real>(x: T) -> U {

@@ -41,17 +41,19 @@ fn _rps3(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(trajectory::_polyline_distance, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::_preset, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::_law, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate::_table_run, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::_thesis_tables, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::_check_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(timing::_time_dynamics, m)?)?;
     m.add_function(wrap_pyfunction!(timing::_leg_model_zoh, m)?)?;
     m.add("CONTROLLERS", simulate::controllers())?;
     m.add("OPTIONS", simulate::options())?;
+    m.add("RUN_ARRAYS", simulate::run_arrays())?;
     m.add(
         "TRAJECTORIES",
         rps3_sim::trajectory::ThesisTrajectory::ALL
             .iter()
-            .map(|t| t.name())
+            .map(|t| rps3_sim::settings::Named::name(*t))
             .collect::<Vec<_>>(),
     )?;
     Ok(())

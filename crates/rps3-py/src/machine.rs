@@ -320,75 +320,12 @@ impl PyMachine {
                 ..self.clone()
             });
         };
-        let known = [
-            "command_period",
-            "point_period",
-            "pulse",
-            "max_pulse_rate",
-            "delay",
-            "frequency",
-            "damping",
-            "substep",
-        ];
-        for k in d.keys() {
-            let k: String = k.extract()?;
-            if !known.contains(&k.as_str()) {
-                return Err(crate::errors::unknown_option(format!(
-                    "with_rig: unknown rig parameter {k:?}; known: {}",
-                    known.join(", ")
-                )));
-            }
-        }
-        let base = self.rig;
-        let number = |key: &str, old: Option<f64>| -> PyResult<f64> {
-            match d.get_item(key)? {
-                Some(v) => v.extract::<f64>(),
-                None => old.ok_or_else(|| {
-                    crate::errors::argument(format!(
-                        "with_rig: {key} is needed (the machine has no rig to keep it from)"
-                    ))
-                }),
-            }
-        };
-        let per_leg = |key: &str, old: Option<[f64; 3]>| -> PyResult<[f64; 3]> {
-            match d.get_item(key)? {
-                Some(v) => v.extract::<[f64; 3]>(),
-                None => old.ok_or_else(|| {
-                    crate::errors::argument(format!(
-                        "with_rig: {key} is needed (the machine has no rig to keep it from)"
-                    ))
-                }),
-            }
-        };
-        let legs = base.map(|r| r.legs);
-        let delay = per_leg("delay", legs.map(|l| [l[0].delay, l[1].delay, l[2].delay]))?;
-        let frequency = per_leg(
-            "frequency",
-            legs.map(|l| [l[0].frequency, l[1].frequency, l[2].frequency]),
-        )?;
-        let damping = per_leg(
-            "damping",
-            legs.map(|l| [l[0].damping, l[1].damping, l[2].damping]),
-        )?;
-        let card = base.map(|r| r.card);
-        let p = RigParameters {
-            legs: core::array::from_fn(|i| rps3_sim::actuator::RigLeg {
-                delay: delay[i],
-                frequency: frequency[i],
-                damping: damping[i],
-            }),
-            card: rps3_sim::actuator::RigCard {
-                command_period: number("command_period", card.map(|c| c.command_period))?,
-                point_period: number("point_period", card.map(|c| c.point_period))?,
-                pulse: number("pulse", card.map(|c| c.pulse))?,
-                max_pulse_rate: number("max_pulse_rate", card.map(|c| c.max_pulse_rate))?,
-            },
-            substep: number("substep", base.map(|r| r.substep))?,
-        };
-        p.validate()
-            .map_err(|e| crate::errors::to_py(e, Some("with_rig")))?;
+        let values: toml::Table = pythonize::depythonize(d.as_any())
+            .map_err(|e| crate::errors::argument(format!("with_rig: {e}")))?;
+        let described = rps3_sim::machine_file::with_rig_values(&self.description(), values)
+            .map_err(|e| crate::errors::argument(format!("with_rig: {e}")))?;
         Ok(Self {
-            rig: Some(p),
+            rig: described.rig,
             ..self.clone()
         })
     }

@@ -19,6 +19,7 @@ use rps3_core::Machine;
 use rps3_sim::presets;
 use rps3_sim::record::{McapRecorder, RunInfo};
 use rps3_sim::scenario::{LawKind, MAX_DT, MIN_DT};
+use rps3_sim::settings::Named;
 use rps3_sim::settings::RunSettings;
 use rps3_sim::sim::{CycleRecord, IaeAccumulator, IaeSummary, RunSummary, Sink};
 use rps3_sim::trajectory::OwnedTrajectory;
@@ -164,6 +165,29 @@ pub fn _preset<'py>(
     gains_dict(py, &Scenario::new(t, law, t))
 }
 
+/// The IAE metrics (SI, as `Run.iae()`) of the Rust study's run of
+/// `controller` for table `key` on `machine` (its drive chain for
+/// chapter 4's tables): `rps3_sim::study::Table::scenario_on`, which the
+/// report's tables must equal.
+#[pyfunction]
+pub fn _table_run<'py>(
+    py: Python<'py>,
+    key: &str,
+    controller: &str,
+    machine: &PyMachine,
+) -> PyResult<Bound<'py, PyDict>> {
+    let table = rps3_sim::study::Table::from_key(key)
+        .ok_or_else(|| crate::errors::argument(format!("no thesis table {key:?}")))?;
+    let s = table
+        .scenario_on(law_of(controller)?, machine.inner, machine.rig)
+        .map_err(|e| to_py(e, Some("table run")))?;
+    let summary = py.detach(|| {
+        let mut acc = IaeAccumulator::new();
+        s.run(&mut acc).map(|_| acc.summary())
+    });
+    metrics_dict(py, &summary.map_err(|e| to_py(e, Some("table run")))?)
+}
+
 /// The thesis's tables as the study runs them: key, trajectory,
 /// controllers, options (as `simulate` keyword arguments) and the printed values.
 #[pyfunction]
@@ -187,6 +211,7 @@ pub fn _thesis_tables(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
         }
         d.set_item("thesis", values)?;
         d.set_item("measured_on_rig", table.measured_on_rig())?;
+        d.set_item("columns", rps3_sim::study::COLUMNS.to_vec())?;
         out.append(d)?;
     }
     let timing = PyDict::new(py);
@@ -435,53 +460,95 @@ fn true_poses(
         .unzip()
 }
 
+/// How one array of a run comes from its records.
+enum Column {
+    /// (N,) floats.
+    Scalar(fn(&CycleRecord) -> f64),
+    /// (N, 3) floats.
+    Vector(fn(&CycleRecord) -> Vector3<f64>),
+    /// (N, 2) floats.
+    Pair(fn(&CycleRecord) -> [f64; 2]),
+    /// (N,) bools.
+    Flag(fn(&CycleRecord) -> bool),
+    /// (N,) counts.
+    Count(fn(&CycleRecord) -> u32),
+    /// Computed from the records as a whole (the true full pose).
+    Derived,
+}
+
+/// Every array of a run: name, what it holds (SI), whether only runs with
+/// leg forces have it, and how it comes from the records. The one list:
+/// `rps3.Run` takes its arrays from it (`rps3._rps3.RUN_ARRAYS`).
+const COLUMNS: [(&str, &str, bool, Column); 23] = {
+    use Column::*;
+    [
+        ("t", "time, s (N,)", false, Scalar(|x| x.t)),
+        ("pose_desired", "desired pose q_d (z, α, β)", false, Vector(|x| x.pose_desired.to_vector())),
+        ("velocity_desired", "desired rate q̇_d", false, Vector(|x| x.velocity_desired)),
+        ("pose_actual", "pose from forward kinematics of the measured lengths", false, Vector(|x| x.pose_actual.to_vector())),
+        ("pose_true", "true full pose (x, y, z, α, β, γ) of the plant's lengths under the truth model (N, 6)", false, Derived),
+        ("pose_true_valid", "whether pose_true is its cycle's: false where forward kinematics of the true lengths failed (the row repeats the last valid pose) (N,)", false, Derived),
+        ("lengths_reference", "IK(q_d), m", false, Vector(|x| x.lengths_reference.to_vector())),
+        ("lengths_target", "lengths the loop follows (CCPM: precompensated), m", false, Vector(|x| x.lengths_target.to_vector())),
+        ("lengths", "measured lengths, m", false, Vector(|x| x.lengths.to_vector())),
+        ("lengths_true", "the plant's true lengths, m", false, Vector(|x| x.lengths_true.to_vector())),
+        ("command", "command sent, in the drive's unit (control units, pulses or N)", false, Vector(|x| x.command)),
+        ("command_applied", "command the actuator applied (after the delay line and the update-period hold)", false, Vector(|x| x.command_applied)),
+        ("tracking_error", "q_d − q_a", false, Vector(|x| x.tracking_error)),
+        ("contour_error", "the controller's contour error estimate (E_rz, E_orα, E_orβ)", false, Vector(|x| x.contour_error)),
+        ("leg_position_error", "IK(q_d) − L, m", false, Vector(|x| x.leg_position_error)),
+        ("leg_contour_error", "leg contour error (3.14), m", false, Vector(|x| x.leg_contour_error)),
+        ("path_distance", "true contour error (N, 2): distance of the true pose from the reference path within ±1 s, z in m and (α, β) in rad", false, Pair(|x| [x.path_distance_z, x.path_distance_ab])),
+        ("path_error", "nearest path point minus the true pose (z, α, β)", false, Vector(|x| x.path_error)),
+        ("saturated", "whether a clamp acted (N,)", false, Flag(|x| x.saturated)),
+        ("fk_iterations", "the estimator's forward-kinematics iterations (N,)", false, Count(|x| x.fk_iterations)),
+        ("forces", "leg forces, N", true, Vector(|x| x.forces)),
+        ("contact_force", "contact force in pose coordinates, N", true, Vector(|x| x.contact_force)),
+        ("contact_force_desired", "desired contact force, N", true, Vector(|x| x.contact_force_desired)),
+    ]
+};
+
+/// The names and descriptions of a run's arrays, in order.
+pub fn run_arrays() -> Vec<(&'static str, &'static str)> {
+    COLUMNS.iter().map(|(n, d, _, _)| (*n, *d)).collect()
+}
+
 pub fn records_to_dict<'py>(py: Python<'py>, out: &RunOutput) -> PyResult<Bound<'py, PyDict>> {
     let r = &out.records;
     let d = PyDict::new(py);
-    let col = |f: &dyn Fn(&CycleRecord) -> Vector3<f64>| {
-        to_array2(py, &r.iter().map(f).collect::<Vec<_>>())
-    };
-    d.set_item(
-        "t",
-        Array1::from(r.iter().map(|x| x.t).collect::<Vec<_>>()).into_pyarray(py),
-    )?;
-    d.set_item("pose_desired", col(&|x| x.pose_desired.to_vector()))?;
-    d.set_item("velocity_desired", col(&|x| x.velocity_desired))?;
-    d.set_item("pose_actual", col(&|x| x.pose_actual.to_vector()))?;
-    d.set_item(
-        "lengths_reference",
-        col(&|x| x.lengths_reference.to_vector()),
-    )?;
-    d.set_item("lengths_target", col(&|x| x.lengths_target.to_vector()))?;
-    d.set_item("lengths", col(&|x| x.lengths.to_vector()))?;
-    d.set_item("lengths_true", col(&|x| x.lengths_true.to_vector()))?;
-    d.set_item("command", col(&|x| x.command))?;
-    d.set_item("command_applied", col(&|x| x.command_applied))?;
-    d.set_item("tracking_error", col(&|x| x.tracking_error))?;
-    d.set_item("contour_error", col(&|x| x.contour_error))?;
-    d.set_item("leg_position_error", col(&|x| x.leg_position_error))?;
-    d.set_item("leg_contour_error", col(&|x| x.leg_contour_error))?;
-    d.set_item("path_error", col(&|x| x.path_error))?;
-    let mut pd = numpy::ndarray::Array2::<f64>::zeros((r.len(), 2));
-    for (i, x) in r.iter().enumerate() {
-        pd[(i, 0)] = x.path_distance_z;
-        pd[(i, 1)] = x.path_distance_ab;
-    }
-    d.set_item("path_distance", pd.into_pyarray(py))?;
     let has_forces = r.first().map(|x| x.has_forces).unwrap_or(false);
-    if has_forces {
-        d.set_item("forces", col(&|x| x.forces))?;
-        d.set_item("contact_force", col(&|x| x.contact_force))?;
-        d.set_item("contact_force_desired", col(&|x| x.contact_force_desired))?;
+    for (name, _, forces_only, column) in &COLUMNS {
+        if *forces_only && !has_forces {
+            continue;
+        }
+        match column {
+            Column::Scalar(f) => d.set_item(
+                name,
+                Array1::from(r.iter().map(f).collect::<Vec<_>>()).into_pyarray(py),
+            )?,
+            Column::Vector(f) => {
+                d.set_item(name, to_array2(py, &r.iter().map(f).collect::<Vec<_>>()))?
+            }
+            Column::Pair(f) => {
+                let mut a = numpy::ndarray::Array2::<f64>::zeros((r.len(), 2));
+                for (i, x) in r.iter().enumerate() {
+                    let [p, q] = f(x);
+                    a[(i, 0)] = p;
+                    a[(i, 1)] = q;
+                }
+                d.set_item(name, a.into_pyarray(py))?
+            }
+            Column::Flag(f) => d.set_item(
+                name,
+                Array1::from(r.iter().map(f).collect::<Vec<_>>()).into_pyarray(py),
+            )?,
+            Column::Count(f) => d.set_item(
+                name,
+                Array1::from(r.iter().map(f).collect::<Vec<_>>()).into_pyarray(py),
+            )?,
+            Column::Derived => {}
+        }
     }
-    d.set_item(
-        "saturated",
-        Array1::from(r.iter().map(|x| x.saturated).collect::<Vec<_>>()).into_pyarray(py),
-    )?;
-    d.set_item(
-        "fk_iterations",
-        Array1::from(r.iter().map(|x| x.fk_iterations).collect::<Vec<_>>()).into_pyarray(py),
-    )?;
     match out.summary.fault {
         None => d.set_item("fault", py.None())?,
         Some(f) => {

@@ -10,6 +10,7 @@ use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rps3_core::Error;
+use rps3_sim::settings::Named;
 use rps3_sim::trajectory::{
     check_steps, first_violation_between, OwnedTrajectory, ThesisTrajectory, Trajectory,
 };

@@ -389,6 +389,25 @@ pub fn from_toml(text: &str) -> Result<MachineDescription, MachineFileError> {
     Ok(MachineDescription { machine, rig })
 }
 
+/// `description` with the `[rig]` values `values` (by the file's names)
+/// over its own, read back as a file is (so an error names its key, and a
+/// description without a rig needs every value).
+pub fn with_rig_values(
+    description: &MachineDescription,
+    values: toml::Table,
+) -> Result<MachineDescription, MachineFileError> {
+    let mut doc: toml::Table = to_toml(description)
+        .parse()
+        .map_err(|e: toml::de::Error| err("", e.message().to_string()))?;
+    let rig = doc
+        .entry("rig")
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    if let toml::Value::Table(rig) = rig {
+        rig.extend(values);
+    }
+    from_toml(&doc.to_string())
+}
+
 /// The `[rig]` group; every value checked where it is read, so an error names its key.
 fn rig_group(doc: &toml::Table) -> Result<RigParameters, MachineFileError> {
     let mut r = Group::new(doc, "rig")?;

@@ -74,7 +74,18 @@ impl Named for ThesisTrajectory {
     const KIND: &'static str = "trajectory";
     const ALL: &'static [Self] = &ThesisTrajectory::ALL;
     fn name(self) -> &'static str {
-        ThesisTrajectory::name(self)
+        match self {
+            Self::WorkspaceSample => "workspace_sample",
+            Self::Trajectory1 => "trajectory1",
+            Self::Trajectory2 => "trajectory2",
+            Self::Trajectory3 => "trajectory3",
+            Self::Trajectory4 => "trajectory4",
+            Self::FastCircle => "fast_circle",
+            Self::Line => "line",
+            Self::Spiral => "spiral",
+            Self::Corner => "corner",
+            Self::Validation => "validation",
+        }
     }
 }
 
@@ -82,7 +93,10 @@ impl Named for Precision {
     const KIND: &'static str = "precision";
     const ALL: &'static [Self] = &[Precision::F64, Precision::F32];
     fn name(self) -> &'static str {
-        Precision::name(self)
+        match self {
+            Precision::F64 => "f64",
+            Precision::F32 => "f32",
+        }
     }
 }
 
@@ -90,7 +104,10 @@ impl Named for Precompensation {
     const KIND: &'static str = "precompensation";
     const ALL: &'static [Self] = &[Precompensation::Pose, Precompensation::LegEuler];
     fn name(self) -> &'static str {
-        Precompensation::name(self)
+        match self {
+            Precompensation::Pose => "pose",
+            Precompensation::LegEuler => "leg_euler",
+        }
     }
 }
 

@@ -16,17 +16,27 @@ use rps3_core::kinematics::exact::AnyModel;
 use rps3_core::kinematics::ThesisModel;
 use rps3_core::Machine;
 
-/// Options that make a run "rig-like" for chapter 4: 1 µm scale, 1 µm
+/// Options that make a run on the ARX legs "rig-like": 1 µm scale, 1 µm
 /// noise (seed 4), one period of command delay, leg 2 twice as slow
 /// (Table 4.1's leg 2 oscillates most). This project's first stand-in for the
-/// rig, kept as sensor options; the report's chapter 4 runs the identified
-/// rig model (`plant = "rig"`, [`crate::sim::RigPlant`]) instead.
+/// rig, kept as sensor options; chapter 4's tables run the identified rig
+/// model instead ([`RIG_PLANT`]).
 pub const RIG: RunSettings = RunSettings {
     quantization: Some(1e-6),
     noise_std: Some(1e-6),
     seed: Some(4),
     delay: Some(1),
     leg_slowdown: Some(PerAxis::Each([1.0, 2.0, 1.0])),
+    ..RunSettings::NONE
+};
+
+/// Chapter 4's runs: the machine's identified drive chain (`plant = "rig"`,
+/// [`crate::sim::RigPlant`]: the card's targets in pulses, position-mode
+/// drives) and the rig's 1 µm optical scale read every 10 ms.
+pub const RIG_PLANT: RunSettings = RunSettings {
+    plant: Some(crate::settings::PlantKind::Rig),
+    quantization: Some(1e-6),
+    read_period: Some(0.01),
     ..RunSettings::NONE
 };
 
@@ -41,6 +51,18 @@ const MISMATCH: RunSettings = RunSettings {
     leg_friction: Some(5.0),
     ..RunSettings::NONE
 };
+
+/// The columns of the thesis's position-law tables, in the order
+/// [`Table::thesis_values`] gives them (force tables stop after the fourth;
+/// Tables 4.6–4.7 give the three legs instead).
+pub const COLUMNS: [&str; 6] = [
+    "tracking_z",
+    "tracking_ab",
+    "contour_z",
+    "contour_ab",
+    "leg_position",
+    "leg_contour",
+];
 
 /// A table of the thesis's study.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -57,19 +79,19 @@ pub enum Table {
     T3_10,
     /// This project's companion of 3.8: ideal drive, plant heavier than the model.
     T3_8Ideal,
-    /// Table 4.6: open loop vs PID, trajectory 2, rig-like.
+    /// Table 4.6: open loop vs PID, trajectory 2, on the rig model.
     T4_6,
-    /// Table 4.7: open loop vs PID, straight line, rig-like.
+    /// Table 4.7: open loop vs PID, straight line, on the rig model.
     T4_7,
-    /// Table 4.8: trajectory 2, CCS vs CCPM, rig-like.
+    /// Table 4.8: trajectory 2, CCS vs CCPM, on the rig model.
     T4_8,
-    /// Table 4.9: trajectory 4, CCS vs CCPM, rig-like.
+    /// Table 4.9: trajectory 4, CCS vs CCPM, on the rig model.
     T4_9,
-    /// Table 4.10: sharp corner, CCS vs CCPM, rig-like.
+    /// Table 4.10: sharp corner, CCS vs CCPM, on the rig model.
     T4_10,
-    /// Table 4.12: spiral, CCS vs CCPM, rig-like.
+    /// Table 4.12: spiral, CCS vs CCPM, on the rig model.
     T4_12,
-    /// Table 4.13: validation (two laps), CCS vs CCPM, rig-like.
+    /// Table 4.13: validation (two laps), CCS vs CCPM, on the rig model.
     T4_13,
 }
 
@@ -146,7 +168,7 @@ impl Table {
             Self::T3_2 | Self::T3_4 | Self::T3_6 => RunSettings::NONE,
             Self::T3_8 | Self::T3_10 => MOTOR,
             Self::T3_8Ideal => MISMATCH,
-            _ => RIG,
+            _ => RIG_PLANT,
         }
     }
 
@@ -173,14 +195,27 @@ impl Table {
         )
     }
 
-    /// The run of `law` for this table.
+    /// The run of `law` for this table, on the thesis machine without a drive chain: chapter 4's tables,
+    /// which run on the rig model, need [`Table::scenario_on`] with one.
     pub fn scenario(self, law: LawKind) -> Result<Scenario<ThesisTrajectory>> {
+        self.scenario_on(law, Machine::thesis(), None)
+    }
+
+    /// The run of `law` for this table on `machine` with its identified drive
+    /// chain `rig` (the shipped `machines/thesis.toml`'s `[rig]` for the
+    /// thesis's rig): exactly the run the report makes.
+    pub fn scenario_on(
+        self,
+        law: LawKind,
+        machine: Machine,
+        rig: Option<crate::actuator::RigParameters>,
+    ) -> Result<Scenario<ThesisTrajectory>> {
         Scenario::from_settings(
             self.trajectory(),
             &self.settings(law),
-            Machine::thesis(),
+            machine,
             AnyModel::Thesis(ThesisModel),
-            None,
+            rig,
         )
     }
 

@@ -6,6 +6,7 @@ use nalgebra::{Matrix3, Vector3};
 use rps3_core::kinematics::leg_lengths;
 use rps3_core::Machine;
 use rps3_sim::machine_file::{from_toml, read, to_toml, MachineDescription};
+use rps3_sim::settings::Named;
 use rps3_sim::trajectory::{ThesisTrajectory, Trajectory};
 use std::path::Path;
 

@@ -371,9 +371,13 @@ fn a_scenario_run_equals_the_same_run_wired_by_hand() {
 
 #[test]
 fn every_table_of_the_study_builds_and_runs_without_fault() {
+    let shipped = concat!(env!("CARGO_MANIFEST_DIR"), "/../../machines/thesis.toml");
+    let shipped = rps3_sim::machine_file::read(shipped.as_ref()).unwrap();
     for table in Table::ALL {
         for &law in table.laws() {
-            let s = table.scenario(law).unwrap();
+            let s = table
+                .scenario_on(law, shipped.machine, shipped.rig)
+                .unwrap();
             let mut acc = IaeAccumulator::new();
             let summary = s.run(&mut acc).unwrap();
             if (table, law) == (Table::T3_8, LawKind::FcCcpmThesis) {
@@ -388,15 +392,27 @@ fn every_table_of_the_study_builds_and_runs_without_fault() {
                 assert!(summary.cycles > 500, "{fault:?}");
                 continue;
             }
+            if (table, law) == (Table::T4_6, LawKind::Pid) {
+                // Table 4.4's PID on the rig model rings until a leg leaves
+                // its stroke (what the report's 4.6 shows).
+                assert!(summary.fault.is_some());
+                continue;
+            }
             assert!(summary.fault.is_none(), "{} {}", table.key(), law.name());
             assert!(summary.cycles > 100);
         }
     }
     assert_eq!(Table::from_key("3.8-ideal"), Some(Table::T3_8Ideal));
-    // Chapter 4 runs carry the rig-like options.
-    let s = Table::T4_8.scenario(LawKind::Ccpm).unwrap();
-    assert_eq!(s.sensor.resolution, Some(1e-6));
-    assert_eq!(s.actuation.delay, 1);
+    // Chapter 4 runs on the rig model, with the rig's optical scale ...
+    assert!(
+        Table::T4_8.scenario(LawKind::Ccpm).is_err(),
+        "needs a drive chain"
+    );
+    let s = Table::T4_8
+        .scenario_on(LawKind::Ccpm, shipped.machine, shipped.rig)
+        .unwrap();
+    assert!(matches!(s.plant, rps3_sim::scenario::PlantSpec::Rig { .. }));
+    assert_eq!((s.sensor.resolution, s.sensor.read_every), (Some(1e-6), 1));
     // ... and so the contour thresholds of a 1 µm scale, not the ideal floor.
     assert!(s.contour_options().min_speed_orientation > 1e-3);
 }

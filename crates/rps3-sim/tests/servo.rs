@@ -390,7 +390,7 @@ fn one_control_period_and_integer_read_and_update_periods() {
 
 #[test]
 fn saturated_flags_every_clamped_cycle() {
-    // Table 4.6's PID run on the rig-like options saturates most of the time.
+    // Table 4.4's PID on the ARX legs under the rig-like stand-in (study::RIG) saturates most of the time.
     let law = PositionLaw::Uncoupled;
     let cfg = presets::position_config(
         law,

@@ -122,16 +122,6 @@ pub enum Precompensation {
     LegEuler,
 }
 
-impl Precompensation {
-    /// Name used by the Python API: "pose" or "leg_euler".
-    pub const fn name(self) -> &'static str {
-        match self {
-            Precompensation::Pose => "pose",
-            Precompensation::LegEuler => "leg_euler",
-        }
-    }
-}
-
 /// Gains of the position laws.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContourGains<T: Real = f64> {
@@ -554,18 +544,5 @@ impl<T: Real, K: KinematicModel<T>> Servo<PositionControl<T>, K, T> {
     /// A controller in its initial state. Errors: invalid configuration.
     pub fn new(model: K, config: PositionConfig<T>) -> Result<Self> {
         Servo::from_parts(model, PositionControl::new(&config), config.servo())
-    }
-}
-
-impl core::str::FromStr for Precompensation {
-    type Err = crate::error::Error;
-    fn from_str(s: &str) -> crate::error::Result<Self> {
-        match s {
-            "pose" => Ok(Self::Pose),
-            "leg_euler" => Ok(Self::LegEuler),
-            _ => Err(crate::error::Error::UnknownName {
-                kind: "precompensation",
-            }),
-        }
     }
 }

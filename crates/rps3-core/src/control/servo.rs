@@ -577,16 +577,3 @@ impl<T: Real, L: Law<T>, K: KinematicModel<T>> Servo<L, K, T> {
         Ok(())
     }
 }
-
-impl core::str::FromStr for ForceStopTarget {
-    type Err = crate::error::Error;
-    fn from_str(s: &str) -> crate::error::Result<Self> {
-        match s {
-            "gravity" => Ok(Self::Gravity),
-            "zero" => Ok(Self::Zero),
-            _ => Err(crate::error::Error::UnknownName {
-                kind: "stop target",
-            }),
-        }
-    }
-}

@@ -61,27 +61,6 @@ impl ThesisTrajectory {
         Self::Corner,
         Self::Validation,
     ];
-
-    /// The name used by the Python API and the report.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Self::WorkspaceSample => "workspace_sample",
-            Self::Trajectory1 => "trajectory1",
-            Self::Trajectory2 => "trajectory2",
-            Self::Trajectory3 => "trajectory3",
-            Self::Trajectory4 => "trajectory4",
-            Self::FastCircle => "fast_circle",
-            Self::Line => "line",
-            Self::Spiral => "spiral",
-            Self::Corner => "corner",
-            Self::Validation => "validation",
-        }
-    }
-
-    /// Look a trajectory up by [`name`](Self::name).
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.iter().copied().find(|t| t.name() == name)
-    }
 }
 
 /// Circle `(r cos ωt, r sin ωt)` with derivatives, as (α, β) triples.
@@ -161,13 +140,6 @@ impl Trajectory for ThesisTrajectory {
     }
 }
 
-impl core::str::FromStr for ThesisTrajectory {
-    type Err = crate::error::Error;
-    fn from_str(s: &str) -> crate::error::Result<Self> {
-        Self::from_name(s).ok_or(crate::error::Error::UnknownName { kind: "trajectory" })
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -177,7 +149,6 @@ mod tests {
     fn derivatives_are_consistent() {
         let h = 1e-6;
         for traj in ThesisTrajectory::ALL {
-            assert_eq!(ThesisTrajectory::from_name(traj.name()), Some(traj));
             let mut t = 0.013;
             while t < traj.duration() - 0.01 {
                 if (t - 3.5).abs() < 0.01 && traj == ThesisTrajectory::Corner {
@@ -196,6 +167,5 @@ mod tests {
                 t += 0.1;
             }
         }
-        assert_eq!(ThesisTrajectory::from_name("nope"), None);
     }
 }
