@@ -513,6 +513,15 @@ pub fn run_arrays() -> Vec<(&'static str, &'static str)> {
     COLUMNS.iter().map(|(n, d, _, _)| (*n, *d)).collect()
 }
 
+/// One (N,) array of `f` over the records.
+fn array1<'py, T: numpy::Element>(
+    py: Python<'py>,
+    r: &[CycleRecord],
+    f: &fn(&CycleRecord) -> T,
+) -> Bound<'py, numpy::PyArray1<T>> {
+    Array1::from(r.iter().map(f).collect::<Vec<_>>()).into_pyarray(py)
+}
+
 pub fn records_to_dict<'py>(py: Python<'py>, out: &RunOutput) -> PyResult<Bound<'py, PyDict>> {
     let r = &out.records;
     let d = PyDict::new(py);
@@ -522,10 +531,7 @@ pub fn records_to_dict<'py>(py: Python<'py>, out: &RunOutput) -> PyResult<Bound<
             continue;
         }
         match column {
-            Column::Scalar(f) => d.set_item(
-                name,
-                Array1::from(r.iter().map(f).collect::<Vec<_>>()).into_pyarray(py),
-            )?,
+            Column::Scalar(f) => d.set_item(name, array1(py, r, f))?,
             Column::Vector(f) => {
                 d.set_item(name, to_array2(py, &r.iter().map(f).collect::<Vec<_>>()))?
             }
@@ -538,14 +544,8 @@ pub fn records_to_dict<'py>(py: Python<'py>, out: &RunOutput) -> PyResult<Bound<
                 }
                 d.set_item(name, a.into_pyarray(py))?
             }
-            Column::Flag(f) => d.set_item(
-                name,
-                Array1::from(r.iter().map(f).collect::<Vec<_>>()).into_pyarray(py),
-            )?,
-            Column::Count(f) => d.set_item(
-                name,
-                Array1::from(r.iter().map(f).collect::<Vec<_>>()).into_pyarray(py),
-            )?,
+            Column::Flag(f) => d.set_item(name, array1(py, r, f))?,
+            Column::Count(f) => d.set_item(name, array1(py, r, f))?,
             Column::Derived => {}
         }
     }

@@ -45,6 +45,7 @@ pub mod actuator;
 pub mod gcode;
 #[cfg(feature = "std")]
 pub mod machine_file;
+pub mod names;
 pub mod presets;
 #[cfg(feature = "std")]
 pub mod record;

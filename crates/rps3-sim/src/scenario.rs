@@ -30,14 +30,15 @@
 use crate::actuator::{
     metres_per_control_unit, LegTransferFunction, MotorScrewParams, RigParameters,
 };
+use crate::names::PlantKind;
+pub use crate::names::{DriveKind, Family, LawKind, ModelKind};
 use crate::presets;
-use crate::settings::{GainSettings, Named, PerAxis, PlantKind, RunSettings};
+use crate::settings::{GainSettings, PerAxis, RunSettings};
 use crate::sim::{
     ArxPlant, CardFeed, CardFeedOptions, InPrecision, RigPlant, RigidBodyPlant, RigidPlantOptions,
     RunSummary, Sensor, SimulationOptions, Simulator, Sink,
 };
 use crate::trajectory::{ThesisTrajectory, Trajectory};
-use core::str::FromStr;
 use nalgebra::{Matrix3, Vector3};
 use rps3_core::control::{
     ComputedTorqueController, ContourDirection, ContourGains, ContourOptions, Controller,
@@ -46,7 +47,7 @@ use rps3_core::control::{
 };
 use rps3_core::dynamics::ContactSurface;
 use rps3_core::error::{Error, Result};
-use rps3_core::kinematics::exact::{AnyModel, ExactModel};
+use rps3_core::kinematics::exact::AnyModel;
 use rps3_core::kinematics::{
     pose_z_axis, ForwardOptions, JacobianForm, KinematicModel, ThesisModel,
 };
@@ -57,204 +58,6 @@ use rps3_core::scalar::Precision;
 pub const MIN_DT: f64 = 1e-4;
 /// Longest control period a scenario accepts, s.
 pub const MAX_DT: f64 = 0.1;
-
-/// Every controller, by the name the Python API uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum LawKind {
-    /// Open loop on the ARX legs.
-    OpenLoop,
-    /// Uncoupled PID (Fig. 4.16).
-    Pid,
-    /// Cross-coupled control (Fig. 3.3).
-    Ccs,
-    /// Cross-coupled precompensation (Fig. 3.4), this project's version.
-    Ccpm,
-    /// The thesis's CCPM as written ([`PositionConfig::as_thesis_ccpm`]).
-    CcpmThesis,
-    /// Computed torque (3.45).
-    Fc,
-    /// Computed torque + CCS (Fig. 3.23).
-    FcCcs,
-    /// Computed torque + CCPM (Fig. 3.24), this project's version.
-    FcCcpm,
-    /// Computed torque + CCS as the thesis's Table 3.8/3.10 numbers read:
-    /// no reference-rate feed-forward ([`ForceConfig::reference_feedforward`]).
-    FcCcsThesis,
-    /// Computed torque + CCPM as the thesis's numbers read: no reference-rate
-    /// feed-forward and no normal projection.
-    FcCcpmThesis,
-    /// Hybrid position/force control (3.50)–(3.58).
-    Hybrid,
-    /// Hybrid control + CCS (Fig. 3.32).
-    HybridCcs,
-}
-
-/// The three families of laws, each with its plant.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Family {
-    /// Position laws on the ARX legs.
-    Position,
-    /// Computed-torque laws on the rigid-body plant.
-    Force,
-    /// Hybrid laws on the rigid-body plant with a contact.
-    Hybrid,
-}
-
-impl Family {
-    /// "position", "force" or "hybrid".
-    pub const fn name(self) -> &'static str {
-        match self {
-            Family::Position => "position",
-            Family::Force => "force",
-            Family::Hybrid => "hybrid",
-        }
-    }
-}
-
-impl LawKind {
-    /// All twelve, in the order of the Python API's `CONTROLLERS`.
-    pub const ALL: [LawKind; 12] = [
-        Self::OpenLoop,
-        Self::Pid,
-        Self::Ccs,
-        Self::Ccpm,
-        Self::CcpmThesis,
-        Self::Fc,
-        Self::FcCcs,
-        Self::FcCcpm,
-        Self::FcCcsThesis,
-        Self::FcCcpmThesis,
-        Self::Hybrid,
-        Self::HybridCcs,
-    ];
-
-    /// Its name: "open_loop", "pid", "ccs", "ccpm", "fc", "fc_ccs", "fc_ccpm", "hybrid", "hybrid_ccs".
-    pub const fn name(self) -> &'static str {
-        match self {
-            Self::OpenLoop => "open_loop",
-            Self::Pid => "pid",
-            Self::Ccs => "ccs",
-            Self::Ccpm => "ccpm",
-            Self::CcpmThesis => "ccpm_thesis",
-            Self::Fc => "fc",
-            Self::FcCcs => "fc_ccs",
-            Self::FcCcpm => "fc_ccpm",
-            Self::FcCcsThesis => "fc_ccs_thesis",
-            Self::FcCcpmThesis => "fc_ccpm_thesis",
-            Self::Hybrid => "hybrid",
-            Self::HybridCcs => "hybrid_ccs",
-        }
-    }
-
-    /// Its family (and so its plant).
-    pub const fn family(self) -> Family {
-        match self {
-            Self::OpenLoop | Self::Pid | Self::Ccs | Self::Ccpm | Self::CcpmThesis => {
-                Family::Position
-            }
-            Self::Fc | Self::FcCcs | Self::FcCcpm | Self::FcCcsThesis | Self::FcCcpmThesis => {
-                Family::Force
-            }
-            Self::Hybrid | Self::HybridCcs => Family::Hybrid,
-        }
-    }
-
-    /// The position law, for position laws.
-    pub const fn position_law(self) -> Option<PositionLaw> {
-        match self {
-            Self::OpenLoop => Some(PositionLaw::OpenLoop),
-            Self::Pid => Some(PositionLaw::Uncoupled),
-            Self::Ccs => Some(PositionLaw::Ccs),
-            Self::Ccpm | Self::CcpmThesis => Some(PositionLaw::Ccpm),
-            _ => None,
-        }
-    }
-
-    /// The force law, for computed-torque laws.
-    pub const fn force_law(self) -> Option<ForceLaw> {
-        match self {
-            Self::Fc => Some(ForceLaw::Fc),
-            Self::FcCcs | Self::FcCcsThesis => Some(ForceLaw::FcCcs),
-            Self::FcCcpm | Self::FcCcpmThesis => Some(ForceLaw::FcCcpm),
-            _ => None,
-        }
-    }
-}
-
-impl FromStr for LawKind {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        <Self as Named>::from_name(s).ok_or(Error::UnknownName { kind: "controller" })
-    }
-}
-
-/// The drive between force command and leg force (rigid-body plant).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum DriveKind {
-    /// Leg force = command.
-    Ideal,
-    /// Motor and ball screw (3.27)–(3.43), thesis constants.
-    Motor,
-}
-
-impl DriveKind {
-    /// "ideal" or "motor".
-    pub const fn name(self) -> &'static str {
-        match self {
-            Self::Ideal => "ideal",
-            Self::Motor => "motor",
-        }
-    }
-}
-
-impl FromStr for DriveKind {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        <Self as Named>::from_name(s).ok_or(Error::UnknownName { kind: "drive" })
-    }
-}
-
-/// A kinematic model by name.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum ModelKind {
-    /// The thesis's model.
-    Thesis,
-    /// The exact 3-RPS model.
-    Exact,
-}
-
-impl ModelKind {
-    /// "thesis" or "exact".
-    pub const fn name(self) -> &'static str {
-        match self {
-            Self::Thesis => "thesis",
-            Self::Exact => "exact",
-        }
-    }
-
-    /// The model with default settings.
-    pub fn model(self) -> AnyModel {
-        match self {
-            Self::Thesis => AnyModel::Thesis(ThesisModel),
-            Self::Exact => AnyModel::Exact(ExactModel::default()),
-        }
-    }
-
-    /// The kind of a model.
-    pub fn of(model: &AnyModel) -> Self {
-        match model {
-            AnyModel::Thesis(_) => Self::Thesis,
-            AnyModel::Exact(_) => Self::Exact,
-        }
-    }
-}
-
-impl FromStr for ModelKind {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        <Self as Named>::from_name(s).ok_or(Error::UnknownName { kind: "model" })
-    }
-}
 
 /// Largest magnitude of any numeric option or gain (SI): far above every
 /// meaningful setting (gains per metre ~1e5, stiffnesses ~1e8 N/m), far
