@@ -9,7 +9,7 @@ import numpy.typing as npt
 F64 = npt.NDArray[np.float64]
 
 CONTROLLERS: List[str]
-OPTIONS: List[str]
+RUN_ARRAYS: List[Tuple[str, str]]
 TRAJECTORIES: List[str]
 
 class Rps3Error(ValueError): ...

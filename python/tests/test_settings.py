@@ -54,8 +54,11 @@ def test_settings_are_parsed_once_and_kept_typed():
     assert s.settings() == {"controller": "ccpm", "dt": 0.01, "quantization": 1e-6, "seed": 3,
                             "leg_slowdown": [1.0, 2.0, 1.0]}
     assert "quantization" in Scenario.names() and "kp" in Scenario.gain_names()
-    # Names in the core; Python's list of options is the same list.
-    assert set(rps3._rps3.OPTIONS) >= set(Scenario.names()) - {"format", "trajectory", "controller", "dt", "gains"}
+    # simulate's arguments are settings too, by the same names.
+    import inspect
+
+    args = set(inspect.signature(rps3.simulate).parameters) - {"options", "machine", "trajectory"}
+    assert args <= set(Scenario.names())
     r = s.replace(seed=5, quantization=None)
     assert r.settings()["seed"] == 5 and "quantization" not in r.settings()
     assert s.settings()["seed"] == 3, "replace leaves the original as it was"

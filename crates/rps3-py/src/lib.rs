@@ -47,7 +47,6 @@ fn _rps3(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(timing::_time_dynamics, m)?)?;
     m.add_function(wrap_pyfunction!(timing::_leg_model_zoh, m)?)?;
     m.add("CONTROLLERS", simulate::controllers())?;
-    m.add("OPTIONS", simulate::options())?;
     m.add("RUN_ARRAYS", simulate::run_arrays())?;
     m.add(
         "TRAJECTORIES",

@@ -5,7 +5,7 @@
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
-use rps3_sim::settings::{check_names, file, RunSettings};
+use rps3_sim::settings::{check_names, file, NameKind, RunSettings};
 
 /// The Python keywords that are not run settings: the recording's.
 pub const LOG_KEYWORDS: [&str; 2] = ["mcap", "metadata"];
@@ -43,11 +43,16 @@ impl PySettings {
             }
         }
         let keys: Vec<String> = clean.keys().extract()?;
-        check_names("setting", keys.iter().map(|k| k.as_str()), &LOG_KEYWORDS).map_err(unknown)?;
+        check_names(
+            NameKind::Setting,
+            keys.iter().map(|k| k.as_str()),
+            &LOG_KEYWORDS,
+        )
+        .map_err(unknown)?;
         if let Some(g) = clean.get_item("gains")? {
             if let Ok(g) = g.cast::<PyDict>() {
                 let gk: Vec<String> = g.keys().extract()?;
-                check_names("gain", gk.iter().map(|k| k.as_str()), &[]).map_err(unknown)?;
+                check_names(NameKind::Gain, gk.iter().map(|k| k.as_str()), &[]).map_err(unknown)?;
             }
         }
         let inner: RunSettings =

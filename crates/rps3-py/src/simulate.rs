@@ -31,18 +31,6 @@ pub fn controllers() -> Vec<&'static str> {
     LawKind::ALL.iter().map(|l| l.name()).collect()
 }
 
-/// Options `simulate` accepts: every run setting but those it takes as
-/// arguments, plus the recording ones.
-pub fn options() -> Vec<&'static str> {
-    let mut v: Vec<&str> = rps3_sim::settings::setting_names()
-        .iter()
-        .copied()
-        .filter(|n| !matches!(*n, "format" | "trajectory" | "controller" | "dt" | "gains"))
-        .collect();
-    v.extend(crate::settings::LOG_KEYWORDS);
-    v
-}
-
 /// Collects records; checks for Ctrl-C every few milliseconds of work.
 struct Recorder {
     records: Vec<CycleRecord>,

@@ -530,11 +530,38 @@ pub fn gain_names() -> &'static [&'static str] {
     field_names::<GainSettings>()
 }
 
+/// Which names [`check_names`] checks against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NameKind {
+    /// [`setting_names`].
+    Setting,
+    /// [`gain_names`].
+    Gain,
+}
+
+impl NameKind {
+    /// The known names of this kind.
+    pub fn known(self) -> &'static [&'static str] {
+        match self {
+            NameKind::Setting => setting_names(),
+            NameKind::Gain => gain_names(),
+        }
+    }
+
+    /// "setting" or "gain", for messages.
+    pub const fn label(self) -> &'static str {
+        match self {
+            NameKind::Setting => "setting",
+            NameKind::Gain => "gain",
+        }
+    }
+}
+
 /// A name that is not a setting (or a gain), with the closest one that is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct UnknownSetting<'a> {
-    /// "setting" or "gain".
-    pub what: &'static str,
+    /// What it should have named.
+    pub kind: NameKind,
     /// The name given.
     pub name: &'a str,
     /// The known name nearest to it, if any is near.
@@ -546,7 +573,7 @@ impl fmt::Display for UnknownSetting<'_> {
         write!(
             f,
             "unknown {} '{}'{}",
-            self.what,
+            self.kind.label(),
             self.name,
             Suggestion(self.closest)
         )
@@ -556,23 +583,18 @@ impl fmt::Display for UnknownSetting<'_> {
 #[cfg(feature = "std")]
 impl std::error::Error for UnknownSetting<'_> {}
 
-/// Refuse the first of `names` that is not a setting (`what = "setting"`,
-/// against [`setting_names`] plus `extra`, the front end's own keywords) or
-/// not a gain (`what = "gain"`).
+/// Refuse the first of `names` that is not one of `kind`'s known names or
+/// of `extra` (a front end's own keywords).
 pub fn check_names<'a>(
-    what: &'static str,
+    kind: NameKind,
     names: impl IntoIterator<Item = &'a str>,
     extra: &[&'static str],
 ) -> Result<(), UnknownSetting<'a>> {
-    let known = if what == "gain" {
-        gain_names()
-    } else {
-        setting_names()
-    };
+    let known = kind.known();
     for name in names {
         if !known.contains(&name) && !extra.contains(&name) {
             return Err(UnknownSetting {
-                what,
+                kind,
                 name,
                 closest: closest(name, known.iter().chain(extra).copied()),
             });
@@ -641,10 +663,10 @@ pub mod file {
     /// Settings from a TOML table: names checked first (with the closest
     /// known one), then the values.
     pub fn from_table(table: toml::Table) -> Result<RunSettings, SettingsError> {
-        check_names("setting", table.keys().map(|k| k.as_str()), &[])
+        check_names(NameKind::Setting, table.keys().map(|k| k.as_str()), &[])
             .map_err(|e| SettingsError(e.to_string()))?;
         if let Some(toml::Value::Table(g)) = table.get("gains") {
-            check_names("gain", g.keys().map(|k| k.as_str()), &[])
+            check_names(NameKind::Gain, g.keys().map(|k| k.as_str()), &[])
                 .map_err(|e| SettingsError(e.to_string()))?;
         }
         let settings: RunSettings = deserialize(toml::Value::Table(table))?;

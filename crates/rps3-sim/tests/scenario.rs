@@ -60,16 +60,17 @@ fn names_parse_in_one_place_and_round_trip() {
 
 #[test]
 fn unknown_names_are_refused_with_the_closest_known_one() {
-    let e = settings::check_names("setting", ["dt", "quantisation"], &[]).unwrap_err();
+    let e = settings::check_names(settings::NameKind::Setting, ["dt", "quantisation"], &[])
+        .unwrap_err();
     assert_eq!((e.name, e.closest), ("quantisation", Some("quantization")));
     assert_eq!(
         e.to_string(),
         "unknown setting 'quantisation' (did you mean 'quantization'?)"
     );
-    let e = settings::check_names("gain", ["contour_kpp"], &[]).unwrap_err();
+    let e = settings::check_names(settings::NameKind::Gain, ["contour_kpp"], &[]).unwrap_err();
     assert_eq!(e.closest, Some("contour_kp"));
     assert_eq!(
-        settings::check_names("setting", ["zzzzzzzz"], &[])
+        settings::check_names(settings::NameKind::Setting, ["zzzzzzzz"], &[])
             .unwrap_err()
             .closest,
         None
