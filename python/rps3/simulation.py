@@ -120,7 +120,7 @@ class Run:
         leg_position, leg_contour — and, beside them, the true contour error
         ``path_distance_z`` and ``path_distance_ab`` (means of
         :attr:`path_distance`; the thesis's contour columns are its estimate
-        (3.13)). ``units="si"`` (m, rad) or ``"thesis"`` (mm for z and legs,
+        (3.13); absent for a run with ``path_metrics=False``). ``units="si"`` (m, rad) or ``"thesis"`` (mm for z and legs,
         rad). The metrics cover the :attr:`metric_cycles` cycles that ran
         before any fault; a run that faulted in its first cycle has none and
         raises :class:`rps3.Rps3Error`."""
@@ -145,6 +145,8 @@ class Run:
         — where the true pose puts it —, and their difference ``error``; (N, 3) m."""
         from .machine import Machine
 
+        if self.pose_true is None:
+            raise Rps3Error("run.tool_points(): the run has no true pose (path_metrics=False)")
         offset = np.array([0.0, 0.0, -float(tool_length)])
         qd = self.pose_desired
         desired_full = np.column_stack([np.zeros(len(qd)), np.zeros(len(qd)), qd, np.zeros(len(qd))])

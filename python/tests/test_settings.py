@@ -137,3 +137,20 @@ def test_a_machine_gains_and_loses_its_drive_chain_by_the_file_s_names():
     with pytest.raises(rps3.ArgumentError, match="rig"):
         bare.with_rig({"command_period": 0.1})
     np.testing.assert_allclose(bare.home_pose(), [0.5 * sum(bare.z_range), 0.0, 0.0])
+
+
+def test_path_metrics_off_leaves_the_run_as_it_was_without_its_truth_metric(tmp_path):
+    on = rps3.simulate("trajectory4", "ccpm", dt=0.005, quantization=1e-6)
+    off = rps3.simulate("trajectory4", "ccpm", dt=0.005, quantization=1e-6, path_metrics=False,
+                        mcap=tmp_path / "off.mcap")
+    # The metric observes the run: the control is bit-identical without it.
+    for name, x in off.arrays().items():
+        assert np.array_equal(x, on.arrays()[name]), name
+    assert off.path_distance is None and off.pose_true is None and off.pose_true_valid is None
+    assert "path_distance_ab" not in off.iae() and "path_distance_z_max" not in off.iae("thesis")
+    assert {k: v for k, v in on.iae().items() if not k.startswith("path_")} == off.iae()
+    with pytest.raises(rps3.Rps3Error, match="path_metrics"):
+        off.tool_points()
+    rows = rps3.sweep([dict(trajectory="trajectory4", controller="ccpm", dt=0.005, path_metrics=flag)
+                       for flag in (True, False)])
+    assert "path_distance_ab" in rows[0].iae and "path_distance_ab" not in rows[1].iae

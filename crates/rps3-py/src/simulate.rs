@@ -173,7 +173,11 @@ pub fn _table_run<'py>(
         let mut acc = IaeAccumulator::new();
         s.run(&mut acc).map(|_| acc.summary())
     });
-    metrics_dict(py, &summary.map_err(|e| to_py(e, Some("table run")))?)
+    metrics_dict(
+        py,
+        &summary.map_err(|e| to_py(e, Some("table run")))?,
+        s.path_metrics,
+    )
 }
 
 /// The thesis's tables as the study runs them: key, trajectory,
@@ -250,6 +254,8 @@ pub fn _thesis_tables(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
 pub struct RunOutput {
     pub records: Vec<CycleRecord>,
     pub summary: RunSummary,
+    /// Whether the run computed the true contour metric (its arrays and IAE keys).
+    pub path_metrics: bool,
 }
 
 /// The MCAP log of one run: written under a temporary name beside the
@@ -406,11 +412,14 @@ pub fn _simulate<'py>(
     let out = RunOutput {
         records: rec.records,
         summary,
+        path_metrics: s.path_metrics,
     };
     let d = records_to_dict(py, &out)?;
-    let (poses, valid) = true_poses(&s.machine, &s.truth, &out.records);
-    d.set_item("pose_true", crate::convert::to_array2_rows(py, &poses, 6))?;
-    d.set_item("pose_true_valid", Array1::from(valid).into_pyarray(py))?;
+    if out.path_metrics {
+        let (poses, valid) = true_poses(&s.machine, &s.truth, &out.records);
+        d.set_item("pose_true", crate::convert::to_array2_rows(py, &poses, 6))?;
+        d.set_item("pose_true_valid", Array1::from(valid).into_pyarray(py))?;
+    }
     d.set_item("truth", crate::machine::model_name(&s.truth))?;
     Ok(d)
 }
@@ -464,35 +473,47 @@ enum Column {
     Derived,
 }
 
-/// Every array of a run: name, what it holds (SI), whether only runs with
-/// leg forces have it, and how it comes from the records. The one list:
-/// `rps3.Run` takes its arrays from it (`rps3._rps3.RUN_ARRAYS`).
-const COLUMNS: [(&str, &str, bool, Column); 23] = {
+/// Which runs have an array.
+#[derive(Clone, Copy, PartialEq)]
+enum Has {
+    /// Every run.
+    All,
+    /// Runs on a plant with leg forces.
+    Forces,
+    /// Runs with the true contour metric (`path_metrics`).
+    Path,
+}
+
+/// Every array of a run: name, what it holds (SI), which runs have it, and
+/// how it comes from the records. The one list: `rps3.Run` takes its
+/// arrays from it (`rps3._rps3.RUN_ARRAYS`).
+const COLUMNS: [(&str, &str, Has, Column); 23] = {
     use Column::*;
+    use Has::{All, Forces, Path};
     [
-        ("t", "time, s (N,)", false, Scalar(|x| x.t)),
-        ("pose_desired", "desired pose q_d (z, α, β)", false, Vector(|x| x.pose_desired.to_vector())),
-        ("velocity_desired", "desired rate q̇_d", false, Vector(|x| x.velocity_desired)),
-        ("pose_actual", "pose from forward kinematics of the measured lengths", false, Vector(|x| x.pose_actual.to_vector())),
-        ("pose_true", "true full pose (x, y, z, α, β, γ) of the plant's lengths under the truth model (N, 6)", false, Derived),
-        ("pose_true_valid", "whether pose_true is its cycle's: false where forward kinematics of the true lengths failed (the row repeats the last valid pose) (N,)", false, Derived),
-        ("lengths_reference", "IK(q_d), m", false, Vector(|x| x.lengths_reference.to_vector())),
-        ("lengths_target", "lengths the loop follows (CCPM: precompensated), m", false, Vector(|x| x.lengths_target.to_vector())),
-        ("lengths", "measured lengths, m", false, Vector(|x| x.lengths.to_vector())),
-        ("lengths_true", "the plant's true lengths, m", false, Vector(|x| x.lengths_true.to_vector())),
-        ("command", "command sent, in the drive's unit (control units, pulses or N)", false, Vector(|x| x.command)),
-        ("command_applied", "command the actuator applied (after the delay line and the update-period hold)", false, Vector(|x| x.command_applied)),
-        ("tracking_error", "q_d − q_a", false, Vector(|x| x.tracking_error)),
-        ("contour_error", "the controller's contour error estimate (E_rz, E_orα, E_orβ)", false, Vector(|x| x.contour_error)),
-        ("leg_position_error", "IK(q_d) − L, m", false, Vector(|x| x.leg_position_error)),
-        ("leg_contour_error", "leg contour error (3.14), m", false, Vector(|x| x.leg_contour_error)),
-        ("path_distance", "true contour error (N, 2): distance of the true pose from the reference path within ±1 s, z in m and (α, β) in rad", false, Pair(|x| [x.path_distance_z, x.path_distance_ab])),
-        ("path_error", "nearest path point minus the true pose (z, α, β)", false, Vector(|x| x.path_error)),
-        ("saturated", "whether a clamp acted (N,)", false, Flag(|x| x.saturated)),
-        ("fk_iterations", "the estimator's forward-kinematics iterations (N,)", false, Count(|x| x.fk_iterations)),
-        ("forces", "leg forces, N", true, Vector(|x| x.forces)),
-        ("contact_force", "contact force in pose coordinates, N", true, Vector(|x| x.contact_force)),
-        ("contact_force_desired", "desired contact force, N", true, Vector(|x| x.contact_force_desired)),
+        ("t", "time, s (N,)", All, Scalar(|x| x.t)),
+        ("pose_desired", "desired pose q_d (z, α, β)", All, Vector(|x| x.pose_desired.to_vector())),
+        ("velocity_desired", "desired rate q̇_d", All, Vector(|x| x.velocity_desired)),
+        ("pose_actual", "pose from forward kinematics of the measured lengths", All, Vector(|x| x.pose_actual.to_vector())),
+        ("pose_true", "true full pose (x, y, z, α, β, γ) of the plant's lengths under the truth model (N, 6)", Path, Derived),
+        ("pose_true_valid", "whether pose_true is its cycle's: false where forward kinematics of the true lengths failed (the row repeats the last valid pose) (N,)", Path, Derived),
+        ("lengths_reference", "IK(q_d), m", All, Vector(|x| x.lengths_reference.to_vector())),
+        ("lengths_target", "lengths the loop follows (CCPM: precompensated), m", All, Vector(|x| x.lengths_target.to_vector())),
+        ("lengths", "measured lengths, m", All, Vector(|x| x.lengths.to_vector())),
+        ("lengths_true", "the plant's true lengths, m", All, Vector(|x| x.lengths_true.to_vector())),
+        ("command", "command sent, in the drive's unit (control units, pulses or N)", All, Vector(|x| x.command)),
+        ("command_applied", "command the actuator applied (after the delay line and the update-period hold)", All, Vector(|x| x.command_applied)),
+        ("tracking_error", "q_d − q_a", All, Vector(|x| x.tracking_error)),
+        ("contour_error", "the controller's contour error estimate (E_rz, E_orα, E_orβ)", All, Vector(|x| x.contour_error)),
+        ("leg_position_error", "IK(q_d) − L, m", All, Vector(|x| x.leg_position_error)),
+        ("leg_contour_error", "leg contour error (3.14), m", All, Vector(|x| x.leg_contour_error)),
+        ("path_distance", "true contour error (N, 2): distance of the true pose from the reference path within ±1 s, z in m and (α, β) in rad", Path, Pair(|x| [x.path_distance_z, x.path_distance_ab])),
+        ("path_error", "nearest path point minus the true pose (z, α, β)", Path, Vector(|x| x.path_error)),
+        ("saturated", "whether a clamp acted (N,)", All, Flag(|x| x.saturated)),
+        ("fk_iterations", "the estimator's forward-kinematics iterations (N,)", All, Count(|x| x.fk_iterations)),
+        ("forces", "leg forces, N", Forces, Vector(|x| x.forces)),
+        ("contact_force", "contact force in pose coordinates, N", Forces, Vector(|x| x.contact_force)),
+        ("contact_force_desired", "desired contact force, N", Forces, Vector(|x| x.contact_force_desired)),
     ]
 };
 
@@ -514,8 +535,13 @@ pub fn records_to_dict<'py>(py: Python<'py>, out: &RunOutput) -> PyResult<Bound<
     let r = &out.records;
     let d = PyDict::new(py);
     let has_forces = r.first().map(|x| x.has_forces).unwrap_or(false);
-    for (name, _, forces_only, column) in &COLUMNS {
-        if *forces_only && !has_forces {
+    for (name, _, has, column) in &COLUMNS {
+        let present = match has {
+            Has::All => true,
+            Has::Forces => has_forces,
+            Has::Path => out.path_metrics,
+        };
+        if !present {
             continue;
         }
         match column {
@@ -553,13 +579,18 @@ pub fn records_to_dict<'py>(py: Python<'py>, out: &RunOutput) -> PyResult<Bound<
     let mut acc = IaeAccumulator::new();
     r.iter().for_each(|x| acc.add(x));
     let s = acc.summary();
-    d.set_item("metrics", metrics_dict(py, &s)?)?;
+    d.set_item("metrics", metrics_dict(py, &s, out.path_metrics)?)?;
     d.set_item("metric_cycles", s.samples)?;
     Ok(d)
 }
 
-/// The metrics of `Run.iae()` (SI): each column, and its `_max` and `_rms`.
-pub fn metrics_dict<'py>(py: Python<'py>, s: &IaeSummary) -> PyResult<Bound<'py, PyDict>> {
+/// The metrics of `Run.iae()` (SI): each column, and its `_max` and `_rms`;
+/// the true contour columns only where the run computed them.
+pub fn metrics_dict<'py>(
+    py: Python<'py>,
+    s: &IaeSummary,
+    path_metrics: bool,
+) -> PyResult<Bound<'py, PyDict>> {
     let metrics = PyDict::new(py);
     for (suffix, c) in [("", s.iae), ("_max", s.max), ("_rms", s.rms)] {
         metrics.set_item(format!("tracking_z{suffix}"), c.tracking_z)?;
@@ -568,8 +599,10 @@ pub fn metrics_dict<'py>(py: Python<'py>, s: &IaeSummary) -> PyResult<Bound<'py,
         metrics.set_item(format!("contour_ab{suffix}"), c.contour_ab)?;
         metrics.set_item(format!("leg_position{suffix}"), c.leg_position)?;
         metrics.set_item(format!("leg_contour{suffix}"), c.leg_contour)?;
-        metrics.set_item(format!("path_distance_z{suffix}"), c.path_distance_z)?;
-        metrics.set_item(format!("path_distance_ab{suffix}"), c.path_distance_ab)?;
+        if path_metrics {
+            metrics.set_item(format!("path_distance_z{suffix}"), c.path_distance_z)?;
+            metrics.set_item(format!("path_distance_ab{suffix}"), c.path_distance_ab)?;
+        }
     }
     Ok(metrics)
 }

@@ -40,6 +40,7 @@ impl Sink for MetricsSink<'_> {
 enum Outcome {
     Ran {
         summary: Box<rps3_sim::sim::IaeSummary>,
+        path_metrics: bool,
         fault: Option<(&'static str, String, f64, u64)>,
     },
     Failed(String),
@@ -56,6 +57,7 @@ fn run_one(s: &Scenario<OwnedTrajectory>, stop: &AtomicBool) -> Outcome {
         Err(e) => Outcome::Failed(format!("simulation start: {e}")),
         Ok(run) => Outcome::Ran {
             summary: Box::new(sink.iae.summary()),
+            path_metrics: s.path_metrics,
             fault: run.fault.map(|f| {
                 // The cycle the fault arose in, as `simulate` reports it.
                 let (t, i) = sink.fault_at.or(sink.last).unwrap_or((0.0, 0));
@@ -148,8 +150,12 @@ pub fn _sweep<'py>(
                 d.set_item("fault", py.None())?;
                 d.set_item("error", e)?;
             }
-            Outcome::Ran { summary, fault } => {
-                d.set_item("metrics", metrics_dict(py, &summary)?)?;
+            Outcome::Ran {
+                summary,
+                path_metrics,
+                fault,
+            } => {
+                d.set_item("metrics", metrics_dict(py, &summary, path_metrics)?)?;
                 d.set_item("metric_cycles", summary.samples)?;
                 match fault {
                     None => d.set_item("fault", py.None())?,

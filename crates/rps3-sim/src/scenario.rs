@@ -285,6 +285,9 @@ pub struct Scenario<T> {
     pub contact: Option<ContactSpec>,
     /// The controller's arithmetic (the plant and metrics stay f64).
     pub precision: Precision,
+    /// Compute the true contour metric each cycle
+    /// ([`SimulationOptions::path_metrics`]; default true).
+    pub path_metrics: bool,
 }
 
 /// The command clamp with `plant="rig"`, pulses: commands are leg targets,
@@ -383,6 +386,7 @@ impl<T: Trajectory> Scenario<T> {
             feed_precompensation: false,
             contact,
             precision: Precision::F64,
+            path_metrics: true,
         }
     }
 
@@ -410,6 +414,7 @@ impl<T: Trajectory> Scenario<T> {
             feed_precompensation: self.feed_precompensation,
             contact: self.contact,
             precision: self.precision,
+            path_metrics: self.path_metrics,
         }
     }
 
@@ -580,6 +585,9 @@ impl<T: Trajectory> Scenario<T> {
         }
         if let Some(d) = s.contour_direction {
             self.contour_direction = d;
+        }
+        if let Some(b) = s.path_metrics {
+            self.path_metrics = b;
         }
         if let Some(kind) = s.plant {
             self.only("plant", &[Position])?;
@@ -887,7 +895,7 @@ impl<T: Trajectory> Scenario<T> {
             read_every: self.sensor.read_every,
             update_every: self.actuation.update_every,
             after_fault: self.after_fault,
-            path_metrics: true,
+            path_metrics: self.path_metrics,
         }
     }
 

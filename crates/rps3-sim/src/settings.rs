@@ -359,6 +359,10 @@ pub struct RunSettings {
     pub force_ramp: Option<f64>,
     /// Hybrid: surface above the start z, m.
     pub contact_offset: Option<f64>,
+    /// The true contour metric each cycle: the true pose (forward kinematics
+    /// of the plant's lengths) and its distance from the path (default
+    /// true). False: neither is computed, and the path IAE and arrays are absent.
+    pub path_metrics: Option<bool>,
 }
 
 impl RunSettings {
@@ -406,6 +410,7 @@ impl RunSettings {
         contact_force: None,
         force_ramp: None,
         contact_offset: None,
+        path_metrics: None,
     };
 
     /// `self` with every setting `over` gives replaced (gains merged name by name).
@@ -455,7 +460,8 @@ impl RunSettings {
             contact_stiffness,
             contact_force,
             force_ramp,
-            contact_offset
+            contact_offset,
+            path_metrics
         );
         out.gains = match (self.gains, over.gains) {
             (Some(a), Some(b)) => Some(a.merged(&b)),

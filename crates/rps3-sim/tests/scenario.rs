@@ -540,3 +540,43 @@ fn a_true_pose_no_platform_can_take_is_marked_not_valid() {
         .all(|x| x.pose_true.to_vector().iter().all(|c| c.is_finite())
             && x.path_distance_ab.is_finite()));
 }
+
+/// `path_metrics = false` skips the truth metric and nothing else: the
+/// control records are bit-identical, the true pose is marked not computed.
+#[test]
+fn path_metrics_off_changes_nothing_but_the_truth_metric() {
+    use rps3_sim::sim::{CycleRecord, Sink};
+    struct All(Vec<CycleRecord>);
+    impl Sink for All {
+        fn record(&mut self, r: &CycleRecord) -> bool {
+            self.0.push(*r);
+            true
+        }
+    }
+    let on = Scenario::thesis_run(ThesisTrajectory::Trajectory2, LawKind::Ccpm);
+    let off = from_toml(LawKind::Ccpm, "path_metrics = false").unwrap();
+    assert_eq!(
+        Scenario {
+            path_metrics: true,
+            ..off.clone()
+        },
+        on
+    );
+    let (mut a, mut b) = (All(Vec::new()), All(Vec::new()));
+    on.run(&mut a).unwrap();
+    off.run(&mut b).unwrap();
+    assert_eq!(a.0.len(), b.0.len());
+    for (x, y) in a.0.iter().zip(&b.0) {
+        assert!(x.pose_true_valid && !y.pose_true_valid);
+        assert_eq!((y.path_distance_z, y.path_distance_ab), (0.0, 0.0));
+        let strip = |r: &CycleRecord| CycleRecord {
+            pose_true: Default::default(),
+            pose_true_valid: false,
+            path_distance_z: 0.0,
+            path_distance_ab: 0.0,
+            path_error: Default::default(),
+            ..*r
+        };
+        assert_eq!(strip(x), strip(y));
+    }
+}

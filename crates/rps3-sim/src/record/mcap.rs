@@ -488,9 +488,13 @@ impl<W: Write + Seek> McapRecorder<W> {
         self.pose("/error/contour", t, &r.contour_error)?;
         self.legs("/error/leg_position", t, &r.leg_position_error)?;
         self.legs("/error/leg_contour", t, &r.leg_contour_error)?;
-        // The true contour error: nearest path point minus the true pose.
-        self.pose("/pose/true", t, r.pose_true.as_vector())?;
-        self.pose("/error/path", t, &r.path_error)?;
+        // The true pose and contour error (nearest path point minus the true
+        // pose), where this cycle has them (path metrics on, and a pose for
+        // the true lengths).
+        if r.pose_true_valid {
+            self.pose("/pose/true", t, r.pose_true.as_vector())?;
+            self.pose("/error/path", t, &r.path_error)?;
+        }
         if self.forces {
             self.legs("/forces", t, &r.forces)?;
             self.pose("/contact", t, &r.contact_force)?;
