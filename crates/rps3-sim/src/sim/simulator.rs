@@ -44,8 +44,10 @@ pub struct SimulationOptions {
     /// Seconds the run goes on after a fault, so the safe stop is seen (0: stop at once).
     pub after_fault: f64,
     /// Compute the true pose and its distance to the path every cycle
-    /// (`CycleRecord::pose_true`, `path_distance_*`, `path_error`); ~10–30 µs
-    /// a cycle, so off by default for raw speed, on in every [`crate::Scenario`].
+    /// (`CycleRecord::pose_true`, `path_distance_*`, `path_error`): most of a
+    /// run's cost at 1 kHz (criterion `run_7s_1khz`: `ccpm_arx_metrics`
+    /// against `ccpm_arx`, benches/REPORT.md), so off by default here for raw
+    /// speed; a [`crate::Scenario`] turns it on unless `path_metrics = false`.
     pub path_metrics: bool,
 }
 
