@@ -64,3 +64,112 @@ fn z_distance_is_to_the_interval_of_z_the_window_covers() {
     let above = Pose::new(0.273, q.alpha(), q.beta());
     assert!((path_distance(&t, 3.0, &above).z - 0.001).abs() < 1e-12);
 }
+
+/// A reference for the windowed definition that finds the window's global
+/// minimum by construction: a dense scan (0.5 ms) of the ±1 s window, and a
+/// golden-section refinement of every local minimum of the scan (not only of
+/// the best sample), the least of them kept. (α, β) only.
+fn reference_ab<T: Trajectory>(traj: &T, t: f64, x: Vector2<f64>) -> f64 {
+    let (lo, hi) = ((t - 1.0).max(0.0), (t + 1.0).min(traj.duration()));
+    let n = (((hi - lo) / 5e-4).ceil() as usize).max(2);
+    let at = |s: f64| {
+        let q = traj.sample(s).q;
+        (Vector2::new(q.alpha(), q.beta()) - x).norm()
+    };
+    let s_of = |i: usize| lo + (hi - lo) * i as f64 / n as f64;
+    let d: Vec<f64> = (0..=n).map(|i| at(s_of(i))).collect();
+    let mut best = f64::INFINITY;
+    for i in 0..=n {
+        let left = if i == 0 { f64::INFINITY } else { d[i - 1] };
+        let right = if i == n { f64::INFINITY } else { d[i + 1] };
+        if d[i] <= left && d[i] <= right {
+            let (mut a, mut b) = (s_of(i.saturating_sub(1)), s_of((i + 1).min(n)));
+            for _ in 0..200 {
+                let (c, e) = (
+                    b - 0.618_033_988_749_894_8 * (b - a),
+                    a + 0.618_033_988_749_894_8 * (b - a),
+                );
+                if at(c) < at(e) {
+                    b = e;
+                } else {
+                    a = c;
+                }
+                if b - a < 1e-13 {
+                    break;
+                }
+            }
+            best = best.min(at(0.5 * (a + b))).min(d[i]);
+        }
+    }
+    best
+}
+
+/// A fast figure-eight in (α, β): the path crosses itself every 0.75 s,
+/// inside the ±1 s window.
+struct FigureEight;
+
+impl Trajectory for FigureEight {
+    fn duration(&self) -> f64 {
+        6.0
+    }
+    fn sample(&self, t: f64) -> rps3_core::trajectory::TrajectorySample {
+        let t = rps3_core::trajectory::clamp_time(t, 6.0);
+        let (a, w) = (0.15, 2.0 * core::f64::consts::PI / 1.5);
+        let (s1, c1) = libm::sincos(w * t);
+        let (s2, c2) = libm::sincos(2.0 * w * t);
+        rps3_core::trajectory::TrajectorySample {
+            q: Pose::new(0.27, a * s1, 0.5 * a * s2),
+            qd: nalgebra::Vector3::new(0.0, a * w * c1, a * w * c2),
+            qdd: nalgebra::Vector3::new(0.0, -a * w * w * s1, -2.0 * a * w * w * s2),
+        }
+    }
+}
+
+/// The scan never reports less than the window's global minimum (it
+/// measures to a path point of the window). On the thesis's trajectories,
+/// which do not come back near themselves within ±1 s, it finds the minimum
+/// on every cycle; on a figure-eight that crosses itself inside the window
+/// its bracket can hold the other branch's local minimum instead: those
+/// cycles are counted and printed.
+#[test]
+fn the_scan_is_never_below_the_global_minimum_and_its_misses_are_counted() {
+    fn misses<T: Trajectory>(traj: &T, name: &str) -> usize {
+        let mut count = 0;
+        let mut worst: (f64, f64, f64) = (0.0, 0.0, 0.0);
+        let n = (traj.duration() / 0.01) as usize;
+        for k in 0..=n {
+            let t = k as f64 * 0.01;
+            // A lagging, offset pose, as a controller's.
+            let q = traj.sample(t - 0.03).q;
+            let off = 1e-3 * Vector2::new(libm::cos(3.0 * t), libm::sin(5.0 * t));
+            let x = Vector2::new(q.alpha(), q.beta()) + off;
+            let today = path_distance(traj, t, &Pose::new(q.z(), x.x, x.y)).ab;
+            let reference = reference_ab(traj, t, x);
+            assert!(
+                reference <= today + 1e-12,
+                "{name} at {t}: {reference} > {today}"
+            );
+            if today > reference + 1e-9 {
+                count += 1;
+                if today - reference > worst.1 - worst.2 {
+                    worst = (t, today, reference);
+                }
+            }
+        }
+        println!(
+            "{name}: {count} of {} cycles above the global minimum (worst at t = {} s: {:.3e} against {:.3e} rad)",
+            n + 1,
+            worst.0,
+            worst.1,
+            worst.2
+        );
+        count
+    }
+    let eight = misses(&FigureEight, "figure-eight");
+    let thesis: usize = ThesisTrajectory::ALL
+        .iter()
+        .map(|t| misses(t, rps3_sim::settings::Named::name(*t)))
+        .sum();
+    println!("figure-eight misses {eight}, thesis trajectories {thesis}");
+    assert_eq!(thesis, 0);
+}
