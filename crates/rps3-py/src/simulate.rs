@@ -15,7 +15,7 @@ use pyo3::exceptions::PyOSError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rps3_core::kinematics::exact::AnyModel;
-use rps3_core::Machine;
+use rps3_core::{Error, Machine};
 use rps3_sim::presets;
 use rps3_sim::record::{McapRecorder, RunInfo};
 use rps3_sim::scenario::{LawKind, MAX_DT, MIN_DT};
@@ -84,13 +84,6 @@ pub fn scenario(
         trajectory: trajectory.thesis(),
         ..settings.inner
     };
-    if let Some(dt) = s.dt {
-        if !(dt.is_finite() && (MIN_DT..=MAX_DT).contains(&dt)) {
-            return Err(crate::errors::argument(format!(
-                "dt must be finite and lie in [{MIN_DT}, {MAX_DT}] s, got {dt} s"
-            )));
-        }
-    }
     Scenario::from_settings(
         trajectory.kind.clone(),
         &s,
@@ -98,7 +91,13 @@ pub fn scenario(
         machine.model,
         machine.rig,
     )
-    .map_err(|e| to_py(e, Some("simulation")))
+    .map_err(|e| match (e, s.dt) {
+        // The core's range check, with the range and the value in the message.
+        (Error::InvalidParameter { name: "dt" }, Some(dt)) => crate::errors::argument(format!(
+            "dt must be finite and lie in [{MIN_DT}, {MAX_DT}] s, got {dt} s"
+        )),
+        (e, _) => to_py(e, Some("simulation")),
+    })
 }
 
 /// The gains a scenario runs with, as a dict (SI, the family's names), with

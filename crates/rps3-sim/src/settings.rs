@@ -365,6 +365,16 @@ pub struct RunSettings {
     pub path_metrics: Option<bool>,
 }
 
+/// `$over`'s value of each listed field where it has one, else `$base`'s,
+/// and the `$special` fields as given. The pattern has no `..`: a field left
+/// out of the lists does not compile, so a new setting cannot be dropped.
+macro_rules! or_each {
+    ($ty:ident, $base:expr, $over:expr; $($f:ident),*; $($special:ident: $value:expr),*) => {{
+        let $ty { $($f,)* $($special: _,)* } = *$over;
+        $ty { $($f: $f.or($base.$f),)* $($special: $value,)* }
+    }};
+}
+
 impl RunSettings {
     /// Nothing set (every default), as a constant for struct-update syntax.
     pub const NONE: RunSettings = RunSettings {
@@ -415,11 +425,14 @@ impl RunSettings {
 
     /// `self` with every setting `over` gives replaced (gains merged name by name).
     pub fn merged(&self, over: &RunSettings) -> RunSettings {
-        let mut out = *self;
-        macro_rules! take {
-            ($($f:ident),*) => { $( if over.$f.is_some() { out.$f = over.$f; } )* };
-        }
-        take!(
+        let gains = match (self.gains, over.gains) {
+            (Some(a), Some(b)) => Some(a.merged(&b)),
+            (a, b) => b.or(a),
+        };
+        or_each!(
+            RunSettings,
+            self,
+            over;
             format,
             trajectory,
             controller,
@@ -461,25 +474,21 @@ impl RunSettings {
             contact_force,
             force_ramp,
             contact_offset,
-            path_metrics
-        );
-        out.gains = match (self.gains, over.gains) {
-            (Some(a), Some(b)) => Some(a.merged(&b)),
-            (a, b) => b.or(a),
-        };
-        out
+            path_metrics;
+            gains: gains
+        )
     }
 }
 
 impl GainSettings {
     /// `self` with every gain `over` gives replaced.
     pub fn merged(&self, over: &GainSettings) -> GainSettings {
-        let mut out = *self;
-        macro_rules! take {
-            ($($f:ident),*) => { $( if over.$f.is_some() { out.$f = over.$f; } )* };
-        }
-        take!(kp, ki, kd, ff1, kv, kw, md, contour_kp, contour_ki, precomp_kp, precomp_ki);
-        out
+        or_each!(
+            GainSettings,
+            self,
+            over;
+            kp, ki, kd, ff1, kv, kw, md, contour_kp, contour_ki, precomp_kp, precomp_ki;
+        )
     }
 }
 
