@@ -38,6 +38,8 @@ use crate::sim::{
     ArxPlant, CardFeed, CardFeedOptions, InPrecision, RigPlant, RigidBodyPlant, RigidPlantOptions,
     RunSummary, Sensor, SimulationOptions, Simulator, Sink,
 };
+#[cfg(feature = "std")]
+use crate::trajectory::{PathCell, PathIndex};
 use crate::trajectory::{ThesisTrajectory, Trajectory};
 use nalgebra::{Matrix3, Vector3};
 use rps3_core::control::{
@@ -53,6 +55,8 @@ use rps3_core::kinematics::{
 };
 use rps3_core::machine::Machine;
 use rps3_core::scalar::Precision;
+#[cfg(feature = "std")]
+use std::{vec, vec::Vec};
 
 /// Shortest control period a scenario accepts, s.
 pub const MIN_DT: f64 = 1e-4;
@@ -1224,6 +1228,17 @@ impl<T: Trajectory> Scenario<T> {
     {
         let mut sim = Simulator::new(&self.machine, model, c, plant, &self.trajectory, options)?;
         sim.set_truth(self.truth);
+        // Without std (no heap for the cells) each cycle searches afresh.
+        #[cfg(feature = "std")]
+        let cells = if options.path_metrics {
+            path_cells(&self.trajectory)
+        } else {
+            Vec::new()
+        };
+        #[cfg(feature = "std")]
+        if !cells.is_empty() {
+            sim.set_path_index(PathIndex::new(&cells, PATH_CELL_WIDTH));
+        }
         Ok(sim.run(sink))
     }
 
@@ -1231,6 +1246,20 @@ impl<T: Trajectory> Scenario<T> {
     pub fn has_forces(&self) -> bool {
         matches!(self.plant, PlantSpec::Rigid { .. })
     }
+}
+
+/// Width of the path metric's cells, s: 100 to a ±1 s window, each a
+/// fraction of a degree of the thesis's circles.
+pub const PATH_CELL_WIDTH: f64 = 0.02;
+
+/// The cells of `trajectory` for [`PathIndex`] (`std`).
+#[cfg(feature = "std")]
+pub fn path_cells<T: Trajectory + ?Sized>(trajectory: &T) -> Vec<PathCell> {
+    let n = PathIndex::cell_count(trajectory.duration(), PATH_CELL_WIDTH);
+    let blank = PathCell::new(trajectory, 0.0, 0.0);
+    let mut cells = vec![blank; n];
+    PathIndex::fill(trajectory, PATH_CELL_WIDTH, &mut cells);
+    cells
 }
 
 /// `x`, finite and within [`MAX_SETTING`].

@@ -224,6 +224,11 @@ fn exact_model_does_not_allocate() {
     assert_eq!(n, 0);
 }
 
+/// What a scenario run allocates before its first cycle: the path metric's
+/// cells ([`rps3_sim::scenario::path_cells`]), one vector; the cycles
+/// allocate nothing (the same count for a run twice as long).
+const SETUP_ALLOCATIONS: usize = 1;
+
 /// The shipped thesis machine, its identified `[rig]` drives included.
 fn shipped_machine() -> rps3_sim::machine_file::MachineDescription {
     let text = include_str!(concat!(
@@ -237,8 +242,9 @@ fn shipped_machine() -> rps3_sim::machine_file::MachineDescription {
 
 /// The rig plant (card, pulse trains, drives) under every position law the
 /// report runs on it, the thesis's CCPM included, set up as the Python layer
-/// does (`rps3.rig.OPTIONS`): the whole run, sensor and controller included,
-/// never touches the heap.
+/// does (`rps3.rig.OPTIONS`): past the path metric's cells, allocated once
+/// before the first cycle, the whole run, sensor and controller included,
+/// never touches the heap — a run of 7 s and one of 14 s allocate alike.
 #[test]
 fn every_position_law_on_the_rig_plant_does_not_allocate() {
     use rps3_sim::scenario::{LawKind, PlantSpec, Scenario};
@@ -262,7 +268,16 @@ fn every_position_law_on_the_rig_plant_does_not_allocate() {
             let summary = s.run(&mut NullSink).unwrap();
             assert!(summary.cycles > 100, "{law:?}: {} cycles", summary.cycles);
         });
-        assert_eq!(n, 0, "{law:?} on the rig plant: {n} heap allocations");
+        assert_eq!(
+            n, SETUP_ALLOCATIONS,
+            "{law:?} on the rig plant: {n} heap allocations"
+        );
+        let mut half = s.clone();
+        half.trajectory = ThesisTrajectory::Trajectory2;
+        let short = allocations_in(|| {
+            half.run(&mut NullSink).unwrap();
+        });
+        assert_eq!(short, n, "{law:?}: a shorter run allocates the same");
     }
 }
 
@@ -295,5 +310,5 @@ fn a_latched_fault_and_the_safe_stop_after_it_do_not_allocate() {
     // It went on for the second of safe stop after the fault.
     let extra = (summary.cycles - to_fault.cycles) as f64 * s.dt;
     assert!((extra - 1.0).abs() < 0.015, "{extra} s after the fault");
-    assert_eq!(n, 0, "{n} heap allocations");
+    assert_eq!(n, SETUP_ALLOCATIONS, "{n} heap allocations");
 }

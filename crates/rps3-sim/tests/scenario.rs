@@ -365,9 +365,28 @@ fn a_scenario_run_equals_the_same_run_wired_by_hand() {
         },
     )
     .unwrap();
+    // Without the path metric's cells: the same minima, searched afresh each
+    // cycle (equal to the search's tolerance, not bit for bit).
+    let mut fresh = sim;
+    let mut c = IaeAccumulator::new();
+    fresh.run(&mut c);
+    let cells = rps3_sim::scenario::path_cells(&traj);
+    sim.set_path_index(rps3_sim::trajectory::PathIndex::new(
+        &cells,
+        rps3_sim::scenario::PATH_CELL_WIDTH,
+    ));
     let mut b = IaeAccumulator::new();
     sim.run(&mut b);
     assert_eq!(a.summary(), b.summary());
+    let (a, c) = (a.summary(), c.summary());
+    assert_eq!(a.iae.tracking_ab, c.iae.tracking_ab);
+    for (x, y) in [
+        (a.iae.path_distance_ab, c.iae.path_distance_ab),
+        (a.iae.path_distance_z, c.iae.path_distance_z),
+        (a.max.path_distance_ab, c.max.path_distance_ab),
+    ] {
+        assert!((x - y).abs() <= 1e-12, "{x} vs {y}");
+    }
 }
 
 #[test]

@@ -3,7 +3,7 @@
 //! backward-difference rates and which a controller can drive to zero while
 //! the platform is still off the path).
 //!
-//! Two separate searches over the part of the path within ±[`WINDOW`] s of
+//! Two separate minima over the part of the path within ±[`WINDOW`] s of
 //! the reference time (clamped to the trajectory):
 //!
 //! * **(α, β)**: the Euclidean distance from the actual `(α, β)` to the
@@ -12,25 +12,81 @@
 //!   takes in the window, m — an interval, so a path standing still in z gives
 //!   the whole z error.
 //!
-//! Method, for any [`Trajectory`]: one coarse scan every [`SCAN_STEP`] s finds
-//! the best sample of each search; a golden-section search on the bracket around it refines
-//! the parameter to 1e-13 s, and where the curve is smooth one Newton step on
-//! `d²(s)` with the trajectory's analytic rate and acceleration polishes it.
-//! The distance is stationary at its minimum, so a parameter error of 1e-13 s
-//! costs nothing measurable in the distance; at a corner the minimum sits at
-//! the vertex, which the golden section brackets exactly. Never NaN: a
-//! non-finite pose gives an infinite distance. Allocation-free.
+//! # Search: branch and bound on proven bounds
+//!
+//! Both minima are global over the window, whatever the path does in it (a
+//! circle's second lap, a figure-eight crossing itself, a retraced segment).
+//! The search keeps the least distance `d*` of any path point it has
+//! evaluated — an upper bound of the minimum — and discards a time interval
+//! `[c − w, c + w]` only when it can *prove* no point in it is closer than
+//! `d* − TOLERANCE`, from the trajectory's [`RateBounds`] over that interval
+//! (speed `V`, acceleration `A` of the (α, β) curve) and one sample at a
+//! point `c` of it (its middle, or where the search starts) with every point
+//! within `w` of `c` (`e = p(c) − a`, `ṗ(c)`):
+//!
+//! 1. **first order** (any path with speed ≤ V): `|p(s) − a| ≥ |e| − V·w`;
+//! 2. **second order** (velocity continuous on the interval): with
+//!    `g(s) = ½|p(s) − a|²`, `|g''| = |ṗ·ṗ + (p − a)·p̈| ≤ M = V² + (|e| + V·w)·A`,
+//!    so `g(s) ≥ g(c) − |g'(c)|·w − ½M·w²` (Taylor with remainder).
+//!
+//! An interval neither bound discards is, if `g` is provably convex on it —
+//! `g'' ≥ (|ṗ(c)| − A·w)² − (|e| + V·w)·A > 0`, since `|ṗ(s)| ≥ |ṗ(c)| − A·w`
+//! and `|p(s) − a| ≤ |e| + V·w` — searched by safeguarded Newton on
+//! `g' = (p − a)·ṗ`, which has one root there (or none: the minimum is at an
+//! end); otherwise it is halved. A bound's kink (a velocity jump, a sharp
+//! corner) splits the interval there first. Every discard is a proof, so the
+//! result is within `TOLERANCE` of the window's minimum; the intervals left
+//! are those where the minimum can be, so the work is logarithmic in the
+//! window over the distance's scale wherever the path is not near-equidistant
+//! from the pose.
+//!
+//! The z interval's ends are the same search for `min z` and `max z`, with
+//! `|z(s) − z(c)| ≤ V_z·w`, the second-order bound, and monotony where
+//! `|ż(c)| > A_z·w`.
+//!
+//! A trajectory without bounds ([`RateBounds::UNKNOWN`]) — and a search that
+//! has spent [`BUDGET`] samples, which a pose equidistant from a long arc (the
+//! centre of a circle) can cost — is searched by a dense scan every
+//! [`SCAN_STEP`] s with every local minimum of the scan refined by golden
+//! section: exact for paths that do not turn back within a scan step.
+//!
+//! # Incremental search
+//!
+//! [`PathIndex`] holds the path cut into cells once (the centre, tangent and
+//! bounds of each, its exact z range); a cycle then discards whole cells
+//! without sampling them — by `|centre − a| − V·w`, or by the distance to
+//! the tangent segment less `½A·w²` — and starts from the previous cycle's
+//! nearest time ([`PathTrack`]). What a full pass over the window's cells
+//! proves (a lower bound of the distance from that cycle's pose to the cells
+//! away from the nearest point) carries to later cycles through the triangle
+//! inequality, so most cycles bound a handful of cells and sample the path
+//! two or three times. The answer is the same windowed minimum — each discard
+//! still a proof.
+//!
+//! Never NaN: a non-finite pose gives an infinite distance. Allocation-free,
+//! recursion depth at most [`MAX_DEPTH`].
 
-use super::Trajectory;
+use super::{RateBounds, Trajectory, TrajectorySample};
 use crate::kinematics::Pose;
 use nalgebra::Vector2;
 
 /// Half-width of the search window around the reference time, s.
 pub const WINDOW: f64 = 1.0;
-/// Coarse scan step, s.
-pub const SCAN_STEP: f64 = 0.005;
-/// Parameter tolerance of the refinement, s.
-const TOLERANCE: f64 = 1e-13;
+/// How far above the window's minimum a reported distance may be, m or rad.
+pub const TOLERANCE: f64 = 1e-13;
+/// Step of the dense scan for a trajectory without rate bounds, s.
+pub const SCAN_STEP: f64 = 5e-4;
+/// Samples one search may spend on branch and bound before it scans the
+/// rest densely.
+pub const BUDGET: u32 = 4096;
+/// Most halvings of the window (2 s / 2⁴⁴ ≈ 1e-13 s).
+pub const MAX_DEPTH: u32 = 44;
+/// Time resolution of the refinements, s.
+const TIME_TOLERANCE: f64 = 1e-13;
+/// A Newton step below this ends the iteration (after one more sample), s.
+const NEWTON_STOP: f64 = 1e-9;
+/// Relative margin on the trajectory's bounds, for their rounding.
+const MARGIN: f64 = 1.0 + 1e-9;
 
 /// The distance from a pose to the reference path.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,9 +103,273 @@ pub struct PathDistance {
     pub time_ab: f64,
 }
 
-fn ab_of<T: Trajectory + ?Sized>(traj: &T, s: f64) -> Vector2<f64> {
-    let q = traj.sample(s).q;
-    Vector2::new(q.alpha(), q.beta())
+impl PathDistance {
+    fn infinite(t: f64) -> Self {
+        Self {
+            z: f64::INFINITY,
+            ab: f64::INFINITY,
+            error_z: 0.0,
+            error_ab: Vector2::zeros(),
+            time_ab: t,
+        }
+    }
+}
+
+fn ab(sample: &TrajectorySample) -> Vector2<f64> {
+    Vector2::new(sample.q.alpha(), sample.q.beta())
+}
+
+/// The nearest (α, β) point search: its best point so far and its spending.
+struct Nearest<'a, T: ?Sized> {
+    traj: &'a T,
+    actual: Vector2<f64>,
+    best: f64,
+    time: f64,
+    point: Vector2<f64>,
+    samples: u32,
+}
+
+impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
+    fn new(traj: &'a T, actual: Vector2<f64>, t: f64) -> Self {
+        Self {
+            traj,
+            actual,
+            best: f64::INFINITY,
+            time: t,
+            point: actual,
+            samples: 0,
+        }
+    }
+
+    /// Sample at `s` and keep it if nearer; the sample and `p(s) − a`.
+    fn eval(&mut self, s: f64) -> (TrajectorySample, Vector2<f64>) {
+        self.samples = self.samples.saturating_add(1);
+        let sample = self.traj.sample(s);
+        let p = ab(&sample);
+        let e = p - self.actual;
+        let d = e.norm();
+        if d < self.best {
+            self.best = d;
+            self.time = s;
+            self.point = p;
+        }
+        (sample, e)
+    }
+
+    /// Whether an interval whose points are all at least `bound` away can
+    /// be discarded.
+    fn beaten(&self, bound: f64) -> bool {
+        bound >= self.best - TOLERANCE
+    }
+
+    /// Search `[t0, t1]` (bounds `rb` valid there), nearest `hint` first.
+    fn search(&mut self, t0: f64, t1: f64, rb: RateBounds, hint: f64, depth: u32) {
+        if self.best <= TOLERANCE {
+            return;
+        }
+        if t1 - t0 <= TIME_TOLERANCE {
+            self.eval(t0);
+            self.eval(t1);
+            return;
+        }
+        if !rb.known_ab() || self.samples >= BUDGET {
+            self.scan(t0, t1);
+            return;
+        }
+        // Bounds of a wider interval name its first kink, which may lie
+        // outside this one while a later one lies inside: ask again.
+        let rb = match rb.kink {
+            Some(k) if !(k > t0 && k < t1) => self.traj.rate_bounds(t0, t1),
+            _ => rb,
+        };
+        if let Some(k) = rb.kink.filter(|&k| k > t0 && k < t1) {
+            if depth < MAX_DEPTH {
+                self.halves(t0, k, t1, hint, depth);
+                return;
+            }
+        }
+        let w = 0.5 * (t1 - t0);
+        let c = t0 + w;
+        // The bounds expand about one sample: the hint on the first call
+        // (where the minimum usually is, and where Newton then starts), the
+        // middle below; `reach` is the farthest point of the interval from it.
+        let x = if depth == 0 && hint > t0 && hint < t1 {
+            hint
+        } else {
+            c
+        };
+        let reach = (x - t0).max(t1 - x);
+        let (sample, e) = self.eval(x);
+        let (v, acc) = (rb.speed_ab * MARGIN, rb.accel_ab * MARGIN);
+        let dx = e.norm();
+        if self.beaten(dx - v * reach) {
+            return;
+        }
+        if rb.kink.is_none() {
+            let g1 = e.dot(&Vector2::new(sample.qd.y, sample.qd.z));
+            let m = v * v + (dx + v * reach) * acc;
+            let g_low = 0.5 * dx * dx - libm::fabs(g1) * reach - 0.5 * m * reach * reach;
+            let floor = self.best - TOLERANCE;
+            if g_low > 0.0 && 2.0 * g_low >= floor * floor {
+                return;
+            }
+            let speed = libm::hypot(sample.qd.y, sample.qd.z) - acc * reach;
+            let curvature = speed * speed - (dx + v * reach) * acc;
+            if speed > 0.0 && curvature > 0.0 {
+                self.newton(t0, t1, x, (sample, e), curvature);
+                return;
+            }
+        }
+        if depth >= MAX_DEPTH {
+            self.eval(t0);
+            self.eval(t1);
+            return;
+        }
+        self.halves(t0, c, t1, hint, depth);
+    }
+
+    /// Search `[t0, m]` and `[m, t1]`, the one holding `hint` first, each
+    /// with its own (tighter) bounds.
+    fn halves(&mut self, t0: f64, m: f64, t1: f64, hint: f64, depth: u32) {
+        let order = if hint >= m {
+            [(m, t1), (t0, m)]
+        } else {
+            [(t0, m), (m, t1)]
+        };
+        for (a, b) in order {
+            let rb = self.traj.rate_bounds(a, b);
+            self.search(a, b, rb, hint, depth + 1);
+        }
+    }
+
+    /// The minimum of a `g` proven convex on `[t0, t1]` (`g'' ≥ curvature`):
+    /// Newton on `g'`, kept inside the bracket its signs give. The first step
+    /// takes `g''` from the sample's acceleration, later ones the secant of
+    /// `g'` (a trajectory's acceleration may be an interpolation; the secant
+    /// is `g''` somewhere between, so never below `curvature`), and a bracket
+    /// that fails to shrink is halved. Rates are taken just inside the ends
+    /// (at a kink the sample at the end itself is the other piece's); an end
+    /// the iteration reaches with `g'` pointing out is the minimum.
+    fn newton(
+        &mut self,
+        t0: f64,
+        t1: f64,
+        start: f64,
+        first: (TrajectorySample, Vector2<f64>),
+        curvature: f64,
+    ) {
+        let mid = 0.5 * (t0 + t1);
+        let (in0, in1) = (
+            (t0 + 2.0 * TIME_TOLERANCE).min(mid),
+            (t1 - 2.0 * TIME_TOLERANCE).max(mid),
+        );
+        let (mut lo, mut hi) = (in0, in1);
+        let (mut lo_known, mut hi_known) = (false, false);
+        let mut x = start.clamp(in0, in1);
+        // The caller's sample serves the first step if it is where it starts.
+        let mut given = (x == start).then_some(first);
+        let mut previous: Option<(f64, f64)> = None;
+        let mut checked_width = hi - lo;
+        for iteration in 0..160u32 {
+            let (sample, e) = match given.take() {
+                Some(f) => f,
+                None => self.eval(x),
+            };
+            let rate = Vector2::new(sample.qd.y, sample.qd.z);
+            let g1 = e.dot(&rate);
+            if g1 == 0.0 {
+                return;
+            }
+            if g1 > 0.0 {
+                if x <= in0 {
+                    self.eval(t0);
+                    return;
+                }
+                (hi, hi_known) = (x, true);
+            } else {
+                if x >= in1 {
+                    self.eval(t1);
+                    return;
+                }
+                (lo, lo_known) = (x, true);
+            }
+            let analytic = rate.dot(&rate) + e.dot(&Vector2::new(sample.qdd.y, sample.qdd.z));
+            let slope = match previous {
+                // The sample's acceleration while the secant confirms it
+                // (quadratic convergence); the secant where it does not.
+                Some((xp, gp)) if xp != x => {
+                    let secant = (g1 - gp) / (x - xp);
+                    if libm::fabs(analytic - secant) <= 0.1 * libm::fabs(secant) {
+                        analytic
+                    } else {
+                        secant
+                    }
+                }
+                _ => analytic,
+            };
+            previous = Some((x, g1));
+            let step = g1 / slope.max(curvature);
+            // A step this small leaves (superlinear convergence) an error of
+            // its square's order: the distance moves by V·1e-18 s at most.
+            // (Checked before the bracket: near the root g' is rounding,
+            // and a step that rounds to nothing is not out of the bracket.)
+            if libm::fabs(step) <= NEWTON_STOP {
+                // The step would lower g = ½d² by ½·g''·step², the distance
+                // by that over d: below a tenth of the tolerance, the sample
+                // there is not needed.
+                let gain = 0.5 * slope.max(curvature) * step * step;
+                let last = (x - step).max(in0).min(in1);
+                if last != x && gain > 0.1 * TOLERANCE * e.norm() {
+                    self.eval(last);
+                }
+                return;
+            }
+            let mut next = x - step;
+            if next <= lo {
+                next = if lo_known { 0.5 * (lo + hi) } else { in0 };
+            } else if next >= hi {
+                next = if hi_known { 0.5 * (lo + hi) } else { in1 };
+            }
+            if iteration % 3 == 2 {
+                if lo_known && hi_known && hi - lo > 0.25 * checked_width {
+                    next = 0.5 * (lo + hi);
+                }
+                checked_width = hi - lo;
+            }
+            if libm::fabs(next - x) <= TIME_TOLERANCE || hi - lo <= TIME_TOLERANCE {
+                self.eval(next);
+                return;
+            }
+            x = next;
+        }
+    }
+
+    /// Dense scan of `[t0, t1]` with every local minimum refined.
+    fn scan(&mut self, t0: f64, t1: f64) {
+        let n = libm::ceil((t1 - t0) / SCAN_STEP).clamp(1.0, 1e7) as u32;
+        let h = (t1 - t0) / f64::from(n);
+        let at = |k: u32| if k >= n { t1 } else { t0 + f64::from(k) * h };
+        let (_, e) = self.eval(t0);
+        let (mut before, mut here) = (f64::INFINITY, e.norm());
+        for k in 0..=n {
+            let next = if k < n {
+                self.eval(at(k + 1)).1.norm()
+            } else {
+                f64::INFINITY
+            };
+            // A plateau's first sample only: a path standing still is
+            // one minimum, not thousands.
+            if here < before && here <= next {
+                let (a, b) = (at(k.saturating_sub(1)), at((k + 1).min(n)));
+                let s = golden(a, b, &mut |s| {
+                    (ab(&self.traj.sample(s)) - self.actual).norm()
+                });
+                self.eval(s);
+            }
+            before = here;
+            here = next;
+        }
+    }
 }
 
 /// Golden-section minimum of `f` on `[a, b]`.
@@ -59,7 +379,7 @@ fn golden(mut a: f64, mut b: f64, f: &mut impl FnMut(f64) -> f64) -> f64 {
     let mut d = a + R * (b - a);
     let (mut fc, mut fd) = (f(c), f(d));
     let mut guard = 0;
-    while b - a > TOLERANCE && guard < 200 {
+    while b - a > TIME_TOLERANCE && guard < 200 {
         guard += 1;
         if fc <= fd {
             b = d;
@@ -82,104 +402,622 @@ fn golden(mut a: f64, mut b: f64, f: &mut impl FnMut(f64) -> f64) -> f64 {
     }
 }
 
-/// The scan grid of `[lo, hi]`: points and spacing.
-fn grid(lo: f64, hi: f64) -> (usize, f64) {
-    let n = libm::ceil((hi - lo) / SCAN_STEP).max(1.0) as usize;
-    (n, (hi - lo) / n as f64)
+/// The least of `sign·z(s)` over an interval: the same branch and bound in
+/// one dimension (`sign` = 1 for the lowest z, −1 for the highest).
+struct Extreme<'a, T: ?Sized> {
+    traj: &'a T,
+    sign: f64,
+    best: f64,
+    time: f64,
+    samples: u32,
 }
 
-/// Refine the minimum of `f` found at grid point `best_k` by golden section
-/// on the bracket around it; the window's ends are candidates too (the golden
-/// section never evaluates a bracket's end exactly). Returns the parameter.
-fn refine(lo: f64, hi: f64, h: f64, best_k: usize, f: &mut impl FnMut(f64) -> f64) -> f64 {
-    let a = lo + best_k.saturating_sub(1) as f64 * h;
-    let b = (lo + (best_k + 1) as f64 * h).min(hi);
-    let s = golden(a, b, f);
-    [s, lo, hi]
-        .into_iter()
-        .fold((s, f64::INFINITY), |(bs, bv), x| {
-            let v = f(x);
-            if v < bv {
-                (x, v)
-            } else {
-                (bs, bv)
-            }
-        })
-        .0
-}
+impl<'a, T: Trajectory + ?Sized> Extreme<'a, T> {
+    fn new(traj: &'a T, sign: f64) -> Self {
+        Self {
+            traj,
+            sign,
+            best: f64::INFINITY,
+            time: 0.0,
+            samples: 0,
+        }
+    }
 
-/// The distance from `actual` to the path of `trajectory` near time `t`.
-pub fn path_distance<T: Trajectory + ?Sized>(
-    trajectory: &T,
-    t: f64,
-    actual: &Pose,
-) -> PathDistance {
-    let duration = trajectory.duration();
-    if !actual.is_finite() || !duration.is_finite() {
-        return PathDistance {
-            z: f64::INFINITY,
-            ab: f64::INFINITY,
-            error_z: 0.0,
-            error_ab: Vector2::zeros(),
-            time_ab: t,
+    fn eval(&mut self, s: f64) -> TrajectorySample {
+        self.samples = self.samples.saturating_add(1);
+        let sample = self.traj.sample(s);
+        let f = self.sign * sample.q.z();
+        if f < self.best {
+            self.best = f;
+            self.time = s;
+        }
+        sample
+    }
+
+    fn search(&mut self, t0: f64, t1: f64, rb: RateBounds, depth: u32) {
+        if t1 - t0 <= TIME_TOLERANCE {
+            self.eval(t0);
+            self.eval(t1);
+            return;
+        }
+        if !rb.known_z() || self.samples >= BUDGET {
+            self.scan(t0, t1);
+            return;
+        }
+        let rb = match rb.kink {
+            Some(k) if !(k > t0 && k < t1) => self.traj.rate_bounds(t0, t1),
+            _ => rb,
         };
+        if let Some(k) = rb.kink.filter(|&k| k > t0 && k < t1) {
+            if depth < MAX_DEPTH {
+                self.halves(t0, k, t1, depth);
+                return;
+            }
+        }
+        let w = 0.5 * (t1 - t0);
+        let c = t0 + w;
+        let sample = self.eval(c);
+        let (v, acc) = (rb.speed_z * MARGIN, rb.accel_z * MARGIN);
+        let (f, f1) = (self.sign * sample.q.z(), self.sign * sample.qd.x);
+        if f - v * w >= self.best - TOLERANCE {
+            return;
+        }
+        if rb.kink.is_none() {
+            if f - libm::fabs(f1) * w - 0.5 * acc * w * w >= self.best - TOLERANCE {
+                return;
+            }
+            // Monotone: the least value is at an end.
+            if libm::fabs(f1) - acc * w > 0.0 {
+                self.eval(if f1 > 0.0 { t0 } else { t1 });
+                return;
+            }
+        }
+        if depth >= MAX_DEPTH {
+            self.eval(t0);
+            self.eval(t1);
+            return;
+        }
+        self.halves(t0, c, t1, depth);
+    }
+
+    fn halves(&mut self, t0: f64, m: f64, t1: f64, depth: u32) {
+        for (a, b) in [(t0, m), (m, t1)] {
+            let rb = self.traj.rate_bounds(a, b);
+            self.search(a, b, rb, depth + 1);
+        }
+    }
+
+    fn scan(&mut self, t0: f64, t1: f64) {
+        let n = libm::ceil((t1 - t0) / SCAN_STEP).clamp(1.0, 1e7) as u32;
+        let h = (t1 - t0) / f64::from(n);
+        let at = |k: u32| if k >= n { t1 } else { t0 + f64::from(k) * h };
+        let (mut before, mut here) = (f64::INFINITY, self.sign * self.eval(t0).q.z());
+        for k in 0..=n {
+            let next = if k < n {
+                self.sign * self.eval(at(k + 1)).q.z()
+            } else {
+                f64::INFINITY
+            };
+            if here < before && here <= next {
+                let (a, b) = (at(k.saturating_sub(1)), at((k + 1).min(n)));
+                let sign = self.sign;
+                let traj = self.traj;
+                let s = golden(a, b, &mut |s| sign * traj.sample(s).q.z());
+                self.eval(s);
+            }
+            before = here;
+            here = next;
+        }
+    }
+}
+
+/// The exact least or greatest z of `[t0, t1]` and where: `(z, time)`.
+fn z_extreme<T: Trajectory + ?Sized>(
+    traj: &T,
+    t0: f64,
+    t1: f64,
+    rb: RateBounds,
+    sign: f64,
+) -> (f64, f64) {
+    let mut x = Extreme::new(traj, sign);
+    x.search(t0, t1, rb, 0);
+    (sign * x.best, x.time)
+}
+
+/// The window `[lo, hi]` around `t`, or `None` for a non-finite pose or
+/// trajectory.
+fn window<T: Trajectory + ?Sized>(traj: &T, t: f64, actual: &Pose) -> Option<(f64, f64, f64)> {
+    let duration = traj.duration();
+    if !actual.is_finite() || !duration.is_finite() {
+        return None;
     }
     let t = if t.is_finite() {
         t.clamp(0.0, duration)
     } else {
         0.0
     };
-    let lo = (t - WINDOW).max(0.0);
-    let hi = (t + WINDOW).min(duration);
-    let a = Vector2::new(actual.alpha(), actual.beta());
-    // One scan of the window serves all three searches: nearest (α, β),
-    // lowest and highest z.
-    let (n, h) = grid(lo, hi);
-    let (mut k_ab, mut k_zmin, mut k_zmax) = (0, 0, 0);
-    let (mut best_ab, mut zlo, mut zhi) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY);
-    for k in 0..=n {
-        let q = trajectory.sample(lo + k as f64 * h).q;
-        let d = (Vector2::new(q.alpha(), q.beta()) - a).norm_squared();
-        if d < best_ab {
-            best_ab = d;
-            k_ab = k;
-        }
-        if q.z() < zlo {
-            zlo = q.z();
-            k_zmin = k;
-        }
-        if q.z() > zhi {
-            zhi = q.z();
-            k_zmax = k;
-        }
-    }
-    let mut d2 = |s: f64| (ab_of(trajectory, s) - a).norm_squared();
-    let mut s = refine(lo, hi, h, k_ab, &mut d2);
-    // Newton polish where the curve is smooth: d²'(s) = 2 e·ṗ, d²'' = 2(ṗ·ṗ + e·p̈).
-    let sample = trajectory.sample(s);
-    let e = Vector2::new(sample.q.alpha(), sample.q.beta()) - a;
-    let v = Vector2::new(sample.qd.y, sample.qd.z);
-    let acc = Vector2::new(sample.qdd.y, sample.qdd.z);
-    let (g, hess) = (e.dot(&v), v.dot(&v) + e.dot(&acc));
-    if hess > 0.0 {
-        let step = g / hess;
-        let polished = (s - step).clamp(lo, hi);
-        if libm::fabs(step) < 10.0 * SCAN_STEP && d2(polished) < d2(s) {
-            s = polished;
-        }
-    }
-    let nearest = ab_of(trajectory, s);
+    Some((t, (t - WINDOW).max(0.0), (t + WINDOW).min(duration)))
+}
+
+fn assemble(
+    actual: &Pose,
+    nearest: Vector2<f64>,
+    time_ab: f64,
+    zmin: f64,
+    zmax: f64,
+) -> PathDistance {
     let z = actual.z();
-    let z_of = |x: f64| trajectory.sample(x).q.z();
-    let s_min = refine(lo, hi, h, k_zmin, &mut |x| z_of(x));
-    let s_max = refine(lo, hi, h, k_zmax, &mut |x| -z_of(x));
-    let (zmin, zmax) = (z_of(s_min), z_of(s_max));
-    let nearest_z = z.clamp(zmin, zmax);
+    // max/min, not clamp: never a panic, whatever the bounds.
+    let nearest_z = z.max(zmin).min(zmax);
+    let a = Vector2::new(actual.alpha(), actual.beta());
     PathDistance {
         z: libm::fabs(nearest_z - z),
         ab: (nearest - a).norm(),
         error_z: nearest_z - z,
         error_ab: nearest - a,
-        time_ab: s,
+        time_ab,
+    }
+}
+
+/// The z interval of the window, exact where the actual z lies outside what
+/// `known` (z values of the window already seen) spans: `(zmin, zmax)`.
+fn z_range<T: Trajectory + ?Sized>(
+    traj: &T,
+    z: f64,
+    known: (f64, f64),
+    mut exact: impl FnMut(&T, f64) -> f64,
+) -> (f64, f64) {
+    let (lo, hi) = known;
+    if z < lo {
+        (exact(traj, 1.0).min(lo), hi)
+    } else if z > hi {
+        (lo, exact(traj, -1.0).max(hi))
+    } else {
+        (lo, hi)
+    }
+}
+
+/// The distance from `actual` to the path of `trajectory` near time `t`: the
+/// minima over the window, each within [`TOLERANCE`].
+pub fn path_distance<T: Trajectory + ?Sized>(
+    trajectory: &T,
+    t: f64,
+    actual: &Pose,
+) -> PathDistance {
+    let Some((t, lo, hi)) = window(trajectory, t, actual) else {
+        return PathDistance::infinite(t);
+    };
+    let rb = trajectory.rate_bounds(lo, hi);
+    let a = Vector2::new(actual.alpha(), actual.beta());
+    let mut near = Nearest::new(trajectory, a, t);
+    near.search(lo, hi, rb, t, 0);
+    let nearest = near.point;
+    let (z_lo, z_hi) = (trajectory.sample(lo).q.z(), trajectory.sample(hi).q.z());
+    let known = (z_lo.min(z_hi), z_lo.max(z_hi));
+    let (zmin, zmax) = z_range(trajectory, actual.z(), known, |traj, sign| {
+        z_extreme(traj, lo, hi, rb, sign).0
+    });
+    assemble(actual, nearest, near.time, zmin, zmax)
+}
+
+/// One cell of a [`PathIndex`]: what the search needs of `[t0, t1]` without
+/// sampling it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathCell {
+    /// Start, s.
+    pub t0: f64,
+    /// End, s.
+    pub t1: f64,
+    /// The (α, β) point at the cell's middle.
+    pub centre: Vector2<f64>,
+    /// No point of the cell is farther from `centre` than this, rad.
+    pub radius: f64,
+    /// The (α, β) rate at the middle, rad/s.
+    pub tangent: Vector2<f64>,
+    /// No point of the cell is farther than this from the tangent segment
+    /// `centre + tangent·u`, `|u| ≤ (t1 − t0)/2` (Taylor: `A·u²/2`; infinite
+    /// across a kink), rad.
+    pub bend: f64,
+    /// The least z of the cell, m, and its time, s.
+    pub zmin: (f64, f64),
+    /// The greatest z of the cell, m, and its time, s.
+    pub zmax: (f64, f64),
+    /// The trajectory's rate bounds over the cell.
+    pub bounds: RateBounds,
+    /// Whether the velocity is continuous from the previous cell into this
+    /// one (no kink at `t0`).
+    pub joins_previous: bool,
+}
+
+impl PathCell {
+    /// The cell `[t0, t1]` of `trajectory`.
+    pub fn new<T: Trajectory + ?Sized>(trajectory: &T, t0: f64, t1: f64) -> Self {
+        let bounds = trajectory.rate_bounds(t0, t1);
+        let c = 0.5 * (t0 + t1);
+        let half = 0.5 * (t1 - t0);
+        let (radius, bend) = if bounds.known_ab() {
+            (
+                bounds.speed_ab * MARGIN * half,
+                if bounds.kink.is_none() {
+                    0.5 * bounds.accel_ab * MARGIN * half * half
+                } else {
+                    f64::INFINITY
+                },
+            )
+        } else {
+            (f64::INFINITY, f64::INFINITY)
+        };
+        let middle = trajectory.sample(c);
+        Self {
+            t0,
+            t1,
+            centre: ab(&middle),
+            radius,
+            tangent: Vector2::new(middle.qd.y, middle.qd.z),
+            bend,
+            zmin: z_extreme(trajectory, t0, t1, bounds, 1.0),
+            zmax: z_extreme(trajectory, t0, t1, bounds, -1.0),
+            bounds,
+            joins_previous: false,
+        }
+    }
+
+    /// Whether every point of the cell is at least `d` from `a` — what
+    /// [`PathCell::lower_bound`] `≥ d` says, without its square roots.
+    pub fn beyond(&self, a: Vector2<f64>, d: f64) -> bool {
+        let e = a - self.centre;
+        let first = d + self.radius;
+        if first <= 0.0 || e.norm_squared() >= first * first {
+            return true;
+        }
+        if self.bend.is_infinite() {
+            return false;
+        }
+        let half = 0.5 * (self.t1 - self.t0);
+        let tt = self.tangent.norm_squared();
+        let u = if tt > 0.0 {
+            (e.dot(&self.tangent) / tt).max(-half).min(half)
+        } else {
+            0.0
+        };
+        let second = d + self.bend;
+        second <= 0.0 || (e - self.tangent * u).norm_squared() >= second * second
+    }
+
+    /// A lower bound of the distance from `a` to every point of the cell:
+    /// the better of the centre's (`|centre − a| − radius`) and the tangent
+    /// segment's (its distance to `a` less `bend`), rad.
+    pub fn lower_bound(&self, a: Vector2<f64>) -> f64 {
+        let e = a - self.centre;
+        let first = e.norm() - self.radius;
+        if self.bend.is_infinite() {
+            return first;
+        }
+        let half = 0.5 * (self.t1 - self.t0);
+        let tt = self.tangent.norm_squared();
+        let u = if tt > 0.0 {
+            (e.dot(&self.tangent) / tt).max(-half).min(half)
+        } else {
+            0.0
+        };
+        let second = (e - self.tangent * u).norm() - self.bend;
+        first.max(second)
+    }
+}
+
+/// A trajectory cut into cells of equal width `[k·width, (k+1)·width]`
+/// (the last one ends at the duration), for the incremental search.
+#[derive(Clone, Copy, Debug)]
+pub struct PathIndex<'a> {
+    cells: &'a [PathCell],
+    width: f64,
+}
+
+impl<'a> PathIndex<'a> {
+    /// An index over `cells`, filled by [`PathIndex::fill`] with `width`.
+    pub fn new(cells: &'a [PathCell], width: f64) -> Self {
+        Self { cells, width }
+    }
+
+    /// How many cells of `width` a trajectory of `duration` needs.
+    pub fn cell_count(duration: f64, width: f64) -> usize {
+        if duration.is_finite() && width > 0.0 {
+            (libm::ceil(duration / width) as usize).max(1)
+        } else {
+            1
+        }
+    }
+
+    /// Fill `cells` for `trajectory` (as many as it holds, normally
+    /// [`PathIndex::cell_count`]).
+    pub fn fill<T: Trajectory + ?Sized>(trajectory: &T, width: f64, cells: &mut [PathCell]) {
+        let duration = trajectory.duration();
+        let n = cells.len();
+        let mut previous: Option<f64> = None;
+        for (k, cell) in cells.iter_mut().enumerate() {
+            let t0 = k as f64 * width;
+            let t1 = if k + 1 == n {
+                duration
+            } else {
+                ((k + 1) as f64 * width).min(duration)
+            };
+            *cell = PathCell::new(trajectory, t0, t1);
+            // No kink between the two cells' middles: none at their boundary.
+            let middle = 0.5 * (t0 + t1);
+            cell.joins_previous = match previous {
+                Some(p) => trajectory.rate_bounds(p, middle).kink.is_none(),
+                None => true,
+            };
+            previous = Some(middle);
+        }
+    }
+
+    fn cell_of(&self, s: f64) -> usize {
+        // Truncation is the floor for s ≥ 0 (and saturates).
+        let k = if s > 0.0 {
+            (s / self.width) as usize
+        } else {
+            0
+        };
+        k.min(self.cells.len().saturating_sub(1))
+    }
+
+    /// Bounds over cells `first..=last` clipped to `[c0, c1]`: the cells'
+    /// own where they join without a kink inside the clipped span, else the
+    /// trajectory's.
+    fn union_bounds<T: Trajectory + ?Sized>(
+        &self,
+        trajectory: &T,
+        first: usize,
+        last: usize,
+        c0: f64,
+        c1: f64,
+    ) -> RateBounds {
+        let mut rb = RateBounds::STILL;
+        for (k, cell) in self.cells.iter().enumerate().take(last + 1).skip(first) {
+            if cell.bounds.kink.is_some() || (k > first && !cell.joins_previous) {
+                return trajectory.rate_bounds(c0, c1);
+            }
+            rb = rb.max(cell.bounds);
+        }
+        rb
+    }
+
+    /// [`path_distance`]'s answer, from the cells; `hint` is where to start
+    /// (the previous cycle's `time_ab`). `trajectory` must be the one the
+    /// cells were filled from. A run calls [`PathIndex::track`] instead,
+    /// which keeps what one cycle proved for the next.
+    pub fn distance<T: Trajectory + ?Sized>(
+        &self,
+        trajectory: &T,
+        t: f64,
+        actual: &Pose,
+        hint: f64,
+    ) -> PathDistance {
+        let mut track = PathTrack::new();
+        track.hint = hint;
+        self.track(trajectory, t, actual, &mut track)
+    }
+
+    /// [`PathIndex::distance`] for consecutive cycles of a run: `track`
+    /// carries the last nearest time and a proven lower bound of the
+    /// distance from a reference pose to the cells away from the nearest
+    /// point.
+    ///
+    /// The cell holding the last nearest time and its two neighbours are
+    /// searched as one interval first (usually one convex basin, so a few
+    /// Newton steps), which gives `d*`. Every other cell of the window must
+    /// then be discarded or searched. A full pass bounds each cell by its
+    /// centre and radius, `|centre − a| − radius`, and keeps the least
+    /// bound `L` of those more than [`HOLE`] cells from the basin, over the
+    /// window and [`AHEAD`] cells past it, at the pose `a₀` of that pass.
+    /// A later cycle's pose `a` is then at least `L − |a − a₀|` from all of
+    /// them (triangle inequality), so while that exceeds its own `d*` and
+    /// its window lies inside them, only the cells near the basin are
+    /// bounded one by one; otherwise the pass is made again.
+    pub fn track<T: Trajectory + ?Sized>(
+        &self,
+        trajectory: &T,
+        t: f64,
+        actual: &Pose,
+        track: &mut PathTrack,
+    ) -> PathDistance {
+        let Some((t, lo, hi)) = window(trajectory, t, actual) else {
+            track.valid = false;
+            return PathDistance::infinite(t);
+        };
+        if self.cells.is_empty() {
+            return path_distance(trajectory, t, actual);
+        }
+        let a = Vector2::new(actual.alpha(), actual.beta());
+        let hint = if track.hint.is_finite() {
+            track.hint.clamp(lo, hi)
+        } else {
+            t
+        };
+        let mut near = Nearest::new(trajectory, a, hint);
+        let (first, last) = (self.cell_of(lo), self.cell_of(hi));
+        let start = self.cell_of(hint);
+        let (b0, b1) = (start.saturating_sub(1).max(first), (start + 1).min(last));
+        let clip = |cell: &PathCell| (cell.t0.max(lo), cell.t1.min(hi));
+        if let (Some(p), Some(q)) = (self.cells.get(b0), self.cells.get(b1)) {
+            let (c0, c1) = (p.t0.max(lo), q.t1.min(hi));
+            let rb = self.union_bounds(trajectory, b0, b1, c0, c1);
+            near.search(c0, c1, rb, hint, 0);
+        }
+        let visit = |near: &mut Nearest<'_, T>, cell: &PathCell| {
+            if !cell.beyond(a, near.best - TOLERANCE) {
+                let (c0, c1) = clip(cell);
+                near.search(c0, c1, cell.bounds, hint, 0);
+            }
+        };
+        let drift = (a - track.reference).norm();
+        let kept = track.valid
+            && track.cover.0 <= first
+            && track.cover.1 >= last
+            && near.beaten(track.bound - drift);
+        if kept {
+            // Only the cells the bound leaves out.
+            let (h0, h1) = (track.hole.0.max(first), track.hole.1.min(last));
+            for k in h0..=h1 {
+                if k < b0 || k > b1 {
+                    if let Some(cell) = self.cells.get(k) {
+                        visit(&mut near, cell);
+                    }
+                }
+            }
+        } else {
+            let hole = (b0.saturating_sub(HOLE), b1 + HOLE);
+            let end = (last + AHEAD).min(self.cells.len() - 1);
+            let mut bound = f64::INFINITY;
+            for (k, cell) in self.cells.iter().enumerate().take(end + 1).skip(first) {
+                if k >= b0 && k <= b1 {
+                    continue;
+                }
+                if k <= last {
+                    visit(&mut near, cell);
+                }
+                if k < hole.0 || k > hole.1 {
+                    bound = bound.min(cell.lower_bound(a));
+                }
+            }
+            *track = PathTrack {
+                hint,
+                reference: a,
+                bound,
+                cover: (first, end),
+                hole,
+                valid: true,
+                passes: track.passes + 1,
+                ..*track
+            };
+        }
+        track.hint = near.time;
+        let (zmin, zmax) = self.z_window(trajectory, actual.z(), lo, hi, first, last, track);
+        assemble(actual, near.point, near.time, zmin, zmax)
+    }
+
+    /// The z interval of the window (exact where the actual z is outside
+    /// it): the cells wholly inside (kept in `track` while the window's
+    /// cells are the same), and the two cut ones.
+    #[allow(clippy::too_many_arguments)]
+    fn z_window<T: Trajectory + ?Sized>(
+        &self,
+        trajectory: &T,
+        z: f64,
+        lo: f64,
+        hi: f64,
+        first: usize,
+        last: usize,
+        track: &mut PathTrack,
+    ) -> (f64, f64) {
+        if track.z_cells != (first, last) {
+            let mut inner = (f64::INFINITY, f64::NEG_INFINITY);
+            for cell in self.cells.iter().take(last).skip(first + 1) {
+                inner = (inner.0.min(cell.zmin.0), inner.1.max(cell.zmax.0));
+            }
+            track.z_cells = (first, last);
+            track.z_inner = inner;
+        }
+        let mut known = track.z_inner;
+        if known.0 > known.1 {
+            // Too short a window for inner cells: one z it takes.
+            let z = trajectory.sample(lo).q.z();
+            known = (z, z);
+        }
+        let ends = [
+            self.cells.get(first),
+            self.cells.get(last).filter(|_| last != first),
+        ];
+        let clip = |cell: &PathCell| (cell.t0.max(lo), cell.t1.min(hi));
+        let held = |cell: &PathCell, sign: f64| {
+            let (c0, c1) = clip(cell);
+            let x = if sign > 0.0 { cell.zmin } else { cell.zmax };
+            // A cell whose z stands still holds its z wherever it is cut.
+            (cell.bounds.speed_z == 0.0 || x.1 >= c0 && x.1 <= c1).then_some(x.0)
+        };
+        for cell in ends.iter().flatten() {
+            if let Some(z) = held(cell, 1.0) {
+                known.0 = known.0.min(z);
+            }
+            if let Some(z) = held(cell, -1.0) {
+                known.1 = known.1.max(z);
+            }
+        }
+        if z >= known.0 && z <= known.1 {
+            return known;
+        }
+        let sign = if z < known.0 { 1.0 } else { -1.0 };
+        let mut best = if sign > 0.0 { known.0 } else { known.1 };
+        for cell in ends.iter().flatten() {
+            let extreme = match held(cell, sign) {
+                Some(z) => z,
+                None => {
+                    let (c0, c1) = clip(cell);
+                    z_extreme(trajectory, c0, c1, cell.bounds, sign).0
+                }
+            };
+            best = if sign > 0.0 {
+                best.min(extreme)
+            } else {
+                best.max(extreme)
+            };
+        }
+        if sign > 0.0 {
+            (best, known.1)
+        } else {
+            (known.0, best)
+        }
+    }
+}
+
+/// Cells on each side of the basin that [`PathIndex::track`] bounds one by
+/// one rather than through its kept bound.
+pub const HOLE: usize = 2;
+/// Cells past the window a full pass of [`PathIndex::track`] bounds too, so
+/// its bound serves while the window slides.
+pub const AHEAD: usize = 5;
+
+/// What [`PathIndex::track`] carries from one cycle to the next.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathTrack {
+    /// The last nearest time, s: where the next search starts.
+    pub hint: f64,
+    /// Full passes over the window's cells so far (the rest of the cycles
+    /// kept the bound).
+    pub passes: u64,
+    /// The (α, β) pose of the last full pass.
+    reference: Vector2<f64>,
+    /// No point of the cells `cover` outside `hole` is nearer to
+    /// `reference` than this, rad.
+    bound: f64,
+    cover: (usize, usize),
+    hole: (usize, usize),
+    valid: bool,
+    /// The window's cells whose inner z range is kept, and that range.
+    z_cells: (usize, usize),
+    z_inner: (f64, f64),
+}
+
+impl PathTrack {
+    /// Nothing carried: the first cycle makes a full pass.
+    pub fn new() -> Self {
+        Self {
+            hint: 0.0,
+            passes: 0,
+            reference: Vector2::zeros(),
+            bound: f64::NEG_INFINITY,
+            cover: (0, 0),
+            hole: (0, 0),
+            valid: false,
+            z_cells: (usize::MAX, usize::MAX),
+            z_inner: (f64::INFINITY, f64::NEG_INFINITY),
+        }
+    }
+}
+
+impl Default for PathTrack {
+    fn default() -> Self {
+        Self::new()
     }
 }

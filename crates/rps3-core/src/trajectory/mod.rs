@@ -13,7 +13,7 @@
 pub mod distance;
 pub mod thesis;
 
-pub use distance::{path_distance, PathDistance};
+pub use distance::{path_distance, PathCell, PathDistance, PathIndex, PathTrack};
 pub use thesis::ThesisTrajectory;
 
 use crate::kinematics::Pose;
@@ -48,6 +48,79 @@ pub trait Trajectory {
     fn duration(&self) -> f64;
     /// Sample at time `t` (clamped to `[0, duration]`).
     fn sample(&self, t: f64) -> TrajectorySample;
+    /// Bounds of the path's rates over `[t0, t1]` (clamped to the
+    /// trajectory), which let the nearest-point search of [`distance`] rule
+    /// out parts of the window without sampling them. The default,
+    /// [`RateBounds::UNKNOWN`], is always right but makes that search fall
+    /// back to a dense scan.
+    fn rate_bounds(&self, t0: f64, t1: f64) -> RateBounds {
+        let _ = (t0, t1);
+        RateBounds::UNKNOWN
+    }
+}
+
+/// Upper bounds of a trajectory's rates over a time interval, for the path
+/// `(α(t), β(t))` and for `z(t)` separately.
+///
+/// The bounds hold for the curve [`Trajectory::sample`] traces (its `q`), not
+/// for its reported `qdd`: where a trajectory's acceleration is an
+/// interpolation (samples), the bound is of the true second derivative.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RateBounds {
+    /// Bound of `|(α̇, β̇)|`, rad/s.
+    pub speed_ab: f64,
+    /// Bound of `|(α̈, β̈)|` wherever it exists, rad/s².
+    pub accel_ab: f64,
+    /// Bound of `|ż|`, m/s.
+    pub speed_z: f64,
+    /// Bound of `|z̈|` wherever it exists, m/s².
+    pub accel_z: f64,
+    /// A time strictly inside the interval where the velocity may jump (a
+    /// sharp corner); the acceleration bounds then hold on either side of it
+    /// only, and the search splits the interval there.
+    pub kink: Option<f64>,
+}
+
+impl RateBounds {
+    /// No bounds known.
+    pub const UNKNOWN: Self = Self {
+        speed_ab: f64::INFINITY,
+        accel_ab: f64::INFINITY,
+        speed_z: f64::INFINITY,
+        accel_z: f64::INFINITY,
+        kink: None,
+    };
+    /// A path standing still.
+    pub const STILL: Self = Self {
+        speed_ab: 0.0,
+        accel_ab: 0.0,
+        speed_z: 0.0,
+        accel_z: 0.0,
+        kink: None,
+    };
+    /// Whether the (α, β) bounds are finite (a search can use them).
+    pub fn known_ab(&self) -> bool {
+        self.speed_ab.is_finite() && self.accel_ab.is_finite()
+    }
+    /// Whether the z bounds are finite.
+    pub fn known_z(&self) -> bool {
+        self.speed_z.is_finite() && self.accel_z.is_finite()
+    }
+    /// The larger of two bounds, each field (bounds of two pieces give a
+    /// bound of their union; the first kink is kept).
+    pub fn max(self, other: Self) -> Self {
+        let kink = match (self.kink, other.kink) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+        Self {
+            speed_ab: self.speed_ab.max(other.speed_ab),
+            accel_ab: self.accel_ab.max(other.accel_ab),
+            speed_z: self.speed_z.max(other.speed_z),
+            accel_z: self.accel_z.max(other.accel_z),
+            kink,
+        }
+    }
 }
 
 impl<T: Trajectory + ?Sized> Trajectory for &T {
@@ -56,6 +129,9 @@ impl<T: Trajectory + ?Sized> Trajectory for &T {
     }
     fn sample(&self, t: f64) -> TrajectorySample {
         (**self).sample(t)
+    }
+    fn rate_bounds(&self, t0: f64, t1: f64) -> RateBounds {
+        (**self).rate_bounds(t0, t1)
     }
 }
 

@@ -18,7 +18,7 @@
 //! segment, the velocity jumps at the corner). Trajectory 3 starts outside the
 //! stroke (see `rps3_sim::trajectory::feasibility`).
 
-use super::{clamp_time, Trajectory, TrajectorySample};
+use super::{clamp_time, RateBounds, Trajectory, TrajectorySample};
 use core::f64::consts::PI;
 use nalgebra::Vector3;
 
@@ -63,27 +63,181 @@ impl ThesisTrajectory {
     ];
 }
 
-/// Circle `(r cos ωt, r sin ωt)` with derivatives, as (α, β) triples.
-fn circle(r: f64, w: f64, t: f64) -> [(f64, f64); 3] {
-    let (s, c) = libm::sincos(w * t);
-    [
-        (r * c, r * s),
-        (-r * w * s, r * w * c),
-        (-r * w * w * c, -r * w * w * s),
-    ]
+/// `z(t) = z0 + z1·t + z2·t²`.
+#[derive(Clone, Copy)]
+struct Height {
+    z0: f64,
+    z1: f64,
+    z2: f64,
 }
 
-/// Spiral `(k t cos ωt, k t sin ωt)` with derivatives.
-fn spiral(k: f64, w: f64, t: f64) -> [(f64, f64); 3] {
-    let (s, c) = libm::sincos(w * t);
-    [
-        (k * t * c, k * t * s),
-        (k * (c - w * t * s), k * (s + w * t * c)),
-        (
-            k * (-2.0 * w * s - w * w * t * c),
-            k * (2.0 * w * c - w * w * t * s),
-        ),
-    ]
+/// The (α, β) curve.
+#[derive(Clone, Copy)]
+enum Tilt {
+    Still,
+    /// `v·t` from the origin.
+    Line(f64, f64),
+    /// `(r cos ωt, r sin ωt)`.
+    Circle {
+        r: f64,
+        w: f64,
+    },
+    /// `(k t cos ωt, k t sin ωt)`.
+    Spiral {
+        k: f64,
+        w: f64,
+    },
+    /// (−0.2, 0) → (0, 0.2) → (0.2, 0), 3.5 s per segment.
+    Corner,
+}
+
+const CORNER_AT: f64 = 3.5;
+const CORNER_SPEED: f64 = 0.2 / CORNER_AT;
+
+impl ThesisTrajectory {
+    /// The table's row: the one definition both the samples and their rate
+    /// bounds come from.
+    fn shape(&self) -> (Height, Tilt) {
+        let still = |z0| Height {
+            z0,
+            z1: 0.0,
+            z2: 0.0,
+        };
+        let circle = Tilt::Circle {
+            r: 0.2,
+            w: 2.0 * PI / 7.0,
+        };
+        match self {
+            Self::WorkspaceSample => (
+                Height {
+                    z0: 0.260,
+                    z1: 0.005,
+                    z2: 0.0,
+                },
+                Tilt::Line(0.05, 0.02),
+            ),
+            Self::Trajectory1 => (
+                Height {
+                    z0: 0.250,
+                    z1: 0.0,
+                    z2: 0.001,
+                },
+                Tilt::Still,
+            ),
+            Self::Trajectory2 | Self::Validation => (still(0.270), circle),
+            Self::Trajectory3 => (
+                Height {
+                    z0: 0.260,
+                    z1: 0.005,
+                    z2: 0.0,
+                },
+                circle,
+            ),
+            Self::Trajectory4 => (
+                Height {
+                    z0: 0.260,
+                    z1: 0.003,
+                    z2: 0.0,
+                },
+                Tilt::Spiral {
+                    k: PI / 180.0,
+                    w: 1.0,
+                },
+            ),
+            Self::FastCircle => (
+                still(0.270),
+                Tilt::Circle {
+                    r: 0.2,
+                    w: 2.0 * PI / 3.0,
+                },
+            ),
+            Self::Line => (
+                Height {
+                    z0: 0.255,
+                    z1: 0.0,
+                    z2: 0.0005,
+                },
+                Tilt::Still,
+            ),
+            Self::Spiral => (
+                still(0.270),
+                Tilt::Spiral {
+                    k: 0.03,
+                    w: PI / 2.0,
+                },
+            ),
+            Self::Corner => (still(0.270), Tilt::Corner),
+        }
+    }
+}
+
+impl Height {
+    fn at(&self, t: f64) -> [f64; 3] {
+        [
+            self.z0 + self.z1 * t + self.z2 * t * t,
+            self.z1 + (2.0 * self.z2) * t,
+            2.0 * self.z2,
+        ]
+    }
+}
+
+impl Tilt {
+    /// `(α, β)` and its first two derivatives at `t`.
+    fn at(&self, t: f64) -> [(f64, f64); 3] {
+        match *self {
+            Self::Still => [(0.0, 0.0); 3],
+            Self::Line(a, b) => [(a * t, b * t), (a, b), (0.0, 0.0)],
+            Self::Circle { r, w } => {
+                let (s, c) = libm::sincos(w * t);
+                [
+                    (r * c, r * s),
+                    (-r * w * s, r * w * c),
+                    (-r * w * w * c, -r * w * w * s),
+                ]
+            }
+            Self::Spiral { k, w } => {
+                let (s, c) = libm::sincos(w * t);
+                [
+                    (k * t * c, k * t * s),
+                    (k * (c - w * t * s), k * (s + w * t * c)),
+                    (
+                        k * (-2.0 * w * s - w * w * t * c),
+                        k * (2.0 * w * c - w * w * t * s),
+                    ),
+                ]
+            }
+            Self::Corner => {
+                let v = CORNER_SPEED;
+                if t < CORNER_AT {
+                    [(-0.2 + v * t, v * t), (v, v), (0.0, 0.0)]
+                } else {
+                    let s = t - CORNER_AT;
+                    [(v * s, 0.2 - v * s), (v, -v), (0.0, 0.0)]
+                }
+            }
+        }
+    }
+
+    /// Bounds of speed and acceleration on `[0, t_max]`, and a kink in
+    /// `(t0, t1)`.
+    fn bounds(&self, t0: f64, t1: f64) -> (f64, f64, Option<f64>) {
+        match *self {
+            Self::Still => (0.0, 0.0, None),
+            Self::Line(a, b) => (libm::hypot(a, b), 0.0, None),
+            Self::Circle { r, w } => (r * w, r * w * w, None),
+            // |ṗ| = k√(1 + ω²t²), |p̈| = kω√(4 + ω²t²): increasing in t ≥ 0.
+            Self::Spiral { k, w } => (
+                k * libm::sqrt(1.0 + w * w * t1 * t1),
+                k * w * libm::sqrt(4.0 + w * w * t1 * t1),
+                None,
+            ),
+            Self::Corner => (
+                CORNER_SPEED * core::f64::consts::SQRT_2,
+                0.0,
+                (t0 < CORNER_AT && CORNER_AT < t1).then_some(CORNER_AT),
+            ),
+        }
+    }
 }
 
 fn assemble(z: [f64; 3], ab: [(f64, f64); 3]) -> TrajectorySample {
@@ -106,36 +260,22 @@ impl Trajectory for ThesisTrajectory {
 
     fn sample(&self, t: f64) -> TrajectorySample {
         let t = clamp_time(t, self.duration());
-        let still = [(0.0, 0.0); 3];
-        match self {
-            Self::WorkspaceSample => assemble(
-                [0.260 + 0.005 * t, 0.005, 0.0],
-                [(0.05 * t, 0.02 * t), (0.05, 0.02), (0.0, 0.0)],
-            ),
-            Self::Trajectory1 => assemble([0.250 + 0.001 * t * t, 0.002 * t, 0.002], still),
-            Self::Trajectory2 | Self::Validation => {
-                assemble([0.270, 0.0, 0.0], circle(0.2, 2.0 * PI / 7.0, t))
-            }
-            Self::Trajectory3 => assemble(
-                [0.260 + 0.005 * t, 0.005, 0.0],
-                circle(0.2, 2.0 * PI / 7.0, t),
-            ),
-            Self::Trajectory4 => {
-                assemble([0.260 + 0.003 * t, 0.003, 0.0], spiral(PI / 180.0, 1.0, t))
-            }
-            Self::FastCircle => assemble([0.270, 0.0, 0.0], circle(0.2, 2.0 * PI / 3.0, t)),
-            Self::Line => assemble([0.255 + 0.0005 * t * t, 0.001 * t, 0.001], still),
-            Self::Spiral => assemble([0.270, 0.0, 0.0], spiral(0.03, PI / 2.0, t)),
-            Self::Corner => {
-                let v = 0.2 / 3.5;
-                let ab = if t < 3.5 {
-                    [(-0.2 + v * t, v * t), (v, v), (0.0, 0.0)]
-                } else {
-                    let s = t - 3.5;
-                    [(v * s, 0.2 - v * s), (v, -v), (0.0, 0.0)]
-                };
-                assemble([0.270, 0.0, 0.0], ab)
-            }
+        let (height, tilt) = self.shape();
+        assemble(height.at(t), tilt.at(t))
+    }
+
+    fn rate_bounds(&self, t0: f64, t1: f64) -> RateBounds {
+        let d = self.duration();
+        let (a, b) = (clamp_time(t0.min(t1), d), clamp_time(t0.max(t1), d));
+        let (height, tilt) = self.shape();
+        let (speed_ab, accel_ab, kink) = tilt.bounds(a, b);
+        // t ≥ 0, so |ż| = |z1 + 2 z2 t| is largest at the later end.
+        RateBounds {
+            speed_ab,
+            accel_ab,
+            speed_z: libm::fabs(height.z1) + 2.0 * libm::fabs(height.z2) * b,
+            accel_z: 2.0 * libm::fabs(height.z2),
+            kink,
         }
     }
 }

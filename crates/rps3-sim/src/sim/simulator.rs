@@ -17,7 +17,7 @@
 use super::plant::Plant;
 use super::sensor::Sensor;
 use super::sink::Sink;
-use crate::trajectory::{path_distance, Trajectory};
+use crate::trajectory::{path_distance, PathIndex, PathTrack, Trajectory};
 use nalgebra::Vector3;
 use rps3_core::control::{Controller, Fault, FaultCause, Measurement};
 use rps3_core::error::{Error, Result};
@@ -44,10 +44,12 @@ pub struct SimulationOptions {
     /// Seconds the run goes on after a fault, so the safe stop is seen (0: stop at once).
     pub after_fault: f64,
     /// Compute the true pose and its distance to the path every cycle
-    /// (`CycleRecord::pose_true`, `path_distance_*`, `path_error`): most of a
-    /// run's cost at 1 kHz (criterion `run_7s_1khz`: `ccpm_arx_metrics`
+    /// (`CycleRecord::pose_true`, `path_distance_*`, `path_error`): a forward
+    /// kinematics solve and a nearest-point search a cycle, a share of the
+    /// run the criterion group `run_7s_1khz` measures (`ccpm_arx_metrics`
     /// against `ccpm_arx`, benches/REPORT.md), so off by default here for raw
-    /// speed; a [`crate::Scenario`] turns it on unless `path_metrics = false`.
+    /// speed; a [`crate::Scenario`] turns it on unless `path_metrics = false`
+    /// (and gives the search its cells, [`Simulator::set_path_index`]).
     pub path_metrics: bool,
 }
 
@@ -225,6 +227,12 @@ pub struct Simulator<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajecto
     applied: Vector3<f64>,
     truth: Option<AnyModel>,
     pose_true: Pose,
+    /// The true pose a cycle before `pose_true` (None after a failed solve):
+    /// with it the next solve starts from the linear extrapolation.
+    pose_true_before: Option<Pose>,
+    path_index: Option<PathIndex<'m>>,
+    /// What the path metric's search carries from one cycle to the next.
+    path_track: PathTrack,
 }
 
 impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m, K, C, P, T> {
@@ -273,6 +281,9 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
             applied: Vector3::zeros(),
             truth: None,
             pose_true: Pose::default(),
+            pose_true_before: None,
+            path_index: None,
+            path_track: PathTrack::new(),
         };
         sim.reset()?;
         Ok(sim)
@@ -292,6 +303,8 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
         self.measured = lengths;
         self.applied = Vector3::zeros();
         self.pose_true = start;
+        self.pose_true_before = None;
+        self.path_track = PathTrack::new();
         Ok(())
     }
 
@@ -299,6 +312,13 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
     /// (default: the simulator's model).
     pub fn set_truth(&mut self, truth: AnyModel) {
         self.truth = Some(truth);
+    }
+
+    /// Cells of this run's trajectory ([`PathIndex`]), for the incremental
+    /// search of the path metric; without them each cycle searches the
+    /// window from scratch (the same answer, slower).
+    pub fn set_path_index(&mut self, index: PathIndex<'m>) {
+        self.path_index = Some(index);
     }
 
     /// Number of cycles a full run has.
@@ -391,11 +411,30 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
                 Some(t) => t,
                 None => &self.model,
             };
-            if let Ok(s) = truth.forward(self.machine, &lengths_true, &self.pose_true, &opts) {
+            // Started from the last two poses' extrapolation (one Newton
+            // step fewer at a servo rate), else from the last pose.
+            let guess = match self.pose_true_before {
+                Some(before) => {
+                    Pose::from_vector(self.pose_true.to_vector() * 2.0 - before.to_vector())
+                }
+                None => self.pose_true,
+            };
+            let solved = truth
+                .forward(self.machine, &lengths_true, &guess, &opts)
+                .or_else(|_| truth.forward(self.machine, &lengths_true, &self.pose_true, &opts));
+            if let Ok(s) = solved {
+                self.pose_true_before = Some(self.pose_true);
                 self.pose_true = s.pose;
                 pose_true_valid = true;
+            } else {
+                self.pose_true_before = None;
             }
-            let d = path_distance(&self.trajectory, t, &self.pose_true);
+            let d = match &self.path_index {
+                Some(index) => {
+                    index.track(&self.trajectory, t, &self.pose_true, &mut self.path_track)
+                }
+                None => path_distance(&self.trajectory, t, &self.pose_true),
+            };
             path_z = d.z;
             path_ab = d.ab;
             path_error = Vector3::new(d.error_z, d.error_ab.x, d.error_ab.y);

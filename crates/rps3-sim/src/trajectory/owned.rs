@@ -4,7 +4,8 @@
 //! [`super::waypoints`] without re-validation.
 
 use super::{
-    SampledTrajectory, ThesisTrajectory, Trajectory, TrajectorySample, WaypointTrajectory,
+    RateBounds, SampledTrajectory, ThesisTrajectory, Trajectory, TrajectorySample,
+    WaypointTrajectory,
 };
 use nalgebra::Vector3;
 use rps3_core::error::Result;
@@ -97,6 +98,20 @@ impl Trajectory for OwnedTrajectory {
                 feed,
                 duration,
             } => WaypointTrajectory::from_validated(points, *feed, *duration).sample(time),
+        }
+    }
+
+    fn rate_bounds(&self, t0: f64, t1: f64) -> RateBounds {
+        match self {
+            Self::Thesis(t) => t.rate_bounds(t0, t1),
+            Self::Samples { t, q, qd, qdd } => {
+                SampledTrajectory::from_validated(t, q, qd, qdd).rate_bounds(t0, t1)
+            }
+            Self::Waypoints {
+                points,
+                feed,
+                duration,
+            } => WaypointTrajectory::from_validated(points, *feed, *duration).rate_bounds(t0, t1),
         }
     }
 }

@@ -589,6 +589,9 @@ impl Trajectory for PlannedTrajectory {
     fn sample(&self, t: f64) -> TrajectorySample {
         self.view().sample(t)
     }
+    fn rate_bounds(&self, t0: f64, t1: f64) -> rps3_core::trajectory::RateBounds {
+        self.view().rate_bounds(t0, t1)
+    }
 }
 
 /// Write `trajectory` as a G-code program of `G93` inverse-time blocks, one

@@ -4,7 +4,7 @@
 //!
 //! The samples are borrowed, so building one allocates nothing.
 
-use super::{clamp_time, Trajectory, TrajectorySample};
+use super::{clamp_time, RateBounds, Trajectory, TrajectorySample};
 use nalgebra::Vector3;
 use rps3_core::error::{Error, Result};
 use rps3_core::kinematics::Pose;
@@ -113,6 +113,44 @@ impl Trajectory for SampledTrajectory<'_> {
             qd: q0 * d00 + v0 * d10 + q1 * d01 + v1 * d11,
             qdd: self.qdd[k] * (1.0 - s) + self.qdd[k + 1] * s,
         }
+    }
+
+    /// Per segment, from the cubic's Bézier form: the velocity is a
+    /// quadratic Bézier with control points `v₀`, `3Δq/h − v₀ − v₁`, `v₁`
+    /// (inside their hull), the true second derivative linear (largest at an
+    /// end) — not the interpolated `qdd`. The velocity is continuous.
+    fn rate_bounds(&self, t0: f64, t1: f64) -> RateBounds {
+        let d = self.duration();
+        let (a, b) = (
+            clamp_time(t0.min(t1), d) + self.t[0],
+            clamp_time(t0.max(t1), d) + self.t[0],
+        );
+        let first = match self.t.binary_search_by(|x| x.total_cmp(&a)) {
+            Ok(i) => i,
+            Err(i) => i.saturating_sub(1),
+        }
+        .min(self.t.len() - 2);
+        let mut out = RateBounds::STILL;
+        for k in first..self.t.len() - 1 {
+            if self.t[k] > b {
+                break;
+            }
+            let h = self.t[k + 1] - self.t[k];
+            let dq = self.q[k + 1].to_vector() - self.q[k].to_vector();
+            let (v0, v1) = (self.qd[k], self.qd[k + 1]);
+            let mid = dq * (3.0 / h) - v0 - v1;
+            let a0 = dq * (6.0 / (h * h)) - (v0 * 4.0 + v1 * 2.0) / h;
+            let a1 = dq * (-6.0 / (h * h)) + (v0 * 2.0 + v1 * 4.0) / h;
+            let ab = |v: &Vector3<f64>| libm::hypot(v.y, v.z);
+            out = out.max(RateBounds {
+                speed_ab: ab(&v0).max(ab(&mid)).max(ab(&v1)),
+                accel_ab: ab(&a0).max(ab(&a1)),
+                speed_z: v0.x.abs().max(mid.x.abs()).max(v1.x.abs()),
+                accel_z: a0.x.abs().max(a1.x.abs()),
+                kink: None,
+            });
+        }
+        out
     }
 }
 

@@ -6,7 +6,7 @@
 //! needs, `max_k |Δq_k| / feed_k`, and is run at constant velocity (the
 //! velocity jumps at a waypoint, as at a sharp corner).
 
-use super::{clamp_time, Trajectory, TrajectorySample};
+use super::{clamp_time, RateBounds, Trajectory, TrajectorySample};
 use nalgebra::Vector3;
 use rps3_core::error::{Error, Result};
 use rps3_core::kinematics::Pose;
@@ -116,6 +116,38 @@ impl Trajectory for WaypointTrajectory<'_> {
             qd: Vector3::zeros(),
             qdd: Vector3::zeros(),
         }
+    }
+
+    /// Each segment's constant speed; the velocity jumps at a waypoint.
+    fn rate_bounds(&self, t0: f64, t1: f64) -> RateBounds {
+        let (a, b) = (
+            clamp_time(t0.min(t1), self.duration),
+            clamp_time(t0.max(t1), self.duration),
+        );
+        let mut out = RateBounds::STILL;
+        let mut start = 0.0;
+        for w in self.points.windows(2) {
+            let dt = segment_time(&w[0], &w[1], &self.feed);
+            let end = start + dt;
+            if end >= a && dt > 0.0 {
+                let dq = (w[1] - w[0]) / dt;
+                out = out.max(RateBounds {
+                    speed_ab: libm::hypot(dq.y, dq.z),
+                    accel_ab: 0.0,
+                    speed_z: dq.x.abs(),
+                    accel_z: 0.0,
+                    kink: None,
+                });
+            }
+            if end > a && end < b && out.kink.is_none() {
+                out.kink = Some(end);
+            }
+            if end >= b {
+                break;
+            }
+            start = end;
+        }
+        out
     }
 }
 
