@@ -231,9 +231,10 @@ def main() -> int:
                   f"({fmt(arx[0])}). A whole rig run of `rps3.rig.predict` (trajectory 2, 7 s at 10 ms, the thesis's "
                   f"CCPM, into the IAE accumulator) takes {fmt(run_rig[0])}, {run_rig[0] / run_arx[0]:.2f}× the same "
                   f"run on the ARX legs: the plant's extra ~{(rig[0] - arx[0]) * 701 / 1e3:.0f} µs per run is small beside "
-                  "the true path distance, which every scenario run computes each cycle"
-                  + (f" (at 1 kHz it makes a run {metrics[0] / bare[0]:.0f}× slower: run_7s_1khz ccpm_arx_metrics "
-                     "against ccpm_arx)." if metrics and bare else ".")]
+                  "the true contour metric (the true pose and its distance to the path), which every scenario run "
+                  "computes each cycle"
+                  + (f" (at 1 kHz a run with it takes {metrics[0] / bare[0]:.2f}× one without: run_7s_1khz "
+                     "ccpm_arx_metrics against ccpm_arx)." if metrics and bare else ".")]
     sweep = os.path.join(ROOT, "target", "sweep.md")  # written by benches/sweep.py (make bench)
     if os.path.exists(sweep):
         with open(sweep, encoding="utf-8") as f:
