@@ -496,3 +496,31 @@ fn rate_bounds_bound_the_sampled_rates() {
         }
     }
 }
+
+/// The incremental search is incremental: along a run's poses a full pass
+/// over the window's cells is rare (the kept bound serves the rest), and
+/// its answers are the fresh search's.
+#[test]
+fn a_run_mostly_keeps_its_bound() {
+    use rps3_sim::trajectory::PathTrack;
+    for traj in [
+        ThesisTrajectory::Trajectory2,
+        ThesisTrajectory::Spiral,
+        ThesisTrajectory::Corner,
+    ] {
+        let cells = path_cells(&traj);
+        let index = PathIndex::new(&cells, PATH_CELL_WIDTH);
+        let mut track = PathTrack::new();
+        let n = 7000;
+        for k in 0..=n {
+            let t = k as f64 * 1e-3;
+            let q = traj.sample(t - 0.02).q;
+            let pose = Pose::new(q.z(), q.alpha() + 2e-4 * libm::sin(3.0 * t), q.beta());
+            let kept = index.track(&traj, t, &pose, &mut track);
+            let fresh = path_distance(&traj, t, &pose);
+            assert!((kept.ab - fresh.ab).abs() <= 1e-12 && (kept.z - fresh.z).abs() <= 1e-12);
+        }
+        println!("{traj:?}: {} full passes in {} cycles", track.passes, n + 1);
+        assert!(track.passes * 20 < n, "{traj:?}: {} passes", track.passes);
+    }
+}
