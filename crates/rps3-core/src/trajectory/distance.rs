@@ -176,13 +176,8 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
             self.scan(t0, t1);
             return;
         }
-        // Bounds of a wider interval name its first kink, which may lie
-        // outside this one while a later one lies inside: ask again.
-        let rb = match rb.kink {
-            Some(k) if !(k > t0 && k < t1) => self.traj.rate_bounds(t0, t1),
-            _ => rb,
-        };
-        if let Some(k) = rb.kink.filter(|&k| k > t0 && k < t1) {
+        let rb = within(self.traj, rb, t0, t1);
+        if let Some(k) = rb.kink {
             if depth < MAX_DEPTH {
                 self.halves(t0, k, t1, hint, depth);
                 return;
@@ -372,6 +367,21 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
     }
 }
 
+/// `rb`, bounds of an interval holding `[t0, t1]`, for `[t0, t1]` itself:
+/// with `kink` inside it or `None`. A wider interval's bounds name its first
+/// kink, which may lie outside this one while a later one lies inside: then
+/// the trajectory is asked again.
+fn within<T: Trajectory + ?Sized>(traj: &T, rb: RateBounds, t0: f64, t1: f64) -> RateBounds {
+    let rb = match rb.kink {
+        Some(k) if !(k > t0 && k < t1) => traj.rate_bounds(t0, t1),
+        _ => rb,
+    };
+    RateBounds {
+        kink: rb.kink.filter(|&k| k > t0 && k < t1),
+        ..rb
+    }
+}
+
 /// Golden-section minimum of `f` on `[a, b]`.
 fn golden(mut a: f64, mut b: f64, f: &mut impl FnMut(f64) -> f64) -> f64 {
     const R: f64 = 0.618_033_988_749_894_8;
@@ -444,11 +454,8 @@ impl<'a, T: Trajectory + ?Sized> Extreme<'a, T> {
             self.scan(t0, t1);
             return;
         }
-        let rb = match rb.kink {
-            Some(k) if !(k > t0 && k < t1) => self.traj.rate_bounds(t0, t1),
-            _ => rb,
-        };
-        if let Some(k) = rb.kink.filter(|&k| k > t0 && k < t1) {
+        let rb = within(self.traj, rb, t0, t1);
+        if let Some(k) = rb.kink {
             if depth < MAX_DEPTH {
                 self.halves(t0, k, t1, depth);
                 return;
@@ -796,6 +803,7 @@ impl<'a> PathIndex<'a> {
     ) -> PathDistance {
         let mut track = PathTrack::new();
         track.hint = hint;
+        track.previous_hint = hint;
         self.track(trajectory, t, actual, &mut track)
     }
 
@@ -830,8 +838,14 @@ impl<'a> PathIndex<'a> {
             return path_distance(trajectory, t, actual);
         }
         let a = Vector2::new(actual.alpha(), actual.beta());
-        let hint = if track.hint.is_finite() {
-            track.hint.clamp(lo, hi)
+        // Start where the nearest point is heading: the last nearest time
+        // moved on by its last step (one Newton step fewer at a servo rate).
+        let last_time = track.hint;
+        let ahead = track.hint + (track.hint - track.previous_hint);
+        let hint = if ahead.is_finite() {
+            ahead.max(lo).min(hi)
+        } else if track.hint.is_finite() {
+            track.hint.max(lo).min(hi)
         } else {
             t
         };
@@ -882,7 +896,6 @@ impl<'a> PathIndex<'a> {
                 }
             }
             *track = PathTrack {
-                hint,
                 reference: a,
                 bound,
                 cover: (first, end),
@@ -892,6 +905,7 @@ impl<'a> PathIndex<'a> {
                 ..*track
             };
         }
+        track.previous_hint = last_time;
         track.hint = near.time;
         let (zmin, zmax) = self.z_window(trajectory, actual.z(), lo, hi, first, last, track);
         assemble(actual, near.point, near.time, zmin, zmax)
@@ -983,6 +997,8 @@ pub const AHEAD: usize = 5;
 pub struct PathTrack {
     /// The last nearest time, s: where the next search starts.
     pub hint: f64,
+    /// The nearest time before it, s.
+    pub previous_hint: f64,
     /// Full passes over the window's cells so far (the rest of the cycles
     /// kept the bound).
     pub passes: u64,
@@ -1004,6 +1020,7 @@ impl PathTrack {
     pub fn new() -> Self {
         Self {
             hint: 0.0,
+            previous_hint: 0.0,
             passes: 0,
             reference: Vector2::zeros(),
             bound: f64::NEG_INFINITY,
