@@ -90,6 +90,10 @@ class Run:
         self._metrics = dict(data.pop("metrics"))
         #: Cycles the metrics cover: those that ran before any fault.
         self.metric_cycles: int = int(data.pop("metric_cycles"))
+        #: Of those, the cycles the true contour metrics (``path_distance_*``)
+        #: cover: those whose true pose was solved (``pose_true_valid``);
+        #: None for a run with ``path_metrics=False``.
+        self.path_metric_cycles: Optional[int] = data.pop("path_metric_cycles", None)
         self.fault: Optional[Dict[str, Any]] = data.pop("fault")
         self.trajectory = trajectory
         self.controller = controller
@@ -122,8 +126,10 @@ class Run:
         :attr:`path_distance`; the thesis's contour columns are its estimate
         (3.13); absent for a run with ``path_metrics=False``). ``units="si"`` (m, rad) or ``"thesis"`` (mm for z and legs,
         rad). The metrics cover the :attr:`metric_cycles` cycles that ran
-        before any fault; a run that faulted in its first cycle has none and
-        raises :class:`rps3.Rps3Error`."""
+        before any fault (the true contour ones, of those, the
+        :attr:`path_metric_cycles` whose true pose was solved); a run that
+        faulted in its first cycle has none and raises
+        :class:`rps3.Rps3Error`."""
         if units not in ("si", "thesis"):
             raise ArgumentError("units must be 'si' or 'thesis'")
         self._require_cycles("iae")

@@ -580,6 +580,9 @@ pub fn records_to_dict<'py>(py: Python<'py>, out: &RunOutput) -> PyResult<Bound<
     let s = acc.summary();
     d.set_item("metrics", metrics_dict(py, &s, out.path_metrics)?)?;
     d.set_item("metric_cycles", s.samples)?;
+    if out.path_metrics {
+        d.set_item("path_metric_cycles", s.path_samples)?;
+    }
     Ok(d)
 }
 

@@ -157,6 +157,9 @@ pub fn _sweep<'py>(
             } => {
                 d.set_item("metrics", metrics_dict(py, &summary, path_metrics)?)?;
                 d.set_item("metric_cycles", summary.samples)?;
+                if path_metrics {
+                    d.set_item("path_metric_cycles", summary.path_samples)?;
+                }
                 match fault {
                     None => d.set_item("fault", py.None())?,
                     Some((cause, message, t, i)) => {

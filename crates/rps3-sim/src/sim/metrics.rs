@@ -8,7 +8,10 @@
 //! as the thesis prints them. Cycles in the fault state are not counted.
 //! Beside the thesis's columns, the true contour error: the mean distance of
 //! the true pose from the path ([`crate::trajectory::path_distance`]), where
-//! the simulator computes it ([`super::SimulationOptions::path_metrics`]).
+//! the simulator computes it ([`super::SimulationOptions::path_metrics`]),
+//! over the cycles whose true pose was solved (`CycleRecord::pose_true_valid`;
+//! a failed solve holds the last pose, which is not a measurement of that
+//! cycle): [`IaeSummary::path_samples`] counts them.
 
 use super::simulator::CycleRecord;
 use super::sink::Sink;
@@ -61,6 +64,8 @@ pub struct IaeSummary {
     pub rms: IaeColumns,
     /// Cycles counted.
     pub samples: u64,
+    /// Cycles the true contour columns count: those with a solved true pose.
+    pub path_samples: u64,
 }
 
 const COLUMNS: usize = 14;
@@ -69,6 +74,7 @@ const COLUMNS: usize = 14;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct IaeAccumulator {
     n: u64,
+    path_n: u64,
     sum_abs: [f64; COLUMNS],
     sum_sq: [f64; COLUMNS],
     max: [f64; COLUMNS],
@@ -85,6 +91,7 @@ impl IaeAccumulator {
     pub const fn new() -> Self {
         Self {
             n: 0,
+            path_n: 0,
             sum_abs: [0.0; COLUMNS],
             sum_sq: [0.0; COLUMNS],
             max: [0.0; COLUMNS],
@@ -111,21 +118,31 @@ impl IaeAccumulator {
                 self.max[c] = self.max[c].max(a);
             }
         }
-        for (c, a) in [(12, r.path_distance_z), (13, r.path_distance_ab)] {
-            if a.is_finite() {
-                self.sum_abs[c] += a;
-                self.sum_sq[c] += a * a;
-                self.max[c] = self.max[c].max(a);
+        if r.pose_true_valid {
+            for (c, a) in [(12, r.path_distance_z), (13, r.path_distance_ab)] {
+                if a.is_finite() {
+                    self.sum_abs[c] += a;
+                    self.sum_sq[c] += a * a;
+                    self.max[c] = self.max[c].max(a);
+                }
             }
+            self.path_n += 1;
         }
         self.n += 1;
     }
 
     /// The metrics so far (zeros before any record).
     pub fn summary(&self) -> IaeSummary {
-        let n = self.n.max(1) as f64;
-        let mean: [f64; COLUMNS] = core::array::from_fn(|c| self.sum_abs[c] / n);
-        let rms: [f64; COLUMNS] = core::array::from_fn(|c| libm::sqrt(self.sum_sq[c] / n));
+        // The true contour columns (12, 13) over their own cycles.
+        let n = |c: usize| {
+            if c >= 12 {
+                self.path_n.max(1) as f64
+            } else {
+                self.n.max(1) as f64
+            }
+        };
+        let mean: [f64; COLUMNS] = core::array::from_fn(|c| self.sum_abs[c] / n(c));
+        let rms: [f64; COLUMNS] = core::array::from_fn(|c| libm::sqrt(self.sum_sq[c] / n(c)));
         let group = |x: &[f64; COLUMNS]| IaeColumns {
             tracking_z: x[0],
             tracking_ab: x[1] + x[2],
@@ -141,6 +158,7 @@ impl IaeAccumulator {
             max: group(&self.max),
             rms: group(&rms),
             samples: self.n,
+            path_samples: self.path_n,
         }
     }
 }
@@ -149,5 +167,37 @@ impl Sink for IaeAccumulator {
     fn record(&mut self, record: &CycleRecord) -> bool {
         self.add(record);
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A cycle whose true pose was not solved holds the last pose: its path
+    /// distance is no measurement, so the true contour columns skip it (and
+    /// count the cycles they cover) while the thesis's columns do not.
+    #[test]
+    fn unsolved_true_poses_are_not_counted_in_the_true_contour_columns() {
+        let mut acc = IaeAccumulator::new();
+        let solved = CycleRecord {
+            pose_true_valid: true,
+            path_distance_ab: 1e-3,
+            tracking_error: nalgebra::Vector3::new(0.0, 2e-3, 0.0),
+            ..CycleRecord::default()
+        };
+        let held = CycleRecord {
+            pose_true_valid: false,
+            path_distance_ab: 5.0,
+            ..solved
+        };
+        for r in [solved, held, solved] {
+            acc.add(&r);
+        }
+        let s = acc.summary();
+        assert_eq!((s.samples, s.path_samples), (3, 2));
+        assert!((s.iae.path_distance_ab - 1e-3).abs() < 1e-18);
+        assert!((s.max.path_distance_ab - 1e-3).abs() < 1e-18);
+        assert!((s.iae.tracking_ab - 2e-3).abs() < 1e-18);
     }
 }
