@@ -341,29 +341,9 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
 
     /// Dense scan of `[t0, t1]` with every local minimum refined.
     fn scan(&mut self, t0: f64, t1: f64) {
-        let n = libm::ceil((t1 - t0) / SCAN_STEP).clamp(1.0, 1e7) as u32;
-        let h = (t1 - t0) / f64::from(n);
-        let at = |k: u32| if k >= n { t1 } else { t0 + f64::from(k) * h };
-        let (_, e) = self.eval(t0);
-        let (mut before, mut here) = (f64::INFINITY, e.norm());
-        for k in 0..=n {
-            let next = if k < n {
-                self.eval(at(k + 1)).1.norm()
-            } else {
-                f64::INFINITY
-            };
-            // A plateau's first sample only: a path standing still is
-            // one minimum, not thousands.
-            if here < before && here <= next {
-                let (a, b) = (at(k.saturating_sub(1)), at((k + 1).min(n)));
-                let s = golden(a, b, &mut |s| {
-                    (ab(&self.traj.sample(s)) - self.actual).norm()
-                });
-                self.eval(s);
-            }
-            before = here;
-            here = next;
-        }
+        let (traj, actual) = (self.traj, self.actual);
+        let value = move |s: f64| (ab(&traj.sample(s)) - actual).norm();
+        dense_scan(t0, t1, &mut |s| self.eval(s).1.norm(), &value);
     }
 }
 
@@ -379,6 +359,31 @@ fn within<T: Trajectory + ?Sized>(traj: &T, rb: RateBounds, t0: f64, t1: f64) ->
     RateBounds {
         kink: rb.kink.filter(|&k| k > t0 && k < t1),
         ..rb
+    }
+}
+
+/// The dense scan of `[t0, t1]`, every [`SCAN_STEP`] s, with every local
+/// minimum of the scan refined by golden section on `value`: `keep` samples
+/// (and records) at each grid point and at each refined minimum.
+fn dense_scan(t0: f64, t1: f64, keep: &mut impl FnMut(f64) -> f64, value: &impl Fn(f64) -> f64) {
+    let n = libm::ceil((t1 - t0) / SCAN_STEP).clamp(1.0, 1e7) as u32;
+    let h = (t1 - t0) / f64::from(n);
+    let at = |k: u32| if k >= n { t1 } else { t0 + f64::from(k) * h };
+    let (mut before, mut here) = (f64::INFINITY, keep(t0));
+    for k in 0..=n {
+        let next = if k < n {
+            keep(at(k + 1))
+        } else {
+            f64::INFINITY
+        };
+        // A plateau's first sample only: a path standing still is one
+        // minimum, not thousands.
+        if here < before && here <= next {
+            let (a, b) = (at(k.saturating_sub(1)), at((k + 1).min(n)));
+            keep(golden(a, b, &mut |s| value(s)));
+        }
+        before = here;
+        here = next;
     }
 }
 
@@ -495,26 +500,9 @@ impl<'a, T: Trajectory + ?Sized> Extreme<'a, T> {
     }
 
     fn scan(&mut self, t0: f64, t1: f64) {
-        let n = libm::ceil((t1 - t0) / SCAN_STEP).clamp(1.0, 1e7) as u32;
-        let h = (t1 - t0) / f64::from(n);
-        let at = |k: u32| if k >= n { t1 } else { t0 + f64::from(k) * h };
-        let (mut before, mut here) = (f64::INFINITY, self.sign * self.eval(t0).q.z());
-        for k in 0..=n {
-            let next = if k < n {
-                self.sign * self.eval(at(k + 1)).q.z()
-            } else {
-                f64::INFINITY
-            };
-            if here < before && here <= next {
-                let (a, b) = (at(k.saturating_sub(1)), at((k + 1).min(n)));
-                let sign = self.sign;
-                let traj = self.traj;
-                let s = golden(a, b, &mut |s| sign * traj.sample(s).q.z());
-                self.eval(s);
-            }
-            before = here;
-            here = next;
-        }
+        let (traj, sign) = (self.traj, self.sign);
+        let value = move |s: f64| sign * traj.sample(s).q.z();
+        dense_scan(t0, t1, &mut |s| sign * self.eval(s).q.z(), &value);
     }
 }
 
@@ -680,6 +668,13 @@ impl PathCell {
         if self.bend.is_infinite() {
             return false;
         }
+        let second = d + self.bend;
+        second <= 0.0 || self.off_tangent(e).norm_squared() >= second * second
+    }
+
+    /// `e = a − centre` less its nearest point on the tangent segment
+    /// `tangent·u`, `|u| ≤ (t1 − t0)/2`.
+    fn off_tangent(&self, e: Vector2<f64>) -> Vector2<f64> {
         let half = 0.5 * (self.t1 - self.t0);
         let tt = self.tangent.norm_squared();
         let u = if tt > 0.0 {
@@ -687,8 +682,7 @@ impl PathCell {
         } else {
             0.0
         };
-        let second = d + self.bend;
-        second <= 0.0 || (e - self.tangent * u).norm_squared() >= second * second
+        e - self.tangent * u
     }
 
     /// A lower bound of the distance from `a` to every point of the cell:
@@ -700,15 +694,7 @@ impl PathCell {
         if self.bend.is_infinite() {
             return first;
         }
-        let half = 0.5 * (self.t1 - self.t0);
-        let tt = self.tangent.norm_squared();
-        let u = if tt > 0.0 {
-            (e.dot(&self.tangent) / tt).max(-half).min(half)
-        } else {
-            0.0
-        };
-        let second = (e - self.tangent * u).norm() - self.bend;
-        first.max(second)
+        first.max(self.off_tangent(e).norm() - self.bend)
     }
 }
 

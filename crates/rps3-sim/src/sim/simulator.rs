@@ -421,7 +421,11 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
             };
             let solved = truth
                 .forward(self.machine, &lengths_true, &guess, &opts)
-                .or_else(|_| truth.forward(self.machine, &lengths_true, &self.pose_true, &opts));
+                .or_else(|e| match self.pose_true_before {
+                    // Retry from the last pose only if that is not where it started.
+                    Some(_) => truth.forward(self.machine, &lengths_true, &self.pose_true, &opts),
+                    None => Err(e),
+                });
             if let Ok(s) = solved {
                 self.pose_true_before = Some(self.pose_true);
                 self.pose_true = s.pose;
