@@ -74,13 +74,16 @@ def overhead() -> list:
     s = rps3.Scenario(SCENARIO["trajectory"], SCENARIO["controller"], dt=SCENARIO["dt"])
     rec = _rps3._time_run(s.machine, s.trajectory._native, s._settings, 9, True)
     sim = _median(lambda: rps3.simulate(SCENARIO["trajectory"], SCENARIO["controller"], dt=SCENARIO["dt"]))
+    cycles = len(rps3.simulate(SCENARIO["trajectory"], SCENARIO["controller"], dt=SCENARIO["dt"]))
     return ["## simulate overhead", "",
             "`rps3.simulate(\"trajectory2\", \"ccpm\", dt=1e-3)` (checks, the run, numpy arrays, the true full "
-            "poses, the `Run`) against the same run in Rust keeping every cycle's record (`_rps3._time_run(..., "
-            "record=True)`), medians of 9, one process.", "",
+            "poses, the `Run`) against the same run in Rust writing every cycle into the arrays' columns "
+            "(`_rps3._time_run(..., record=True)`), medians of 9, one process.", "",
             "| measurement | time | ratio |", "|---|---|---|",
             f"| Rust run recording every cycle | {rec * 1e3:.2f} ms | 1 |",
-            f"| rps3.simulate | {sim * 1e3:.2f} ms | {sim / rec:.3f} (target ≤ 1.15) |", ""]
+            f"| rps3.simulate | {sim * 1e3:.2f} ms | {sim / rec:.3f} (target ≤ 1.15) |", "",
+            f"End to end, arrays included: {cycles / sim / 1e6:.3f} M control cycles per second "
+            f"({cycles} cycles; target ≥ 1 M).", ""]
 
 
 def ik_numpy(m: rps3.Machine, q: np.ndarray) -> np.ndarray:

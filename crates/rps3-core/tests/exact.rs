@@ -122,3 +122,21 @@ fn the_models_differ_by_the_parasitic_motion_and_axes_are_a_parameter() {
         .full_pose(&m, &Pose::new(f64::NAN, 0.0, 0.0))
         .is_err());
 }
+
+#[test]
+fn full_coordinates_are_the_full_poses_coordinates_under_either_model() {
+    let m = Machine::thesis();
+    let mut r = rng(23);
+    for model in [
+        AnyModel::Thesis(ThesisModel),
+        AnyModel::Exact(ExactModel::default()),
+    ] {
+        for _ in 0..200 {
+            let q = random_feasible_pose(&m, &mut r);
+            let fp = model.full_pose(&m, &q).unwrap();
+            assert_eq!(model.full_coordinates(&m, &q).unwrap(), fp.as_array());
+        }
+        let nan = Pose::new(f64::NAN, 0.0, 0.0);
+        assert!(model.full_coordinates(&m, &nan).is_err());
+    }
+}

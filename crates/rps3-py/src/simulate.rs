@@ -3,13 +3,12 @@
 //! the run goes with the GIL released and Ctrl-C checked every few hundred
 //! cycles; the records come back as numpy arrays.
 
-use crate::convert::to_array2;
 use crate::errors::to_py;
 use crate::machine::PyMachine;
 use crate::settings::PySettings;
 use crate::trajectory::PyTrajectory;
 use nalgebra::Vector3;
-use numpy::ndarray::Array1;
+use numpy::ndarray::Array2;
 use numpy::IntoPyArray;
 use pyo3::exceptions::PyOSError;
 use pyo3::prelude::*;
@@ -31,17 +30,170 @@ pub fn controllers() -> Vec<&'static str> {
     LawKind::ALL.iter().map(|l| l.name()).collect()
 }
 
-/// Collects records; checks for Ctrl-C every few milliseconds of work.
-struct Recorder {
-    records: Vec<CycleRecord>,
-    interrupt: crate::interrupt::Interrupt,
+/// One array of a run as the run writes it: each cycle's values appended
+/// to the buffer that becomes the numpy array (moved, not copied).
+enum Buffer {
+    /// Row-major floats, `width` per cycle.
+    Float {
+        data: Vec<f64>,
+        width: usize,
+    },
+    Flag(Vec<bool>),
+    Count(Vec<u32>),
+}
+
+impl Buffer {
+    fn into_py<'py>(self, py: Python<'py>, rows: usize) -> PyResult<Bound<'py, PyAny>> {
+        Ok(match self {
+            Buffer::Float { data, width: 1 } => data.into_pyarray(py).into_any(),
+            Buffer::Float { data, width } => Array2::from_shape_vec((rows, width), data)
+                .map_err(|e| crate::errors::Rps3Error::new_err(format!("run arrays: {e}")))?
+                .into_pyarray(py)
+                .into_any(),
+            Buffer::Flag(v) => v.into_pyarray(py).into_any(),
+            Buffer::Count(v) => v.into_pyarray(py).into_any(),
+        })
+    }
+}
+
+/// The true full pose `(x, y, z, α, β, γ)` of each cycle's true pose under
+/// the truth model, and whether it is that cycle's: where forward
+/// kinematics of the true lengths failed (or the full pose cannot be
+/// formed) the row repeats the last valid one (before any: the desired
+/// pose's) and the mask is false, so the array stays finite and says so.
+struct FullPoses {
+    machine: Machine,
+    truth: AnyModel,
+    last: Option<[f64; 6]>,
+    rows: Vec<f64>,
+    valid: Vec<bool>,
+}
+
+impl FullPoses {
+    fn push(&mut self, r: &CycleRecord) {
+        let full = |q| self.truth.full_coordinates(&self.machine, q).ok();
+        let this = r.pose_true_valid.then(|| full(&r.pose_true)).flatten();
+        let row = match (this, self.last) {
+            (Some(p), _) => p,
+            (None, Some(p)) => p,
+            (None, None) => full(&r.pose_desired).unwrap_or([0.0; 6]),
+        };
+        self.last = Some(row);
+        self.rows.extend_from_slice(&row);
+        self.valid.push(this.is_some());
+    }
+}
+
+/// A run's IAE metrics and the cycle its fault arose in, from its records
+/// (what `simulate` and every `sweep` row report).
+pub struct Tally {
+    pub iae: IaeAccumulator,
+    /// `(t, index)` of the first record with a fault, and of the last record.
+    fault_at: Option<(f64, u64)>,
+    last_at: Option<(f64, u64)>,
+}
+
+impl Tally {
+    pub fn new() -> Self {
+        Self {
+            iae: IaeAccumulator::new(),
+            fault_at: None,
+            last_at: None,
+        }
+    }
+
+    pub fn add(&mut self, r: &CycleRecord) {
+        self.iae.add(r);
+        let at = (r.t, r.index);
+        if r.fault.is_some() && self.fault_at.is_none() {
+            self.fault_at = Some(at);
+        }
+        self.last_at = Some(at);
+    }
+
+    /// `(t, index)` of the cycle a fault arose in (a run may go on with its
+    /// safe stop): the first faulted record, else the last one.
+    pub fn fault_cycle(&self) -> (f64, u64) {
+        self.fault_at.or(self.last_at).unwrap_or((0.0, 0))
+    }
+}
+
+/// Writes every cycle's values straight into the arrays Python receives
+/// (the columns of [`COLUMNS`] a run has), keeps the IAE metrics and the
+/// fault's cycle, and checks for Ctrl-C.
+pub struct Recorder {
+    columns: Vec<(&'static str, Column, Buffer)>,
+    full_poses: Option<FullPoses>,
+    tally: Tally,
+    rows: usize,
+    pub interrupt: crate::interrupt::Interrupt,
+}
+
+impl Recorder {
+    /// The columns a run of `s` has, each with room for its most cycles.
+    pub fn new<T: rps3_sim::trajectory::Trajectory>(s: &Scenario<T>) -> Self {
+        let cycles = usize::try_from(s.cycles()).unwrap_or(0).saturating_add(1);
+        let columns = COLUMNS
+            .iter()
+            .filter(|(_, _, has, _)| match has {
+                Has::All => true,
+                Has::Forces => s.has_forces(),
+                Has::Path => s.path_metrics,
+            })
+            .filter_map(|(name, _, _, column)| {
+                let float = |width: usize| Buffer::Float {
+                    data: Vec::with_capacity(cycles * width),
+                    width,
+                };
+                let buffer = match column {
+                    Column::Scalar(_) => float(1),
+                    Column::Pair(_) => float(2),
+                    Column::Vector(_) => float(3),
+                    Column::Flag(_) => Buffer::Flag(Vec::with_capacity(cycles)),
+                    Column::Count(_) => Buffer::Count(Vec::with_capacity(cycles)),
+                    Column::Derived => return None,
+                };
+                Some((*name, *column, buffer))
+            })
+            .collect();
+        let full_poses = s.path_metrics.then(|| FullPoses {
+            machine: s.machine,
+            truth: s.truth,
+            last: None,
+            rows: Vec::with_capacity(cycles * 6),
+            valid: Vec::with_capacity(cycles),
+        });
+        Self {
+            columns,
+            full_poses,
+            tally: Tally::new(),
+            rows: 0,
+            // A cycle is about a microsecond (milliseconds with a fine
+            // max_step): the clock every 16.
+            interrupt: crate::interrupt::Interrupt::new(16),
+        }
+    }
 }
 
 impl Sink for Recorder {
     fn record(&mut self, record: &CycleRecord) -> bool {
-        self.records.push(*record);
-        // A cycle is microseconds (milliseconds with a fine max_step): look
-        // at the clock every cycle.
+        for (_, column, buffer) in &mut self.columns {
+            match (column, buffer) {
+                (Column::Scalar(f), Buffer::Float { data, .. }) => data.push(f(record)),
+                (Column::Pair(f), Buffer::Float { data, .. }) => data.extend_from_slice(&f(record)),
+                (Column::Vector(f), Buffer::Float { data, .. }) => {
+                    data.extend_from_slice(f(record).as_slice())
+                }
+                (Column::Flag(f), Buffer::Flag(v)) => v.push(f(record)),
+                (Column::Count(f), Buffer::Count(v)) => v.push(f(record)),
+                _ => {}
+            }
+        }
+        if let Some(p) = &mut self.full_poses {
+            p.push(record);
+        }
+        self.tally.add(record);
+        self.rows += 1;
         !self.interrupt.poll()
     }
 }
@@ -250,13 +402,6 @@ pub fn _thesis_tables(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
     Ok(out)
 }
 
-pub struct RunOutput {
-    pub records: Vec<CycleRecord>,
-    pub summary: RunSummary,
-    /// Whether the run computed the true contour metric (its arrays and IAE keys).
-    pub path_metrics: bool,
-}
-
 /// The MCAP log of one run: written under a temporary name beside the
 /// target and renamed onto it when the run ends, so that a refused or broken
 /// run never clobbers an existing file and the target is always a valid log.
@@ -390,10 +535,7 @@ pub fn _simulate<'py>(
         }
     };
     let result = py.detach(|| {
-        let mut rec = Recorder {
-            records: Vec::new(),
-            interrupt: crate::interrupt::Interrupt::new(1),
-        };
+        let mut rec = Recorder::new(&s);
         let summary = match log.as_mut().and_then(|l| l.recorder.as_mut()) {
             Some(r) => s.run(&mut (&mut rec, r)),
             None => s.run(&mut rec),
@@ -408,55 +550,13 @@ pub fn _simulate<'py>(
     if let Some(e) = rec.interrupt.raised {
         return Err(e);
     }
-    let out = RunOutput {
-        records: rec.records,
-        summary,
-        path_metrics: s.path_metrics,
-    };
-    let d = records_to_dict(py, &out)?;
-    if out.path_metrics {
-        let (poses, valid) = true_poses(&s.machine, &s.truth, &out.records);
-        d.set_item("pose_true", crate::convert::to_array2_rows(py, &poses, 6))?;
-        d.set_item("pose_true_valid", Array1::from(valid).into_pyarray(py))?;
-    }
+    let d = run_dict(py, rec, &summary, s.path_metrics)?;
     d.set_item("truth", crate::machine::model_name(&s.truth))?;
     Ok(d)
 }
 
-/// Full poses (x, y, z, α, β, γ) of the simulator's true poses under
-/// `truth`, and whether each is this cycle's: where forward kinematics of
-/// the true lengths failed (or the full pose cannot be formed) the row
-/// repeats the last valid one (the first cycles before any: the desired
-/// pose's) and the mask is false, so the array stays finite and says so.
-fn true_poses(
-    m: &Machine,
-    truth: &AnyModel,
-    records: &[CycleRecord],
-) -> (Vec<[f64; 6]>, Vec<bool>) {
-    let mut last = records
-        .first()
-        .and_then(|r| truth.full_pose(m, &r.pose_desired).ok())
-        .map(|p| p.as_array())
-        .unwrap_or([0.0; 6]);
-    records
-        .iter()
-        .map(|r| {
-            let full = r
-                .pose_true_valid
-                .then(|| truth.full_pose(m, &r.pose_true).ok())
-                .flatten();
-            match full {
-                Some(p) => {
-                    last = p.as_array();
-                    (last, true)
-                }
-                None => (last, false),
-            }
-        })
-        .unzip()
-}
-
 /// How one array of a run comes from its records.
+#[derive(Clone, Copy)]
 enum Column {
     /// (N,) floats.
     Scalar(fn(&CycleRecord) -> f64),
@@ -521,66 +621,44 @@ pub fn run_arrays() -> Vec<(&'static str, &'static str)> {
     COLUMNS.iter().map(|(n, d, _, _)| (*n, *d)).collect()
 }
 
-/// One (N,) array of `f` over the records.
-fn array1<'py, T: numpy::Element>(
+/// The dict `rps3.Run` is made from: the recorded arrays, the fault and
+/// the IAE metrics.
+fn run_dict<'py>(
     py: Python<'py>,
-    r: &[CycleRecord],
-    f: &fn(&CycleRecord) -> T,
-) -> Bound<'py, numpy::PyArray1<T>> {
-    Array1::from(r.iter().map(f).collect::<Vec<_>>()).into_pyarray(py)
-}
-
-pub fn records_to_dict<'py>(py: Python<'py>, out: &RunOutput) -> PyResult<Bound<'py, PyDict>> {
-    let r = &out.records;
+    rec: Recorder,
+    summary: &RunSummary,
+    path_metrics: bool,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    let has_forces = r.first().map(|x| x.has_forces).unwrap_or(false);
-    for (name, _, has, column) in &COLUMNS {
-        let present = match has {
-            Has::All => true,
-            Has::Forces => has_forces,
-            Has::Path => out.path_metrics,
-        };
-        if !present {
-            continue;
-        }
-        match column {
-            Column::Scalar(f) => d.set_item(name, array1(py, r, f))?,
-            Column::Vector(f) => {
-                d.set_item(name, to_array2(py, &r.iter().map(f).collect::<Vec<_>>()))?
-            }
-            Column::Pair(f) => {
-                let mut a = numpy::ndarray::Array2::<f64>::zeros((r.len(), 2));
-                for (i, x) in r.iter().enumerate() {
-                    let [p, q] = f(x);
-                    a[(i, 0)] = p;
-                    a[(i, 1)] = q;
-                }
-                d.set_item(name, a.into_pyarray(py))?
-            }
-            Column::Flag(f) => d.set_item(name, array1(py, r, f))?,
-            Column::Count(f) => d.set_item(name, array1(py, r, f))?,
-            Column::Derived => {}
-        }
+    let rows = rec.rows;
+    for (name, _, buffer) in rec.columns {
+        d.set_item(name, buffer.into_py(py, rows)?)?;
     }
-    match out.summary.fault {
+    if let Some(p) = rec.full_poses {
+        let rows6 = Buffer::Float {
+            data: p.rows,
+            width: 6,
+        };
+        d.set_item("pose_true", rows6.into_py(py, rows)?)?;
+        d.set_item("pose_true_valid", Buffer::Flag(p.valid).into_py(py, rows)?)?;
+    }
+    match summary.fault {
         None => d.set_item("fault", py.None())?,
         Some(f) => {
             let fd = PyDict::new(py);
             fd.set_item("cause", f.cause.name())?;
             fd.set_item("message", f.error.to_string())?;
             // The cycle the fault arose in (a run may go on with its safe stop).
-            let at = r.iter().find(|x| x.fault.is_some()).or(r.last());
-            fd.set_item("time", at.map(|x| x.t).unwrap_or(0.0))?;
-            fd.set_item("index", at.map(|x| x.index).unwrap_or(0))?;
+            let (t, index) = rec.tally.fault_cycle();
+            fd.set_item("time", t)?;
+            fd.set_item("index", index)?;
             d.set_item("fault", fd)?;
         }
     }
-    let mut acc = IaeAccumulator::new();
-    r.iter().for_each(|x| acc.add(x));
-    let s = acc.summary();
-    d.set_item("metrics", metrics_dict(py, &s, out.path_metrics)?)?;
+    let s = rec.tally.iae.summary();
+    d.set_item("metrics", metrics_dict(py, &s, path_metrics)?)?;
     d.set_item("metric_cycles", s.samples)?;
-    if out.path_metrics {
+    if path_metrics {
         d.set_item("path_metric_cycles", s.path_samples)?;
     }
     Ok(d)

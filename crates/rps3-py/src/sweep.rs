@@ -6,12 +6,12 @@
 
 use crate::machine::PyMachine;
 use crate::settings::PySettings;
-use crate::simulate::{metrics_dict, scenario};
+use crate::simulate::{metrics_dict, scenario, Recorder, Tally};
 use crate::trajectory::PyTrajectory;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rayon::prelude::*;
-use rps3_sim::sim::{CycleRecord, IaeAccumulator, Sink};
+use rps3_sim::sim::{CycleRecord, Sink};
 use rps3_sim::trajectory::OwnedTrajectory;
 use rps3_sim::Scenario;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -19,19 +19,13 @@ use std::time::Duration;
 
 /// One run's metrics, the fault's cycle, and whether it was cut short.
 struct MetricsSink<'a> {
-    iae: IaeAccumulator,
-    fault_at: Option<(f64, u64)>,
-    last: Option<(f64, u64)>,
+    tally: Tally,
     stop: &'a AtomicBool,
 }
 
 impl Sink for MetricsSink<'_> {
     fn record(&mut self, r: &CycleRecord) -> bool {
-        self.iae.add(r);
-        if r.fault.is_some() && self.fault_at.is_none() {
-            self.fault_at = Some((r.t, r.index));
-        }
-        self.last = Some((r.t, r.index));
+        self.tally.add(r);
         !self.stop.load(Ordering::Relaxed)
     }
 }
@@ -48,19 +42,17 @@ enum Outcome {
 
 fn run_one(s: &Scenario<OwnedTrajectory>, stop: &AtomicBool) -> Outcome {
     let mut sink = MetricsSink {
-        iae: IaeAccumulator::new(),
-        fault_at: None,
-        last: None,
+        tally: Tally::new(),
         stop,
     };
     match s.run(&mut sink) {
         Err(e) => Outcome::Failed(format!("simulation start: {e}")),
         Ok(run) => Outcome::Ran {
-            summary: Box::new(sink.iae.summary()),
+            summary: Box::new(sink.tally.iae.summary()),
             path_metrics: s.path_metrics,
             fault: run.fault.map(|f| {
                 // The cycle the fault arose in, as `simulate` reports it.
-                let (t, i) = sink.fault_at.or(sink.last).unwrap_or((0.0, 0));
+                let (t, i) = sink.tally.fault_cycle();
                 (f.cause.name(), f.error.to_string(), t, i)
             }),
         },
@@ -182,8 +174,8 @@ pub fn _sweep<'py>(
 /// Seconds one run of a `simulate`-style scenario takes in Rust alone,
 /// metrics only (the work a sweep row does, without Python), median of
 /// `repeats`: the baseline the sweep's throughput is measured against. With
-/// `record`, every cycle's record is kept instead (what `simulate` runs
-/// before building its arrays): the baseline of its overhead.
+/// `record`, every cycle is written into the run's columns instead (what
+/// `simulate` runs before the arrays go to Python): the baseline of its overhead.
 #[pyfunction]
 #[pyo3(signature = (machine, trajectory, settings, repeats=5, record=false))]
 pub fn _time_run(
@@ -201,17 +193,11 @@ pub fn _time_run(
             .map(|_| {
                 let start = std::time::Instant::now();
                 if record {
-                    // What simulate's run does before any conversion: every record kept.
-                    struct Keep(Vec<CycleRecord>);
-                    impl Sink for Keep {
-                        fn record(&mut self, r: &CycleRecord) -> bool {
-                            self.0.push(*r);
-                            true
-                        }
-                    }
-                    let mut sink = Keep(Vec::new());
+                    // What simulate's run does before the arrays go to
+                    // Python: every cycle written into its columns.
+                    let mut sink = Recorder::new(&s);
                     std::hint::black_box(s.run(&mut sink).ok());
-                    std::hint::black_box(sink.0.len());
+                    std::hint::black_box(&sink);
                 } else {
                     std::hint::black_box(run_one(&s, &stop));
                 }

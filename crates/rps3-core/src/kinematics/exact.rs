@@ -323,14 +323,27 @@ impl AnyModel {
         match self {
             AnyModel::Exact(e) => e.full_pose(machine, q),
             AnyModel::Thesis(_) => {
-                ensure_finite(q, "pose")?;
+                let [x, y, z, alpha, beta, gamma] = self.full_coordinates(machine, q)?;
                 Ok(FullPose {
-                    position: Vector3::new(T::zero(), T::zero(), q[0]),
-                    orientation: Vector3::new(q[1], q[2], T::zero()),
-                    rotation: super::inverse::rotation(q[1], q[2]),
+                    position: Vector3::new(x, y, z),
+                    orientation: Vector3::new(alpha, beta, gamma),
+                    rotation: super::inverse::rotation(alpha, beta),
                     residual: T::zero(),
                     iterations: 0,
                 })
+            }
+        }
+    }
+
+    /// The coordinates `(x, y, z, α, β, γ)` of [`AnyModel::full_pose`]
+    /// without its rotation matrix (which the thesis model's zero parasitic
+    /// part would otherwise compute only for it).
+    pub fn full_coordinates<T: Real>(&self, machine: &Machine<T>, q: &Pose<T>) -> Result<[T; 6]> {
+        match self {
+            AnyModel::Exact(e) => Ok(e.full_pose(machine, q)?.as_array()),
+            AnyModel::Thesis(_) => {
+                ensure_finite(q, "pose")?;
+                Ok([T::zero(), T::zero(), q[0], q[1], q[2], T::zero()])
             }
         }
     }
