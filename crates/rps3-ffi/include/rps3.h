@@ -35,6 +35,11 @@ extern "C" {
 #define RPS3_E_BUSY (-7)          /* handle in use by another thread */
 #define RPS3_E_FAULT (-8)         /* controller in its fault state (safe stop) */
 
+/* Handles each pool holds open at once (rps3ccpm allows as many instances). */
+#define RPS3_KINEMATICS_SLOTS 8
+#define RPS3_CONTROLLER_SLOTS 8
+#define RPS3_LEG_SLOTS 8
+
 /* Kinematic models. */
 #define RPS3_MODEL_THESIS 0
 #define RPS3_MODEL_EXACT 1
@@ -50,6 +55,7 @@ extern "C" {
 #define RPS3_FAULT_FORWARD_KINEMATICS 2
 #define RPS3_FAULT_REFERENCE 3
 #define RPS3_FAULT_COMMAND 4
+#define RPS3_FAULT_PLANT 5 /* a simulated plant's; no controller cycle gives it */
 
 typedef struct {
     double base_joints[3][3];     /* b_i in base coordinates, m: [leg][xyz] */

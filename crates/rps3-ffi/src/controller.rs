@@ -116,13 +116,26 @@ pub struct JointFedController {
     metres_per_unit: f64,
 }
 
+/// Fault cause: none.
+pub const RPS3_FAULT_NONE: i32 = 0;
+/// Fault cause: the measured lengths (non-finite, outside the stroke).
+pub const RPS3_FAULT_MEASUREMENT: i32 = 1;
+/// Fault cause: forward kinematics of the measurement failed.
+pub const RPS3_FAULT_FORWARD_KINEMATICS: i32 = 2;
+/// Fault cause: the reference (the joint commands' pose) failed.
+pub const RPS3_FAULT_REFERENCE: i32 = 3;
+/// Fault cause: the law's command was not finite.
+pub const RPS3_FAULT_COMMAND: i32 = 4;
+/// Fault cause: a plant (a simulation's; no controller cycle gives it).
+pub const RPS3_FAULT_PLANT: i32 = 5;
+
 fn fault_code(cause: FaultCause) -> i32 {
     match cause {
-        FaultCause::Measurement => 1,
-        FaultCause::ForwardKinematics => 2,
-        FaultCause::Reference => 3,
-        FaultCause::Command => 4,
-        FaultCause::Plant => 5,
+        FaultCause::Measurement => RPS3_FAULT_MEASUREMENT,
+        FaultCause::ForwardKinematics => RPS3_FAULT_FORWARD_KINEMATICS,
+        FaultCause::Reference => RPS3_FAULT_REFERENCE,
+        FaultCause::Command => RPS3_FAULT_COMMAND,
+        FaultCause::Plant => RPS3_FAULT_PLANT,
     }
 }
 
@@ -242,6 +255,8 @@ pub extern "C" fn rps3_controller_set_gains(handle: i32, gains: Rps3Gains) -> i3
     if !(g.is_valid() && all.all(|x| x.is_finite() && *x >= 0.0)) {
         return RPS3_E_INVALID;
     }
+    // In the laws' own units, as rps3_controller_open converts them.
+    let g = g.with_output_scale(metres_per_control_unit());
     match CONTROLLERS.with(handle, |c| c.inner.controller_mut().law.gains = g) {
         Ok(()) => RPS3_OK,
         Err(e) => e,
@@ -350,5 +365,49 @@ mod tests {
         assert_eq!(rps3_controller_open(k, bad_period), RPS3_E_INVALID);
         assert_eq!(rps3_controller_close(h), RPS3_OK);
         assert_eq!(rps3_kinematics_close(k), RPS3_OK);
+    }
+
+    #[test]
+    fn gains_set_on_an_open_controller_act_as_gains_opened_with() {
+        // Every law, its thesis gains then other ones: a controller opened
+        // with the thesis gains and given the others runs exactly as one
+        // opened with the others, cycle for cycle.
+        for law in [RPS3_LAW_PID, RPS3_LAW_CCS, RPS3_LAW_CCPM] {
+            let (k, config, h, home) = opened(law);
+            let mut other = config.gains;
+            other.position = [50e3, 20e3, 0.2e3];
+            other.contour[0] *= 0.5;
+            other.precompensation[0] *= 0.5;
+            let fresh = rps3_controller_open(
+                k,
+                Rps3ControllerConfig {
+                    gains: other,
+                    ..config
+                },
+            );
+            assert!(fresh >= 0);
+            assert_eq!(
+                rps3_controller_reset(fresh, legs(&home), legs(&home)),
+                RPS3_OK
+            );
+            assert_eq!(rps3_controller_set_gains(h, other), RPS3_OK);
+            let mut measured = home;
+            for n in 1..=50 {
+                let q = Pose::new(
+                    home.z() + 2e-5 * n as f64,
+                    1e-4 * n as f64,
+                    -5e-5 * n as f64,
+                );
+                let a = rps3_controller_cycle(h, legs(&q), legs(&measured));
+                let b = rps3_controller_cycle(fresh, legs(&q), legs(&measured));
+                assert_eq!(a.status, RPS3_OK, "{a:?}");
+                assert_eq!(a.command, b.command, "law {law}, cycle {n}");
+                assert_eq!(a.saturated, b.saturated);
+                measured = Pose::new(q.z() - 1e-6, q.alpha(), q.beta());
+            }
+            assert_eq!(rps3_controller_close(fresh), RPS3_OK);
+            assert_eq!(rps3_controller_close(h), RPS3_OK);
+            assert_eq!(rps3_kinematics_close(k), RPS3_OK);
+        }
     }
 }

@@ -96,3 +96,59 @@ mod c_host {
     #[allow(unsafe_code)]
     pub extern "C" fn rust_eh_personality() {}
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+mod header {
+    //! The header's `#define`d numbers are the library's.
+
+    const HEADER: &str = include_str!("../include/rps3.h");
+
+    fn defined(name: &str) -> i64 {
+        let line = HEADER
+            .lines()
+            .find(|l| l.split_whitespace().take(2).eq(["#define", name]))
+            .unwrap_or_else(|| panic!("{name} is not defined in rps3.h"));
+        let value = line.split_whitespace().nth(2).unwrap();
+        value
+            .trim_matches(|c| c == '(' || c == ')')
+            .parse()
+            .unwrap()
+    }
+
+    #[test]
+    fn the_headers_numbers_are_the_librarys() {
+        use crate::*;
+        let codes: [(&str, i64); 23] = [
+            ("RPS3_OK", RPS3_OK.into()),
+            ("RPS3_E_INVALID", RPS3_E_INVALID.into()),
+            ("RPS3_E_LIMIT", RPS3_E_LIMIT.into()),
+            ("RPS3_E_SINGULAR", RPS3_E_SINGULAR.into()),
+            ("RPS3_E_NOT_CONVERGED", RPS3_E_NOT_CONVERGED.into()),
+            ("RPS3_E_HANDLE", RPS3_E_HANDLE.into()),
+            ("RPS3_E_FULL", RPS3_E_FULL.into()),
+            ("RPS3_E_BUSY", RPS3_E_BUSY.into()),
+            ("RPS3_E_FAULT", RPS3_E_FAULT.into()),
+            ("RPS3_MODEL_THESIS", RPS3_MODEL_THESIS.into()),
+            ("RPS3_MODEL_EXACT", RPS3_MODEL_EXACT.into()),
+            ("RPS3_LAW_PID", RPS3_LAW_PID.into()),
+            ("RPS3_LAW_CCS", RPS3_LAW_CCS.into()),
+            ("RPS3_LAW_CCPM", RPS3_LAW_CCPM.into()),
+            ("RPS3_KINEMATICS_SLOTS", KINEMATICS_SLOTS as i64),
+            ("RPS3_CONTROLLER_SLOTS", CONTROLLER_SLOTS as i64),
+            ("RPS3_LEG_SLOTS", LEG_SLOTS as i64),
+            ("RPS3_FAULT_NONE", RPS3_FAULT_NONE.into()),
+            ("RPS3_FAULT_MEASUREMENT", RPS3_FAULT_MEASUREMENT.into()),
+            (
+                "RPS3_FAULT_FORWARD_KINEMATICS",
+                RPS3_FAULT_FORWARD_KINEMATICS.into(),
+            ),
+            ("RPS3_FAULT_REFERENCE", RPS3_FAULT_REFERENCE.into()),
+            ("RPS3_FAULT_COMMAND", RPS3_FAULT_COMMAND.into()),
+            ("RPS3_FAULT_PLANT", RPS3_FAULT_PLANT.into()),
+        ];
+        for (name, value) in codes {
+            assert_eq!(defined(name), value, "{name}");
+        }
+    }
+}
