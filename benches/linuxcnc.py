@@ -4,7 +4,7 @@ agreement of the closed loop with rps3.simulate, for the benchmark report.
 Runs `rps3 gcode trajectory2` in LinuxCNC's sim configuration once per law
 (pid, ccs, ccpm; rps3ccpm + rps3leg at LinuxCNC's 1 ms servo period) and
 prints a Markdown section (make bench writes it to target/linuxcnc.md):
-HAL's per-period run time of the rps3ccpm.update function (sampled every
+HAL's per-period run time of the rps3ccpm.0.update function (sampled every
 period; LinuxCNC 2.9 counts CPU clocks, converted at the clock rate of
 /proc/cpuinfo), and each law's leg and contour IAE beside rps3.simulate fed
 the reference LinuxCNC produced. Needs LinuxCNC and `make linuxcnc`.
@@ -60,7 +60,7 @@ def main() -> int:
     print("Trajectory 2 as G-code (`rps3 gcode trajectory2`, G93 blocks, G64 P0.01) run by LinuxCNC 2.9 "
           "(uspace, POSIX non-realtime on this shared VM) with rps3kins, rps3ccpm and rps3leg at a 1 ms "
           "servo period; gains: Table 3.1 (pid: its leg PID).\n")
-    print(f"HAL's run time of `rps3ccpm.update` in each servo period (CPU clocks; µs at {mhz:.0f} MHz). One "
+    print(f"HAL's run time of `rps3ccpm.0.update` in each servo period (CPU clocks; µs at {mhz:.0f} MHz). One "
           "period's work: forward kinematics of the joint commands (the reference), its differences, the "
           "law's cycle (forward kinematics of the feedback, errors, command). Criterion's "
           "`ffi_joint_fed_1khz/ccpm` times the same call hot in cache; here it runs once per millisecond "

@@ -226,7 +226,7 @@ def write_config(directory: "os.PathLike[str] | str", machine: Optional[Machine]
         "# rps3's modules with the machine's numbers (m, rad), written by `rps3 linuxcnc config`\n"
         "# from the machine description file; numbers are repr()s, read back exactly.\n"
         f"loadrt rps3kins {machine_args}\n"
-        f"loadrt rps3ccpm law={controller} {machine_args}\n"
+        f"loadrt rps3ccpm law={controller} period={SERVO_PERIOD_NS} {machine_args}\n"
         f"loadrt rps3leg start={_numbers(home / 1000.0)}\n")
     source = config_source()
     for name in ("rps3.hal", "driver.py"):
@@ -281,7 +281,7 @@ class LinuxCNCRun:
 
     @property
     def controller_clocks(self) -> np.ndarray:
-        """rps3ccpm's run time in each servo period (HAL's ``rps3ccpm.update.time``), CPU clocks."""
+        """rps3ccpm's run time in each servo period (HAL's ``rps3ccpm.0.update.time``), CPU clocks."""
         return self.samples[:, 13]
 
     def write_csv(self, path: "os.PathLike[str] | str") -> None:
@@ -290,6 +290,41 @@ class LinuxCNCRun:
 
         lines = [CSV_HEADER] + [",".join(repr(float(x)) for x in row) for row in self.samples[:, :10]]
         write_text(output_path(path, "--out"), "\n".join(lines) + "\n")
+
+
+def halrun(script: str, timeout: float = 60.0) -> str:
+    """Run a HAL script with ``halrun -f`` (no motion, no GUI; as the
+    ordinary user LinuxCNC runs as when rps3 runs as root) and return what
+    it printed: the way to exercise the HAL components alone (``loadrt
+    threads``, ``setp``, ``start``, ``show pin``). Raises
+    :class:`LinuxCNCError` if halrun fails or does not finish in ``timeout`` s."""
+    reason = unavailable()
+    if reason:
+        raise LinuxCNCError(f"LinuxCNC is not available: {reason}")
+    user = _user()
+    stage = Path(tempfile.mkdtemp(prefix="rps3-halrun-"))
+    try:
+        os.chmod(stage, 0o755)
+        path = stage / "script.hal"
+        path.write_text(script)
+        os.chmod(path, 0o644)
+        env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV")}
+        env["PATH"] = "/usr/bin:/bin:/usr/sbin:/sbin"
+        cmd = ["halrun", "-f", str(path)]
+        if user is not None:
+            env.update(HOME=user.pw_dir, USER=USER, LOGNAME=USER)
+            cmd = ["runuser", "-u", USER, "--"] + cmd
+        try:
+            proc = subprocess.run(cmd, cwd=stage, env=env, capture_output=True, text=True, timeout=timeout)
+        except subprocess.TimeoutExpired as exc:
+            subprocess.run(cmd[:-2] + ["-U"], env=env, capture_output=True, check=False)
+            raise LinuxCNCError(f"halrun did not finish within {timeout:.0f} s") from exc
+        if proc.returncode != 0:
+            tail = "\n".join((proc.stdout + proc.stderr).splitlines()[-30:])
+            raise LinuxCNCError(f"halrun exited ({proc.returncode}):\n{tail}")
+        return proc.stdout
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
 
 
 def _user() -> Optional[pwd.struct_passwd]:

@@ -1,7 +1,40 @@
+import shutil
+import subprocess
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 import rps3
+
+ROOT = Path(__file__).resolve().parents[2]
+FFI = ROOT / "crates" / "rps3-ffi"
+LIB = ROOT / "target" / "c-host" / "release" / "librps3_ffi.a"
+
+
+@pytest.fixture(scope="session")
+def c_host(tmp_path_factory):
+    """A C host program of the ABI (crates/rps3-ffi/tests/abi_check.c), built
+    against the header and the c-host static library: a function of the
+    lines it is fed to its answer rows (after its ABI check)."""
+    if shutil.which("gcc") is None or shutil.which("cargo") is None:
+        pytest.skip("gcc or cargo not found: the C ABI test needs both")
+    # The same build `make linuxcnc` runs (cargo is incremental: quick when built).
+    subprocess.run(["cargo", "build", "-p", "rps3-ffi", "--release", "--features", "c-host",
+                    "--config", 'profile.release.panic="abort"', "--target-dir", str(ROOT / "target" / "c-host")],
+                   cwd=ROOT, check=True, capture_output=True)
+    exe = tmp_path_factory.mktemp("abi") / "abi_check"
+    subprocess.run(["gcc", "-std=c99", "-O2", "-Wall", "-Werror", f"-I{FFI / 'include'}",
+                    str(FFI / "tests" / "abi_check.c"), str(LIB), "-lm", "-o", str(exe)], check=True)
+
+    def ask(lines):
+        out = subprocess.run([str(exe)], input="\n".join(lines) + "\n", capture_output=True, text=True,
+                             check=True)
+        rows = out.stdout.splitlines()
+        assert rows[0] == "abi-ok"
+        return rows[1:]
+
+    return ask
 
 
 @pytest.fixture(scope="session")

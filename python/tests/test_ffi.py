@@ -3,41 +3,10 @@ compiled against the header and linked with the no_std static library
 agrees with rps3's Python API, reports errors as codes, and its controller
 cycle closes a loop on the leg model."""
 
-import os
-import shutil
-import subprocess
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 import rps3
-
-ROOT = Path(__file__).resolve().parents[2]
-FFI = ROOT / "crates" / "rps3-ffi"
-LIB = ROOT / "target" / "c-host" / "release" / "librps3_ffi.a"
-
-
-@pytest.fixture(scope="module")
-def host(tmp_path_factory):
-    """The C host program, built against the header and the c-host static library."""
-    if shutil.which("gcc") is None or shutil.which("cargo") is None:
-        pytest.skip("gcc or cargo not found: the C ABI test needs both")
-    # The same build `make linuxcnc` runs (cargo is incremental: quick when built).
-    subprocess.run(["cargo", "build", "-p", "rps3-ffi", "--release", "--features", "c-host",
-                    "--config", 'profile.release.panic="abort"', "--target-dir", str(ROOT / "target" / "c-host")],
-                   cwd=ROOT, check=True, capture_output=True)
-    exe = tmp_path_factory.mktemp("abi") / "abi_check"
-    subprocess.run(["gcc", "-std=c99", "-O2", "-Wall", "-Werror", f"-I{FFI / 'include'}",
-                    str(FFI / "tests" / "abi_check.c"), str(LIB), "-lm", "-o", str(exe)], check=True)
-    return exe
-
-
-def ask(host, lines):
-    out = subprocess.run([str(host)], input="\n".join(lines) + "\n", capture_output=True, text=True, check=True)
-    rows = out.stdout.splitlines()
-    assert rows[0] == "abi-ok"
-    return rows[1:]
 
 
 def poses(machine, n=200, seed=7):
@@ -58,11 +27,11 @@ def _inside(machine, q):
 
 
 @pytest.mark.parametrize("model", ["thesis", "exact"])
-def test_c_host_kinematics_agree_with_python(host, model):
+def test_c_host_kinematics_agree_with_python(c_host, model):
     m = rps3.Machine.thesis(model=model)
     q = poses(m)
     code = {"thesis": 0, "exact": 1}[model]
-    rows = ask(host, [f"pose {code} {float(z)!r} {float(a)!r} {float(b)!r}" for z, a, b in q])
+    rows = c_host([f"pose {code} {float(z)!r} {float(a)!r} {float(b)!r}" for z, a, b in q])
     got = np.array([[float(x) for x in r.split()] for r in rows])
     assert np.all(got[:, 0] == 0) and np.all(got[:, 4] == 0) and np.all(got[:, 9] == 0)
     legs = m.inverse_kinematics(q)
@@ -74,8 +43,8 @@ def test_c_host_kinematics_agree_with_python(host, model):
     assert np.max(np.abs(got[:, 10:19].reshape(-1, 3, 3) - j)) < 1e-12
 
 
-def test_c_host_errors_are_codes_not_poses(host):
-    rows = ask(host, [
+def test_c_host_errors_are_codes_not_poses(c_host):
+    rows = c_host([
         "fk 0.25 0.25 0.60 0.278 0 0",     # no pose has these lengths
         "fk 0.27 0.27 0.27 1e-12 0 0",     # a guess in the base plane: singular
         "fk nan 0.27 0.27 0.278 0 0",      # not a number
@@ -88,11 +57,11 @@ def test_c_host_errors_are_codes_not_poses(host):
         assert r.split()[-3:] == ["0", "0", "0"]  # never a pose on error
 
 
-def test_c_host_controller_cycle_closes_the_loop(host):
+def test_c_host_controller_cycle_closes_the_loop(c_host):
     m = rps3.Machine.thesis()
     home = m.home_pose()
     target = home + np.array([1e-3, 0.0, 0.0])
-    row = ask(host, ["cycle"])[0].split()
+    row = c_host(["cycle"])[0].split()
     assert row[:3] == ["1", "1", "0"], row
     legs = np.array([float(x) for x in row[3:]])
     want = m.inverse_kinematics(target)

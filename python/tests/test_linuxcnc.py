@@ -151,8 +151,85 @@ def test_controller_fault_stops_the_machine(program):
     # The feedback wire of leg 1 breaks 1 s into the program: the measured
     # length (0) is outside the stroke, rps3ccpm latches a measurement fault,
     # its fault pin is the joints' amplifier fault, and motion stops.
-    r = linuxcnc.run(program, inject={"after": 1.0, "halcmd": [["unlinkp", "rps3ccpm.joint.0.pos-fb"],
-                                                               ["setp", "rps3ccpm.joint.0.pos-fb", "0"]]})
+    r = linuxcnc.run(program, inject={"after": 1.0, "halcmd": [["unlinkp", "rps3ccpm.0.joint.0.pos-fb"],
+                                                               ["setp", "rps3ccpm.0.joint.0.pos-fb", "0"]]})
     assert r.failure is None
     assert r.machine_on is False
     assert any("amplifier fault" in e.lower() for e in r.errors), r.errors
+
+
+def _pins(text, prefix):
+    """`show pin` rows of instance `prefix` as {pin: value text}."""
+    out = {}
+    for line in text.splitlines():
+        parts = line.split()
+        if len(parts) == 5 and parts[4].startswith(prefix + "."):
+            out[parts[4][len(prefix) + 1:]] = parts[3]
+    return out
+
+
+def _hold_script(period_ns, instances, thread_ns=None):
+    """A HAL script: rps3ccpm with `instances` [(name, law, {param: value},
+    cmd mm, fb mm)] in one thread, enabled on fixed inputs for 0.3 s."""
+    names = ",".join(name for name, *_ in instances)
+    laws = ",".join(law for _, law, *_ in instances)
+    lines = [f"loadrt threads name1=servo period1={thread_ns or period_ns}",
+             f"loadrt rps3ccpm names={names} law={laws} period={period_ns}"]
+    for name, _, params, cmd, fb in instances:
+        lines.append(f"addf {name}.update servo")
+        lines += [f"setp {name}.{k} {v!r}" for k, v in params.items()]
+        for i in range(3):
+            lines += [f"setp {name}.joint.{i}.pos-cmd {cmd[i]!r}", f"setp {name}.joint.{i}.pos-fb {fb[i]!r}"]
+        lines.append(f"setp {name}.enable 1")
+    lines += ["start", "loadusr -w sleep 0.3", "stop"] + [f"show pin {name}" for name, *_ in instances]
+    return "\n".join(lines) + "\n"
+
+
+NO_INTEGRAL = {"ki": 0.0, "kd": 0.0, "contour-ki": 0.0, "precomp-ki": 0.0}
+
+
+def test_two_instances_each_compute_their_own_law_and_gains(c_host):
+    # Two instances, different laws and gains, the same inputs: with no
+    # integral, derivative or precompensation action (which would grow with
+    # the periods run) the commands settle in a few periods to what the
+    # library's own cycle gives for that law and those gains.
+    cmd, fb = (270.1, 270.0, 269.95), (270.0, 270.0, 270.0)
+    left = {"kp": 50.0, "contour-kp": 30.0, "precomp-kv": 0.0, **NO_INTEGRAL}
+    right = {"kp": 60.0, "contour-kp": 0.0, "precomp-kv": 0.0, **NO_INTEGRAL}
+    out = linuxcnc.halrun(_hold_script(1_000_000, [("left", "ccs", left, cmd, fb),
+                                                   ("right", "pid", right, cmd, fb)]))
+    codes = {"pid": 0, "ccs": 1, "ccpm": 2}
+    drives = {}
+    for name, law, params in (("left", "ccs", left), ("right", "pid", right)):
+        pins = _pins(out, name)
+        assert pins["fault"] == "FALSE" and pins["fault-cause"] == "0", pins
+        drives[name] = np.array([float(pins[f"joint.{i}.drive"]) for i in range(3)])
+        # The core's SI gains are the HAL's per-mm gains × 1000; lengths in m.
+        si = [params["kp"] * 1e3, 0.0, 0.0, params["contour-kp"] * 1e3, 0.0, params["precomp-kv"], 0.0]
+        line = " ".join(repr(float(x)) for x in [*si, *(c * 1e-3 for c in cmd), *(f * 1e-3 for f in fb)])
+        row = c_host([f"hold {codes[law]} {line} 300"])[0].split()
+        assert row[:2] == ["0", "0"], row
+        want = np.array([float(x) for x in row[2:]])
+        # `show pin` prints 7 significant digits.
+        assert np.allclose(drives[name], want, rtol=2e-6, atol=1e-9), (name, drives[name], want)
+    assert np.max(np.abs(drives["left"] - drives["right"])) > 1.0
+
+
+def test_an_instance_in_a_thread_of_another_period_faults_and_holds(c_host):
+    legs = (270.0, 270.0, 270.0)
+    out = linuxcnc.halrun(_hold_script(1_000_000, [("a", "ccpm", {}, legs, legs)], thread_ns=2_000_000))
+    pins = _pins(out, "a")
+    assert pins["fault"] == "TRUE" and pins["fault-cause"] == "6", pins
+    assert all(float(pins[f"joint.{i}.drive"]) == 0.0 for i in range(3))
+
+
+@pytest.mark.parametrize("args, message", [
+    ("names=a,b law=ccpm,pid,ccs", "law= gives 3 laws for 2 instances"),
+    ("names=a,b count=2", "count= or names=, not both"),
+    ("count=9", "count must be 1..8"),
+    ("law=lqr", "law must be pid, ccs or ccpm, not 'lqr'"),
+    ("period=0", "period must be"),
+])
+def test_instance_settings_are_refused_at_load_with_the_reason(args, message):
+    with pytest.raises(linuxcnc.LinuxCNCError, match=message):
+        linuxcnc.halrun(f"loadrt rps3ccpm {args}\n")

@@ -41,7 +41,10 @@ def test_module_parameters_read_back_exactly(tmp_path):
     hal = (tmp_path / "cfg" / "machine.hal").read_text()
     kins, ccpm = loadrt_args(hal, "rps3kins"), loadrt_args(hal, "rps3ccpm")
     assert kins["model"] == "exact" and ccpm["law"] == "ccs"
-    assert {k: v for k, v in ccpm.items() if k != "law"} == kins
+    # The controllers are opened at load for the INI's servo period.
+    assert ccpm["period"] == str(linuxcnc.SERVO_PERIOD_NS)
+    assert f"SERVO_PERIOD = {linuxcnc.SERVO_PERIOD_NS}" in (tmp_path / "cfg" / "rps3.ini").read_text()
+    assert {k: v for k, v in ccpm.items() if k not in ("law", "period")} == kins
     base = np.array([float(x) for x in kins["base"].split(",")]).reshape(3, 3)
     assert base[2].tolist() == [-0.13012345678901234, 0.0751, 1e-3]
     # The simulated legs start at the home pose's lengths, and the joints home there.

@@ -3,7 +3,9 @@
  * inverse kinematics, the forward kinematics of those lengths (cold, from
  * the home pose) and the Jacobian, %.17g. Lines "fk l1 l2 l3 gz ga gb"
  * print a forward solve from a given guess; "cycle" runs a short
- * controller sequence and prints its commands. */
+ * controller sequence and prints its commands; "hold law kp ki kd cp ci kv
+ * kvi c1 c2 c3 f1 f2 f3 n" (SI) runs a controller n periods of 1 ms on
+ * fixed joint commands c and feedback f and prints its last commands. */
 #include <stdio.h>
 #include <string.h>
 #include "rps3.h"
@@ -45,6 +47,22 @@ int main(void) {
             for (int r = 0; r < 3; r++)
                 for (int c = 0; c < 3; c++) printf(" %.17g", j.j[r][c]);
             printf("\n");
+        } else if (strcmp(word, "hold") == 0) {
+            rps3_controller_config c = {0, 1e-3, 1000.0, {{0}, {0}, {0}}};
+            rps3_legs cmd, fb;
+            rps3_cycle out = {0};
+            int n, h;
+            if (scanf("%d %lf %lf %lf %lf %lf %lf %lf", &c.law, &c.gains.position[0], &c.gains.position[1],
+                      &c.gains.position[2], &c.gains.contour[0], &c.gains.contour[1],
+                      &c.gains.precompensation[0], &c.gains.precompensation[1]) != 8 ||
+                scanf("%lf %lf %lf %lf %lf %lf %d", &cmd.length[0], &cmd.length[1], &cmd.length[2],
+                      &fb.length[0], &fb.length[1], &fb.length[2], &n) != 7)
+                return 2;
+            h = rps3_controller_open(handles[0], c);
+            printf("%d", rps3_controller_reset(h, fb, cmd));
+            for (int k = 0; k < n; k++) out = rps3_controller_cycle(h, cmd, fb);
+            printf(" %d %.17g %.17g %.17g\n", out.status, out.command[0], out.command[1], out.command[2]);
+            rps3_controller_close(h);
         } else if (strcmp(word, "fk") == 0) {
             rps3_legs l;
             rps3_pose g;

@@ -160,7 +160,7 @@ def main():
             time.sleep(0.05)  # a few periods at rest after the last move
             halcmd("setp", "sampler.0.enable", "0")
         for pin in ("time", "tmax"):
-            name = f"rps3ccpm.update.{pin}"
+            name = f"rps3ccpm.0.update.{pin}"
             result["servo_time"][pin] = int(halcmd("-s", "getp", name).split()[0])
         result["servo_time"]["period_tmax"] = int(halcmd("-s", "getp", "servo-thread.tmax").split()[0])
     except Exception as exc:  # reported to the caller, LinuxCNC shuts down cleanly
