@@ -492,6 +492,75 @@ fn a_joint_fed_law_follows_the_pose_of_its_commands() {
     check::<f32>(1e-6);
 }
 
+/// Fed the planner's pose itself, a joint-fed law runs exactly the law on
+/// that pose and its backward differences (no forward kinematics between),
+/// and lands within forward kinematics' resolution of the same law fed the
+/// joint commands of those poses; a non-finite pose faults it.
+#[test]
+fn a_pose_fed_law_runs_the_law_on_the_poses_differences() {
+    use rps3_core::control::JointFed;
+    use rps3_core::kinematics::KinematicModel;
+    let m = Machine::thesis();
+    let t = ThesisTrajectory::Trajectory2;
+    let dt = 1e-3;
+    let config = || {
+        let mut c = presets::position_config(
+            PositionLaw::Ccpm,
+            presets::position_preset(t, PositionLaw::Ccpm),
+        );
+        c.dt = dt;
+        c
+    };
+    let law = || PositionController::new(ThesisModel, config()).unwrap();
+    let forward = law().config.forward;
+    let mut by_pose = JointFed::new(m, ThesisModel, law(), dt, forward);
+    let mut by_legs = JointFed::new(m, ThesisModel, law(), dt, forward);
+    let mut direct = law();
+    let lag = Vector3::new(1e-6, 2e-5, 1e-5);
+    let legs = |q: &Pose| leg_lengths(&m, q);
+    let start = t.sample(0.0).q;
+    by_pose.reset_pose(&legs(&start), &start).unwrap();
+    by_legs.reset(&legs(&start), &legs(&start)).unwrap();
+    let cold = ForwardOptions {
+        check_stroke: false,
+        ..ForwardOptions::default()
+    };
+    let start_pose = ThesisModel
+        .forward(&m, &legs(&start), &start, &cold)
+        .unwrap()
+        .pose;
+    direct.reset(&m, &start_pose, &legs(&start));
+    let (mut previous, mut rate) = (start, Vector3::zeros());
+    let mut worst: f64 = 0.0;
+    for k in 1..300 {
+        let r = t.sample(f64::from(k) * dt);
+        let measured = legs(&(r.q - lag));
+        let a = by_pose.cycle_pose(&r.q, &measured);
+        assert_eq!(by_pose.reference(), r.q);
+        let qd = (r.q - previous) / dt;
+        let sample = TrajectorySample {
+            q: r.q,
+            qd,
+            qdd: (qd - rate) / dt,
+        };
+        (previous, rate) = (r.q, qd);
+        let b = direct.step(&m, &sample, &Measurement::lengths(measured));
+        assert!(a.fault.is_none() && b.fault.is_none());
+        assert_eq!(a.command, b.command, "cycle {k}");
+        let c = by_legs.cycle(&legs(&r.q), &measured);
+        worst = worst.max((a.command - c.command).amax());
+    }
+    // Forward kinematics resolves the commands' pose to ~1e-14.
+    assert!(
+        worst < 1e-12,
+        "pose-fed and joint-fed commands differ by {worst:e} m"
+    );
+    let nan = Pose::new(f64::NAN, 0.0, 0.0);
+    let faulted = by_pose.cycle_pose(&nan, &legs(&start));
+    assert!(faulted.fault.is_some());
+    assert!(by_pose.reset_pose(&legs(&start), &nan).is_err());
+}
+
 /// A position law's command is a leg displacement, m: open loop on the
 /// identified legs commands the reference's displacement from the start,
 /// and the legs (type 0, DC gain `metres_per_control_unit`) settle on it.

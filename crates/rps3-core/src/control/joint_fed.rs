@@ -9,6 +9,17 @@
 //! it refuses, so that its fault latch and safe stop take over; the
 //! differences are one and two periods late by construction (the price of a
 //! reference known only as positions).
+//!
+//! A host that has the planner's pose itself (LinuxCNC's `axis.L.pos-cmd`,
+//! ahead of the interpolated joint commands) feeds it with
+//! [`JointFed::cycle_pose`]: no forward kinematics, the same differences.
+//! Why backward differences for the rate: the planner publishes positions
+//! only (motion exports no axis velocity outside teleop), a central
+//! difference needs the next period's position (a period of delay on the
+//! whole reference, which is what the pose feed removes), and the backward
+//! difference of a planner's piecewise-polynomial position is its exact mean
+//! rate over the last period — the rate half a period late, where the joint
+//! commands' pose is two periods late in position itself.
 
 use super::{Controller, Measurement, StepOutput};
 use crate::error::Result;
@@ -69,6 +80,11 @@ impl<T: Real, K: KinematicModel<T>, C: Controller<T>> JointFed<C, K, T> {
         &mut self.controller
     }
 
+    /// The control period, s.
+    pub fn period(&self) -> T {
+        self.dt
+    }
+
     /// The reference pose of the last cycle (from the commands).
     pub fn reference(&self) -> Pose<T> {
         self.reference
@@ -97,25 +113,51 @@ impl<T: Real, K: KinematicModel<T>, C: Controller<T>> JointFed<C, K, T> {
         Ok(())
     }
 
+    /// Start at rest with the legs measured at `measured` and the pose
+    /// commanded to `commanded` ([`JointFed::cycle_pose`]'s reset). Errors:
+    /// forward kinematics of the measurement fails, or `commanded` is not finite.
+    pub fn reset_pose(&mut self, measured: &LegLengths<T>, commanded: &Pose<T>) -> Result<()> {
+        crate::error::ensure_finite(commanded, "commanded pose")?;
+        let start = self.cold(measured, commanded)?;
+        self.controller.reset(&self.machine, &start, measured);
+        self.reference = *commanded;
+        self.rate = Vector3::zeros();
+        Ok(())
+    }
+
     /// One cycle: the legs commanded to `commanded`, measured at `measured`.
     pub fn cycle(&mut self, commanded: &LegLengths<T>, measured: &LegLengths<T>) -> StepOutput<T> {
         let solved = self
             .model
             .forward(&self.machine, commanded, &self.reference, &self.forward);
-        let sample = match solved {
-            Ok(s) => {
-                let rate = (s.pose - self.reference) / self.dt;
+        self.step(solved.ok().map(|s| s.pose), measured)
+    }
+
+    /// One cycle fed the commanded pose itself (a planner's world command),
+    /// measured at `measured`: [`JointFed::cycle`] without its forward
+    /// kinematics. A non-finite pose is a reference the servo refuses.
+    pub fn cycle_pose(&mut self, commanded: &Pose<T>, measured: &LegLengths<T>) -> StepOutput<T> {
+        let finite = commanded.iter().all(|x| x.is_finite());
+        self.step(finite.then_some(*commanded), measured)
+    }
+
+    /// The law's step on reference pose `pose` (None: none could be formed)
+    /// with its backward differences.
+    fn step(&mut self, pose: Option<Pose<T>>, measured: &LegLengths<T>) -> StepOutput<T> {
+        let sample = match pose {
+            Some(q) => {
+                let rate = (q - self.reference) / self.dt;
                 let acceleration = (rate - self.rate) / self.dt;
-                self.reference = s.pose;
+                self.reference = q;
                 self.rate = rate;
                 TrajectorySample {
-                    q: s.pose,
+                    q,
                     qd: rate,
                     qdd: acceleration,
                 }
             }
-            // No pose has these commands: a reference the servo refuses.
-            Err(_) => {
+            // No pose: a reference the servo refuses.
+            None => {
                 let nan = T::of(f64::NAN);
                 TrajectorySample {
                     q: Pose::new(nan, nan, nan),

@@ -38,7 +38,10 @@ pub struct PidGains<T: Real = f64> {
     pub max_output: T,
     /// Largest magnitude of the error used (> 0; ∞ for none).
     pub max_error: T,
-    /// Errors with magnitude below this count as zero (≥ 0).
+    /// Errors within this count as zero, errors beyond it count that much
+    /// less (≥ 0): LinuxCNC `pid`'s deadband, continuous at its edge, so
+    /// that an error crossing it gives no step of `k_p·deadband`. Applied
+    /// after the `max_error` clamp, as `pid` does.
     pub deadband: T,
 }
 
@@ -160,10 +163,14 @@ impl<T: Real> IncrementalPid<T> {
         if !(error.is_finite() && velocity.is_finite() && dt.is_finite() && dt > T::zero()) {
             return self.output;
         }
-        let mut e = error.clamp(-gains.max_error, gains.max_error);
-        if e.abs() < gains.deadband {
-            e = T::zero();
-        }
+        let clamped = error.clamp(-gains.max_error, gains.max_error);
+        let e = if clamped > gains.deadband {
+            clamped - gains.deadband
+        } else if clamped < -gains.deadband {
+            clamped + gains.deadband
+        } else {
+            T::zero()
+        };
         let proportional = gains.kp * e;
         let integral = self.integral + gains.ki * e * dt;
         let derivative = gains.kd / dt * (e - self.e1);
@@ -254,13 +261,18 @@ mod tests {
         g.ff1 = 2.0;
         let mut pid = IncrementalPid::new();
         assert_eq!(pid.step(&g, 0.05, 0.0, 0.01), 0.0);
-        assert_eq!(pid.step(&g, 7.0, 0.0, 0.01), 1.0);
-        assert_eq!(pid.step(&g, 7.0, 0.5, 0.01), 2.0);
-        assert_eq!(pid.step(&g, f64::NAN, 0.0, 0.01), 1.0);
+        assert_eq!(pid.step(&g, -0.1, 0.0, 0.01), 0.0);
+        // Clamped to max_error, then the deadband taken off (LinuxCNC pid's order).
+        assert_eq!(pid.step(&g, 7.0, 0.0, 0.01), 0.9);
+        assert_eq!(pid.step(&g, 7.0, 0.5, 0.01), 1.9);
+        assert_eq!(pid.step(&g, f64::NAN, 0.0, 0.01), 0.9);
         pid.enable(false);
         assert_eq!(pid.step(&g, 7.0, 0.0, 0.01), 0.0);
         pid.enable(true);
-        assert_eq!(pid.step(&g, 0.5, 0.0, 0.01), 0.5);
+        assert!((pid.step(&g, -0.5, 0.0, 0.01) + 0.4).abs() < 1e-15);
+        // Continuous at the edge: just past it, just past zero.
+        pid.reset();
+        assert!(pid.step(&g, 0.1 + 1e-9, 0.0, 0.01).abs() < 2e-9);
         assert!(g.is_valid());
         assert!(!PidGains::new(f64::NAN, 0.0, 0.0).is_valid());
     }
