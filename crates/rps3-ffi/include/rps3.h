@@ -13,12 +13,18 @@
  *
  * Link with librps3_ffi.a built by `cargo build -p rps3-ffi --release
  * --features c-host --config 'profile.release.panic="abort"'` (make linuxcnc).
- * Keep in step with crates/rps3-ffi/src; rps3_abi_sizes() lets a host check.
+ * Keep in step with crates/rps3-ffi/src; rps3_abi_version() and
+ * rps3_abi_sizes() let a host check. ABI 2 (from 1): rps3_drive and
+ * rps3_controller_set_drive, rps3_controller_reset_pose and
+ * rps3_controller_cycle_pose, the drive member of rps3_abi_sizes_t (a host
+ * built against ABI 1 must be rebuilt), the RPS3_*_SLOTS pool sizes.
  */
 #ifndef RPS3_H
 #define RPS3_H
 
 #include <stdint.h>
+
+#define RPS3_ABI_VERSION 2
 
 #ifdef __cplusplus
 extern "C" {
@@ -88,7 +94,7 @@ typedef struct {
 typedef struct { int32_t status; double j[3][3]; /* [leg][z, alpha, beta] */ } rps3_jacobian_result;
 
 typedef struct {
-    double position[3];        /* leg PID kp, ki, kd: control units per m */
+    double position[3];        /* leg PID kp, ki, kd: drive mode's unit per m (control units by default) */
     double contour[2];         /* leg contour PI kp, ki (CCS, CCPM) */
     double precompensation[2]; /* CCPM K_v (1/s), K_i (1/s^2) */
 } rps3_gains;
@@ -100,12 +106,31 @@ typedef struct {
     rps3_gains gains;
 } rps3_controller_config;
 
+/* How the command reaches the drive (rps3_controller_set_drive). The gains
+ * and max_command are in the mode's unit per m of leg error: control units
+ * (CONTROL), m (POSITION), m/s (VELOCITY). Command: CONTROL u / (m per
+ * control unit); POSITION l_d + u (planned leg length plus the correction);
+ * VELOCITY FF0 l_d + FF1 dl_d/dt + FF2 d2l_d/dt2 + u (backward differences,
+ * as LinuxCNC's pid). Then scale * command + offset, clamped to +-max_output
+ * (0: none). */
+#define RPS3_OUTPUT_CONTROL 0
+#define RPS3_OUTPUT_POSITION 1
+#define RPS3_OUTPUT_VELOCITY 2
+typedef struct {
+    int32_t mode;          /* RPS3_OUTPUT_* */
+    double feedforward[3]; /* FF0 (1/s), FF1, FF2 (s): velocity mode */
+    double deadband;       /* leg error deadband, m (pid's: beyond it, that much less) */
+    double scale;          /* drive units per m, m/s or control unit */
+    double offset;         /* drive units */
+    double max_output;     /* drive units, 0: no clamp */
+} rps3_drive;
+
 typedef struct {
     int32_t status;         /* RPS3_OK, RPS3_E_FAULT (safe stop), or a call error */
     int32_t fault;          /* RPS3_FAULT_* */
     int32_t saturated;      /* a limit acted this cycle */
     uint32_t fk_iterations; /* of the pose estimate */
-    double command[3];      /* drive commands, control units (finite, clamped) */
+    double command[3];      /* drive commands in the drive's unit (finite, clamped) */
     rps3_pose reference;    /* q_d recovered from the joint commands */
     rps3_pose pose;         /* estimated from the measurement */
     double tracking_error[3]; /* q_d - q_a: m, rad */
@@ -116,11 +141,12 @@ typedef struct {
 typedef struct { int32_t status; rps3_legs legs; } rps3_leg_state;
 
 typedef struct {
-    uint32_t geometry, forward, jacobian, controller_config, cycle, leg_state;
+    uint32_t geometry, forward, jacobian, controller_config, cycle, leg_state, drive;
 } rps3_abi_sizes_t;
 
 /* The library's sizeof of each struct (compare with the host's). */
 rps3_abi_sizes_t rps3_abi_sizes(void);
+uint32_t rps3_abi_version(void); /* RPS3_ABI_VERSION of the library */
 /* A static NUL-terminated message for a status code. */
 const char *rps3_status_message(int32_t status);
 
@@ -143,7 +169,13 @@ rps3_gains rps3_thesis_gains(int32_t law); /* Table 3.1 (trajectory 2), SI */
 int32_t rps3_controller_open(int32_t kinematics, rps3_controller_config config);
 int32_t rps3_controller_reset(int32_t handle, rps3_legs measured, rps3_legs commanded);
 int32_t rps3_controller_set_gains(int32_t handle, rps3_gains gains);
+int32_t rps3_controller_set_drive(int32_t handle, rps3_drive drive);
 rps3_cycle rps3_controller_cycle(int32_t handle, rps3_legs commanded, rps3_legs measured);
+/* Fed the commanded pose itself (a planner's world command, m and rad)
+ * instead of joint commands: no forward kinematics, the rate by backward
+ * difference; a non-finite pose faults the controller (reference). */
+int32_t rps3_controller_reset_pose(int32_t handle, rps3_legs measured, rps3_pose commanded);
+rps3_cycle rps3_controller_cycle_pose(int32_t handle, rps3_pose commanded, rps3_legs measured);
 int32_t rps3_controller_close(int32_t handle);
 
 /* The identified leg model (3.26), three legs, zero-order hold at period. */

@@ -77,6 +77,74 @@ pub struct Rps3ControllerConfig {
     pub gains: Rps3Gains,
 }
 
+/// Output mode: the identified legs' control units (3.26), today's default.
+pub const RPS3_OUTPUT_CONTROL: i32 = 0;
+/// Output mode: each leg's commanded position, m (a position-mode drive:
+/// step/dir through a step generator, a pulse card).
+pub const RPS3_OUTPUT_POSITION: i32 = 1;
+/// Output mode: each leg's commanded velocity, m/s (a velocity-mode drive:
+/// ±10 V through a PWM generator or an analog card).
+pub const RPS3_OUTPUT_VELOCITY: i32 = 2;
+
+/// How the law's command is expressed for the drive
+/// ([`rps3_controller_set_drive`]). The law is the same in every mode; its
+/// gains are in the mode's unit per m of leg error: control units (control),
+/// m (position: dimensionless), m/s (velocity: 1/s).
+///
+/// * control: `u` over the identified legs' m per control unit;
+/// * position: `l_d + u`, the planned leg length (the reference's inverse
+///   kinematics) plus the law's correction — what the thesis's card
+///   received (§4.4);
+/// * velocity: `FF0·l_d + FF1·l̇_d + FF2·l̈_d + u`, the rate and
+///   acceleration backward differences of `l_d` over the period, as
+///   LinuxCNC's `pid` takes them of its command.
+///
+/// Then `scale · command + offset` (the drive's unit: steps, volts), clamped
+/// to `±max_output` (0: no clamp, as `pid`'s `maxoutput`). The law's own
+/// clamp (`max_command`, in the mode's unit) and its anti-windup act before
+/// the feed-forward, so an integrator never winds up on it.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rps3Drive {
+    /// `RPS3_OUTPUT_*`.
+    pub mode: i32,
+    /// `[FF0, FF1, FF2]` (velocity mode; 1/s, 1, s): LinuxCNC `pid`'s.
+    pub feedforward: [f64; 3],
+    /// Leg position error deadband, m, with `pid`'s semantics: errors within
+    /// it count as zero, errors beyond it count that much less.
+    pub deadband: f64,
+    /// Output scale, drive units per (m or m/s; control mode: per control unit).
+    pub scale: f64,
+    /// Output offset, drive units.
+    pub offset: f64,
+    /// Output clamp, drive units (0: none).
+    pub max_output: f64,
+}
+
+impl Rps3Drive {
+    /// Today's output: control units, no feed-forward, no deadband.
+    pub const CONTROL: Self = Self {
+        mode: RPS3_OUTPUT_CONTROL,
+        feedforward: [0.0; 3],
+        deadband: 0.0,
+        scale: 1.0,
+        offset: 0.0,
+        max_output: 0.0,
+    };
+
+    fn is_valid(&self) -> bool {
+        let finite = self.feedforward.iter().all(|x| x.is_finite())
+            && self.scale.is_finite()
+            && self.offset.is_finite();
+        (RPS3_OUTPUT_CONTROL..=RPS3_OUTPUT_VELOCITY).contains(&self.mode)
+            && finite
+            && self.deadband.is_finite()
+            && self.deadband >= 0.0
+            && self.max_output.is_finite()
+            && self.max_output >= 0.0
+    }
+}
+
 /// Result of one [`rps3_controller_cycle`].
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -108,12 +176,19 @@ pub struct Rps3Cycle {
     pub leg_error: [f64; 3],
 }
 
-/// A controller and the reference it recovers from joint commands.
+/// A controller, the reference it recovers from joint commands, and how its
+/// command reaches the drive.
 #[derive(Clone, Copy, Debug)]
 pub struct JointFedController {
     inner: JointFed<PositionController<AnyModel>, AnyModel>,
-    /// The identified legs' m per control unit: the command's conversion.
+    /// The identified legs' m per control unit: the control mode's conversion.
     metres_per_unit: f64,
+    /// The gains and clamp as given (in the drive mode's unit).
+    gains: Rps3Gains,
+    max_command: f64,
+    drive: Rps3Drive,
+    /// The last leg reference and its rate (the feed-forward's differences).
+    reference_legs: Option<(nalgebra::Vector3<f64>, nalgebra::Vector3<f64>)>,
 }
 
 /// Fault cause: none.
@@ -161,20 +236,122 @@ impl JointFedController {
         Ok(Self {
             inner: JointFed::new(machine, model, controller, config.period, forward),
             metres_per_unit,
+            gains: config.gains,
+            max_command: config.max_command,
+            drive: Rps3Drive::CONTROL,
+            reference_legs: None,
         })
+    }
+
+    /// The laws' own unit per unit of the drive mode's: m per control unit
+    /// (control), 1 (position: m; velocity: m/s).
+    fn unit(&self) -> f64 {
+        if self.drive.mode == RPS3_OUTPUT_CONTROL {
+            self.metres_per_unit
+        } else {
+            1.0
+        }
+    }
+
+    /// Gains (in the drive mode's unit) into the law, with the drive's deadband.
+    fn apply_gains(&mut self, gains: Rps3Gains) -> Result<(), i32> {
+        let g = gains.gains();
+        let mut all = gains
+            .position
+            .iter()
+            .chain(&gains.contour)
+            .chain(&gains.precompensation);
+        if !(g.is_valid() && all.all(|x| x.is_finite() && *x >= 0.0)) {
+            return Err(RPS3_E_INVALID);
+        }
+        let mut g = g.with_output_scale(self.unit());
+        g.position.deadband = self.drive.deadband;
+        self.inner.controller_mut().law.gains = g;
+        self.inner.controller_mut().config.max_command = self.max_command * self.unit();
+        self.gains = gains;
+        Ok(())
+    }
+
+    /// Express the command for `drive` from the next cycle on; the gains
+    /// and clamp as given before are now in its unit.
+    pub fn set_drive(&mut self, drive: &Rps3Drive) -> Result<(), i32> {
+        if !drive.is_valid() {
+            return Err(RPS3_E_INVALID);
+        }
+        let before = self.drive;
+        self.drive = *drive;
+        self.apply_gains(self.gains)
+            .inspect_err(|_| self.drive = before)
+    }
+
+    /// The drive's command from the law's `u` (m in the mode's unit) and
+    /// the reference legs `l_d`, m.
+    fn drive_command(
+        &mut self,
+        u: &nalgebra::Vector3<f64>,
+        l_d: &nalgebra::Vector3<f64>,
+    ) -> [f64; 3] {
+        let d = self.drive;
+        let dt = self.inner.period();
+        let (rate, acceleration) = match self.reference_legs {
+            Some((l, r)) => {
+                let rate = (l_d - l) / dt;
+                (rate, (rate - r) / dt)
+            }
+            None => (nalgebra::Vector3::zeros(), nalgebra::Vector3::zeros()),
+        };
+        self.reference_legs = Some((*l_d, rate));
+        let command = match d.mode {
+            RPS3_OUTPUT_POSITION => l_d + u,
+            RPS3_OUTPUT_VELOCITY => {
+                let [ff0, ff1, ff2] = d.feedforward;
+                l_d * ff0 + rate * ff1 + acceleration * ff2 + u
+            }
+            _ => u / self.metres_per_unit,
+        };
+        command
+            .map(|c| {
+                let out = d.scale * c + d.offset;
+                if d.max_output > 0.0 {
+                    out.clamp(-d.max_output, d.max_output)
+                } else {
+                    out
+                }
+            })
+            .into()
     }
 
     /// Start at rest: measured lengths `measured`, commanded `commanded`.
     pub fn reset(&mut self, measured: &Rps3Legs, commanded: &Rps3Legs) -> Result<(), i32> {
+        self.reference_legs = None;
         self.inner
             .reset(&measured.legs(), &commanded.legs())
             .map_err(|e| code(&e))
     }
 
-    /// One cycle.
+    /// Start at rest: measured lengths `measured`, the pose commanded to `commanded`.
+    pub fn reset_pose(&mut self, measured: &Rps3Legs, commanded: &Rps3Pose) -> Result<(), i32> {
+        self.reference_legs = None;
+        self.inner
+            .reset_pose(&measured.legs(), &commanded.pose())
+            .map_err(|e| code(&e))
+    }
+
+    /// One cycle fed joint commands.
     pub fn cycle(&mut self, commanded: &Rps3Legs, measured: &Rps3Legs) -> Rps3Cycle {
         let out = self.inner.cycle(&commanded.legs(), &measured.legs());
+        self.output(&out)
+    }
+
+    /// One cycle fed the commanded pose.
+    pub fn cycle_pose(&mut self, commanded: &Rps3Pose, measured: &Rps3Legs) -> Rps3Cycle {
+        let out = self.inner.cycle_pose(&commanded.pose(), &measured.legs());
+        self.output(&out)
+    }
+
+    fn output(&mut self, out: &rps3_core::control::StepOutput) -> Rps3Cycle {
         let d = out.diagnostics;
+        let command = self.drive_command(&out.command, &d.lengths_reference.to_vector());
         Rps3Cycle {
             status: if out.fault.is_some() {
                 RPS3_E_FAULT
@@ -184,7 +361,7 @@ impl JointFedController {
             fault: out.fault.map_or(0, |f| fault_code(f.cause)),
             saturated: i32::from(out.saturated),
             fk_iterations: d.fk_iterations,
-            command: (out.command / self.metres_per_unit).into(),
+            command,
             reference: Rps3Pose::of(&self.inner.reference()),
             pose: Rps3Pose::of(&d.pose),
             tracking_error: d.error.tracking.into(),
@@ -241,25 +418,42 @@ pub extern "C" fn rps3_controller_reset(
     }
 }
 
+/// Start at rest fed poses ([`rps3_controller_cycle_pose`]): the legs
+/// measured at `measured`, the pose commanded to `commanded` (m, rad).
+#[unsafe(no_mangle)]
+#[allow(unsafe_code)]
+pub extern "C" fn rps3_controller_reset_pose(
+    handle: i32,
+    measured: Rps3Legs,
+    commanded: Rps3Pose,
+) -> i32 {
+    match CONTROLLERS.with(handle, |c| c.reset_pose(&measured, &commanded)) {
+        Ok(Ok(())) => RPS3_OK,
+        Ok(Err(e)) | Err(e) => e,
+    }
+}
+
 /// Change the gains without a reset (bumpless for the proportional terms;
 /// the integrators keep their sums). Errors: non-finite or negative gains.
 #[unsafe(no_mangle)]
 #[allow(unsafe_code)]
 pub extern "C" fn rps3_controller_set_gains(handle: i32, gains: Rps3Gains) -> i32 {
-    let g = gains.gains();
-    let mut all = gains
-        .position
-        .iter()
-        .chain(&gains.contour)
-        .chain(&gains.precompensation);
-    if !(g.is_valid() && all.all(|x| x.is_finite() && *x >= 0.0)) {
-        return RPS3_E_INVALID;
+    match CONTROLLERS.with(handle, |c| c.apply_gains(gains)) {
+        Ok(Ok(())) => RPS3_OK,
+        Ok(Err(e)) | Err(e) => e,
     }
-    // In the laws' own units, as rps3_controller_open converts them.
-    let g = g.with_output_scale(metres_per_control_unit());
-    match CONTROLLERS.with(handle, |c| c.inner.controller_mut().law.gains = g) {
-        Ok(()) => RPS3_OK,
-        Err(e) => e,
+}
+
+/// How the command is expressed for the drive from the next cycle on
+/// ([`Rps3Drive`]; default control units). The gains and clamp given at
+/// open or since are then in the mode's unit (per m of leg error). Errors:
+/// an unknown mode, non-finite numbers, a negative deadband or clamp.
+#[unsafe(no_mangle)]
+#[allow(unsafe_code)]
+pub extern "C" fn rps3_controller_set_drive(handle: i32, drive: Rps3Drive) -> i32 {
+    match CONTROLLERS.with(handle, |c| c.set_drive(&drive)) {
+        Ok(Ok(())) => RPS3_OK,
+        Ok(Err(e)) | Err(e) => e,
     }
 }
 
@@ -273,6 +467,25 @@ pub extern "C" fn rps3_controller_cycle(
 ) -> Rps3Cycle {
     CONTROLLERS
         .with(handle, |c| c.cycle(&commanded, &measured))
+        .unwrap_or_else(|status| Rps3Cycle {
+            status,
+            ..Default::default()
+        })
+}
+
+/// One control cycle fed the commanded pose itself (a planner's world
+/// command, m and rad: no forward kinematics of joint commands, whose
+/// interpolation lags it) and the legs' measured lengths, m. A non-finite
+/// pose faults the controller (cause 3, reference).
+#[unsafe(no_mangle)]
+#[allow(unsafe_code)]
+pub extern "C" fn rps3_controller_cycle_pose(
+    handle: i32,
+    commanded: Rps3Pose,
+    measured: Rps3Legs,
+) -> Rps3Cycle {
+    CONTROLLERS
+        .with(handle, |c| c.cycle_pose(&commanded, &measured))
         .unwrap_or_else(|status| Rps3Cycle {
             status,
             ..Default::default()
@@ -409,5 +622,166 @@ mod tests {
             assert_eq!(rps3_controller_close(h), RPS3_OK);
             assert_eq!(rps3_kinematics_close(k), RPS3_OK);
         }
+    }
+
+    #[test]
+    fn a_controller_fed_poses_follows_them_like_one_fed_their_joint_commands() {
+        let (k, _, h, home) = opened(RPS3_LAW_CCPM);
+        let (_, _, by_pose, _) = opened(RPS3_LAW_CCPM);
+        assert_eq!(
+            rps3_controller_reset_pose(by_pose, legs(&home), Rps3Pose::of(&home)),
+            RPS3_OK
+        );
+        let mut measured = home;
+        for n in 1..=50 {
+            let q = Pose::new(home.z() + 2e-5 * n as f64, 1e-4 * n as f64, 0.0);
+            let a = rps3_controller_cycle(h, legs(&q), legs(&measured));
+            let b = rps3_controller_cycle_pose(by_pose, Rps3Pose::of(&q), legs(&measured));
+            assert_eq!((a.status, b.status), (RPS3_OK, RPS3_OK));
+            assert_eq!(b.reference.pose(), q);
+            for i in 0..3 {
+                assert!((a.command[i] - b.command[i]).abs() < 1e-9, "{a:?} {b:?}");
+            }
+            measured = Pose::new(q.z() - 1e-6, q.alpha(), q.beta());
+        }
+        let nan = Rps3Pose {
+            z: f64::NAN,
+            alpha: 0.0,
+            beta: 0.0,
+        };
+        let out = rps3_controller_cycle_pose(by_pose, nan, legs(&home));
+        assert_eq!(
+            (out.status, out.fault),
+            (RPS3_E_FAULT, RPS3_FAULT_REFERENCE)
+        );
+        assert_eq!(
+            rps3_controller_reset_pose(by_pose, legs(&home), nan),
+            RPS3_E_INVALID
+        );
+        let none = rps3_controller_cycle_pose(99, nan, legs(&home));
+        assert_eq!(none.status, crate::status::RPS3_E_HANDLE);
+        for handle in [h, by_pose] {
+            assert_eq!(rps3_controller_close(handle), RPS3_OK);
+        }
+        assert_eq!(rps3_kinematics_close(k), RPS3_OK);
+    }
+
+    /// A P-only uncoupled law in the drive mode's unit.
+    fn p_only(law_gain: f64) -> Rps3Gains {
+        Rps3Gains {
+            position: [law_gain, 0.0, 0.0],
+            contour: [0.0, 0.0],
+            precompensation: [0.0, 0.0],
+        }
+    }
+
+    #[test]
+    fn a_velocity_drive_gets_the_feedforward_of_the_leg_reference_plus_the_law() {
+        let (k, _, h, home) = opened(RPS3_LAW_PID);
+        let drive = Rps3Drive {
+            mode: RPS3_OUTPUT_VELOCITY,
+            feedforward: [0.5, 1.0, 0.01],
+            deadband: 2e-6,
+            scale: 1e3,
+            offset: 0.25,
+            max_output: 0.0,
+        };
+        assert_eq!(rps3_controller_set_drive(h, drive), RPS3_OK);
+        // 40 (m/s)/m: the gains are now per m of error in m/s.
+        assert_eq!(rps3_controller_set_gains(h, p_only(40.0)), RPS3_OK);
+        let dt = 1e-3;
+        let mut previous: Option<([f64; 3], [f64; 3])> = None;
+        for n in 1..=40 {
+            let q = Pose::new(home.z() + 1e-5 * f64::from(n), 2e-4 * f64::from(n), 0.0);
+            let l_d = legs(&q).length;
+            let fb = legs(&Pose::new(q.z() - 3e-5, q.alpha(), q.beta())).length;
+            let out = rps3_controller_cycle(h, Rps3Legs { length: l_d }, Rps3Legs { length: fb });
+            assert_eq!(out.status, RPS3_OK);
+            for i in 0..3 {
+                let (rate, acc) = match previous {
+                    Some((l, r)) => {
+                        let rate = (l_d[i] - l[i]) / dt;
+                        (rate, (rate - r[i]) / dt)
+                    }
+                    None => (0.0, 0.0),
+                };
+                // pid's deadband on the error, then P; the feed-forward; scale and offset.
+                let e = l_d[i] - fb[i];
+                let e = if e > 2e-6 {
+                    e - 2e-6
+                } else if e < -2e-6 {
+                    e + 2e-6
+                } else {
+                    0.0
+                };
+                let want = 1e3 * (0.5 * l_d[i] + rate + 0.01 * acc + 40.0 * e) + 0.25;
+                assert!(
+                    (out.command[i] - want).abs() < 1e-9 * want.abs().max(1.0),
+                    "{n} {i}: {} {want}",
+                    out.command[i]
+                );
+            }
+            let rate = match previous {
+                Some((l, _)) => core::array::from_fn(|i| (l_d[i] - l[i]) / dt),
+                None => [0.0; 3],
+            };
+            previous = Some((l_d, rate));
+        }
+        // The clamp: max_output in drive units.
+        let clamped = Rps3Drive {
+            max_output: 5.0,
+            ..drive
+        };
+        assert_eq!(rps3_controller_set_drive(h, clamped), RPS3_OK);
+        let out = rps3_controller_cycle(h, legs(&home), legs(&home));
+        assert!(out.command.iter().all(|u| u.abs() <= 5.0));
+        assert_eq!(rps3_controller_close(h), RPS3_OK);
+        assert_eq!(rps3_kinematics_close(k), RPS3_OK);
+    }
+
+    #[test]
+    fn a_position_drive_gets_the_planned_leg_plus_the_correction() {
+        let (k, _, h, home) = opened(RPS3_LAW_PID);
+        let drive = Rps3Drive {
+            mode: RPS3_OUTPUT_POSITION,
+            scale: 1e6, // steps of 1 µm
+            ..Rps3Drive::CONTROL
+        };
+        assert_eq!(rps3_controller_set_drive(h, drive), RPS3_OK);
+        assert_eq!(rps3_controller_set_gains(h, p_only(0.5)), RPS3_OK);
+        let q = Pose::new(home.z() + 1e-4, 0.01, -0.02);
+        let fb = legs(&home);
+        let out = rps3_controller_cycle(h, legs(&q), fb);
+        for i in 0..3 {
+            let l_d = legs(&q).length[i];
+            let want = 1e6 * (l_d + 0.5 * (l_d - fb.length[i]));
+            assert!(
+                (out.command[i] - want).abs() < 1e-6,
+                "{i}: {} {want}",
+                out.command[i]
+            );
+        }
+        // Refused settings leave the drive as it was.
+        for bad in [
+            Rps3Drive { mode: 7, ..drive },
+            Rps3Drive {
+                deadband: -1.0,
+                ..drive
+            },
+            Rps3Drive {
+                max_output: f64::NAN,
+                ..drive
+            },
+            Rps3Drive {
+                feedforward: [f64::INFINITY, 0.0, 0.0],
+                ..drive
+            },
+        ] {
+            assert_eq!(rps3_controller_set_drive(h, bad), RPS3_E_INVALID);
+        }
+        let again = rps3_controller_cycle(h, legs(&q), fb);
+        assert!((again.command[0] - out.command[0]).abs() < 1.0);
+        assert_eq!(rps3_controller_close(h), RPS3_OK);
+        assert_eq!(rps3_kinematics_close(k), RPS3_OK);
     }
 }

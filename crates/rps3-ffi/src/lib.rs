@@ -38,6 +38,18 @@ pub use kinematics::*;
 pub use leg::*;
 pub use status::*;
 
+/// The ABI's version: 2 adds the drive interface ([`Rps3Drive`]), the
+/// pose-fed cycle and the drive member of [`Rps3AbiSizes`].
+pub const RPS3_ABI_VERSION: u32 = 2;
+
+/// The ABI version this library implements ([`RPS3_ABI_VERSION`]): what a
+/// host compares with the header's before anything else.
+#[unsafe(no_mangle)]
+#[allow(unsafe_code)]
+pub extern "C" fn rps3_abi_version() -> u32 {
+    RPS3_ABI_VERSION
+}
+
 /// Sizes of the ABI's structs as this library lays them out: a host compares
 /// them with its own `sizeof` (the header and the library must agree).
 #[repr(C)]
@@ -55,6 +67,8 @@ pub struct Rps3AbiSizes {
     pub cycle: u32,
     /// `sizeof(rps3_leg_state)`.
     pub leg_state: u32,
+    /// `sizeof(rps3_drive)`.
+    pub drive: u32,
 }
 
 /// The sizes of the ABI's structs (see [`Rps3AbiSizes`]).
@@ -69,6 +83,7 @@ pub extern "C" fn rps3_abi_sizes() -> Rps3AbiSizes {
         controller_config: size_of::<Rps3ControllerConfig>() as u32,
         cycle: size_of::<Rps3Cycle>() as u32,
         leg_state: size_of::<Rps3LegState>() as u32,
+        drive: size_of::<Rps3Drive>() as u32,
     }
 }
 
@@ -119,7 +134,7 @@ mod header {
     #[test]
     fn the_headers_numbers_are_the_librarys() {
         use crate::*;
-        let codes: [(&str, i64); 23] = [
+        let codes: [(&str, i64); 27] = [
             ("RPS3_OK", RPS3_OK.into()),
             ("RPS3_E_INVALID", RPS3_E_INVALID.into()),
             ("RPS3_E_LIMIT", RPS3_E_LIMIT.into()),
@@ -146,6 +161,10 @@ mod header {
             ("RPS3_FAULT_REFERENCE", RPS3_FAULT_REFERENCE.into()),
             ("RPS3_FAULT_COMMAND", RPS3_FAULT_COMMAND.into()),
             ("RPS3_FAULT_PLANT", RPS3_FAULT_PLANT.into()),
+            ("RPS3_OUTPUT_CONTROL", RPS3_OUTPUT_CONTROL.into()),
+            ("RPS3_OUTPUT_POSITION", RPS3_OUTPUT_POSITION.into()),
+            ("RPS3_OUTPUT_VELOCITY", RPS3_OUTPUT_VELOCITY.into()),
+            ("RPS3_ABI_VERSION", RPS3_ABI_VERSION.into()),
         ];
         for (name, value) in codes {
             assert_eq!(defined(name), value, "{name}");

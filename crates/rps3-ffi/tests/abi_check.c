@@ -11,8 +11,13 @@
 #include "rps3.h"
 
 static int check_sizes(void) {
-    rps3_abi_sizes_t s = rps3_abi_sizes();
-    if (s.geometry != sizeof(rps3_geometry) || s.forward != sizeof(rps3_forward_result) ||
+    rps3_abi_sizes_t s;
+    if (rps3_abi_version() != RPS3_ABI_VERSION) {
+        printf("abi-mismatch\n");
+        return 1;
+    }
+    s = rps3_abi_sizes();
+    if (s.drive != sizeof(rps3_drive) || s.geometry != sizeof(rps3_geometry) || s.forward != sizeof(rps3_forward_result) ||
         s.jacobian != sizeof(rps3_jacobian_result) ||
         s.controller_config != sizeof(rps3_controller_config) || s.cycle != sizeof(rps3_cycle) ||
         s.leg_state != sizeof(rps3_leg_state)) {
