@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+import rps3
 from rps3 import linuxcnc
 
 
@@ -38,22 +39,33 @@ def main() -> int:
         prog.write_text(subprocess.run([sys.executable, "-m", "rps3", "gcode", "trajectory2"], check=True,
                                        capture_output=True, text=True).stdout)
         rows, timing = [], []
+        machine = rps3.Machine.thesis()
         for law in linuxcnc.CONTROLLERS:
-            r = linuxcnc.run(prog, controller=law)
-            if r.errors or not r.machine_on:
-                print(f"{law}: LinuxCNC errors {r.errors}", file=sys.stderr)
-                return 1
-            clocks = r.controller_clocks[1:]
-            p50, p95, p99 = np.percentile(clocks, [50, 95, 99])
-            us = lambda c: c / mhz  # noqa: E731  clocks / (clocks per µs)
-            timing.append(f"| {law} | {len(clocks)} | {p50:.0f} ({us(p50):.2f} µs) | {p95:.0f} ({us(p95):.2f} µs) "
-                          f"| {p99:.0f} ({us(p99):.2f} µs) | {clocks.max():.0f} ({us(clocks.max()):.1f} µs) |")
-            for fed, interpolated in (("interpolated", True), ("world", False)):
-                c = linuxcnc.compare_with_simulate(r, law, interpolated=interpolated)
+            for reference in linuxcnc.REFERENCES:
+                r = linuxcnc.run(prog, controller=law, reference=reference)
+                if r.errors or not r.machine_on:
+                    print(f"{law}, {reference}: LinuxCNC errors {r.errors}", file=sys.stderr)
+                    return 1
+                clocks = r.controller_clocks[1:]
+                p50, p95, p99 = np.percentile(clocks, [50, 95, 99])
+                us = lambda c: c / mhz  # noqa: E731  clocks / (clocks per µs)
+                timing.append(f"| {law} | {reference} | {len(clocks)} | {p50:.0f} ({us(p50):.2f} µs) "
+                              f"| {p95:.0f} ({us(p95):.2f} µs) | {p99:.0f} ({us(p99):.2f} µs) "
+                              f"| {clocks.max():.0f} ({us(clocks.max()):.1f} µs) |")
+                c = linuxcnc.compare_with_simulate(r, law, interpolated=reference == "joint")
                 lc, ours = c["linuxcnc"], c["rps3"]
                 legs = np.array(lc["leg_iae_mm"]) / np.array(ours["leg_iae_mm"]) - 1
-                rows.append(f"| {law} | {fed} | " + ", ".join(f"{x:.4f}" for x in lc["leg_iae_mm"])
-                            + f" | {lc['tool_contour_mm']:.5f} | {ours['tool_contour_mm']:.5f} "
+                # Both wirings measured against the same path: the planner's world command.
+                s_ = r.samples
+                world = np.column_stack([s_[:, 1] * 1e-3, np.radians(s_[:, 2]), np.radians(s_[:, 3])])
+                true = machine.forward_kinematics(s_[:, 7:10] * 1e-3, check_stroke=False).pose
+                to_world = linuxcnc.contour_metrics(s_[:, 0], world, true, s_[:, 7:10] * 1e-3,
+                                                    s_[:, 7:10] * 1e-3)["tool_contour_mm"]
+                # How far the legs are from the planner's legs at the same instant.
+                following = float(np.mean(np.abs(s_[:, 4:7] - s_[:, 7:10])))
+                rows.append(f"| {law} | {reference} | " + ", ".join(f"{x:.4f}" for x in lc["leg_iae_mm"])
+                            + f" | {following:.4f} | {to_world:.5f} | {lc['tool_contour_mm']:.5f} "
+                            f"| {ours['tool_contour_mm']:.5f} "
                             f"| {np.max(np.abs(legs)):.1e} "
                             f"| {abs(lc['contour_ab_rad'] / ours['contour_ab_rad'] - 1):.1e} |")
     print("## rps3 in LinuxCNC (`benches/linuxcnc.py`)\n")
@@ -61,20 +73,25 @@ def main() -> int:
           "(uspace, POSIX non-realtime on this shared VM) with rps3kins, rps3ccpm and rps3leg at a 1 ms "
           "servo period; gains: Table 3.1 (pid: its leg PID).\n")
     print(f"HAL's run time of `rps3ccpm.0.update` in each servo period (CPU clocks; µs at {mhz:.0f} MHz). One "
-          "period's work: forward kinematics of the joint commands (the reference), its differences, the "
-          "law's cycle (forward kinematics of the feedback, errors, command). Criterion's "
+          "period's work: the reference (*joint*: forward kinematics of the joint commands; *world*: the "
+          "planner's pose itself), its differences, the law's cycle (forward kinematics of the feedback, "
+          "errors, command). Criterion's "
           "`ffi_joint_fed_1khz/ccpm` times the same call hot in cache; here it runs once per millisecond "
           "among motion's functions, with cold caches and no realtime kernel.\n")
-    print("| law | periods | median | p95 | p99 | max |\n|---|---|---|---|---|---|")
+    print("| law | reference | periods | median | p95 | p99 | max |\n|---|---|---|---|---|---|---|")
     print("\n".join(timing))
-    print("\nThe closed loop beside `rps3.simulate` of the same law and leg model, fed the reference LinuxCNC "
-          "produced: *interpolated* — the pose of the joint commands after motion's cubic interpolator, "
-          "what rps3ccpm follows; *world* — LinuxCNC's world commands (2 periods earlier). Leg IAE "
-          "(mm, mean |command − feedback|) of the LinuxCNC run, tool-tip contour error (mm, true distance "
-          "to the reference path 0.1 m below the platform) of both, and the largest relative difference "
-          "of the leg IAEs and of the α+β contour error.\n")
-    print("| law | reference | leg IAE (LinuxCNC) | tool contour LinuxCNC | tool contour rps3 | "
-          "max leg Δ | α+β contour Δ |\n|---|---|---|---|---|---|---|")
+    print("\nThe closed loop with each reference rps3ccpm can follow (`reference=`): *joint* — the joint "
+          "commands after motion's cubic interpolator, their pose two periods behind the planner; *world* — "
+          "the planner's `axis.L.pos-cmd` itself, rate by backward difference. Each run beside "
+          "`rps3.simulate` of the same law and leg model fed that reference as LinuxCNC produced it. Leg IAE "
+          "(mm, mean |command − feedback| against the reference the run followed) of the LinuxCNC run; its "
+          "legs' mean distance from the planner's legs at the same instant (mm, |IK(world) − feedback| over "
+          "the three legs); tool-tip contour error (mm, true distance 0.1 m below the platform) to the "
+          "planner's world path, and to the reference the run followed, of LinuxCNC and rps3; the largest "
+          "relative difference of the leg IAEs and of the α+β contour error.\n")
+    print("| law | reference | leg IAE (LinuxCNC) | legs from the planner | tool contour to the world path | "
+          "tool contour LinuxCNC | tool contour rps3 | max leg Δ | α+β contour Δ |\n"
+          "|---|---|---|---|---|---|---|---|---|")
     print("\n".join(rows))
     return 0
 

@@ -36,6 +36,8 @@ MODULES = ("rps3kins", "rps3ccpm", "rps3leg")
 MODULE_DIR = Path("/usr/lib/linuxcnc/modules")
 CONTROLLERS = ("pid", "ccs", "ccpm")
 MODELS = ("thesis", "exact")
+#: What rps3ccpm follows: the joint commands (after motion's interpolator) or the world command.
+REFERENCES = ("joint", "world")
 #: The user LinuxCNC runs as when rps3 is run as root (it refuses root).
 USER = "rps3cnc"
 #: LinuxCNC's servo period here, ns (1 ms, as in its sample configs).
@@ -183,19 +185,27 @@ HOME_SEQUENCE = 0
 """
 
 
+def _check(controller: str, reference: str) -> None:
+    if controller not in CONTROLLERS:
+        raise ValueError(f"controller must be one of {', '.join(CONTROLLERS)}, not {controller!r}")
+    if reference not in REFERENCES:
+        raise ValueError(f"reference must be one of {', '.join(REFERENCES)}, not {reference!r}")
+
+
 def home_lengths_mm(machine: Machine) -> np.ndarray:
     """Leg lengths at the machine's home pose, mm (the simulated legs start there)."""
     return np.asarray(machine.inverse_kinematics(machine.home_pose(), check=False)) * 1000.0
 
 
 def write_config(directory: "os.PathLike[str] | str", machine: Optional[Machine] = None,
-                 controller: str = "ccpm") -> Path:
+                 controller: str = "ccpm", reference: str = "joint") -> Path:
     """Write the sim configuration for ``machine`` and ``controller`` into
     ``directory``: ``rps3.ini`` and ``machine.hal`` (from the machine
     description), ``rps3.hal``, ``driver.py``, an empty tool table. Returns
-    the INI's path."""
-    if controller not in CONTROLLERS:
-        raise ValueError(f"controller must be one of {', '.join(CONTROLLERS)}, not {controller!r}")
+    the INI's path. ``reference``: what rps3ccpm follows, ``"joint"`` (the
+    joint commands after motion's interpolator) or ``"world"`` (the
+    planner's ``axis.L.pos-cmd``, two periods earlier)."""
+    _check(controller, reference)
     machine = machine or Machine.thesis()
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
@@ -226,7 +236,7 @@ def write_config(directory: "os.PathLike[str] | str", machine: Optional[Machine]
         "# rps3's modules with the machine's numbers (m, rad), written by `rps3 linuxcnc config`\n"
         "# from the machine description file; numbers are repr()s, read back exactly.\n"
         f"loadrt rps3kins {machine_args}\n"
-        f"loadrt rps3ccpm law={controller} period={SERVO_PERIOD_NS} {machine_args}\n"
+        f"loadrt rps3ccpm law={controller} reference={reference} period={SERVO_PERIOD_NS} {machine_args}\n"
         f"loadrt rps3leg start={_numbers(home / 1000.0)}\n")
     source = config_source()
     for name in ("rps3.hal", "driver.py"):
@@ -255,6 +265,15 @@ class LinuxCNCRun:
     servo_time: Dict[str, int] = field(default_factory=dict)
     #: The driver's own failure (a timeout), if any.
     failure: Optional[str] = None
+    #: What rps3ccpm followed: "joint" or "world" (:data:`REFERENCES`).
+    reference: str = "joint"
+
+    @property
+    def followed_legs(self) -> np.ndarray:
+        """The leg lengths rps3ccpm's reference asked for each period, mm:
+        motion's interpolated joint commands (joint-fed) or the inverse
+        kinematics of the world command (world-fed)."""
+        return self.samples[:, 10:13] if self.reference == "joint" else self.samples[:, 4:7]
 
     @property
     def t(self) -> np.ndarray:
@@ -371,7 +390,7 @@ def _read_samples(path: Path, period: float) -> np.ndarray:
 
 
 def _linuxcnc(job: Dict[str, Any], machine: Optional[Machine], controller: str,
-              program: Optional[Path], timeout: float) -> LinuxCNCRun:
+              program: Optional[Path], timeout: float, reference: str = "joint") -> LinuxCNCRun:
     reason = unavailable()
     if reason:
         raise LinuxCNCError(f"LinuxCNC is not available: {reason}")
@@ -379,7 +398,7 @@ def _linuxcnc(job: Dict[str, Any], machine: Optional[Machine], controller: str,
     stage = Path(tempfile.mkdtemp(prefix="rps3-linuxcnc-"))
     try:
         os.chmod(stage, 0o755)
-        write_config(stage, machine, controller)
+        write_config(stage, machine, controller, reference)
         if program is not None:
             shutil.copy(program, stage / "program.ngc")
             job["program"] = str(stage / "program.ngc")
@@ -409,29 +428,29 @@ def _linuxcnc(job: Dict[str, Any], machine: Optional[Machine], controller: str,
         result = json.loads(result_path.read_text())
         samples = _read_samples(stage / "samples.txt", SERVO_PERIOD_NS * 1e-9)
         return LinuxCNCRun(samples=samples, errors=result["errors"], machine_on=result["machine_on"],
-                           poses=result["poses"], servo_time=result["servo_time"], failure=result["failure"])
+                           poses=result["poses"], servo_time=result["servo_time"], failure=result["failure"],
+                           reference=reference)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
 
 
 def run(program: "os.PathLike[str] | str", out: "os.PathLike[str] | str | None" = None,
         controller: str = "ccpm", machine: Optional[Machine] = None, timeout: float = 300.0,
-        inject: Optional[Dict[str, Any]] = None) -> LinuxCNCRun:
+        inject: Optional[Dict[str, Any]] = None, reference: str = "joint") -> LinuxCNCRun:
     """Run G-code ``program`` in the sim configuration headless; with ``out``
     write the servo-period samples there as CSV. Raises :class:`LinuxCNCError`
     when LinuxCNC is missing or the run does not finish; LinuxCNC's own
     errors (a fault, a limit) are in the result's ``errors``. ``inject``
     (tests): ``{"after": s, "halcmd": [[arg, ...], ...]}``, HAL commands run
-    that long into the program."""
-    if controller not in CONTROLLERS:
-        raise ValueError(f"controller must be one of {', '.join(CONTROLLERS)}, not {controller!r}")
+    that long into the program. ``reference``: as :func:`write_config`."""
+    _check(controller, reference)
     path = Path(program)
     if not path.is_file():
         raise FileNotFoundError(f"no such program: {path}")
     job: Dict[str, Any] = {"mode": "program"}
     if inject is not None:
         job["inject"] = {"after": float(inject["after"]), "halcmd": [[str(a) for a in c] for c in inject["halcmd"]]}
-    result = _linuxcnc(job, machine, controller, path, timeout)
+    result = _linuxcnc(job, machine, controller, path, timeout, reference)
     if out is not None:
         result.write_csv(out)
     return result
@@ -529,7 +548,7 @@ def compare_with_simulate(result: LinuxCNCRun, controller: str, machine: Optiona
     # pose_true is the full pose (x, y, z, α, β, γ).
     ours = contour_metrics(s[:n, 0], q_ref[:n], run.pose_true[:n, 2:5], run.lengths_reference[:n],
                            run.lengths_true[:n])
-    theirs = contour_metrics(s[:n, 0], q_ref[:n], q_lc[:n], s[:n, 10:13] * 1e-3, legs_lc[:n])
+    theirs = contour_metrics(s[:n, 0], q_ref[:n], q_lc[:n], result.followed_legs[:n] * 1e-3, legs_lc[:n])
     return {"linuxcnc": theirs, "rps3": ours}
 
 
@@ -544,6 +563,9 @@ def add_arguments(parser: Any) -> None:
         p.add_argument("--controller", choices=CONTROLLERS, default="ccpm")
         p.add_argument("--machine", help="machine description file (default: the thesis machine)")
         p.add_argument("--model", choices=MODELS, default="thesis", help="kinematic model of rps3kins")
+        p.add_argument("--reference", choices=REFERENCES, default="joint",
+                       help="what rps3ccpm follows: joint (motion's interpolated joint commands) or world "
+                            "(the planner's axis.L.pos-cmd, two periods earlier)")
     r.add_argument("--timeout", type=float, default=300.0, help="seconds the program may take")
 
 
@@ -552,9 +574,9 @@ def command(args: Any) -> int:
     machine = (Machine.from_file(args.machine, model=args.model) if args.machine
                else Machine.thesis(model=args.model))
     if args.linuxcnc_command == "config":
-        print(write_config(args.out, machine, args.controller))
+        print(write_config(args.out, machine, args.controller, args.reference))
         return 0
-    result = run(args.program, args.out, args.controller, machine, args.timeout)
+    result = run(args.program, args.out, args.controller, machine, args.timeout, reference=args.reference)
     for e in result.errors:
         print(f"LinuxCNC: {e}", file=sys.stderr)
     if result.failure:

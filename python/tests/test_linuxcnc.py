@@ -115,6 +115,35 @@ def test_closed_loop_in_linuxcnc_matches_rps3_simulate(ccpm_run):
     assert np.all(r.controller_clocks[1:] > 0)
 
 
+def test_fed_the_world_command_the_loop_is_rps3_simulate_fed_it_and_lags_the_planner_less(program, ccpm_run):
+    _, joint = ccpm_run
+    world = linuxcnc.run(program, controller="ccpm", reference="world")
+    assert world.errors == [] and world.machine_on
+    # The same computation as rps3.simulate fed LinuxCNC's world commands.
+    cmp = linuxcnc.compare_with_simulate(world, "ccpm", interpolated=False)
+    lc, ours = cmp["linuxcnc"], cmp["rps3"]
+    np.testing.assert_allclose(lc["leg_iae_mm"], ours["leg_iae_mm"], rtol=1e-6)
+    for key in ("contour_z_mm", "contour_ab_rad", "tool_contour_mm"):
+        assert lc[key] == pytest.approx(ours[key], rel=1e-6), key
+    # Against the planner's own reference at the same instant, the world-fed
+    # legs are the closer ones: the joint-fed loop follows a pose two periods
+    # behind it. Off the path (the contour error) they are alike: a lag
+    # along a smooth path is not a distance from it.
+    m = rps3.Machine.thesis()
+
+    def following_mm(r):
+        return float(np.mean(np.abs(r.samples[:, 4:7] - r.samples[:, 7:10])))
+
+    def to_world_path(r):
+        s = r.samples
+        q = np.column_stack([s[:, 1] * 1e-3, np.radians(s[:, 2]), np.radians(s[:, 3])])
+        true = m.forward_kinematics(s[:, 7:10] * 1e-3, check_stroke=False).pose
+        return linuxcnc.contour_metrics(s[:, 0], q, true, s[:, 7:10] * 1e-3, s[:, 7:10] * 1e-3)["tool_contour_mm"]
+
+    assert following_mm(world) < following_mm(joint)
+    assert to_world_path(world) == pytest.approx(to_world_path(joint), rel=0.05)
+
+
 def test_pid_in_linuxcnc_matches_and_contours_worse_than_ccpm(program, ccpm_run):
     _, ccpm = ccpm_run
     pid = linuxcnc.run(program, controller="pid")
@@ -224,7 +253,10 @@ def test_an_instance_in_a_thread_of_another_period_faults_and_holds(c_host):
 
 
 @pytest.mark.parametrize("args, message", [
-    ("names=a,b law=ccpm,pid,ccs", "law= gives 3 laws for 2 instances"),
+    ("names=a,b law=ccpm,pid,ccs", "law= gives 3 laws, reference= 0 references, output= 0 outputs for 2"),
+    ("count=3 reference=world,joint", "law= gives 0 laws, reference= 2 references, output= 0 outputs for 3"),
+    ("output=torque", "output must be control, position or velocity, not 'torque'"),
+    ("reference=planner", "reference must be joint or world, not 'planner'"),
     ("names=a,b count=2", "count= or names=, not both"),
     ("count=9", "count must be 1..8"),
     ("law=lqr", "law must be pid, ccs or ccpm, not 'lqr'"),
@@ -233,3 +265,96 @@ def test_an_instance_in_a_thread_of_another_period_faults_and_holds(c_host):
 def test_instance_settings_are_refused_at_load_with_the_reason(args, message):
     with pytest.raises(linuxcnc.LinuxCNCError, match=message):
         linuxcnc.halrun(f"loadrt rps3ccpm {args}\n")
+
+
+def _show(text):
+    """Every `show pin`/`show param` row as {name: value text} (a pin on a
+    signal has the signal after its name)."""
+    out = {}
+    for line in text.splitlines():
+        parts = line.split()
+        if len(parts) >= 5 and parts[1] in ("float", "bit", "s32", "u32"):
+            out[parts[4]] = parts[3]
+    return out
+
+
+def _sine_legs(base=(270.0, 272.0, 268.5), amplitude=2.0, hz=0.5):
+    """siggen sines as the three joint commands, mm."""
+    lines = ["loadrt siggen names=c0,c1,c2"]
+    for i, b in enumerate(base):
+        lines += [f"addf c{i}.update servo", f"setp c{i}.offset {b!r}", f"setp c{i}.amplitude {amplitude!r}",
+                  f"setp c{i}.frequency {hz!r}"]
+    return lines
+
+
+def test_velocity_output_is_linuxcnc_pids_output_for_the_same_gains():
+    # rps3ccpm's velocity output with the uncoupled law, P only, against
+    # LinuxCNC's own pid on the same moving commands and the same feedback:
+    # bias-free P with pid's deadband plus FF0, FF1, FF2 of the command, scaled.
+    gains = {"kp": 40.0, "ki": 0.0, "kd": 0.0, "ff0": 0.2, "ff1": 1.0, "ff2": 0.002, "deadband": 0.01}
+    lines = ["loadrt threads name1=servo period1=1000000"] + _sine_legs()
+    lines += ["loadrt rps3ccpm names=v law=pid output=velocity period=1000000", "loadrt pid names=p0,p1,p2",
+              "addf v.update servo"]
+    lines += [f"setp v.{k} {x!r}" for k, x in gains.items()] + ["setp v.output-scale 0.5", "setp v.enable 1"]
+    for i, fb in enumerate((270.4, 271.3, 268.5)):
+        lines += [f"addf p{i}.do-pid-calcs servo", f"net cmd{i} c{i}.sine => v.joint.{i}.pos-cmd p{i}.command",
+                  f"net fb{i} => v.joint.{i}.pos-fb p{i}.feedback", f"sets fb{i} {fb!r}",
+                  f"setp p{i}.Pgain {gains['kp']!r}", f"setp p{i}.FF0 {gains['ff0']!r}",
+                  f"setp p{i}.FF1 {gains['ff1']!r}", f"setp p{i}.FF2 {gains['ff2']!r}",
+                  f"setp p{i}.deadband {gains['deadband']!r}", f"setp p{i}.enable 1"]
+    lines += ["start", "loadusr -w sleep 1.5", "stop", "show pin v.joint", "show pin p"]
+    pins = _show(linuxcnc.halrun("\n".join(lines) + "\n"))
+    ours = np.array([float(pins[f"v.joint.{i}.drive"]) for i in range(3)])
+    theirs = np.array([float(pins[f"p{i}.output"]) for i in range(3)]) * 0.5
+    # pid differences its command in single precision (float prev_cmd): its
+    # FF1 and FF2 terms carry that rounding over the period, and over it squared.
+    ulp = float(np.spacing(np.float32(275.0)))
+    tol = 0.5 * (gains["ff1"] * 2 * ulp / 1e-3 + gains["ff2"] * 4 * ulp / 1e-6) + 1e-5 * np.abs(theirs)
+    assert np.all(np.abs(ours - theirs) <= tol), (ours, theirs, tol)
+    # The P term acted: pid's error (command − feedback) is past the deadband.
+    errors = np.array([float(pins[f"p{i}.error"]) for i in range(3)])
+    assert np.all(np.abs(errors) > 10 * gains["deadband"]), errors
+
+
+def test_position_output_closes_the_loop_through_linuxcncs_stepgen():
+    # rps3ccpm's position output (the planned leg plus the law's correction,
+    # mm) into LinuxCNC's stepgen in position mode at 1 µm a step, its
+    # position feedback back: a position-mode drive chain as a step/dir
+    # servo has it (the step generator in a 20 µs base thread). stepgen
+    # counts from zero at power-up: offset makes its position the leg's
+    # (what homing does on a machine).
+    kp, deadband = 0.5, 0.002
+    base = (270.0, 272.0, 268.5)
+    lines = ["loadrt threads name1=base period1=20000 fp1=0 name2=servo period2=1000000",
+             "loadrt stepgen step_type=0,0,0", "loadrt offset count=3"] + _sine_legs(base)
+    lines += ["loadrt rps3ccpm names=p law=pid output=position period=1000000",
+              "addf stepgen.make-pulses base", "addf stepgen.capture-position servo"]
+    lines += [f"addf offset.{i}.update-feedback servo" for i in range(3)] + ["addf p.update servo"]
+    lines += [f"addf offset.{i}.update-output servo" for i in range(3)] + ["addf stepgen.update-freq servo"]
+    lines += [f"setp p.kp {kp!r}", "setp p.ki 0", "setp p.kd 0", f"setp p.deadband {deadband!r}"]
+    for i in range(3):
+        lines += [f"net cmd{i} c{i}.sine => p.joint.{i}.pos-cmd",
+                  f"net drive{i} p.joint.{i}.drive => offset.{i}.in",
+                  f"net steps{i} offset.{i}.out => stepgen.{i}.position-cmd",
+                  f"net counted{i} stepgen.{i}.position-fb => offset.{i}.fb-in",
+                  f"net fb{i} offset.{i}.fb-out => p.joint.{i}.pos-fb",
+                  f"setp offset.{i}.offset {-base[i]!r}",
+                  f"setp stepgen.{i}.position-scale 1000", f"setp stepgen.{i}.maxvel 50",
+                  f"setp stepgen.{i}.maxaccel 2000", f"setp stepgen.{i}.steplen 1",
+                  f"setp stepgen.{i}.stepspace 1", f"setp stepgen.{i}.enable 1"]
+    lines += ["setp p.enable 1", "start", "loadusr -w sleep 1.5", "stop", "show pin p.", "show pin offset",
+              "show pin c"]
+    pins = _show(linuxcnc.halrun("\n".join(lines) + "\n"))
+    assert pins["p.fault"] == "FALSE", pins
+    cmd = np.array([float(pins[f"c{i}.sine"]) for i in range(3)])
+    fb = np.array([float(pins[f"offset.{i}.fb-out"]) for i in range(3)])
+    drive = np.array([float(pins[f"p.joint.{i}.drive"]) for i in range(3)])
+    # The legs moved (the sines are 2 mm) and follow the moving commands (up
+    # to 6.3 mm/s) within a few periods' travel.
+    assert np.any(np.abs(cmd - np.array(base)) > 0.1)
+    assert np.all(np.abs(fb - cmd) < 0.05), (fb, cmd)
+    # What the drive was sent: the planned leg plus kp × the error beyond
+    # the deadband, to the 7 digits `show pin` prints.
+    e = cmd - fb
+    e = np.where(e > deadband, e - deadband, np.where(e < -deadband, e + deadband, 0.0))
+    assert np.all(np.abs(drive - (cmd + kp * e)) < 2e-4), (drive, cmd + kp * e)

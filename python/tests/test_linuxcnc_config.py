@@ -44,7 +44,8 @@ def test_module_parameters_read_back_exactly(tmp_path):
     # The controllers are opened at load for the INI's servo period.
     assert ccpm["period"] == str(linuxcnc.SERVO_PERIOD_NS)
     assert f"SERVO_PERIOD = {linuxcnc.SERVO_PERIOD_NS}" in (tmp_path / "cfg" / "rps3.ini").read_text()
-    assert {k: v for k, v in ccpm.items() if k not in ("law", "period")} == kins
+    assert ccpm["reference"] == "joint"
+    assert {k: v for k, v in ccpm.items() if k not in ("law", "period", "reference")} == kins
     base = np.array([float(x) for x in kins["base"].split(",")]).reshape(3, 3)
     assert base[2].tolist() == [-0.13012345678901234, 0.0751, 1e-3]
     # The simulated legs start at the home pose's lengths, and the joints home there.

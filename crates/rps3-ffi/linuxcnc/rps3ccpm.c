@@ -1,17 +1,33 @@
 /* rps3ccpm — rps3's contour controller as a realtime HAL component.
  *
  * Each instance closes the loop of one machine's three legs in the servo
- * thread: inputs the joint position commands (joint.N.motor-pos-cmd, mm)
- * and the legs' feedback (mm); outputs the drive commands (the leg model's
- * control units). The law is rps3-core's: pid (uncoupled, Fig. 4.16), ccs
- * (Fig. 3.3) or ccpm (Fig. 3.4). The reference pose is recovered from the
- * joint commands by forward kinematics, its rate by backward difference.
+ * thread: inputs the reference and the legs' feedback (mm); outputs the
+ * drive commands in the drive's unit (output=). The law is rps3-core's:
+ * pid (uncoupled, Fig. 4.16), ccs (Fig. 3.3) or ccpm (Fig. 3.4). The
+ * reference is either the joint commands (joint.N.motor-pos-cmd, mm), whose
+ * pose forward kinematics recovers — two periods behind the planner, after
+ * motion's cubic interpolator — or the planner's world command itself
+ * (axis.L.pos-cmd: z mm, a and b deg); its rate is the backward difference
+ * (motion publishes positions only; see rps3-core's control::joint_fed).
  *
  * Module parameters (as LinuxCNC components take them):
  *   count=N (1..8, default 1: instances rps3ccpm.0 .. rps3ccpm.N-1) or
  *   names=a,b,... (instances named so; not with count);
  *   law=pid|ccs|ccpm, one for every instance or one per instance in order
  *   (default ccpm);
+ *   reference=joint|world, the same way (default joint: the pos-cmd pins of
+ *   the joints; world: the pose-cmd pins);
+ *   output=control|position|velocity, the same way (default control):
+ *     control — the identified leg model's control units (3.26), for rps3leg;
+ *     position — each leg's position, mm: the planned leg length (the
+ *       reference's inverse kinematics) plus the law's correction, for a
+ *       position-mode drive (stepgen in position mode, a pulse card);
+ *     velocity — mm/s: FF0·l + FF1·dl/dt + FF2·d²l/dt² of the planned leg
+ *       length (backward differences, as LinuxCNC's pid) plus the law's
+ *       correction, for a velocity-mode drive (pwmgen, stepgen velocity
+ *       mode, an analog card);
+ *     every mode then output-scale · command + output-offset, clamped to
+ *     ±max-output (0: none);
  *   period=ns, the servo period the controllers are opened for at load
  *   (default 1000000; the realtime function never opens anything: run in
  *   a thread of another period, an instance faults with cause 6);
@@ -20,7 +36,8 @@
  * Function per instance: NAME.update (floating point; after
  *   motion-controller and before the drives in the servo thread).
  * Pins (NAME.*):
- *   joint.N.pos-cmd, joint.N.pos-fb (float in, mm); joint.N.drive (float out);
+ *   joint.N.pos-cmd, joint.N.pos-fb (float in, mm); pose-cmd-z (float in, mm),
+ *   pose-cmd-a, pose-cmd-b (float in, deg); joint.N.drive (float out);
  *   enable (bit in: false holds the drives at 0; a rising edge resets the
  *   controller at rest at the feedback); fault (bit out, latched until
  *   enable falls: wire it to joint.N.amp-fault-in); fault-cause (s32 out,
@@ -29,11 +46,21 @@
  *   configuration: a refused gain set, or a thread period other than period=);
  *   saturated (bit out); fk-iterations (u32 out); contour-error-z (mm),
  *   contour-error-a, contour-error-b (deg), tracking-error-z/a/b (float out).
- * Parameters (RW, per instance; defaults: Table 3.1 for the law):
- *   kp, ki, kd (leg PID), contour-kp, contour-ki (CCS, CCPM): control units
- *   per mm of error (per mm·s, per mm/s), as the thesis prints them: the
- *   core's SI gains (per m) are these × 1000. precomp-kv (1/s), precomp-ki
- *   (1/s²) (CCPM): the same in both. max-command (control units).
+ * Parameters (RW, per instance):
+ *   kp, ki, kd (leg PID), contour-kp, contour-ki (CCS, CCPM), per mm of leg
+ *   error (per mm·s, per mm/s) in the output mode's unit: control — control
+ *   units, as the thesis prints them (defaults: Table 3.1 for the law), the
+ *   core's SI gains (per m) are these × 1000; position — mm of correction
+ *   (dimensionless, the core's SI gains are these), velocity — mm/s (1/s,
+ *   the same), both defaulting to 0 (the planned leg alone: tune them for
+ *   the drive). precomp-kv (1/s), precomp-ki (1/s²) (CCPM): the same in
+ *   every unit. max-command: the law's own clamp, in the mode's unit (mm,
+ *   mm/s or control units), before the feed-forward. ff0 (1/s), ff1, ff2
+ *   (s) (velocity; default 0, 1, 0); deadband (mm, LinuxCNC pid's: errors
+ *   within it count as zero, beyond it that much less; on the leg position
+ *   error, not on the contour terms); output-scale (drive units per mm,
+ *   mm/s or control unit; default 1), output-offset, max-output (drive
+ *   units; default 0, 0).
  *   Changed gains take effect on the next cycle; a refused set (negative,
  *   non-finite) raises fault with cause 6 and the last good set runs on.
  */
@@ -58,19 +85,27 @@ static char *names[MAX_INSTANCES];
 RTAPI_MP_ARRAY_STRING(names, MAX_INSTANCES, "instance names (instead of count)");
 static char *law[MAX_INSTANCES];
 RTAPI_MP_ARRAY_STRING(law, MAX_INSTANCES, "position law pid, ccs or ccpm: one for all or one per instance");
+static char *reference[MAX_INSTANCES];
+RTAPI_MP_ARRAY_STRING(reference, MAX_INSTANCES, "reference joint or world: one for all or one per instance");
+static char *output[MAX_INSTANCES];
+RTAPI_MP_ARRAY_STRING(output, MAX_INSTANCES, "output control, position or velocity: one for all or one per instance");
 static int period = 1000000;
 RTAPI_MP_INT(period, "servo period the controllers are opened for, ns");
 RPS3_MACHINE_PARAMETERS;
 
 struct rps3ccpm {
-    hal_float_t *cmd[3], *fb[3], *drive[3];
+    hal_float_t *cmd[3], *fb[3], *drive[3], *pose_cmd[3];
     hal_bit_t *enable, *fault, *saturated;
     hal_s32_t *fault_cause;
     hal_u32_t *fk_iterations;
     hal_float_t *contour[3], *tracking[3];
     hal_float_t kp, ki, kd, contour_kp, contour_ki, precomp_kv, precomp_ki, max_command;
+    hal_float_t ff[3], deadband, output_scale, output_offset, max_output;
+    int mode;           /* RPS3_OUTPUT_* */
     rps3_gains applied; /* what the controller runs, SI */
+    rps3_drive drive_si; /* the drive interface it runs, SI */
     int was_enabled;
+    int world;          /* fed the pose-cmd pins, not the joints' */
     int controller;     /* opened at load, closed at exit */
 };
 
@@ -83,16 +118,38 @@ static int comp_id = -1, kinematics = -1;
 #define MM 1e-3
 #define PER_MM 1e3
 
+/* The HAL gains per mm in the mode's unit against the core's per m:
+ * control units per mm × 1000; mm per mm and (mm/s) per mm are the core's
+ * m per m and (m/s) per m. */
+static double gain_si(const struct rps3ccpm *self) {
+    return self->mode == RPS3_OUTPUT_CONTROL ? PER_MM : 1.0;
+}
+
 static rps3_gains gains_from_params(const struct rps3ccpm *self) {
     rps3_gains g;
-    g.position[0] = self->kp * PER_MM;
-    g.position[1] = self->ki * PER_MM;
-    g.position[2] = self->kd * PER_MM;
-    g.contour[0] = self->contour_kp * PER_MM;
-    g.contour[1] = self->contour_ki * PER_MM;
+    double k = gain_si(self);
+    g.position[0] = self->kp * k;
+    g.position[1] = self->ki * k;
+    g.position[2] = self->kd * k;
+    g.contour[0] = self->contour_kp * k;
+    g.contour[1] = self->contour_ki * k;
     g.precompensation[0] = self->precomp_kv;
     g.precompensation[1] = self->precomp_ki;
     return g;
+}
+
+/* The drive interface in SI: a drive unit per mm (per mm/s) is 1000 per m (per m/s). */
+static rps3_drive drive_from_params(const struct rps3ccpm *self) {
+    rps3_drive d;
+    int i;
+    memset(&d, 0, sizeof(d)); /* padding too: the struct is compared whole */
+    d.mode = self->mode;
+    for (i = 0; i < 3; i++) d.feedforward[i] = self->ff[i];
+    d.deadband = self->deadband * MM;
+    d.scale = self->mode == RPS3_OUTPUT_CONTROL ? self->output_scale : self->output_scale * PER_MM;
+    d.offset = self->output_offset;
+    d.max_output = self->max_output;
+    return d;
 }
 
 static void hold(struct rps3ccpm *self) {
@@ -108,6 +165,7 @@ static void raise_fault(struct rps3ccpm *self, int cause) {
 static void update(void *arg, long thread_period) {
     struct rps3ccpm *self = arg;
     rps3_legs cmd, fb;
+    rps3_pose pose;
     rps3_cycle out;
     rps3_gains g;
     int i;
@@ -128,10 +186,25 @@ static void update(void *arg, long thread_period) {
         cmd.length[i] = *self->cmd[i] * MM;
         fb.length[i] = *self->fb[i] * MM;
     }
+    pose.z = *self->pose_cmd[0] * MM;
+    pose.alpha = *self->pose_cmd[1] * DEG;
+    pose.beta = *self->pose_cmd[2] * DEG;
     if (!self->was_enabled) {
-        int r = rps3_controller_reset(self->controller, fb, cmd);
+        int r = self->world ? rps3_controller_reset_pose(self->controller, fb, pose)
+                            : rps3_controller_reset(self->controller, fb, cmd);
         self->was_enabled = 1;
         if (r != RPS3_OK) raise_fault(self, RPS3_FAULT_MEASUREMENT);
+    }
+    {
+        rps3_drive d = drive_from_params(self);
+        if (memcmp(&d, &self->drive_si, sizeof(d)) != 0) {
+            if (rps3_controller_set_drive(self->controller, d) == RPS3_OK) {
+                self->drive_si = d;
+                memset(&self->applied, 0xff, sizeof(self->applied)); /* gains again, in the new unit */
+            } else {
+                raise_fault(self, FAULT_CONFIGURATION);
+            }
+        }
     }
     g = gains_from_params(self);
     if (memcmp(&g, &self->applied, sizeof(g)) != 0) {
@@ -141,7 +214,8 @@ static void update(void *arg, long thread_period) {
             raise_fault(self, FAULT_CONFIGURATION);
         }
     }
-    out = rps3_controller_cycle(self->controller, cmd, fb);
+    out = self->world ? rps3_controller_cycle_pose(self->controller, pose, fb)
+                      : rps3_controller_cycle(self->controller, cmd, fb);
     if (out.status != RPS3_OK) {
         /* A cause the controller names, else the call itself failed. */
         raise_fault(self, out.fault > 0 ? out.fault : FAULT_CONFIGURATION);
@@ -165,7 +239,8 @@ static int make_pins(struct rps3ccpm *self, const char *name) {
             hal_pin_float_newf(HAL_IN, &self->fb[i], comp_id, "%s.joint.%d.pos-fb", name, i) < 0 ||
             hal_pin_float_newf(HAL_OUT, &self->drive[i], comp_id, "%s.joint.%d.drive", name, i) < 0 ||
             hal_pin_float_newf(HAL_OUT, &self->contour[i], comp_id, "%s.contour-error-%c", name, axis[i]) < 0 ||
-            hal_pin_float_newf(HAL_OUT, &self->tracking[i], comp_id, "%s.tracking-error-%c", name, axis[i]) < 0)
+            hal_pin_float_newf(HAL_OUT, &self->tracking[i], comp_id, "%s.tracking-error-%c", name, axis[i]) < 0 ||
+            hal_pin_float_newf(HAL_IN, &self->pose_cmd[i], comp_id, "%s.pose-cmd-%c", name, axis[i]) < 0)
             return -1;
     }
     if (hal_pin_bit_newf(HAL_IN, &self->enable, comp_id, "%s.enable", name) < 0 ||
@@ -181,7 +256,14 @@ static int make_pins(struct rps3ccpm *self, const char *name) {
         hal_param_float_newf(HAL_RW, &self->contour_ki, comp_id, "%s.contour-ki", name) < 0 ||
         hal_param_float_newf(HAL_RW, &self->precomp_kv, comp_id, "%s.precomp-kv", name) < 0 ||
         hal_param_float_newf(HAL_RW, &self->precomp_ki, comp_id, "%s.precomp-ki", name) < 0 ||
-        hal_param_float_newf(HAL_RW, &self->max_command, comp_id, "%s.max-command", name) < 0)
+        hal_param_float_newf(HAL_RW, &self->max_command, comp_id, "%s.max-command", name) < 0 ||
+        hal_param_float_newf(HAL_RW, &self->ff[0], comp_id, "%s.ff0", name) < 0 ||
+        hal_param_float_newf(HAL_RW, &self->ff[1], comp_id, "%s.ff1", name) < 0 ||
+        hal_param_float_newf(HAL_RW, &self->ff[2], comp_id, "%s.ff2", name) < 0 ||
+        hal_param_float_newf(HAL_RW, &self->deadband, comp_id, "%s.deadband", name) < 0 ||
+        hal_param_float_newf(HAL_RW, &self->output_scale, comp_id, "%s.output-scale", name) < 0 ||
+        hal_param_float_newf(HAL_RW, &self->output_offset, comp_id, "%s.output-offset", name) < 0 ||
+        hal_param_float_newf(HAL_RW, &self->max_output, comp_id, "%s.max-output", name) < 0)
         return -1;
     return 0;
 }
@@ -195,8 +277,32 @@ static int law_code(const char *text) {
     return -1;
 }
 
+/* 1 for world, 0 for joint (NULL or empty: joint), -1 after a message. */
+static int reference_code(const char *text) {
+    if (!text || !text[0] || strcmp(text, "joint") == 0) return 0;
+    if (strcmp(text, "world") == 0) return 1;
+    rtapi_print_msg(RTAPI_MSG_ERR, "rps3ccpm: reference must be joint or world, not '%s'\n", text);
+    return -1;
+}
+
+/* How many entries an array parameter was given (up to the first empty). */
+static int given(char **values) {
+    int n = 0;
+    while (n < MAX_INSTANCES && values[n] && values[n][0]) n++;
+    return n;
+}
+
+/* The RPS3_OUTPUT_* of `text` (NULL or empty: control), -1 after a message. */
+static int output_code(const char *text) {
+    if (!text || !text[0] || strcmp(text, "control") == 0) return RPS3_OUTPUT_CONTROL;
+    if (strcmp(text, "position") == 0) return RPS3_OUTPUT_POSITION;
+    if (strcmp(text, "velocity") == 0) return RPS3_OUTPUT_VELOCITY;
+    rtapi_print_msg(RTAPI_MSG_ERR, "rps3ccpm: output must be control, position or velocity, not '%s'\n", text);
+    return -1;
+}
+
 /* One instance: its state, pins, parameters, function and controller. */
-static int make_instance(int k, const char *name, int code) {
+static int make_instance(int k, const char *name, int code, int world, int mode) {
     struct rps3ccpm *self = hal_malloc(sizeof(*self));
     rps3_controller_config c;
     rps3_gains d;
@@ -204,17 +310,23 @@ static int make_instance(int k, const char *name, int code) {
     if (!self) return -1;
     memset(self, 0, sizeof(*self));
     self->controller = -1;
+    self->world = world;
+    self->mode = mode;
     instances[k] = self;
     if (make_pins(self, name) < 0) return -1;
-    d = rps3_thesis_gains(code);
-    self->kp = d.position[0] / PER_MM;
-    self->ki = d.position[1] / PER_MM;
-    self->kd = d.position[2] / PER_MM;
-    self->contour_kp = d.contour[0] / PER_MM;
-    self->contour_ki = d.contour[1] / PER_MM;
-    self->precomp_kv = d.precompensation[0];
-    self->precomp_ki = d.precompensation[1];
+    if (mode == RPS3_OUTPUT_CONTROL) {
+        d = rps3_thesis_gains(code);
+        self->kp = d.position[0] / PER_MM;
+        self->ki = d.position[1] / PER_MM;
+        self->kd = d.position[2] / PER_MM;
+        self->contour_kp = d.contour[0] / PER_MM;
+        self->contour_ki = d.contour[1] / PER_MM;
+        self->precomp_kv = d.precompensation[0];
+        self->precomp_ki = d.precompensation[1];
+    }
     self->max_command = 1000.0;
+    self->ff[1] = 1.0;
+    self->output_scale = 1.0;
     c.law = code;
     c.period = period * 1e-9;
     c.max_command = self->max_command;
@@ -226,6 +338,11 @@ static int make_instance(int k, const char *name, int code) {
         return -1;
     }
     self->applied = c.gains;
+    self->drive_si = drive_from_params(self);
+    if (rps3_controller_set_drive(self->controller, self->drive_si) != RPS3_OK) {
+        rtapi_print_msg(RTAPI_MSG_ERR, "rps3ccpm: %s: output settings refused\n", name);
+        return -1;
+    }
     rtapi_snprintf(funct, sizeof(funct), "%s.update", name);
     return hal_export_funct(funct, update, self, 1, 0, comp_id);
 }
@@ -243,10 +360,9 @@ static void close_all(void) {
 }
 
 int rtapi_app_main(void) {
-    int codes[MAX_INSTANCES], laws = 0, k;
+    int codes[MAX_INSTANCES], worlds[MAX_INSTANCES], modes[MAX_INSTANCES], laws, references, outputs, k;
     char generated[HAL_NAME_LEN + 1];
-    int named = 0;
-    while (named < MAX_INSTANCES && names[named] && names[named][0]) named++;
+    int named = given(names);
     if (named && count) {
         rtapi_print_msg(RTAPI_MSG_ERR, "rps3ccpm: give count= or names=, not both\n");
         return -EINVAL;
@@ -260,15 +376,21 @@ int rtapi_app_main(void) {
         rtapi_print_msg(RTAPI_MSG_ERR, "rps3ccpm: period must be 10000..100000000 ns, not %d\n", period);
         return -EINVAL;
     }
-    while (laws < MAX_INSTANCES && law[laws] && law[laws][0]) laws++;
-    if (laws > 1 && laws != instance_count) {
-        rtapi_print_msg(RTAPI_MSG_ERR, "rps3ccpm: law= gives %d laws for %d instances (give one, or one each)\n",
-                        laws, instance_count);
+    laws = given(law);
+    references = given(reference);
+    outputs = given(output);
+    if ((laws > 1 && laws != instance_count) || (references > 1 && references != instance_count) ||
+        (outputs > 1 && outputs != instance_count)) {
+        rtapi_print_msg(RTAPI_MSG_ERR,
+                        "rps3ccpm: law= gives %d laws, reference= %d references, output= %d outputs for %d "
+                        "instances (give one, or one each)\n", laws, references, outputs, instance_count);
         return -EINVAL;
     }
     for (k = 0; k < instance_count; k++) {
         codes[k] = law_code(laws > 1 ? law[k] : law[0]);
-        if (codes[k] < 0) return -EINVAL;
+        worlds[k] = reference_code(references > 1 ? reference[k] : reference[0]);
+        modes[k] = output_code(outputs > 1 ? output[k] : output[0]);
+        if (codes[k] < 0 || worlds[k] < 0 || modes[k] < 0) return -EINVAL;
     }
     kinematics = rps3_open_machine("rps3ccpm", model, base, platform, stroke, workspace);
     if (kinematics < 0) return -EINVAL;
@@ -280,7 +402,7 @@ int rtapi_app_main(void) {
             rtapi_snprintf(generated, sizeof(generated), "rps3ccpm.%d", k);
             name = generated;
         }
-        if (make_instance(k, name, codes[k]) < 0) goto fail;
+        if (make_instance(k, name, codes[k], worlds[k], modes[k]) < 0) goto fail;
     }
     hal_ready(comp_id);
     return 0;
