@@ -358,3 +358,19 @@ def test_position_output_closes_the_loop_through_linuxcncs_stepgen():
     e = cmd - fb
     e = np.where(e > deadband, e - deadband, np.where(e < -deadband, e + deadband, 0.0))
     assert np.all(np.abs(drive - (cmd + kp * e)) < 2e-4), (drive, cmd + kp * e)
+
+
+@pytest.mark.parametrize("name", ["mesa-7i76e-stepgen.hal", "mesa-7i77-analog.hal"])
+def test_hardware_examples_name_only_what_rps3ccpm_has(name):
+    # The hardware wiring examples are not run (no board here), but every
+    # rps3ccpm pin, parameter and function they name must exist for the
+    # module settings they load it with.
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[2] / "examples" / "linuxcnc" / "hardware" / name).read_text()
+    load = next(line for line in text.splitlines() if line.startswith("loadrt rps3ccpm "))
+    named = set(re.findall(r"\brps3ccpm\.0\.[a-z0-9.-]*[a-z0-9]", text))
+    out = linuxcnc.halrun(f"{load}\nshow pin rps3ccpm\nshow param rps3ccpm\nshow funct rps3ccpm\n")
+    have = set(_show(out)) | {line.split()[-1] for line in out.splitlines() if line.strip().endswith(".update")}
+    assert named and named <= have, sorted(named - have)
