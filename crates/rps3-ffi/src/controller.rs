@@ -16,7 +16,9 @@ use crate::pool::Pool;
 use crate::status::{code, RPS3_E_FAULT, RPS3_E_INVALID, RPS3_OK};
 use rps3_core::control::fault::FaultCause;
 use rps3_core::control::pid::PidGains;
-use rps3_core::control::{ContourGains, JointFed, PositionController, PositionLaw};
+use rps3_core::control::{
+    ContourGains, DriveMode, DriveOutput, DriveSettings, JointFed, PositionController, PositionLaw,
+};
 use rps3_core::kinematics::exact::AnyModel;
 use rps3_sim::actuator::metres_per_control_unit;
 use rps3_sim::presets;
@@ -87,22 +89,12 @@ pub const RPS3_OUTPUT_POSITION: i32 = 1;
 pub const RPS3_OUTPUT_VELOCITY: i32 = 2;
 
 /// How the law's command is expressed for the drive
-/// ([`rps3_controller_set_drive`]). The law is the same in every mode; its
-/// gains are in the mode's unit per m of leg error: control units (control),
-/// m (position: dimensionless), m/s (velocity: 1/s).
-///
-/// * control: `u` over the identified legs' m per control unit;
-/// * position: `l_d + u`, the planned leg length (the reference's inverse
-///   kinematics) plus the law's correction — what the thesis's card
-///   received (§4.4);
-/// * velocity: `FF0·l_d + FF1·l̇_d + FF2·l̈_d + u`, the rate and
-///   acceleration backward differences of `l_d` over the period, as
-///   LinuxCNC's `pid` takes them of its command.
-///
-/// Then `scale · command + offset` (the drive's unit: steps, volts), clamped
-/// to `±max_output` (0: no clamp, as `pid`'s `maxoutput`). The law's own
-/// clamp (`max_command`, in the mode's unit) and its anti-windup act before
-/// the feed-forward, so an integrator never winds up on it.
+/// ([`rps3_controller_set_drive`]): the core's drive interface
+/// ([`rps3_core::control::drive`]) with control units for its displacement
+/// (`u` over the identified legs' m per control unit), and `pid`'s deadband
+/// on the leg error. The law is the same in every mode; its gains and clamp
+/// are in the mode's unit per m of leg error: control units (control), m
+/// (position: dimensionless), m/s (velocity: 1/s).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rps3Drive {
@@ -132,16 +124,28 @@ impl Rps3Drive {
         max_output: 0.0,
     };
 
+    /// The core's drive settings: control units are a displacement over
+    /// the identified legs' m per control unit.
+    fn settings(&self, metres_per_unit: f64) -> DriveSettings {
+        let (mode, scale) = match self.mode {
+            RPS3_OUTPUT_POSITION => (DriveMode::Position, self.scale),
+            RPS3_OUTPUT_VELOCITY => (DriveMode::Velocity, self.scale),
+            _ => (DriveMode::Displacement, self.scale / metres_per_unit),
+        };
+        DriveSettings {
+            mode,
+            feedforward: self.feedforward,
+            scale,
+            offset: self.offset,
+            max_output: self.max_output,
+        }
+    }
+
     fn is_valid(&self) -> bool {
-        let finite = self.feedforward.iter().all(|x| x.is_finite())
-            && self.scale.is_finite()
-            && self.offset.is_finite();
         (RPS3_OUTPUT_CONTROL..=RPS3_OUTPUT_VELOCITY).contains(&self.mode)
-            && finite
             && self.deadband.is_finite()
             && self.deadband >= 0.0
-            && self.max_output.is_finite()
-            && self.max_output >= 0.0
+            && self.settings(1.0).is_valid()
     }
 }
 
@@ -187,8 +191,8 @@ pub struct JointFedController {
     gains: Rps3Gains,
     max_command: f64,
     drive: Rps3Drive,
-    /// The last leg reference and its rate (the feed-forward's differences).
-    reference_legs: Option<(nalgebra::Vector3<f64>, nalgebra::Vector3<f64>)>,
+    /// The core's drive interface for it (SI).
+    output: DriveOutput,
 }
 
 /// Fault cause: none.
@@ -239,7 +243,7 @@ impl JointFedController {
             gains: config.gains,
             max_command: config.max_command,
             drive: Rps3Drive::CONTROL,
-            reference_legs: None,
+            output: DriveOutput::new(Rps3Drive::CONTROL.settings(metres_per_unit)),
         })
     }
 
@@ -281,49 +285,14 @@ impl JointFedController {
         let before = self.drive;
         self.drive = *drive;
         self.apply_gains(self.gains)
-            .inspect_err(|_| self.drive = before)
-    }
-
-    /// The drive's command from the law's `u` (m in the mode's unit) and
-    /// the reference legs `l_d`, m.
-    fn drive_command(
-        &mut self,
-        u: &nalgebra::Vector3<f64>,
-        l_d: &nalgebra::Vector3<f64>,
-    ) -> [f64; 3] {
-        let d = self.drive;
-        let dt = self.inner.period();
-        let (rate, acceleration) = match self.reference_legs {
-            Some((l, r)) => {
-                let rate = (l_d - l) / dt;
-                (rate, (rate - r) / dt)
-            }
-            None => (nalgebra::Vector3::zeros(), nalgebra::Vector3::zeros()),
-        };
-        self.reference_legs = Some((*l_d, rate));
-        let command = match d.mode {
-            RPS3_OUTPUT_POSITION => l_d + u,
-            RPS3_OUTPUT_VELOCITY => {
-                let [ff0, ff1, ff2] = d.feedforward;
-                l_d * ff0 + rate * ff1 + acceleration * ff2 + u
-            }
-            _ => u / self.metres_per_unit,
-        };
-        command
-            .map(|c| {
-                let out = d.scale * c + d.offset;
-                if d.max_output > 0.0 {
-                    out.clamp(-d.max_output, d.max_output)
-                } else {
-                    out
-                }
-            })
-            .into()
+            .inspect_err(|_| self.drive = before)?;
+        self.output.settings = drive.settings(self.metres_per_unit);
+        Ok(())
     }
 
     /// Start at rest: measured lengths `measured`, commanded `commanded`.
     pub fn reset(&mut self, measured: &Rps3Legs, commanded: &Rps3Legs) -> Result<(), i32> {
-        self.reference_legs = None;
+        self.output.reset();
         self.inner
             .reset(&measured.legs(), &commanded.legs())
             .map_err(|e| code(&e))
@@ -331,7 +300,7 @@ impl JointFedController {
 
     /// Start at rest: measured lengths `measured`, the pose commanded to `commanded`.
     pub fn reset_pose(&mut self, measured: &Rps3Legs, commanded: &Rps3Pose) -> Result<(), i32> {
-        self.reference_legs = None;
+        self.output.reset();
         self.inner
             .reset_pose(&measured.legs(), &commanded.pose())
             .map_err(|e| code(&e))
@@ -351,7 +320,11 @@ impl JointFedController {
 
     fn output(&mut self, out: &rps3_core::control::StepOutput) -> Rps3Cycle {
         let d = out.diagnostics;
-        let command = self.drive_command(&out.command, &d.lengths_reference.to_vector());
+        let dt = self.inner.period();
+        let command = self
+            .output
+            .command(&out.command, &d.lengths_reference, dt)
+            .into();
         Rps3Cycle {
             status: if out.fault.is_some() {
                 RPS3_E_FAULT

@@ -12,6 +12,8 @@
 //!   estimator, fault latch, final clamp with anti-windup, safe stop.
 //! * [`estimator`]: the measurement half of every cycle (checks, FK, rates).
 //! * [`joint_fed`]: a law run from joint (leg-length) commands, with its machine.
+//! * [`drive`]: how a position law's command reaches a leg drive
+//!   (displacement, position or velocity).
 //! * [`fault`]: the fault state every controller reports.
 //!
 //! A controller is a small `Copy` struct: configuration plus state. Its
@@ -20,6 +22,7 @@
 //! bounded command.
 
 pub mod contour;
+pub mod drive;
 pub mod estimator;
 pub mod fault;
 pub mod force;
@@ -32,6 +35,7 @@ pub mod servo;
 pub use contour::{
     contour_error, leg_contour_error, ContourDirection, ContourError, ContourOptions,
 };
+pub use drive::{DriveMode, DriveOutput, DriveSettings};
 pub use estimator::reference_lengths;
 pub use fault::{Fault, FaultCause};
 pub use force::{ComputedTorqueController, ForceConfig, ForceGains, ForceLaw};
