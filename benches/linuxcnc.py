@@ -28,6 +28,29 @@ def cpu_mhz() -> float:
     return float("nan")
 
 
+def instance_times(names: list) -> dict:
+    """HAL's run time (CPU clocks) of each rps3ccpm instance's update in one
+    1 ms servo thread, 3000 periods sampled by halsampler: the instances
+    (CCPM, joint-fed) follow the same moving leg commands (siggen sines)
+    on a fixed feedback."""
+    lines = ["loadrt threads name1=servo period1=1000000", "loadrt siggen names=c0,c1,c2",
+             f"loadrt rps3ccpm names={','.join(names)} law=ccpm period=1000000",
+             f"loadrt sampler depth=4096 cfg={'s' * len(names)}"]
+    for i, base in enumerate((270.0, 272.0, 268.5)):
+        lines += [f"addf c{i}.update servo", f"setp c{i}.offset {base!r}", f"setp c{i}.amplitude 2.0",
+                  f"setp c{i}.frequency 0.5"]
+    for k, n in enumerate(names):
+        lines += [f"addf {n}.update servo", f"setp {n}.enable 1", f"net t{k} {n}.update.time => sampler.0.pin.{k}"]
+    for i, fb in enumerate((270.4, 271.3, 268.5)):
+        lines += [f"net cmd{i} c{i}.sine => " + " ".join(f"{n}.joint.{i}.pos-cmd" for n in names),
+                  f"net fb{i} => " + " ".join(f"{n}.joint.{i}.pos-fb" for n in names), f"sets fb{i} {fb!r}"]
+    lines += ["addf sampler.0 servo", "start", "loadusr -w halsampler -n 3000", "stop"]
+    out = linuxcnc.halrun("\n".join(lines) + "\n")
+    rows = [r.split() for r in out.splitlines()]
+    data = np.array([[float(x) for x in r] for r in rows if len(r) == len(names) and all(x.lstrip("-").isdigit() for x in r)])
+    return {n: data[:, k] for k, n in enumerate(names)}
+
+
 def main() -> int:
     reason = linuxcnc.unavailable()
     if reason:
@@ -80,6 +103,15 @@ def main() -> int:
           "among motion's functions, with cold caches and no realtime kernel.\n")
     print("| law | reference | periods | median | p95 | p99 | max |\n|---|---|---|---|---|---|---|")
     print("\n".join(timing))
+    one, two = instance_times(["a"]), instance_times(["a", "b"])
+    print("\nSeveral instances (`names=`) in one servo thread: HAL's run time of each instance's update "
+          "(CPU clocks; µs at the same rate), 3000 periods by halsampler, every instance CCPM following the "
+          "same moving leg commands (siggen sines, 2 mm at 0.5 Hz) on a fixed feedback.\n")
+    print("| instances | instance | median | p99 |\n|---|---|---|---|")
+    for count, times in ((1, one), (2, two)):
+        for n, t in times.items():
+            p50, p99 = np.percentile(t, [50, 99])
+            print(f"| {count} | {n} | {p50:.0f} ({p50 / mhz:.2f} µs) | {p99:.0f} ({p99 / mhz:.2f} µs) |")
     print("\nThe closed loop with each reference rps3ccpm can follow (`reference=`): *joint* — the joint "
           "commands after motion's cubic interpolator, their pose two periods behind the planner; *world* — "
           "the planner's `axis.L.pos-cmd` itself, rate by backward difference. Each run beside "

@@ -198,14 +198,17 @@ def home_lengths_mm(machine: Machine) -> np.ndarray:
 
 
 def write_config(directory: "os.PathLike[str] | str", machine: Optional[Machine] = None,
-                 controller: str = "ccpm", reference: str = "joint") -> Path:
+                 controller: str = "ccpm", reference: str = "joint", ferror: float = FERROR_MM) -> Path:
     """Write the sim configuration for ``machine`` and ``controller`` into
     ``directory``: ``rps3.ini`` and ``machine.hal`` (from the machine
     description), ``rps3.hal``, ``driver.py``, an empty tool table. Returns
     the INI's path. ``reference``: what rps3ccpm follows, ``"joint"`` (the
     joint commands after motion's interpolator) or ``"world"`` (the
-    planner's ``axis.L.pos-cmd``, two periods earlier)."""
+    planner's ``axis.L.pos-cmd``, two periods earlier). ``ferror``: each
+    joint's following-error limit, mm (``FERROR`` and ``MIN_FERROR``)."""
     _check(controller, reference)
+    if not (np.isfinite(ferror) and ferror > 0):
+        raise ValueError(f"ferror must be a positive number of mm, not {ferror!r}")
     machine = machine or Machine.thesis()
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
@@ -217,7 +220,7 @@ def write_config(directory: "os.PathLike[str] | str", machine: Optional[Machine]
     joints = "".join(
         _JOINT.format(i=i, l_min=repr(lim["stroke"][0] * 1e3), l_max=repr(lim["stroke"][1] * 1e3),
                       leg_speed=repr(mot["leg_speed"] * 1e3), leg_accel=repr(mot["leg_acceleration"] * 1e3),
-                      home=repr(float(home[i])), ferror=FERROR_MM)
+                      home=repr(float(home[i])), ferror=repr(float(ferror)))
         for i in range(3))
     # Z in mm, A and B in degrees, from the machine's TOW and pose-rate limits.
     tilt = (float(deg(mot["tilt_speed"])), float(deg(mot["tilt_acceleration"])))
@@ -390,7 +393,8 @@ def _read_samples(path: Path, period: float) -> np.ndarray:
 
 
 def _linuxcnc(job: Dict[str, Any], machine: Optional[Machine], controller: str,
-              program: Optional[Path], timeout: float, reference: str = "joint") -> LinuxCNCRun:
+              program: Optional[Path], timeout: float, reference: str = "joint",
+              ferror: float = FERROR_MM) -> LinuxCNCRun:
     reason = unavailable()
     if reason:
         raise LinuxCNCError(f"LinuxCNC is not available: {reason}")
@@ -398,7 +402,7 @@ def _linuxcnc(job: Dict[str, Any], machine: Optional[Machine], controller: str,
     stage = Path(tempfile.mkdtemp(prefix="rps3-linuxcnc-"))
     try:
         os.chmod(stage, 0o755)
-        write_config(stage, machine, controller, reference)
+        write_config(stage, machine, controller, reference, ferror)
         if program is not None:
             shutil.copy(program, stage / "program.ngc")
             job["program"] = str(stage / "program.ngc")
@@ -436,13 +440,14 @@ def _linuxcnc(job: Dict[str, Any], machine: Optional[Machine], controller: str,
 
 def run(program: "os.PathLike[str] | str", out: "os.PathLike[str] | str | None" = None,
         controller: str = "ccpm", machine: Optional[Machine] = None, timeout: float = 300.0,
-        inject: Optional[Dict[str, Any]] = None, reference: str = "joint") -> LinuxCNCRun:
+        inject: Optional[Dict[str, Any]] = None, reference: str = "joint",
+        ferror: float = FERROR_MM) -> LinuxCNCRun:
     """Run G-code ``program`` in the sim configuration headless; with ``out``
     write the servo-period samples there as CSV. Raises :class:`LinuxCNCError`
     when LinuxCNC is missing or the run does not finish; LinuxCNC's own
     errors (a fault, a limit) are in the result's ``errors``. ``inject``
     (tests): ``{"after": s, "halcmd": [[arg, ...], ...]}``, HAL commands run
-    that long into the program. ``reference``: as :func:`write_config`."""
+    that long into the program. ``reference``, ``ferror``: as :func:`write_config`."""
     _check(controller, reference)
     path = Path(program)
     if not path.is_file():
@@ -450,7 +455,7 @@ def run(program: "os.PathLike[str] | str", out: "os.PathLike[str] | str | None" 
     job: Dict[str, Any] = {"mode": "program"}
     if inject is not None:
         job["inject"] = {"after": float(inject["after"]), "halcmd": [[str(a) for a in c] for c in inject["halcmd"]]}
-    result = _linuxcnc(job, machine, controller, path, timeout, reference)
+    result = _linuxcnc(job, machine, controller, path, timeout, reference, ferror)
     if out is not None:
         result.write_csv(out)
     return result

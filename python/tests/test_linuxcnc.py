@@ -166,6 +166,18 @@ def test_unreachable_move_is_refused_with_linuxcncs_error(tmp_path):
     assert any("Z" in e and "limit" in e for e in r.errors), r.errors
 
 
+def test_a_following_error_past_ferror_stops_the_machine_with_linuxcncs_error(tmp_path):
+    # The closed loop lags its joint commands by tenths of a mm at 10 mm/s
+    # (the legs' IAE above); with FERROR = MIN_FERROR = 0.05 mm LinuxCNC's
+    # own following-error check trips, names the joint and stops the machine.
+    r = linuxcnc.run(_program(tmp_path, "G1 F600 Z290"), ferror=0.05)
+    assert r.failure is None
+    assert any("following error" in e.lower() for e in r.errors), r.errors
+    assert r.machine_on is False
+    with pytest.raises(ValueError, match="ferror must be a positive"):
+        linuxcnc.write_config(tmp_path / "cfg", ferror=0.0)
+
+
 def test_leg_past_its_stroke_is_refused_with_linuxcncs_error(tmp_path):
     # Inside every axis range, but leg 1 would need more than 315 mm.
     m = rps3.Machine.thesis()
