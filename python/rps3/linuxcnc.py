@@ -314,28 +314,41 @@ class LinuxCNCRun:
         write_text(output_path(path, "--out"), "\n".join(lines) + "\n")
 
 
+def _stage(prefix: str) -> Path:
+    """A temporary folder LinuxCNC's user can read, after checking LinuxCNC is here."""
+    reason = unavailable()
+    if reason:
+        raise LinuxCNCError(f"LinuxCNC is not available: {reason}")
+    stage = Path(tempfile.mkdtemp(prefix=prefix))
+    os.chmod(stage, 0o755)
+    return stage
+
+
+def _as_linuxcnc(cmd: List[str]) -> "tuple[List[str], Dict[str, str]]":
+    """``cmd`` and its environment as LinuxCNC runs here: Debian's Python
+    (its ``linuxcnc`` module), not ours, and as the ordinary user when rps3
+    runs as root (LinuxCNC refuses root)."""
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV")}
+    env["PATH"] = "/usr/bin:/bin:/usr/sbin:/sbin"
+    user = _user()
+    if user is not None:
+        env.update(HOME=user.pw_dir, USER=USER, LOGNAME=USER)
+        cmd = ["runuser", "-u", USER, "--"] + cmd
+    return cmd, env
+
+
 def halrun(script: str, timeout: float = 60.0) -> str:
     """Run a HAL script with ``halrun -f`` (no motion, no GUI; as the
     ordinary user LinuxCNC runs as when rps3 runs as root) and return what
     it printed: the way to exercise the HAL components alone (``loadrt
     threads``, ``setp``, ``start``, ``show pin``). Raises
     :class:`LinuxCNCError` if halrun fails or does not finish in ``timeout`` s."""
-    reason = unavailable()
-    if reason:
-        raise LinuxCNCError(f"LinuxCNC is not available: {reason}")
-    user = _user()
-    stage = Path(tempfile.mkdtemp(prefix="rps3-halrun-"))
+    stage = _stage("rps3-halrun-")
     try:
-        os.chmod(stage, 0o755)
         path = stage / "script.hal"
         path.write_text(script)
         os.chmod(path, 0o644)
-        env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV")}
-        env["PATH"] = "/usr/bin:/bin:/usr/sbin:/sbin"
-        cmd = ["halrun", "-f", str(path)]
-        if user is not None:
-            env.update(HOME=user.pw_dir, USER=USER, LOGNAME=USER)
-            cmd = ["runuser", "-u", USER, "--"] + cmd
+        cmd, env = _as_linuxcnc(["halrun", "-f", str(path)])
         try:
             proc = subprocess.run(cmd, cwd=stage, env=env, capture_output=True, text=True, timeout=timeout)
         except subprocess.TimeoutExpired as exc:
@@ -395,30 +408,19 @@ def _read_samples(path: Path, period: float) -> np.ndarray:
 def _linuxcnc(job: Dict[str, Any], machine: Optional[Machine], controller: str,
               program: Optional[Path], timeout: float, reference: str = "joint",
               ferror: float = FERROR_MM) -> LinuxCNCRun:
-    reason = unavailable()
-    if reason:
-        raise LinuxCNCError(f"LinuxCNC is not available: {reason}")
-    user = _user()
-    stage = Path(tempfile.mkdtemp(prefix="rps3-linuxcnc-"))
+    stage = _stage("rps3-linuxcnc-")
     try:
-        os.chmod(stage, 0o755)
+        user = _user()
         write_config(stage, machine, controller, reference, ferror)
         if program is not None:
             shutil.copy(program, stage / "program.ngc")
             job["program"] = str(stage / "program.ngc")
         job.update(samples=str(stage / "samples.txt"), result=str(stage / "result.json"), timeout=timeout)
         (stage / "job.json").write_text(json.dumps(job))
-        env = dict(os.environ)
-        # LinuxCNC's own Python (for the linuxcnc module) is Debian's, not ours.
-        for key in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV"):
-            env.pop(key, None)
-        env["PATH"] = "/usr/bin:/bin:/usr/sbin:/sbin"
-        cmd = ["linuxcnc", str(stage / "rps3.ini")]
         if user is not None:
             for p in [stage, *stage.iterdir()]:
                 os.chown(p, user.pw_uid, user.pw_gid)
-            env.update(HOME=user.pw_dir, USER=USER, LOGNAME=USER)
-            cmd = ["runuser", "-u", USER, "--"] + cmd
+        cmd, env = _as_linuxcnc(["linuxcnc", str(stage / "rps3.ini")])
         try:
             proc = subprocess.run(cmd, cwd=stage, env=env, capture_output=True, text=True,
                                   timeout=timeout + 60)

@@ -421,6 +421,17 @@ fn saturated_flags_every_clamped_cycle() {
         .all(|r| r.saturated == (r.command.amax() >= limit)));
 }
 
+/// CCPM with trajectory 2's table on the identified legs, at period `dt`.
+fn trajectory2_ccpm(dt: f64) -> rps3_core::control::PositionConfig {
+    let t = ThesisTrajectory::Trajectory2;
+    let mut c = presets::position_config(
+        PositionLaw::Ccpm,
+        presets::position_preset(t, PositionLaw::Ccpm),
+    );
+    c.dt = dt;
+    c
+}
+
 /// Fed the leg lengths of a trajectory as joint commands, the adapter's
 /// reference is the trajectory's pose (forward kinematics inverts the
 /// commands' inverse kinematics) and its rate the backward difference of it,
@@ -438,14 +449,7 @@ fn a_joint_fed_law_follows_the_pose_of_its_commands() {
         let machine: Machine<T> = m64.cast();
         let t = ThesisTrajectory::Trajectory2;
         let dt = 1e-3;
-        let config = || {
-            let mut c = presets::position_config(
-                PositionLaw::Ccpm,
-                presets::position_preset(t, PositionLaw::Ccpm),
-            );
-            c.dt = dt;
-            c.cast::<T>()
-        };
+        let config = || trajectory2_ccpm(dt).cast::<T>();
         let law = PositionController::new(ThesisModel, config()).unwrap();
         let forward = law.config.forward;
         let mut fed = JointFed::new(machine, ThesisModel, law, T::of(dt), forward);
@@ -503,15 +507,7 @@ fn a_pose_fed_law_runs_the_law_on_the_poses_differences() {
     let m = Machine::thesis();
     let t = ThesisTrajectory::Trajectory2;
     let dt = 1e-3;
-    let config = || {
-        let mut c = presets::position_config(
-            PositionLaw::Ccpm,
-            presets::position_preset(t, PositionLaw::Ccpm),
-        );
-        c.dt = dt;
-        c
-    };
-    let law = || PositionController::new(ThesisModel, config()).unwrap();
+    let law = || PositionController::new(ThesisModel, trajectory2_ccpm(dt)).unwrap();
     let forward = law().config.forward;
     let mut by_pose = JointFed::new(m, ThesisModel, law(), dt, forward);
     let mut by_legs = JointFed::new(m, ThesisModel, law(), dt, forward);
