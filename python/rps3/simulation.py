@@ -214,6 +214,10 @@ def simulate(
 
     Options: ``quantization`` (m, e.g. 1e-6 for the optical scale),
     ``noise_std`` (m), ``seed``, ``read_period`` (s, a multiple of ``dt``),
+    ``plant`` (position laws: 'arx', the identified legs, default; 'rig', the
+    machine's identified drive chain, commands in pulses; 'velocity', its
+    velocity-mode drives fed the planned leg rate plus the law's
+    correction, commands in m/s and gains per m of leg error in m/s),
     ``delay`` (whole periods), ``update_period`` (s, a multiple of ``dt``:
     the actuator holds each command that long), ``fk_tolerance``,
     ``fk_max_iterations`` (servo default 8; reaching it is a fault),

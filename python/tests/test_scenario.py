@@ -52,9 +52,11 @@ def test_the_safe_stop_is_recorded_after_a_fault():
 
 def test_machine_file_round_trip(tmp_path):
     m = rps3.Machine.from_file(rps3.THESIS_MACHINE_FILE)
-    # The shipped file is the thesis machine plus its identified rig drives.
+    # The shipped file is the thesis machine plus its identified rig drives
+    # and velocity-mode drives.
     assert m.rig is not None and rps3.Machine.thesis().rig is None
-    assert m.parameters() == {**rps3.Machine.thesis().parameters(), "rig": m.parameters()["rig"]}
+    assert m.parameters() == {**rps3.Machine.thesis().parameters(), "rig": m.parameters()["rig"],
+                              "velocity_drive": m.parameters()["velocity_drive"]}
     other = rps3.Machine(platform_mass=2.5, stroke=(0.24, 0.32))
     p = tmp_path / "other.toml"
     other.to_file(p)

@@ -126,7 +126,9 @@ def test_a_machine_gains_and_loses_its_drive_chain_by_the_file_s_names():
     with pytest.raises(rps3.ArgumentError, match=r"\[rig\]"):
         rps3.simulate("trajectory2", "ccpm", machine=bare, plant="rig")
     rigged = bare.with_rig(shipped.rig)
-    assert rigged == shipped and rigged.rig == shipped.rig
+    # The shipped file's machine, but for its velocity drives.
+    assert rigged.rig == shipped.rig
+    assert rigged.parameters() == {**shipped.parameters(), "velocity_drive": None}
     _same_runs(rps3.simulate("trajectory2", "ccs", machine=rigged, plant="rig"),
                rps3.simulate("trajectory2", "ccs", machine=shipped, plant="rig"))
     slow = shipped.with_rig({"command_period": 0.2})

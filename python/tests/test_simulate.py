@@ -120,3 +120,29 @@ def test_an_f32_controller_runs_inside_the_f64_plant(controller):
     assert abs(b - a) <= max(0.02 * a, 4 * ulp)
     with pytest.raises(rps3.Rps3Error, match="precision"):
         rps3.simulate("trajectory2", "ccpm", precision="f16")
+
+
+def test_velocity_drives_fed_the_planned_rate_lag_it_by_their_time_constant():
+    # plant='velocity': the law's command goes to first-order velocity loops
+    # (the machine file's [velocity_drive]) with the planned leg rate fed
+    # forward. With no feedback gain each leg follows that rate through its
+    # loop, so on a smooth path it lags the plan by (tau + T) times the leg
+    # speed: tau, a first-order loop's lag on a ramp; T, the feed-forward is
+    # the last period's mean rate (a backward difference), held over the next.
+    m = rps3.Machine.from_file(rps3.machine.THESIS_MACHINE_FILE)
+    tau = np.array(m.parameters()["velocity_drive"]["time_constant"])
+    r = rps3.simulate("trajectory2", "pid", gains={"kp": 0.0, "ki": 0.0, "kd": 0.0}, dt=1e-3,
+                      plant="velocity", machine=m)
+    lag = r.lengths_reference - r.lengths_true
+    rate = np.gradient(r.lengths_reference, 1e-3, axis=0)
+    mid = slice(2000, 5000)  # on the circle, away from the start's transient
+    predicted = (tau + 1e-3) * rate[mid]
+    assert np.median(np.abs(predicted)) > 1e-5  # the legs move: the lag is there to see
+    # An open-loop drift accumulates (no feedback): compare the lag's changes.
+    d_lag, d_pred = np.diff(lag[mid], axis=0), np.diff(predicted, axis=0)
+    assert np.max(np.abs(d_lag - d_pred)) < 0.02 * np.max(np.abs(d_pred))
+    # tau alone would leave a sixth of the lag unexplained.
+    assert np.max(np.abs(d_lag - np.diff(tau * rate[mid], axis=0))) > 0.1 * np.max(np.abs(d_pred))
+    # Without the drives' parameters the plant is refused, by name.
+    with pytest.raises(rps3.Rps3Error, match="velocity_drive"):
+        rps3.simulate("trajectory2", "pid", dt=1e-3, plant="velocity")

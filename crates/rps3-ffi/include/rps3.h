@@ -16,7 +16,8 @@
  * Keep in step with crates/rps3-ffi/src; rps3_abi_version() and
  * rps3_abi_sizes() let a host check. ABI 2 (from 1): rps3_drive and
  * rps3_controller_set_drive, rps3_controller_reset_pose and
- * rps3_controller_cycle_pose, the drive member of rps3_abi_sizes_t (a host
+ * rps3_controller_cycle_pose, rps3_velocity_legs_open, the drive member of
+ * rps3_abi_sizes_t (a host
  * built against ABI 1 must be rebuilt), the RPS3_*_SLOTS pool sizes.
  */
 #ifndef RPS3_H
@@ -180,6 +181,10 @@ int32_t rps3_controller_close(int32_t handle);
 
 /* The identified leg model (3.26), three legs, zero-order hold at period. */
 int32_t rps3_legs_open(double period, rps3_legs start, rps3_vector slowdown);
+/* Velocity-mode drives: each leg's first-order velocity loop (time constant,
+ * s), velocity limit (m/s); rps3_legs_step then takes leg velocities, m/s. */
+int32_t rps3_velocity_legs_open(double period, rps3_legs start, rps3_vector time_constant,
+                                double max_velocity);
 rps3_leg_state rps3_legs_step(int32_t handle, rps3_vector command);
 rps3_leg_state rps3_legs_lengths(int32_t handle);
 int32_t rps3_legs_close(int32_t handle);

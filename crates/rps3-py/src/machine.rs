@@ -30,6 +30,8 @@ pub struct PyMachine {
     pub inner: Machine,
     /// The drive chain identified for it (the description file's `[rig]`), if any.
     pub rig: Option<RigParameters>,
+    /// Its velocity-mode drives (the description file's `[velocity_drive]`), if any.
+    pub velocity_drive: Option<rps3_sim::actuator::VelocityDriveParameters>,
     /// The kinematic model (thesis by default; "exact" adds parasitic motion).
     pub model: AnyModel,
 }
@@ -86,6 +88,7 @@ impl PyMachine {
         MachineDescription {
             machine: self.inner,
             rig: self.rig,
+            velocity_drive: self.velocity_drive,
         }
     }
 
@@ -116,7 +119,10 @@ impl PyMachine {
     }
 
     fn __eq__(&self, other: &Self) -> bool {
-        self.inner == other.inner && self.rig == other.rig && self.model == other.model
+        self.inner == other.inner
+            && self.rig == other.rig
+            && self.velocity_drive == other.velocity_drive
+            && self.model == other.model
     }
 
     #[new]
@@ -174,6 +180,7 @@ impl PyMachine {
             return Ok(Self {
                 inner: d.machine,
                 rig: d.rig,
+                velocity_drive: d.velocity_drive,
                 model,
             });
         }
@@ -234,6 +241,7 @@ impl PyMachine {
         Ok(Self {
             inner: m,
             rig: None,
+            velocity_drive: None,
             model,
         })
     }
@@ -296,6 +304,15 @@ impl PyMachine {
                 rig.set_item("damping", per_leg(|l| l.damping))?;
                 rig.set_item("substep", r.substep)?;
                 d.set_item("rig", rig)?;
+            }
+        }
+        match &self.velocity_drive {
+            None => d.set_item("velocity_drive", py.None())?,
+            Some(v) => {
+                let vd = PyDict::new(py);
+                vd.set_item("time_constant", v.time_constant)?;
+                vd.set_item("max_velocity", v.max_velocity)?;
+                d.set_item("velocity_drive", vd)?;
             }
         }
         d.set_item("model", model_name(&self.model))?;

@@ -241,7 +241,10 @@ pub fn scenario(
         &s,
         machine.inner,
         machine.model,
-        machine.rig,
+        rps3_sim::scenario::Drives {
+            rig: machine.rig,
+            velocity: machine.velocity_drive,
+        },
     )
     .map_err(|e| match (e, s.dt) {
         // The core's range check, with the range and the value in the message.

@@ -15,7 +15,7 @@
 //! the machine cannot have. The no_std core never parses this: consumers
 //! without `std` (a controller, the LinuxCNC module) get the numbers.
 
-use crate::actuator::{RigCard, RigLeg, RigParameters};
+use crate::actuator::{RigCard, RigLeg, RigParameters, VelocityDriveParameters};
 use nalgebra::{Matrix3, Vector3};
 use rps3_core::machine::{Limits, Machine, MassProperties, MotionLimits, Range};
 use std::fmt::Write as _;
@@ -53,12 +53,18 @@ pub struct MachineDescription {
     pub machine: Machine,
     /// The drive chain (card and position-mode drives), or `None`.
     pub rig: Option<RigParameters>,
+    /// Velocity-mode drives (the `[velocity_drive]` group), or `None`.
+    pub velocity_drive: Option<VelocityDriveParameters>,
 }
 
 impl From<Machine> for MachineDescription {
     /// A machine with no identified drive chain.
     fn from(machine: Machine) -> Self {
-        Self { machine, rig: None }
+        Self {
+            machine,
+            rig: None,
+            velocity_drive: None,
+        }
     }
 }
 
@@ -205,6 +211,22 @@ pub fn to_toml(description: &MachineDescription) -> String {
             num(r.substep),
         );
     }
+    if let Some(v) = &description.velocity_drive {
+        let t = v.time_constant;
+        let _ = write!(
+            s,
+            "\n[velocity_drive]\n\
+             # Velocity-mode leg drives (a servo amplifier fed a velocity command, LinuxCNC's\n\
+             # output=velocity wiring): each leg's first-order velocity loop, time constant, s;\n\
+             # the drives' velocity limit, m/s.\n\
+             time_constant = [{}, {}, {}]\n\
+             max_velocity = {}\n",
+            num(t[0]),
+            num(t[1]),
+            num(t[2]),
+            num(v.max_velocity),
+        );
+    }
     s
 }
 
@@ -320,7 +342,14 @@ pub fn from_toml(text: &str) -> Result<MachineDescription, MachineFileError> {
     let doc: toml::Table = text
         .parse()
         .map_err(|e: toml::de::Error| err("", e.message().to_string()))?;
-    const GROUPS: [&str; 5] = ["geometry", "limits", "inertia", "motion", "rig"];
+    const GROUPS: [&str; 6] = [
+        "geometry",
+        "limits",
+        "inertia",
+        "motion",
+        "rig",
+        "velocity_drive",
+    ];
     if let Some(k) = doc.keys().find(|k| !GROUPS.contains(&k.as_str())) {
         return Err(err(k, "unknown group"));
     }
@@ -376,6 +405,10 @@ pub fn from_toml(text: &str) -> Result<MachineDescription, MachineFileError> {
         None => None,
         Some(_) => Some(rig_group(&doc)?),
     };
+    let velocity_drive = match doc.get("velocity_drive") {
+        None => None,
+        Some(_) => Some(velocity_drive_group(&doc)?),
+    };
     let machine = Machine {
         base_joint,
         platform_joint,
@@ -386,7 +419,11 @@ pub fn from_toml(text: &str) -> Result<MachineDescription, MachineFileError> {
     };
     // Scale and consistency (the bounds module is the one place they live).
     machine.validate().map_err(|e| err("", e.to_string()))?;
-    Ok(MachineDescription { machine, rig })
+    Ok(MachineDescription {
+        machine,
+        rig,
+        velocity_drive,
+    })
 }
 
 /// `description` with the `[rig]` values `values` (by the file's names)
@@ -452,6 +489,24 @@ fn rig_group(doc: &toml::Table) -> Result<RigParameters, MachineFileError> {
         substep,
     };
     p.validate().map_err(|e| err("rig", e.to_string()))?;
+    Ok(p)
+}
+
+/// The `[velocity_drive]` group.
+fn velocity_drive_group(doc: &toml::Table) -> Result<VelocityDriveParameters, MachineFileError> {
+    let mut g = Group::new(doc, "velocity_drive")?;
+    let k = g.key("time_constant");
+    let t = g.numbers("time_constant", 3)?;
+    if let Some(x) = t.iter().find(|x| !(**x > 0.0 && **x <= 10.0)) {
+        return Err(err(&k, format!("each must lie in (0, 10] s, got {x}")));
+    }
+    let p = VelocityDriveParameters {
+        time_constant: [t[0], t[1], t[2]],
+        max_velocity: g.positive("max_velocity")?,
+    };
+    g.finish()?;
+    p.validate()
+        .map_err(|e| err("velocity_drive", e.to_string()))?;
     Ok(p)
 }
 

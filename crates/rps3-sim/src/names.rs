@@ -340,15 +340,19 @@ pub enum PlantKind {
     /// The machine's identified drive chain (the thesis's rig): card pulse
     /// trains and position-mode drives.
     Rig,
+    /// The machine's velocity-mode drives (its `[velocity_drive]`), fed the
+    /// planned leg rate plus the law's correction.
+    Velocity,
 }
 
 impl Named for PlantKind {
     const KIND: &'static str = "plant";
-    const ALL: &'static [Self] = &[PlantKind::Arx, PlantKind::Rig];
+    const ALL: &'static [Self] = &[PlantKind::Arx, PlantKind::Rig, PlantKind::Velocity];
     fn name(self) -> &'static str {
         match self {
             PlantKind::Arx => "arx",
             PlantKind::Rig => "rig",
+            PlantKind::Velocity => "velocity",
         }
     }
 }

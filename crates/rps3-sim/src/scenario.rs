@@ -36,7 +36,7 @@ use crate::presets;
 use crate::settings::{GainSettings, PerAxis, RunSettings};
 use crate::sim::{
     ArxPlant, CardFeed, CardFeedOptions, InPrecision, RigPlant, RigidBodyPlant, RigidPlantOptions,
-    RunSummary, Sensor, SimulationOptions, Simulator, Sink,
+    RunSummary, Sensor, SimulationOptions, Simulator, Sink, VelocityFeed, VelocityPlant,
 };
 #[cfg(feature = "std")]
 use crate::trajectory::{PathCell, PathIndex};
@@ -152,6 +152,12 @@ pub enum PlantSpec {
     Rig {
         /// The drive chain.
         params: crate::actuator::RigParameters,
+    },
+    /// Velocity-mode drives ([`crate::sim::VelocityPlant`]) fed through
+    /// [`crate::sim::VelocityFeed`]: the gains are per m of leg error in m/s.
+    Velocity {
+        /// The drives.
+        params: crate::actuator::VelocityDriveParameters,
     },
     /// The rigid-body plant.
     Rigid {
@@ -292,6 +298,26 @@ pub struct Scenario<T> {
     /// Compute the true contour metric each cycle
     /// ([`SimulationOptions::path_metrics`]; default true).
     pub path_metrics: bool,
+}
+
+/// A machine's drives beside its mechanism (its description file's `[rig]`
+/// and `[velocity_drive]`), which the plants of `plant='rig'` and
+/// `plant='velocity'` need.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Drives {
+    /// The identified drive chain of the thesis's rig.
+    pub rig: Option<RigParameters>,
+    /// Velocity-mode drives.
+    pub velocity: Option<crate::actuator::VelocityDriveParameters>,
+}
+
+impl From<Option<RigParameters>> for Drives {
+    fn from(rig: Option<RigParameters>) -> Self {
+        Self {
+            rig,
+            velocity: None,
+        }
+    }
 }
 
 /// The command clamp with `plant="rig"`, pulses: commands are leg targets,
@@ -455,10 +481,12 @@ impl<T: Trajectory> Scenario<T> {
     fn rigid_mut(&mut self, option: &'static str) -> Result<&mut PlantSpec> {
         match &mut self.plant {
             p @ PlantSpec::Rigid { .. } => Ok(p),
-            PlantSpec::Arx { .. } | PlantSpec::Rig { .. } => Err(Error::NotApplicable {
-                option,
-                law: self.law_kind.name(),
-            }),
+            PlantSpec::Arx { .. } | PlantSpec::Rig { .. } | PlantSpec::Velocity { .. } => {
+                Err(Error::NotApplicable {
+                    option,
+                    law: self.law_kind.name(),
+                })
+            }
         }
     }
 
@@ -480,8 +508,9 @@ impl<T: Trajectory> Scenario<T> {
     }
 
     /// The scenario `settings` describe on `trajectory`, on `machine` with
-    /// its kinematic model `model` and its identified drive chain `rig`
-    /// (`plant='rig'` needs it). `settings.trajectory` names the thesis
+    /// its kinematic model `model` and its drives `drives` (an identified
+    /// rig, which `plant='rig'` needs, velocity drives for `plant='velocity'`;
+    /// an `Option<RigParameters>` converts). `settings.trajectory` names the thesis
     /// trajectory `trajectory` is, if it is one: its table's gains are the
     /// default preset; another trajectory has none, and needs `preset` or
     /// `gains` (given without a preset, the gains not given are zero).
@@ -497,7 +526,7 @@ impl<T: Trajectory> Scenario<T> {
         settings: &RunSettings,
         machine: Machine,
         model: AnyModel,
-        rig: Option<RigParameters>,
+        drives: impl Into<Drives>,
     ) -> Result<Self> {
         let law = settings.controller.ok_or(Error::InvalidParameter {
             name: "controller (missing)",
@@ -522,13 +551,13 @@ impl<T: Trajectory> Scenario<T> {
         }
         s.machine = machine;
         s.model = model;
-        s.apply(settings, rig)?;
+        s.apply(settings, drives.into())?;
         s.validate()?;
         Ok(s)
     }
 
     /// Apply every setting `s` gives, in the one order [`Scenario::from_settings`] documents.
-    fn apply(&mut self, s: &RunSettings, rig: Option<RigParameters>) -> Result<()> {
+    fn apply(&mut self, s: &RunSettings, drives: Drives) -> Result<()> {
         use Family::*;
         if let Some(dt) = s.dt {
             self.set_dt(dt)?;
@@ -600,8 +629,14 @@ impl<T: Trajectory> Scenario<T> {
                     legs: [LegTransferFunction::thesis(); 3],
                 },
                 PlantKind::Rig => PlantSpec::Rig {
-                    params: rig.ok_or(Error::NotApplicable {
+                    params: drives.rig.ok_or(Error::NotApplicable {
                         option: "plant='rig' (the machine's description has no [rig] group)",
+                        law: self.law_kind.name(),
+                    })?,
+                },
+                PlantKind::Velocity => PlantSpec::Velocity {
+                    params: drives.velocity.ok_or(Error::NotApplicable {
+                        option: "plant='velocity' (the machine's description has no [velocity_drive] group)",
                         law: self.law_kind.name(),
                     })?,
                 },
@@ -609,9 +644,9 @@ impl<T: Trajectory> Scenario<T> {
         }
         if let Some(f) = s.leg_slowdown {
             self.only("leg_slowdown", &[Position])?;
-            if matches!(self.plant, PlantSpec::Rig { .. }) {
+            if !matches!(self.plant, PlantSpec::Arx { .. }) {
                 return Err(Error::NotApplicable {
-                    option: "leg_slowdown (ARX legs only, not plant='rig')",
+                    option: "leg_slowdown (ARX legs only, not plant='rig' or 'velocity')",
                     law: self.law_kind.name(),
                 });
             }
@@ -861,12 +896,13 @@ impl<T: Trajectory> Scenario<T> {
 
     /// The command clamp in force: [`Scenario::command_limit`]'s value or
     /// the plant's default (the identified legs' [`presets::MAX_COMMAND`],
-    /// the rig's [`RIG_MAX_COMMAND`], the rigid plant's
+    /// the rig's [`RIG_MAX_COMMAND`], the velocity drives' velocity limit, the rigid plant's
     /// [`rps3_core::control::force::MAX_FORCE`]).
     pub fn command_limit(&self) -> f64 {
         self.command_limit.unwrap_or(match self.plant {
             PlantSpec::Arx { .. } => presets::MAX_COMMAND,
             PlantSpec::Rig { .. } => RIG_MAX_COMMAND,
+            PlantSpec::Velocity { params } => params.max_velocity,
             PlantSpec::Rigid { .. } => rps3_core::control::force::MAX_FORCE,
         })
     }
@@ -956,7 +992,10 @@ impl<T: Trajectory> Scenario<T> {
             });
         }
         match (self.family(), &self.plant) {
-            (Family::Position, PlantSpec::Arx { .. } | PlantSpec::Rig { .. }) => {}
+            (
+                Family::Position,
+                PlantSpec::Arx { .. } | PlantSpec::Rig { .. } | PlantSpec::Velocity { .. },
+            ) => {}
             (Family::Force | Family::Hybrid, PlantSpec::Rigid { .. }) => {}
             _ => {
                 return Err(Error::NotApplicable {
@@ -1068,6 +1107,7 @@ impl<T: Trajectory> Scenario<T> {
                 // metres per unit make them the laws' own (m per m, m).
                 let s = match self.plant {
                     PlantSpec::Rig { params } => params.card.pulse,
+                    PlantSpec::Velocity { .. } => 1.0,
                     _ => metres_per_control_unit(),
                 };
                 let servo = ServoConfig::new(self.dt, self.command_limit() * s);
@@ -1106,6 +1146,19 @@ impl<T: Trajectory> Scenario<T> {
                     }
                     PlantSpec::Arx { legs } => {
                         self.run_position(cfg, ArxPlant::new(legs, self.dt)?, options, sink)
+                    }
+                    PlantSpec::Velocity { params } => {
+                        let plant = VelocityPlant::new(params)?;
+                        in_precision!(
+                            self,
+                            PositionController::new,
+                            self.model,
+                            cfg,
+                            plant,
+                            options,
+                            sink,
+                            VelocityFeed::new
+                        )
                     }
                     PlantSpec::Rigid { .. } => Err(Error::NotApplicable {
                         option: "plant",

@@ -309,8 +309,10 @@ pub struct RunSettings {
     /// The contour error: 'thesis' (3.3)–(3.13), 'reference' or 'geometric'.
     #[serde(default, with = "by_name")]
     pub contour_direction: Option<ContourDirection>,
-    /// Position laws' plant: 'arx' (the identified legs (3.26)) or 'rig'
-    /// (the machine's identified drive chain; commands in pulses).
+    /// Position laws' plant: 'arx' (the identified legs (3.26)), 'rig'
+    /// (the machine's identified drive chain; commands in pulses) or
+    /// 'velocity' (its velocity-mode drives; commands in m/s, gains per m
+    /// of leg error in m/s).
     #[serde(default, with = "by_name")]
     pub plant: Option<PlantKind>,
     /// ARX legs: one or three time-scale factors.

@@ -25,6 +25,7 @@ fn the_shipped_file_is_the_thesis_machine() {
         let m = MachineDescription {
             machine: Machine::thesis(),
             rig: shipped.rig,
+            velocity_drive: shipped.velocity_drive,
         };
         std::fs::write(SHIPPED, to_toml(&m)).unwrap();
     }
@@ -120,4 +121,46 @@ fn thesis_trajectories_respect_the_motion_limits() {
             assert!(s.qdd[1].abs().max(s.qdd[2].abs()) < lim.tilt_acceleration);
         }
     }
+}
+
+#[test]
+fn the_velocity_drive_group_is_read_checked_and_optional() {
+    let shipped = read(Path::new(SHIPPED)).unwrap();
+    let v = shipped
+        .velocity_drive
+        .expect("the shipped file has [velocity_drive]");
+    assert_eq!(v.time_constant, [0.005; 3]);
+    let text = to_toml(&shipped);
+    for (from, to, key) in [
+        (
+            "time_constant = [0.005, 0.005, 0.005]",
+            "time_constant = [0.005, 0.0, 0.005]",
+            "velocity_drive.time_constant",
+        ),
+        (
+            "time_constant = [0.005, 0.005, 0.005]",
+            "time_constant = [0.005, 0.005]",
+            "velocity_drive.time_constant",
+        ),
+        (
+            "max_velocity = 0.25",
+            "max_velocity = -1.0",
+            "velocity_drive.max_velocity",
+        ),
+        (
+            "max_velocity = 0.25",
+            "max_velocity = 0.25\nslew = 3.0",
+            "velocity_drive.slew",
+        ),
+    ] {
+        assert!(text.contains(from), "{from}");
+        let e = from_toml(&text.replace(from, to)).unwrap_err();
+        assert_eq!(e.key, key, "{to}: {e}");
+    }
+    // Without the group, a machine has no velocity drives.
+    let without = MachineDescription {
+        velocity_drive: None,
+        ..shipped
+    };
+    assert_eq!(from_toml(&to_toml(&without)).unwrap().velocity_drive, None);
 }

@@ -127,6 +127,7 @@ fn the_machine_file_rig_group_round_trips_and_names_bad_keys() {
     let m = MachineDescription {
         machine: Machine::thesis(),
         rig: Some(params(0.012)),
+        velocity_drive: None,
     };
     let text = to_toml(&m);
     assert!(text.contains("[rig]"));

@@ -6,13 +6,16 @@
 //!   zero-order hold needs (nalgebra's own needs `std`).
 //! * [`motor`]: the motor and ball-screw model (3.27)–(3.43) for force control.
 //! * [`rig`]: the rig's card and position-mode drives (§4.1), as parameters.
+//! * [`velocity`]: velocity-mode drives (a first-order velocity loop), as parameters.
 
 pub mod expm;
 pub mod leg;
 pub mod motor;
 pub mod rig;
+pub mod velocity;
 
 pub use expm::expm;
 pub use leg::{metres_per_control_unit, DiscreteLeg, LegTransferFunction};
 pub use motor::{MotorScrewParams, MotorState};
 pub use rig::{RigCard, RigLeg, RigParameters};
+pub use velocity::VelocityDriveParameters;

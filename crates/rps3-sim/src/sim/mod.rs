@@ -10,6 +10,7 @@
 //! * [`rig`]: the thesis's rig: card pulse trains and position-mode drives.
 //! * [`card`]: what the PC fed the rig's card beside the law's output.
 //! * [`rigid`]: the rigid-body plant with ideal or motor/ball-screw drive and contact.
+//! * [`velocity`]: velocity-mode drives, and the feed of a position law's command to them.
 //! * [`sensor`]: optical-scale quantization and seeded measurement noise.
 //! * [`simulator`]: the loop.
 //! * [`metrics`]: IAE as the thesis defines it, plus max and RMS.
@@ -23,6 +24,7 @@ pub mod rigid;
 pub mod sensor;
 pub mod simulator;
 pub mod sink;
+pub mod velocity;
 
 pub use card::{CardFeed, CardFeedOptions};
 pub use metrics::{IaeAccumulator, IaeSummary};
@@ -33,3 +35,4 @@ pub use rigid::{Drive, RigidBodyPlant, RigidPlantOptions};
 pub use sensor::{Sensor, SplitMix64};
 pub use simulator::{CycleRecord, RunSummary, SimulationOptions, Simulator};
 pub use sink::{NullSink, Sink, SliceSink};
+pub use velocity::{VelocityFeed, VelocityPlant};
