@@ -63,16 +63,17 @@ def main() -> int:
                                        capture_output=True, text=True).stdout)
         rows, timing = [], []
         machine = rps3.Machine.thesis()
+        wirings = [("joint", "control"), ("world", "control"), ("joint", "velocity")]
         for law in linuxcnc.CONTROLLERS:
-            for reference in linuxcnc.REFERENCES:
-                r = linuxcnc.run(prog, controller=law, reference=reference)
+            for reference, drive in wirings:
+                r = linuxcnc.run(prog, controller=law, reference=reference, drive=drive)
                 if r.errors or not r.machine_on:
-                    print(f"{law}, {reference}: LinuxCNC errors {r.errors}", file=sys.stderr)
+                    print(f"{law}, {reference}, {drive}: LinuxCNC errors {r.errors}", file=sys.stderr)
                     return 1
                 clocks = r.controller_clocks[1:]
                 p50, p95, p99 = np.percentile(clocks, [50, 95, 99])
                 us = lambda c: c / mhz  # noqa: E731  clocks / (clocks per µs)
-                timing.append(f"| {law} | {reference} | {len(clocks)} | {p50:.0f} ({us(p50):.2f} µs) "
+                timing.append(f"| {law} | {reference} | {drive} | {len(clocks)} | {p50:.0f} ({us(p50):.2f} µs) "
                               f"| {p95:.0f} ({us(p95):.2f} µs) | {p99:.0f} ({us(p99):.2f} µs) "
                               f"| {clocks.max():.0f} ({us(clocks.max()):.1f} µs) |")
                 c = linuxcnc.compare_with_simulate(r, law, interpolated=reference == "joint")
@@ -86,7 +87,7 @@ def main() -> int:
                                                     s_[:, 7:10] * 1e-3)["tool_contour_mm"]
                 # How far the legs are from the planner's legs at the same instant.
                 following = float(np.mean(np.abs(s_[:, 4:7] - s_[:, 7:10])))
-                rows.append(f"| {law} | {reference} | " + ", ".join(f"{x:.4f}" for x in lc["leg_iae_mm"])
+                rows.append(f"| {law} | {reference} | {drive} | " + ", ".join(f"{x:.4f}" for x in lc["leg_iae_mm"])
                             + f" | {following:.4f} | {to_world:.5f} | {lc['tool_contour_mm']:.5f} "
                             f"| {ours['tool_contour_mm']:.5f} "
                             f"| {np.max(np.abs(legs)):.1e} "
@@ -101,7 +102,7 @@ def main() -> int:
           "errors, command). Criterion's "
           "`ffi_joint_fed_1khz/ccpm` times the same call hot in cache; here it runs once per millisecond "
           "among motion's functions, with cold caches and no realtime kernel.\n")
-    print("| law | reference | periods | median | p95 | p99 | max |\n|---|---|---|---|---|---|---|")
+    print("| law | reference | drives | periods | median | p95 | p99 | max |\n|---|---|---|---|---|---|---|---|")
     print("\n".join(timing))
     one, two = instance_times(["a"]), instance_times(["a", "b"])
     print("\nSeveral instances (`names=`) in one servo thread: HAL's run time of each instance's update "
@@ -114,16 +115,20 @@ def main() -> int:
             print(f"| {count} | {n} | {p50:.0f} ({p50 / mhz:.2f} µs) | {p99:.0f} ({p99 / mhz:.2f} µs) |")
     print("\nThe closed loop with each reference rps3ccpm can follow (`reference=`): *joint* — the joint "
           "commands after motion's cubic interpolator, their pose two periods behind the planner; *world* — "
-          "the planner's `axis.L.pos-cmd` itself, rate by backward difference. Each run beside "
-          "`rps3.simulate` of the same law and leg model fed that reference as LinuxCNC produced it. Leg IAE "
+          "the planner's `axis.L.pos-cmd` itself, rate by backward difference; and each simulated drive "
+          "chain (`--drive`): *control* — the identified legs (3.26) in control units (Table 3.1's gains); "
+          "*velocity* — rps3ccpm's velocity output (the planned leg rate plus the correction, mm/s) into "
+          "velocity-mode drives (the machine file's `[velocity_drive]`: 5 ms loops), with "
+          "`linuxcnc.VELOCITY_GAINS`. Each run beside `rps3.simulate` of the same law and drives "
+          "(`plant='velocity'` for the second) fed that reference as LinuxCNC produced it. Leg IAE "
           "(mm, mean |command − feedback| against the reference the run followed) of the LinuxCNC run; its "
           "legs' mean distance from the planner's legs at the same instant (mm, |IK(world) − feedback| over "
           "the three legs); tool-tip contour error (mm, true distance 0.1 m below the platform) to the "
           "planner's world path, and to the reference the run followed, of LinuxCNC and rps3; the largest "
           "relative difference of the leg IAEs and of the α+β contour error.\n")
-    print("| law | reference | leg IAE (LinuxCNC) | legs from the planner | tool contour to the world path | "
+    print("| law | reference | drives | leg IAE (LinuxCNC) | legs from the planner | tool contour to the world path | "
           "tool contour LinuxCNC | tool contour rps3 | max leg Δ | α+β contour Δ |\n"
-          "|---|---|---|---|---|---|---|---|---|")
+          "|---|---|---|---|---|---|---|---|---|---|")
     print("\n".join(rows))
     return 0
 

@@ -30,7 +30,7 @@ from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
-from .machine import Machine
+from .machine import THESIS_MACHINE_FILE, Machine
 
 MODULES = ("rps3kins", "rps3ccpm", "rps3leg")
 MODULE_DIR = Path("/usr/lib/linuxcnc/modules")
@@ -38,6 +38,22 @@ CONTROLLERS = ("pid", "ccs", "ccpm")
 MODELS = ("thesis", "exact")
 #: What rps3ccpm follows: the joint commands (after motion's interpolator) or the world command.
 REFERENCES = ("joint", "world")
+#: The simulated drives in the loop: the identified legs in control units
+#: (rps3ccpm output=control, rps3leg drive=control) or velocity-mode drives
+#: (output=velocity, the machine file's [velocity_drive]).
+DRIVES = ("control", "velocity")
+#: The gains of the velocity wiring (rps3ccpm's HAL parameters, (mm/s) per
+#: mm of leg error = 1/s, the same numbers as rps3.simulate's SI gains),
+#: per law; the planned leg rate is fed forward (ff1 = 1).
+VELOCITY_GAINS = {
+    "pid": {"kp": 40.0, "ki": 0.0, "kd": 0.0},
+    "ccs": {"kp": 40.0, "ki": 0.0, "kd": 0.0, "contour_kp": 20.0, "contour_ki": 0.0},
+    "ccpm": {"kp": 40.0, "ki": 0.0, "kd": 0.0, "contour_kp": 20.0, "contour_ki": 0.0,
+             "precomp_kp": 10.0, "precomp_ki": 0.0},
+}
+#: rps3ccpm's HAL parameter of each simulate gain.
+_HAL_GAIN = {"kp": "kp", "ki": "ki", "kd": "kd", "contour_kp": "contour-kp", "contour_ki": "contour-ki",
+             "precomp_kp": "precomp-kv", "precomp_ki": "precomp-ki"}
 #: The user LinuxCNC runs as when rps3 is run as root (it refuses root).
 USER = "rps3cnc"
 #: LinuxCNC's servo period here, ns (1 ms, as in its sample configs).
@@ -185,6 +201,17 @@ HOME_SEQUENCE = 0
 """
 
 
+def _machine_for(drive: str, machine: Optional[Machine]) -> Machine:
+    """The machine a wiring runs: ``machine``, by default the thesis's (for
+    the velocity drives the package's thesis.toml, which has them)."""
+    if machine is None:
+        machine = Machine.from_file(THESIS_MACHINE_FILE) if drive == "velocity" else Machine.thesis()
+    if drive == "velocity" and machine.parameters()["velocity_drive"] is None:
+        raise ValueError("drive='velocity' needs a machine with a [velocity_drive] group in its description "
+                         "file (the package's thesis.toml has one)")
+    return machine
+
+
 def _check(controller: str, reference: str) -> None:
     if controller not in CONTROLLERS:
         raise ValueError(f"controller must be one of {', '.join(CONTROLLERS)}, not {controller!r}")
@@ -198,18 +225,24 @@ def home_lengths_mm(machine: Machine) -> np.ndarray:
 
 
 def write_config(directory: "os.PathLike[str] | str", machine: Optional[Machine] = None,
-                 controller: str = "ccpm", reference: str = "joint", ferror: float = FERROR_MM) -> Path:
+                 controller: str = "ccpm", reference: str = "joint", ferror: float = FERROR_MM,
+                 drive: str = "control") -> Path:
     """Write the sim configuration for ``machine`` and ``controller`` into
     ``directory``: ``rps3.ini`` and ``machine.hal`` (from the machine
     description), ``rps3.hal``, ``driver.py``, an empty tool table. Returns
     the INI's path. ``reference``: what rps3ccpm follows, ``"joint"`` (the
     joint commands after motion's interpolator) or ``"world"`` (the
     planner's ``axis.L.pos-cmd``, two periods earlier). ``ferror``: each
-    joint's following-error limit, mm (``FERROR`` and ``MIN_FERROR``)."""
+    joint's following-error limit, mm (``FERROR`` and ``MIN_FERROR``).
+    ``drive``: :data:`DRIVES` — ``"velocity"`` needs a machine with a
+    ``[velocity_drive]`` group (default: the package's thesis.toml) and
+    runs :data:`VELOCITY_GAINS`."""
     _check(controller, reference)
+    if drive not in DRIVES:
+        raise ValueError(f"drive must be one of {', '.join(DRIVES)}, not {drive!r}")
+    machine = _machine_for(drive, machine)
     if not (np.isfinite(ferror) and ferror > 0):
         raise ValueError(f"ferror must be a positive number of mm, not {ferror!r}")
-    machine = machine or Machine.thesis()
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     lim = _limits(machine)
@@ -235,12 +268,19 @@ def write_config(directory: "os.PathLike[str] | str", machine: Optional[Machine]
     (out / "rps3.ini").write_text(ini)
     # Literal loadrt lines: halcmd cuts a line with long INI substitutions.
     machine_args = " ".join(f"{k}={v}" for k, v in params.items())
+    legs = f"loadrt rps3leg start={_numbers(home / 1000.0)}"
+    gains = ""
+    if drive == "velocity":
+        v = machine.parameters()["velocity_drive"]
+        legs += f" drive=velocity time_constant={_numbers(v['time_constant'])} max_velocity={v['max_velocity']!r}"
+        gains = "".join(f"setp rps3ccpm.0.{_HAL_GAIN[k]} {x!r}\n" for k, x in VELOCITY_GAINS[controller].items())
     (out / "machine.hal").write_text(
         "# rps3's modules with the machine's numbers (m, rad), written by `rps3 linuxcnc config`\n"
         "# from the machine description file; numbers are repr()s, read back exactly.\n"
         f"loadrt rps3kins {machine_args}\n"
-        f"loadrt rps3ccpm law={controller} reference={reference} period={SERVO_PERIOD_NS} {machine_args}\n"
-        f"loadrt rps3leg start={_numbers(home / 1000.0)}\n")
+        f"loadrt rps3ccpm law={controller} reference={reference} output={drive} period={SERVO_PERIOD_NS} "
+        f"{machine_args}\n"
+        f"{legs}\n" + gains)
     source = config_source()
     for name in ("rps3.hal", "driver.py"):
         if (out / name).resolve() != (source / name).resolve():
@@ -270,6 +310,8 @@ class LinuxCNCRun:
     failure: Optional[str] = None
     #: What rps3ccpm followed: "joint" or "world" (:data:`REFERENCES`).
     reference: str = "joint"
+    #: The drives in the loop (:data:`DRIVES`).
+    drive: str = "control"
 
     @property
     def followed_legs(self) -> np.ndarray:
@@ -407,11 +449,11 @@ def _read_samples(path: Path, period: float) -> np.ndarray:
 
 def _linuxcnc(job: Dict[str, Any], machine: Optional[Machine], controller: str,
               program: Optional[Path], timeout: float, reference: str = "joint",
-              ferror: float = FERROR_MM) -> LinuxCNCRun:
+              ferror: float = FERROR_MM, drive: str = "control") -> LinuxCNCRun:
     stage = _stage("rps3-linuxcnc-")
     try:
         user = _user()
-        write_config(stage, machine, controller, reference, ferror)
+        write_config(stage, machine, controller, reference, ferror, drive)
         if program is not None:
             shutil.copy(program, stage / "program.ngc")
             job["program"] = str(stage / "program.ngc")
@@ -435,7 +477,7 @@ def _linuxcnc(job: Dict[str, Any], machine: Optional[Machine], controller: str,
         samples = _read_samples(stage / "samples.txt", SERVO_PERIOD_NS * 1e-9)
         return LinuxCNCRun(samples=samples, errors=result["errors"], machine_on=result["machine_on"],
                            poses=result["poses"], servo_time=result["servo_time"], failure=result["failure"],
-                           reference=reference)
+                           reference=reference, drive=drive)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
 
@@ -443,13 +485,13 @@ def _linuxcnc(job: Dict[str, Any], machine: Optional[Machine], controller: str,
 def run(program: "os.PathLike[str] | str", out: "os.PathLike[str] | str | None" = None,
         controller: str = "ccpm", machine: Optional[Machine] = None, timeout: float = 300.0,
         inject: Optional[Dict[str, Any]] = None, reference: str = "joint",
-        ferror: float = FERROR_MM) -> LinuxCNCRun:
+        ferror: float = FERROR_MM, drive: str = "control") -> LinuxCNCRun:
     """Run G-code ``program`` in the sim configuration headless; with ``out``
     write the servo-period samples there as CSV. Raises :class:`LinuxCNCError`
     when LinuxCNC is missing or the run does not finish; LinuxCNC's own
     errors (a fault, a limit) are in the result's ``errors``. ``inject``
     (tests): ``{"after": s, "halcmd": [[arg, ...], ...]}``, HAL commands run
-    that long into the program. ``reference``, ``ferror``: as :func:`write_config`."""
+    that long into the program. ``reference``, ``ferror``, ``drive``: as :func:`write_config`."""
     _check(controller, reference)
     path = Path(program)
     if not path.is_file():
@@ -457,7 +499,7 @@ def run(program: "os.PathLike[str] | str", out: "os.PathLike[str] | str | None" 
     job: Dict[str, Any] = {"mode": "program"}
     if inject is not None:
         job["inject"] = {"after": float(inject["after"]), "halcmd": [[str(a) for a in c] for c in inject["halcmd"]]}
-    result = _linuxcnc(job, machine, controller, path, timeout, reference, ferror)
+    result = _linuxcnc(job, machine, controller, path, timeout, reference, ferror, drive)
     if out is not None:
         result.write_csv(out)
     return result
@@ -521,11 +563,15 @@ def contour_metrics(t: np.ndarray, reference_q: np.ndarray, actual_q: np.ndarray
     }
 
 
-def gains(controller: str) -> Dict[str, Any]:
-    """The gains rps3ccpm runs by default (``rps3_thesis_gains`` of the C
-    ABI): Table 3.1 (trajectory 2) — for ``pid`` its leg PID alone, so that
-    the three laws differ only in their coupling."""
+def gains(controller: str, drive: str = "control") -> Dict[str, Any]:
+    """The gains rps3ccpm runs: with the identified legs its defaults
+    (``rps3_thesis_gains`` of the C ABI), Table 3.1 (trajectory 2) — for
+    ``pid`` its leg PID alone, so that the three laws differ only in their
+    coupling; with velocity drives :data:`VELOCITY_GAINS`."""
     from .simulation import preset
+
+    if drive == "velocity":
+        return dict(VELOCITY_GAINS[controller])
 
     g = preset("trajectory2", "ccs" if controller == "pid" else controller)
     if controller == "pid":
@@ -543,11 +589,12 @@ def compare_with_simulate(result: LinuxCNCRun, controller: str, machine: Optiona
     kinematics of the legs' feedback."""
     from .simulation import simulate
 
-    machine = machine or Machine.thesis()
+    machine = _machine_for(result.drive, machine)
     s = result.samples
     traj = reference(s, machine, interpolated)
-    run = simulate(traj, controller, gains=gains(controller), dt=SERVO_PERIOD_NS * 1e-9,
-                   machine=machine)
+    plant = {"plant": "velocity"} if result.drive == "velocity" else {}
+    run = simulate(traj, controller, gains=gains(controller, result.drive), dt=SERVO_PERIOD_NS * 1e-9,
+                   machine=machine, **plant)
     q_ref = traj.sample(s[:, 0]).q
     legs_lc = s[:, 7:10] * 1e-3
     q_lc = machine.forward_kinematics(legs_lc, check_stroke=False).pose
@@ -570,6 +617,9 @@ def add_arguments(parser: Any) -> None:
         p.add_argument("--controller", choices=CONTROLLERS, default="ccpm")
         p.add_argument("--machine", help="machine description file (default: the thesis machine)")
         p.add_argument("--model", choices=MODELS, default="thesis", help="kinematic model of rps3kins")
+        p.add_argument("--drive", choices=DRIVES, default="control",
+                       help="the simulated drives: control (the identified legs, control units) or velocity "
+                            "(velocity-mode drives of the machine file's [velocity_drive], mm/s)")
         p.add_argument("--reference", choices=REFERENCES, default="joint",
                        help="what rps3ccpm follows: joint (motion's interpolated joint commands) or world "
                             "(the planner's axis.L.pos-cmd, two periods earlier)")
@@ -578,12 +628,15 @@ def add_arguments(parser: Any) -> None:
 
 def command(args: Any) -> int:
     """Run ``rps3 linuxcnc config`` or ``rps3 linuxcnc run`` from parsed arguments."""
-    machine = (Machine.from_file(args.machine, model=args.model) if args.machine
-               else Machine.thesis(model=args.model))
+    # The velocity drives' parameters are in the package's thesis.toml.
+    default = THESIS_MACHINE_FILE if args.drive == "velocity" else None
+    path = args.machine or default
+    machine = Machine.from_file(path, model=args.model) if path else Machine.thesis(model=args.model)
     if args.linuxcnc_command == "config":
-        print(write_config(args.out, machine, args.controller, args.reference))
+        print(write_config(args.out, machine, args.controller, args.reference, drive=args.drive))
         return 0
-    result = run(args.program, args.out, args.controller, machine, args.timeout, reference=args.reference)
+    result = run(args.program, args.out, args.controller, machine, args.timeout, reference=args.reference,
+                 drive=args.drive)
     for e in result.errors:
         print(f"LinuxCNC: {e}", file=sys.stderr)
     if result.failure:

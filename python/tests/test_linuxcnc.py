@@ -386,3 +386,23 @@ def test_hardware_examples_name_only_what_rps3ccpm_has(name):
     out = linuxcnc.halrun(f"{load}\nshow pin rps3ccpm\nshow param rps3ccpm\nshow funct rps3ccpm\n")
     have = set(_show(out)) | {line.split()[-1] for line in out.splitlines() if line.strip().endswith(".update")}
     assert named and named <= have, sorted(named - have)
+
+
+def test_the_velocity_wiring_is_rps3_simulate_on_the_same_velocity_drives(program):
+    # rps3ccpm's velocity output into rps3leg's velocity-mode drives (the
+    # machine file's [velocity_drive]) beside rps3.simulate with
+    # plant='velocity' and the same gains: the same computation.
+    runs = {}
+    for law in ("pid", "ccpm"):
+        r = linuxcnc.run(program, controller=law, drive="velocity")
+        assert r.errors == [] and r.machine_on and r.drive == "velocity"
+        cmp = linuxcnc.compare_with_simulate(r, law)
+        lc, ours = cmp["linuxcnc"], cmp["rps3"]
+        np.testing.assert_allclose(lc["leg_iae_mm"], ours["leg_iae_mm"], rtol=1e-6)
+        for key in ("contour_z_mm", "contour_ab_rad", "tool_contour_mm"):
+            assert lc[key] == pytest.approx(ours[key], rel=1e-6), key
+        runs[law] = lc
+    # Fed the planned leg rate, the velocity loop follows within µm; the
+    # coupling still shows on the contour.
+    assert max(runs["ccpm"]["leg_iae_mm"]) < 0.05
+    assert runs["ccpm"]["tool_contour_mm"] < runs["pid"]["tool_contour_mm"]

@@ -45,7 +45,8 @@ def test_module_parameters_read_back_exactly(tmp_path):
     assert ccpm["period"] == str(linuxcnc.SERVO_PERIOD_NS)
     assert f"SERVO_PERIOD = {linuxcnc.SERVO_PERIOD_NS}" in (tmp_path / "cfg" / "rps3.ini").read_text()
     assert ccpm["reference"] == "joint"
-    assert {k: v for k, v in ccpm.items() if k not in ("law", "period", "reference")} == kins
+    assert ccpm["output"] == "control"
+    assert {k: v for k, v in ccpm.items() if k not in ("law", "period", "reference", "output")} == kins
     base = np.array([float(x) for x in kins["base"].split(",")]).reshape(3, 3)
     assert base[2].tolist() == [-0.13012345678901234, 0.0751, 1e-3]
     # The simulated legs start at the home pose's lengths, and the joints home there.
@@ -65,3 +66,20 @@ def test_bad_arguments_are_refused(tmp_path):
                            "--out", str(tmp_path / "x.csv")], capture_output=True, text=True)
     assert proc.returncode == 2 and "missing.ngc" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_the_velocity_wiring_loads_velocity_output_and_drives(tmp_path):
+    linuxcnc.write_config(tmp_path / "v", controller="ccs", drive="velocity")
+    hal = (tmp_path / "v" / "machine.hal").read_text()
+    assert loadrt_args(hal, "rps3ccpm")["output"] == "velocity"
+    legs = loadrt_args(hal, "rps3leg")
+    v = rps3.Machine.from_file(rps3.machine.THESIS_MACHINE_FILE).parameters()["velocity_drive"]
+    assert legs["drive"] == "velocity" and float(legs["max_velocity"]) == v["max_velocity"]
+    assert [float(x) for x in legs["time_constant"].split(",")] == v["time_constant"]
+    # The law's gains, as HAL parameters per mm in (mm/s) per mm: the SI numbers.
+    for name, value in linuxcnc.VELOCITY_GAINS["ccs"].items():
+        assert f"setp rps3ccpm.0.{linuxcnc._HAL_GAIN[name]} {value!r}" in hal
+    with pytest.raises(ValueError, match="velocity_drive"):
+        linuxcnc.write_config(tmp_path / "w", rps3.Machine.thesis(), drive="velocity")
+    with pytest.raises(ValueError, match="drive must be one of"):
+        linuxcnc.write_config(tmp_path / "w", drive="torque")

@@ -1,13 +1,18 @@
-/* rps3leg — a simulated leg drive as a realtime HAL component: the three
- * legs of the identified model (3.26), rps3-sim's ARX plant discretized at
- * the servo period (zero-order hold), so a loop closes inside LinuxCNC
- * without hardware. The same model `rps3.simulate` runs.
+/* rps3leg — simulated leg drives as a realtime HAL component, so a loop
+ * closes inside LinuxCNC without hardware; the models `rps3.simulate` runs,
+ * discretized exactly at the servo period:
+ *   drive=control (default): the identified legs (3.26), rps3-sim's ARX
+ *     plant, driven in control units (rps3ccpm's output=control);
+ *   drive=velocity: velocity-mode drives, each leg's first-order velocity
+ *     loop (time_constant=t1,t2,t3 s, max_velocity= m/s: the machine file's
+ *     [velocity_drive]), driven in mm/s (rps3ccpm's output=velocity).
  *
  * Module parameters: start=l1,l2,l3 (m; default: the thesis machine's home
- *   pose), slowdown=f1,f2,f3 (>= 1; default 1,1,1).
+ *   pose), slowdown=f1,f2,f3 (>= 1; default 1,1,1; control only), drive=,
+ *   time_constant=, max_velocity= (velocity only).
  * Function: rps3leg.update (floating point; last in the servo thread).
- * Pins: rps3leg.N.drive (float in, control units), rps3leg.N.pos-fb (float
- *   out, mm), rps3leg.fault (bit out: a step was refused, the legs hold).
+ * Pins: rps3leg.N.drive (float in, control units or mm/s), rps3leg.N.pos-fb
+ *   (float out, mm), rps3leg.fault (bit out: a step was refused, the legs hold).
  */
 #include "rtapi.h"
 #include "rtapi_app.h"
@@ -23,6 +28,12 @@ static char *start[3];
 RTAPI_MP_ARRAY_STRING(start, 3, "start leg lengths, m");
 static char *slowdown[3];
 RTAPI_MP_ARRAY_STRING(slowdown, 3, "per-leg slowdown factors (>= 1)");
+static char *drive = "control";
+RTAPI_MP_STRING(drive, "leg drives: control (identified legs) or velocity (velocity-mode drives)");
+static char *time_constant[3];
+RTAPI_MP_ARRAY_STRING(time_constant, 3, "velocity drives: each leg's velocity-loop time constant, s");
+static char *max_velocity[1];
+RTAPI_MP_ARRAY_STRING(max_velocity, 1, "velocity drives: velocity limit, m/s");
 
 struct rps3leg {
     hal_float_t *drive[3], *fb[3];
@@ -35,6 +46,9 @@ static struct rps3leg *self;
 static int comp_id = -1;
 static rps3_legs start_legs;
 static rps3_vector slow = {{1.0, 1.0, 1.0}};
+static int velocity = 0;            /* drive=velocity */
+static rps3_vector tau;             /* its time constants, s */
+static double vmax;                 /* its velocity limit, m/s */
 
 static void update(void *arg, long period) {
     rps3_vector u;
@@ -44,14 +58,16 @@ static void update(void *arg, long period) {
     if (self->legs < 0 || period != self->period) {
         /* Opened at the thread's period on its first run, at the start lengths. */
         if (self->legs >= 0) rps3_legs_close(self->legs);
-        self->legs = rps3_legs_open(period * 1e-9, start_legs, slow);
+        self->legs = velocity ? rps3_velocity_legs_open(period * 1e-9, start_legs, tau, vmax)
+                              : rps3_legs_open(period * 1e-9, start_legs, slow);
         self->period = period;
         if (self->legs < 0) {
             *self->fault = 1;
             return;
         }
     }
-    for (i = 0; i < 3; i++) u.v[i] = *self->drive[i];
+    /* mm/s to the model's m/s; control units as they are. */
+    for (i = 0; i < 3; i++) u.v[i] = velocity ? *self->drive[i] * 1e-3 : *self->drive[i];
     s = rps3_legs_step(self->legs, u);
     if (s.status != RPS3_OK) {
         *self->fault = 1;
@@ -72,6 +88,17 @@ int rtapi_app_main(void) {
         start_legs = home.legs;
     }
     if (rps3_parse_numbers("rps3leg", "slowdown", slowdown, 3, slow.v) < 0) return -EINVAL;
+    if (strcmp(drive, "velocity") == 0) {
+        velocity = 1;
+        if (rps3_parse_numbers("rps3leg", "time_constant", time_constant, 3, tau.v) != 0 ||
+            rps3_parse_numbers("rps3leg", "max_velocity", max_velocity, 1, &vmax) != 0) {
+            rtapi_print_msg(RTAPI_MSG_ERR, "rps3leg: drive=velocity needs time_constant= (3) and max_velocity=\n");
+            return -EINVAL;
+        }
+    } else if (strcmp(drive, "control") != 0) {
+        rtapi_print_msg(RTAPI_MSG_ERR, "rps3leg: drive must be control or velocity, not '%s'\n", drive);
+        return -EINVAL;
+    }
     comp_id = hal_init("rps3leg");
     if (comp_id < 0) return comp_id;
     self = hal_malloc(sizeof(*self));
