@@ -61,39 +61,49 @@ def main() -> int:
         prog = Path(d) / "trajectory2.ngc"
         prog.write_text(subprocess.run([sys.executable, "-m", "rps3", "gcode", "trajectory2"], check=True,
                                        capture_output=True, text=True).stdout)
+        # The same path as 5 ms blocks: 1 400 short blocks, as CAM output is.
+        short = Path(d) / "short_blocks.ngc"
+        short.write_text(subprocess.run([sys.executable, "-m", "rps3", "gcode", "trajectory2", "--step", "0.005"],
+                                        check=True, capture_output=True, text=True).stdout)
         rows, timing = [], []
         machine = rps3.Machine.thesis()
         wirings = [("joint", "control"), ("world", "control"), ("joint", "velocity")]
-        for law in linuxcnc.CONTROLLERS:
-            for reference, drive in wirings:
-                r = linuxcnc.run(prog, controller=law, reference=reference, drive=drive)
-                if r.errors or not r.machine_on:
-                    print(f"{law}, {reference}, {drive}: LinuxCNC errors {r.errors}", file=sys.stderr)
-                    return 1
-                clocks = r.controller_clocks[1:]
-                p50, p95, p99 = np.percentile(clocks, [50, 95, 99])
-                us = lambda c: c / mhz  # noqa: E731  clocks / (clocks per µs)
-                timing.append(f"| {law} | {reference} | {drive} | {len(clocks)} | {p50:.0f} ({us(p50):.2f} µs) "
-                              f"| {p95:.0f} ({us(p95):.2f} µs) | {p99:.0f} ({us(p99):.2f} µs) "
-                              f"| {clocks.max():.0f} ({us(clocks.max()):.1f} µs) |")
-                c = linuxcnc.compare_with_simulate(r, law, interpolated=reference == "joint")
-                lc, ours = c["linuxcnc"], c["rps3"]
-                legs = np.array(lc["leg_iae_mm"]) / np.array(ours["leg_iae_mm"]) - 1
-                # Both wirings measured against the same path: the planner's world command.
-                s_ = r.samples
-                world = np.column_stack([s_[:, 1] * 1e-3, np.radians(s_[:, 2]), np.radians(s_[:, 3])])
-                true = machine.forward_kinematics(s_[:, 7:10] * 1e-3, check_stroke=False).pose
-                to_world = linuxcnc.contour_metrics(s_[:, 0], world, true, s_[:, 7:10] * 1e-3,
-                                                    s_[:, 7:10] * 1e-3)["tool_contour_mm"]
-                # How far the legs are from the planner's legs at the same instant.
-                following = float(np.mean(np.abs(s_[:, 4:7] - s_[:, 7:10])))
-                rows.append(f"| {law} | {reference} | {drive} | " + ", ".join(f"{x:.4f}" for x in lc["leg_iae_mm"])
-                            + f" | {following:.4f} | {to_world:.5f} | {lc['tool_contour_mm']:.5f} "
-                            f"| {ours['tool_contour_mm']:.5f} "
-                            f"| {np.max(np.abs(legs)):.1e} "
-                            f"| {abs(lc['contour_ab_rad'] / ours['contour_ab_rad'] - 1):.1e} |")
+        runs = [(law, reference, drive, prog, "trajectory 2") for law in linuxcnc.CONTROLLERS
+                for reference, drive in wirings]
+        runs += [("ccpm", reference, drive, short, "short blocks") for reference, drive in wirings]
+        for law, reference, drive, program, name in runs:
+            r = linuxcnc.run(program, controller=law, reference=reference, drive=drive)
+            if r.errors or not r.machine_on:
+                print(f"{law}, {reference}, {drive}: LinuxCNC errors {r.errors}", file=sys.stderr)
+                return 1
+            clocks = r.controller_clocks[1:]
+            p50, p95, p99 = np.percentile(clocks, [50, 95, 99])
+            us = lambda c: c / mhz  # noqa: E731  clocks / (clocks per µs)
+            timing.append(f"| {name} | {law} | {reference} | {drive} | {len(clocks)} | {p50:.0f} ({us(p50):.2f} µs) "
+                          f"| {p95:.0f} ({us(p95):.2f} µs) | {p99:.0f} ({us(p99):.2f} µs) "
+                          f"| {clocks.max():.0f} ({us(clocks.max()):.1f} µs) |")
+            c = linuxcnc.compare_with_simulate(r, law, interpolated=reference == "joint")
+            lc, ours = c["linuxcnc"], c["rps3"]
+            legs = np.array(lc["leg_iae_mm"]) / np.array(ours["leg_iae_mm"]) - 1
+            # Both wirings measured against the same path: the planner's world command.
+            s_ = r.samples
+            world = np.column_stack([s_[:, 1] * 1e-3, np.radians(s_[:, 2]), np.radians(s_[:, 3])])
+            true = machine.forward_kinematics(s_[:, 7:10] * 1e-3, check_stroke=False).pose
+            to_world = linuxcnc.contour_metrics(s_[:, 0], world, true, s_[:, 7:10] * 1e-3,
+                                                s_[:, 7:10] * 1e-3)["tool_contour_mm"]
+            # How far the legs are from the planner's legs at the same instant;
+            # the largest following error (what FERROR checks) from what the run followed.
+            following = float(np.mean(np.abs(s_[:, 4:7] - s_[:, 7:10])))
+            largest = float(np.max(np.abs(r.followed_legs - s_[:, 7:10])))
+            rows.append(f"| {name} | {law} | {reference} | {drive} | "
+                        + ", ".join(f"{x:.4f}" for x in lc["leg_iae_mm"])
+                        + f" | {largest:.4f} | {following:.4f} | {to_world:.5f} | {lc['tool_contour_mm']:.5f} "
+                        f"| {ours['tool_contour_mm']:.5f} "
+                        f"| {np.max(np.abs(legs)):.1e} "
+                        f"| {abs(lc['contour_ab_rad'] / ours['contour_ab_rad'] - 1):.1e} |")
     print("## rps3 in LinuxCNC (`benches/linuxcnc.py`)\n")
-    print("Trajectory 2 as G-code (`rps3 gcode trajectory2`, G93 blocks, G64 P0.01) run by LinuxCNC 2.9 "
+    print("Trajectory 2 as G-code (`rps3 gcode trajectory2`, G93 blocks of 50 ms, G64 P0.01; and as 1 400 short "
+          "blocks of 5 ms, `--step 0.005`) run by LinuxCNC 2.9 "
           "(uspace, POSIX non-realtime on this shared VM) with rps3kins, rps3ccpm and rps3leg at a 1 ms "
           "servo period; gains: Table 3.1 (pid: its leg PID).\n")
     print(f"HAL's run time of `rps3ccpm.0.update` in each servo period (CPU clocks; µs at {mhz:.0f} MHz). One "
@@ -102,7 +112,8 @@ def main() -> int:
           "errors, command). Criterion's "
           "`ffi_joint_fed_1khz/ccpm` times the same call hot in cache; here it runs once per millisecond "
           "among motion's functions, with cold caches and no realtime kernel.\n")
-    print("| law | reference | drives | periods | median | p95 | p99 | max |\n|---|---|---|---|---|---|---|---|")
+    print("| program | law | reference | drives | periods | median | p95 | p99 | max |\n"
+          "|---|---|---|---|---|---|---|---|---|")
     print("\n".join(timing))
     one, two = instance_times(["a"]), instance_times(["a", "b"])
     print("\nSeveral instances (`names=`) in one servo thread: HAL's run time of each instance's update "
@@ -122,13 +133,14 @@ def main() -> int:
           "`linuxcnc.VELOCITY_GAINS`. Each run beside `rps3.simulate` of the same law and drives "
           "(`plant='velocity'` for the second) fed that reference as LinuxCNC produced it. Leg IAE "
           "(mm, mean |command − feedback| against the reference the run followed) of the LinuxCNC run; its "
+          "largest following error (mm, max over legs and periods of the same); its "
           "legs' mean distance from the planner's legs at the same instant (mm, |IK(world) − feedback| over "
           "the three legs); tool-tip contour error (mm, true distance 0.1 m below the platform) to the "
           "planner's world path, and to the reference the run followed, of LinuxCNC and rps3; the largest "
           "relative difference of the leg IAEs and of the α+β contour error.\n")
-    print("| law | reference | drives | leg IAE (LinuxCNC) | legs from the planner | tool contour to the world path | "
-          "tool contour LinuxCNC | tool contour rps3 | max leg Δ | α+β contour Δ |\n"
-          "|---|---|---|---|---|---|---|---|---|---|")
+    print("| program | law | reference | drives | leg IAE (LinuxCNC) | largest following error | legs from the planner "
+          "| tool contour to the world path | tool contour LinuxCNC | tool contour rps3 | max leg Δ | α+β contour Δ |\n"
+          "|---|---|---|---|---|---|---|---|---|---|---|---|")
     print("\n".join(rows))
     return 0
 

@@ -206,7 +206,7 @@ def _machine_for(drive: str, machine: Optional[Machine]) -> Machine:
     the velocity drives the package's thesis.toml, which has them)."""
     if machine is None:
         machine = Machine.from_file(THESIS_MACHINE_FILE) if drive == "velocity" else Machine.thesis()
-    if drive == "velocity" and machine.parameters()["velocity_drive"] is None:
+    if drive == "velocity" and machine.velocity_drive is None:
         raise ValueError("drive='velocity' needs a machine with a [velocity_drive] group in its description "
                          "file (the package's thesis.toml has one)")
     return machine
@@ -271,7 +271,7 @@ def write_config(directory: "os.PathLike[str] | str", machine: Optional[Machine]
     legs = f"loadrt rps3leg start={_numbers(home / 1000.0)}"
     gains = ""
     if drive == "velocity":
-        v = machine.parameters()["velocity_drive"]
+        v = machine.velocity_drive
         legs += f" drive=velocity time_constant={_numbers(v['time_constant'])} max_velocity={v['max_velocity']!r}"
         gains = "".join(f"setp rps3ccpm.0.{_HAL_GAIN[k]} {x!r}\n" for k, x in VELOCITY_GAINS[controller].items())
     (out / "machine.hal").write_text(

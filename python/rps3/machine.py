@@ -173,6 +173,10 @@ class Machine(_rps3.Machine):
                    doc="The rig's drive chain (dict: command_period, point_period (s), pulse (m), "
                        "max_pulse_rate (1/s), per leg delay (s), frequency (rad/s), damping; substep (s)) "
                        "from the description file's [rig] group, or None; what plant='rig' runs.")
+    velocity_drive = property(
+        lambda self: None if self._p("velocity_drive") is None else dict(self._p("velocity_drive")),
+        doc="Velocity-mode drives (dict: time_constant, per leg (s); max_velocity (m/s)) from the description "
+            "file's [velocity_drive] group, or None; what plant='velocity' and LinuxCNC's velocity wiring run.")
     motion = property(lambda self: dict(self._p("motion")),
                       doc="Motion limits (dict): leg_speed (m/s), leg_acceleration (m/s²), leg_jerk (m/s³), "
                           "z_speed, z_acceleration (m/s, m/s²), tilt_speed, tilt_acceleration (rad/s, rad/s²).")

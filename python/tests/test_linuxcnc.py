@@ -406,3 +406,19 @@ def test_the_velocity_wiring_is_rps3_simulate_on_the_same_velocity_drives(progra
     # coupling still shows on the contour.
     assert max(runs["ccpm"]["leg_iae_mm"]) < 0.05
     assert runs["ccpm"]["tool_contour_mm"] < runs["pid"]["tool_contour_mm"]
+
+
+@pytest.mark.parametrize("drive", ["control", "velocity"])
+def test_a_short_block_program_runs_each_wiring_as_rps3_simulate_does(tmp_path, drive):
+    # Trajectory 2 as 1 400 blocks of 5 ms (CAM-like short segments): each
+    # wiring runs it headless and equals rps3.simulate fed what LinuxCNC's
+    # planner made of it.
+    path = tmp_path / "short.ngc"
+    path.write_text(subprocess.run([sys.executable, "-m", "rps3", "gcode", "trajectory2", "--step", "0.005"],
+                                   check=True, capture_output=True, text=True).stdout)
+    assert path.read_text().count("G1") > 1000
+    r = linuxcnc.run(path, controller="ccpm", drive=drive)
+    assert r.errors == [] and r.machine_on
+    cmp = linuxcnc.compare_with_simulate(r, "ccpm")
+    np.testing.assert_allclose(cmp["linuxcnc"]["leg_iae_mm"], cmp["rps3"]["leg_iae_mm"], rtol=1e-6)
+    assert cmp["linuxcnc"]["tool_contour_mm"] == pytest.approx(cmp["rps3"]["tool_contour_mm"], rel=1e-6)

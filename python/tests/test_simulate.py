@@ -130,7 +130,8 @@ def test_velocity_drives_fed_the_planned_rate_lag_it_by_their_time_constant():
     # speed: tau, a first-order loop's lag on a ramp; T, the feed-forward is
     # the last period's mean rate (a backward difference), held over the next.
     m = rps3.Machine.from_file(rps3.machine.THESIS_MACHINE_FILE)
-    tau = np.array(m.parameters()["velocity_drive"]["time_constant"])
+    tau = np.array(m.velocity_drive["time_constant"])
+    assert rps3.Machine.thesis().velocity_drive is None
     r = rps3.simulate("trajectory2", "pid", gains={"kp": 0.0, "ki": 0.0, "kd": 0.0}, dt=1e-3,
                       plant="velocity", machine=m)
     lag = r.lengths_reference - r.lengths_true
