@@ -35,8 +35,9 @@ pub use crate::names::{DriveKind, Family, LawKind, ModelKind};
 use crate::presets;
 use crate::settings::{GainSettings, PerAxis, RunSettings};
 use crate::sim::{
-    ArxPlant, CardFeed, CardFeedOptions, InPrecision, RigPlant, RigidBodyPlant, RigidPlantOptions,
-    RunSummary, Sensor, SimulationOptions, Simulator, Sink, VelocityFeed, VelocityPlant,
+    ArxPlant, Card, CardFeedOptions, Fed, Feed, InPrecision, RigPlant, RigidBodyPlant,
+    RigidPlantOptions, RunSummary, Sensor, SimulationOptions, Simulator, Sink, Velocity,
+    VelocityPlant,
 };
 #[cfg(feature = "std")]
 use crate::trajectory::{PathCell, PathIndex};
@@ -1142,23 +1143,14 @@ impl<T: Trajectory> Scenario<T> {
                             open_loop: law == PositionLaw::OpenLoop,
                         };
                         let plant = RigPlant::new(params, self.dt)?;
-                        self.run_on_card(cfg, card, plant, options, sink)
+                        self.run_fed(cfg, Card::new(card, self.dt), plant, options, sink)
                     }
                     PlantSpec::Arx { legs } => {
                         self.run_position(cfg, ArxPlant::new(legs, self.dt)?, options, sink)
                     }
                     PlantSpec::Velocity { params } => {
                         let plant = VelocityPlant::new(params)?;
-                        in_precision!(
-                            self,
-                            PositionController::new,
-                            self.model,
-                            cfg,
-                            plant,
-                            options,
-                            sink,
-                            VelocityFeed::new
-                        )
+                        self.run_fed(cfg, Velocity::new(), plant, options, sink)
                     }
                     PlantSpec::Rigid { .. } => Err(Error::NotApplicable {
                         option: "plant",
@@ -1242,13 +1234,15 @@ impl<T: Trajectory> Scenario<T> {
         )
     }
 
-    /// A position law on the rig's card, fed the planned points
-    /// ([`CardFeed`], in f64 as the PC did, around the law in its precision).
-    fn run_on_card<S: Sink + ?Sized>(
+    /// A position law whose drives take its command through `feed` (the
+    /// rig's card fed the planned points, [`CardFeed`]; velocity drives,
+    /// [`VelocityFeed`]), the feed in f64 as a PC or a drive interface
+    /// runs it, around the law in its precision.
+    fn run_fed<F: Feed + Copy, P: crate::sim::Plant, S: Sink + ?Sized>(
         &self,
         cfg: PositionConfig,
-        card: CardFeedOptions,
-        plant: RigPlant,
+        feed: F,
+        plant: P,
         options: SimulationOptions,
         sink: &mut S,
     ) -> Result<RunSummary> {
@@ -1260,7 +1254,7 @@ impl<T: Trajectory> Scenario<T> {
             plant,
             options,
             sink,
-            |c| CardFeed::new(c, card, self.dt)
+            |c| Fed::with(c, feed)
         )
     }
 

@@ -8,13 +8,12 @@
 //! reference. Open loop on the card is the feed alone.
 //!
 //! This is the card's business, not the controller's: [`CardFeed`] wraps
-//! any f64 position controller, and a law that faulted is left to its safe
-//! stop (the feed stops with it).
+//! any f64 position controller ([`super::feed::Fed`]), and a law that
+//! faulted is left to its safe stop (the feed stops with it).
 
-use crate::trajectory::{Trajectory, TrajectorySample};
-use rps3_core::control::{Controller, Fault, Measurement, StepOutput};
-use rps3_core::kinematics::{LegLengths, Pose};
-use rps3_core::machine::Machine;
+use super::feed::{Fed, Feed};
+use rps3_core::control::{Controller, StepOutput};
+use rps3_core::kinematics::LegLengths;
 
 /// How the card is fed.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -32,9 +31,18 @@ pub struct CardFeedOptions {
 
 /// A position controller whose command the card receives on top of the
 /// planned feed.
+pub type CardFeed<C> = Fed<C, Card>;
+
+impl<C: Controller> CardFeed<C> {
+    /// Feed `inner` (an f64 position controller at period `dt`, s).
+    pub fn new(inner: C, options: CardFeedOptions, dt: f64) -> Self {
+        Fed::with(inner, Card::new(options, dt))
+    }
+}
+
+/// The card's feed: its options and the planned points it holds.
 #[derive(Clone, Copy, Debug)]
-pub struct CardFeed<C> {
-    inner: C,
+pub struct Card {
     options: CardFeedOptions,
     dt: f64,
     start: LegLengths,
@@ -44,11 +52,10 @@ pub struct CardFeed<C> {
     cycles: u64,
 }
 
-impl<C: Controller> CardFeed<C> {
-    /// Feed `inner` (an f64 position controller at period `dt`, s).
-    pub fn new(inner: C, options: CardFeedOptions, dt: f64) -> Self {
+impl Card {
+    /// The feed of `options` for a controller at period `dt`, s.
+    pub fn new(options: CardFeedOptions, dt: f64) -> Self {
         Self {
-            inner,
             options,
             dt,
             start: LegLengths::default(),
@@ -78,9 +85,18 @@ impl<C: Controller> CardFeed<C> {
         let [a, b] = self.points;
         a + (b.as_vector() - a.as_vector()) * s
     }
+}
+
+impl Feed for Card {
+    fn reset(&mut self, start_lengths: &LegLengths) {
+        self.start = *start_lengths;
+        self.points = [*start_lengths; 2];
+        self.point_time = f64::NEG_INFINITY;
+        self.cycles = 0;
+    }
 
     /// The law's output with the feed added (a faulted law's is its own).
-    fn fed(&mut self, mut out: StepOutput) -> StepOutput {
+    fn fed(&mut self, mut out: StepOutput, _dt: f64) -> StepOutput {
         if out.fault.is_some() {
             return out;
         }
@@ -99,44 +115,5 @@ impl<C: Controller> CardFeed<C> {
             out.command += fed - self.start;
         }
         out
-    }
-}
-
-impl<C: Controller> Controller for CardFeed<C> {
-    fn reset(&mut self, machine: &Machine, start: &Pose, start_lengths: &LegLengths) {
-        self.inner.reset(machine, start, start_lengths);
-        self.start = *start_lengths;
-        self.points = [*start_lengths; 2];
-        self.point_time = f64::NEG_INFINITY;
-        self.cycles = 0;
-    }
-
-    fn step(
-        &mut self,
-        machine: &Machine,
-        reference: &TrajectorySample,
-        measurement: &Measurement,
-    ) -> StepOutput {
-        let out = self.inner.step(machine, reference, measurement);
-        self.fed(out)
-    }
-
-    fn step_on_path(
-        &mut self,
-        machine: &Machine,
-        path: &dyn Trajectory,
-        t: f64,
-        measurement: &Measurement,
-    ) -> StepOutput {
-        let out = self.inner.step_on_path(machine, path, t, measurement);
-        self.fed(out)
-    }
-
-    fn fault(&self) -> Option<Fault> {
-        self.inner.fault()
-    }
-
-    fn period(&self) -> f64 {
-        self.inner.period()
     }
 }

@@ -9,6 +9,7 @@
 //! * [`plant`]: the plant interface and the ARX leg plant (3.26).
 //! * [`rig`]: the thesis's rig: card pulse trains and position-mode drives.
 //! * [`card`]: what the PC fed the rig's card beside the law's output.
+//! * [`feed`]: a controller whose output reaches its drives through a feed.
 //! * [`rigid`]: the rigid-body plant with ideal or motor/ball-screw drive and contact.
 //! * [`velocity`]: velocity-mode drives, and the feed of a position law's command to them.
 //! * [`sensor`]: optical-scale quantization and seeded measurement noise.
@@ -16,6 +17,7 @@
 //! * [`metrics`]: IAE as the thesis defines it, plus max and RMS.
 
 pub mod card;
+pub mod feed;
 pub mod metrics;
 pub mod plant;
 pub mod precision;
@@ -26,7 +28,8 @@ pub mod simulator;
 pub mod sink;
 pub mod velocity;
 
-pub use card::{CardFeed, CardFeedOptions};
+pub use card::{Card, CardFeed, CardFeedOptions};
+pub use feed::{Fed, Feed};
 pub use metrics::{IaeAccumulator, IaeSummary};
 pub use plant::{ArxPlant, Plant};
 pub use precision::InPrecision;
@@ -35,4 +38,4 @@ pub use rigid::{Drive, RigidBodyPlant, RigidPlantOptions};
 pub use sensor::{Sensor, SplitMix64};
 pub use simulator::{CycleRecord, RunSummary, SimulationOptions, Simulator};
 pub use sink::{NullSink, Sink, SliceSink};
-pub use velocity::{VelocityFeed, VelocityPlant};
+pub use velocity::{Velocity, VelocityFeed, VelocityPlant};

@@ -9,13 +9,11 @@
 //! (zero-order hold): with `a = e^{−T/τ}`, `v ← v_c + (v − v_c)·a` and
 //! `x ← x + v_c·T + (v − v_c)·τ·(1 − a)`.
 
+use super::feed::{Fed, Feed};
 use crate::actuator::VelocityDriveParameters;
 use crate::sim::plant::Plant;
-use crate::trajectory::{Trajectory, TrajectorySample};
 use nalgebra::Vector3;
-use rps3_core::control::{
-    Controller, DriveMode, DriveOutput, DriveSettings, Fault, Measurement, StepOutput,
-};
+use rps3_core::control::{Controller, DriveMode, DriveOutput, DriveSettings, StepOutput};
 use rps3_core::error::{Error, Result};
 use rps3_core::kinematics::{LegLengths, Pose};
 use rps3_core::machine::Machine;
@@ -91,18 +89,26 @@ impl Plant for VelocityPlant {
 /// planned leg's rate (FF1 = 1, as a velocity loop needs) plus the law's
 /// correction, m/s. A faulted law's command becomes zero velocity: the
 /// drives stop where they are.
-#[derive(Clone, Copy, Debug)]
-pub struct VelocityFeed<C> {
-    inner: C,
-    output: DriveOutput,
-}
+pub type VelocityFeed<C> = Fed<C, Velocity>;
 
 impl<C: Controller> VelocityFeed<C> {
     /// Feed `inner` (an f64 position controller whose gains are per m of leg
     /// error in m/s).
     pub fn new(inner: C) -> Self {
+        Fed::with(inner, Velocity::new())
+    }
+}
+
+/// The velocity feed: the core's drive interface in velocity mode.
+#[derive(Clone, Copy, Debug)]
+pub struct Velocity {
+    output: DriveOutput,
+}
+
+impl Velocity {
+    /// At rest.
+    pub fn new() -> Self {
         Self {
-            inner,
             output: DriveOutput::new(Self::settings()),
         }
     }
@@ -114,53 +120,28 @@ impl<C: Controller> VelocityFeed<C> {
             ..DriveSettings::new(DriveMode::Velocity)
         }
     }
+}
 
-    fn fed(&mut self, mut out: StepOutput) -> StepOutput {
+impl Default for Velocity {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Feed for Velocity {
+    fn reset(&mut self, _start_lengths: &LegLengths) {
+        self.output.reset();
+    }
+
+    fn fed(&mut self, mut out: StepOutput, dt: f64) -> StepOutput {
         if out.fault.is_some() {
             out.command = Vector3::zeros();
             return out;
         }
-        let dt = self.inner.period();
         out.command = self
             .output
             .command(&out.command, &out.diagnostics.lengths_reference, dt);
         out
-    }
-}
-
-impl<C: Controller> Controller for VelocityFeed<C> {
-    fn reset(&mut self, machine: &Machine, start: &Pose, start_lengths: &LegLengths) {
-        self.inner.reset(machine, start, start_lengths);
-        self.output.reset();
-    }
-
-    fn step(
-        &mut self,
-        machine: &Machine,
-        reference: &TrajectorySample,
-        measurement: &Measurement,
-    ) -> StepOutput {
-        let out = self.inner.step(machine, reference, measurement);
-        self.fed(out)
-    }
-
-    fn step_on_path(
-        &mut self,
-        machine: &Machine,
-        path: &dyn Trajectory,
-        t: f64,
-        measurement: &Measurement,
-    ) -> StepOutput {
-        let out = self.inner.step_on_path(machine, path, t, measurement);
-        self.fed(out)
-    }
-
-    fn fault(&self) -> Option<Fault> {
-        self.inner.fault()
-    }
-
-    fn period(&self) -> f64 {
-        self.inner.period()
     }
 }
 
