@@ -201,12 +201,8 @@ def test_controller_fault_stops_the_machine(program):
 
 def _pins(text, prefix):
     """`show pin` rows of instance `prefix` as {pin: value text}."""
-    out = {}
-    for line in text.splitlines():
-        parts = line.split()
-        if len(parts) == 5 and parts[4].startswith(prefix + "."):
-            out[parts[4][len(prefix) + 1:]] = parts[3]
-    return out
+    head = prefix + "."
+    return {name[len(head):]: value for name, value in _show(text).items() if name.startswith(head)}
 
 
 def _hold_script(period_ns, instances, thread_ns=None):
