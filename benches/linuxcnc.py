@@ -3,7 +3,8 @@ agreement of the closed loop with rps3.simulate, for the benchmark report.
 
 Runs `rps3 gcode trajectory2` in LinuxCNC's sim configuration once per law
 (pid, ccs, ccpm; rps3ccpm + rps3leg at LinuxCNC's 1 ms servo period) and
-prints a Markdown section (make bench writes it to target/linuxcnc.md):
+prints a Markdown section (make bench writes it to target/linuxcnc.md) —
+for each of the drive wirings (control, velocity, stepgen):
 HAL's per-period run time of the rps3ccpm.0.update function (sampled every
 period; LinuxCNC 2.9 counts CPU clocks, converted at the clock rate of
 /proc/cpuinfo), and each law's leg and contour IAE beside rps3.simulate fed
@@ -67,7 +68,7 @@ def main() -> int:
                                         check=True, capture_output=True, text=True).stdout)
         rows, timing = [], []
         machine = rps3.Machine.thesis()
-        wirings = [("joint", "control"), ("world", "control"), ("joint", "velocity")]
+        wirings = [("joint", "control"), ("world", "control"), ("joint", "velocity"), ("joint", "stepgen")]
         runs = [(law, reference, drive, prog, "trajectory 2") for law in linuxcnc.CONTROLLERS
                 for reference, drive in wirings]
         runs += [("ccpm", reference, drive, short, "short blocks") for reference, drive in wirings]
@@ -85,6 +86,8 @@ def main() -> int:
             c = linuxcnc.compare_with_simulate(r, law, interpolated=reference == "joint")
             lc, ours = c["linuxcnc"], c["rps3"]
             legs = np.array(lc["leg_iae_mm"]) / np.array(ours["leg_iae_mm"]) - 1
+            # Period by period: the median difference of the two loops' leg errors, µm.
+            per_period = float(np.median(np.abs(lc["leg_error_mm"] - ours["leg_error_mm"]))) * 1e3
             # Both wirings measured against the same path: the planner's world command.
             s_ = r.samples
             world = np.column_stack([s_[:, 1] * 1e-3, np.radians(s_[:, 2]), np.radians(s_[:, 3])])
@@ -99,7 +102,7 @@ def main() -> int:
                         + ", ".join(f"{x:.4f}" for x in lc["leg_iae_mm"])
                         + f" | {largest:.4f} | {following:.4f} | {to_world:.5f} | {lc['tool_contour_mm']:.5f} "
                         f"| {ours['tool_contour_mm']:.5f} "
-                        f"| {np.max(np.abs(legs)):.1e} "
+                        f"| {np.max(np.abs(legs)):.1e} | {per_period:.2g} "
                         f"| {abs(lc['contour_ab_rad'] / ours['contour_ab_rad'] - 1):.1e} |")
     print("## rps3 in LinuxCNC (`benches/linuxcnc.py`)\n")
     print("Trajectory 2 as G-code (`rps3 gcode trajectory2`, G93 blocks of 50 ms, G64 P0.01; and as 1 400 short "
@@ -130,17 +133,24 @@ def main() -> int:
           "chain (`--drive`): *control* — the identified legs (3.26) in control units (Table 3.1's gains); "
           "*velocity* — rps3ccpm's velocity output (the planned leg rate plus the correction, mm/s) into "
           "velocity-mode drives (the machine file's `[velocity_drive]`: 5 ms loops), with "
-          "`linuxcnc.VELOCITY_GAINS`. Each run beside `rps3.simulate` of the same law and drives "
-          "(`plant='velocity'` for the second) fed that reference as LinuxCNC produced it. Leg IAE "
+          "`linuxcnc.VELOCITY_GAINS`; *stepgen* — rps3ccpm's position output (the planned leg plus the "
+          "correction, mm) into LinuxCNC's own `stepgen` in position mode (1 µm steps, a "
+          f"{linuxcnc.BASE_PERIOD_NS // 1000} µs base thread, at most {linuxcnc.STEP_RATE:.0f} steps/s) "
+          "and from its step counts into the position-mode drives of the machine file's `[rig]`, with "
+          "`linuxcnc.POSITION_GAINS`. Each run beside `rps3.simulate` of the same law and drives "
+          "(`plant='velocity'`; for stepgen `plant='rig'`, the card taking a target every servo period "
+          "at the same step-rate limit) fed that reference as LinuxCNC produced it. Leg IAE "
           "(mm, mean |command − feedback| against the reference the run followed) of the LinuxCNC run; its "
           "largest following error (mm, max over legs and periods of the same); its "
           "legs' mean distance from the planner's legs at the same instant (mm, |IK(world) − feedback| over "
           "the three legs); tool-tip contour error (mm, true distance 0.1 m below the platform) to the "
           "planner's world path, and to the reference the run followed, of LinuxCNC and rps3; the largest "
-          "relative difference of the leg IAEs and of the α+β contour error.\n")
+          "relative difference of the leg IAEs, the median over periods and legs of the difference of "
+          "the two loops' leg errors (µm), and the largest relative difference of the α+β contour error.\n")
     print("| program | law | reference | drives | leg IAE (LinuxCNC) | largest following error | legs from the planner "
-          "| tool contour to the world path | tool contour LinuxCNC | tool contour rps3 | max leg Δ | α+β contour Δ |\n"
-          "|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "| tool contour to the world path | tool contour LinuxCNC | tool contour rps3 | max leg Δ "
+          "| median per-period leg Δ (µm) | α+β contour Δ |\n"
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     print("\n".join(rows))
     return 0
 

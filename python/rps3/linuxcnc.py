@@ -3,7 +3,9 @@
 ``make linuxcnc`` builds and installs three LinuxCNC modules linked with
 rps3-core's C ABI (crates/rps3-ffi): ``rps3kins`` (kinematics, coordinates
 Z A B), ``rps3ccpm`` (the contour controller in the servo thread) and
-``rps3leg`` (the identified leg drives, simulated). This module writes the
+``rps3leg`` (the leg drives, simulated). Three wirings of the drive chain
+(:data:`DRIVES`): the identified legs in control units; velocity-mode
+drives; and position-mode drives fed steps by LinuxCNC's own ``stepgen``. This module writes the
 configuration (:func:`write_config`, ``rps3 linuxcnc config``) and runs a
 G-code program in it headless (:func:`run`, ``rps3 linuxcnc run``): LinuxCNC
 is started as an ordinary user (created when run as root), its DISPLAY is
@@ -39,9 +41,30 @@ MODELS = ("thesis", "exact")
 #: What rps3ccpm follows: the joint commands (after motion's interpolator) or the world command.
 REFERENCES = ("joint", "world")
 #: The simulated drives in the loop: the identified legs in control units
-#: (rps3ccpm output=control, rps3leg drive=control) or velocity-mode drives
-#: (output=velocity, the machine file's [velocity_drive]).
-DRIVES = ("control", "velocity")
+#: (rps3ccpm output=control, rps3leg drive=control); velocity-mode drives
+#: (output=velocity, the machine file's [velocity_drive]); or position-mode
+#: drives fed step/dir (output=position → LinuxCNC's stepgen in position
+#: mode → rps3leg drive=position, the machine file's [rig] drives).
+DRIVES = ("control", "velocity", "stepgen")
+#: The stepgen wiring's base thread, ns: stepgen emits at most one step per
+#: two base periods (steplen and stepspace of one period each).
+BASE_PERIOD_NS = 10_000
+#: stepgen's step-rate limit (its maxvel), steps/s: under the 50 000 steps/s
+#: a 10 µs base thread can emit; trajectory 2 needs up to ~19 000 (1 µm steps).
+STEP_RATE = 48_000.0
+#: The share of STEP_RATE the planner's speed limits leave the legs (the
+#: rest is the controller's correction).
+STEP_RATE_MARGIN = 0.9
+#: The gains of the stepgen wiring (rps3ccpm's HAL parameters: mm of
+#: correction per mm of leg error, per mm·s; the same numbers as SI gains
+#: in m per m), per law: the position-mode drives follow the planned leg
+#: with a lag of their own, the integral removes it.
+POSITION_GAINS = {
+    "pid": {"kp": 1.0, "ki": 20.0, "kd": 0.0},
+    "ccs": {"kp": 1.0, "ki": 20.0, "kd": 0.0, "contour_kp": 1.0, "contour_ki": 20.0},
+    "ccpm": {"kp": 1.0, "ki": 20.0, "kd": 0.0, "contour_kp": 1.0, "contour_ki": 20.0,
+             "precomp_kp": 10.0, "precomp_ki": 0.0},
+}
 #: The gains of the velocity wiring (rps3ccpm's HAL parameters, (mm/s) per
 #: mm of leg error = 1/s, the same numbers as rps3.simulate's SI gains),
 #: per law; the planned leg rate is fed forward (ff1 = 1).
@@ -144,6 +167,8 @@ PARAMETER_FILE = rps3.var
 [EMCMOT]
 EMCMOT = motmod
 COMM_TIMEOUT = 1.0
+# 0: no base thread (the stepgen wiring's step generator runs in one).
+BASE_PERIOD = {base_period}
 SERVO_PERIOD = {period}
 
 [EMCIO]
@@ -153,9 +178,11 @@ TOOL_TABLE = rps3.tbl
 
 [HAL]
 # machine.hal loads rps3's modules with the machine's numbers (written with
-# this file); rps3.hal loads the motion controller and wires the loop.
+# this file); rps3.hal loads the motion controller and wires the loop;
+# drives.hal (written with this file) wires the drive chain.
 HALFILE = machine.hal
 HALFILE = rps3.hal
+HALFILE = drives.hal
 
 [TRAJ]
 COORDINATES = Z A B
@@ -203,13 +230,100 @@ HOME_SEQUENCE = 0
 
 def _machine_for(drive: str, machine: Optional[Machine]) -> Machine:
     """The machine a wiring runs: ``machine``, by default the thesis's (for
-    the velocity drives the package's thesis.toml, which has them)."""
+    the velocity and position drives the package's thesis.toml, which has
+    them)."""
     if machine is None:
-        machine = Machine.from_file(THESIS_MACHINE_FILE) if drive == "velocity" else Machine.thesis()
+        machine = Machine.from_file(THESIS_MACHINE_FILE) if drive != "control" else Machine.thesis()
     if drive == "velocity" and machine.velocity_drive is None:
         raise ValueError("drive='velocity' needs a machine with a [velocity_drive] group in its description "
                          "file (the package's thesis.toml has one)")
+    if drive == "stepgen" and machine.rig is None:
+        raise ValueError("drive='stepgen' needs a machine with a [rig] group (its position-mode drives) in its "
+                         "description file (the package's thesis.toml has one)")
     return machine
+
+
+def stepgen_speed_factor(machine: Machine, grid: int = 17) -> float:
+    """The factor on the machine's pose-speed limits (z, tilt) that keeps
+    every leg within :data:`STEP_RATE_MARGIN` of the step generator's rate
+    (:data:`STEP_RATE` steps of the [rig] ``pulse``): LinuxCNC's planner in
+    world mode limits the axes only, so the axes' limits must keep the legs
+    within it. The worst leg speed with every axis at its limit,
+    ``max Σⱼ |∂lᵢ/∂qⱼ| vⱼ``, over a grid of the reachable workspace; at most 1."""
+    m = machine
+    z, a, b = (np.linspace(*r, grid) for r in (m.z_range, m.alpha_range, m.beta_range))
+    poses = np.array(np.meshgrid(z, a, b)).reshape(3, -1).T
+    reach = []
+    for q in poses:
+        try:
+            m.inverse_kinematics(q)
+            reach.append(q)
+        except Exception:  # outside the stroke: not a pose the machine takes
+            continue
+    mot = m.motion
+    speeds = np.array([mot["z_speed"], mot["tilt_speed"], mot["tilt_speed"]])
+    worst = float((np.abs(np.asarray(m.jacobian(np.array(reach)))) * speeds).sum(axis=2).max())
+    cap = STEP_RATE_MARGIN * STEP_RATE * m.rig["pulse"]
+    return min(1.0, cap / worst)
+
+
+#: stepgen's step timing (steplen, stepspace, dirsetup, dirhold), ns: each
+#: rounded up by stepgen to one base period.
+_STEP_TIMING = ("steplen", "stepspace", "dirsetup", "dirhold")
+
+
+def stepgen_timing() -> List[List[str]]:
+    """halcmd commands that set stepgen's step timing again once the threads
+    run. stepgen rounds its timing up to a whole number of base periods when
+    ``update-freq`` runs, and until ``make-pulses`` has run once it takes
+    the base period to be 50 µs: when the servo thread comes first (a
+    machine without realtime scheduling, under load), one step becomes 50 µs
+    long and stays so, and the step rate falls to 10 000 steps/s. Set again
+    after the start, the timing is rounded to the real base period."""
+    return [["setp", f"stepgen.{i}.{name}", "1"] for i in range(3) for name in _STEP_TIMING]
+
+
+def _drives_hal(drive: str, home_mm: np.ndarray, step_mm: float) -> str:
+    """drives.hal: rps3ccpm's drive pins to the legs, and rps3leg in the thread."""
+    head = ("# The drive chain, written by `rps3 linuxcnc config` with rps3.ini (drive="
+            f"{drive}).\n")
+    if drive != "stepgen":
+        return head + "".join(f"net j{i}-drive rps3ccpm.0.joint.{i}.drive => rps3leg.{i}.drive\n"
+                              for i in range(3)) + "addf rps3leg.update servo-thread\n"
+    lines = [
+        "# rps3ccpm's position output (mm) -> LinuxCNC's stepgen in position mode",
+        "# (1 step per pulse of the [rig] drives) -> the position-mode drives",
+        "# (rps3leg drive=position, fed the step counts) -> the legs' feedback.",
+        "# stepgen counts from zero at power-up, where the legs stand at their",
+        "# start: sum2 takes that length off its command (homing's offset).",
+        "# The step generators run once motion enables the amplifiers (machine",
+        "# on), before rps3ccpm acts (on and homed, reset at the homed position);",
+        "# until then rps3ccpm holds their command at the legs' feedback.",
+        "loadrt stepgen step_type=0,0,0",
+        "loadrt sum2 count=3",
+        "addf stepgen.make-pulses base-thread",
+        "# The steps emitted over the last period, then the drives moved by them,",
+        "# before motion and rps3ccpm read the feedback.",
+        "addf stepgen.capture-position servo-thread 1",
+        "addf rps3leg.update servo-thread 2",
+    ]
+    lines += [f"addf sum2.{i} servo-thread" for i in range(3)]
+    lines += ["addf stepgen.update-freq servo-thread"]
+    for i in range(3):
+        lines += [
+            f"net j{i}-drive rps3ccpm.0.joint.{i}.drive => sum2.{i}.in0",
+            f"setp sum2.{i}.offset {-float(home_mm[i])!r}",
+            f"net j{i}-steps sum2.{i}.out => stepgen.{i}.position-cmd",
+            f"net j{i}-counts stepgen.{i}.counts => rps3leg.{i}.counts",
+            f"net j{i}-enable joint.{i}.amp-enable-out => stepgen.{i}.enable",
+            f"setp stepgen.{i}.position-scale {1.0 / step_mm!r}",
+            f"setp stepgen.{i}.maxvel {STEP_RATE * step_mm!r}",
+            f"setp stepgen.{i}.maxaccel 0",
+        ]
+        # ns, rounded up to whole base periods by stepgen: one each (set
+        # again once the threads run: stepgen_timing).
+        lines += [f"setp stepgen.{i}.{name} 1" for name in _STEP_TIMING]
+    return head + "\n".join(lines) + "\n"
 
 
 def _check(controller: str, reference: str) -> None:
@@ -236,7 +350,9 @@ def write_config(directory: "os.PathLike[str] | str", machine: Optional[Machine]
     joint's following-error limit, mm (``FERROR`` and ``MIN_FERROR``).
     ``drive``: :data:`DRIVES` — ``"velocity"`` needs a machine with a
     ``[velocity_drive]`` group (default: the package's thesis.toml) and
-    runs :data:`VELOCITY_GAINS`."""
+    runs :data:`VELOCITY_GAINS`; ``"stepgen"`` one with a ``[rig]`` group
+    (the same default), a base thread of :data:`BASE_PERIOD_NS` and
+    :data:`POSITION_GAINS`."""
     _check(controller, reference)
     if drive not in DRIVES:
         raise ValueError(f"drive must be one of {', '.join(DRIVES)}, not {drive!r}")
@@ -246,7 +362,12 @@ def write_config(directory: "os.PathLike[str] | str", machine: Optional[Machine]
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     lim = _limits(machine)
-    mot = lim["motion"]
+    mot = dict(lim["motion"])
+    if drive == "stepgen":
+        # The planner's limits within what the step generator can emit.
+        f = stepgen_speed_factor(machine)
+        mot.update(z_speed=mot["z_speed"] * f, tilt_speed=mot["tilt_speed"] * f,
+                   leg_speed=min(mot["leg_speed"], STEP_RATE_MARGIN * STEP_RATE * machine.rig["pulse"]))
     deg = np.degrees
     home = home_lengths_mm(machine)
     params = module_parameters(machine)
@@ -262,7 +383,7 @@ def write_config(directory: "os.PathLike[str] | str", machine: Optional[Machine]
         ("A", float(deg(lim["alpha"][0])), float(deg(lim["alpha"][1])), *tilt),
         ("B", float(deg(lim["beta"][0])), float(deg(lim["beta"][1])), *tilt)))
     ini = _INI.format(
-        law=controller, period=SERVO_PERIOD_NS, axes=axes,
+        law=controller, period=SERVO_PERIOD_NS, base_period=BASE_PERIOD_NS if drive == "stepgen" else 0, axes=axes,
         z_speed=repr(mot["z_speed"] * 1e3), z_accel=repr(mot["z_acceleration"] * 1e3),
         tilt_speed=repr(tilt[0]), joints=joints)
     (out / "rps3.ini").write_text(ini)
@@ -274,13 +395,22 @@ def write_config(directory: "os.PathLike[str] | str", machine: Optional[Machine]
         v = machine.velocity_drive
         legs += f" drive=velocity time_constant={_numbers(v['time_constant'])} max_velocity={v['max_velocity']!r}"
         gains = "".join(f"setp rps3ccpm.0.{_HAL_GAIN[k]} {x!r}\n" for k, x in VELOCITY_GAINS[controller].items())
+    step_mm = 0.0
+    if drive == "stepgen":
+        rig = machine.rig
+        step_mm = rig["pulse"] * 1e3
+        legs += (f" drive=position delay={_numbers(rig['delay'])} frequency={_numbers(rig['frequency'])}"
+                 f" damping={_numbers(rig['damping'])} step={rig['pulse']!r}")
+        gains = "".join(f"setp rps3ccpm.0.{_HAL_GAIN[k]} {x!r}\n" for k, x in POSITION_GAINS[controller].items())
+    output = "position" if drive == "stepgen" else drive
     (out / "machine.hal").write_text(
         "# rps3's modules with the machine's numbers (m, rad), written by `rps3 linuxcnc config`\n"
         "# from the machine description file; numbers are repr()s, read back exactly.\n"
         f"loadrt rps3kins {machine_args}\n"
-        f"loadrt rps3ccpm law={controller} reference={reference} output={drive} period={SERVO_PERIOD_NS} "
+        f"loadrt rps3ccpm law={controller} reference={reference} output={output} period={SERVO_PERIOD_NS} "
         f"{machine_args}\n"
         f"{legs}\n" + gains)
+    (out / "drives.hal").write_text(_drives_hal(drive, home, step_mm))
     source = config_source()
     for name in ("rps3.hal", "driver.py"):
         if (out / name).resolve() != (source / name).resolve():
@@ -454,6 +584,8 @@ def _linuxcnc(job: Dict[str, Any], machine: Optional[Machine], controller: str,
     try:
         user = _user()
         write_config(stage, machine, controller, reference, ferror, drive)
+        if drive == "stepgen":
+            job["setup"] = stepgen_timing()
         if program is not None:
             shutil.copy(program, stage / "program.ngc")
             job["program"] = str(stage / "program.ngc")
@@ -563,15 +695,45 @@ def contour_metrics(t: np.ndarray, reference_q: np.ndarray, actual_q: np.ndarray
     }
 
 
-def gains(controller: str, drive: str = "control") -> Dict[str, Any]:
+#: The gains that act on the law's output (scaled by the drive's unit); the
+#: precompensation's act on the reference.
+_OUTPUT_SIDE = ("kp", "ki", "kd", "contour_kp", "contour_ki")
+
+
+def simulated_loop(drive: str, machine: Optional[Machine] = None) -> "tuple[Machine, Dict[str, Any]]":
+    """The machine and :func:`rps3.simulate` options of the loop a wiring
+    runs: the identified legs; the velocity drives (``plant='velocity'``);
+    or, for the stepgen wiring, the [rig] drives behind a step train at the
+    servo period (``plant='rig'`` with the card taking a target every
+    period, in 1 pulse = 1 step, at most :data:`STEP_RATE` steps/s: the step
+    generator as the card models it, the steps of a period spread evenly
+    over it; LinuxCNC's stepgen aims one and a half periods behind its
+    command instead, matching the command's rate)."""
+    m = _machine_for(drive, machine)
+    if drive == "velocity":
+        return m, {"plant": "velocity"}
+    if drive == "stepgen":
+        dt = SERVO_PERIOD_NS * 1e-9
+        m = m.with_rig({"command_period": dt, "point_period": 0.0, "max_pulse_rate": STEP_RATE,
+                        "substep": dt / 10})
+        return m, {"plant": "rig"}
+    return m, {}
+
+
+def gains(controller: str, drive: str = "control", machine: Optional[Machine] = None) -> Dict[str, Any]:
     """The gains rps3ccpm runs: with the identified legs its defaults
     (``rps3_thesis_gains`` of the C ABI), Table 3.1 (trajectory 2) — for
     ``pid`` its leg PID alone, so that the three laws differ only in their
-    coupling; with velocity drives :data:`VELOCITY_GAINS`."""
+    coupling; with velocity drives :data:`VELOCITY_GAINS`; with the stepgen
+    wiring :data:`POSITION_GAINS` in ``plant='rig'``'s unit (the output-side
+    gains per step, not per m: ``machine``'s [rig] ``pulse``)."""
     from .simulation import preset
 
     if drive == "velocity":
         return dict(VELOCITY_GAINS[controller])
+    if drive == "stepgen":
+        pulse = _machine_for(drive, machine).rig["pulse"]
+        return {k: (x / pulse if k in _OUTPUT_SIDE else x) for k, x in POSITION_GAINS[controller].items()}
 
     g = preset("trajectory2", "ccs" if controller == "pid" else controller)
     if controller == "pid":
@@ -586,15 +748,16 @@ def compare_with_simulate(result: LinuxCNCRun, controller: str, machine: Optiona
     produced (blending included) at the same servo period, with the gains
     rps3ccpm runs (:func:`gains`). Both runs are measured by
     :func:`contour_metrics`: LinuxCNC's true pose is rps3's forward
-    kinematics of the legs' feedback."""
+    kinematics of the legs' feedback; ``leg_error_mm`` holds each period's
+    leg errors (N×3, command − feedback, mm)."""
     from .simulation import simulate
 
+    sim_machine, plant = simulated_loop(result.drive, machine)
     machine = _machine_for(result.drive, machine)
     s = result.samples
     traj = reference(s, machine, interpolated)
-    plant = {"plant": "velocity"} if result.drive == "velocity" else {}
-    run = simulate(traj, controller, gains=gains(controller, result.drive), dt=SERVO_PERIOD_NS * 1e-9,
-                   machine=machine, **plant)
+    run = simulate(traj, controller, gains=gains(controller, result.drive, machine), dt=SERVO_PERIOD_NS * 1e-9,
+                   machine=sim_machine, **plant)
     q_ref = traj.sample(s[:, 0]).q
     legs_lc = s[:, 7:10] * 1e-3
     q_lc = machine.forward_kinematics(legs_lc, check_stroke=False).pose
@@ -603,6 +766,9 @@ def compare_with_simulate(result: LinuxCNCRun, controller: str, machine: Optiona
     ours = contour_metrics(s[:n, 0], q_ref[:n], run.pose_true[:n, 2:5], run.lengths_reference[:n],
                            run.lengths_true[:n])
     theirs = contour_metrics(s[:n, 0], q_ref[:n], q_lc[:n], result.followed_legs[:n] * 1e-3, legs_lc[:n])
+    # Each period's leg errors (command − feedback, mm) of both loops.
+    ours["leg_error_mm"] = (run.lengths_reference[:n] - run.lengths_true[:n]) * 1e3
+    theirs["leg_error_mm"] = result.followed_legs[:n] - s[:n, 7:10]
     return {"linuxcnc": theirs, "rps3": ours}
 
 
@@ -618,8 +784,10 @@ def add_arguments(parser: Any) -> None:
         p.add_argument("--machine", help="machine description file (default: the thesis machine)")
         p.add_argument("--model", choices=MODELS, default="thesis", help="kinematic model of rps3kins")
         p.add_argument("--drive", choices=DRIVES, default="control",
-                       help="the simulated drives: control (the identified legs, control units) or velocity "
-                            "(velocity-mode drives of the machine file's [velocity_drive], mm/s)")
+                       help="the simulated drives: control (the identified legs, control units), velocity "
+                            "(velocity-mode drives of the machine file's [velocity_drive], mm/s) or stepgen "
+                            "(position output, mm, through LinuxCNC's stepgen to the position-mode drives of "
+                            "the machine file's [rig])")
         p.add_argument("--reference", choices=REFERENCES, default="joint",
                        help="what rps3ccpm follows: joint (motion's interpolated joint commands) or world "
                             "(the planner's axis.L.pos-cmd, two periods earlier)")
@@ -628,8 +796,8 @@ def add_arguments(parser: Any) -> None:
 
 def command(args: Any) -> int:
     """Run ``rps3 linuxcnc config`` or ``rps3 linuxcnc run`` from parsed arguments."""
-    # The velocity drives' parameters are in the package's thesis.toml.
-    default = THESIS_MACHINE_FILE if args.drive == "velocity" else None
+    # The velocity and position drives' parameters are in the package's thesis.toml.
+    default = THESIS_MACHINE_FILE if args.drive != "control" else None
     path = args.machine or default
     machine = Machine.from_file(path, model=args.model) if path else Machine.thesis(model=args.model)
     if args.linuxcnc_command == "config":

@@ -188,12 +188,15 @@ def test_leg_past_its_stroke_is_refused_with_linuxcncs_error(tmp_path):
     assert any("joint 0" in e and "limit" in e for e in r.errors), r.errors
 
 
-def test_controller_fault_stops_the_machine(program):
-    # The feedback wire of leg 1 breaks 1 s into the program: the measured
-    # length (0) is outside the stroke, rps3ccpm latches a measurement fault,
-    # its fault pin is the joints' amplifier fault, and motion stops.
-    r = linuxcnc.run(program, inject={"after": 1.0, "halcmd": [["unlinkp", "rps3ccpm.0.joint.0.pos-fb"],
-                                                               ["setp", "rps3ccpm.0.joint.0.pos-fb", "0"]]})
+@pytest.mark.parametrize("drive", linuxcnc.DRIVES)
+def test_controller_fault_stops_the_machine(program, drive):
+    # The feedback wire of leg 1 breaks 1 s into the program, in each
+    # wiring: the measured length (0) is outside the stroke, rps3ccpm
+    # latches a measurement fault, its fault pin is the joints' amplifier
+    # fault, and motion stops.
+    r = linuxcnc.run(program, drive=drive,
+                     inject={"after": 1.0, "halcmd": [["unlinkp", "rps3ccpm.0.joint.0.pos-fb"],
+                                                      ["setp", "rps3ccpm.0.joint.0.pos-fb", "0"]]})
     assert r.failure is None
     assert r.machine_on is False
     assert any("amplifier fault" in e.lower() for e in r.errors), r.errors
@@ -404,11 +407,111 @@ def test_the_velocity_wiring_is_rps3_simulate_on_the_same_velocity_drives(progra
     assert runs["ccpm"]["tool_contour_mm"] < runs["pid"]["tool_contour_mm"]
 
 
-@pytest.mark.parametrize("drive", ["control", "velocity"])
+#: How closely the stepgen wiring's loop is rps3.simulate's. The
+#: simulation's step train reaches each command within its period; LinuxCNC's
+#: stepgen matches the command's rate and aims 1.5 periods behind it, and its
+#: 10 µs base thread runs on a machine without realtime scheduling, where a
+#: stall of a few ms now and then delays its steps. So the two are compared
+#: period by period, robustly: each leg's error (command − feedback) differs
+#: by at most half a step (0.5 µm) in the median period and by at most one
+#: step in most periods; the leg IAEs (means, which a stall moves) agree
+#: within a factor of two (benches/REPORT.md lists them: typically 2–14 %).
+STEPGEN_MEDIAN_MM = 5e-4
+STEPGEN_WITHIN_STEP = 0.75
+STEPGEN_IAE_FACTOR = 2.0
+
+
+def _assert_stepgen_agrees(cmp):
+    lc, ours = cmp["linuxcnc"], cmp["rps3"]
+    d = np.abs(lc["leg_error_mm"] - ours["leg_error_mm"])
+    assert np.all(np.median(d, axis=0) <= STEPGEN_MEDIAN_MM), np.median(d, axis=0)
+    assert np.all(np.mean(d <= 1e-3, axis=0) >= STEPGEN_WITHIN_STEP), np.mean(d <= 1e-3, axis=0)
+    ratio = np.array(lc["leg_iae_mm"] + [lc["tool_contour_mm"]]) / np.array(ours["leg_iae_mm"] + [ours["tool_contour_mm"]])
+    assert np.all((ratio < STEPGEN_IAE_FACTOR) & (ratio > 1 / STEPGEN_IAE_FACTOR)), ratio
+
+
+@pytest.fixture(scope="module")
+def stepgen_runs(program):
+    """Trajectory 2 in the stepgen wiring, per law: (the run, its comparison)."""
+    out = {}
+    for law in ("pid", "ccpm"):
+        r = linuxcnc.run(program, controller=law, drive="stepgen")
+        out[law] = (r, linuxcnc.compare_with_simulate(r, law))
+    return out
+
+
+@pytest.mark.parametrize("law", ["pid", "ccpm"])
+def test_the_stepgen_wiring_is_rps3_simulate_on_the_same_position_drives(stepgen_runs, law):
+    # rps3ccpm's position output through LinuxCNC's own stepgen (position
+    # mode, 1 µm steps, a 10 µs base thread) to the [rig]'s position-mode
+    # drives fed the step counts, beside rps3.simulate with plant='rig' and
+    # the card taking a target every servo period at the same step-rate limit.
+    r, cmp = stepgen_runs[law]
+    assert r.errors == [] and r.machine_on and r.drive == "stepgen"
+    _assert_stepgen_agrees(cmp)
+    lc = cmp["linuxcnc"]
+    # The integral removes the drives' lag: the legs follow within µm, and
+    # the largest following error (the start of the first move) stays a
+    # fraction of a mm; no leg outran what the step generator can emit.
+    assert max(lc["leg_iae_mm"]) < 0.02
+    assert np.abs(r.followed_legs - r.joint_fb).max() < 0.5
+    speed = np.abs(np.diff(r.joint_fb, axis=0)).max() / (linuxcnc.SERVO_PERIOD_NS * 1e-9)
+    assert speed < linuxcnc.STEP_RATE * 1e-3  # mm/s
+
+
+def test_the_stepgen_wiring_contours_better_with_ccpm_and_keeps_the_legs_within_its_step_rate(stepgen_runs):
+    ccpm, pid = stepgen_runs["ccpm"][1], stepgen_runs["pid"][1]
+    assert ccpm["linuxcnc"]["tool_contour_mm"] < 0.5 * pid["linuxcnc"]["tool_contour_mm"]
+    # The planner's pose-speed limits of this wiring keep every leg within
+    # the step generator's rate at every reachable pose (rps3's Jacobian).
+    m = rps3.Machine.from_file(rps3.machine.THESIS_MACHINE_FILE)
+    f = linuxcnc.stepgen_speed_factor(m)
+    assert 0 < f < 1
+    rng = np.random.default_rng(3)
+    q = np.column_stack([rng.uniform(*m.z_range, 3000), rng.uniform(*m.alpha_range, 3000),
+                         rng.uniform(*m.beta_range, 3000)])
+    ok = np.array([np.all((l > m.stroke[0]) & (l < m.stroke[1]))
+                   for l in np.asarray(m.inverse_kinematics(q, check=False))])
+    v = f * np.array([m.motion["z_speed"], m.motion["tilt_speed"], m.motion["tilt_speed"]])
+    legs = (np.abs(np.asarray(m.jacobian(q[ok]))) * v).sum(axis=2)
+    assert legs.max() <= linuxcnc.STEP_RATE * m.rig["pulse"] * 1.0001
+
+
+def test_the_step_generator_at_its_rate_limit_trips_linuxcncs_following_error(program):
+    # stepgen 0's step rate cut to 2 mm/s a second into the program: leg 1
+    # falls behind its command (the controller cannot make a step generator
+    # at its limit go faster), the following error passes FERROR (1 mm) and
+    # motion stops the machine with its own error naming the joint.
+    r = linuxcnc.run(program, drive="stepgen", ferror=1.0,
+                     inject={"after": 1.0, "halcmd": [["setp", "stepgen.0.maxvel", "2"]]})
+    assert r.failure is None
+    assert any("joint 0 following error" in e.lower() for e in r.errors), r.errors
+    assert r.machine_on is False
+
+
+def test_a_disabled_position_output_holds_the_drive_at_the_feedback():
+    # Disabled (machine off, not homed), a position-mode drive is commanded
+    # where its leg is, in the drive's unit, so that enabling it makes no
+    # jump; a velocity drive is commanded 0.
+    fb = (270.5, 272.25, 268.125)
+    lines = ["loadrt threads name1=servo period1=1000000",
+             "loadrt rps3ccpm names=p,v output=position,velocity period=1000000",
+             "addf p.update servo", "addf v.update servo",
+             "setp p.output-scale 1000", "setp p.output-offset -5"]
+    for name in ("p", "v"):
+        lines += [f"setp {name}.joint.{i}.pos-fb {fb[i]!r}" for i in range(3)]
+    lines += ["start", "loadusr -w sleep 0.2", "stop", "show pin p.", "show pin v."]
+    pins = _show(linuxcnc.halrun("\n".join(lines) + "\n"))
+    for i in range(3):
+        assert float(pins[f"p.joint.{i}.drive"]) == pytest.approx(1000 * fb[i] - 5, abs=1e-3)
+        assert float(pins[f"v.joint.{i}.drive"]) == 0.0
+
+
+@pytest.mark.parametrize("drive", linuxcnc.DRIVES)
 def test_a_short_block_program_runs_each_wiring_as_rps3_simulate_does(tmp_path, drive):
     # Trajectory 2 as 1 400 blocks of 5 ms (CAM-like short segments): each
     # wiring runs it headless and equals rps3.simulate fed what LinuxCNC's
-    # planner made of it.
+    # planner made of it (the stepgen wiring as _assert_stepgen_agrees says).
     path = tmp_path / "short.ngc"
     path.write_text(subprocess.run([sys.executable, "-m", "rps3", "gcode", "trajectory2", "--step", "0.005"],
                                    check=True, capture_output=True, text=True).stdout)
@@ -416,5 +519,8 @@ def test_a_short_block_program_runs_each_wiring_as_rps3_simulate_does(tmp_path, 
     r = linuxcnc.run(path, controller="ccpm", drive=drive)
     assert r.errors == [] and r.machine_on
     cmp = linuxcnc.compare_with_simulate(r, "ccpm")
+    if drive == "stepgen":
+        _assert_stepgen_agrees(cmp)
+        return
     np.testing.assert_allclose(cmp["linuxcnc"]["leg_iae_mm"], cmp["rps3"]["leg_iae_mm"], rtol=1e-6)
-    assert cmp["linuxcnc"]["tool_contour_mm"] == pytest.approx(cmp["rps3"]["tool_contour_mm"], rel=1e-6)
+    np.testing.assert_allclose(cmp["linuxcnc"]["tool_contour_mm"], cmp["rps3"]["tool_contour_mm"], rtol=1e-6)

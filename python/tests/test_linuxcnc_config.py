@@ -23,7 +23,7 @@ def loadrt_args(text, module):
 
 def test_examples_config_is_what_config_writes(tmp_path):
     linuxcnc.write_config(tmp_path)
-    for name in ("rps3.ini", "machine.hal"):
+    for name in ("rps3.ini", "machine.hal", "drives.hal"):
         assert (tmp_path / name).read_text() == (ROOT / "examples" / "linuxcnc" / name).read_text(), name
     for name in ("rps3.hal", "driver.py"):
         assert (tmp_path / name).read_bytes() == (ROOT / "examples" / "linuxcnc" / name).read_bytes()
@@ -83,3 +83,22 @@ def test_the_velocity_wiring_loads_velocity_output_and_drives(tmp_path):
         linuxcnc.write_config(tmp_path / "w", rps3.Machine.thesis(), drive="velocity")
     with pytest.raises(ValueError, match="drive must be one of"):
         linuxcnc.write_config(tmp_path / "w", drive="torque")
+
+
+def test_readme_states_the_stepgen_wirings_numbers_as_the_module_has_them():
+    # The README's description of the stepgen wiring quotes the module's
+    # constants; a change to either shows here.
+    import re
+
+    text = " ".join((ROOT / "README.md").read_text().split())
+    rate = re.search(r"`linuxcnc\.STEP_RATE` = ([\d ]+) steps/s", text)
+    assert rate and float(rate.group(1).replace(" ", "")) == linuxcnc.STEP_RATE
+    assert f"a {linuxcnc.BASE_PERIOD_NS // 1000} µs base thread" in text
+    assert f"within {linuxcnc.STEP_RATE_MARGIN:.0%}".replace("%", " %") + " of the step rate" in text
+    # The bounds the stepgen wiring's agreement test holds it to.
+    from test_linuxcnc import STEPGEN_IAE_FACTOR, STEPGEN_MEDIAN_MM
+
+    step_mm = rps3.Machine.from_file(rps3.machine.THESIS_MACHINE_FILE).rig["pulse"] * 1e3
+    assert STEPGEN_MEDIAN_MM == pytest.approx(step_mm / 2)
+    assert f"IAEs within a factor of {STEPGEN_IAE_FACTOR:.0f}" in text
+    assert "error within half a step in the median period" in text

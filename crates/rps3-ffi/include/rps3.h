@@ -16,7 +16,8 @@
  * Keep in step with crates/rps3-ffi/src; rps3_abi_version() and
  * rps3_abi_sizes() let a host check. ABI 2 (from 1): rps3_drive and
  * rps3_controller_set_drive, rps3_controller_reset_pose and
- * rps3_controller_cycle_pose, rps3_velocity_legs_open, the drive member of
+ * rps3_controller_cycle_pose, rps3_velocity_legs_open and
+ * rps3_position_legs_open, the drive member of
  * rps3_abi_sizes_t (a host
  * built against ABI 1 must be rebuilt), the RPS3_*_SLOTS pool sizes.
  */
@@ -185,6 +186,12 @@ int32_t rps3_legs_open(double period, rps3_legs start, rps3_vector slowdown);
  * s), velocity limit (m/s); rps3_legs_step then takes leg velocities, m/s. */
 int32_t rps3_velocity_legs_open(double period, rps3_legs start, rps3_vector time_constant,
                                 double max_velocity);
+/* Position-mode drives (the rig's: pure delay, s; second-order position
+ * loop, rad/s and damping ratio, per leg) fed a step count: rps3_legs_step
+ * then takes each leg's commanded position, m from start, in whole steps
+ * of step m, each period's new steps spread evenly over the period. */
+int32_t rps3_position_legs_open(double period, rps3_legs start, rps3_vector delay,
+                                rps3_vector frequency, rps3_vector damping, double step);
 rps3_leg_state rps3_legs_step(int32_t handle, rps3_vector command);
 rps3_leg_state rps3_legs_lengths(int32_t handle);
 int32_t rps3_legs_close(int32_t handle);

@@ -38,7 +38,8 @@
  * Pins (NAME.*):
  *   joint.N.pos-cmd, joint.N.pos-fb (float in, mm); pose-cmd-z (float in, mm),
  *   pose-cmd-a, pose-cmd-b (float in, deg); joint.N.drive (float out);
- *   enable (bit in: false holds the drives at 0; a rising edge resets the
+ *   enable (bit in: false holds the drives — a position output at the
+ *   feedback, the others at 0; a rising edge resets the
  *   controller at rest at the feedback); fault (bit out, latched until
  *   enable falls: wire it to joint.N.amp-fault-in); fault-cause (s32 out,
  *   never negative: 0 none, 1 measurement, 2 forward kinematics, 3
@@ -152,9 +153,22 @@ static rps3_drive drive_from_params(const struct rps3ccpm *self) {
     return d;
 }
 
+/* Disabled: a position-mode drive is held where its leg is (the feedback
+ * in the drive's unit, so that enabling the drive makes no jump); the
+ * others are held at 0 (no motion). */
 static void hold(struct rps3ccpm *self) {
     int i;
-    for (i = 0; i < 3; i++) *self->drive[i] = 0.0;
+    for (i = 0; i < 3; i++) {
+        double out = 0.0;
+        if (self->mode == RPS3_OUTPUT_POSITION) {
+            out = self->output_scale * *self->fb[i] + self->output_offset;
+            if (self->max_output > 0.0) {
+                if (out > self->max_output) out = self->max_output;
+                if (out < -self->max_output) out = -self->max_output;
+            }
+        }
+        *self->drive[i] = out;
+    }
 }
 
 static void raise_fault(struct rps3ccpm *self, int cause) {

@@ -2,8 +2,11 @@
 //! component runs so a loop closes without hardware, the models
 //! `rps3.simulate` runs: the identified legs (3.26), rps3-sim's
 //! [`ArxPlant`] discretized exactly (zero-order hold) at the host's period
-//! and fed in its control units ([`ArxPlant::step_control_units`]); or
-//! velocity-mode drives, its [`VelocityPlant`] fed leg velocities, m/s.
+//! and fed in its control units ([`ArxPlant::step_control_units`]);
+//! velocity-mode drives, its [`VelocityPlant`] fed leg velocities, m/s; or
+//! position-mode drives fed a step count, its [`RigPlant`]'s drives (delay
+//! and second-order position loop) behind a pulse train that spreads each
+//! period's steps evenly over it (the card at the host's period).
 
 use crate::kinematics::{Rps3Legs, Rps3Vector};
 use crate::pool::Pool;
@@ -11,8 +14,10 @@ use crate::status::{code, RPS3_E_INVALID, RPS3_OK};
 use nalgebra::Vector3;
 use rps3_core::kinematics::Pose;
 use rps3_core::Machine;
-use rps3_sim::actuator::{LegTransferFunction, VelocityDriveParameters};
-use rps3_sim::sim::{ArxPlant, Plant, VelocityPlant};
+use rps3_sim::actuator::{
+    LegTransferFunction, RigCard, RigLeg, RigParameters, VelocityDriveParameters,
+};
+use rps3_sim::sim::{ArxPlant, Plant, RigPlant, VelocityPlant};
 
 /// How many leg-model handles can be open at once.
 pub const LEG_SLOTS: usize = 8;
@@ -27,12 +32,13 @@ pub struct Rps3LegState {
     pub legs: Rps3Legs,
 }
 
-// A pool slot holds either model in place (no heap to box the larger one).
+// A pool slot holds any model in place (no heap to box the larger ones).
 #[allow(clippy::large_enum_variant)]
-#[derive(Clone, Copy)]
+#[derive(Clone)]
 enum Model {
     Arx(ArxPlant),
     Velocity(VelocityPlant),
+    Position(RigPlant),
 }
 
 struct Legs {
@@ -45,6 +51,7 @@ impl Legs {
         match &self.model {
             Model::Arx(p) => p.lengths(),
             Model::Velocity(p) => p.lengths(),
+            Model::Position(p) => p.lengths(),
         }
     }
 
@@ -52,6 +59,7 @@ impl Legs {
         match &mut self.model {
             Model::Arx(p) => p.step_control_units(command, self.dt),
             Model::Velocity(p) => p.step(&Machine::thesis(), command, self.dt),
+            Model::Position(p) => p.step(&Machine::thesis(), command, self.dt),
         }
     }
 }
@@ -126,8 +134,67 @@ pub extern "C" fn rps3_velocity_legs_open(
     }
 }
 
+/// Substeps of a period the position drives integrate over (the step
+/// train within the period is resolved this finely).
+pub const POSITION_SUBSTEPS: f64 = 10.0;
+
+/// Open three position-mode drives at period `period` (s), at rest at
+/// `start`: leg i follows its commanded position through a pure delay
+/// `delay[i]` (s) and a second-order loop of natural frequency
+/// `frequency[i]` (rad/s) and damping `damping[i]` (the rig's drives,
+/// `RigPlant`); stepped with the commanded position, m from `start`, which
+/// the drive takes in whole steps of `step` m, each period's new steps
+/// spread evenly over the period (what a step generator emitted in it). A
+/// handle (≥ 0) or an error.
+#[unsafe(no_mangle)]
+#[allow(unsafe_code)]
+pub extern "C" fn rps3_position_legs_open(
+    period: f64,
+    start: Rps3Legs,
+    delay: Rps3Vector,
+    frequency: Rps3Vector,
+    damping: Rps3Vector,
+    step: f64,
+) -> i32 {
+    if !(start.length.iter().all(|l| l.is_finite() && *l > 0.0)
+        && period.is_finite()
+        && (1e-4..=1.0).contains(&period))
+    {
+        return RPS3_E_INVALID;
+    }
+    let (d, w, z) = (delay.v, frequency.v, damping.v);
+    let legs = [0, 1, 2].map(|i| RigLeg {
+        delay: d.get(i).copied().unwrap_or_default(),
+        frequency: w.get(i).copied().unwrap_or_default(),
+        damping: z.get(i).copied().unwrap_or_default(),
+    });
+    let params = RigParameters {
+        legs,
+        // No rate limit here: the step generator before the drive has it.
+        card: RigCard {
+            command_period: period,
+            point_period: 0.0,
+            pulse: step,
+            max_pulse_rate: 1e12,
+        },
+        substep: period / POSITION_SUBSTEPS,
+    };
+    match RigPlant::new(params, period) {
+        Ok(mut plant) => {
+            let m = Machine::thesis();
+            plant.reset(&m, &Pose::default(), &start.legs());
+            LEGS.open(Legs {
+                model: Model::Position(plant),
+                dt: period,
+            })
+        }
+        Err(e) => code(&e),
+    }
+}
+
 /// Advance one period under drive commands `command` (control units; m/s
-/// for velocity drives); the lengths after it. A non-finite command is
+/// for velocity drives; m from the start for position drives); the
+/// lengths after it. A non-finite command is
 /// refused (state unchanged).
 #[unsafe(no_mangle)]
 #[allow(unsafe_code)]
@@ -140,7 +207,8 @@ pub extern "C" fn rps3_legs_step(handle: i32, command: Rps3Vector) -> Rps3LegSta
         };
     }
     let r = LEGS.with(handle, |l| {
-        let before = l.model;
+        // Restored if the step fails (a host simulation: the copy is cheap).
+        let before = l.model.clone();
         match l.step(&Vector3::from(command)) {
             Ok(()) => Ok(l.lengths()),
             Err(e) => {
@@ -272,6 +340,71 @@ mod tests {
         );
         assert_eq!(
             rps3_velocity_legs_open(1e-3, start, tau, -1.0),
+            RPS3_E_INVALID
+        );
+    }
+
+    #[test]
+    fn position_legs_follow_the_rig_plant_and_refuse_bad_settings() {
+        let start = Rps3Legs {
+            length: [0.28, 0.29, 0.27],
+        };
+        let delay = Rps3Vector {
+            v: [2.5e-4, 4.5e-4, 2.3e-3],
+        };
+        let frequency = Rps3Vector {
+            v: [247.0, 257.0, 154.0],
+        };
+        let damping = Rps3Vector {
+            v: [0.71, 0.80, 0.89],
+        };
+        let h = rps3_position_legs_open(1e-3, start, delay, frequency, damping, 1e-6);
+        assert!(h >= 0);
+        let leg = |i: usize| RigLeg {
+            delay: delay.v[i],
+            frequency: frequency.v[i],
+            damping: damping.v[i],
+        };
+        let card = RigCard {
+            command_period: 1e-3,
+            point_period: 0.0,
+            pulse: 1e-6,
+            max_pulse_rate: 1e12,
+        };
+        let params = RigParameters {
+            legs: [leg(0), leg(1), leg(2)],
+            card,
+            substep: 1e-4,
+        };
+        let mut core = RigPlant::new(params, 1e-3).unwrap_or_else(|e| panic!("{e}"));
+        let m = Machine::thesis();
+        core.reset(&m, &Pose::default(), &start.legs());
+        for n in 0..300 {
+            // A step count (whole µm) ramping out on leg 1, a sine on leg 3.
+            let steps = [
+                n as f64 * 20.0,
+                -100.0,
+                ((n as f64 * 0.05).sin() * 500.0).round(),
+            ];
+            let c = steps.map(|s| s * 1e-6);
+            let s = rps3_legs_step(h, Rps3Vector { v: c });
+            assert_eq!(s.status, RPS3_OK);
+            core.step(&m, &Vector3::from(c), 1e-3)
+                .unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(s.legs.length, core.lengths().as_array());
+        }
+        // A position loop of unit gain: leg 2 settles at its 100 steps.
+        assert!((rps3_legs_lengths(h).legs.length[1] - (0.29 - 100e-6)).abs() < 1e-9);
+        assert_eq!(rps3_legs_close(h), RPS3_OK);
+        let bad = Rps3Vector {
+            v: [247.0, 0.0, 154.0],
+        };
+        assert_eq!(
+            rps3_position_legs_open(1e-3, start, delay, bad, damping, 1e-6),
+            RPS3_E_INVALID
+        );
+        assert_eq!(
+            rps3_position_legs_open(1e-3, start, delay, frequency, damping, 0.0),
             RPS3_E_INVALID
         );
     }

@@ -17,6 +17,8 @@ need rps3: the job comes as JSON named by ``[RPS3]JOB`` in the INI:
 * ``"inject": {"after": s, "halcmd": [[...], ...]}`` (program mode): halcmd
   commands run that long after the start — a failure to provoke (a broken
   feedback wire, say).
+* ``"setup": [[...], ...]``: halcmd commands run once LinuxCNC is up (its
+  threads running), before the machine is turned on.
 
 It writes ``result`` (JSON): the LinuxCNC errors seen, whether the machine
 was still on, the poses' readings, the servo-thread times of rps3ccpm.
@@ -69,8 +71,10 @@ class Machine:
         self.c.wait_complete()
         self.wait(lambda s: s.task_mode == m, f"mode {m}")
 
-    def start(self):
+    def start(self, setup=()):
         self.wait(lambda s: s.task_state is not None, "task", 60)
+        for args in setup:
+            halcmd(*args)
         self.c.state(linuxcnc.STATE_ESTOP_RESET)
         self.c.wait_complete()
         self.c.state(linuxcnc.STATE_ON)
@@ -147,7 +151,7 @@ def main():
     machine.inject = job.get("inject")
     sampler = None
     try:
-        machine.start()
+        machine.start(job.get("setup", ()))
         if job["mode"] == "poses":
             machine.mode(linuxcnc.MODE_MDI)
             for pose in job["poses"]:
