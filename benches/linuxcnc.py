@@ -146,7 +146,12 @@ def main() -> int:
           "the three legs); tool-tip contour error (mm, true distance 0.1 m below the platform) to the "
           "planner's world path, and to the reference the run followed, of LinuxCNC and rps3; the largest "
           "relative difference of the leg IAEs, the median over periods and legs of the difference of "
-          "the two loops' leg errors (µm), and the largest relative difference of the α+β contour error.\n")
+          "the two loops' leg errors (µm), and the largest relative difference of the α+β contour error. "
+          "The stepgen rows differ from rps3.simulate by the step generator's own position loop (it aims "
+          "1.5 periods behind its command, the simulated step train reaches it within the period) and, "
+          "where their largest following error stands above the other stepgen rows', by a stall of the "
+          "base thread on this non-realtime machine, which the leg IAEs (means of sub-step errors) feel "
+          "and the per-period median does not.\n")
     print("| program | law | reference | drives | leg IAE (LinuxCNC) | largest following error | legs from the planner "
           "| tool contour to the world path | tool contour LinuxCNC | tool contour rps3 | max leg Δ "
           "| median per-period leg Δ (µm) | α+β contour Δ |\n"

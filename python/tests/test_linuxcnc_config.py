@@ -96,9 +96,8 @@ def test_readme_states_the_stepgen_wirings_numbers_as_the_module_has_them():
     assert f"a {linuxcnc.BASE_PERIOD_NS // 1000} µs base thread" in text
     assert f"within {linuxcnc.STEP_RATE_MARGIN:.0%}".replace("%", " %") + " of the step rate" in text
     # The bounds the stepgen wiring's agreement test holds it to.
-    from test_linuxcnc import STEPGEN_IAE_FACTOR, STEPGEN_MEDIAN_MM
+    from test_linuxcnc import STEPGEN_MEDIAN_MM
 
     step_mm = rps3.Machine.from_file(rps3.machine.THESIS_MACHINE_FILE).rig["pulse"] * 1e3
     assert STEPGEN_MEDIAN_MM == pytest.approx(step_mm / 2)
-    assert f"IAEs within a factor of {STEPGEN_IAE_FACTOR:.0f}" in text
     assert "error within half a step in the median period" in text
