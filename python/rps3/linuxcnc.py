@@ -606,6 +606,12 @@ def _linuxcnc(job: Dict[str, Any], machine: Optional[Machine], controller: str,
             tail = "\n".join((proc.stdout + proc.stderr).splitlines()[-30:])
             raise LinuxCNCError(f"LinuxCNC exited ({proc.returncode}) without a result:\n{tail}")
         result = json.loads(result_path.read_text())
+        lost = result.get("sampler_overruns", 0)
+        if lost:
+            # The sampler drops what its FIFO has no room for without a gap
+            # in its sample numbers: the record would splice the run.
+            raise LinuxCNCError(f"the sampler's FIFO overran: {lost} servo periods were not recorded "
+                                "(halsampler fell behind)")
         samples = _read_samples(stage / "samples.txt", SERVO_PERIOD_NS * 1e-9)
         return LinuxCNCRun(samples=samples, errors=result["errors"], machine_on=result["machine_on"],
                            poses=result["poses"], servo_time=result["servo_time"], failure=result["failure"],

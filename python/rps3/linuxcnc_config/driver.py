@@ -21,7 +21,8 @@ need rps3: the job comes as JSON named by ``[RPS3]JOB`` in the INI:
   threads running), before the machine is turned on.
 
 It writes ``result`` (JSON): the LinuxCNC errors seen, whether the machine
-was still on, the poses' readings, the servo-thread times of rps3ccpm.
+was still on, the poses' readings, the servo-thread times of rps3ccpm, and
+how many servo periods the sampler's FIFO had no room for.
 """
 import json
 import os
@@ -163,6 +164,13 @@ def main():
                                 lambda: halcmd("setp", "sampler.0.enable", "1"))
             time.sleep(0.05)  # a few periods at rest after the last move
             halcmd("setp", "sampler.0.enable", "0")
+            # halsampler drains the FIFO before it is stopped; samples the
+            # FIFO had no room for are counted here (halsampler's own sample
+            # numbers do not show them).
+            deadline = time.monotonic() + 30
+            while int(halcmd("-s", "getp", "sampler.0.curr-depth").split()[0]) > 0 and time.monotonic() < deadline:
+                time.sleep(0.05)
+            result["sampler_overruns"] = int(halcmd("-s", "getp", "sampler.0.overruns").split()[0])
         for pin in ("time", "tmax"):
             name = f"rps3ccpm.0.update.{pin}"
             result["servo_time"][pin] = int(halcmd("-s", "getp", name).split()[0])
