@@ -153,9 +153,11 @@ class Trajectory:
         """Plan a G-code program (text) into a trajectory for ``machine``.
 
         Words ``Z`` (length units), ``A``, ``B`` (degrees: alpha, beta), ``F``,
-        ``P``, ``N``; codes G0 G1 G4 G20 G21 G61 G64 G90 G91 G93 G94 M2 M30;
-        comments and ``%``; LinuxCNC's meaning (see
-        ``rps3_sim::gcode``). Moves run on trapezoidal profiles under the
+        ``P``, ``Q``, ``N``; codes G0 G1 G4 G20 G21 G61 G64 G90 G91 G93 G94 M2
+        M30; comments and ``%``; LinuxCNC's meaning (see ``rps3_sim::gcode``:
+        under G93 every G1 needs its own F, a P or Q no code of its line uses
+        is refused, ``G64 Q`` merges collinear Z moves as LinuxCNC's naive CAM
+        does). Moves run on trapezoidal profiles under the
         machine's motion limits in pose space and in leg space (exact
         Jacobian); ``G64 P`` blends corners within P at the tool point
         ``tool_length`` m below the platform centre. ``start`` is the pose the

@@ -140,3 +140,61 @@ def test_cli_runs_a_program_through_ccpm_with_mcap(tmp_path):
     r = subprocess.run([sys.executable, "-m", "rps3", "simulate", "--gcode", str(bad), "--controller", "ccpm"],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "line 1, column 4" in r.stderr
+
+
+def _readme_table(title_row):
+    """Rows (program, rps3's message, LinuxCNC's column) of the README table
+    whose header starts with ``title_row``; a program's lines are code spans
+    joined by " / "."""
+    import re
+    from pathlib import Path
+
+    lines = (Path(__file__).resolve().parents[2] / "README.md").read_text().splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(title_row))
+    rows = []
+    for line in lines[start + 2:]:
+        if not line.startswith("|"):
+            break
+        program, ours, theirs = [c.strip() for c in line.strip("|").split("|")]
+        rows.append(("\n".join(re.findall(r"`([^`]*)`", program)), ours, theirs))
+    assert rows
+    return rows
+
+
+def _rs274(program, tmp_path):
+    """What LinuxCNC's standalone interpreter prints for ``program`` (after
+    ``G21 G90``, before ``M2``)."""
+    import shutil
+
+    if shutil.which("rs274") is None:
+        if os.environ.get("RPS3_REQUIRE_LINUXCNC") == "1":
+            raise RuntimeError("RPS3_REQUIRE_LINUXCNC=1 but LinuxCNC's rs274 is not installed")
+        pytest.skip("LINUXCNC'S rs274 NOT FOUND (apt-get install linuxcnc-uspace): LinuxCNC's messages unchecked")
+    path = tmp_path / "program.ngc"
+    path.write_text(f"G21 G90\n{program}\nM2\n")
+    out = subprocess.run(["rs274", "-g", str(path)], capture_output=True, text=True, timeout=30)
+    return out.stdout + out.stderr  # its messages go to stderr, the canonical calls to stdout
+
+
+README_REFUSALS = _readme_table("| program (lines) | rps3's message | LinuxCNC 2.9's message |")
+README_STRICTER = _readme_table("| program (lines) | rps3's message | LinuxCNC 2.9 |")
+
+
+@pytest.mark.parametrize("program,ours,theirs", README_REFUSALS)
+def test_each_refusal_in_the_readme_is_rps3s_and_linuxcncs(program, ours, theirs, tmp_path):
+    # rps3 refuses the program with its message, at a line and column, and
+    # LinuxCNC's own interpreter refuses it with the message quoted beside.
+    with pytest.raises(rps3.GcodeError) as info:
+        rps3.Trajectory.from_gcode(program)
+    assert ours in str(info.value)
+    assert info.value.line >= 1 and info.value.column >= 1
+    assert theirs in _rs274(program, tmp_path)
+
+
+@pytest.mark.parametrize("program,ours,theirs", README_STRICTER)
+def test_where_rps3_is_stricter_linuxcnc_runs_the_program(program, ours, theirs, tmp_path):
+    with pytest.raises(rps3.GcodeError) as info:
+        rps3.Trajectory.from_gcode(program)
+    assert ours in str(info.value)
+    # LinuxCNC's interpreter runs it to its end.
+    assert "PROGRAM_END" in _rs274(program, tmp_path)

@@ -4,12 +4,22 @@
 //!
 //! Supported: `G0`, `G1`, `G4 P` (dwell, s), `G20`/`G21` (inch/mm),
 //! `G90`/`G91` (absolute/incremental), `G93`/`G94` (inverse time / units per
-//! minute), `G61` (exact stop) and `G64 [P tol]` (blend within `tol`, a
-//! length), `F`, `N`, comments `( )` and `;`, `M2`/`M30` (end; later lines are
-//! ignored), `%`. Axis words: `Z` in length units, `A` and `B` in degrees —
-//! the pose's α and β. Every other word or code is refused, naming it and its
-//! column: `X`/`Y`/`C` (this machine has no such axis), arcs `G2`/`G3`,
-//! spindle and coolant `M` codes, parameters `#…`, expressions.
+//! minute), `G61` (exact stop) and `G64 [P tol] [Q tol]` (blend within `P`, a
+//! length; merge collinear feed moves within `Q`, below), `F`, `N`, comments
+//! `( )` and `;`, `M2`/`M30` (end; later lines are ignored), `%`. Axis words:
+//! `Z` in length units, `A` and `B` in degrees — the pose's α and β. Every
+//! other word or code is refused, naming it and its column: `X`/`Y`/`C` (this
+//! machine has no such axis), arcs `G2`/`G3`, spindle and coolant `M` codes,
+//! parameters `#…`, expressions; and, as LinuxCNC refuses them, a `P` or `Q`
+//! that no code of its line uses, and an inverse-time `G1` without its own F.
+//!
+//! `G64 Q` is LinuxCNC's naive-CAM tolerance (its `emccanon` segment
+//! chaining): in blend mode, consecutive `G1` moves at the same feed rate
+//! that move Z alone are merged into one straight move while every chained
+//! end point lies within `Q` of the merged move, at most 100 links; a move of
+//! A or B, a change of feed rate, mode or motion, a dwell or the end of the
+//! program ends the chain. Without Q, G64 P's tolerance is used for both (as
+//! LinuxCNC); with neither, and under `G61`, nothing is merged.
 //!
 //! Feed as LinuxCNC: under `G94` a move in which Z changes goes at F length
 //! units per minute along z, with A/B coordinated (they arrive together); a
@@ -59,15 +69,22 @@ pub enum GcodeErrorKind {
     ModalConflict,
     /// A number that is not a finite decimal (NaN, overflow, `#` parameters).
     BadNumber,
-    /// A `G1` without a feed: none set yet under G94, or not on its line under G93.
+    /// A `G1` without a feed under G94: none set yet.
     MissingFeed,
+    /// A `G1` under G93 (inverse time) without F on its own line.
+    MissingInverseTimeFeed,
+    /// A word no code of its line uses (`P` without G4 or G64, `Q` without G64).
+    UnusedWord {
+        /// The letter.
+        letter: char,
+    },
     /// A feed that is zero or negative.
     NonPositiveFeed,
     /// Axis words with no motion mode (G0 or G1) set yet.
     NoMotionMode,
     /// `G4` without `P`, or a negative dwell.
     BadDwell,
-    /// `G64 P` negative.
+    /// `G64 P` or `Q` negative.
     BadTolerance,
     /// Axis words in a `G4` block.
     AxisWordsInDwell,
@@ -99,7 +116,7 @@ impl fmt::Display for GcodeError {
             GcodeErrorKind::Syntax { expected } => write!(f, "syntax error, expected {expected}"),
             GcodeErrorKind::UnsupportedWord { letter } => write!(
                 f,
-                "unsupported word {letter} (this machine takes Z, A, B, F, P, N; expected one of them)"
+                "unsupported word {letter} (this machine takes Z, A, B, F, P, Q, N; expected one of them)"
             ),
             GcodeErrorKind::UnsupportedCode { letter, number } => {
                 write!(f, "unsupported code {letter}{}", number / 10)?;
@@ -116,14 +133,21 @@ impl fmt::Display for GcodeError {
             }
             GcodeErrorKind::BadNumber => f.write_str("expected a finite decimal number"),
             GcodeErrorKind::MissingFeed => {
-                f.write_str("G1 without a feed (expected F: under G93 on every G1 line)")
+                f.write_str("G1 without a feed (expected F, units per minute under G94)")
+            }
+            GcodeErrorKind::MissingInverseTimeFeed => f.write_str(
+                "inverse-time G1 without F on its line (expected F: under G93 on every G1 line)",
+            ),
+            GcodeErrorKind::UnusedWord { letter } => {
+                let users = if letter == 'P' { "G4 or G64" } else { "G64" };
+                write!(f, "{letter} word with no {users} on its line to use it")
             }
             GcodeErrorKind::NonPositiveFeed => f.write_str("expected a positive feed F"),
             GcodeErrorKind::NoMotionMode => {
                 f.write_str("axis words with no motion mode (expected G0 or G1 first)")
             }
             GcodeErrorKind::BadDwell => f.write_str("G4 expects P, a dwell time ≥ 0 in seconds"),
-            GcodeErrorKind::BadTolerance => f.write_str("G64 expects P ≥ 0"),
+            GcodeErrorKind::BadTolerance => f.write_str("G64 expects P ≥ 0 and Q ≥ 0"),
             GcodeErrorKind::AxisWordsInDwell => {
                 f.write_str("axis words in a G4 block (expected a dwell alone)")
             }
@@ -239,11 +263,28 @@ struct Modal {
     incremental: bool,
     inverse_time: bool,
     path: PathMode,
+    /// G64 Q (or P): the naive-CAM tolerance, m (0: no merging).
+    naive_cam: f64,
     motion: Option<u32>,
     feed: Option<f64>,
     pose: Pose,
     ended: bool,
     moves: usize,
+}
+
+/// LinuxCNC's naive-CAM chain limit: a chain takes no more links past this.
+const MAX_CHAIN: usize = 100;
+
+/// Feed moves of Z alone being merged (G64 Q): the merged move so far, the
+/// feed rate it runs at (m of z per minute), the z of every chained end, and
+/// where to report it.
+#[derive(Clone, Copy)]
+struct Chain {
+    merged: GcodeMove,
+    rate: f64,
+    ends: [f64; MAX_CHAIN + 1],
+    n: usize,
+    offset: usize,
 }
 
 /// Where a byte offset falls: (1-based line, 1-based column in characters).
@@ -260,6 +301,7 @@ struct Interpreter<'s, F> {
     src: &'s str,
     modal: Modal,
     block: BlockWords,
+    chain: Option<Chain>,
     error: Option<GcodeError>,
     sink: F,
 }
@@ -339,7 +381,7 @@ impl<F> BlockReader<'_, '_, F> {
                 .fail_at(span.start, GcodeErrorKind::UnsupportedWord { letter });
             return;
         };
-        if !matches!(letter, 'Z' | 'A' | 'B' | 'F' | 'P') {
+        if !matches!(letter, 'Z' | 'A' | 'B' | 'F' | 'P' | 'Q') {
             self.it
                 .fail_at(span.start, GcodeErrorKind::UnsupportedWord { letter });
             return;
@@ -535,6 +577,26 @@ fn execute<F: FnMut(&GcodeMove) -> Result<(), GcodeErrorKind>>(
             }
         }
     }
+    // A P or Q no code of the line uses (LinuxCNC's check_other_codes).
+    for (letter, users) in [
+        ('P', dwell.is_some() || path == Some(true)),
+        ('Q', path == Some(true)),
+    ] {
+        if let (Some(w), false) = (word(letter), users) {
+            return Err((w.span.start, GcodeErrorKind::UnusedWord { letter }));
+        }
+    }
+    // Anything but a feed move ends a naive-CAM chain (a mode change, a
+    // dwell, a rapid); a feed move decides in `feed_move`.
+    if feed_mode.is_some()
+        || dwell.is_some()
+        || units.is_some()
+        || path.is_some()
+        || stop
+        || motion.is_some_and(|(g, _)| g == 0)
+    {
+        flush(it)?;
+    }
     let m = &mut it.modal;
     if let Some(inverse) = feed_mode {
         m.inverse_time = inverse;
@@ -572,15 +634,20 @@ fn execute<F: FnMut(&GcodeMove) -> Result<(), GcodeErrorKind>>(
         m.units = u;
     }
     if let Some(blend) = path {
-        m.path = if blend {
-            match word('P') {
-                Some(p) if p.value >= 0.0 => PathMode::Blend(p.value * m.units.metres()),
-                Some(p) => return Err((p.span.start, GcodeErrorKind::BadTolerance)),
-                None => PathMode::Blend(f64::INFINITY),
-            }
-        } else {
-            PathMode::ExactStop
+        let length = |w: Option<Word>| match w {
+            Some(w) if w.value >= 0.0 => Ok(Some(w.value * m.units.metres())),
+            Some(w) => Err((w.span.start, GcodeErrorKind::BadTolerance)),
+            None => Ok(None),
         };
+        if blend {
+            let (p, q) = (length(word('P'))?, length(word('Q'))?);
+            m.path = PathMode::Blend(p.unwrap_or(f64::INFINITY));
+            // Without Q, P serves both (LinuxCNC's convert_control_mode).
+            m.naive_cam = q.or(p).unwrap_or(0.0);
+        } else {
+            m.path = PathMode::ExactStop;
+            m.naive_cam = 0.0;
+        }
     }
     if let Some(inc) = distance {
         m.incremental = inc;
@@ -609,14 +676,27 @@ fn execute<F: FnMut(&GcodeMove) -> Result<(), GcodeErrorKind>>(
             }
         }
         let target = Pose::from_vector(target);
+        let mut rate = 0.0;
         let kind = if g == 0 {
             MoveKind::Rapid
         } else {
             let fspan = motion.map_or(first, |(_, s)| s.start);
-            let Some(f) = m.feed else {
-                return Err((fspan, GcodeErrorKind::MissingFeed));
+            // Under G93 every G1 needs F on its own line.
+            let f = if m.inverse_time {
+                word('F')
+                    .map(|w| w.value)
+                    .ok_or((fspan, GcodeErrorKind::MissingInverseTimeFeed))?
+            } else {
+                m.feed.ok_or((fspan, GcodeErrorKind::MissingFeed))?
             };
             let d = target.to_vector() - m.pose.to_vector();
+            // The feed rate of z, m per minute, as LinuxCNC sets it (G94: F;
+            // G93: the block's length over its time).
+            rate = if m.inverse_time {
+                libm::fabs(d.x) * f
+            } else {
+                f * m.units.metres()
+            };
             let minutes = if m.inverse_time {
                 1.0 / f
             } else if d.x != 0.0 {
@@ -640,13 +720,87 @@ fn execute<F: FnMut(&GcodeMove) -> Result<(), GcodeErrorKind>>(
             end: target,
             path: m.path,
         };
-        emit(it, mv, first)?;
         it.modal.pose = target;
+        feed_move(it, mv, first, rate)?;
     }
     if stop {
+        flush(it)?;
         it.modal.ended = true;
     }
     Ok(())
+}
+
+/// Hand a move on, through the naive-CAM chain when it can join one.
+fn feed_move<F: FnMut(&GcodeMove) -> Result<(), GcodeErrorKind>>(
+    it: &mut Interpreter<'_, F>,
+    mut mv: GcodeMove,
+    offset: usize,
+    rate: f64,
+) -> Result<(), (usize, GcodeErrorKind)> {
+    let (line, column) = line_column(it.src, offset);
+    mv.line = line;
+    mv.column = column;
+    let tol = it.modal.naive_cam;
+    let dz = mv.end.z() - mv.start.z();
+    let z_alone =
+        mv.end.alpha() == mv.start.alpha() && mv.end.beta() == mv.start.beta() && dz != 0.0;
+    let joinable = tol > 0.0
+        && z_alone
+        && rate > 0.0
+        && matches!(mv.kind, MoveKind::Feed { .. })
+        && matches!(mv.path, PathMode::Blend(_));
+    if let Some(c) = it.chain.as_mut() {
+        let from = c.merged.start.z();
+        let (lo, hi) = if mv.end.z() < from {
+            (mv.end.z(), from)
+        } else {
+            (from, mv.end.z())
+        };
+        // Each chained end within the tolerance of the merged segment.
+        let near = |z: &f64| (lo - *z).max(*z - hi).max(0.0) <= tol;
+        let ends = c.ends.get(..c.n).unwrap_or(&[]);
+        // The same rate (to rounding: G93's is computed per block).
+        let same_rate = libm::fabs(rate - c.rate) <= 1e-12 * c.rate;
+        if joinable && same_rate && c.n <= MAX_CHAIN && mv.end.z() != from && ends.iter().all(near)
+        {
+            if let Some(slot) = c.ends.get_mut(c.n) {
+                *slot = mv.end.z();
+                c.n += 1;
+            }
+            c.merged.end = mv.end;
+            c.merged.line = mv.line;
+            c.merged.column = mv.column;
+            c.merged.kind = MoveKind::Feed {
+                duration: 60.0 * libm::fabs(mv.end.z() - from) / rate,
+            };
+            c.offset = offset;
+            return Ok(());
+        }
+        flush(it)?;
+    }
+    if joinable {
+        let mut ends = [0.0; MAX_CHAIN + 1];
+        ends[0] = mv.end.z();
+        it.chain = Some(Chain {
+            merged: mv,
+            rate,
+            ends,
+            n: 1,
+            offset,
+        });
+        return Ok(());
+    }
+    emit(it, mv, offset)
+}
+
+/// Hand on the merged move of the chain, if any.
+fn flush<F: FnMut(&GcodeMove) -> Result<(), GcodeErrorKind>>(
+    it: &mut Interpreter<'_, F>,
+) -> Result<(), (usize, GcodeErrorKind)> {
+    match it.chain.take() {
+        Some(c) => emit(it, c.merged, c.offset),
+        None => Ok(()),
+    }
 }
 
 fn emit<F: FnMut(&GcodeMove) -> Result<(), GcodeErrorKind>>(
@@ -705,6 +859,8 @@ pub fn interpret<F: FnMut(&GcodeMove) -> Result<(), GcodeErrorKind>>(
             incremental: false,
             inverse_time: false,
             path: start.path,
+            // LinuxCNC's default naive-CAM tolerance is 0: no merging.
+            naive_cam: 0.0,
             motion: None,
             feed: None,
             pose: start.pose,
@@ -712,10 +868,16 @@ pub fn interpret<F: FnMut(&GcodeMove) -> Result<(), GcodeErrorKind>>(
             moves: 0,
         },
         block: BlockWords::new(),
+        chain: None,
         error: None,
         sink,
     };
     gcode::core::parse(src, &mut it);
+    if it.error.is_none() {
+        if let Err((offset, kind)) = flush(&mut it) {
+            it.fail_at(offset, kind);
+        }
+    }
     if let Some(e) = it.error {
         return Err(e);
     }

@@ -87,7 +87,10 @@ fn bad_programs_name_line_and_column() {
             }
         )
     );
-    assert_eq!(error("G93\nG1 Z275\n").2, GcodeErrorKind::MissingFeed);
+    assert_eq!(
+        error("G93\nG1 Z275\n").2,
+        GcodeErrorKind::MissingInverseTimeFeed
+    );
     assert_eq!(error("G1 Z275\n").2, GcodeErrorKind::MissingFeed);
     assert_eq!(error("Z275\n").2, GcodeErrorKind::NoMotionMode);
     assert_eq!(error("G0 G1 Z275\n").2, GcodeErrorKind::ModalConflict);
@@ -123,6 +126,90 @@ fn bad_programs_name_line_and_column() {
         Ok(())
     });
     assert_eq!(seen, 1);
+}
+
+#[test]
+fn refusals_linuxcnc_raises_name_line_and_column() {
+    // Under G93 every G1 needs its own F: the second line's G1 has none (an
+    // earlier F does not carry over), nor does a modal G1's axis-only line.
+    assert_eq!(
+        error("G21 G90 G93 G1 Z275 F30\nG1 A5\n"),
+        (2, 1, GcodeErrorKind::MissingInverseTimeFeed)
+    );
+    assert_eq!(
+        error("G93 G1 Z275 F30\nA5\n"),
+        (2, 1, GcodeErrorKind::MissingInverseTimeFeed)
+    );
+    // Back under G94 the modal feed serves again.
+    assert_eq!(moves("G93 G1 Z275 F30\nG94 G1 A5 F60\nA6\n").len(), 3);
+    // A P no code of its line uses, and a Q without G64, at their columns.
+    assert_eq!(
+        error("G1 Z275 F300 P5\n"),
+        (1, 14, GcodeErrorKind::UnusedWord { letter: 'P' })
+    );
+    assert_eq!(
+        error("G1 Z275 F300\nG0 A1 Q0.1\n"),
+        (2, 7, GcodeErrorKind::UnusedWord { letter: 'Q' })
+    );
+    assert_eq!(
+        error("G4 P1 Q1\n"),
+        (1, 7, GcodeErrorKind::UnusedWord { letter: 'Q' })
+    );
+    // The codes that use them take them; negative tolerances are refused.
+    assert_eq!(moves("G4 P0.5\nG64 P0.01 Q0.005 G1 Z271 F60\n").len(), 2);
+    assert_eq!(error("G64 P0.01 Q-1\n").2, GcodeErrorKind::BadTolerance);
+    let e = interpret("G1 Z275 F300 P5\n", &start(), |_| Ok(())).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "line 1, column 14: P word with no G4 or G64 on its line to use it"
+    );
+}
+
+#[test]
+fn g64_q_merges_collinear_z_moves_as_linuxcncs_naive_cam() {
+    let z = |m: &GcodeMove| m.end.z();
+    // Three z moves in one direction at one feed become one move to the
+    // last end, at the same feed (3 mm at 60 mm/min: 3 s); the A move after
+    // them is its own.
+    let m = moves("G21 G94 G64 P0.01 Q0.01\nG1 Z271 F60\nG1 Z272\nG1 Z273\nG1 A1\n");
+    assert_eq!(m.len(), 2);
+    assert!((z(&m[0]) - 0.273).abs() < 1e-15);
+    assert!((feed_duration(&m[0]) - 3.0).abs() < 1e-12);
+    assert_eq!(m[0].line, 4); // reported at the chain's last block, as LinuxCNC
+                              // G64 P alone: P is the tolerance for both (LinuxCNC's convert_control_mode).
+    assert_eq!(moves("G64 P0.01\nG1 Z271 F60\nZ272\nZ273\n").len(), 1);
+    // Nothing merges under G61, with G64 alone, or without a tolerance.
+    for head in ["G61", "G64", "G64 P0 Q0"] {
+        assert_eq!(
+            moves(&format!("{head}\nG1 Z271 F60\nZ272\nZ273\n")).len(),
+            3,
+            "{head}"
+        );
+    }
+    // A point coming back within Q of the merged segment joins it; one
+    // coming back further ends the chain.
+    assert_eq!(moves("G64 P0.01\nG1 Z271 F60\nZ272\nZ271.995\n").len(), 1);
+    assert_eq!(moves("G64 P0.01\nG1 Z271 F60\nZ272\nZ271.9\n").len(), 2);
+    // A feed change, a rapid, a dwell and an A/B move each end the chain.
+    assert_eq!(moves("G64 P0.01\nG1 Z271 F60\nZ272 F120\n").len(), 2);
+    assert_eq!(moves("G64 P0.01\nG1 Z271 F60\nG0 Z272\nG1 Z273\n").len(), 3);
+    assert_eq!(moves("G64 P0.01\nG1 Z271 F60\nG4 P0\nG1 Z272\n").len(), 3);
+    assert_eq!(moves("G64 P0.01\nG1 Z271 F60\nZ272 A1\nZ273 A1\n").len(), 3);
+    // Under G93 the rate is each block's own: equal blocks in equal times
+    // merge, halving the time of one does not.
+    assert_eq!(moves("G64 P0.01 G93\nG1 Z271 F60\nZ272 F60\n").len(), 1);
+    assert_eq!(moves("G64 P0.01 G93\nG1 Z271 F60\nZ272 F120\n").len(), 2);
+    // At most 100 links (LinuxCNC's), so 150 collinear blocks make two moves
+    // of 101 and 49 blocks; the total time is the feed's.
+    let mut src = String::from("G64 P0.01\nG1 Z270.1 F60\n");
+    for k in 2..=150 {
+        src.push_str(&format!("Z{:.1}\n", 270.0 + 0.1 * k as f64));
+    }
+    let m = moves(&src);
+    assert_eq!(m.len(), 2);
+    assert!((z(&m[0]) - 0.2801).abs() < 1e-12);
+    let total: f64 = m.iter().map(feed_duration).sum();
+    assert!((total - 15.0).abs() < 1e-9, "{total}");
 }
 
 fn leg_rates(p: &PlannedTrajectory, m: &Machine) -> f64 {
