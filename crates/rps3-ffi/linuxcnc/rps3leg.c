@@ -41,7 +41,7 @@ RTAPI_MP_ARRAY_STRING(start, 3, "start leg lengths, m");
 static char *slowdown[3];
 RTAPI_MP_ARRAY_STRING(slowdown, 3, "per-leg slowdown factors (>= 1)");
 static char *drive = "control";
-RTAPI_MP_STRING(drive, "leg drives: control (identified legs) or velocity (velocity-mode drives)");
+RTAPI_MP_STRING(drive, "leg drives: control (identified legs), velocity or position (mode of the drives)");
 static char *time_constant[3];
 RTAPI_MP_ARRAY_STRING(time_constant, 3, "velocity drives: each leg's velocity-loop time constant, s");
 static char *max_velocity[1];

@@ -66,6 +66,25 @@ impl Legs {
 
 static LEGS: Pool<Legs, LEG_SLOTS> = Pool::new();
 
+/// A handle to `built` (or its error's code), at rest at `start`.
+fn open_at_rest<P: Plant>(
+    built: rps3_core::Result<P>,
+    start: &Rps3Legs,
+    period: f64,
+    wrap: fn(P) -> Model,
+) -> i32 {
+    match built {
+        Ok(mut plant) => {
+            plant.reset(&Machine::thesis(), &Pose::default(), &start.legs());
+            LEGS.open(Legs {
+                model: wrap(plant),
+                dt: period,
+            })
+        }
+        Err(e) => code(&e),
+    }
+}
+
 /// Open three thesis legs (3.26) at period `period` (s), at rest at `start`:
 /// a handle (≥ 0) or an error. `slowdown[i]` ≥ 1 makes leg i that many times
 /// slower (1, 1, 1: the identified legs).
@@ -85,17 +104,7 @@ pub extern "C" fn rps3_legs_open(period: f64, start: Rps3Legs, slowdown: Rps3Vec
     }
     let tf = LegTransferFunction::thesis();
     let legs = slowdown.map(|s| tf.slowed(s));
-    match ArxPlant::new(legs, period) {
-        Ok(mut plant) => {
-            let m = Machine::thesis();
-            plant.reset(&m, &Pose::default(), &start.legs());
-            LEGS.open(Legs {
-                model: Model::Arx(plant),
-                dt: period,
-            })
-        }
-        Err(e) => code(&e),
-    }
+    open_at_rest(ArxPlant::new(legs, period), &start, period, Model::Arx)
 }
 
 /// Open three velocity-mode drives at period `period` (s), at rest at
@@ -121,17 +130,7 @@ pub extern "C" fn rps3_velocity_legs_open(
         time_constant: time_constant.v,
         max_velocity,
     };
-    match VelocityPlant::new(params) {
-        Ok(mut plant) => {
-            let m = Machine::thesis();
-            plant.reset(&m, &Pose::default(), &start.legs());
-            LEGS.open(Legs {
-                model: Model::Velocity(plant),
-                dt: period,
-            })
-        }
-        Err(e) => code(&e),
-    }
+    open_at_rest(VelocityPlant::new(params), &start, period, Model::Velocity)
 }
 
 /// Substeps of a period the position drives integrate over (the step
@@ -179,17 +178,12 @@ pub extern "C" fn rps3_position_legs_open(
         },
         substep: period / POSITION_SUBSTEPS,
     };
-    match RigPlant::new(params, period) {
-        Ok(mut plant) => {
-            let m = Machine::thesis();
-            plant.reset(&m, &Pose::default(), &start.legs());
-            LEGS.open(Legs {
-                model: Model::Position(plant),
-                dt: period,
-            })
-        }
-        Err(e) => code(&e),
-    }
+    open_at_rest(
+        RigPlant::new(params, period),
+        &start,
+        period,
+        Model::Position,
+    )
 }
 
 /// Advance one period under drive commands `command` (control units; m/s
