@@ -389,7 +389,7 @@ def write_config(directory: "os.PathLike[str] | str", machine: Optional[Machine]
     (out / "rps3.ini").write_text(ini)
     # Literal loadrt lines: halcmd cuts a line with long INI substitutions.
     machine_args = " ".join(f"{k}={v}" for k, v in params.items())
-    legs = f"loadrt rps3leg start={_numbers(home / 1000.0)}"
+    legs = f"loadrt rps3leg start={_numbers(home / 1000.0)} period={SERVO_PERIOD_NS}"
     gains = ""
     if drive == "velocity":
         v = machine.velocity_drive

@@ -278,6 +278,28 @@ def test_instance_settings_are_refused_at_load_with_the_reason(args, message):
         linuxcnc.halrun(f"loadrt rps3ccpm {args}\n")
 
 
+def test_simulated_legs_open_at_load_and_hold_in_a_thread_of_another_period():
+    # rps3leg opens its models at load for period= (never in the realtime
+    # function): in a 2 ms thread the 1 ms legs hold at their start and fault.
+    out = linuxcnc.halrun("loadrt threads name1=servo period1=2000000\n"
+                          "loadrt rps3leg start=0.27,0.28,0.29 period=1000000\naddf rps3leg.update servo\n"
+                          "setp rps3leg.0.drive 50\nstart\nloadusr -w sleep 0.2\nstop\nshow pin rps3leg\n")
+    pins = _show(out)
+    assert pins["rps3leg.fault"] == "TRUE", pins
+    assert [float(pins[f"rps3leg.{i}.pos-fb"]) for i in range(3)] == [270.0, 280.0, 290.0]
+
+
+@pytest.mark.parametrize("args, message", [
+    ("period=5", "period must be"),
+    ("drive=position delay=0,0,0 frequency=0,100,100 damping=1,1,1", "refused their settings"),
+    ("drive=position", "needs delay=, frequency= and damping="),
+    ("drive=torque", "drive must be control, velocity or position, not 'torque'"),
+])
+def test_simulated_leg_settings_are_refused_at_load_with_the_reason(args, message):
+    with pytest.raises(linuxcnc.LinuxCNCError, match=message):
+        linuxcnc.halrun(f"loadrt rps3leg {args}\n")
+
+
 def _show(text):
     """Every `show pin`/`show param` row as {name: value text} (a pin on a
     signal has the signal after its name)."""

@@ -13,7 +13,10 @@
  *     emitted since the last period are taken as spread evenly over it.
  *
  * Module parameters: start=l1,l2,l3 (m; default: the thesis machine's home
- *   pose), slowdown=f1,f2,f3 (>= 1; default 1,1,1; control only), drive=,
+ *   pose), period=ns (the servo period the legs are opened for at load,
+ *   default 1000000: the realtime function opens nothing; in a thread of
+ *   another period the legs hold and fault is raised), slowdown=f1,f2,f3
+ *   (>= 1; default 1,1,1; control only), drive=,
  *   time_constant=, max_velocity= (velocity only), delay=, frequency=,
  *   damping=, step= (m per step, default 1e-6) (position only).
  * Function: rps3leg.update (floating point; control and velocity: last in
@@ -54,13 +57,14 @@ static char *damping[3];
 RTAPI_MP_ARRAY_STRING(damping, 3, "position drives: each leg's position-loop damping ratio");
 static char *step[1];
 RTAPI_MP_ARRAY_STRING(step, 1, "position drives: leg travel of one step, m (default 1e-6)");
+static int period = 1000000;
+RTAPI_MP_INT(period, "servo period the legs are opened for, ns");
 
 struct rps3leg {
     hal_float_t *drive[3], *fb[3];
     hal_s32_t *counts[3];
     hal_bit_t *fault;
-    long period;
-    int legs;
+    int legs;           /* opened at load, closed at exit */
 };
 
 static struct rps3leg *self;
@@ -83,20 +87,15 @@ static int open_legs(long period) {
     }
 }
 
-static void update(void *arg, long period) {
+static void update(void *arg, long thread_period) {
     rps3_vector u;
     rps3_leg_state s;
     int i;
     (void)arg;
-    if (self->legs < 0 || period != self->period) {
-        /* Opened at the thread's period on its first run, at the start lengths. */
-        if (self->legs >= 0) rps3_legs_close(self->legs);
-        self->legs = open_legs(period);
-        self->period = period;
-        if (self->legs < 0) {
-            *self->fault = 1;
-            return;
-        }
+    if (thread_period != period) {
+        /* The models are discretized for period= only. */
+        *self->fault = 1;
+        return;
     }
     /* mm/s to the model's m/s; steps to m; control units as they are. */
     for (i = 0; i < 3; i++)
@@ -143,10 +142,15 @@ int rtapi_app_main(void) {
         rtapi_print_msg(RTAPI_MSG_ERR, "rps3leg: drive must be control, velocity or position, not '%s'\n", drive);
         return -EINVAL;
     }
+    if (period < 10000 || period > 100000000) {
+        rtapi_print_msg(RTAPI_MSG_ERR, "rps3leg: period must be 10000..100000000 ns, not %d\n", period);
+        return -EINVAL;
+    }
     comp_id = hal_init("rps3leg");
     if (comp_id < 0) return comp_id;
     self = hal_malloc(sizeof(*self));
     if (!self) goto fail;
+    self->legs = -1;
     for (i = 0; i < 3; i++) {
         if ((kind == POSITION
                  ? hal_pin_s32_newf(HAL_IN, &self->counts[i], comp_id, "rps3leg.%d.counts", i)
@@ -156,12 +160,17 @@ int rtapi_app_main(void) {
         *self->fb[i] = start_legs.length[i] * 1e3;
     }
     if (hal_pin_bit_newf(HAL_OUT, &self->fault, comp_id, "rps3leg.fault") < 0) goto fail;
-    self->legs = -1;
-    self->period = 0;
+    self->legs = open_legs(period);
+    if (self->legs < 0) {
+        rtapi_print_msg(RTAPI_MSG_ERR, "rps3leg: the leg models refused their settings (error %d)\n", self->legs);
+        goto fail;
+    }
     if (hal_export_funct("rps3leg.update", update, 0, 1, 0, comp_id) < 0) goto fail;
     hal_ready(comp_id);
     return 0;
 fail:
+    if (self && self->legs >= 0) rps3_legs_close(self->legs);
+    self = NULL;
     hal_exit(comp_id);
     return -EINVAL;
 }
