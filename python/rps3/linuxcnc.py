@@ -81,8 +81,11 @@ _HAL_GAIN = {"kp": "kp", "ki": "ki", "kd": "kd", "contour_kp": "contour-kp", "co
 USER = "rps3cnc"
 #: LinuxCNC's servo period here, ns (1 ms, as in its sample configs).
 SERVO_PERIOD_NS = 1_000_000
-#: halsampler prints 6 decimals: the HAL file scales every sampled value by this first.
-SAMPLE_SCALE = 1e6
+#: halsampler prints 6 decimals: the HAL file scales every sampled value by
+#: this first, a power of two (an exact product) large enough that each
+#: value's last bit lies above the printed decimals, so the text reads back
+#: bit for bit (mm and degrees up to 10⁶).
+SAMPLE_SCALE = 2.0**30
 #: Following-error limit of each leg, mm: the simulated legs (3.26) lag a few mm at full speed.
 FERROR_MM = 20.0
 CSV_HEADER = "t,z,a,b,j0_cmd,j1_cmd,j2_cmd,j0_fb,j1_fb,j2_fb"

@@ -12,6 +12,7 @@ import csv
 import os
 import subprocess
 import sys
+import warnings
 
 import numpy as np
 import pytest
@@ -539,5 +540,18 @@ def test_a_short_block_program_runs_each_wiring_as_rps3_simulate_does(tmp_path, 
     if drive == "stepgen":
         _assert_stepgen_agrees(cmp)
         return
+    # The same computation, period by period, once the record is exact
+    # (SAMPLE_SCALE): rounded to 1e-12 mm, the record set the loops apart in
+    # 105 of 26 465 periods here (by up to 5e-8 mm), and on two CI machines
+    # the leg IAEs by 1.8e-5 and 1.6e-4. Should periods differ again, the run
+    # says where in the warnings summary.
+    d = np.abs(cmp["linuxcnc"]["leg_error_mm"] - cmp["rps3"]["leg_error_mm"]).max(axis=1)
+    off = np.flatnonzero(d > 1e-9)
+    if len(off):
+        k = int(np.argmax(d))
+        warnings.warn(f"short-block program, {drive} wiring: the leg errors of LinuxCNC and rps3.simulate differ "
+                      f"in {len(off)} of {len(d)} periods, first at t = {r.t[off[0]]:.3f} s, most ({d[k]:.3g} mm) "
+                      f"at t = {r.t[k]:.3f} s; program {r.t[-1]:.3f} s; servo thread tmax "
+                      f"{r.servo_time.get('period_tmax')} clocks")
     np.testing.assert_allclose(cmp["linuxcnc"]["leg_iae_mm"], cmp["rps3"]["leg_iae_mm"], rtol=1e-6)
     np.testing.assert_allclose(cmp["linuxcnc"]["tool_contour_mm"], cmp["rps3"]["tool_contour_mm"], rtol=1e-6)
