@@ -256,16 +256,12 @@ def stepgen_speed_factor(machine: Machine, grid: int = 17) -> float:
     m = machine
     z, a, b = (np.linspace(*r, grid) for r in (m.z_range, m.alpha_range, m.beta_range))
     poses = np.array(np.meshgrid(z, a, b)).reshape(3, -1).T
-    reach = []
-    for q in poses:
-        try:
-            m.inverse_kinematics(q)
-            reach.append(q)
-        except Exception:  # outside the stroke: not a pose the machine takes
-            continue
+    # The poses whose legs are within the stroke (the grid is within the TOW).
+    legs = np.asarray(m.inverse_kinematics(poses, check=False))
+    reach = poses[np.all((legs >= m.stroke[0]) & (legs <= m.stroke[1]), axis=1)]
     mot = m.motion
     speeds = np.array([mot["z_speed"], mot["tilt_speed"], mot["tilt_speed"]])
-    worst = float((np.abs(np.asarray(m.jacobian(np.array(reach)))) * speeds).sum(axis=2).max())
+    worst = float((np.abs(np.asarray(m.jacobian(reach))) * speeds).sum(axis=2).max())
     cap = STEP_RATE_MARGIN * STEP_RATE * m.rig["pulse"]
     return min(1.0, cap / worst)
 
@@ -393,18 +389,18 @@ def write_config(directory: "os.PathLike[str] | str", machine: Optional[Machine]
     # Literal loadrt lines: halcmd cuts a line with long INI substitutions.
     machine_args = " ".join(f"{k}={v}" for k, v in params.items())
     legs = f"loadrt rps3leg start={_numbers(home / 1000.0)} period={SERVO_PERIOD_NS}"
-    gains = ""
     if drive == "velocity":
         v = machine.velocity_drive
         legs += f" drive=velocity time_constant={_numbers(v['time_constant'])} max_velocity={v['max_velocity']!r}"
-        gains = "".join(f"setp rps3ccpm.0.{_HAL_GAIN[k]} {x!r}\n" for k, x in VELOCITY_GAINS[controller].items())
     step_mm = 0.0
     if drive == "stepgen":
         rig = machine.rig
         step_mm = rig["pulse"] * 1e3
         legs += (f" drive=position delay={_numbers(rig['delay'])} frequency={_numbers(rig['frequency'])}"
                  f" damping={_numbers(rig['damping'])} step={rig['pulse']!r}")
-        gains = "".join(f"setp rps3ccpm.0.{_HAL_GAIN[k]} {x!r}\n" for k, x in POSITION_GAINS[controller].items())
+    # The wiring's gains as HAL parameters (the identified legs' are rps3ccpm's defaults).
+    table = {"velocity": VELOCITY_GAINS, "stepgen": POSITION_GAINS}.get(drive, {})
+    gains = "".join(f"setp rps3ccpm.0.{_HAL_GAIN[k]} {x!r}\n" for k, x in table.get(controller, {}).items())
     output = "position" if drive == "stepgen" else drive
     (out / "machine.hal").write_text(
         "# rps3's modules with the machine's numbers (m, rad), written by `rps3 linuxcnc config`\n"
@@ -761,8 +757,8 @@ def compare_with_simulate(result: LinuxCNCRun, controller: str, machine: Optiona
     leg errors (N×3, command − feedback, mm)."""
     from .simulation import simulate
 
-    sim_machine, plant = simulated_loop(result.drive, machine)
     machine = _machine_for(result.drive, machine)
+    sim_machine, plant = simulated_loop(result.drive, machine)
     s = result.samples
     traj = reference(s, machine, interpolated)
     run = simulate(traj, controller, gains=gains(controller, result.drive, machine), dt=SERVO_PERIOD_NS * 1e-9,

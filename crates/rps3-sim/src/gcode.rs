@@ -277,7 +277,7 @@ const MAX_CHAIN: usize = 100;
 
 /// Feed moves of Z alone being merged (G64 Q): the merged move so far, the
 /// feed rate it runs at (m of z per minute), the z of every chained end, and
-/// where to report it.
+/// where to report it (its last block, as LinuxCNC).
 #[derive(Clone, Copy)]
 struct Chain {
     merged: GcodeMove,
@@ -733,13 +733,11 @@ fn execute<F: FnMut(&GcodeMove) -> Result<(), GcodeErrorKind>>(
 /// Hand a move on, through the naive-CAM chain when it can join one.
 fn feed_move<F: FnMut(&GcodeMove) -> Result<(), GcodeErrorKind>>(
     it: &mut Interpreter<'_, F>,
-    mut mv: GcodeMove,
+    mv: GcodeMove,
     offset: usize,
     rate: f64,
 ) -> Result<(), (usize, GcodeErrorKind)> {
-    let (line, column) = line_column(it.src, offset);
-    mv.line = line;
-    mv.column = column;
+    // (Its line and column are set by `emit`, from `offset`.)
     let tol = it.modal.naive_cam;
     let dz = mv.end.z() - mv.start.z();
     let z_alone =
@@ -768,8 +766,6 @@ fn feed_move<F: FnMut(&GcodeMove) -> Result<(), GcodeErrorKind>>(
                 c.n += 1;
             }
             c.merged.end = mv.end;
-            c.merged.line = mv.line;
-            c.merged.column = mv.column;
             c.merged.kind = MoveKind::Feed {
                 duration: 60.0 * libm::fabs(mv.end.z() - from) / rate,
             };
