@@ -208,7 +208,9 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
             if g_low > 0.0 && 2.0 * g_low >= floor * floor {
                 return;
             }
-            let speed = libm::hypot(sample.qd.y, sample.qd.z) - acc * reach;
+            // (Rates are finite and far from overflow: no need for hypot.)
+            let speed =
+                libm::sqrt(sample.qd.y * sample.qd.y + sample.qd.z * sample.qd.z) - acc * reach;
             let curvature = speed * speed - (dx + v * reach) * acc;
             if speed > 0.0 && curvature > 0.0 {
                 self.newton(t0, t1, x, (sample, e), curvature);
@@ -842,8 +844,13 @@ impl<'a> PathIndex<'a> {
         let clip = |cell: &PathCell| (cell.t0.max(lo), cell.t1.min(hi));
         if let (Some(p), Some(q)) = (self.cells.get(b0), self.cells.get(b1)) {
             let (c0, c1) = (p.t0.max(lo), q.t1.min(hi));
-            let rb = self.union_bounds(trajectory, b0, b1, c0, c1);
-            near.search(c0, c1, rb, hint, 0);
+            // The basin's bounds change only with its cells (or its clipping).
+            let key = (b0, b1, c0, c1);
+            if track.basin != key {
+                track.basin = key;
+                track.basin_bounds = self.union_bounds(trajectory, b0, b1, c0, c1);
+            }
+            near.search(c0, c1, track.basin_bounds, hint, 0);
         }
         let visit = |near: &mut Nearest<'_, T>, cell: &PathCell| {
             if !cell.beyond(a, near.best - TOLERANCE) {
@@ -859,12 +866,10 @@ impl<'a> PathIndex<'a> {
         if kept {
             // Only the cells the bound leaves out.
             let (h0, h1) = (track.hole.0.max(first), track.hole.1.min(last));
-            for k in h0..=h1 {
-                if k < b0 || k > b1 {
-                    if let Some(cell) = self.cells.get(k) {
-                        visit(&mut near, cell);
-                    }
-                }
+            let before = self.cells.get(h0..b0.max(h0).min(h1 + 1));
+            let after = self.cells.get((b1 + 1).max(h0)..h1 + 1);
+            for cell in before.into_iter().chain(after).flatten() {
+                visit(&mut near, cell);
             }
         } else {
             let hole = (b0.saturating_sub(HOLE), b1 + HOLE);
@@ -912,12 +917,35 @@ impl<'a> PathIndex<'a> {
         track: &mut PathTrack,
     ) -> (f64, f64) {
         if track.z_cells != (first, last) {
-            let mut inner = (f64::INFINITY, f64::NEG_INFINITY);
-            for cell in self.cells.iter().take(last).skip(first + 1) {
-                inner = (inner.0.min(cell.zmin.0), inner.1.max(cell.zmax.0));
+            // The inner cells are `first + 1 .. last`. A window that slid
+            // forward keeps its extremes while the cells holding them are
+            // still inside, and adds the cells that came in; else all again.
+            let (f, l) = track.z_cells;
+            let (at_min, at_max) = track.z_at;
+            let slid = f != usize::MAX
+                && first >= f
+                && last >= l
+                && track.z_inner.0 <= track.z_inner.1
+                && at_min > first
+                && at_max > first;
+            let (mut inner, mut at, from) = if slid {
+                (track.z_inner, track.z_at, l.max(first + 1))
+            } else {
+                ((f64::INFINITY, f64::NEG_INFINITY), (0, 0), first + 1)
+            };
+            if let Some(cells) = self.cells.get(from..last.max(from)) {
+                for (k, cell) in (from..).zip(cells) {
+                    if cell.zmin.0 < inner.0 {
+                        (inner.0, at.0) = (cell.zmin.0, k);
+                    }
+                    if cell.zmax.0 > inner.1 {
+                        (inner.1, at.1) = (cell.zmax.0, k);
+                    }
+                }
             }
             track.z_cells = (first, last);
             track.z_inner = inner;
+            track.z_at = at;
         }
         let mut known = track.z_inner;
         if known.0 > known.1 {
@@ -999,6 +1027,11 @@ pub struct PathTrack {
     /// The window's cells whose inner z range is kept, and that range.
     z_cells: (usize, usize),
     z_inner: (f64, f64),
+    /// The cells holding `z_inner`'s least and greatest z.
+    z_at: (usize, usize),
+    /// The basin's cells and clipped span, and their rate bounds.
+    basin: (usize, usize, f64, f64),
+    basin_bounds: RateBounds,
 }
 
 impl PathTrack {
@@ -1015,6 +1048,9 @@ impl PathTrack {
             valid: false,
             z_cells: (usize::MAX, usize::MAX),
             z_inner: (f64::INFINITY, f64::NEG_INFINITY),
+            z_at: (0, 0),
+            basin: (usize::MAX, usize::MAX, f64::NAN, f64::NAN),
+            basin_bounds: RateBounds::UNKNOWN,
         }
     }
 }
