@@ -129,16 +129,23 @@ def _numbers(values: Sequence[float]) -> str:
 
 def module_parameters(machine: Optional[Machine] = None) -> Dict[str, str]:
     """The machine as the modules' parameters (model, base, platform,
-    stroke, workspace), values as loadrt takes them."""
+    stroke, workspace, axes, offsets), values as loadrt takes them."""
     machine = machine or Machine.thesis()
     lim = _limits(machine)
-    return {
+    params = {
         "model": machine.model,
         "base": _numbers(np.ravel(machine.base_joints)),
         "platform": _numbers(np.ravel(machine.platform_joints)),
         "stroke": _numbers(lim["stroke"]),
         "workspace": _numbers([*lim["z"], *lim["alpha"], *lim["beta"]]),
     }
+    # A calibrated machine's axes and leg offsets; the modules' defaults are
+    # the design's (axes tangent to the base circle, no offsets), which is
+    # when the description file has no [calibration] group.
+    if "\n[calibration]\n" in machine._to_toml():
+        params["axes"] = _numbers(np.ravel(machine.revolute_axes))
+        params["offsets"] = _numbers(machine.leg_offsets)
+    return params
 
 
 _INI = """\
@@ -333,8 +340,10 @@ def _check(controller: str, reference: str) -> None:
 
 
 def home_lengths_mm(machine: Machine) -> np.ndarray:
-    """Leg lengths at the machine's home pose, mm (the simulated legs start there)."""
-    return np.asarray(machine.inverse_kinematics(machine.home_pose(), check=False)) * 1000.0
+    """Joint positions (leg readings: the lengths less the machine's leg
+    offsets) at the machine's home pose, mm (the simulated legs start there)."""
+    lengths = np.asarray(machine.inverse_kinematics(machine.home_pose(), check=False))
+    return (lengths - machine.leg_offsets) * 1000.0
 
 
 def write_config(directory: "os.PathLike[str] | str", machine: Optional[Machine] = None,

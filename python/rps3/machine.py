@@ -125,6 +125,28 @@ class Machine(_rps3.Machine):
             raise TypeError(f"rig must be a dict or None, got {type(rig).__name__}")
         return _from_description(self._with_rig(rig)._to_toml(), self.model)
 
+    def with_geometry(self, base_joints: Any = None, platform_joints: Any = None,
+                      revolute_axes: Any = None, leg_offsets: Any = None) -> "Machine":
+        """This machine with other geometry: ``base_joints`` (3, 3) in base
+        coordinates and ``platform_joints`` (3, 3) in platform coordinates
+        (m, rows are legs), ``revolute_axes`` (3, 3) the base joints' unit
+        axis directions, ``leg_offsets`` (3,) m (a leg's length is its
+        reading plus its offset). ``None`` keeps a value; axes that were
+        tangent to the base circle stay tangent to new base joints. What a
+        calibration identifies (:func:`rps3.calibrate`); checked as a
+        description file is."""
+        def rows(x: Any, name: str) -> Any:
+            if x is None:
+                return None
+            arr = np.ascontiguousarray(np.asarray(x, dtype=float))
+            if arr.shape != (3, 3):
+                raise ArgumentError(f"{name} must have shape (3, 3), got {arr.shape}")
+            return arr
+        offsets = None if leg_offsets is None else as_vector(leg_offsets, "leg_offsets", 3)
+        m = self._with_geometry(rows(base_joints, "base_joints"), rows(platform_joints, "platform_joints"),
+                                rows(revolute_axes, "revolute_axes"), offsets)
+        return _from_description(m._to_toml(), self.model)
+
     @property
     def model(self) -> str:
         """Kinematic model: "thesis" or "exact"."""

@@ -63,3 +63,48 @@ def test_closed_loop_with_either_model_and_the_true_tool_point(exact):
         rps3.simulate("trajectory2", "fc_ccs", machine=exact)
     with pytest.raises(ValueError, match="model"):
         rps3.Machine.thesis(model="hexapod")
+
+
+def test_a_calibrated_geometry_is_the_exact_models_and_round_trips(exact, feasible_poses, tmp_path):
+    # Axes and offsets are machine parameters: the constraint the exact model
+    # solves uses the machine's axes, and the file carries them exactly.
+    tilted = np.array(exact.revolute_axes)
+    tilted[1] = tilted[1] + [0.0, 0.01, 0.02]
+    tilted[1] /= np.linalg.norm(tilted[1])
+    offsets = [2e-4, -1e-4, 3e-5]
+    built = exact.with_geometry(revolute_axes=tilted, leg_offsets=offsets)
+    np.testing.assert_array_equal(built.revolute_axes, tilted)
+    np.testing.assert_array_equal(built.leg_offsets, offsets)
+    full = built.full_pose(feasible_poses)
+    s = rps3.Machine.platform_points(full, built.platform_joints[1])
+    np.testing.assert_allclose((s - built.base_joints[1]) @ tilted[1], 0.0, atol=1e-12)
+    assert np.max(np.abs(full - exact.full_pose(feasible_poses))) > 1e-6
+    path = tmp_path / "built.toml"
+    built.to_file(path)
+    assert "[calibration]" in path.read_text()
+    again = rps3.Machine.from_file(path, model="exact")
+    assert again == built
+    # The design's machine has no calibration group, and new base joints
+    # keep tangent axes tangent.
+    assert "[calibration]" not in exact._to_toml()
+    moved = exact.with_geometry(base_joints=np.array(exact.base_joints) * 1.1)
+    u = np.cross([0, 0, 1], moved.base_joints)
+    np.testing.assert_allclose(moved.revolute_axes, u / np.linalg.norm(u, axis=1)[:, None], atol=1e-15)
+    with pytest.raises(rps3.ArgumentError, match="revolute axes"):
+        exact.with_geometry(revolute_axes=tilted * 2)
+    with pytest.raises(rps3.ArgumentError, match="shape"):
+        exact.with_geometry(leg_offsets=[0.0, 0.0])
+
+
+def test_calibrated_machines_reach_the_linuxcnc_modules():
+    from rps3 import linuxcnc
+    m = rps3.Machine.thesis()
+    assert "axes" not in linuxcnc.module_parameters(m)
+    built = m.with_geometry(leg_offsets=[1e-4, 0.0, -2e-4])
+    p = linuxcnc.module_parameters(built)
+    assert [float(x) for x in p["offsets"].split(",")] == [1e-4, 0.0, -2e-4]
+    np.testing.assert_array_equal(np.array([float(x) for x in p["axes"].split(",")]).reshape(3, 3),
+                                  built.revolute_axes)
+    # Joints home at the readings: the lengths less the offsets.
+    np.testing.assert_allclose(linuxcnc.home_lengths_mm(built),
+                               linuxcnc.home_lengths_mm(m) - np.array([1e-4, 0.0, -2e-4]) * 1e3, atol=1e-12)

@@ -36,6 +36,9 @@ pub const MAX_DURATION: f64 = 1e6;
 /// machine's. Each joint triangle's sides are at least this, and its area at
 /// least this squared (three joints on a line leave the platform undetermined).
 pub const MIN_LENGTH: f64 = 1e-3;
+/// How far a revolute axis's norm may be from 1 (they are directions; a
+/// file's 16 printed digits keep a unit vector within ~1e-15 of it).
+pub const AXIS_NORM_TOLERANCE: f64 = 1e-9;
 /// Smallest admissible mass, kg (a gram).
 pub const MIN_MASS: f64 = 1e-3;
 /// Smallest admissible moment of inertia, kg·m² (a gram at a millimetre
@@ -157,6 +160,15 @@ impl Machine {
             }
         }
         within(self.gravity.iter(), MAX_GRAVITY, "gravity")?;
+        for u in &self.revolute_axis {
+            within(u.iter(), 2.0, "revolute axes")?;
+            if libm::fabs(u.norm() - 1.0) > AXIS_NORM_TOLERANCE {
+                return Err(Error::InvalidParameter {
+                    name: "revolute axes",
+                });
+            }
+        }
+        within(&self.leg_offset, l.stroke.min, "leg offsets")?;
         let mo = &self.motion;
         let positive =
             |x: f64, bound: f64, name: &'static str| at_least(x, f64::MIN_POSITIVE, bound, name);

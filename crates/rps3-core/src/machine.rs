@@ -201,6 +201,22 @@ pub struct Machine<T: Real = f64> {
     pub gravity: Vector3<T>,
     /// Motion limits for planning.
     pub motion: MotionLimits,
+    /// Direction of each base joint's revolute axis `uᵢ`, base coordinates
+    /// (unit; the exact model's constraint `uᵢ·(t + R aᵢ − bᵢ) = 0`). By
+    /// design tangent to the base circle ([`Machine::tangent_axes`]); a
+    /// calibration identifies the built machine's.
+    pub revolute_axis: [Vector3<T>; 3],
+    /// Leg length offsets, m: what each leg's reading (its encoder's zero,
+    /// the drive's position) lacks of the joint-to-joint length,
+    /// `length = reading + offset`. Controllers add them to the measured
+    /// legs and take them off a position drive's command, once, at the
+    /// drive boundary ([`Machine::length_of_reading`],
+    /// [`Machine::reading_of_length`]); kinematics and dynamics work in
+    /// lengths. Zero by design; a calibration identifies them. A LinuxCNC
+    /// machine homed with `HOME_OFFSET` set so that the joint position at
+    /// home *is* the leg length has already applied them: keep them zero
+    /// there, or they count twice.
+    pub leg_offset: [T; 3],
 }
 
 impl<T: Real> Machine<T> {
@@ -224,7 +240,44 @@ impl<T: Real> Machine<T> {
             mass: self.mass.cast(),
             gravity: v(&self.gravity),
             motion: self.motion,
+            revolute_axis: [
+                v(&self.revolute_axis[0]),
+                v(&self.revolute_axis[1]),
+                v(&self.revolute_axis[2]),
+            ],
+            leg_offset: self.leg_offset.map(crate::scalar::cast::<T, U>),
         }
+    }
+
+    /// Revolute axes tangent to the base circle at each joint,
+    /// `e_z × bᵢ/|bᵢ|` (the 3-RPS design; a joint at the centre gets a zero
+    /// axis, which the exact model refuses as singular).
+    pub fn tangent_axes(base_joint: &[Vector3<T>; 3]) -> [Vector3<T>; 3] {
+        base_joint.map(|b| {
+            let u = Vector3::z().cross(&b);
+            let n = u.norm();
+            if n > T::zero() {
+                u / n
+            } else {
+                u
+            }
+        })
+    }
+
+    /// The leg lengths of leg readings: `reading + offset`, m.
+    pub fn length_of_reading(
+        &self,
+        reading: &crate::kinematics::LegLengths<T>,
+    ) -> crate::kinematics::LegLengths<T> {
+        *reading + Vector3::from(self.leg_offset)
+    }
+
+    /// The leg readings of leg lengths: `length − offset`, m.
+    pub fn reading_of_length(
+        &self,
+        length: &crate::kinematics::LegLengths<T>,
+    ) -> crate::kinematics::LegLengths<T> {
+        *length - Vector3::from(self.leg_offset)
     }
 
     /// A pose in the middle of the workspace, (z mid-range, 0, 0): a safe
@@ -250,8 +303,11 @@ impl Machine {
                 Vector3::new(radius * c, radius * s, 0.0)
             })
         };
+        let base_joint = on_circle(THESIS_BASE_RADIUS);
         Self {
-            base_joint: on_circle(THESIS_BASE_RADIUS),
+            base_joint,
+            revolute_axis: Machine::tangent_axes(&base_joint),
+            leg_offset: [0.0; 3],
             platform_joint: on_circle(THESIS_PLATFORM_RADIUS),
             limits: Limits {
                 stroke: Range::new(0.250, 0.315),

@@ -5,7 +5,7 @@ mod common;
 
 use common::{random_feasible_pose, random_vec, rng};
 use nalgebra::Vector3;
-use rps3_core::kinematics::exact::{AnyModel, ExactModel, RevoluteAxes};
+use rps3_core::kinematics::exact::{AnyModel, ExactModel};
 use rps3_core::kinematics::Pose;
 use rps3_core::kinematics::{
     forward_kinematics, leg_lengths, ForwardOptions, KinematicModel, ThesisModel,
@@ -106,11 +106,11 @@ fn the_models_differ_by_the_parasitic_motion_and_axes_are_a_parameter() {
     assert!(d > 1e-5, "a 0.2 rad tilt moves the legs by {d:e} m");
     assert_eq!(thesis.full_pose(&m, &q).unwrap().position.xy().norm(), 0.0);
     // Radial axes (not a 3-RPS) give another answer: the parameter is used.
-    let radial = ExactModel {
-        axes: RevoluteAxes::Custom([m.base_joint[0], m.base_joint[1], m.base_joint[2]]),
-        ..Default::default()
+    let radial = Machine {
+        revolute_axis: m.base_joint,
+        ..m
     };
-    let fp = radial.full_pose(&m, &Pose::new(0.27, 0.1, 0.05));
+    let fp = ExactModel::default().full_pose(&radial, &Pose::new(0.27, 0.1, 0.05));
     assert!(fp
         .map(|f| f.position
             != ExactModel::default()

@@ -20,13 +20,18 @@
  * rps3_position_legs_open, the drive member of
  * rps3_abi_sizes_t (a host
  * built against ABI 1 must be rebuilt), the RPS3_*_SLOTS pool sizes.
+ * ABI 3 (from 2): rps3_geometry's revolute_axes and leg_offsets (a
+ * calibrated machine); leg values crossing the ABI (rps3_inverse,
+ * rps3_forward, the controller's measured and commanded legs and its
+ * position output) are readings, the joint-to-joint lengths less
+ * leg_offsets (the same while the offsets are zero).
  */
 #ifndef RPS3_H
 #define RPS3_H
 
 #include <stdint.h>
 
-#define RPS3_ABI_VERSION 2
+#define RPS3_ABI_VERSION 3
 
 #ifdef __cplusplus
 extern "C" {
@@ -72,6 +77,8 @@ typedef struct {
     double z[2];                  /* workspace z range, m */
     double alpha[2];              /* workspace alpha range, rad */
     double beta[2];               /* workspace beta range, rad */
+    double revolute_axes[3][3];   /* base revolute axes u_i, unit: [leg][xyz] (ABI 3) */
+    double leg_offsets[3];        /* m: length = reading + offset; joint values are readings (ABI 3) */
 } rps3_geometry;
 
 typedef struct { double z, alpha, beta; } rps3_pose;

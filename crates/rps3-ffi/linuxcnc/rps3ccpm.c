@@ -32,7 +32,7 @@
  *   (default 1000000; the realtime function never opens anything: run in
  *   a thread of another period, an instance faults with cause 6);
  *   model=thesis|exact and the machine as rps3kins takes it (base=,
- *   platform=, stroke=, workspace=), shared by every instance.
+ *   platform=, stroke=, workspace=, axes=, offsets=), shared by every instance.
  * Function per instance: NAME.update (floating point; after
  *   motion-controller and before the drives in the servo thread).
  * Pins (NAME.*):
@@ -406,7 +406,7 @@ int rtapi_app_main(void) {
         modes[k] = output_code(outputs > 1 ? output[k] : output[0]);
         if (codes[k] < 0 || worlds[k] < 0 || modes[k] < 0) return -EINVAL;
     }
-    kinematics = rps3_open_machine("rps3ccpm", model, base, platform, stroke, workspace);
+    kinematics = rps3_open_machine("rps3ccpm", model, base, platform, stroke, workspace, axes, offsets);
     if (kinematics < 0) return -EINVAL;
     comp_id = hal_init("rps3ccpm");
     if (comp_id < 0) goto fail;

@@ -52,15 +52,19 @@ static inline int rps3_parse_numbers(const char *module, const char *name, char 
     static char *stroke[2];                                                      \
     RTAPI_MP_ARRAY_STRING(stroke, 2, "leg stroke min,max, m");                   \
     static char *workspace[6];                                                   \
-    RTAPI_MP_ARRAY_STRING(workspace, 6, "workspace z, alpha, beta ranges, m and rad")
+    RTAPI_MP_ARRAY_STRING(workspace, 6, "workspace z, alpha, beta ranges, m and rad"); \
+    static char *axes[9];                                                        \
+    RTAPI_MP_ARRAY_STRING(axes, 9, "revolute axes u_i, unit (9 numbers; default tangent)"); \
+    static char *offsets[3];                                                     \
+    RTAPI_MP_ARRAY_STRING(offsets, 3, "leg offsets, m: length = joint + offset (default 0)")
 
 /* Open rps3 kinematics for the machine those parameters describe: a handle
  * (>= 0), or a negative value after a message naming what was refused. */
 static inline int rps3_open_machine(const char *module, const char *model, char **base, char **platform,
-                             char **stroke, char **workspace) {
+                             char **stroke, char **workspace, char **axes, char **offsets) {
     rps3_geometry g = rps3_thesis_geometry();
     double ws[6];
-    int m, r, handle;
+    int m, r, handle, i;
     if (strcmp(model, "thesis") == 0) {
         m = RPS3_MODEL_THESIS;
     } else if (strcmp(model, "exact") == 0) {
@@ -80,6 +84,19 @@ static inline int rps3_open_machine(const char *module, const char *model, char 
         g.alpha[0] = ws[2]; g.alpha[1] = ws[3];
         g.beta[0] = ws[4]; g.beta[1] = ws[5];
     }
+    /* Without axes=, tangent to the base circle at the joints given. */
+    r = rps3_parse_numbers(module, "axes", axes, 9, &g.revolute_axes[0][0]);
+    if (r < 0) return -1;
+    if (r != 0) {
+        for (i = 0; i < 3; i++) {
+            double x = g.base_joints[i][0], y = g.base_joints[i][1], n = sqrt(x * x + y * y);
+            g.revolute_axes[i][0] = n > 0 ? -y / n : 0;
+            g.revolute_axes[i][1] = n > 0 ? x / n : 0;
+            g.revolute_axes[i][2] = 0;
+        }
+    }
+    if (rps3_parse_numbers(module, "offsets", offsets, 3, g.leg_offsets) < 0)
+        return -1;
     handle = rps3_kinematics_open(g, m);
     if (handle < 0)
         rtapi_print_msg(RTAPI_MSG_ERR, "%s: machine refused: %s\n", module, rps3_status_message(handle));

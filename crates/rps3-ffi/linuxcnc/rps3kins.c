@@ -14,6 +14,10 @@
  *   platform=x1,...,z3        platform joints a_i, m
  *   stroke=min,max            leg stroke, m
  *   workspace=zmin,zmax,amin,amax,bmin,bmax   m, rad
+ *   axes=u1x,...,u3z          revolute axes u_i, unit (default: tangent)
+ *   offsets=o1,o2,o3          leg offsets, m: leg length = joint + offset
+ *                             (default 0; zero where HOME_OFFSET already
+ *                             makes each joint position its leg length)
  * Pins (rps3kins.*): fk-iterations (s32), fk-residual (float, mm),
  *   fk-fault (bit, the last forward solve failed), fk-failures (u32),
  *   ik-failures (u32), fk-max-iterations (u32 in, default 30).
@@ -109,7 +113,7 @@ EXPORT_SYMBOL(kinematicsHome);
 
 int rtapi_app_main(void) {
     int res;
-    handle = rps3_open_machine("rps3kins", model, base, platform, stroke, workspace);
+    handle = rps3_open_machine("rps3kins", model, base, platform, stroke, workspace, axes, offsets);
     if (handle < 0) return -EINVAL;
     last = rps3_kinematics_home(handle);
     comp_id = hal_init("rps3kins");

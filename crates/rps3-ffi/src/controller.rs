@@ -321,10 +321,10 @@ impl JointFedController {
     fn output(&mut self, out: &rps3_core::control::StepOutput) -> Rps3Cycle {
         let d = out.diagnostics;
         let dt = self.inner.period();
-        let command = self
-            .output
-            .command(&out.command, &d.lengths_reference, dt)
-            .into();
+        // A position drive is commanded in its readings (the planned length
+        // less the leg offset); rates are the same in either.
+        let planned = self.inner.machine().reading_of_length(&d.lengths_reference);
+        let command = self.output.command(&out.command, &planned, dt).into();
         Rps3Cycle {
             status: if out.fault.is_some() {
                 RPS3_E_FAULT

@@ -19,8 +19,9 @@ pub const RPS3_MODEL_EXACT: i32 = 1;
 /// How many kinematics handles can be open at once.
 pub const KINEMATICS_SLOTS: usize = 8;
 
-/// The machine's geometry and limits, SI (m, rad). Masses and motion limits
-/// are the thesis's (the kinematics do not use them).
+/// The machine's geometry and limits, SI (m, rad): joints, revolute axes,
+/// leg offsets, stroke and workspace. Masses and motion limits are the
+/// thesis's (the kinematics do not use them).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rps3Geometry {
@@ -36,6 +37,13 @@ pub struct Rps3Geometry {
     pub alpha: [f64; 2],
     /// Workspace range of β, rad.
     pub beta: [f64; 2],
+    /// Revolute axis directions `uᵢ` of the base joints, base coordinates,
+    /// unit: `revolute_axes[leg][xyz]` ([`Machine::revolute_axis`]; the
+    /// exact model's, tangent to the base circle by design).
+    pub revolute_axes: [[f64; 3]; 3],
+    /// Leg length offsets, m: length = reading + offset
+    /// ([`Machine::leg_offset`]; zero by design).
+    pub leg_offsets: [f64; 3],
 }
 
 impl Rps3Geometry {
@@ -50,6 +58,8 @@ impl Rps3Geometry {
             z: r(&machine.limits.z),
             alpha: r(&machine.limits.alpha),
             beta: r(&machine.limits.beta),
+            revolute_axes: v(&machine.revolute_axis),
+            leg_offsets: machine.leg_offset,
         }
     }
 
@@ -65,6 +75,8 @@ impl Rps3Geometry {
         m.limits.z = r(self.z);
         m.limits.alpha = r(self.alpha);
         m.limits.beta = r(self.beta);
+        m.revolute_axis = v(&self.revolute_axes);
+        m.leg_offset = self.leg_offsets;
         m.validate().map_err(|e| code(&e))?;
         Ok(m)
     }
@@ -265,13 +277,18 @@ fn checked<T>(
     }
 }
 
-/// Leg lengths of pose `q`, m. Not checked against the stroke or the
+/// Leg readings of pose `q` (the lengths less the geometry's leg offsets:
+/// a CNC's joint positions), m. Not checked against the stroke or the
 /// workspace (a CNC checks its joint and axis limits itself); errors: a
 /// non-finite pose, an exact-model pose the mechanism cannot take.
 #[unsafe(no_mangle)]
 #[allow(unsafe_code)]
 pub extern "C" fn rps3_inverse(handle: i32, q: Rps3Pose) -> Rps3Inverse {
-    let r = with_kinematics(handle, |k| k.model.lengths(&k.machine, &q.pose()));
+    let r = with_kinematics(handle, |k| {
+        k.model
+            .lengths(&k.machine, &q.pose())
+            .map(|l| k.machine.reading_of_length(&l))
+    });
     match checked(r, LegLengths::is_finite) {
         Ok(l) => Rps3Inverse {
             status: RPS3_OK,
@@ -284,7 +301,8 @@ pub extern "C" fn rps3_inverse(handle: i32, q: Rps3Pose) -> Rps3Inverse {
     }
 }
 
-/// The pose of leg lengths `legs` by Newton-Raphson from `guess` (the last
+/// The pose of leg readings `legs` (joint positions; the geometry's leg
+/// offsets are added to give the lengths) by Newton-Raphson from `guess` (the last
 /// solution, for a warm start). A singular Jacobian, divergence or the
 /// iteration cap is an error, never a pose.
 #[unsafe(no_mangle)]
@@ -296,8 +314,12 @@ pub extern "C" fn rps3_forward(
     options: Rps3ForwardOptions,
 ) -> Rps3Forward {
     let r = with_kinematics(handle, |k| {
-        k.model
-            .forward(&k.machine, &legs.legs(), &guess.pose(), &options.options())
+        k.model.forward(
+            &k.machine,
+            &k.machine.length_of_reading(&legs.legs()),
+            &guess.pose(),
+            &options.options(),
+        )
     });
     // The core's solution is always finite (its forward kinematics checks).
     match checked(r, |_| true) {
@@ -373,6 +395,39 @@ mod tests {
         }
         assert_eq!(rps3_kinematics_close(h), RPS3_OK);
         assert_eq!(rps3_inverse(h, Rps3Pose::of(&q)).status, RPS3_E_HANDLE);
+    }
+
+    /// A calibrated geometry at the ABI: the exact model sees its axes, and
+    /// joint values are readings (lengths less the offsets) both ways.
+    #[test]
+    fn calibrated_geometry_reads_and_commands_in_readings() {
+        let mut m = Machine::thesis();
+        m.leg_offset = [1e-3, -2e-3, 5e-4];
+        let tilted = nalgebra::Vector3::new(-0.98, 0.05, 0.1).normalize();
+        m.revolute_axis[0] = tilted;
+        let h = rps3_kinematics_open(Rps3Geometry::of(&m), RPS3_MODEL_EXACT);
+        assert!(h >= 0);
+        let q = Pose::new(0.27, 0.1, -0.05);
+        let model = AnyModel::Exact(ExactModel::default());
+        let lengths = model.lengths(&m, &q).unwrap_or_else(|e| panic!("{e}"));
+        let ik = rps3_inverse(h, Rps3Pose::of(&q));
+        assert_eq!(ik.status, RPS3_OK);
+        for i in 0..3 {
+            assert_eq!(ik.legs.length[i], lengths[i] - m.leg_offset[i]);
+        }
+        // Other axes give other lengths: the axes reached the model.
+        let design = model
+            .lengths(&Machine::thesis(), &q)
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert!((design[0] - lengths[0]).abs() > 1e-6);
+        let fk = rps3_forward(h, ik.legs, Rps3Pose::of(&m.home_pose()), cold());
+        assert_eq!(fk.status, RPS3_OK);
+        assert!((fk.pose.pose() - q).norm() < 1e-12, "{fk:?}");
+        assert_eq!(rps3_kinematics_close(h), RPS3_OK);
+        // A non-unit axis is refused.
+        let mut bad = Rps3Geometry::of(&m);
+        bad.revolute_axes[1] = [2.0, 0.0, 0.0];
+        assert_eq!(rps3_kinematics_open(bad, RPS3_MODEL_EXACT), RPS3_E_INVALID);
     }
 
     #[test]

@@ -39,8 +39,11 @@ pub use leg::*;
 pub use status::*;
 
 /// The ABI's version: 2 adds the drive interface ([`Rps3Drive`]), the
-/// pose-fed cycle and the drive member of [`Rps3AbiSizes`].
-pub const RPS3_ABI_VERSION: u32 = 2;
+/// pose-fed cycle and the drive member of [`Rps3AbiSizes`]; 3 adds the
+/// revolute axes and leg offsets to [`Rps3Geometry`] (a calibrated machine),
+/// and leg values at the ABI are readings (joint positions: the lengths less
+/// the offsets).
+pub const RPS3_ABI_VERSION: u32 = 3;
 
 /// The ABI version this library implements ([`RPS3_ABI_VERSION`]): what a
 /// host compares with the header's before anything else.

@@ -211,6 +211,7 @@ impl PyMachine {
             m.base_joint[i] = Vector3::new(rb * c, rb * s, 0.0);
             m.platform_joint[i] = Vector3::new(rp * c, rp * s, 0.0);
         }
+        m.revolute_axis = Machine::tangent_axes(&m.base_joint);
         m.limits.stroke = range("stroke", stroke, m.limits.stroke)?;
         m.limits.z = range("z_range", z_range, m.limits.z)?;
         m.limits.alpha = range("alpha_range", alpha_range, m.limits.alpha)?;
@@ -357,6 +358,68 @@ impl PyMachine {
     #[getter]
     fn platform_joints<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         to_array2(py, &self.inner.platform_joint)
+    }
+
+    /// Revolute axis directions of the base joints, (3, 3), rows are legs,
+    /// unit, base coordinates (tangent to the base circle by design).
+    #[getter]
+    fn revolute_axes<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        to_array2(py, &self.inner.revolute_axis)
+    }
+
+    /// Leg length offsets, (3,), m: a leg's length is its reading plus its
+    /// offset (zero by design).
+    #[getter]
+    fn leg_offsets<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.leg_offset.to_vec())
+    }
+
+    /// This machine with other joint positions, revolute axes or leg
+    /// offsets (each `None`: kept; axes that were tangent to the base
+    /// circle stay tangent to new base joints), checked as a description
+    /// file's groups are.
+    #[pyo3(signature = (base_joints=None, platform_joints=None, revolute_axes=None, leg_offsets=None))]
+    fn _with_geometry(
+        &self,
+        base_joints: Option<PyReadonlyArray2<'_, f64>>,
+        platform_joints: Option<PyReadonlyArray2<'_, f64>>,
+        revolute_axes: Option<PyReadonlyArray2<'_, f64>>,
+        leg_offsets: Option<PyReadonlyArray1<'_, f64>>,
+    ) -> PyResult<Self> {
+        let three = |name: &str, a: &PyReadonlyArray2<'_, f64>| -> PyResult<[Vector3<f64>; 3]> {
+            let r = crate::convert::rows(name, a)?;
+            match r.as_slice() {
+                [a, b, c] => Ok([*a, *b, *c]),
+                _ => Err(crate::errors::argument(format!(
+                    "{name} must have shape (3, 3)"
+                ))),
+            }
+        };
+        let mut m = self.inner;
+        let tangent = m.revolute_axis == Machine::tangent_axes(&m.base_joint);
+        if let Some(b) = &base_joints {
+            m.base_joint = three("base_joints", b)?;
+            if tangent {
+                m.revolute_axis = Machine::tangent_axes(&m.base_joint);
+            }
+        }
+        if let Some(p) = &platform_joints {
+            m.platform_joint = three("platform_joints", p)?;
+        }
+        if let Some(u) = &revolute_axes {
+            m.revolute_axis = three("revolute_axes", u)?;
+        }
+        if let Some(o) = &leg_offsets {
+            match o.as_slice() {
+                Ok([a, b, c]) => m.leg_offset = [*a, *b, *c],
+                _ => return Err(crate::errors::argument("leg_offsets must have shape (3,)")),
+            }
+        }
+        m.validate().map_err(to_py_named)?;
+        Ok(Self {
+            inner: m,
+            ..self.clone()
+        })
     }
 
     fn _ik<'py>(

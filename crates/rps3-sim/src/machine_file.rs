@@ -6,7 +6,9 @@
 //!
 //! Groups: `[geometry]` (joint positions, m), `[limits]` (stroke, TOW),
 //! `[inertia]` (masses, inertias, centres of mass, gravity), `[motion]`
-//! (leg and pose-rate limits for planning), and, optionally, `[rig]` (the
+//! (leg and pose-rate limits for planning), and, optionally,
+//! `[calibration]` (the built machine's revolute axes and leg offsets, where
+//! they are not the design's: tangent axes, no offsets), `[rig]` (the
 //! thesis's rig: card and drive parameters, identified by
 //! `python/rps3/rig.py`). The writer emits floats in
 //! shortest round-trip form, so `read(write(m)) == m` exactly. The reader
@@ -174,6 +176,25 @@ pub fn to_toml(description: &MachineDescription) -> String {
         num(mo.tilt_speed),
         num(mo.tilt_acceleration),
     );
+    // The calibration group only where the machine is not its design (axes
+    // tangent to the base circle, no offsets): a drawing's file stays as it was.
+    if m.revolute_axis != Machine::tangent_axes(&m.base_joint) || m.leg_offset != [0.0; 3] {
+        let o = &m.leg_offset;
+        let _ = write!(
+            s,
+            "\n[calibration]\n\
+             # Identified geometry of the built machine (rps3 calibrate).\n\
+             # Revolute axis directions u_i of the base joints, base coordinates, unit.\n\
+             revolute_axes = {}\n\
+             # Leg length offsets, m: joint-to-joint length = leg reading + offset.\n\
+             # Zero where LinuxCNC's HOME_OFFSET already makes the joint position the length.\n\
+             leg_offsets = [{}, {}, {}]\n",
+            joints(&m.revolute_axis),
+            num(o[0]),
+            num(o[1]),
+            num(o[2]),
+        );
+    }
     if let Some(r) = &description.rig {
         let legs = |f: fn(&RigLeg) -> f64| {
             format!(
@@ -342,11 +363,12 @@ pub fn from_toml(text: &str) -> Result<MachineDescription, MachineFileError> {
     let doc: toml::Table = text
         .parse()
         .map_err(|e: toml::de::Error| err("", e.message().to_string()))?;
-    const GROUPS: [&str; 6] = [
+    const GROUPS: [&str; 7] = [
         "geometry",
         "limits",
         "inertia",
         "motion",
+        "calibration",
         "rig",
         "velocity_drive",
     ];
@@ -401,6 +423,32 @@ pub fn from_toml(text: &str) -> Result<MachineDescription, MachineFileError> {
         tilt_acceleration: mo.positive("tilt_acceleration")?,
     };
     mo.finish()?;
+    let (revolute_axis, leg_offset) = match doc.get("calibration") {
+        None => (Machine::tangent_axes(&base_joint), [0.0; 3]),
+        Some(_) => {
+            let mut c = Group::new(&doc, "calibration")?;
+            let axes = c.vectors("revolute_axes")?;
+            if let Some(u) = axes
+                .iter()
+                .find(|u| (u.norm() - 1.0).abs() > rps3_core::bounds::AXIS_NORM_TOLERANCE)
+            {
+                return Err(err(
+                    "calibration.revolute_axes",
+                    format!("each must be a unit vector, got norm {}", u.norm()),
+                ));
+            }
+            let k = c.key("leg_offsets");
+            let o = c.numbers("leg_offsets", 3)?;
+            if let Some(x) = o.iter().find(|x| x.is_nan() || x.abs() >= limits.stroke.min) {
+                return Err(err(
+                    &k,
+                    format!("each must be shorter than the stroke's start, got {x} m"),
+                ));
+            }
+            c.finish()?;
+            (axes, [o[0], o[1], o[2]])
+        }
+    };
     let rig = match doc.get("rig") {
         None => None,
         Some(_) => Some(rig_group(&doc)?),
@@ -416,6 +464,8 @@ pub fn from_toml(text: &str) -> Result<MachineDescription, MachineFileError> {
         mass,
         gravity,
         motion,
+        revolute_axis,
+        leg_offset,
     };
     // Scale and consistency (the bounds module is the one place they live).
     machine.validate().map_err(|e| err("", e.to_string()))?;

@@ -50,6 +50,49 @@ fn round_trip_is_exact_for_any_machine() {
     assert_eq!(to_toml(&from_toml(&text).unwrap()), text);
 }
 
+/// A calibrated machine (axes off the design's tangents, leg offsets)
+/// writes a `[calibration]` group and reads back exactly; the design's
+/// machine writes none.
+#[test]
+fn calibration_round_trips_and_is_refused_by_key() {
+    let mut m = Machine::thesis();
+    assert!(!to_toml(&m.into()).contains("[calibration]"));
+    m.revolute_axis[2] = Vector3::new(0.49, 0.87, 0.01).normalize();
+    m.leg_offset = [2e-4, -1.5e-4, 1.0 / 3.0 * 1e-4];
+    let text = to_toml(&m.into());
+    assert!(text.contains("\n[calibration]\n"));
+    assert_eq!(from_toml(&text).unwrap().machine, m);
+    assert_eq!(to_toml(&from_toml(&text).unwrap()), text);
+    let offsets = "leg_offsets = [0.0002, -0.00015, 3.3333333333333335e-5]";
+    assert!(text.contains(offsets), "{text}");
+    for (edit, key) in [
+        (
+            text.replace(offsets, "leg_offsets = [0.0002, -0.00015]"),
+            "calibration.leg_offsets",
+        ),
+        (
+            text.replace(offsets, "leg_offsets = [0.3, 0.0, 0.0]"),
+            "calibration.leg_offsets",
+        ),
+        (
+            text.replace("revolute_axes = [[", "revolute_axes = [[2.0, "),
+            "calibration.revolute_axes[0]",
+        ),
+        (
+            text.replace(offsets, &format!("{offsets}\nleg_zero = 1.0")),
+            "calibration.leg_zero",
+        ),
+    ] {
+        let e = from_toml(&edit).unwrap_err();
+        assert_eq!(e.key, key, "{e}");
+    }
+    // Axes are directions: a non-unit one is refused, by key.
+    let mut u = m;
+    u.revolute_axis[0] *= 1.001;
+    let e = from_toml(&to_toml(&u.into())).unwrap_err();
+    assert_eq!(e.key, "calibration.revolute_axes", "{e}");
+}
+
 #[test]
 fn bad_files_name_the_key() {
     let good = to_toml(&Machine::thesis().into());

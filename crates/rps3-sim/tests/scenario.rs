@@ -599,3 +599,53 @@ fn path_metrics_off_changes_nothing_but_the_truth_metric() {
         assert_eq!(strip(x), strip(y));
     }
 }
+
+/// Leg offsets live at the drive boundary: the simulated drives read the
+/// lengths less the offsets, the controller adds them back, so a run on a
+/// machine with offsets (controller and legs agreeing on them) is the run
+/// without, while every recorded reading differs from its true length by
+/// the offset.
+#[test]
+fn leg_offsets_are_taken_off_the_readings_and_added_back_once() {
+    struct Readings(
+        Vec<(
+            rps3_core::kinematics::LegLengths,
+            rps3_core::kinematics::LegLengths,
+        )>,
+    );
+    impl rps3_sim::sim::Sink for Readings {
+        fn record(&mut self, r: &rps3_sim::sim::CycleRecord) -> bool {
+            self.0.push((r.lengths, r.lengths_true));
+            true
+        }
+    }
+    for law in [LawKind::Ccpm, LawKind::Ccs] {
+        let plain = Scenario::thesis_run(ThesisTrajectory::Trajectory2, law);
+        let mut offset = plain.clone();
+        offset.machine.leg_offset = [1e-3, -2e-3, 5e-4];
+        let (mut a, mut b) = (IaeAccumulator::new(), IaeAccumulator::new());
+        plain.run(&mut a).unwrap();
+        offset.run(&mut b).unwrap();
+        let (a, b) = (a.summary(), b.summary());
+        assert_eq!(a.samples, b.samples);
+        for (x, y) in [
+            (a.iae.path_distance_ab, b.iae.path_distance_ab),
+            (a.iae.path_distance_z, b.iae.path_distance_z),
+            (a.iae.contour_ab, b.iae.contour_ab),
+            (a.iae.leg_position, b.iae.leg_position),
+        ] {
+            assert!(
+                (x - y).abs() <= 1e-12 * x.abs().max(1e-9),
+                "{law:?}: {x} vs {y}"
+            );
+        }
+        let mut rec = Readings(Vec::new());
+        offset.run(&mut rec).unwrap();
+        for (reading, length) in rec.0 {
+            for i in 0..3 {
+                let d = length[i] - reading[i] - offset.machine.leg_offset[i];
+                assert!(d.abs() < 1e-15, "{law:?} leg {i}: {d:e}");
+            }
+        }
+    }
+}

@@ -1,7 +1,8 @@
 //! A law run from joint commands: what a drive, a CNC's motion planner
 //! (LinuxCNC's joint commands) or a PLC hands a controller is a leg position
 //! per leg and period, not a pose with its rates. [`JointFed`] holds the
-//! machine and the controller, turns each cycle's commanded lengths into the
+//! machine and the controller, turns each cycle's commanded leg readings
+//! (joint positions: the lengths less [`Machine::leg_offset`]) into the
 //! reference pose by forward kinematics (warm-started from the last one) and
 //! its rate and acceleration by backward differences, and steps the law.
 //!
@@ -90,15 +91,17 @@ impl<T: Real, K: KinematicModel<T>, C: Controller<T>> JointFed<C, K, T> {
         self.reference
     }
 
-    /// Forward kinematics of a cold start: the generous default cap, no
-    /// stroke check (the servo checks the measurement itself).
+    /// Forward kinematics of leg readings `legs` from a cold start: the
+    /// generous default cap, no stroke check (the servo checks the
+    /// measurement itself).
     fn cold(&self, legs: &LegLengths<T>, guess: &Pose<T>) -> Result<Pose<T>> {
         let options = ForwardOptions {
             check_stroke: false,
             ..ForwardOptions::default()
         };
+        let lengths = self.machine.length_of_reading(legs);
         self.model
-            .forward(&self.machine, legs, guess, &options)
+            .forward(&self.machine, &lengths, guess, &options)
             .map(|s| s.pose)
     }
 
@@ -127,9 +130,10 @@ impl<T: Real, K: KinematicModel<T>, C: Controller<T>> JointFed<C, K, T> {
 
     /// One cycle: the legs commanded to `commanded`, measured at `measured`.
     pub fn cycle(&mut self, commanded: &LegLengths<T>, measured: &LegLengths<T>) -> StepOutput<T> {
+        let lengths = self.machine.length_of_reading(commanded);
         let solved = self
             .model
-            .forward(&self.machine, commanded, &self.reference, &self.forward);
+            .forward(&self.machine, &lengths, &self.reference, &self.forward);
         self.step(solved.ok().map(|s| s.pose), measured)
     }
 

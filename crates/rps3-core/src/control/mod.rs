@@ -138,7 +138,9 @@ impl_cast!(StepOutput {
 /// What the controller is given each cycle.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Measurement<T: Real = f64> {
-    /// Measured leg lengths, m.
+    /// Leg readings, m: what the drives measure, the leg lengths less
+    /// [`Machine::leg_offset`] (the lengths themselves while the offsets
+    /// are zero, the design's).
     pub lengths: LegLengths<T>,
     /// Measured contact force on the environment, generalized in pose
     /// coordinates (N for z, N·m for α, β), where a force sensor exists.
@@ -165,9 +167,9 @@ impl<T: Real> Measurement<T> {
 
 /// A discrete controller of the machine.
 pub trait Controller<T: Real = f64> {
-    /// Prepare for a run that starts at rest at pose `start` with leg lengths
-    /// `start_lengths`; clears any fault.
-    fn reset(&mut self, machine: &Machine<T>, start: &Pose<T>, start_lengths: &LegLengths<T>);
+    /// Prepare for a run that starts at rest at pose `start` with leg
+    /// readings `start_readings` (as [`Measurement::lengths`]); clears any fault.
+    fn reset(&mut self, machine: &Machine<T>, start: &Pose<T>, start_readings: &LegLengths<T>);
     /// One cycle: reference at this instant and the measurement.
     fn step(
         &mut self,

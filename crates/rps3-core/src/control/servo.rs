@@ -410,7 +410,8 @@ impl<T: Real, L: Law<T>, K: KinematicModel<T>> Servo<L, K, T> {
 }
 
 impl<T: Real, L: Law<T>, K: KinematicModel<T>> Controller<T> for Servo<L, K, T> {
-    fn reset(&mut self, machine: &Machine<T>, start: &Pose<T>, start_lengths: &LegLengths<T>) {
+    fn reset(&mut self, machine: &Machine<T>, start: &Pose<T>, start_readings: &LegLengths<T>) {
+        let start_lengths = &machine.length_of_reading(start_readings);
         self.estimator = PoseEstimator::new(*start, *start_lengths);
         self.law.reset(&self.model, machine, start, start_lengths);
         self.fault = None;
@@ -458,6 +459,11 @@ impl<T: Real, L: Law<T>, K: KinematicModel<T>> Servo<L, K, T> {
         path: Option<(&dyn crate::trajectory::Trajectory, f64)>,
         measurement: &Measurement<T>,
     ) -> StepOutput<T> {
+        // Readings become lengths here, once ([`Machine::leg_offset`]).
+        let measurement = &Measurement {
+            lengths: machine.length_of_reading(&measurement.lengths),
+            ..*measurement
+        };
         let dt = self.config.dt;
         if let Some(fault) = self.fault {
             return self.stop_cycle(machine, measurement, fault);

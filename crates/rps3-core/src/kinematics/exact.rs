@@ -2,8 +2,9 @@
 //!
 //! The thesis's model moves the platform centre along z only and ignores the
 //! revolute base joints. On the real 3-RPS each base joint is a revolute
-//! joint whose axis `uᵢ` lies in the base plane (tangent to the base circle by
-//! default), so the leg — and its ball joint — stays in the plane through
+//! joint whose axis `uᵢ` ([`Machine::revolute_axis`]) lies in the base plane
+//! (tangent to the base circle by design; a calibration identifies the built
+//! machine's), so the leg — and its ball joint — stays in the plane through
 //! `bᵢ` normal to `uᵢ`:
 //!
 //! `gᵢ = uᵢ · (t + R aᵢ − bᵢ) = 0`,  i = 1, 2, 3,
@@ -29,20 +30,9 @@ use crate::machine::Machine;
 use crate::scalar::Real;
 use nalgebra::{Matrix3, RowVector3, Vector3};
 
-/// Direction of each base joint's revolute axis.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum RevoluteAxes {
-    /// Tangent to the base circle at each joint, `e_z × bᵢ/|bᵢ|` (the 3-RPS design).
-    Tangent,
-    /// Given directions in base coordinates (normalized when used).
-    Custom([Vector3<f64>; 3]),
-}
-
 /// The exact 3-RPS kinematic model.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ExactModel {
-    /// Revolute axis directions.
-    pub axes: RevoluteAxes,
     /// Constraint residual tolerance of the inner Newton solve (m).
     pub tolerance: f64,
     /// Iteration cap of the inner solve.
@@ -52,7 +42,6 @@ pub struct ExactModel {
 impl Default for ExactModel {
     fn default() -> Self {
         Self {
-            axes: RevoluteAxes::Tangent,
             tolerance: 1e-15,
             max_iterations: 30,
         }
@@ -116,13 +105,10 @@ struct Partials<T: Real> {
 }
 
 impl ExactModel {
-    /// The three revolute axes, unit (a zero axis stays zero).
-    fn axes<T: Real>(&self, machine: &Machine<T>) -> [Vector3<T>; 3] {
-        let axes = match self.axes {
-            RevoluteAxes::Tangent => machine.base_joint.map(|b| Vector3::z().cross(&b)),
-            RevoluteAxes::Custom(a) => a.map(|u| crate::scalar::cast_vector(&u)),
-        };
-        axes.map(|u| {
+    /// The machine's three revolute axes ([`Machine::revolute_axis`]),
+    /// normalized (a zero axis stays zero).
+    fn axes<T: Real>(machine: &Machine<T>) -> [Vector3<T>; 3] {
+        machine.revolute_axis.map(|u| {
             let n = u.norm();
             if n > T::zero() {
                 u / n
@@ -168,7 +154,7 @@ impl ExactModel {
     /// Errors: non-finite `q`, a singular constraint Jacobian, no convergence.
     pub fn solve<T: Real>(&self, machine: &Machine<T>, q: &Pose<T>) -> Result<FullPose<T>> {
         ensure_finite(q, "pose")?;
-        let u = self.axes(machine);
+        let u = Self::axes(machine);
         let mut s = Vector3::zeros();
         let mut iterations = 0;
         loop {
@@ -240,7 +226,7 @@ impl ExactModel {
         let fp = self.solve(machine, q)?;
         let s = Vector3::new(fp.position.x, fp.position.y, fp.orientation.z);
         let p = Self::partials(machine, q, &s);
-        let u = self.axes(machine);
+        let u = Self::axes(machine);
         // One leg's length and rows of ∂l/∂q, ∂l/∂s, ∂g/∂q, ∂g/∂s.
         let leg = |leg: &Vector3<T>, dq: &Matrix3<T>, ds: &Matrix3<T>, ui: &Vector3<T>| {
             let l = leg.norm();

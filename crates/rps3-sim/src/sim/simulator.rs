@@ -110,7 +110,7 @@ pub struct CycleRecord {
     pub lengths_reference: LegLengths,
     /// Reference the position loop follows (CCPM: `L_f`), m.
     pub lengths_target: LegLengths,
-    /// Measured lengths, m.
+    /// Measured leg readings (the lengths less the machine's leg offsets), m.
     pub lengths: LegLengths,
     /// True lengths, m.
     pub lengths_true: LegLengths,
@@ -293,14 +293,15 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
     pub fn reset(&mut self) -> Result<()> {
         let start = self.trajectory.sample(0.0).q;
         let lengths = checked_lengths(&self.model, self.machine, &start)?;
-        self.controller.reset(self.machine, &start, &lengths);
+        let readings = self.machine.reading_of_length(&lengths);
+        self.controller.reset(self.machine, &start, &readings);
         self.plant.reset(self.machine, &start, &lengths);
         self.sensor = self.options.sensor;
         self.index = 0;
         self.delay_line = [Vector3::zeros(); MAX_DELAY];
         self.fault = None;
         self.stop_left = 0;
-        self.measured = lengths;
+        self.measured = readings;
         self.applied = Vector3::zeros();
         self.pose_true = start;
         self.pose_true_before = None;
@@ -343,7 +344,10 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
         let lengths_true = self.plant.lengths();
         let every = u64::from(self.options.read_every);
         if self.index.is_multiple_of(every) {
-            self.measured = self.sensor.measure(&lengths_true);
+            // The drives read the lengths less the machine's leg offsets.
+            self.measured = self
+                .sensor
+                .measure(&self.machine.reading_of_length(&lengths_true));
         }
         let measured = self.measured;
         let measurement = Measurement {
