@@ -439,7 +439,10 @@ pub fn from_toml(text: &str) -> Result<MachineDescription, MachineFileError> {
             }
             let k = c.key("leg_offsets");
             let o = c.numbers("leg_offsets", 3)?;
-            if let Some(x) = o.iter().find(|x| x.is_nan() || x.abs() >= limits.stroke.min) {
+            if let Some(x) = o
+                .iter()
+                .find(|x| x.is_nan() || x.abs() >= limits.stroke.min)
+            {
                 return Err(err(
                     &k,
                     format!("each must be shorter than the stroke's start, got {x} m"),
