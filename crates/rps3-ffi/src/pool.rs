@@ -5,13 +5,19 @@
 //! `try_lock`, so a call from a realtime thread never waits: a slot held by
 //! another thread answers [`RPS3_E_BUSY`]. In the hosts this library is made
 //! for, each handle belongs to one thread and the lock is never contended.
+//! Opening claims a free slot by its flag first and never locks a slot in
+//! use: another thread's open would otherwise make its owner's call busy.
 
 use crate::status::{RPS3_E_BUSY, RPS3_E_FULL, RPS3_E_HANDLE};
+use core::sync::atomic::{AtomicBool, Ordering};
 use spin::Mutex;
 
 /// `N` slots of `T`.
 pub struct Pool<T, const N: usize> {
     slots: [Mutex<Option<T>>; N],
+    /// Whether each slot is claimed (set before it is filled, cleared after
+    /// it is emptied).
+    claimed: [AtomicBool; N],
 }
 
 impl<T, const N: usize> Pool<T, N> {
@@ -19,18 +25,27 @@ impl<T, const N: usize> Pool<T, N> {
     pub const fn new() -> Self {
         Self {
             slots: [const { Mutex::new(None) }; N],
+            claimed: [const { AtomicBool::new(false) }; N],
         }
     }
 
     /// Put `value` in a free slot; its handle, or [`RPS3_E_FULL`].
     pub fn open(&self, value: T) -> i32 {
-        for (i, slot) in self.slots.iter().enumerate() {
+        for (i, (slot, claimed)) in self.slots.iter().zip(&self.claimed).enumerate() {
+            let free = claimed
+                .compare_exchange(false, true, Ordering::AcqRel, Ordering::Acquire)
+                .is_ok();
+            if !free {
+                continue;
+            }
+            // Claimed and empty: only a call on a stale handle can hold it.
             if let Some(mut s) = slot.try_lock() {
                 if s.is_none() {
                     *s = Some(value);
                     return i as i32;
                 }
             }
+            claimed.store(false, Ordering::Release);
         }
         RPS3_E_FULL
     }
@@ -47,12 +62,16 @@ impl<T, const N: usize> Pool<T, N> {
 
     /// Free the slot of `handle` (no-op for a handle not open).
     pub fn close(&self, handle: i32) -> i32 {
-        match usize::try_from(handle).ok().and_then(|i| self.slots.get(i)) {
+        let index = usize::try_from(handle).ok();
+        let slot = index.and_then(|i| self.slots.get(i).zip(self.claimed.get(i)));
+        match slot {
             None => RPS3_E_HANDLE,
-            Some(slot) => match slot.try_lock() {
+            Some((slot, claimed)) => match slot.try_lock() {
                 None => RPS3_E_BUSY,
                 Some(mut s) => {
                     if s.take().is_some() {
+                        drop(s);
+                        claimed.store(false, Ordering::Release);
                         crate::status::RPS3_OK
                     } else {
                         RPS3_E_HANDLE
