@@ -55,7 +55,8 @@ impl<T: Real> Range<T> {
 /// Stroke and total-orientation-workspace (TOW) limits (thesis §2.6).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Limits<T: Real = f64> {
-    /// Leg length range, m (thesis: 250 < lᵢ < 315 mm).
+    /// Leg stroke, m (thesis: 250 < lᵢ < 315 mm): the drives' travel, which
+    /// bounds each leg's reading (its length less [`Machine::leg_offset`]).
     pub stroke: Range<T>,
     /// Platform height range of the TOW, m (thesis: 246 < z < 310 mm).
     pub z: Range<T>,

@@ -148,11 +148,14 @@ pub fn check_pose<T: Real>(machine: &Machine<T>, q: &Pose<T>) -> Result<()> {
     Ok(())
 }
 
-/// `Ok` if every length is finite and strictly inside the stroke; otherwise
-/// the first leg at fault.
+/// `Ok` if every length is finite and its reading (the length less the
+/// machine's leg offset: the stroke is the drive's travel, which its reading
+/// measures) strictly inside the stroke; otherwise the first leg at fault,
+/// with its reading.
 pub fn check_lengths<T: Real>(machine: &Machine<T>, lengths: &LegLengths<T>) -> Result<()> {
     ensure_finite(lengths, "lengths")?;
-    for (i, &l) in lengths.iter().enumerate() {
+    let readings = machine.reading_of_length(lengths);
+    for (i, &l) in readings.iter().enumerate() {
         if let Some((bound, limit)) = range_violation(&machine.limits.stroke, l) {
             return Err(Error::StrokeLimit {
                 leg: i + 1,
