@@ -33,11 +33,14 @@ from .machine import THESIS_MACHINE_FILE, ForwardSolution, Machine
 from .simulation import CONTROLLERS, Run, Scenario, preset, simulate
 from .sweep import SweepResult, sweep
 from .trajectory import TRAJECTORIES, Trajectory, TrajectorySample, Violation, trajectory
+from . import calibration
+from .calibration import Calibration, calibrate
 
 __version__ = "0.1.0"
 
 __all__ = [
     "ArgumentError",
+    "Calibration",
     "CONTROLLERS",
     "ConvergenceError",
     "ForwardSolution",
@@ -58,6 +61,8 @@ __all__ = [
     "UnknownOptionError",
     "Violation",
     "preset",
+    "calibrate",
+    "calibration",
     "simulate",
     "sweep",
     "limits",

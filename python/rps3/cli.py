@@ -1,5 +1,5 @@
 """The ``rps3`` command line: ``rps3 report``, ``rps3 simulate``, ``rps3 gcode``, ``rps3 workspace``,
-``rps3 tune``, ``rps3 robustness``, ``rps3 rig``, ``rps3 linuxcnc``."""
+``rps3 tune``, ``rps3 robustness``, ``rps3 rig``, ``rps3 calibrate``, ``rps3 linuxcnc``."""
 
 from __future__ import annotations
 
@@ -140,6 +140,40 @@ def _positive_int(text: str) -> int:
     return n
 
 
+def _calibrate(args: argparse.Namespace) -> int:
+    from . import calibration
+
+    nominal = Machine.from_file(args.machine, model="exact") if args.machine else Machine.thesis(model="exact")
+    if args.plan is not None:
+        if args.measurements:
+            print("rps3 calibrate: --plan writes poses; give no measurement file", file=sys.stderr)
+            return 2
+        import numpy as np
+
+        poses, planned, random = calibration.plan_poses(args.plan, nominal, kind=args.kind,
+                                                         rng=np.random.default_rng(args.seed))
+        with open(args.out, "w") as f:
+            f.write(calibration.plan_gcode(poses))
+        print(f"{len(poses)} poses written to {args.out}")
+        for name, o in (("planned", planned), (f"{len(poses)} random", random)):
+            print(f"  {name}: condition {o.condition:.4g}, O1 {o.o1:.4g}, O4 {o.o4:.4g}")
+        return 0
+    if not args.measurements:
+        print("rps3 calibrate: give a measurement file, or --plan N", file=sys.stderr)
+        return 2
+    data = calibration.read_measurements(args.measurements)
+    cal = calibration.calibrate(data, nominal, loss=args.loss)
+    cal.machine.to_file(args.out)
+    print(f"{len(data)} {'tracker points' if data.kind == 'point' else 'probe poses'}: residual RMS "
+          f"{cal.rms(nominal=True) * 1e6:.2f} µm with the drawing, {cal.rms() * 1e6:.3f} µm calibrated; "
+          f"condition {cal.condition:.4g}; {len(cal.unobservable)} combinations fixed by convention")
+    print(f"calibrated machine written to {args.out}")
+    if args.report:
+        calibration.write_report(cal, args.report)
+        print(f"report written to {args.report}")
+    return 0
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     """Entry point of the ``rps3`` console script."""
     p = argparse.ArgumentParser(prog="rps3", description="3RPS contour control: the thesis's study and single runs.")
@@ -200,6 +234,19 @@ def main(argv: Optional[List[str]] = None) -> int:
 
     rig.add_arguments(g4)
     g4.set_defaults(func=rig.command)
+    c = sub.add_parser("calibrate", help="identify the built machine's geometry from measurements, or plan poses")
+    c.add_argument("measurements", nargs="?", metavar="MEAS.csv",
+                   help="leg readings with tracker points (l1,l2,l3,x,y,z) or probe poses (+rx,ry,rz)")
+    c.add_argument("--out", required=True, help="the calibrated machine file (or, with --plan, the G-code)")
+    c.add_argument("--machine", metavar="FILE", help="the nominal machine file (default: the thesis machine)")
+    c.add_argument("--report", metavar="DIR", help="write the parameters and residuals here")
+    c.add_argument("--loss", default="soft_l1", choices=("linear", "soft_l1", "huber", "cauchy"),
+                   help="robust loss (default soft_l1)")
+    c.add_argument("--plan", type=int, metavar="N", help="choose N measurement poses and write them as G-code")
+    c.add_argument("--kind", default="point", choices=("point", "pose"),
+                   help="what will be measured at the planned poses (tracker points or probe poses)")
+    c.add_argument("--seed", type=int, default=0, help="seed of the candidate poses")
+    c.set_defaults(func=_calibrate)
     x = sub.add_parser("linuxcnc", help="the LinuxCNC sim config (rps3kins, rps3ccpm, rps3leg): write it, run G-code")
     from . import linuxcnc
 

@@ -17,7 +17,7 @@ from ._io import atomic, figure_path
 from ._rps3 import ArgumentError
 
 __all__ = ["plot_path", "plot_errors", "plot_legs", "plot_workspace", "plot_force", "plot_parasitic", "plot_tuning",
-           "plot_robustness"]
+           "plot_robustness", "plot_calibration"]
 
 
 def _plt() -> Any:
@@ -311,4 +311,21 @@ def plot_rig_prediction(cells: Sequence[Any], path: Optional[str] = None, title:
     ax.legend(fontsize=7, ncol=2, loc="upper left")
     ax.grid(alpha=0.3, which="both", axis="y")
     fig.tight_layout()
+    return _finish(fig, path)
+
+
+def plot_calibration(calibration: Any, path: Optional[str] = None) -> Any:
+    """Each measurement's residual (norm, µm) with the drawing and with the
+    calibrated machine: what :func:`rps3.calibration.calibrate` removed."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    before = np.linalg.norm(calibration.residuals_nominal, axis=1) * 1e6
+    after = np.linalg.norm(calibration.residuals, axis=1) * 1e6
+    k = np.arange(1, len(before) + 1)
+    ax.semilogy(k, before, "o", label="drawing")
+    ax.semilogy(k, np.maximum(after, 1e-6), "s", label="calibrated")
+    ax.set_xlabel("measurement")
+    ax.set_ylabel("residual, µm")
+    ax.legend()
+    ax.grid(True, which="both", alpha=0.3)
     return _finish(fig, path)

@@ -555,3 +555,21 @@ def test_a_short_block_program_runs_each_wiring_as_rps3_simulate_does(tmp_path, 
                       f"{r.servo_time.get('period_tmax')} clocks")
     np.testing.assert_allclose(cmp["linuxcnc"]["leg_iae_mm"], cmp["rps3"]["leg_iae_mm"], rtol=1e-6)
     np.testing.assert_allclose(cmp["linuxcnc"]["tool_contour_mm"], cmp["rps3"]["tool_contour_mm"], rtol=1e-6)
+
+
+@pytest.mark.parametrize("module", ["rps3kins", "rps3ccpm"])
+def test_a_calibrated_machine_loads_and_bad_calibrations_are_refused(module):
+    # A calibrated machine's axes= and offsets= reach the modules (from the
+    # machine file, exactly as rps3 linuxcnc config writes them) ...
+    m = rps3.Machine.thesis(model="exact")
+    u = np.array(m.revolute_axes)
+    u[0] = [0.999, 0.02, 0.0399]
+    u[0] /= np.linalg.norm(u[0])
+    built = m.with_geometry(revolute_axes=u, leg_offsets=[1e-4, 0.0, -2e-4])
+    params = linuxcnc.module_parameters(built)
+    linuxcnc.halrun(f"loadrt {module} " + " ".join(f"{k}={v}" for k, v in params.items()) + "\n")
+    # ... and what the core refuses is refused at load, with the reason.
+    for args, message in [("offsets=0.1,0.2", "offsets needs 3 numbers, got 2"),
+                          ("axes=2,0,0,0,1,0,-1,0,0", "machine refused: invalid argument")]:
+        with pytest.raises(linuxcnc.LinuxCNCError, match=message):
+            linuxcnc.halrun(f"loadrt {module} {args}\n")

@@ -1,0 +1,835 @@
+"""Kinematic calibration: identify a built machine's geometry from measurements.
+
+A built 3-RPS is not its drawing: its joints, its revolute axes and its legs'
+encoder zeros are off by tenths of a millimetre and of a degree. This module
+identifies them by nonlinear least squares over every geometric parameter of
+the exact model (:class:`rps3.Machine` with ``model="exact"``):
+
+* base joint positions ``b_i`` (9, m), platform joint positions ``a_i``
+  (9, m), leg offsets ``o_i`` (3, m; a leg's length is its reading plus its
+  offset), and each base revolute axis ``u_i`` (2 tilts each, 6: the axis
+  is ``normalize(u0_i + t1 e1_i + t2 e2_i)`` with ``e1``, ``e2`` unit and
+  perpendicular to the nominal ``u0_i``);
+* with tracker data, also the measured target's offset ``p`` on the platform
+  (3, m, platform coordinates; started at the platform centre) and the
+  tracker's frame in the base frame (6: a rotation vector and a translation;
+  started from the rigid fit of the nominal model's points to the measured
+  ones).
+
+The data (:func:`read_measurements`) are leg readings ``l1,l2,l3`` with either
+
+* ``x,y,z``: a target point measured by a laser tracker, m, in the tracker's
+  frame. The residual is the measured point less the model's: forward
+  kinematics of the legs (readings plus offsets) gives the pose, the pose and
+  ``p`` the point, the tracker frame maps it. Forward kinematics rather than
+  the poses as extra unknowns: the legs are read to a micrometre, so the
+  pose they fix is known far better than a tracker could add to it, and the
+  unknowns stay the machine's (39) however many poses are measured.
+* ``x,y,z,rx,ry,rz``: a full platform pose from a 6-D probe, m and rad, in
+  base coordinates, ``R = R_z(rz) R_y(ry) R_x(rx)`` (the exact model's γ,
+  β, α). The residuals are leg-length residuals — inverse kinematics of the
+  measured ``(z, α, β)`` less the readings plus offsets — and the parasitic
+  coordinates' residuals, the model's ``(x, y, γ)`` at that ``(z, α, β)``
+  less the measured ones (γ times the platform joint radius, in m). The
+  model's ``(x, y, γ)`` are what the constraints ``u_i·(t + R a_i − b_i) = 0``
+  give, so the revolute axes are seen through them alone.
+
+**What cannot be observed.** Some combinations of parameters change no
+prediction: with tracker data the choice of the base frame (6: moving it
+moves the joints, the axes and the tracker frame together) and of the
+platform frame (6: the platform joints and the target offset together). They
+are found from the SVD of the column-scaled identification Jacobian at the
+start (singular values below :data:`RANK_TOLERANCE` of the largest) and
+fixed by a convention: the identified parameters differ from the nominal
+ones only along the observable directions (the least change that fits, in
+the scaled parameters). :attr:`Calibration.unobservable` lists them. More
+unobservable directions than the data's frames explain (too few poses, poses
+on one line, a leg never moved) raise :class:`CalibrationError` naming the
+rank deficiency.
+
+**Observability.** :attr:`Calibration.condition` is the condition number of
+the scaled Jacobian on the observable directions; :func:`observability`
+gives it with the O1 (product of singular values, root of their number) and
+O4 (noise amplification, ``σ_min² / σ_max``) indices of Nahvi and Hollerbach
+for any pose set.
+
+The fit uses scipy's ``least_squares`` with a robust loss (``soft_l1``
+unless told otherwise), so that one bad measurement does not move the result
+(``pip install rps3[calibrate]``).
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from ._rps3 import ArgumentError, Rps3Error
+from .machine import Machine, _from_description
+
+__all__ = [
+    "CalibrationError",
+    "Measurements",
+    "Calibration",
+    "read_measurements",
+    "write_measurements",
+    "calibrate",
+    "observability",
+    "parameter_names",
+    "plan_poses",
+    "plan_gcode",
+    "perturbed",
+    "simulate_measurements",
+    "random_poses",
+    "tool_point_errors",
+    "rigid_fit",
+    "write_report",
+    "RANK_TOLERANCE",
+]
+
+#: A direction of the scaled identification Jacobian whose singular value is
+#: below this fraction of the largest is not observable.
+RANK_TOLERANCE = 1e-7
+#: Scale of the parameters (m for lengths, the axes' tilts are unitless):
+#: the Jacobian's columns are taken per this unit, so that a millimetre and
+#: a milliradian weigh alike.
+LENGTH_SCALE = 1e-3
+TILT_SCALE = 1e-3
+#: Unobservable directions each kind of data explains by its frames.
+EXPECTED_GAUGE = {"point": 12, "pose": 0}
+
+_LEGS = ("l1", "l2", "l3")
+_HEADERS = {
+    ("l1", "l2", "l3", "x", "y", "z"): "point",
+    ("l1", "l2", "l3", "x", "y", "z", "rx", "ry", "rz"): "pose",
+}
+
+
+class CalibrationError(ArgumentError):
+    """Measurements that cannot identify the machine (rank deficiency), or
+    a calibration that cannot run (scipy missing)."""
+
+
+@dataclass(frozen=True)
+class Measurements:
+    """Leg readings and what was measured at each pose.
+
+    ``legs`` (N, 3), m: the leg readings. ``kind`` is ``"point"`` (``values``
+    (N, 3): a tracker's target point, m, tracker frame) or ``"pose"``
+    (``values`` (N, 6): x, y, z, rx, ry, rz in m and rad, base frame).
+    """
+
+    legs: np.ndarray
+    kind: str
+    values: np.ndarray
+
+    def __post_init__(self) -> None:
+        legs = np.asarray(self.legs, dtype=float)
+        values = np.asarray(self.values, dtype=float)
+        width = {"point": 3, "pose": 6}.get(self.kind)
+        if width is None:
+            raise ArgumentError(f"kind must be 'point' or 'pose', got {self.kind!r}")
+        if legs.ndim != 2 or legs.shape[1] != 3 or values.shape != (len(legs), width):
+            raise ArgumentError(f"legs must be (N, 3) and values (N, {width}), got {legs.shape} and {values.shape}")
+        if not (np.all(np.isfinite(legs)) and np.all(np.isfinite(values))):
+            raise ArgumentError("measurements must be finite")
+        object.__setattr__(self, "legs", legs)
+        object.__setattr__(self, "values", values)
+
+    def __len__(self) -> int:
+        return len(self.legs)
+
+    def subset(self, index: Any) -> "Measurements":
+        """The measurements at ``index`` (an index array or a boolean mask)."""
+        return Measurements(self.legs[index], self.kind, self.values[index])
+
+
+def read_measurements(path: "os.PathLike[str] | str") -> Measurements:
+    """Read a measurement CSV: a header ``l1,l2,l3,x,y,z`` (tracker points)
+    or ``l1,l2,l3,x,y,z,rx,ry,rz`` (6-D probe poses), then one row per
+    pose, SI units (m, rad). Blank lines and lines starting with ``#`` are
+    skipped. Errors (:class:`rps3.ArgumentError`) name the line and column."""
+    path = os.fspath(path)
+    rows: List[List[float]] = []
+    kind = None
+    with open(path, newline="") as f:
+        for number, line in enumerate(csv.reader(f), start=1):
+            if not line or not "".join(line).strip() or line[0].lstrip().startswith("#"):
+                continue
+            cells = [c.strip() for c in line]
+            if kind is None:
+                kind = _HEADERS.get(tuple(c.lower() for c in cells))
+                if kind is None:
+                    raise ArgumentError(
+                        f"{path}: line {number}: the header must be l1,l2,l3,x,y,z (tracker points) or "
+                        f"l1,l2,l3,x,y,z,rx,ry,rz (probe poses), got {','.join(cells)}")
+                width = len(cells)
+                names = cells
+                continue
+            if len(cells) != width:
+                raise ArgumentError(f"{path}: line {number}: {len(cells)} columns, the header has {width}")
+            row = []
+            for column, (name, text) in enumerate(zip(names, cells), start=1):
+                try:
+                    x = float(text)
+                except ValueError:
+                    raise ArgumentError(
+                        f"{path}: line {number}, column {column} ({name}): {text!r} is not a number") from None
+                if not np.isfinite(x):
+                    raise ArgumentError(f"{path}: line {number}, column {column} ({name}): {text} is not finite")
+                if column <= 3 and x <= 0:
+                    raise ArgumentError(
+                        f"{path}: line {number}, column {column} ({name}): a leg reading must be positive, got {x}")
+                row.append(x)
+            rows.append(row)
+    if kind is None:
+        raise ArgumentError(f"{path}: no header (l1,l2,l3,x,y,z or l1,l2,l3,x,y,z,rx,ry,rz)")
+    if not rows:
+        raise ArgumentError(f"{path}: no measurements after the header")
+    a = np.array(rows)
+    return Measurements(a[:, :3], kind, a[:, 3:])
+
+
+def write_measurements(path: "os.PathLike[str] | str", measurements: Measurements) -> None:
+    """Write measurements as :func:`read_measurements` reads them (exactly:
+    shortest round-trip floats)."""
+    header = list(_LEGS) + (["x", "y", "z"] if measurements.kind == "point" else ["x", "y", "z", "rx", "ry", "rz"])
+    with open(os.fspath(path), "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(header)
+        for legs, values in zip(measurements.legs, measurements.values):
+            w.writerow([repr(float(x)) for x in (*legs, *values)])
+
+
+def parameter_names(kind: str) -> List[str]:
+    """The identified parameters' names, in the order of
+    :attr:`Calibration.values`."""
+    names = [f"b{i}.{c}" for i in (1, 2, 3) for c in "xyz"]
+    names += [f"u{i}.t{k}" for i in (1, 2, 3) for k in (1, 2)]
+    names += [f"a{i}.{c}" for i in (1, 2, 3) for c in "xyz"]
+    names += [f"o{i}" for i in (1, 2, 3)]
+    if kind == "point":
+        names += [f"p.{c}" for c in "xyz"]
+        names += [f"tracker.w{c}" for c in "xyz"] + [f"tracker.{c}" for c in "xyz"]
+    return names
+
+
+def _scales(kind: str) -> np.ndarray:
+    s = [LENGTH_SCALE] * 9 + [TILT_SCALE] * 6 + [LENGTH_SCALE] * 12
+    if kind == "point":
+        s += [LENGTH_SCALE] * 3 + [TILT_SCALE] * 3 + [LENGTH_SCALE] * 3
+    return np.array(s)
+
+
+def _perpendiculars(u: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors perpendicular to ``u`` and to each other: the tilt
+    directions of an axis (for an axis in the base plane, e_z first)."""
+    u = u / np.linalg.norm(u)
+    seed = np.array([0.0, 0.0, 1.0]) if abs(u[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    e1 = seed - u * (seed @ u)
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(u, e1)
+
+
+def _rotation(w: np.ndarray) -> np.ndarray:
+    """The rotation matrix of rotation vector ``w`` (Rodrigues)."""
+    angle = float(np.linalg.norm(w))
+    k = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    if angle < 1e-12:
+        return np.eye(3) + k
+    return np.eye(3) + np.sin(angle) / angle * k + (1 - np.cos(angle)) / angle**2 * (k @ k)
+
+
+def _rotation_vector(r: np.ndarray) -> np.ndarray:
+    angle = float(np.arccos(np.clip((np.trace(r) - 1) / 2, -1.0, 1.0)))
+    v = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+    if angle < 1e-12:
+        return 0.5 * v
+    return angle / (2 * np.sin(angle)) * v
+
+
+def rigid_fit(source: np.ndarray, target: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """The rotation ``r`` and translation ``d`` minimizing
+    ``Σ |r source_k + d − target_k|²`` (Kabsch): the best rigid alignment."""
+    cs, ct = source.mean(axis=0), target.mean(axis=0)
+    h = (source - cs).T @ (target - ct)
+    u, _, vt = np.linalg.svd(h)
+    d = np.sign(np.linalg.det(vt.T @ u.T))
+    r = vt.T @ np.diag([1.0, 1.0, d]) @ u.T
+    return r, ct - r @ cs
+
+
+class _Model:
+    """The exact model at parameter values: predictions for the data."""
+
+    def __init__(self, nominal: Machine, data: Measurements):
+        self.nominal = _exact(nominal)
+        self.data = data
+        self.b0 = np.array(nominal.base_joints)
+        self.a0 = np.array(nominal.platform_joints)
+        self.u0 = np.array(nominal.revolute_axes)
+        self.o0 = np.array(nominal.leg_offsets)
+        self.tilts = [_perpendiculars(u) for u in self.u0]
+        self.radius = float(np.mean(np.linalg.norm(self.a0[:, :2], axis=1)))
+        # Forward kinematics warm starts per data set: the last poses found.
+        self.guesses: Dict[int, np.ndarray] = {}
+
+    def machine(self, x: np.ndarray) -> Machine:
+        b = self.b0 + x[0:9].reshape(3, 3)
+        t = x[9:15].reshape(3, 2)
+        u = np.array([self.u0[i] + t[i, 0] * self.tilts[i][0] + t[i, 1] * self.tilts[i][1] for i in range(3)])
+        u /= np.linalg.norm(u, axis=1)[:, None]
+        a = self.a0 + x[15:24].reshape(3, 3)
+        o = self.o0 + x[24:27]
+        return self.nominal.with_geometry(base_joints=b, platform_joints=a, revolute_axes=u, leg_offsets=o)
+
+    def points(self, m: Machine, x: np.ndarray, legs: np.ndarray) -> np.ndarray:
+        """Base-frame target points at leg readings ``legs``."""
+        lengths = legs + np.array(m.leg_offsets)
+        guess = self.guesses.get(id(legs))
+        poses = np.empty((len(legs), 3))
+        for k, l in enumerate(lengths):
+            g = guess[k] if guess is not None else None
+            poses[k] = m.forward_kinematics(l, guess=g, check_stroke=False).pose
+        if guess is None:
+            self.guesses[id(legs)] = poses
+        full = m.full_pose(poses)
+        return Machine.platform_points(full, x[27:30])
+
+    def residuals(self, x: np.ndarray, data: Optional[Measurements] = None) -> np.ndarray:
+        data = data or self.data
+        try:
+            return self._residuals(x, data)
+        except (Rps3Error, ValueError):
+            # Parameters no machine has (a trial step too far): a residual
+            # of a metre per entry, which the trust region refuses.
+            width = 3 if data.kind == "point" else 6
+            return np.full(width * len(data), 1.0)
+
+    def _residuals(self, x: np.ndarray, data: Measurements) -> np.ndarray:
+        m = self.machine(x)
+        if data.kind == "point":
+            p = self.points(m, x, data.legs)
+            r, d = _rotation(x[30:33]), x[33:36]
+            # Measured points in base coordinates, less the model's.
+            return ((data.values @ r.T + d) - p).ravel()
+        q = data.values[:, [2, 3, 4]]
+        lengths = m.inverse_kinematics(q, check=False)
+        full = m.full_pose(q)
+        leg = lengths - np.array(m.leg_offsets) - data.legs
+        parasitic = full[:, [0, 1, 5]] - data.values[:, [0, 1, 5]]
+        parasitic[:, 2] *= self.radius
+        return np.hstack([leg, parasitic]).ravel()
+
+
+def _start(model: _Model, data: Measurements) -> np.ndarray:
+    """The drawing, and for tracker data the tracker frame and target offset
+    that fit it best: with the drawing's poses (centres ``c_k``, rotations
+    ``R_k``) the base-frame point ``R m_k + d = c_k + R_k p`` is linear in
+    ``(R, d, p)``; ``R`` solved as any matrix, then made the nearest
+    rotation, then ``d`` and ``p`` again for it. (A rigid fit of the centres
+    alone cannot start it: at the drawing's poses they lie almost on a line,
+    which leaves the rotation about it free.)"""
+    n = len(parameter_names(data.kind))
+    x = np.zeros(n)
+    if data.kind == "point":
+        m = model.machine(x)
+        centres = model.points(m, x, data.legs)
+        full = m.full_pose(model.guesses[id(data.legs)])
+        columns = [Machine.platform_points(full, e) - centres for e in np.eye(3)]
+        rot = np.stack(columns, axis=2)  # (N, 3, 3): R_k
+        k = len(data)
+        a = np.zeros((3 * k, 15))
+        for i in range(3):
+            a[i::3, 3 * i:3 * i + 3] = data.values
+            a[i::3, 9 + i] = 1.0
+            a[i::3, 12:15] = -rot[:, i, :]
+        sol = np.linalg.lstsq(a, centres.ravel(), rcond=None)[0]
+        u, _, vt = np.linalg.svd(sol[:9].reshape(3, 3))
+        r = u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt
+        b = np.hstack([np.tile(np.eye(3), (k, 1)), -rot.reshape(3 * k, 3)])
+        dp = np.linalg.lstsq(b, (centres - data.values @ r.T).ravel(), rcond=None)[0]
+        x[27:30] = dp[3:]
+        x[30:33] = _rotation_vector(r)
+        x[33:36] = dp[:3]
+    return x
+
+
+def _gauss_newton(model: _Model, x: np.ndarray, scale: np.ndarray, gauge: int,
+                  iterations: int, free: Optional[np.ndarray] = None) -> Tuple[np.ndarray, np.ndarray]:
+    """Least squares from ``x`` by Levenberg-Marquardt on the truncated SVD
+    of the scaled Jacobian (the ``gauge`` weakest directions, and any below
+    the rank tolerance, never stepped along; the damping ``λ`` divided by
+    ten on a step that lowers the cost, multiplied by ten otherwise): the
+    solution and its residuals. ``free`` (a mask) limits the parameters
+    that move."""
+    free = np.ones(len(x), dtype=bool) if free is None else free
+    r = model.residuals(x)
+    cost = float(r @ r)
+    j = _jacobian(model, x, scale, free)
+    u, sv, vt = np.linalg.svd(j, full_matrices=False)
+    damping = (1e-3 * sv[0]) ** 2
+    for _ in range(iterations):
+        keep = sv > RANK_TOLERANCE * sv[0]
+        keep[max(len(sv) - gauge, 1):] = False
+        s = sv[keep]
+        step = np.zeros(len(x))
+        step[free] = vt[keep].T @ ((u[:, keep].T @ r) * s / (s * s + damping))
+        trial = x - scale * step
+        rt = model.residuals(trial)
+        ct = float(rt @ rt)
+        if ct < cost:
+            converged = cost - ct <= 1e-12 * cost + 1e-32
+            x, r, cost = trial, rt, ct
+            damping /= 10.0
+            if converged:
+                break
+            j = _jacobian(model, x, scale, free)
+            u, sv, vt = np.linalg.svd(j, full_matrices=False)
+        else:
+            damping *= 10.0
+            if damping > 1e12 * sv[0] ** 2:
+                break
+    return x, r
+
+
+def _jacobian(model: _Model, x: np.ndarray, scale: np.ndarray, free: Optional[np.ndarray] = None) -> np.ndarray:
+    """Forward differences of the residuals per scaled parameter (the
+    ``free`` ones only, if given). The step, 1e-4 of each scale (0.1 µm,
+    1e-7 of a tilt), leaves a truncation error of its order relative to the
+    residuals' curvature — far below the noise of any measurement — and
+    stays above the forward solve's rounding (~1e-13 m)."""
+    step = 1e-4
+    r0 = model.residuals(x)
+    cols = []
+    for k in range(len(x)) if free is None else np.flatnonzero(free):
+        h = np.zeros_like(x)
+        h[k] = step * scale[k]
+        cols.append((model.residuals(x + h) - r0) / step)
+    return np.array(cols).T
+
+
+@dataclass(frozen=True)
+class Observability:
+    """Observability of a pose set: ``condition`` (σ_max/σ_min of the scaled
+    identification Jacobian on its observable directions), ``o1`` (the
+    product of the singular values to the power 1/n, per pose),
+    ``o4`` (noise amplification index σ_min²/σ_max), ``singular_values``,
+    ``rank`` and ``unobservable`` (the directions below the rank
+    tolerance, in the scaled parameters)."""
+
+    condition: float
+    o1: float
+    o4: float
+    singular_values: np.ndarray
+    rank: int
+    unobservable: np.ndarray
+
+
+def _observability(j: np.ndarray, poses: int) -> Observability:
+    _, s, vt = np.linalg.svd(j, full_matrices=True)
+    s_full = np.zeros(vt.shape[0])
+    s_full[: len(s)] = s
+    keep = s_full > RANK_TOLERANCE * s_full[0]
+    kept = s_full[keep]
+    n = len(kept)
+    return Observability(
+        condition=float(kept[0] / kept[-1]),
+        o1=float(np.exp(np.mean(np.log(kept))) / np.sqrt(poses)),
+        o4=float(kept[-1] ** 2 / kept[0]),
+        singular_values=s_full,
+        rank=n,
+        unobservable=vt[~keep],
+    )
+
+
+def observability(poses: Any, machine: Optional[Machine] = None, kind: str = "point") -> Observability:
+    """How well measurements at ``poses`` ((N, 3) of (z, α, β)) would
+    identify ``machine``'s geometry (the nominal machine: the Jacobian at
+    the drawing), for tracker points or probe poses: the quantity a pose plan
+    maximizes."""
+    exact = _exact(machine or Machine.thesis())
+    poses = np.asarray(poses, dtype=float)
+    legs = exact.inverse_kinematics(poses, check=False) - np.array(exact.leg_offsets)
+    full = exact.full_pose(poses)
+    values = full[:, :3] if kind == "point" else full[:, [0, 1, 2, 3, 4, 5]]
+    data = Measurements(legs, kind, values)
+    model = _Model(exact, data)
+    x = _start(model, data)
+    scale = _scales(kind)
+    return _observability(_jacobian(model, x, scale), len(poses))
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """An identified machine.
+
+    ``machine``: the calibrated machine (exact model); ``names``, ``values``
+    (the change from the nominal machine, m and the axes' tilts), ``sigma``
+    (their standard deviations from the covariance of the fit, on the
+    observable directions; ``covariance`` in full); ``parameters`` the same
+    as a dict ``name -> (value, sigma)``; ``residuals`` per measurement
+    ((N, 3) points, m, or (N, 6) leg and parasitic residuals, m) before
+    (``residuals_nominal``, the nominal machine with its best tracker frame)
+    and after; ``condition`` and ``unobservable`` (list of dicts
+    ``name -> weight``, the directions fixed by convention); ``target``
+    and ``tracker`` (rotation, translation) for tracker data.
+    """
+
+    machine: Machine
+    kind: str
+    names: List[str]
+    values: np.ndarray
+    sigma: np.ndarray
+    covariance: np.ndarray
+    residuals: np.ndarray
+    residuals_nominal: np.ndarray
+    condition: float
+    unobservable: List[Dict[str, float]]
+    noise: float
+    target: Optional[np.ndarray] = None
+    tracker: Optional[Tuple[np.ndarray, np.ndarray]] = None
+    cost: float = 0.0
+    nfev: int = 0
+    parameters: Dict[str, Tuple[float, float]] = field(default_factory=dict)
+
+    def rms(self, nominal: bool = False) -> float:
+        """RMS of the residuals, m (``nominal=True``: before calibration)."""
+        r = self.residuals_nominal if nominal else self.residuals
+        return float(np.sqrt(np.mean(r**2)))
+
+
+def calibrate(measurements: Measurements, machine: Optional[Machine] = None, loss: str = "soft_l1",
+              f_scale: Optional[float] = None, max_nfev: int = 200) -> Calibration:
+    """Identify ``machine``'s geometry (default: the thesis machine's
+    drawing) from ``measurements`` (:func:`read_measurements`). ``loss`` and
+    ``f_scale`` (m; default three robust standard deviations of the
+    residuals, from the plain fit and then once more from the robust one)
+    are scipy's robust loss; ``"linear"`` is plain
+    least squares. Raises :class:`CalibrationError` where the data cannot
+    identify the parameters (naming how many combinations and the largest
+    of them), or where scipy is missing."""
+    try:
+        from scipy.optimize import least_squares
+    except ImportError:  # pragma: no cover - the extra is installed in CI
+        raise CalibrationError("rps3.calibrate needs scipy: pip install rps3[calibrate]") from None
+    if not isinstance(measurements, Measurements):
+        raise TypeError(f"measurements must be rps3.calibration.Measurements, got {type(measurements).__name__}")
+    exact = _exact(machine or Machine.thesis())
+    kind = measurements.kind
+    names = parameter_names(kind)
+    scale = _scales(kind)
+    model = _Model(exact, measurements)
+    x0 = _start(model, measurements)
+    rows = len(model.residuals(x0))
+    # A plain fit over every parameter first: Gauss-Newton on the
+    # truncated SVD of the scaled Jacobian (least-norm steps: the frames'
+    # directions, and the `gauge` weakest at least, are never stepped along),
+    # halving a step that does not lower the cost. The frames' directions
+    # are null only where the model fits the data, so the rank is read at
+    # this fit, not at the drawing.
+    if kind == "point":
+        # First the tracker frame and the target offset alone on the drawing
+        # (the target may sit centimetres off the platform centre: the
+        # largest and most nonlinear error), then everything.
+        first = np.zeros(len(names), dtype=bool)
+        first[27:] = True
+        x0, _ = _gauss_newton(model, x0, scale, 0, max_nfev, free=first)
+    x1, plain_fun = _gauss_newton(model, x0, scale, EXPECTED_GAUGE[kind], max_nfev)
+    j1 = _jacobian(model, x1, scale)
+    obs = _observability(j1, len(measurements))
+    gauge = EXPECTED_GAUGE[kind]
+    deficient = len(names) - obs.rank - gauge
+    if deficient > 0 or rows < obs.rank:
+        worst = _named(obs.unobservable[0] if len(obs.unobservable) else np.zeros(len(names)), names)
+        raise CalibrationError(
+            f"the measurements cannot identify the machine: the identification Jacobian has rank {obs.rank} "
+            f"of {len(names) - gauge} identifiable parameters ({len(measurements)} poses, {rows} residuals); "
+            f"{max(deficient, len(names) - gauge - rows)} more combination(s) are unobservable beyond the "
+            f"{gauge} of the frames, e.g. {_describe(worst)} — measure more poses, spread over the workspace, "
+            f"moving every leg")
+    # The convention: no change from the drawing along the unobservable
+    # directions. The robust fit runs on the observable coordinates, from
+    # the plain fit (which it only reweighs: a few iterations).
+    _, _, vt = np.linalg.svd(j1, full_matrices=True)
+    fitted = obs.rank
+    basis = vt[:fitted].T  # scaled parameters per fitted coordinate
+
+    def unpack(y: np.ndarray) -> np.ndarray:
+        return x0 + scale * (basis @ y)
+
+    def fun(y: np.ndarray) -> np.ndarray:
+        return model.residuals(unpack(y))
+
+    y0 = basis.T @ ((x1 - x0) / scale)
+    obs_rank = fitted
+    rounds = 1 if f_scale is not None or loss == "linear" else 2
+    fit = None
+    residual = plain_fun
+    for _ in range(rounds):
+        # The loss's scale: three robust standard deviations of the last
+        # residuals (1.4826 × the median absolute residual), so that an
+        # outlier weighs as its size says and the noise as least squares.
+        scale_now = f_scale if f_scale is not None else max(3.0 * 1.4826 * float(np.median(np.abs(residual))), 1e-9)
+        fit = least_squares(fun, y0, jac=lambda y: _jacobian(model, unpack(y), scale) @ basis, loss=loss,
+                            f_scale=scale_now, method="trf", x_scale=1.0, max_nfev=max_nfev // 4,
+                            xtol=1e-10, ftol=1e-10, gtol=1e-10)
+        y0, residual = fit.x, fit.fun
+    x = unpack(fit.x)
+    residuals = model.residuals(x)
+    # Covariance on the observable coordinates, mapped back to parameters.
+    jy = _jacobian(model, x, scale) @ basis
+    dof = max(len(residuals) - obs_rank, 1)
+    noise = float(np.sqrt(residuals @ residuals / dof))
+    cov_y = noise**2 * np.linalg.pinv(jy.T @ jy)
+    cov = (scale[:, None] * basis) @ cov_y @ (scale[:, None] * basis).T
+    sigma = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    width = 3 if kind == "point" else 6
+    nominal_residuals = model.residuals(x0).reshape(-1, width)
+    values = x.copy()
+    calibrated = model.machine(x)
+    return Calibration(
+        machine=calibrated,
+        kind=kind,
+        names=names,
+        values=values,
+        sigma=sigma,
+        covariance=cov,
+        residuals=residuals.reshape(-1, width),
+        residuals_nominal=nominal_residuals,
+        condition=obs.condition,
+        unobservable=[_named(v, names) for v in obs.unobservable],
+        noise=noise,
+        target=x[27:30].copy() if kind == "point" else None,
+        tracker=(_rotation(x[30:33]), x[33:36].copy()) if kind == "point" else None,
+        cost=float(fit.cost),
+        nfev=int(fit.nfev),
+        parameters={n: (float(v), float(s)) for n, v, s in zip(names, values, sigma)},
+    )
+
+
+def _named(v: np.ndarray, names: Sequence[str]) -> Dict[str, float]:
+    return {n: float(w) for n, w in zip(names, v) if abs(w) > 1e-3}
+
+
+def _describe(direction: Dict[str, float]) -> str:
+    top = sorted(direction.items(), key=lambda kv: -abs(kv[1]))[:4]
+    return " ".join(f"{w:+.2f}·{n}" for n, w in top) or "(none)"
+
+
+def _exact(machine: Machine) -> Machine:
+    """The same machine under the exact model (the one whose axes exist)."""
+    return machine if machine.model == "exact" else _from_description(machine._to_toml(), "exact")
+
+
+def perturbed(machine: Machine, rng: np.random.Generator, joints: float = 5e-4, axes: float = np.radians(0.5),
+              offsets: float = 2e-4) -> Machine:
+    """A built machine drawn from ``machine``'s drawing: every joint
+    coordinate off by up to ``joints`` (m, uniform), each revolute axis
+    tilted by up to ``axes`` (rad) about its two perpendiculars, each leg
+    offset up to ``offsets`` (m): what :func:`calibrate` identifies."""
+    exact = _exact(machine)
+    u = np.array(exact.revolute_axes)
+    tilted = []
+    for ui in u:
+        e1, e2 = _perpendiculars(ui)
+        v = ui + rng.uniform(-axes, axes) * e1 + rng.uniform(-axes, axes) * e2
+        tilted.append(v / np.linalg.norm(v))
+    return exact.with_geometry(
+        base_joints=np.array(exact.base_joints) + rng.uniform(-joints, joints, (3, 3)),
+        platform_joints=np.array(exact.platform_joints) + rng.uniform(-joints, joints, (3, 3)),
+        revolute_axes=np.array(tilted),
+        leg_offsets=np.array(exact.leg_offsets) + rng.uniform(-offsets, offsets, 3))
+
+
+def simulate_measurements(machine: Machine, poses: Any, kind: str = "point", target: Any = (0.0, 0.0, 0.0),
+                          tracker: Optional[Tuple[Any, Any]] = None, leg_noise: float = 0.0,
+                          point_noise: float = 0.0, rng: Optional[np.random.Generator] = None) -> Measurements:
+    """What the instruments would read on ``machine`` (the true one) at
+    ``poses`` ((N, 3) of (z, α, β)): the legs' readings (lengths less the
+    offsets) with Gaussian ``leg_noise`` (m), and either the target point at
+    ``target`` (platform coordinates) in the tracker's frame (``tracker`` =
+    (rotation, translation) of the tracker frame in the base frame: base =
+    rotation · tracker + translation; default the base frame) or the full
+    pose, with Gaussian ``point_noise`` (m; rad times nothing for the
+    probe's angles: the same number)."""
+    exact = _exact(machine)
+    rng = rng if rng is not None else np.random.default_rng(0)
+    poses = np.atleast_2d(np.asarray(poses, dtype=float))
+    full = exact.full_pose(poses)
+    legs = exact.inverse_kinematics(poses, check=False) - np.array(exact.leg_offsets)
+    legs = legs + rng.normal(0.0, leg_noise, legs.shape) if leg_noise > 0 else legs
+    if kind == "pose":
+        values = full + (rng.normal(0.0, point_noise, full.shape) if point_noise > 0 else 0.0)
+        return Measurements(legs, "pose", values)
+    points = Machine.platform_points(full, np.asarray(target, dtype=float))
+    r, d = (np.eye(3), np.zeros(3)) if tracker is None else (np.asarray(tracker[0]), np.asarray(tracker[1]))
+    values = (points - d) @ r  # r.T @ (p - d), row-wise
+    if point_noise > 0:
+        values = values + rng.normal(0.0, point_noise, values.shape)
+    return Measurements(legs, "point", values)
+
+
+def random_poses(machine: Machine, n: int, rng: np.random.Generator, margin: float = 0.1) -> np.ndarray:
+    """``n`` poses drawn uniformly from the workspace, shrunk by ``margin``
+    of each range, whose legs lie inside the stroke."""
+    lo = np.array([machine.z_range[0], machine.alpha_range[0], machine.beta_range[0]])
+    hi = np.array([machine.z_range[1], machine.alpha_range[1], machine.beta_range[1]])
+    pad = margin * (hi - lo)
+    out: List[np.ndarray] = []
+    stroke = machine.stroke
+    while len(out) < n:
+        q = rng.uniform(lo + pad, hi - pad, (4 * n, 3))
+        l = machine.inverse_kinematics(q, check=False)
+        ok = np.all((l > stroke[0] + 1e-3) & (l < stroke[1] - 1e-3), axis=1)
+        out.extend(q[ok])
+    return np.array(out[:n])
+
+
+def tool_point_errors(true: Machine, model: Machine, poses: Any, target_true: Any = (0.0, 0.0, 0.0),
+                      target_model: Any = (0.0, 0.0, 0.0), align: bool = True) -> np.ndarray:
+    """Where the tool point goes wrong when ``model`` drives the ``true``
+    machine: at each pose ((N, 3) of (z, α, β)) the model commands the legs
+    (its inverse kinematics less its offsets); the true machine's legs take
+    those readings (plus its offsets) and its target point ``target_true``
+    lands somewhere; the error is its distance from where the model puts its
+    ``target_model`` (m, (N,)). With ``align``, after the best rigid
+    alignment of the two point sets (the base frame is a convention: what is
+    left once a part is probed)."""
+    true, model = _exact(true), _exact(model)
+    poses = np.atleast_2d(np.asarray(poses, dtype=float))
+    readings = model.inverse_kinematics(poses, check=False) - np.array(model.leg_offsets)
+    intended = Machine.platform_points(model.full_pose(poses), np.asarray(target_model, dtype=float))
+    lengths = readings + np.array(true.leg_offsets)
+    reached = np.array([true.forward_kinematics(l, guess=q, check_stroke=False).pose for l, q in zip(lengths, poses)])
+    actual = Machine.platform_points(true.full_pose(reached), np.asarray(target_true, dtype=float))
+    if align:
+        r, d = rigid_fit(actual, intended)
+        actual = actual @ r.T + d
+    return np.linalg.norm(actual - intended, axis=1)
+
+
+def _pose_rows(model: _Model, x: np.ndarray, scale: np.ndarray, poses: np.ndarray, kind: str) -> np.ndarray:
+    """The scaled identification Jacobian's rows of each candidate pose,
+    (N, rows per pose, parameters), at the drawing."""
+    m = model.machine(x)
+    legs = m.inverse_kinematics(poses, check=False) - np.array(m.leg_offsets)
+    full = m.full_pose(poses)
+    values = full[:, :3] if kind == "point" else full
+    data = Measurements(legs, kind, values)
+    j = _jacobian(_Model(model.nominal, data), x, scale)
+    width = 3 if kind == "point" else 6
+    return j.reshape(len(poses), width, -1)
+
+
+def plan_poses(n: int, machine: Optional[Machine] = None, kind: str = "point", candidates: int = 400,
+               rng: Optional[np.random.Generator] = None) -> Tuple[np.ndarray, Observability, Observability]:
+    """``n`` measurement poses ((n, 3) of (z, α, β)) chosen from
+    ``candidates`` random poses of the workspace (legs inside the stroke) to
+    make the identification well conditioned: a greedy D-optimal design on
+    the observable directions (each step adds the candidate that most raises
+    ``log det JᵀJ``, i.e. the O1 index; it starts from the candidate pose
+    set's own observable directions, so the frames' directions never count),
+    then exchange passes (swap a chosen pose for a candidate while that
+    raises it). Returns the poses, their :class:`Observability` and that of
+    ``n`` random candidates for comparison."""
+    machine = _exact(machine or Machine.thesis())
+    rng = rng if rng is not None else np.random.default_rng(0)
+    pool = random_poses(machine, candidates, rng)
+    names = parameter_names(kind)
+    scale = _scales(kind)
+    x = np.zeros(len(names))
+    if kind == "point":
+        x[27:30] = [0.0, 0.0, 0.0]
+    model = _Model(machine, Measurements(np.ones((1, 3)), kind, np.zeros((1, 3 if kind == "point" else 6))))
+    rows = _pose_rows(model, x, scale, pool, kind)
+    flat = rows.reshape(-1, len(names))
+    _, sv, vt = np.linalg.svd(flat, full_matrices=False)
+    basis = vt[sv > RANK_TOLERANCE * sv[0]].T
+    blocks = rows @ basis  # (N, width, r)
+    r = basis.shape[1]
+    if n * blocks.shape[1] < r:
+        raise CalibrationError(f"{n} poses give {n * blocks.shape[1]} residuals for {r} identifiable parameters: "
+                               f"plan at least {-(-r // blocks.shape[1])} poses")
+    ridge = 1e-9 * float(np.sum(flat**2)) / len(pool) * np.eye(r)
+
+    def logdet(chosen: List[int]) -> float:
+        m = ridge + sum(blocks[k].T @ blocks[k] for k in chosen)
+        return float(np.linalg.slogdet(m)[1])
+
+    chosen: List[int] = []
+    for _ in range(n):
+        best = max((k for k in range(len(pool)) if k not in chosen), key=lambda k: logdet(chosen + [k]))
+        chosen.append(best)
+    improved = True
+    passes = 0
+    while improved and passes < 3:
+        improved, passes = False, passes + 1
+        for i in range(n):
+            current = logdet(chosen)
+            for k in range(len(pool)):
+                if k in chosen:
+                    continue
+                trial = chosen[:i] + [k] + chosen[i + 1:]
+                if logdet(trial) > current + 1e-9:
+                    chosen, current, improved = trial, logdet(trial), True
+    planned = pool[chosen]
+    random = pool[rng.choice(len(pool), n, replace=False)]
+
+    def obs(p: np.ndarray) -> Observability:
+        return _observability(_pose_rows(model, x, scale, p, kind).reshape(-1, len(names)), len(p))
+
+    return planned, obs(planned), obs(random)
+
+
+def plan_gcode(poses: np.ndarray, dwell: float = 2.0, feed: float = 600.0) -> str:
+    """A G-code program that visits each pose (``Z`` mm, ``A``, ``B``
+    degrees) at ``feed`` mm/min and dwells ``dwell`` s there for the
+    measurement."""
+    lines = ["%", "(rps3 calibration poses: visit, dwell, measure the legs and the target)",
+             "G21 G90 G94 G61"]
+    for k, (z, a, b) in enumerate(poses, start=1):
+        lines.append(f"(pose {k})")
+        lines.append(f"G1 Z{z * 1e3:.6f} A{np.degrees(a):.7f} B{np.degrees(b):.7f} F{feed:g}")
+        lines.append(f"G4 P{dwell:g}")
+    lines += ["M2", "%"]
+    return "\n".join(lines) + "\n"
+
+
+def write_report(calibration: Calibration, directory: "os.PathLike[str] | str") -> None:
+    """Write ``parameters.csv`` (each parameter's change from the drawing
+    and its standard deviation, SI), ``summary.md`` (residuals before and
+    after, condition, the combinations fixed by convention) and
+    ``residuals.png`` into ``directory``."""
+    from .plots import plot_calibration
+
+    out = os.fspath(directory)
+    os.makedirs(out, exist_ok=True)
+    with open(os.path.join(out, "parameters.csv"), "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["parameter", "change", "sigma", "unit"])
+        for name, value, sigma in zip(calibration.names, calibration.values, calibration.sigma):
+            unit = "1" if name.startswith("u") or ".w" in name else "m"
+            w.writerow([name, repr(float(value)), repr(float(sigma)), unit])
+    lines = [
+        "# Calibration",
+        "",
+        f"{len(calibration.residuals)} {'tracker points' if calibration.kind == 'point' else 'probe poses'}.",
+        "",
+        "| | residual RMS (µm) | largest (µm) |",
+        "|---|---|---|",
+    ]
+    for label, r in (("drawing", calibration.residuals_nominal), ("calibrated", calibration.residuals)):
+        norms = np.linalg.norm(r, axis=1)
+        lines.append(f"| {label} | {calibration.rms(label == 'drawing') * 1e6:.3f} | {norms.max() * 1e6:.3f} |")
+    lines += ["", f"Condition number of the scaled identification Jacobian: {calibration.condition:.4g}.",
+              f"Estimated measurement noise: {calibration.noise * 1e6:.3f} µm.", "",
+              f"{len(calibration.unobservable)} combinations cannot be observed from these data and are "
+              "left at the drawing's values (the largest weights of each):", ""]
+    lines += [f"* {_describe(d)}" for d in calibration.unobservable]
+    with open(os.path.join(out, "summary.md"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+    plot_calibration(calibration, os.path.join(out, "residuals.png"))
