@@ -85,6 +85,8 @@ __all__ = [
     "simulate_measurements",
     "random_poses",
     "tool_point_errors",
+    "predicted_tool_point_errors",
+    "validation_study",
     "rigid_fit",
     "write_report",
     "RANK_TOLERANCE",
@@ -266,7 +268,7 @@ class _Model:
     """The exact model at parameter values: predictions for the data."""
 
     def __init__(self, nominal: Machine, data: Measurements):
-        self.nominal = _exact(nominal)
+        self.nominal = nominal
         self.data = data
         self.b0 = np.array(nominal.base_joints)
         self.a0 = np.array(nominal.platform_joints)
@@ -382,7 +384,10 @@ def _gauss_newton(model: _Model, x: np.ndarray, scale: np.ndarray, gauge: int,
         rt = model.residuals(trial)
         ct = float(rt @ rt)
         if ct < cost:
-            converged = cost - ct <= 1e-12 * cost + 1e-32
+            # Converged when a step gains under 1e-10 of the cost (the
+            # noise's share: the parameters move by far less than their
+            # standard deviations then).
+            converged = cost - ct <= 1e-10 * cost + 1e-32
             x, r, cost = trial, rt, ct
             damping /= 10.0
             if converged:
@@ -503,7 +508,7 @@ class Calibration:
 
 
 def calibrate(measurements: Measurements, machine: Optional[Machine] = None, loss: str = "soft_l1",
-              f_scale: Optional[float] = None, max_nfev: int = 200) -> Calibration:
+              f_scale: Optional[float] = None, max_nfev: int = 200, model: str = "exact") -> Calibration:
     """Identify ``machine``'s geometry (default: the thesis machine's
     drawing) from ``measurements`` (:func:`read_measurements`). ``loss`` and
     ``f_scale`` (m; default three robust standard deviations of the
@@ -511,20 +516,24 @@ def calibrate(measurements: Measurements, machine: Optional[Machine] = None, los
     are scipy's robust loss; ``"linear"`` is plain
     least squares. Raises :class:`CalibrationError` where the data cannot
     identify the parameters (naming how many combinations and the largest
-    of them), or where scipy is missing."""
+    of them), or where scipy is missing. ``model="thesis"`` identifies the
+    thesis's model instead (no parasitic motion, no revolute axes: their
+    six tilts join the unobservable set), to show what the exact model buys."""
     try:
         from scipy.optimize import least_squares
     except ImportError:  # pragma: no cover - the extra is installed in CI
         raise CalibrationError("rps3.calibrate needs scipy: pip install rps3[calibrate]") from None
     if not isinstance(measurements, Measurements):
         raise TypeError(f"measurements must be rps3.calibration.Measurements, got {type(measurements).__name__}")
-    exact = _exact(machine or Machine.thesis())
+    if model not in ("exact", "thesis"):
+        raise ArgumentError(f"model must be 'exact' or 'thesis', got {model!r}")
+    exact = _from_description((machine or Machine.thesis())._to_toml(), model)
     kind = measurements.kind
     names = parameter_names(kind)
     scale = _scales(kind)
-    model = _Model(exact, measurements)
-    x0 = _start(model, measurements)
-    rows = len(model.residuals(x0))
+    fit_model = _Model(exact, measurements)
+    x0 = _start(fit_model, measurements)
+    rows = len(fit_model.residuals(x0))
     # A plain fit over every parameter first: Gauss-Newton on the
     # truncated SVD of the scaled Jacobian (least-norm steps: the frames'
     # directions, and the `gauge` weakest at least, are never stepped along),
@@ -537,11 +546,12 @@ def calibrate(measurements: Measurements, machine: Optional[Machine] = None, los
         # largest and most nonlinear error), then everything.
         first = np.zeros(len(names), dtype=bool)
         first[27:] = True
-        x0, _ = _gauss_newton(model, x0, scale, 0, max_nfev, free=first)
-    x1, plain_fun = _gauss_newton(model, x0, scale, EXPECTED_GAUGE[kind], max_nfev)
-    j1 = _jacobian(model, x1, scale)
+        x0, _ = _gauss_newton(fit_model, x0, scale, 0, max_nfev, free=first)
+    x1, plain_fun = _gauss_newton(fit_model, x0, scale, EXPECTED_GAUGE[kind] + (6 if model == "thesis" else 0),
+                                  max_nfev)
+    j1 = _jacobian(fit_model, x1, scale)
     obs = _observability(j1, len(measurements))
-    gauge = EXPECTED_GAUGE[kind]
+    gauge = EXPECTED_GAUGE[kind] + (6 if model == "thesis" else 0)
     deficient = len(names) - obs.rank - gauge
     if deficient > 0 or rows < obs.rank:
         worst = _named(obs.unobservable[0] if len(obs.unobservable) else np.zeros(len(names)), names)
@@ -562,7 +572,7 @@ def calibrate(measurements: Measurements, machine: Optional[Machine] = None, los
         return x0 + scale * (basis @ y)
 
     def fun(y: np.ndarray) -> np.ndarray:
-        return model.residuals(unpack(y))
+        return fit_model.residuals(unpack(y))
 
     y0 = basis.T @ ((x1 - x0) / scale)
     obs_rank = fitted
@@ -574,23 +584,23 @@ def calibrate(measurements: Measurements, machine: Optional[Machine] = None, los
         # residuals (1.4826 × the median absolute residual), so that an
         # outlier weighs as its size says and the noise as least squares.
         scale_now = f_scale if f_scale is not None else max(3.0 * 1.4826 * float(np.median(np.abs(residual))), 1e-9)
-        fit = least_squares(fun, y0, jac=lambda y: _jacobian(model, unpack(y), scale) @ basis, loss=loss,
+        fit = least_squares(fun, y0, jac=lambda y: _jacobian(fit_model, unpack(y), scale) @ basis, loss=loss,
                             f_scale=scale_now, method="trf", x_scale=1.0, max_nfev=max_nfev // 4,
                             xtol=1e-10, ftol=1e-10, gtol=1e-10)
         y0, residual = fit.x, fit.fun
     x = unpack(fit.x)
-    residuals = model.residuals(x)
+    residuals = fit_model.residuals(x)
     # Covariance on the observable coordinates, mapped back to parameters.
-    jy = _jacobian(model, x, scale) @ basis
+    jy = _jacobian(fit_model, x, scale) @ basis
     dof = max(len(residuals) - obs_rank, 1)
     noise = float(np.sqrt(residuals @ residuals / dof))
     cov_y = noise**2 * np.linalg.pinv(jy.T @ jy)
     cov = (scale[:, None] * basis) @ cov_y @ (scale[:, None] * basis).T
     sigma = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     width = 3 if kind == "point" else 6
-    nominal_residuals = model.residuals(x0).reshape(-1, width)
+    nominal_residuals = fit_model.residuals(x0).reshape(-1, width)
     values = x.copy()
-    calibrated = model.machine(x)
+    calibrated = fit_model.machine(x)
     return Calibration(
         machine=calibrated,
         kind=kind,
@@ -696,20 +706,31 @@ def tool_point_errors(true: Machine, model: Machine, poses: Any, target_true: An
     (its inverse kinematics less its offsets); the true machine's legs take
     those readings (plus its offsets) and its target point ``target_true``
     lands somewhere; the error is its distance from where the model puts its
-    ``target_model`` (m, (N,)). With ``align``, after the best rigid
+    ``target_model`` (m, (N,); infinite where the machine cannot take the
+    commanded legs). With ``align``, after the best rigid
     alignment of the two point sets (the base frame is a convention: what is
     left once a part is probed)."""
-    true, model = _exact(true), _exact(model)
+    true = _exact(true)
     poses = np.atleast_2d(np.asarray(poses, dtype=float))
     readings = model.inverse_kinematics(poses, check=False) - np.array(model.leg_offsets)
     intended = Machine.platform_points(model.full_pose(poses), np.asarray(target_model, dtype=float))
     lengths = readings + np.array(true.leg_offsets)
-    reached = np.array([true.forward_kinematics(l, guess=q, check_stroke=False).pose for l, q in zip(lengths, poses)])
-    actual = Machine.platform_points(true.full_pose(reached), np.asarray(target_true, dtype=float))
+    reached = np.full((len(poses), 3), np.nan)
+    for k, (l, q) in enumerate(zip(lengths, poses)):
+        try:
+            reached[k] = true.forward_kinematics(l, guess=q, check_stroke=False).pose
+        except (Rps3Error, ValueError):
+            pass  # legs the machine cannot take: no point, an infinite error
+    ok = np.all(np.isfinite(reached), axis=1)
+    errors = np.full(len(poses), np.inf)
+    if not np.any(ok):
+        return errors
+    actual = Machine.platform_points(true.full_pose(reached[ok]), np.asarray(target_true, dtype=float))
     if align:
-        r, d = rigid_fit(actual, intended)
+        r, d = rigid_fit(actual, intended[ok])
         actual = actual @ r.T + d
-    return np.linalg.norm(actual - intended, axis=1)
+    errors[ok] = np.linalg.norm(actual - intended[ok], axis=1)
+    return errors
 
 
 def _pose_rows(model: _Model, x: np.ndarray, scale: np.ndarray, poses: np.ndarray, kind: str) -> np.ndarray:
@@ -833,3 +854,103 @@ def write_report(calibration: Calibration, directory: "os.PathLike[str] | str") 
     with open(os.path.join(out, "summary.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
     plot_calibration(calibration, os.path.join(out, "residuals.png"))
+
+
+def predicted_tool_point_errors(calibration: Calibration, nominal: Machine, poses: Any) -> np.ndarray:
+    """The tool-point error the measurement noise alone predicts at
+    ``poses`` ((N, 3)) when the calibrated model drives the machine: with
+    ``e(θ)`` the distance from where a model with parameters ``θ`` puts the
+    target to where the machine (the calibrated one standing in for the
+    true) takes it on that model's leg commands, ``sqrt(g Σ gᵀ)`` per
+    coordinate summed, ``g = ∂e/∂θ`` and ``Σ`` the parameters' covariance
+    (m, (N,)). What a calibration at its best leaves; :func:`tool_point_errors`
+    measures what it left."""
+    poses = np.atleast_2d(np.asarray(poses, dtype=float))
+    names = calibration.names
+    scale = _scales(calibration.kind)
+    width = 3 if calibration.kind == "point" else 6
+    nominal = _from_description(nominal._to_toml(), calibration.machine.model)
+    model = _Model(nominal, Measurements(np.ones((1, 3)), calibration.kind, np.zeros((1, width))))
+    x = calibration.values
+    machine = calibration.machine
+    target = calibration.target if calibration.target is not None else np.zeros(3)
+
+    def error(v: np.ndarray) -> np.ndarray:
+        m = model.machine(v)
+        p = v[27:30] if calibration.kind == "point" else target
+        readings = m.inverse_kinematics(poses, check=False) - np.array(m.leg_offsets)
+        intended = Machine.platform_points(m.full_pose(poses), p)
+        lengths = readings + np.array(machine.leg_offsets)
+        reached = np.array([machine.forward_kinematics(l, guess=q, check_stroke=False).pose
+                            for l, q in zip(lengths, poses)])
+        return Machine.platform_points(machine.full_pose(reached), target) - intended
+
+    e0 = error(x)
+    # The errors are compared after the best rigid alignment: each
+    # parameter's displacement field loses its best small rigid motion
+    # (t + ω × p over the points) first.
+    p0 = Machine.platform_points(machine.full_pose(poses), target)
+    centred = p0 - p0.mean(axis=0)
+    rigid = np.zeros((3 * len(poses), 6))
+    for i in range(3):
+        rigid[i::3, i] = 1.0
+    cross = np.zeros((len(poses), 3, 3))  # ω × p = -[p]× ω
+    cross[:, 0, 1], cross[:, 0, 2] = centred[:, 2], -centred[:, 1]
+    cross[:, 1, 0], cross[:, 1, 2] = -centred[:, 2], centred[:, 0]
+    cross[:, 2, 0], cross[:, 2, 1] = centred[:, 1], -centred[:, 0]
+    rigid[:, 3:] = cross.reshape(3 * len(poses), 3)
+    projector = np.eye(3 * len(poses)) - rigid @ np.linalg.pinv(rigid)
+    g = np.empty((len(poses), 3, len(names)))
+    for k in range(len(names)):
+        h = np.zeros_like(x)
+        h[k] = 1e-4 * scale[k]
+        g[:, :, k] = (projector @ ((error(x + h) - e0) / h[k]).ravel()).reshape(len(poses), 3)
+    return np.sqrt(np.einsum("nik,kl,nil->n", g, calibration.covariance, g))
+
+
+def validation_study(draws: int = 100, poses: int = 30, validation: int = 200, seed: int = 0,
+                     machine: Optional[Machine] = None, joints: float = 5e-4, axes: float = np.radians(0.5),
+                     offsets: float = 2e-4, target: float = 1e-3, leg_noise: float = 1e-6,
+                     point_noise: float = 5e-6) -> Dict[str, np.ndarray]:
+    """Calibration in simulation, ``draws`` times: a built machine drawn
+    from the drawing (:func:`perturbed`; the target ``target`` m off its
+    nominal place 50 mm above the platform centre, the tracker anywhere),
+    measured with noise at ``poses`` planned poses (:func:`plan_poses`, one
+    plan for all draws) and at as many random ones, calibrated with the exact
+    model (both pose sets) and with the thesis's model (planned poses), and
+    judged on ``validation`` held-out random poses by the tool-point error
+    after the best rigid alignment (:func:`tool_point_errors`) beside the
+    error the noise alone predicts (:func:`predicted_tool_point_errors`).
+    Returns per-draw RMS and max errors, m, and the share of held-out poses
+    the machine could not take: keys ``nominal``, ``planned``, ``random``,
+    ``thesis``, ``predicted`` (each ``_rms``, ``_max``, ``_failed``)."""
+    nominal = _exact(machine or Machine.thesis())
+    rng = np.random.default_rng(seed)
+    plan, _, _ = plan_poses(poses, nominal, rng=np.random.default_rng(seed + 1))
+    nominal_target = np.array([0.0, 0.0, 0.05])
+    out: Dict[str, List[float]] = {}
+
+    def keep(name: str, e: np.ndarray) -> None:
+        # RMS and max over the poses the machine could take; `_failed` the
+        # share it could not (a model far off commands legs no pose has).
+        finite = e[np.isfinite(e)]
+        out.setdefault(name + "_rms", []).append(float(np.sqrt(np.mean(finite**2))) if len(finite) else np.inf)
+        out.setdefault(name + "_max", []).append(float(np.max(finite)) if len(finite) else np.inf)
+        out.setdefault(name + "_failed", []).append(1.0 - len(finite) / len(e))
+
+    for _ in range(draws):
+        true = perturbed(nominal, rng, joints, axes, offsets)
+        tip = nominal_target + rng.uniform(-target, target, 3)
+        tracker = (_rotation(rng.normal(0.0, 0.5, 3)), rng.normal(0.0, 0.5, 3))
+        held_out = random_poses(nominal, validation, rng)
+        keep("nominal", tool_point_errors(true, nominal, held_out, tip, nominal_target))
+        for name, at in (("planned", plan), ("random", random_poses(nominal, poses, rng))):
+            data = simulate_measurements(true, at, "point", target=tip, tracker=tracker, leg_noise=leg_noise,
+                                         point_noise=point_noise, rng=rng)
+            result = calibrate(data, nominal)
+            keep(name, tool_point_errors(true, result.machine, held_out, tip, result.target))
+            if name == "planned":
+                keep("predicted", predicted_tool_point_errors(result, nominal, held_out))
+                thesis = calibrate(data, nominal, model="thesis")
+                keep("thesis", tool_point_errors(true, thesis.machine, held_out, tip, thesis.target))
+    return {k: np.array(v) for k, v in out.items()}

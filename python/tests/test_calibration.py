@@ -175,3 +175,14 @@ def test_the_cli_plans_calibrates_and_simulates_with_the_machine_file(nominal, t
     text = capsys.readouterr().out
     assert "calibrated machine written" in text
     assert main(["calibrate", "--out", str(out)]) == 2
+
+
+def test_the_validation_study_calibrates_to_the_noise_and_the_exact_model_matters():
+    # One draw of the study: planned poses calibrate the tool point to
+    # within twice what the noise predicts, far below the drawing's error;
+    # the thesis's model (no parasitic motion) cannot be calibrated to it.
+    r = cal.validation_study(draws=1, validation=100, seed=3)
+    assert r["nominal_rms"][0] > 5e-5
+    assert r["planned_rms"][0] < 2.0 * r["predicted_rms"][0] < r["nominal_rms"][0] / 10
+    assert r["thesis_rms"][0] > 10 * r["planned_rms"][0]
+    assert r["planned_failed"][0] == r["random_failed"][0] == 0.0
