@@ -17,7 +17,7 @@ from ._io import atomic, figure_path
 from ._rps3 import ArgumentError
 
 __all__ = ["plot_path", "plot_errors", "plot_legs", "plot_workspace", "plot_force", "plot_parasitic", "plot_tuning",
-           "plot_robustness", "plot_calibration"]
+           "plot_robustness", "plot_calibration", "plot_calibration_study"]
 
 
 def _plt() -> Any:
@@ -328,4 +328,25 @@ def plot_calibration(calibration: Any, path: Optional[str] = None) -> Any:
     ax.set_ylabel("residual, µm")
     ax.legend()
     ax.grid(True, which="both", alpha=0.3)
+    return _finish(fig, path)
+
+
+def plot_calibration_study(study: Any, path: Optional[str] = None) -> Any:
+    """Per drawn machine of :func:`rps3.calibration.validation_study`: the
+    tool-point RMS error (µm, log scale) of each model driving it."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    keys = [("nominal", "drawing"), ("thesis", "thesis's model, calibrated"), ("random", "random poses"),
+            ("planned", "planned poses"), ("predicted", "noise-predicted")]
+    n = len(study["nominal_rms"])
+    width = 0.8 / len(keys)
+    for i, (key, label) in enumerate(keys):
+        ax.bar(np.arange(n) + (i - len(keys) / 2 + 0.5) * width, study[key + "_rms"] * 1e6, width, label=label)
+    ax.set_yscale("log")
+    ax.set_xticks(np.arange(n))
+    ax.set_xticklabels([str(k + 1) for k in range(n)])
+    ax.set_xlabel("drawn machine")
+    ax.set_ylabel("tool-point RMS error, µm")
+    ax.legend(fontsize=7, ncol=2)
+    ax.grid(True, axis="y", which="both", alpha=0.3)
     return _finish(fig, path)

@@ -57,6 +57,13 @@ def test_report_writes_every_promised_file(tmp_path):
     assert len(rig["other_ccpm"]) == 20 and len(rig["structures"]) >= 5 and len(rig["fit_starts"]) == 3
     assert "rig_prediction.png" in figures
     assert "The rig model" in text
+    # Calibration: the table's cells are the study's numbers, and planned
+    # poses calibrate the tool point below a tenth of the drawing's error.
+    cal = data["calibration"]
+    assert "calibration.png" in figures and "Kinematic calibration" in text
+    med = lambda k: sorted(cal[k])[len(cal[k]) // 2]  # noqa: E731
+    assert f"| calibrated, planned poses | {med('planned_rms') * 1e6:.2f}" in text
+    assert med("planned_rms") < med("nominal_rms") / 10 and max(cal["planned_failed"]) == 0.0
     # How firmly it stands: every unsized effect at every value tried, and the pairs every variant misses
     # among those the identified model misses.
     firm = rig["robustness"]
