@@ -237,20 +237,17 @@ def _perpendiculars(u: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
 
 
 def _rotation(w: np.ndarray) -> np.ndarray:
-    """The rotation matrix of rotation vector ``w`` (Rodrigues)."""
-    angle = float(np.linalg.norm(w))
-    k = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-    if angle < 1e-12:
-        return np.eye(3) + k
-    return np.eye(3) + np.sin(angle) / angle * k + (1 - np.cos(angle)) / angle**2 * (k @ k)
+    """The rotation matrix of rotation vector ``w``."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_rotvec(w).as_matrix()
 
 
 def _rotation_vector(r: np.ndarray) -> np.ndarray:
-    angle = float(np.arccos(np.clip((np.trace(r) - 1) / 2, -1.0, 1.0)))
-    v = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
-    if angle < 1e-12:
-        return 0.5 * v
-    return angle / (2 * np.sin(angle)) * v
+    """The rotation vector of rotation matrix ``r``."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_matrix(r).as_rotvec()
 
 
 def rigid_fit(source: np.ndarray, target: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
@@ -371,7 +368,7 @@ def _gauss_newton(model: _Model, x: np.ndarray, scale: np.ndarray, gauge: int,
     free = np.ones(len(x), dtype=bool) if free is None else free
     r = model.residuals(x)
     cost = float(r @ r)
-    j = _jacobian(model, x, scale, free)
+    j = _jacobian(model, x, scale, free, r)
     u, sv, vt = np.linalg.svd(j, full_matrices=False)
     damping = (1e-3 * sv[0]) ** 2
     for _ in range(iterations):
@@ -392,7 +389,7 @@ def _gauss_newton(model: _Model, x: np.ndarray, scale: np.ndarray, gauge: int,
             damping /= 10.0
             if converged:
                 break
-            j = _jacobian(model, x, scale, free)
+            j = _jacobian(model, x, scale, free, r)
             u, sv, vt = np.linalg.svd(j, full_matrices=False)
         else:
             damping *= 10.0
@@ -401,14 +398,16 @@ def _gauss_newton(model: _Model, x: np.ndarray, scale: np.ndarray, gauge: int,
     return x, r
 
 
-def _jacobian(model: _Model, x: np.ndarray, scale: np.ndarray, free: Optional[np.ndarray] = None) -> np.ndarray:
+def _jacobian(model: _Model, x: np.ndarray, scale: np.ndarray, free: Optional[np.ndarray] = None,
+              r0: Optional[np.ndarray] = None) -> np.ndarray:
     """Forward differences of the residuals per scaled parameter (the
-    ``free`` ones only, if given). The step, 1e-4 of each scale (0.1 µm,
+    ``free`` ones only, if given; ``r0``: the residuals at ``x``, if known).
+    The step, 1e-4 of each scale (0.1 µm,
     1e-7 of a tilt), leaves a truncation error of its order relative to the
     residuals' curvature — far below the noise of any measurement — and
     stays above the forward solve's rounding (~1e-13 m)."""
     step = 1e-4
-    r0 = model.residuals(x)
+    r0 = model.residuals(x) if r0 is None else r0
     cols = []
     for k in range(len(x)) if free is None else np.flatnonzero(free):
         h = np.zeros_like(x)
@@ -565,8 +564,7 @@ def calibrate(measurements: Measurements, machine: Optional[Machine] = None, los
     # directions. The robust fit runs on the observable coordinates, from
     # the plain fit (which it only reweighs: a few iterations).
     _, _, vt = np.linalg.svd(j1, full_matrices=True)
-    fitted = obs.rank
-    basis = vt[:fitted].T  # scaled parameters per fitted coordinate
+    basis = vt[: obs.rank].T  # scaled parameters per observable coordinate
 
     def unpack(y: np.ndarray) -> np.ndarray:
         return x0 + scale * (basis @ y)
@@ -575,7 +573,6 @@ def calibrate(measurements: Measurements, machine: Optional[Machine] = None, los
         return fit_model.residuals(unpack(y))
 
     y0 = basis.T @ ((x1 - x0) / scale)
-    obs_rank = fitted
     rounds = 1 if f_scale is not None or loss == "linear" else 2
     fit = None
     residual = plain_fun
@@ -592,7 +589,7 @@ def calibrate(measurements: Measurements, machine: Optional[Machine] = None, los
     residuals = fit_model.residuals(x)
     # Covariance on the observable coordinates, mapped back to parameters.
     jy = _jacobian(fit_model, x, scale) @ basis
-    dof = max(len(residuals) - obs_rank, 1)
+    dof = max(len(residuals) - obs.rank, 1)
     noise = float(np.sqrt(residuals @ residuals / dof))
     cov_y = noise**2 * np.linalg.pinv(jy.T @ jy)
     cov = (scale[:, None] * basis) @ cov_y @ (scale[:, None] * basis).T
@@ -762,9 +759,7 @@ def plan_poses(n: int, machine: Optional[Machine] = None, kind: str = "point", c
     pool = random_poses(machine, candidates, rng)
     names = parameter_names(kind)
     scale = _scales(kind)
-    x = np.zeros(len(names))
-    if kind == "point":
-        x[27:30] = [0.0, 0.0, 0.0]
+    x = np.zeros(len(names))  # the drawing, the target at the platform centre
     model = _Model(machine, Measurements(np.ones((1, 3)), kind, np.zeros((1, 3 if kind == "point" else 6))))
     rows = _pose_rows(model, x, scale, pool, kind)
     flat = rows.reshape(-1, len(names))
@@ -776,27 +771,31 @@ def plan_poses(n: int, machine: Optional[Machine] = None, kind: str = "point", c
         raise CalibrationError(f"{n} poses give {n * blocks.shape[1]} residuals for {r} identifiable parameters: "
                                f"plan at least {-(-r // blocks.shape[1])} poses")
     ridge = 1e-9 * float(np.sum(flat**2)) / len(pool) * np.eye(r)
+    # Each candidate's share of JᵀJ, once; a set's information is their sum.
+    shares = np.einsum("kwi,kwj->kij", blocks, blocks)
 
-    def logdet(chosen: List[int]) -> float:
-        m = ridge + sum(blocks[k].T @ blocks[k] for k in chosen)
+    def logdet(m: np.ndarray) -> float:
         return float(np.linalg.slogdet(m)[1])
 
     chosen: List[int] = []
+    info = ridge.copy()
     for _ in range(n):
-        best = max((k for k in range(len(pool)) if k not in chosen), key=lambda k: logdet(chosen + [k]))
+        best = max((k for k in range(len(pool)) if k not in chosen), key=lambda k: logdet(info + shares[k]))
         chosen.append(best)
+        info = info + shares[best]
     improved = True
     passes = 0
     while improved and passes < 3:
         improved, passes = False, passes + 1
         for i in range(n):
-            current = logdet(chosen)
+            current = logdet(info)
             for k in range(len(pool)):
                 if k in chosen:
                     continue
-                trial = chosen[:i] + [k] + chosen[i + 1:]
-                if logdet(trial) > current + 1e-9:
-                    chosen, current, improved = trial, logdet(trial), True
+                trial = info - shares[chosen[i]] + shares[k]
+                value = logdet(trial)
+                if value > current + 1e-9:
+                    chosen[i], info, current, improved = k, trial, value, True
     planned = pool[chosen]
     random = pool[rng.choice(len(pool), n, replace=False)]
 
