@@ -154,7 +154,7 @@ class _Study:
                        "gives the z columns: on trajectory 2 z stands still and every reading leaves a fraction of "
                        "the thesis's 0.53 mm; on trajectory 4 the no-feed-forward reading's ramp lag is "
                        "ż·K_v/K_p ≈ 1 mm (thesis 0.48 mm). A faulted run (the leg force limit, or an unstable "
-                       "loop) shows “fault”. Also tried in an earlier session and not kept: a "
+                       "loop) shows “fault”. Also tried and not kept: a "
                        "voltage-mode drive with 0–95 % back-EMF feed-forward and RK4 steps — none came within 2× "
                        "on all columns.\n")
         self.md.append("| reading | " + " | ".join(f"{t} {c}" for t in ("3.8", "3.10") for c in ("track z", "track α+β", "contour α+β")) + " |")
