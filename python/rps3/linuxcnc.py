@@ -264,7 +264,8 @@ def stepgen_speed_factor(machine: Machine, grid: int = 17) -> float:
     z, a, b = (np.linspace(*r, grid) for r in (m.z_range, m.alpha_range, m.beta_range))
     poses = np.array(np.meshgrid(z, a, b)).reshape(3, -1).T
     # The poses whose legs are within the stroke (the grid is within the TOW).
-    legs = np.asarray(m.inverse_kinematics(poses, check=False))
+    # The stroke bounds the readings: the lengths less the leg offsets.
+    legs = np.asarray(m.inverse_kinematics(poses, check=False)) - np.array(m.leg_offsets)
     reach = poses[np.all((legs >= m.stroke[0]) & (legs <= m.stroke[1]), axis=1)]
     mot = m.motion
     speeds = np.array([mot["z_speed"], mot["tilt_speed"], mot["tilt_speed"]])

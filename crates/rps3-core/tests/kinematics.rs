@@ -255,34 +255,42 @@ fn jacobian_is_well_conditioned_in_the_workspace() {
 
 #[test]
 fn workspace_bounds_are_tight() {
-    let m = Machine::thesis();
-    let mut reachable = 0;
-    for ia in 0..15 {
-        for ib in 0..15 {
-            let a = -0.37 + 0.74 * ia as f64 / 14.0;
-            let b = -0.37 + 0.74 * ib as f64 / 14.0;
-            let Some(zr) = z_range(&m, a, b) else {
-                continue;
-            };
-            reachable += 1;
-            assert!(zr.min <= zr.max);
-            // Inside: every leg in stroke; just outside: some limit violated.
-            for frac in [0.0, 0.5, 1.0] {
-                let z = zr.min + frac * (zr.max - zr.min);
-                let l = leg_lengths(&m, &Pose::new(z, a, b));
-                assert!(l.iter().all(
-                    |x| *x >= m.limits.stroke.min - 1e-12 && *x <= m.limits.stroke.max + 1e-12
-                ));
-            }
-            for z in [zr.min - 1e-6, zr.max + 1e-6] {
-                let l = leg_lengths(&m, &Pose::new(z, a, b));
-                let in_stroke = l.iter().all(|x| m.limits.stroke.contains_closed(*x));
-                assert!(!in_stroke || !m.limits.z.contains_closed(z));
+    // The drawing, and a machine whose encoder zeros are off (the stroke
+    // bounds the readings, the lengths less the offsets).
+    let offset = Machine {
+        leg_offset: [3e-3, -4e-3, 1e-2],
+        ..Machine::thesis()
+    };
+    for m in [Machine::thesis(), offset] {
+        let mut reachable = 0;
+        for ia in 0..15 {
+            for ib in 0..15 {
+                let a = -0.37 + 0.74 * ia as f64 / 14.0;
+                let b = -0.37 + 0.74 * ib as f64 / 14.0;
+                let Some(zr) = z_range(&m, a, b) else {
+                    continue;
+                };
+                reachable += 1;
+                assert!(zr.min <= zr.max);
+                // Inside: every leg in stroke; just outside: some limit violated.
+                for frac in [0.0, 0.5, 1.0] {
+                    let z = zr.min + frac * (zr.max - zr.min);
+                    let r = m.reading_of_length(&leg_lengths(&m, &Pose::new(z, a, b)));
+                    assert!(r
+                        .iter()
+                        .all(|x| *x >= m.limits.stroke.min - 1e-12
+                            && *x <= m.limits.stroke.max + 1e-12));
+                }
+                for z in [zr.min - 1e-6, zr.max + 1e-6] {
+                    let r = m.reading_of_length(&leg_lengths(&m, &Pose::new(z, a, b)));
+                    let in_stroke = r.iter().all(|x| m.limits.stroke.contains_closed(*x));
+                    assert!(!in_stroke || !m.limits.z.contains_closed(z));
+                }
             }
         }
+        assert!(reachable > 100);
+        assert!(z_range(&m, 0.5, 0.0).is_none());
+        assert!(z_range(&m, f64::NAN, 0.0).is_none());
     }
-    assert!(reachable > 100);
-    assert!(z_range(&m, 0.5, 0.0).is_none());
-    assert!(z_range(&m, f64::NAN, 0.0).is_none());
     let _ = kinematics::check_pose::<f64>;
 }

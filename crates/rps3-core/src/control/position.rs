@@ -327,12 +327,16 @@ impl<T: Real> PositionControl<T> {
     }
 }
 
-/// Clamp `target` into the stroke; whether it had to be.
+/// Clamp the lengths `target` into the stroke (which bounds the drives'
+/// readings: the lengths less the leg offsets); whether it had to be.
 fn clamp_to_stroke<T: Real>(machine: &Machine<T>, target: &mut LegLengths<T>) -> bool {
     let s = machine.limits.stroke;
-    let inside = target.map(|x| x.clamp(s.min, s.max));
-    let clamped = inside != *target;
-    *target = inside;
+    let reading = machine.reading_of_length(target);
+    let inside = reading.map(|x| x.clamp(s.min, s.max));
+    let clamped = inside != reading;
+    if clamped {
+        *target = machine.length_of_reading(&inside);
+    }
     clamped
 }
 

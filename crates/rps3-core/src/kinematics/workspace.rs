@@ -33,8 +33,14 @@ pub fn z_range<T: Real>(machine: &Machine<T>, alpha: T, beta: T) -> Option<ZRang
     let r = rotation(alpha, beta);
     let mut lo = lim.z.min;
     let mut hi = lim.z.max;
-    let (lmin, lmax) = (lim.stroke.min, lim.stroke.max);
-    for (a, b) in machine.platform_joint.iter().zip(&machine.base_joint) {
+    for ((a, b), &offset) in machine
+        .platform_joint
+        .iter()
+        .zip(&machine.base_joint)
+        .zip(&machine.leg_offset)
+    {
+        // The stroke bounds the reading: the length less the leg's offset.
+        let (lmin, lmax) = (lim.stroke.min + offset, lim.stroke.max + offset);
         let c = r * a - b;
         let rho2 = c.x * c.x + c.y * c.y;
         if lmax * lmax < rho2 {
