@@ -250,6 +250,13 @@ macro_rules! in_precision {
 pub struct Scenario<T> {
     /// The machine (the controller's model and the plant's, unless a payload differs).
     pub machine: Machine,
+    /// The built machine, when it is not the drawing the controller
+    /// believes in: the plant, the drives' readings (its leg offsets) and
+    /// the truth model's true pose are its; it starts where the
+    /// controller's start readings put it. `None`: `machine` (its payload
+    /// aside). Position laws only: the rigid-body plant's dynamics are the
+    /// thesis model's, of `machine`.
+    pub true_machine: Option<Machine>,
     /// The kinematic model the controller believes in.
     pub model: AnyModel,
     /// The model that turns the plant's true lengths into the true pose.
@@ -389,6 +396,7 @@ impl<T: Trajectory> Scenario<T> {
         let thesis = AnyModel::Thesis(ThesisModel);
         Self {
             machine: Machine::thesis(),
+            true_machine: None,
             model: thesis,
             truth: thesis,
             trajectory,
@@ -425,6 +433,7 @@ impl<T: Trajectory> Scenario<T> {
     pub fn with_trajectory<U>(self, trajectory: U) -> Scenario<U> {
         Scenario {
             machine: self.machine,
+            true_machine: self.true_machine,
             model: self.model,
             truth: self.truth,
             trajectory,
@@ -959,6 +968,16 @@ impl<T: Trajectory> Scenario<T> {
             return Err(Error::InvalidParameter { name: "dt" });
         }
         self.simulation_options().validate()?;
+        if let Some(m) = &self.true_machine {
+            m.validate()?;
+            if matches!(self.plant, PlantSpec::Rigid { .. }) {
+                return Err(Error::NotApplicable {
+                    option: "true_machine (position laws' plants only: the rigid-body plant's \
+                             dynamics are the thesis model's)",
+                    law: self.law_kind.name(),
+                });
+            }
+        }
         let duration = self.trajectory.duration();
         if !(duration.is_finite() && duration > 0.0) {
             return Err(Error::InvalidParameter {
@@ -1275,6 +1294,9 @@ impl<T: Trajectory> Scenario<T> {
     {
         let mut sim = Simulator::new(&self.machine, model, c, plant, &self.trajectory, options)?;
         sim.set_truth(self.truth);
+        if let Some(m) = &self.true_machine {
+            sim.set_true_machine(m)?;
+        }
         // Without std (no heap for the cells) each cycle searches afresh.
         #[cfg(feature = "std")]
         let cells = if options.path_metrics {

@@ -209,6 +209,9 @@ pub struct RunSummary {
 #[derive(Clone, Copy, Debug)]
 pub struct Simulator<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> {
     machine: &'m Machine,
+    /// The built machine the plant, the sensor and the truth are (default:
+    /// the controller's `machine`).
+    true_machine: &'m Machine,
     /// The controller (inspect its state between steps).
     pub controller: C,
     /// The plant.
@@ -266,6 +269,7 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
         let cycles = libm::floor(duration / options.dt + 1e-9) as u64 + 1;
         let mut sim = Self {
             machine,
+            true_machine: machine,
             controller,
             plant,
             trajectory,
@@ -295,7 +299,26 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
         let lengths = checked_lengths(&self.model, self.machine, &start)?;
         let readings = self.machine.reading_of_length(&lengths);
         self.controller.reset(self.machine, &start, &readings);
-        self.plant.reset(self.machine, &start, &lengths);
+        let (true_lengths, true_start) = if self.true_machine == self.machine {
+            (lengths, start)
+        } else {
+            // The built machine stands where the controller put it: at the
+            // readings it commanded for the start, through the built
+            // machine's own offsets and geometry.
+            let true_lengths = self.true_machine.length_of_reading(&readings);
+            let opts = ForwardOptions {
+                check_stroke: false,
+                ..ForwardOptions::default()
+            };
+            let truth: &dyn KinematicModel = match &self.truth {
+                Some(t) => t,
+                None => &self.model,
+            };
+            let solved = truth.forward(self.true_machine, &true_lengths, &start, &opts)?;
+            (true_lengths, solved.pose)
+        };
+        self.plant
+            .reset(self.true_machine, &true_start, &true_lengths);
         self.sensor = self.options.sensor;
         self.index = 0;
         self.delay_line = [Vector3::zeros(); MAX_DELAY];
@@ -303,10 +326,22 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
         self.stop_left = 0;
         self.measured = readings;
         self.applied = Vector3::zeros();
-        self.pose_true = start;
+        self.pose_true = true_start;
         self.pose_true_before = None;
         self.path_track = PathTrack::new();
         Ok(())
+    }
+
+    /// The built machine the plant is, the drives read and the truth model
+    /// solves for the true pose (its geometry and leg offsets), apart from
+    /// the machine the controller believes in; then back to the start,
+    /// where the built machine stands at the readings the controller
+    /// commanded for the trajectory's start. Set the truth model
+    /// ([`Simulator::set_truth`]) first. Errors: forward kinematics of the
+    /// built machine fails at the start.
+    pub fn set_true_machine(&mut self, true_machine: &'m Machine) -> Result<()> {
+        self.true_machine = true_machine;
+        self.reset()
     }
 
     /// The model that turns the plant's true lengths into the true pose
@@ -344,10 +379,10 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
         let lengths_true = self.plant.lengths();
         let every = u64::from(self.options.read_every);
         if self.index.is_multiple_of(every) {
-            // The drives read the lengths less the machine's leg offsets.
+            // The drives read the lengths less the built machine's leg offsets.
             self.measured = self
                 .sensor
-                .measure(&self.machine.reading_of_length(&lengths_true));
+                .measure(&self.true_machine.reading_of_length(&lengths_true));
         }
         let measured = self.measured;
         let measurement = Measurement {
@@ -377,7 +412,7 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
         let applied = self.applied;
         let mut fault = out.fault;
         let mut plant_failed = false;
-        if let Err(error) = self.plant.step(self.machine, &applied, dt) {
+        if let Err(error) = self.plant.step(self.true_machine, &applied, dt) {
             plant_failed = true;
             fault = Some(Fault {
                 cause: FaultCause::Plant,
@@ -424,10 +459,12 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
                 None => self.pose_true,
             };
             let solved = truth
-                .forward(self.machine, &lengths_true, &guess, &opts)
+                .forward(self.true_machine, &lengths_true, &guess, &opts)
                 .or_else(|e| match self.pose_true_before {
                     // Retry from the last pose only if that is not where it started.
-                    Some(_) => truth.forward(self.machine, &lengths_true, &self.pose_true, &opts),
+                    Some(_) => {
+                        truth.forward(self.true_machine, &lengths_true, &self.pose_true, &opts)
+                    }
                     None => Err(e),
                 });
             if let Ok(s) = solved {
