@@ -7,7 +7,7 @@ import argparse
 import json
 import os
 import sys
-from typing import List, Optional
+from typing import Any, Dict, List, Optional
 
 from . import CONTROLLERS, TRAJECTORIES, Machine, Rps3Error, simulate
 from .linuxcnc import LinuxCNCError
@@ -25,7 +25,10 @@ def _report(args: argparse.Namespace) -> int:
     except OSError as exc:
         print(f"rps3 report: cannot write to {args.out!r}: {exc}", file=sys.stderr)
         return 2
-    run_report(args.out, mcap=not args.no_mcap)
+    if args.calibration_draws < 1:
+        print(f"rps3 report: --calibration-draws must be at least 1, got {args.calibration_draws}", file=sys.stderr)
+        return 2
+    run_report(args.out, mcap=not args.no_mcap, calibration_draws=args.calibration_draws)
     return 0
 
 
@@ -54,7 +57,10 @@ def _simulate(args: argparse.Namespace) -> int:
     if args.gcode:
         settings.pop("trajectory", None)
     machine = Machine.from_file(args.machine) if args.machine else None
-    scenario = Scenario._from_settings(settings, traj, machine, {"mcap": args.mcap} if args.mcap else {})
+    changes: Dict[str, Any] = {"mcap": args.mcap} if args.mcap else {}
+    if args.true_machine:
+        changes["true_machine"] = Machine.from_file(args.true_machine)
+    scenario = Scenario._from_settings(settings, traj, machine, changes)
     if args.save_scenario:
         scenario.to_file(args.save_scenario)
     run = scenario.run()
@@ -181,6 +187,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     r = sub.add_parser("report", help="run the reproduced study into a folder")
     r.add_argument("--out", required=True, help="output folder (created)")
     r.add_argument("--no-mcap", action="store_true", help="skip the MCAP logs")
+    r.add_argument("--calibration-draws", type=int, default=10, metavar="N",
+                   help="built machines the calibration study draws (default 10, about 6 s each)")
     r.set_defaults(func=_report)
     s = sub.add_parser("simulate", help="one closed-loop run")
     which = s.add_mutually_exclusive_group()
@@ -194,6 +202,9 @@ def main(argv: Optional[List[str]] = None) -> int:
     s.add_argument("--preset", choices=TRAJECTORIES,
                    help="start from this thesis trajectory's table of gains (needed for --gcode without gains)")
     s.add_argument("--machine", metavar="FILE", help="a machine description file (machines/thesis.toml)")
+    s.add_argument("--true-machine", metavar="FILE",
+                   help="the machine as built (a machine file): the plant and the true pose are its, "
+                        "the controller keeps --machine")
     s.add_argument("--save-scenario", metavar="FILE", help="write the run's scenario file")
     s.add_argument("--out", help="write the error figure to this PNG")
     s.add_argument("--mcap", help="write the run to this MCAP file")

@@ -235,7 +235,8 @@ class Machine(_rps3.Machine):
         """Pose(s) with leg lengths ``lengths`` (m), by Newton-Raphson (2.26).
 
         ``lengths`` of shape (3,) or (N, 3); (N, 3) rows are solved in order,
-        each warm-started from the previous solution. ``guess`` defaults to the
+        each warm-started from the previous solution — or each from its own
+        row of ``guess`` when that is (N, 3). ``guess`` defaults to the
         middle of the workspace. ``tol`` is the leg-length residual (m, at most 1e-3);
         ``max_iter`` at most 1 000 000. Angles come back in (−π/2, π/2).
         Raises :class:`rps3.ConvergenceError` (diverged or cap reached),
@@ -245,9 +246,11 @@ class Machine(_rps3.Machine):
         arr, single = as_rows(lengths, "lengths")
         if guess is None:
             zr = self.z_range
-            g = np.array([0.5 * (zr[0] + zr[1]), 0.0, 0.0])
+            g = np.array([[0.5 * (zr[0] + zr[1]), 0.0, 0.0]])
+        elif np.ndim(guess) == 2:
+            g, _ = as_rows(guess, "guess")
         else:
-            g = as_vector(guess, "guess", 3)
+            g = as_vector(guess, "guess", 3)[None, :]
         tol = number(tol, "tol")
         if not 0 <= tol <= MAX_FK_TOLERANCE:
             raise ArgumentError(f"tol must lie in [0, {MAX_FK_TOLERANCE}] m, got {tol}")

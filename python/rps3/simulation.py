@@ -192,6 +192,7 @@ def simulate(
     dt: float = 0.01,
     machine: Optional[Machine] = None,
     preset: Optional[str] = None,
+    true_machine: Optional[Machine] = None,
     **options: Any,
 ) -> Run:
     """Simulate ``controller`` following ``trajectory``.
@@ -240,7 +241,15 @@ def simulate(
     ``run.pose_true``; ``precision`` ('f64', default, or 'f32': the
     controller computes in single precision, as on a Cortex-M4F, inside the
     f64 plant — the sensor reading rounded into it, its command converted
-    back). The controller uses ``machine.model``. An option that
+    back). The controller uses ``machine.model``.
+
+    ``true_machine`` (an :class:`rps3.Machine`, e.g. a calibrated
+    machine's truth or a drawn one) is the machine as built, when it is not
+    the ``machine`` the controller believes in: the plant, the drives'
+    readings (its leg offsets) and ``run.pose_true`` are its (``truth``
+    then defaults to its model), and it starts where the controller's start
+    readings put it — so ``run.pose_true`` and the path metrics measure the
+    contour the built machine cuts. Position laws only. An option that
     does not apply to the controller or its plant raises :class:`rps3.Rps3Error`;
     an unknown option or gain name raises TypeError.
 
@@ -254,7 +263,8 @@ def simulate(
     (normally, on a fault, an error or an interrupt), so it is always a valid
     MCAP and a refused run leaves an existing file as it was.
     """
-    return Scenario(trajectory, controller, gains=gains, dt=dt, machine=machine, preset=preset, **options).run()
+    return Scenario(trajectory, controller, gains=gains, dt=dt, machine=machine, preset=preset,
+                    true_machine=true_machine, **options).run()
 
 
 def _checked(trajectory: Any, controller: Any, gains: Any, dt: Any, machine: Any) -> Tuple[Trajectory, str, Optional[Dict[str, Any]], float, Machine]:
@@ -317,20 +327,24 @@ class Scenario:
 
     def __init__(self, trajectory: Union[str, Trajectory], controller: str, gains: Optional[Dict[str, Any]] = None,
                  dt: float = 0.01, machine: Optional[Machine] = None, preset: Optional[str] = None,
-                 **options: Any) -> None:
+                 true_machine: Optional[Machine] = None, **options: Any) -> None:
         traj, controller, gains, dt, m = _checked(trajectory, controller, gains, dt, machine)
+        if true_machine is not None and not isinstance(true_machine, _rps3.Machine):
+            raise TypeError(f"true_machine must be an rps3.Machine, got {type(true_machine).__name__}")
         self.trajectory = traj
         self.controller = controller
         self.gains = None if gains is None else dict(gains)
         self.dt = dt
         self.machine = m
+        #: The machine as built, when it is not ``machine`` (see :func:`simulate`).
+        self.true_machine = true_machine
         self.preset = preset
         self.options = dict(options)
         keywords = {k: v for k, v in options.items() if k not in ("mcap", "metadata")}
         keywords.update(controller=controller, dt=dt, gains=self.gains, preset=preset)
         #: The core's typed settings, parsed once.
         self._settings = _rps3.Settings(_plain(keywords))
-        cycles, used = _rps3._check_scenario(m, traj._native, self._settings)
+        cycles, used = _rps3._check_scenario(m, traj._native, self._settings, true_machine)
         #: The most records the run produces (its size against rps3.limits).
         self.cycles: int = cycles
         #: The gains the run uses (SI), with the table they started from under
@@ -357,9 +371,10 @@ class Scenario:
         """A copy with ``changes`` (any argument of the constructor; an
         option set to None goes back to its default)."""
         kw: Dict[str, Any] = dict(trajectory=self.trajectory, controller=self.controller, gains=self.gains,
-                                  dt=self.dt, machine=self.machine, preset=self.preset, **self.options)
+                                  dt=self.dt, machine=self.machine, preset=self.preset,
+                                  true_machine=self.true_machine, **self.options)
         kw.update(changes)
-        kw = {k: v for k, v in kw.items() if v is not None or k in ("gains", "machine", "preset")}
+        kw = {k: v for k, v in kw.items() if v is not None or k in ("gains", "machine", "preset", "true_machine")}
         return Scenario(**kw)
 
     def to_file(self, path: Union[str, "os.PathLike[str]"]) -> None:
@@ -404,7 +419,8 @@ class Scenario:
         if not isinstance(other, Scenario):
             return NotImplemented
         return (self.trajectory == other.trajectory and self._settings == other._settings
-                and self.machine == other.machine and self.options.get("mcap") == other.options.get("mcap")
+                and self.machine == other.machine and self.true_machine == other.true_machine
+                and self.options.get("mcap") == other.options.get("mcap")
                 and self.options.get("metadata") == other.options.get("metadata"))
 
     __hash__ = None  # type: ignore[assignment]
@@ -421,10 +437,13 @@ class Scenario:
         if mcap_path is not None:
             run_json = json.dumps(
                 {"gains": used, "options": options, "scenario": self._settings.to_dict(),
-                 "machine": m.parameters(), "user": metadata or {}},
+                 "machine": m.parameters(),
+                 "true_machine": None if self.true_machine is None else self.true_machine.parameters(),
+                 "user": metadata or {}},
                 default=str, allow_nan=False)
         data = _rps3._simulate(m, traj._native, self._settings,
-                               None if mcap_path is None else os.fspath(mcap_path), run_json, max_cycles)
+                               None if mcap_path is None else os.fspath(mcap_path), run_json, max_cycles,
+                               self.true_machine)
         run = Run(dict(data), traj, self.controller, self.dt, used, options, m, scenario=self)
         run.mcap_path = None if mcap_path is None else os.fspath(mcap_path)
         return run

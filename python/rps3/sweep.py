@@ -66,7 +66,7 @@ def _scenario(item: Union[Scenario, Dict[str, Any]]) -> Scenario:
 
 
 def _native(s: Scenario) -> tuple:
-    return (s.machine, s.trajectory._native, s._settings)
+    return (s.machine, s.trajectory._native, s._settings, s.true_machine)
 
 
 def _rows(raw: Sequence[Dict[str, Any]]) -> List[SweepResult]:

@@ -35,6 +35,14 @@ def test_fk_inverts_ik_over_the_workspace(machine, feasible_poses):
     sol = machine.forward_kinematics(machine.inverse_kinematics(q), guess=q[0])
     np.testing.assert_allclose(sol.pose, q, atol=1e-12)
     assert sol.iterations.max() <= 3
+    # One start per row: each row solved from its own, as single calls are.
+    guesses = feasible_poses[:30] + 0.01
+    rows = machine.forward_kinematics(lengths[:30], guess=guesses)
+    single = [machine.forward_kinematics(l, guess=g) for l, g in zip(lengths[:30], guesses)]
+    np.testing.assert_array_equal(rows.pose, [s.pose for s in single])
+    np.testing.assert_array_equal(rows.iterations, [s.iterations for s in single])
+    with pytest.raises(rps3.ArgumentError, match="guess"):
+        machine.forward_kinematics(lengths[:30], guess=guesses[:29])
 
 
 def test_jacobian_is_the_derivative_of_ik(machine, feasible_poses):

@@ -482,7 +482,7 @@ impl PyMachine {
         &self,
         py: Python<'py>,
         lengths: PyReadonlyArray2<'py, f64>,
-        guess: PyReadonlyArray1<'py, f64>,
+        guess: PyReadonlyArray2<'py, f64>,
         tol: f64,
         max_iter: u32,
         check_stroke: bool,
@@ -492,12 +492,24 @@ impl PyMachine {
         Bound<'py, PyArray1<f64>>,
     )> {
         let ls = length_rows("lengths", &lengths)?;
+        // One start for the first row (each later row starts from the
+        // solution before it), or one start per row.
         let g = guess.as_array();
-        if g.len() != 3 {
-            return Err(crate::errors::argument("guess must have shape (3,)"));
+        if g.ncols() != 3 || (g.nrows() != 1 && g.nrows() != ls.len()) {
+            return Err(crate::errors::argument(
+                "guess must have shape (3,) or (N, 3) with N the rows of lengths",
+            ));
         }
-        let mut q = Pose::new(g[0], g[1], g[2]);
-        bounds::pose(&q, "guess").map_err(py_err)?;
+        let starts: Vec<Pose> = g
+            .rows()
+            .into_iter()
+            .map(|r| Pose::new(r[0], r[1], r[2]))
+            .collect();
+        for q in &starts {
+            bounds::pose(q, "guess").map_err(py_err)?;
+        }
+        let per_row = starts.len() == ls.len() && ls.len() > 1;
+        let mut q = starts.first().copied().unwrap_or_default();
         let (m, model) = (self.inner, self.model);
         let options = ForwardOptions {
             tolerance: tol,
@@ -508,6 +520,9 @@ impl PyMachine {
         // One poll per solve: a solve of many iterations is microseconds.
         let out = batch(py, ls.len(), 1, "lengths", |i| {
             bounds::lengths(&ls[i], "lengths")?;
+            if per_row {
+                q = starts[i];
+            }
             let s = model.forward(&m, &ls[i], &q, &options)?;
             q = s.pose;
             Ok(s)

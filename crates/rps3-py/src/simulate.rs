@@ -157,7 +157,7 @@ impl Recorder {
             })
             .collect();
         let full_poses = s.path_metrics.then(|| FullPoses {
-            machine: s.machine,
+            machine: s.true_machine.unwrap_or(s.machine),
             truth: s.truth,
             last: None,
             rows: Vec::with_capacity(cycles * 6),
@@ -225,12 +225,14 @@ pub fn _law<'py>(py: Python<'py>, controller: &str) -> PyResult<Bound<'py, PyDic
 }
 
 /// The scenario of `settings` on `trajectory` and `machine` (its model and
-/// its `[rig]` drive chain): the trajectory names itself when it is a
-/// thesis one, so its table is the default preset.
+/// its `[rig]` drive chain), the plant built as `true_machine` when one is
+/// given (the truth then defaults to its model): the trajectory names
+/// itself when it is a thesis one, so its table is the default preset.
 pub fn scenario(
     machine: &PyMachine,
     trajectory: &PyTrajectory,
     settings: &PySettings,
+    true_machine: Option<&PyMachine>,
 ) -> PyResult<Scenario<OwnedTrajectory>> {
     let s = RunSettings {
         trajectory: trajectory.thesis(),
@@ -252,6 +254,16 @@ pub fn scenario(
             "dt must be finite and lie in [{MIN_DT}, {MAX_DT}] s, got {dt} s"
         )),
         (e, _) => to_py(e, Some("simulation")),
+    })
+    .and_then(|mut sc| {
+        if let Some(t) = true_machine {
+            sc.true_machine = Some(t.inner);
+            if s.truth.is_none() {
+                sc.truth = t.model;
+            }
+            sc.validate().map_err(|e| to_py(e, Some("simulation")))?;
+        }
+        Ok(sc)
     })
 }
 
@@ -279,13 +291,15 @@ pub fn gains_dict<'py, T: rps3_sim::trajectory::Trajectory>(
 /// Check a run's settings without running it (the Python `Scenario`):
 /// the most records it produces and the gains it runs with.
 #[pyfunction]
+#[pyo3(signature = (machine, trajectory, settings, true_machine=None))]
 pub fn _check_scenario<'py>(
     py: Python<'py>,
     machine: &PyMachine,
     trajectory: &PyTrajectory,
     settings: &PySettings,
+    true_machine: Option<PyRef<'py, PyMachine>>,
 ) -> PyResult<(u64, Bound<'py, PyDict>)> {
-    let s = scenario(machine, trajectory, settings)?;
+    let s = scenario(machine, trajectory, settings, true_machine.as_deref())?;
     Ok((s.cycles(), gains_dict(py, &s)?))
 }
 
@@ -500,7 +514,8 @@ impl Drop for AtomicLog {
 /// argument is checked, and the run's size against `max_cycles`, before
 /// any file is touched.
 #[pyfunction]
-#[pyo3(signature = (machine, trajectory, settings, mcap=None, metadata=None, max_cycles=u64::MAX))]
+#[pyo3(signature = (machine, trajectory, settings, mcap=None, metadata=None, max_cycles=u64::MAX, true_machine=None))]
+#[allow(clippy::too_many_arguments)]
 pub fn _simulate<'py>(
     py: Python<'py>,
     machine: &PyMachine,
@@ -509,8 +524,9 @@ pub fn _simulate<'py>(
     mcap: Option<String>,
     metadata: Option<String>,
     max_cycles: u64,
+    true_machine: Option<PyRef<'py, PyMachine>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let s = scenario(machine, trajectory, settings)?;
+    let s = scenario(machine, trajectory, settings, true_machine.as_deref())?;
     if s.cycles() > max_cycles {
         return Err(crate::errors::ResourceLimitError::new_err(format!(
             "the run has up to {} cycles, over rps3.limits.max_cycles = {max_cycles}",

@@ -63,9 +63,10 @@ type Item<'py> = (
     PyRef<'py, PyMachine>,
     PyRef<'py, PyTrajectory>,
     PyRef<'py, PySettings>,
+    Option<PyRef<'py, PyMachine>>,
 );
 
-/// Run `items` — (machine, trajectory, settings) as `rps3.Scenario` holds
+/// Run `items` — (machine, trajectory, settings, true machine) as `rps3.Scenario` holds
 /// them — on `workers` threads. Returns, in order, one
 /// dict per item: `metrics` (dict or None), `metric_cycles`, `fault` (dict
 /// or None), `error` (str or None).
@@ -80,8 +81,9 @@ pub fn _sweep<'py>(
     // Build every scenario with the GIL held; a refusal is that row's error.
     let built: Vec<Result<Scenario<OwnedTrajectory>, String>> = items
         .iter()
-        .map(|(m, t, settings)| {
-            let s = scenario(m, t, settings).map_err(|e| e.value(py).to_string())?;
+        .map(|(m, t, settings, true_machine)| {
+            let s = scenario(m, t, settings, true_machine.as_deref())
+                .map_err(|e| e.value(py).to_string())?;
             if s.cycles() > max_cycles {
                 return Err(format!(
                     "the run has up to {} cycles, over rps3.limits.max_cycles = {max_cycles}",
@@ -186,7 +188,7 @@ pub fn _time_run(
     repeats: usize,
     record: bool,
 ) -> PyResult<f64> {
-    let s = scenario(machine, trajectory, settings)?;
+    let s = scenario(machine, trajectory, settings, None)?;
     let stop = AtomicBool::new(false);
     let mut times: Vec<f64> = py.detach(|| {
         (0..repeats.max(1))
