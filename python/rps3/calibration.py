@@ -102,6 +102,12 @@ LENGTH_SCALE = 1e-3
 TILT_SCALE = 1e-3
 #: Unobservable directions each kind of data explains by its frames.
 EXPECTED_GAUGE = {"point": 12, "pose": 0}
+#: Least span of each leg's readings over the measured poses, m. A leg that
+#: barely moves is seen only through the platform turning about its ball
+#: joint on a fixed circle: the Jacobian keeps its rank, but noise-free data
+#: then fit to nanometres with the leg's joint and axis far off (its smallest
+#: singular values fall to ~1e-6 of the largest), so such data are refused.
+MIN_LEG_SPAN = 1e-3
 
 _LEGS = ("l1", "l2", "l3")
 _HEADERS = {
@@ -289,10 +295,12 @@ class _Model:
         """Base-frame target points at leg readings ``legs``."""
         lengths = legs + np.array(m.leg_offsets)
         guess = self.guesses.get(id(legs))
-        poses = np.empty((len(legs), 3))
-        for k, l in enumerate(lengths):
-            g = guess[k] if guess is not None else None
-            poses[k] = m.forward_kinematics(l, guess=g, check_stroke=False).pose
+        if guess is not None:
+            poses = m.forward_kinematics(lengths, guess=guess, check_stroke=False).pose
+        else:
+            poses = np.empty((len(legs), 3))
+            for k, l in enumerate(lengths):
+                poses[k] = m.forward_kinematics(l, check_stroke=False).pose
         if guess is None:
             self.guesses[id(legs)] = poses
         full = m.full_pose(poses)
@@ -526,6 +534,13 @@ def calibrate(measurements: Measurements, machine: Optional[Machine] = None, los
         raise TypeError(f"measurements must be rps3.calibration.Measurements, got {type(measurements).__name__}")
     if model not in ("exact", "thesis"):
         raise ArgumentError(f"model must be 'exact' or 'thesis', got {model!r}")
+    span = np.ptp(measurements.legs, axis=0)
+    if np.any(span < MIN_LEG_SPAN):
+        i = int(np.argmin(span))
+        raise CalibrationError(
+            f"the measurements cannot identify the machine: leg {i + 1}'s readings span {span[i] * 1e6:.1f} µm "
+            f"(at least {MIN_LEG_SPAN * 1e3:g} mm needed): a leg that does not move leaves its joint, axis and "
+            "offset to a near rank deficiency of the identification Jacobian — measure poses that move every leg")
     exact = _from_description((machine or Machine.thesis())._to_toml(), model)
     kind = measurements.kind
     names = parameter_names(kind)
@@ -690,7 +705,7 @@ def random_poses(machine: Machine, n: int, rng: np.random.Generator, margin: flo
     stroke = machine.stroke
     while len(out) < n:
         q = rng.uniform(lo + pad, hi - pad, (4 * n, 3))
-        l = machine.inverse_kinematics(q, check=False)
+        l = machine.inverse_kinematics(q, check=False) - np.array(machine.leg_offsets)  # readings
         ok = np.all((l > stroke[0] + 1e-3) & (l < stroke[1] - 1e-3), axis=1)
         out.extend(q[ok])
     return np.array(out[:n])
@@ -712,12 +727,17 @@ def tool_point_errors(true: Machine, model: Machine, poses: Any, target_true: An
     readings = model.inverse_kinematics(poses, check=False) - np.array(model.leg_offsets)
     intended = Machine.platform_points(model.full_pose(poses), np.asarray(target_model, dtype=float))
     lengths = readings + np.array(true.leg_offsets)
-    reached = np.full((len(poses), 3), np.nan)
-    for k, (l, q) in enumerate(zip(lengths, poses)):
-        try:
-            reached[k] = true.forward_kinematics(l, guess=q, check_stroke=False).pose
-        except (Rps3Error, ValueError):
-            pass  # legs the machine cannot take: no point, an infinite error
+    try:
+        reached = true.forward_kinematics(lengths, guess=poses, check_stroke=False).pose
+    except (Rps3Error, ValueError):
+        # Some legs the machine cannot take: pose by pose, those without a
+        # point get an infinite error.
+        reached = np.full((len(poses), 3), np.nan)
+        for k, (l, q) in enumerate(zip(lengths, poses)):
+            try:
+                reached[k] = true.forward_kinematics(l, guess=q, check_stroke=False).pose
+            except (Rps3Error, ValueError):
+                pass
     ok = np.all(np.isfinite(reached), axis=1)
     errors = np.full(len(poses), np.inf)
     if not np.any(ok):
@@ -880,8 +900,7 @@ def predicted_tool_point_errors(calibration: Calibration, nominal: Machine, pose
         readings = m.inverse_kinematics(poses, check=False) - np.array(m.leg_offsets)
         intended = Machine.platform_points(m.full_pose(poses), p)
         lengths = readings + np.array(machine.leg_offsets)
-        reached = np.array([machine.forward_kinematics(l, guess=q, check_stroke=False).pose
-                            for l, q in zip(lengths, poses)])
+        reached = machine.forward_kinematics(lengths, guess=poses, check_stroke=False).pose
         return Machine.platform_points(machine.full_pose(reached), target) - intended
 
     e0 = error(x)
@@ -952,4 +971,63 @@ def validation_study(draws: int = 100, poses: int = 30, validation: int = 200, s
                 keep("predicted", predicted_tool_point_errors(result, nominal, held_out))
                 thesis = calibrate(data, nominal, model="thesis")
                 keep("thesis", tool_point_errors(true, thesis.machine, held_out, tip, thesis.target))
+    return {k: np.array(v) for k, v in out.items()}
+
+
+def tool_path_errors(run: Any, machine: Machine, tool_length: float = 0.1) -> np.ndarray:
+    """Distance (N,) in m from the tool tip ``tool_length`` below the
+    platform centre, where ``run.pose_true`` puts it, to the path the tip of
+    ``machine`` (the built one) traces at the reference poses: the contour
+    the part gets, parasitic motion included on both sides. Each sample is
+    matched within ±1 s of its own time, as the path metrics are."""
+    from .simulation import _distance_to_polyline
+
+    exact = _exact(machine)
+    tip = np.array([0.0, 0.0, -float(tool_length)])
+    desired = Machine.platform_points(exact.full_pose(run.pose_desired), tip)
+    actual = Machine.platform_points(run.pose_true, tip)
+    return _distance_to_polyline(actual, desired, max(1, int(np.ceil(1.0 / run.dt))))
+
+
+def closed_loop_study(draws: int = 10, poses: int = 30, seed: int = 0, machine: Optional[Machine] = None,
+                      controllers: Sequence[str] = ("ccs", "ccpm"), trajectory: str = "trajectory2",
+                      dt: float = 0.01, tool_length: float = 0.1, joints: float = 5e-4,
+                      axes: float = np.radians(0.5), offsets: float = 2e-4, leg_noise: float = 1e-6,
+                      probe_noise: float = 5e-6) -> Dict[str, np.ndarray]:
+    """The contour the built machine cuts, ``draws`` times: a built machine
+    drawn from the drawing (:func:`perturbed`), calibrated from a 6-D
+    probe's poses at ``poses`` planned poses (noise ``probe_noise`` in m and
+    rad, legs ``leg_noise``), and each of ``controllers`` run on
+    ``trajectory`` with the drawing (``nominal``), the calibrated machine
+    (``calibrated``) and the built machine itself (``known``: the floor
+    calibration can reach) as the controller's model, the plant always the
+    built machine (``true_machine=``). A probe's frames are the machine's
+    own, so the reference and the true pose share them and no alignment
+    enters (a tracker's calibration leaves the frames to the drawing).
+
+    Returns, per ``{controller}_{model}``, per-draw arrays: ``_z`` and
+    ``_ab`` the RMS true path distances in z (m) and (α, β) (rad), and
+    ``_tool`` and ``_tool_max`` the RMS and max distance of the tool tip
+    ``tool_length`` below the platform from its path (:func:`tool_path_errors`), m."""
+    from .simulation import simulate
+
+    nominal = _exact(machine or Machine.thesis())
+    rng = np.random.default_rng(seed)
+    plan, _, _ = plan_poses(poses, nominal, kind="pose", rng=np.random.default_rng(seed + 1))
+    out: Dict[str, List[float]] = {}
+    for _ in range(draws):
+        true = perturbed(nominal, rng, joints, axes, offsets)
+        data = simulate_measurements(true, plan, "pose", leg_noise=leg_noise, point_noise=probe_noise, rng=rng)
+        models = {"nominal": nominal, "calibrated": calibrate(data, nominal).machine, "known": true}
+        for controller in controllers:
+            for name, believed in models.items():
+                run = simulate(trajectory, controller, dt=dt, machine=believed, true_machine=true)
+                if run.fault is not None:
+                    raise CalibrationError(f"{controller} with the {name} model faulted: {run.fault}")
+                key = f"{controller}_{name}"
+                d = run.path_distance
+                tool = tool_path_errors(run, true, tool_length)
+                for suffix, value in (("_z", np.sqrt(np.mean(d[:, 0] ** 2))), ("_ab", np.sqrt(np.mean(d[:, 1] ** 2))),
+                                      ("_tool", np.sqrt(np.mean(tool**2))), ("_tool_max", np.max(tool))):
+                    out.setdefault(key + suffix, []).append(float(value))
     return {k: np.array(v) for k, v in out.items()}

@@ -350,3 +350,31 @@ def plot_calibration_study(study: Any, path: Optional[str] = None) -> Any:
     ax.legend(fontsize=7, ncol=2)
     ax.grid(True, axis="y", which="both", alpha=0.3)
     return _finish(fig, path)
+
+
+def plot_closed_loop_study(study: Any, path: Optional[str] = None) -> Any:
+    """Per drawn machine of :func:`rps3.calibration.closed_loop_study`: the
+    tool tip's RMS distance from its path (µm, log scale) for each
+    controller with the drawing, the calibrated and the built machine as
+    its model."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    controllers = sorted({k.split("_")[0] for k in study if k.endswith("_tool")})
+    models = [("nominal", "drawing"), ("calibrated", "calibrated"), ("known", "built machine")]
+    ticks, labels = [], []
+    for c, controller in enumerate(controllers):
+        for m, (key, label) in enumerate(models):
+            x = c * (len(models) + 1) + m
+            y = study[f"{controller}_{key}_tool"] * 1e6
+            jitter = np.linspace(-0.2, 0.2, len(y)) if len(y) > 1 else np.zeros(1)
+            ax.scatter(x + jitter, y, s=10, color=f"C{m}", label=label if c == 0 else None)
+            ax.hlines(np.median(y), x - 0.3, x + 0.3, color="k", lw=1)
+            ticks.append(x)
+            labels.append(f"{controller}\n{label}")
+    ax.set_yscale("log")
+    ax.set_xticks(ticks)
+    ax.set_xticklabels(labels, fontsize=7)
+    ax.set_ylabel("tool tip RMS contour error, µm")
+    ax.legend(fontsize=7)
+    ax.grid(True, axis="y", which="both", alpha=0.3)
+    return _finish(fig, path)

@@ -720,7 +720,7 @@ class _Study:
                                "zero_tilt": [float(zmin[30, 30]), float(zmax[30, 30])],
                                "trajectory3_violation": None if v is None else v.message}
 
-    def calibration(self, draws: int = 3) -> None:
+    def calibration(self, draws: int = 10) -> None:
         """Kinematic calibration in simulation: before and after, planned
         against random poses, the exact model against the thesis's."""
         from . import calibration, plots
@@ -759,6 +759,46 @@ class _Study:
                        f"(and commands legs no pose has at {100 * float(np.max(r['thesis_failed'])):.1f}% of the "
                        "held-out poses at worst).\n")
         self.tables["calibration"] = {k: [float(x) for x in v] for k, v in r.items()}
+
+    def closed_loop_calibration(self, draws: int = 100) -> None:
+        """The contour the built machine cuts with the drawing, the calibrated
+        and the built machine in the controller (CCS and CCPM, trajectory 2)."""
+        from . import calibration, plots
+
+        self.progress(f"Calibration in the loop: {draws} drawn machines")
+        r = calibration.closed_loop_study(draws=draws, seed=1)
+        fig = os.path.join(self.out, "figures", "calibration_closed_loop.png")
+        plots.plot_closed_loop_study(r, fig)
+        self.files.append(fig)
+        med = {k: float(np.median(v)) for k, v in r.items()}
+        worst = {k: float(np.max(v)) for k, v in r.items()}
+        self.md.append("\n### The contour the built machine cuts\n")
+        self.md.append(
+            f"{draws} more built machines drawn as above, calibrated from a 6-D probe's poses (30 planned poses, "
+            "5 µm and 5 µrad probe noise, 1 µm leg noise: a probe measures in the machine's own frames, so the "
+            "reference and the true pose share them and no alignment enters), then trajectory 2 (T = 10 ms, "
+            "the thesis's gains) run on the built machine with the drawing, the calibrated machine or the built "
+            "machine itself as the controller's model (`rps3.simulate(..., true_machine=)`). True path "
+            "distance of the built machine's pose (z in µm, (α, β) in µrad) and of its tool tip 0.1 m below "
+            "the platform from the path the built machine's tip traces at the reference poses (µm), RMS over "
+            "the run; median over the draws (worst draw). Figure: `figures/calibration_closed_loop.png`; the "
+            "study: `rps3.calibration.closed_loop_study`.\n")
+        self.md.append("| law | model in the controller | z | (α, β) | tool tip RMS | tool tip max |")
+        self.md.append("|---|---|---|---|---|---|")
+        controllers = sorted({k.split("_")[0] for k in r if k.endswith("_tool")})
+        for c in controllers:
+            for key, label in (("nominal", "drawing"), ("calibrated", "calibrated"), ("known", "built machine")):
+                cells = [f"{med[f'{c}_{key}{s}'] * 1e6:.2f} ({worst[f'{c}_{key}{s}'] * 1e6:.2f})"
+                         for s in ("_z", "_ab", "_tool", "_tool_max")]
+                self.md.append(f"| {c.upper()} | {label} | " + " | ".join(cells) + " |")
+        gap = {c: r[f"{c}_calibrated_tool"] / r[f"{c}_known_tool"] for c in controllers}
+        gain = {c: np.median(r[f"{c}_nominal_tool"] / r[f"{c}_calibrated_tool"]) for c in controllers}
+        self.md.append("\n" + "; ".join(
+            f"{c.upper()}: calibration cuts the tool tip's RMS contour error {gain[c]:.0f}× (median), to "
+            f"{gap[c].min():.2f}–{gap[c].max():.2f}× what the built machine's own model gives" for c in controllers)
+            + ". With the drawing in the controller the geometric error dominates both laws alike; once "
+              "calibrated, what is left is each law's own contour error.\n")
+        self.tables["calibration_closed_loop"] = {k: [float(x) for x in v] for k, v in r.items()}
 
     def model_error(self, tool_length: float = 0.1) -> None:
         """What the thesis's kinematic model costs at the tool point (exact 3-RPS)."""
@@ -881,8 +921,11 @@ class _Study:
         self.tables["hybrid"] = entry
 
 
-def run_report(out: str, progress: Callable[[str], None] = print, mcap: bool = True) -> Dict[str, Any]:
-    """Run the whole study into folder ``out``; returns the tables dict."""
+def run_report(out: str, progress: Callable[[str], None] = print, mcap: bool = True,
+               calibration_draws: int = 10) -> Dict[str, Any]:
+    """Run the whole study into folder ``out``; returns the tables dict.
+    ``calibration_draws``: the built machines the calibration study draws
+    (about 6 s each)."""
     t0 = time.perf_counter()
     s = _Study(out, progress, mcap)
     s.md.append("# rps3 — the thesis's simulation study, reproduced\n")
@@ -929,7 +972,8 @@ def run_report(out: str, progress: Callable[[str], None] = print, mcap: bool = T
     s.tuning()
     s.robustness()
     s.model_error()
-    s.calibration()
+    s.calibration(calibration_draws)
+    s.closed_loop_calibration()
     elapsed = time.perf_counter() - t0
     s.md.append(f"\n---\nGenerated by `rps3 report` in {elapsed:.1f} s. Figures in `figures/`"
                 + (", MCAP logs (open in Foxglove) in `mcap/`." if mcap else "."))

@@ -133,6 +133,20 @@ def test_data_that_cannot_identify_the_machine_are_refused(nominal):
     for kind in ("point", "pose"):
         with pytest.raises(cal.CalibrationError, match="rank .* unobservable"):
             cal.calibrate(cal.simulate_measurements(nominal, line, kind), nominal)
+    # Leg 1 held at one length while the others move (z solved per tilt).
+    poses = []
+    for p in cal.random_poses(nominal, 200, rng):
+        z = np.linspace(*nominal.z_range, 2001)
+        l1 = nominal.inverse_kinematics(np.column_stack([z, np.full_like(z, p[1]), np.full_like(z, p[2])]),
+                                        check=False)[:, 0]
+        if l1.min() < 0.29 < l1.max():
+            zk = np.interp(0.29, l1, z)
+            zk -= (nominal.inverse_kinematics([zk, p[1], p[2]], check=False)[0] - 0.29) / np.gradient(l1, z).mean()
+            poses.append([zk, p[1], p[2]])
+    held = cal.simulate_measurements(nominal, np.array(poses[:40]), "pose")
+    assert np.ptp(held.legs[:, 0]) < 1e-4 < np.ptp(held.legs[:, 1])
+    with pytest.raises(cal.CalibrationError, match="leg 1.*rank deficiency"):
+        cal.calibrate(held, nominal)
 
 
 def test_planned_poses_observe_better_than_random_ones_and_run_as_gcode(nominal, tmp_path):
@@ -186,3 +200,43 @@ def test_the_validation_study_calibrates_to_the_noise_and_the_exact_model_matter
     assert r["planned_rms"][0] < 2.0 * r["predicted_rms"][0] < r["nominal_rms"][0] / 10
     assert r["thesis_rms"][0] > 10 * r["planned_rms"][0]
     assert r["planned_failed"][0] == r["random_failed"][0] == 0.0
+
+
+def test_a_built_machine_apart_from_the_controllers(nominal, tmp_path, capsys):
+    import pickle
+
+    built = nominal.with_geometry(leg_offsets=[1e-4, -6e-5, 1.5e-4])
+    same = rps3.simulate("trajectory2", "ccpm", machine=nominal)
+    again = rps3.simulate("trajectory2", "ccpm", machine=nominal, true_machine=nominal)
+    for name in ("pose_true", "lengths_true", "path_distance", "command"):
+        np.testing.assert_array_equal(getattr(same, name), getattr(again, name))
+    run = rps3.simulate("trajectory2", "ccpm", machine=nominal, true_machine=built)
+    # The drives read the built legs less the built offsets; the controller
+    # never learns of them, so the true pose is off by about their mean.
+    np.testing.assert_allclose(run.lengths_true - run.lengths, np.tile(built.leg_offsets, (len(run.t), 1)),
+                               atol=1e-14)
+    assert np.sqrt(np.mean(run.path_distance[:, 0] ** 2)) > 0.5 * np.mean(built.leg_offsets)
+    # The true full pose is the built machine's: its own forward kinematics of the true lengths.
+    fk = built.forward_kinematics(run.lengths_true[::700], guess=run.pose_true[0, 2:5], check_stroke=False).pose
+    np.testing.assert_allclose(run.pose_true[::700, 2:5], fk, atol=1e-12)
+    s = rps3.Scenario("trajectory2", "ccpm", machine=nominal, true_machine=built)
+    assert pickle.loads(pickle.dumps(s)) == s and s != s.replace(true_machine=None)
+    [row] = rps3.sweep([s])
+    assert row.iae == pytest.approx(run.iae(), rel=1e-12)
+    with pytest.raises(rps3.Rps3Error, match="true_machine"):
+        rps3.simulate("trajectory2", "fc", true_machine=rps3.Machine.thesis())
+    with pytest.raises(TypeError, match="true_machine"):
+        rps3.Scenario("trajectory2", "ccpm", true_machine="built.toml")
+    built.to_file(tmp_path / "built.toml")
+    assert main(["simulate", "--trajectory", "trajectory2", "--controller", "ccpm",
+                 "--true-machine", str(tmp_path / "built.toml")]) == 0
+
+
+def test_calibration_in_the_loop_brings_the_contour_to_the_built_machines_own():
+    r = cal.closed_loop_study(draws=2, seed=4)
+    for law in ("ccs", "ccpm"):
+        nominal, calibrated, known = (r[f"{law}_{m}_tool"] for m in ("nominal", "calibrated", "known"))
+        assert np.all(calibrated < nominal / 10)
+        assert np.all(calibrated < 1.5 * known)
+    # CCPM's contour law shows once the geometry is right.
+    assert np.all(r["ccpm_calibrated_tool"] < r["ccs_calibrated_tool"] / 5)

@@ -3,6 +3,7 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import rps3
@@ -64,6 +65,15 @@ def test_report_writes_every_promised_file(tmp_path):
     med = lambda k: sorted(cal[k])[len(cal[k]) // 2]  # noqa: E731
     assert f"| calibrated, planned poses | {med('planned_rms') * 1e6:.2f}" in text
     assert med("planned_rms") < med("nominal_rms") / 10 and max(cal["planned_failed"]) == 0.0
+    # In the loop: the table's cells are the closed-loop study's, and the
+    # calibrated controller cuts the built machine's contour near its own model's.
+    loop = data["calibration_closed_loop"]
+    assert "calibration_closed_loop.png" in figures
+    lmed = lambda k: float(np.median(loop[k]))  # noqa: E731
+    assert f"| CCPM | calibrated | {lmed('ccpm_calibrated_z') * 1e6:.2f} ({max(loop['ccpm_calibrated_z']) * 1e6:.2f})" in text
+    for law in ("ccs", "ccpm"):
+        assert lmed(f"{law}_calibrated_tool") < lmed(f"{law}_nominal_tool") / 10
+        assert lmed(f"{law}_calibrated_tool") < 1.5 * lmed(f"{law}_known_tool")
     # How firmly it stands: every unsized effect at every value tried, and the pairs every variant misses
     # among those the identified model misses.
     firm = rig["robustness"]
