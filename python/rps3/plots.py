@@ -359,7 +359,7 @@ def plot_closed_loop_study(study: Any, path: Optional[str] = None) -> Any:
     its model."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 3.5))
-    controllers = sorted({k.split("_")[0] for k in study if k.endswith("_tool")})
+    controllers = list(dict.fromkeys(k.split("_")[0] for k in study if k.endswith("_tool")))
     models = [("nominal", "drawing"), ("calibrated", "calibrated"), ("known", "built machine")]
     ticks, labels = [], []
     for c, controller in enumerate(controllers):

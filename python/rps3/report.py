@@ -785,7 +785,7 @@ class _Study:
             "study: `rps3.calibration.closed_loop_study`.\n")
         self.md.append("| law | model in the controller | z | (α, β) | tool tip RMS | tool tip max |")
         self.md.append("|---|---|---|---|---|---|")
-        controllers = sorted({k.split("_")[0] for k in r if k.endswith("_tool")})
+        controllers = list(dict.fromkeys(k.split("_")[0] for k in r if k.endswith("_tool")))
         for c in controllers:
             for key, label in (("nominal", "drawing"), ("calibrated", "calibrated"), ("known", "built machine")):
                 cells = [f"{med[f'{c}_{key}{s}'] * 1e6:.2f} ({worst[f'{c}_{key}{s}'] * 1e6:.2f})"
