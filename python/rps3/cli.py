@@ -1,4 +1,4 @@
-"""The ``rps3`` command line: ``rps3 report``, ``rps3 simulate``, ``rps3 gcode``, ``rps3 workspace``,
+"""The ``rps3`` command line: ``rps3 report``, ``rps3 simulate``, ``rps3 plan``, ``rps3 gcode``, ``rps3 workspace``,
 ``rps3 tune``, ``rps3 robustness``, ``rps3 rig``, ``rps3 calibrate``, ``rps3 linuxcnc``."""
 
 from __future__ import annotations
@@ -77,6 +77,20 @@ def _simulate(args: argparse.Namespace) -> int:
         plots.plot_errors(run, path=args.out)
         print(f"wrote {args.out}")
     return 0 if run.fault is None else 1
+
+
+def _plan(args: argparse.Namespace) -> int:
+    from .planning import plan_report
+    from .trajectory import Trajectory
+
+    machine = Machine.from_file(args.machine) if args.machine else None
+    traj = Trajectory.from_gcode_file(args.program, machine=machine, sample_period=args.sample_period)
+    summary = plan_report(traj, args.out, machine=machine, dt=args.sample_period)
+    print(f"{traj.name}: planned {summary['duration']:.4f} s, TOPP-RA's time-optimal {summary['toppra_time']:.4f} s "
+          f"({summary['ratio_to_toppra']:.3f}x); worst share of each limit: "
+          + ", ".join(f"{k} {v:.3f}" for k, v in summary["worst_share_of_limit"].items() if v == v))
+    print(f"written to {args.out}: limits.png, summary.json, summary.md")
+    return 0
 
 
 def _gcode(args: argparse.Namespace) -> int:
@@ -209,6 +223,12 @@ def main(argv: Optional[List[str]] = None) -> int:
     s.add_argument("--out", help="write the error figure to this PNG")
     s.add_argument("--mcap", help="write the run to this MCAP file")
     s.set_defaults(func=_simulate)
+    pl = sub.add_parser("plan", help="plan a G-code program and measure it against the limits and TOPP-RA")
+    pl.add_argument("program", help="the G-code file")
+    pl.add_argument("--out", required=True, help="output folder: limits.png, summary.json, summary.md")
+    pl.add_argument("--machine", metavar="FILE", help="a machine description file (default: the thesis machine)")
+    pl.add_argument("--sample-period", type=float, default=1e-3, help="sample period, s (default 0.001)")
+    pl.set_defaults(func=_plan)
     g = sub.add_parser("gcode", help="write a built-in trajectory as a G93 G-code program to stdout")
     g.add_argument("name", choices=TRAJECTORIES)
     g.add_argument("--step", type=float, default=0.05, help="seconds per block")

@@ -378,3 +378,33 @@ def plot_closed_loop_study(study: Any, path: Optional[str] = None) -> Any:
     ax.legend(fontsize=7)
     ax.grid(True, axis="y", which="both", alpha=0.3)
     return _finish(fig, path)
+
+
+def plot_plan_limits(measured: Any, path: Optional[str] = None) -> Any:
+    """:func:`rps3.planning.sampled_limits`: each pose coordinate's and
+    leg's speed, acceleration and jerk over its limit, against time (a line
+    at 1; jerk of the pose coordinates in its own units: no limit is set)."""
+    plt = _plt()
+    fig, axes = plt.subplots(3, 2, figsize=(9, 7), sharex=True)
+    t = measured["t"]
+    names = {"pose": ("z", "α", "β"), "legs": ("leg 1", "leg 2", "leg 3")}
+    for c, side in enumerate(("pose", "legs")):
+        for r, qty in enumerate(("speed", "acceleration", "jerk")):
+            ax = axes[r, c]
+            d = measured[side][qty]
+            lim = measured["limits"][side][qty]
+            y = np.abs(d) / lim if lim is not None else np.abs(d)
+            for i in range(3):
+                ax.plot(t[: len(d)], y[:, i], lw=0.7, label=names[side][i])
+            if lim is not None:
+                ax.axhline(1.0, color="k", lw=0.8, ls="--")
+                ax.set_ylabel(f"|{qty}| / limit", fontsize=8)
+            else:
+                ax.set_ylabel(f"|{qty}| (no limit)", fontsize=8)
+            ax.set_title(f"{side}: {qty}", fontsize=9)
+            ax.grid(True, alpha=0.3)
+            if r == 0:
+                ax.legend(fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("t, s")
+    return _finish(fig, path)
