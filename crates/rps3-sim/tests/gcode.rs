@@ -315,9 +315,16 @@ fn a_thesis_trajectory_written_and_planned_back_follows_the_original() {
         worst < 0.01e-3 + 0.2 * (0.05f64 * 0.9).powi(2) / 8.0 * 0.1 + 1e-9,
         "{worst}"
     );
-    // Each move accelerates within itself (no junction-velocity lookahead
-    // yet): short blocks run slower than programmed, never faster.
-    assert!(p.duration() >= t2.duration() - 1e-9, "{}", p.duration());
+    // With look-ahead the chain of short blocks runs at the programmed feed:
+    // never faster, and within 1 % (from rest and back to rest), whatever
+    // the blocks' length.
+    for step in [0.1, 0.05, 0.01] {
+        let text = to_gcode(&t2, &ThesisModel, &m, step, 0.01, "trajectory2").unwrap();
+        let p = PlannedTrajectory::from_gcode(&text, &m, &ThesisModel, &opts).unwrap();
+        let (planned, programmed) = (p.duration(), t2.duration());
+        assert!(planned >= programmed - 1e-9, "{step}: {planned}");
+        assert!(planned <= 1.01 * programmed, "{step}: {planned}");
+    }
     // Trajectory 3 leaves the stroke: refused with its violation.
     assert!(to_gcode(
         &ThesisTrajectory::Trajectory3,
@@ -328,4 +335,32 @@ fn a_thesis_trajectory_written_and_planned_back_follows_the_original() {
         "t3"
     )
     .is_err());
+}
+
+#[test]
+fn a_chain_of_collinear_blocks_is_one_move() {
+    // 200 blocks of 0.1 mm in Z at 600 mm/min: with look-ahead the chain is
+    // one trapezoid at the programmed feed, T = L/v + v/a with a the planner's
+    // share of the z acceleration, whatever the blocks' length.
+    let m = Machine::thesis();
+    let mut text = std::string::String::from("G21 G91 G64\nG1 Z0.1 F600\n");
+    for _ in 1..200 {
+        text.push_str("G1 Z0.1\n");
+    }
+    let opts = PlanOptions::default();
+    let p = PlannedTrajectory::from_gcode(&text, &m, &ThesisModel, &opts).unwrap();
+    // G64 without P or Q merges nothing: 200 moves, one profile.
+    assert_eq!(p.moves().len(), 200);
+    let (l, v) = (0.02, 0.01);
+    let a = 0.75 * m.motion.z_acceleration;
+    assert!(
+        (p.duration() - (l / v + v / a)).abs() < 1e-9,
+        "{}",
+        p.duration()
+    );
+    // The same chain under G61 stops at every block: slower by far.
+    let stopped =
+        PlannedTrajectory::from_gcode(&text.replace("G64", "G61"), &m, &ThesisModel, &opts)
+            .unwrap();
+    assert!(stopped.duration() > 2.0 * p.duration());
 }

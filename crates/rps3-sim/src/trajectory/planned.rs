@@ -2,23 +2,37 @@
 //! become one trajectory under the machine's [`MotionLimits`] in pose space
 //! **and in leg space**.
 //!
-//! Each move is a straight line in `(z, α, β)`, `q = q₀ + u·Δq`, run on a
-//! trapezoidal profile of its path parameter `u ∈ [0, 1]`. Its peak rate is
-//! the smallest of: the programmed feed (`1/T_nominal`), each pose
-//! coordinate's speed limit, and each leg's speed limit through the exact
-//! Jacobian (`|J(q(u))·Δq|·u̇ ≤ v_leg` on 17 points of the move); its
-//! acceleration the smallest of the pose and leg acceleration limits, with a
-//! share of the leg acceleration kept for the curvature term `l''(u)·u̇²`.
-//! Rapids (`G0`) go as fast as these limits allow.
+//! Each move is a straight line in `(z, α, β)`, `q = q₀ + u·Δq`, its path
+//! parameter `u ∈ [0, 1]` measured at the tool point [`PlanOptions::tool_length`]
+//! below the platform centre (path length `|W Δq|`, `W = diag(1, d, d)`:
+//! the tool point's displacement for small tilts). A move's speed limit is
+//! the smallest of the programmed feed (`1/T_nominal`), each pose
+//! coordinate's speed limit and each leg's through the exact Jacobian
+//! (`|J(q(u))·Δq|·u̇ ≤ v_leg` on 17 points of the move); its acceleration the
+//! smallest of a share of the pose and leg acceleration limits, the rest
+//! kept for the curvature term `l''(u)·u̇²`. Rapids (`G0`) go as fast as
+//! these limits allow.
 //!
-//! `G61` stops at every corner. `G64 P` blends a move into the next by
-//! overlapping the end of one profile with the start of the next
-//! (superposition, as LinuxCNC's parabolic blend): the overlap is the longest
-//! whose deviation from the programmed corner stays within `P`. P is a
-//! length; it applies to the tool point at [`PlanOptions::tool_length`] below
-//! the platform centre, whose displacement for small tilts is
-//! `√(Δz² + (d·Δα)² + (d·Δβ)²)` — the metric the deviation is measured in.
-//! Dwells (`G4`) stop before and after.
+//! **Look-ahead.** Under `G64` consecutive moves meet at a junction speed
+//! instead of stopping. The corner is blended by superposition (as
+//! LinuxCNC's parabolic blend): over the blend time τ the ending move's rate
+//! ramps linearly to zero while the next one's ramps up from zero, so the
+//! velocity turns linearly from `v·ê₁` to `v·ê₂` and the tool point runs on a
+//! parabola that leaves the corner by at most `τ·v·|W e|/8`, `e = ê₂ − ê₁`
+//! (pose rate per unit path speed). The least τ that keeps the change of
+//! velocity `v·e/τ` within every pose coordinate's acceleration limit and,
+//! through the exact Jacobian at the corner, every leg's, is `τ = c·v`; the
+//! tolerance `P` then bounds `v² ≤ 8P / (c·|W e|)`, and each ramp (`c·v²/2`
+//! of path) takes at most a quarter of its move. Collinear moves (`e = 0`)
+//! need no blend: they meet at the smaller of their speed limits. Then one
+//! backward and one forward pass over the whole program (the look-ahead
+//! window is the program: a move's entry speed is whatever its own length
+//! and everything after it allow, so no shorter window is exact) bound each
+//! junction by what the move between can reach, in closed form:
+//! `v² (1 + a·c) ≤ v_other² + 2a (L − r_other)` with `r` the other end's ramp.
+//! Each move then runs the fastest profile from its entry to its exit speed:
+//! ramp, trapezoid, ramp. `G61`, dwells (`G4`) and the
+//! program's ends stop.
 //!
 //! Every sample is then checked against the stroke and TOW (a failure names
 //! the line of the move) and against the speed and acceleration limits; a
@@ -96,62 +110,110 @@ pub struct PlannedTrajectory {
     moves: Vec<PlannedMove>,
 }
 
-/// Profile of one move's path parameter: trapezoid (or triangle) from 0 to 1.
+/// Profile of one move's path parameter `u` from 0 to 1: its rate ramps
+/// linearly from 0 to `w_in` over `ramp_in` (the blend with the move before,
+/// which ramps down from its own junction rate over the same time), runs a
+/// trapezoid from `w_in` through at most `w_peak` to `w_out` at `accel`,
+/// and ramps linearly from `w_out` to 0 over `ramp_out` (the blend with the
+/// next). Rest to rest, without ramps, it is the plain trapezoid.
 #[derive(Clone, Copy, Debug)]
 struct Profile {
-    rate: f64,
+    ramp_in: f64,
+    w_in: f64,
     accel: f64,
-    t_acc: f64,
+    w_peak: f64,
+    t_up: f64,
+    t_cruise: f64,
+    t_down: f64,
+    w_out: f64,
+    ramp_out: f64,
     duration: f64,
 }
 
 impl Profile {
-    fn new(rate: f64, accel: f64) -> Self {
-        if rate * rate / accel >= 1.0 {
-            let rate = libm::sqrt(accel);
-            let t_acc = rate / accel;
-            Self {
-                rate,
-                accel,
-                t_acc,
-                duration: 2.0 * t_acc,
-            }
+    /// The fastest profile with these ends, `w_max` and `accel` (`u` per s,
+    /// per s²). The ramps must leave room (`w_in·ramp_in + w_out·ramp_out ≤ 2`)
+    /// and the ends be reachable from each other in what is left; the
+    /// look-ahead guarantees both, and rounding is absorbed here.
+    fn new(ramp_in: f64, w_in: f64, w_out: f64, ramp_out: f64, w_max: f64, accel: f64) -> Self {
+        let middle = (1.0 - 0.5 * (w_in * ramp_in + w_out * ramp_out)).max(0.0);
+        let mut w_peak = libm::sqrt(accel * middle + 0.5 * (w_in * w_in + w_out * w_out));
+        w_peak = w_peak.min(w_max).max(w_in).max(w_out);
+        let t_up = (w_peak - w_in) / accel;
+        let t_down = (w_peak - w_out) / accel;
+        let ramps =
+            (w_peak * w_peak - w_in * w_in + w_peak * w_peak - w_out * w_out) / (2.0 * accel);
+        let t_cruise = if w_peak > 0.0 {
+            ((middle - ramps) / w_peak).max(0.0)
         } else {
-            Self {
-                rate,
-                accel,
-                t_acc: rate / accel,
-                duration: 1.0 / rate + rate / accel,
-            }
+            0.0
+        };
+        Self {
+            ramp_in,
+            w_in,
+            accel,
+            w_peak,
+            t_up,
+            t_cruise,
+            t_down,
+            w_out,
+            ramp_out,
+            duration: ramp_in + t_up + t_cruise + t_down + ramp_out,
         }
     }
 
     fn dwell(seconds: f64) -> Self {
         Self {
-            rate: 0.0,
+            ramp_in: 0.0,
+            w_in: 0.0,
             accel: 0.0,
-            t_acc: 0.0,
+            w_peak: 0.0,
+            t_up: 0.0,
+            t_cruise: 0.0,
+            t_down: 0.0,
+            w_out: 0.0,
+            ramp_out: 0.0,
             duration: seconds,
         }
     }
 
     /// (u, u̇, ü) at time τ since the start.
     fn at(&self, tau: f64) -> (f64, f64, f64) {
-        if self.rate == 0.0 || tau <= 0.0 {
+        if self.w_peak == 0.0 || tau <= 0.0 {
             return (0.0, 0.0, 0.0);
         }
         if tau >= self.duration {
             return (1.0, 0.0, 0.0);
         }
-        let (v, a, ta, d) = (self.rate, self.accel, self.t_acc, self.duration);
-        if tau < ta {
-            (0.5 * a * tau * tau, a * tau, a)
-        } else if tau <= d - ta {
-            (0.5 * a * ta * ta + v * (tau - ta), v, 0.0)
-        } else {
-            let r = d - tau;
-            (1.0 - 0.5 * a * r * r, a * r, -a)
+        let (a, wi, wp, wo) = (self.accel, self.w_in, self.w_peak, self.w_out);
+        let mut s = tau;
+        if s < self.ramp_in {
+            let j = wi / self.ramp_in;
+            return (0.5 * j * s * s, j * s, j);
         }
+        s -= self.ramp_in;
+        let mut u = 0.5 * wi * self.ramp_in;
+        if s < self.t_up {
+            return (u + wi * s + 0.5 * a * s * s, wi + a * s, a);
+        }
+        s -= self.t_up;
+        u += 0.5 * (wi + wp) * self.t_up;
+        if s < self.t_cruise {
+            return (u + wp * s, wp, 0.0);
+        }
+        s -= self.t_cruise;
+        u += wp * self.t_cruise;
+        if s < self.t_down {
+            return (u + wp * s - 0.5 * a * s * s, wp - a * s, -a);
+        }
+        s -= self.t_down;
+        u += 0.5 * (wp + wo) * self.t_down;
+        let j = if self.ramp_out > 0.0 {
+            wo / self.ramp_out
+        } else {
+            0.0
+        };
+        ((u + wo * s - 0.5 * j * s * s).min(1.0), wo - j * s, -j)
     }
 }
 
@@ -167,11 +229,11 @@ struct Segment {
     blend_allowed: bool,
 }
 
-/// Share of the acceleration limits each move's tangential acceleration may
-/// use: two blended moves add theirs in the overlap; the rest is kept for the
-/// curvature term of the legs.
-const ACCEL_SHARE_BLENDED: f64 = 0.45;
-const ACCEL_SHARE_STOPPED: f64 = 0.75;
+/// Share of the acceleration limits a move's tangential acceleration, or a
+/// blend's change of velocity, may use (at any time one of them acts: a
+/// move's own acceleration never overlaps a blend); the rest is kept for
+/// the curvature term of the legs.
+const ACCEL_SHARE: f64 = 0.75;
 const CURVATURE_SHARE: f64 = 0.1;
 const SPEED_MARGIN: f64 = 0.98;
 const POINTS: usize = 17;
@@ -239,34 +301,6 @@ fn move_limits<K: KinematicModel + ?Sized>(
 
 fn weighted(v: &Vector3<f64>, tool: f64) -> Vector3<f64> {
     Vector3::new(v.x, v.y * tool, v.z * tool)
-}
-
-fn distance_to_segment(p: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
-    let ab = b - a;
-    let n = ab.norm_squared();
-    let s = if n > 0.0 {
-        ((p - a).dot(&ab) / n).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p - (a + ab * s)).norm()
-}
-
-/// Largest deviation from the corner of two moves blended over `tau`.
-fn blend_deviation(a: &Segment, b: &Segment, tau: f64, tool: f64) -> f64 {
-    let corner = weighted(&a.mv.end.to_vector(), tool);
-    let (wa, wb) = (weighted(&a.dq, tool), weighted(&b.dq, tool));
-    let (p0, p2) = (corner - wa, corner + wb);
-    let mut worst: f64 = 0.0;
-    for k in 0..=32 {
-        let s = tau * k as f64 / 32.0;
-        let (ua, _, _) = a.profile.at(a.profile.duration - tau + s);
-        let (ub, _, _) = b.profile.at(s);
-        let p = corner - wa * (1.0 - ua) + wb * ub;
-        let d = distance_to_segment(&p, &p0, &corner).min(distance_to_segment(&p, &corner, &p2));
-        worst = worst.max(d);
-    }
-    worst
 }
 
 fn fail(mv: &GcodeMove, kind: GcodeErrorKind) -> GcodeError {
@@ -347,6 +381,8 @@ impl PlannedTrajectory {
         Err(fail(&moves[0], GcodeErrorKind::Unplannable))
     }
 
+    /// The look-ahead: each junction's path speed (at the tool point's
+    /// metric) and blend time, then each move's profile between them.
     fn lay_out<K: KinematicModel + ?Sized>(
         segments: &mut [Segment],
         slow: &[f64],
@@ -355,61 +391,128 @@ impl PlannedTrajectory {
         options: &PlanOptions,
     ) -> Result<(), GcodeError> {
         let n = segments.len();
+        let tool = options.tool_length;
+        // Per move: its length at the tool point, its path speed and
+        // acceleration limits (the limits' rate and acceleration of u times
+        // the length); 0 for dwells and moves that go nowhere.
+        let mut length = vec![0.0_f64; n];
+        let mut v_max = vec![0.0_f64; n];
+        let mut a_max = vec![0.0_f64; n];
         for k in 0..n {
-            let blended = segments[k].blend_allowed || (k > 0 && segments[k - 1].blend_allowed);
-            let share = if blended {
-                ACCEL_SHARE_BLENDED
-            } else {
-                ACCEL_SHARE_STOPPED
-            };
             let s = &mut segments[k];
-            if let MoveKind::Dwell { seconds } = s.mv.kind {
-                s.profile = Profile::dwell(seconds);
+            if matches!(s.mv.kind, MoveKind::Dwell { .. }) || s.dq.iter().all(|x| *x == 0.0) {
                 continue;
             }
-            if s.dq.iter().all(|x| *x == 0.0) {
-                s.profile = Profile::dwell(0.0);
-                continue;
-            }
-            let (rate, accel) = move_limits(model, machine, &s.mv, &s.dq, share)
+            let (rate, accel) = move_limits(model, machine, &s.mv, &s.dq, ACCEL_SHARE)
                 .map_err(|e| fail(&s.mv, GcodeErrorKind::Limit(e)))?;
             if !(rate.is_finite() && accel.is_finite() && rate > 0.0 && accel > 0.0) {
                 return Err(fail(&s.mv, GcodeErrorKind::Unplannable));
             }
             s.rate = rate * slow[k];
             s.accel = accel * slow[k] * slow[k];
-            s.profile = Profile::new(s.rate, s.accel);
+            // A move of the tilts alone with no tool length still needs a
+            // path length: its u runs at the tilt metric of 1 m.
+            let l = weighted(&s.dq, tool).norm();
+            length[k] = if l > 0.0 {
+                l
+            } else {
+                weighted(&s.dq, 1.0).norm()
+            };
+            v_max[k] = s.rate * length[k];
+            a_max[k] = s.accel * length[k];
+        }
+        // Junction k joins move k - 1 to move k (0 and n: the program's
+        // ends). `c[k]`: the blend time per unit junction speed, the least
+        // that keeps the change of velocity within the acceleration limits
+        // of every pose coordinate and, through the exact Jacobian at the
+        // corner, of every leg.
+        let (_, amax) = limit_of(&machine.motion);
+        let lim = &machine.motion;
+        let mut v = vec![0.0_f64; n + 1];
+        let mut c = vec![0.0_f64; n + 1];
+        for k in 1..n {
+            let (a, b) = (&segments[k - 1], &segments[k]);
+            if !a.blend_allowed || length[k - 1] == 0.0 || length[k] == 0.0 {
+                continue;
+            }
+            let e = b.dq / length[k] - a.dq / length[k - 1];
+            let j = model
+                .jacobian(machine, &a.mv.end)
+                .map_err(|err| fail(&a.mv, GcodeErrorKind::Limit(err)))?;
+            let le = j * e;
+            let mut ck: f64 = 0.0;
+            for i in 0..3 {
+                ck = ck.max(e[i].abs() / (ACCEL_SHARE * amax[i]));
+                ck = ck.max(le[i].abs() / (ACCEL_SHARE * lim.leg_acceleration));
+            }
+            let mut vj = v_max[k - 1].min(v_max[k]);
+            if ck > 0.0 {
+                // The blend is a parabola: over time τ at speed v it leaves
+                // the corner by at most τ·|W e|·v / 8 (W: the tool point's
+                // metric), so the tolerance P bounds v² c |W e| / 8; and each
+                // ramp, v² c / 2 of path, takes at most a quarter of its move.
+                let tol = match a.mv.path {
+                    PathMode::Blend(p) => p,
+                    PathMode::ExactStop => 0.0,
+                };
+                let we = weighted(&e, tool).norm();
+                if we > 0.0 && tol.is_finite() {
+                    vj = vj.min(libm::sqrt(8.0 * tol / (we * ck)));
+                }
+                vj = vj.min(libm::sqrt(0.5 * length[k - 1].min(length[k]) / ck));
+            }
+            v[k] = vj;
+            c[k] = ck;
+        }
+        // Backward then forward: a move of path length L and acceleration a
+        // must reach its exit speed from its entry speed in what its two
+        // ramps leave (v_in² c_in / 2 and v_out² c_out / 2 of path), which is
+        // closed form in the unknown end: v² (1 + a c) ≤ v_other² + 2 a (L − r_other).
+        for k in (0..n).rev() {
+            if length[k] == 0.0 {
+                v[k] = 0.0;
+                v[k + 1] = 0.0;
+                continue;
+            }
+            let r_out = 0.5 * v[k + 1] * v[k + 1] * c[k + 1];
+            let reach = (v[k + 1] * v[k + 1] + 2.0 * a_max[k] * (length[k] - r_out)).max(0.0)
+                / (1.0 + a_max[k] * c[k]);
+            v[k] = v[k].min(libm::sqrt(reach));
+        }
+        for k in 0..n {
+            if length[k] == 0.0 {
+                continue;
+            }
+            let r_in = 0.5 * v[k] * v[k] * c[k];
+            let reach = (v[k] * v[k] + 2.0 * a_max[k] * (length[k] - r_in)).max(0.0)
+                / (1.0 + a_max[k] * c[k + 1]);
+            v[k + 1] = v[k + 1].min(libm::sqrt(reach));
         }
         let mut t = 0.0;
         for k in 0..n {
-            segments[k].start = t;
-            let mut tau = 0.0;
-            if k + 1 < n && segments[k].blend_allowed {
-                let (a, b) = (&segments[k], &segments[k + 1]);
-                let longest = a.profile.t_acc.min(b.profile.t_acc);
-                let tol = match a.mv.path {
-                    PathMode::Blend(tol) => tol,
-                    PathMode::ExactStop => 0.0,
-                };
-                if longest > 0.0 && a.profile.rate > 0.0 && b.profile.rate > 0.0 {
-                    if blend_deviation(a, b, longest, options.tool_length) <= tol {
-                        tau = longest;
-                    } else {
-                        let (mut lo, mut hi) = (0.0, longest);
-                        for _ in 0..40 {
-                            let mid = 0.5 * (lo + hi);
-                            if blend_deviation(a, b, mid, options.tool_length) <= tol {
-                                lo = mid;
-                            } else {
-                                hi = mid;
-                            }
-                        }
-                        tau = lo;
-                    }
-                }
-            }
-            segments[k].blend = tau;
-            t += segments[k].profile.duration - tau;
+            let s = &mut segments[k];
+            s.start = t;
+            s.profile = if let MoveKind::Dwell { seconds } = s.mv.kind {
+                Profile::dwell(seconds)
+            } else if length[k] == 0.0 {
+                Profile::dwell(0.0)
+            } else {
+                let l = length[k];
+                Profile::new(
+                    v[k] * c[k],
+                    v[k] / l,
+                    v[k + 1] / l,
+                    v[k + 1] * c[k + 1],
+                    s.rate,
+                    s.accel,
+                )
+            };
+            s.blend = if length[k] == 0.0 {
+                0.0
+            } else {
+                s.profile.ramp_out
+            };
+            t += s.profile.duration - s.blend;
         }
         Ok(())
     }
@@ -539,7 +642,7 @@ impl PlannedTrajectory {
                 source: s.mv,
                 start_time: s.start,
                 duration: s.profile.duration,
-                peak_rate: s.profile.rate,
+                peak_rate: s.profile.w_peak,
                 blend: s.blend,
             })
             .collect();
