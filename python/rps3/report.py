@@ -236,6 +236,62 @@ class _Study:
                        + ". It costs a path search per cycle (~20 µs).\n")
         self.tables["ablation"] = entry
 
+    def planner(self, fast: float = 50.0) -> None:
+        """The planner on short G93 blocks: the programmed time against the
+        planned one, and, with the feed beyond the limits, the planned time
+        against the time-optimal bound; the limits measured from the samples."""
+        import re
+
+        from . import plots
+        from .planning import sampled_limits, toppra_time
+        from .trajectory import Trajectory
+
+        self.progress("Planner: trajectory 2 as short G93 blocks")
+        ref = trajectory("trajectory2")
+        exact = Machine.thesis(model="exact")
+        self.md.append("\n## The planner — trajectory 2 as short G-code blocks\n")
+        self.md.append(
+            f"`rps3 gcode trajectory2` writes trajectory 2 ({ref.duration:g} s) as G93 inverse-time blocks with "
+            "`G64 P0.01`, planned back from its start (the G1 chain alone) with the thesis machine's limits; "
+            f"the last row runs every block at {fast:g}× its feed, beyond what the limits allow, so the limits "
+            "alone set the time. TOPP-RA is the time-optimal time along the planned path under the same speed and "
+            "acceleration limits of the pose coordinates and the legs (`rps3.planning.toppra_time`, its grid "
+            "doubled until the time moves under 0.1 %). The shares are the worst |value| / limit over the 1 ms "
+            "samples, from their differences alone (legs through the exact inverse kinematics; `rps3 plan` "
+            "measures any program so). Figure: `figures/planner_limits.png` (the fast program).\n")
+        self.md.append("| block (s) | feed | blocks | planned (s) | programmed (s) | TOPP-RA (s) | pose accel | "
+                       "leg accel | leg jerk |")
+        self.md.append("|---|---|---|---|---|---|---|---|---|")
+        rows: Dict[str, Any] = {}
+        for step, scale in ((0.1, 1.0), (0.05, 1.0), (0.01, 1.0), (0.05, fast)):
+            text = ref.to_gcode(step=step)
+            if scale != 1.0:
+                text = re.sub(r"F([0-9.]+)", lambda m: f"F{float(m.group(1)) * scale:.6f}", text)
+            planned = Trajectory.from_gcode(text, start=tuple(ref.sample(0.0).q), name=f"trajectory2 {step} s")
+            measured = sampled_limits(planned, exact)
+            optimal = toppra_time(planned, exact) if scale != 1.0 else None
+            w = measured["ratio"]
+            key = f"{step:g}" if scale == 1.0 else f"{step:g}x{scale:g}"
+            rows[key] = {"blocks": text.count("G1 "), "planned": planned.duration, "programmed": ref.duration / scale,
+                         "toppra": optimal, **w}
+            self.md.append(f"| {step:g} | {scale:g}× | {text.count('G1 ')} | {planned.duration:.3f} | "
+                           f"{ref.duration / scale:.3f} | {'—' if optimal is None else f'{optimal:.3f}'} | "
+                           f"{w['pose_acceleration']:.2f} | {w['legs_acceleration']:.2f} | {w['legs_jerk']:.1f} |")
+            if optimal is not None:
+                fig = os.path.join(self.out, "figures", "planner_limits.png")
+                plots.plot_plan_limits(measured, fig)
+                self.files.append(fig)
+        over = [100 * (r["planned"] / r["programmed"] - 1) for k, r in rows.items() if "x" not in k]
+        fast_row = rows[f"0.05x{fast:g}"]
+        self.md.append(f"\nAt the programmed feed the chain takes {min(over):.2f}–{max(over):.2f} % more than "
+                       "programmed — starting from and stopping at rest — whatever the blocks' length: the "
+                       "look-ahead carries the feed across the junctions. Limit-bound, it takes "
+                       f"{fast_row['planned'] / fast_row['toppra']:.3f}× TOPP-RA's time (each move and blend uses "
+                       "75 % of the acceleration limits, keeping the rest for the legs' curvature term). Speeds and "
+                       "accelerations stay within their limits on every sample; jerk is not limited (the legs' "
+                       "column: many times the machine file's `leg_jerk`).\n")
+        self.tables["planner"] = rows
+
     def gcode(self) -> None:
         """A small engraving-like program in A/B with Z moves, planned under
         the machine's limits and run through CCPM."""
@@ -968,6 +1024,7 @@ def run_report(out: str, progress: Callable[[str], None] = print, mcap: bool = T
     s.chapter4()
     s.hybrid()
     s.gcode()
+    s.planner()
     s.margins()
     s.tuning()
     s.robustness()

@@ -65,6 +65,16 @@ def test_report_writes_every_promised_file(tmp_path):
     med = lambda k: sorted(cal[k])[len(cal[k]) // 2]  # noqa: E731
     assert f"| calibrated, planned poses | {med('planned_rms') * 1e6:.2f}" in text
     assert med("planned_rms") < med("nominal_rms") / 10 and max(cal["planned_failed"]) == 0.0
+    # The planner: short blocks at the programmed feed take the programmed
+    # time within 1 %; limit-bound, no faster than the time-optimal bound.
+    plan = data["planner"]
+    assert "planner_limits.png" in figures
+    for key in ("0.1", "0.05", "0.01"):
+        assert plan[key]["programmed"] <= plan[key]["planned"] <= 1.01 * plan[key]["programmed"]
+        assert max(plan[key]["pose_acceleration"], plan[key]["legs_acceleration"]) <= 1.0 + 1e-6
+    fast = plan["0.05x50"]
+    assert fast["planned"] >= fast["toppra"] > fast["programmed"]
+    assert f"| 0.05 | 50× | 140 | {fast['planned']:.3f} |" in text
     # In the loop: the table's cells are the closed-loop study's, and the
     # calibrated controller cuts the built machine's contour near its own model's.
     loop = data["calibration_closed_loop"]
