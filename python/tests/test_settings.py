@@ -57,7 +57,7 @@ def test_settings_are_parsed_once_and_kept_typed():
     # simulate's arguments are settings too, by the same names.
     import inspect
 
-    args = set(inspect.signature(rps3.simulate).parameters) - {"options", "machine", "trajectory"}
+    args = set(inspect.signature(rps3.simulate).parameters) - {"options", "machine", "true_machine", "trajectory"}
     assert args <= set(Scenario.names())
     r = s.replace(seed=5, quantization=None)
     assert r.settings()["seed"] == 5 and "quantization" not in r.settings()
