@@ -201,7 +201,8 @@ class Machine(_rps3.Machine):
             "file's [velocity_drive] group, or None; what plant='velocity' and LinuxCNC's velocity wiring run.")
     motion = property(lambda self: dict(self._p("motion")),
                       doc="Motion limits (dict): leg_speed (m/s), leg_acceleration (m/s²), leg_jerk (m/s³), "
-                          "z_speed, z_acceleration (m/s, m/s²), tilt_speed, tilt_acceleration (rad/s, rad/s²).")
+                          "z_speed, z_acceleration, z_jerk (m/s, m/s², m/s³), tilt_speed, tilt_acceleration, tilt_jerk "
+                          "(rad/s, rad/s², rad/s³).")
 
     # -- kinematics ------------------------------------------------------------
     def inverse_kinematics(self, q: Any, check: bool = True) -> np.ndarray:

@@ -43,7 +43,7 @@ def _pose_limits(machine: Machine) -> Dict[str, Optional[np.ndarray]]:
     return {
         "speed": np.array([mo["z_speed"], mo["tilt_speed"], mo["tilt_speed"]]),
         "acceleration": np.array([mo["z_acceleration"], mo["tilt_acceleration"], mo["tilt_acceleration"]]),
-        "jerk": None,
+        "jerk": np.array([mo["z_jerk"], mo["tilt_jerk"], mo["tilt_jerk"]]),
     }
 
 

@@ -179,6 +179,8 @@ impl Machine {
         positive(mo.z_acceleration, MAX_ACCELERATION, "z acceleration")?;
         positive(mo.tilt_acceleration, MAX_ACCELERATION, "tilt acceleration")?;
         positive(mo.leg_jerk, MAX_ACCELERATION * 1e3, "leg jerk")?;
+        positive(mo.z_jerk, MAX_ACCELERATION * 1e3, "z jerk")?;
+        positive(mo.tilt_jerk, MAX_ACCELERATION * 1e3, "tilt jerk")?;
         Ok(())
     }
 }

@@ -131,11 +131,15 @@ pub const SCREW_LEAD: f64 = 0.637e-3;
 ///
 /// The leg speed limit is the motor's rated speed through the ball screw,
 /// `MOTOR_RATED_SPEED · SCREW_LEAD` ≈ 0.200 m/s. Acceleration and jerk are
-/// this project's choice: 0.5 m/s² and 10 m/s³ per leg, 0.05 m/s and
-/// 1.5 rad/s in pose space — every thesis trajectory with a smooth velocity
-/// stays inside them (the sharp corner's velocity step is, by its definition,
-/// outside any finite acceleration limit; tested in rps3-sim's
-/// `tests/machine_file.rs`).
+/// this project's choice: 0.5 m/s² and 10 m/s³ per leg, 0.05 m/s, 0.5 m/s²
+/// and 10 m/s³ in z, 1.5 rad/s, 5 rad/s² and 100 rad/s³ in α and β — every
+/// thesis trajectory with a smooth velocity stays inside them (the sharp
+/// corner's velocity step is, by its definition, outside any finite
+/// acceleration limit; tested in rps3-sim's `tests/machine_file.rs`). The
+/// pose jerks give every acceleration the legs' own rise time, `a / j` =
+/// 50 ms, so that a pose-bound move and a leg-bound one ramp alike. The
+/// G-code planner holds the speeds and accelerations on every sample; the
+/// jerks it does not limit yet (`rps3 plan` measures them).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MotionLimits {
     /// Largest leg speed, m/s.
@@ -152,6 +156,10 @@ pub struct MotionLimits {
     pub z_acceleration: f64,
     /// Largest α, β acceleration, rad/s².
     pub tilt_acceleration: f64,
+    /// Largest z jerk, m/s³.
+    pub z_jerk: f64,
+    /// Largest α, β jerk, rad/s³.
+    pub tilt_jerk: f64,
 }
 
 impl MotionLimits {
@@ -165,6 +173,8 @@ impl MotionLimits {
             tilt_speed: 1.5,
             z_acceleration: 0.5,
             tilt_acceleration: 5.0,
+            z_jerk: 10.0,
+            tilt_jerk: 100.0,
         }
     }
 
@@ -178,6 +188,8 @@ impl MotionLimits {
             self.tilt_speed,
             self.z_acceleration,
             self.tilt_acceleration,
+            self.z_jerk,
+            self.tilt_jerk,
         ]
         .iter()
         .all(|x| x.is_finite() && *x > 0.0)

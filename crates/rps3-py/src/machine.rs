@@ -285,6 +285,8 @@ impl PyMachine {
             ("z_acceleration", mo.z_acceleration),
             ("tilt_speed", mo.tilt_speed),
             ("tilt_acceleration", mo.tilt_acceleration),
+            ("z_jerk", mo.z_jerk),
+            ("tilt_jerk", mo.tilt_jerk),
         ] {
             motion.set_item(k, v)?;
         }

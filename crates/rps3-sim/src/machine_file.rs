@@ -148,11 +148,13 @@ pub fn to_toml(description: &MachineDescription) -> String {
          leg_speed = {}\n\
          leg_acceleration = {}\n\
          leg_jerk = {}\n\
-         # Pose-rate limits: z, m/s and m/s^2; alpha and beta, rad/s and rad/s^2.\n\
+         # Pose-rate limits: z, m/s, m/s^2 and m/s^3; alpha and beta, rad/s, rad/s^2 and rad/s^3.\n\
          z_speed = {}\n\
          z_acceleration = {}\n\
+         z_jerk = {}\n\
          tilt_speed = {}\n\
-         tilt_acceleration = {}\n",
+         tilt_acceleration = {}\n\
+         tilt_jerk = {}\n",
         joints(&m.base_joint),
         joints(&m.platform_joint),
         range(&l.stroke),
@@ -173,8 +175,10 @@ pub fn to_toml(description: &MachineDescription) -> String {
         num(mo.leg_jerk),
         num(mo.z_speed),
         num(mo.z_acceleration),
+        num(mo.z_jerk),
         num(mo.tilt_speed),
         num(mo.tilt_acceleration),
+        num(mo.tilt_jerk),
     );
     // The calibration group only where the machine is not its design (axes
     // tangent to the base circle, no offsets): a drawing's file stays as it was.
@@ -421,6 +425,8 @@ pub fn from_toml(text: &str) -> Result<MachineDescription, MachineFileError> {
         z_acceleration: mo.positive("z_acceleration")?,
         tilt_speed: mo.positive("tilt_speed")?,
         tilt_acceleration: mo.positive("tilt_acceleration")?,
+        z_jerk: mo.positive("z_jerk")?,
+        tilt_jerk: mo.positive("tilt_jerk")?,
     };
     mo.finish()?;
     let (revolute_axis, leg_offset) = match doc.get("calibration") {

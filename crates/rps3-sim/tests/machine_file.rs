@@ -162,6 +162,15 @@ fn thesis_trajectories_respect_the_motion_limits() {
             );
             assert!(s.qdd[0].abs() < lim.z_acceleration);
             assert!(s.qdd[1].abs().max(s.qdd[2].abs()) < lim.tilt_acceleration);
+            let (before, after) = (t.sample((k - 1) as f64 * h), t.sample((k + 1) as f64 * h));
+            let jerk = (after.qdd - before.qdd) / (2.0 * h);
+            assert!(
+                jerk[0].abs() < lim.z_jerk,
+                "{} z jerk {}",
+                t.name(),
+                jerk[0]
+            );
+            assert!(jerk[1].abs().max(jerk[2].abs()) < lim.tilt_jerk);
         }
     }
 }
