@@ -776,6 +776,16 @@ class _Study:
                                "zero_tilt": [float(zmin[30, 30]), float(zmax[30, 30])],
                                "trajectory3_violation": None if v is None else v.message}
 
+    def _over_draws(self, study: Dict[str, np.ndarray], plot: Callable[..., Any],
+                    name: str) -> Tuple[Dict[str, float], Dict[str, float]]:
+        """A study over drawn machines: its figure (``figures/name``), and
+        the median and the worst draw of each of its arrays."""
+        fig = os.path.join(self.out, "figures", name)
+        plot(study, fig)
+        self.files.append(fig)
+        return ({k: float(np.median(v)) for k, v in study.items()},
+                {k: float(np.max(v)) for k, v in study.items()})
+
     def calibration(self, draws: int = 10) -> None:
         """Kinematic calibration in simulation: before and after, planned
         against random poses, the exact model against the thesis's."""
@@ -783,11 +793,7 @@ class _Study:
 
         self.progress(f"Calibration: {draws} drawn machines")
         r = calibration.validation_study(draws=draws, seed=0)
-        fig = os.path.join(self.out, "figures", "calibration.png")
-        plots.plot_calibration_study(r, fig)
-        self.files.append(fig)
-        med = {k: float(np.median(v)) for k, v in r.items()}
-        worst = {k: float(np.max(v)) for k, v in r.items()}
+        med, worst = self._over_draws(r, plots.plot_calibration_study, "calibration.png")
         self.md.append("\n## Kinematic calibration — a built machine's geometry from measurements\n")
         self.md.append(
             f"{draws} built machines drawn from the drawing (joint coordinates within ±0.5 mm, revolute axes "
@@ -823,11 +829,7 @@ class _Study:
 
         self.progress(f"Calibration in the loop: {draws} drawn machines")
         r = calibration.closed_loop_study(draws=draws, seed=1)
-        fig = os.path.join(self.out, "figures", "calibration_closed_loop.png")
-        plots.plot_closed_loop_study(r, fig)
-        self.files.append(fig)
-        med = {k: float(np.median(v)) for k, v in r.items()}
-        worst = {k: float(np.max(v)) for k, v in r.items()}
+        med, worst = self._over_draws(r, plots.plot_closed_loop_study, "calibration_closed_loop.png")
         self.md.append("\n### The contour the built machine cuts\n")
         self.md.append(
             f"{draws} more built machines drawn as above, calibrated from a 6-D probe's poses (30 planned poses, "

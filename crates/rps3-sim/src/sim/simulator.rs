@@ -306,16 +306,7 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
             // readings it commanded for the start, through the built
             // machine's own offsets and geometry.
             let true_lengths = self.true_machine.length_of_reading(&readings);
-            let opts = ForwardOptions {
-                check_stroke: false,
-                ..ForwardOptions::default()
-            };
-            let truth: &dyn KinematicModel = match &self.truth {
-                Some(t) => t,
-                None => &self.model,
-            };
-            let solved = truth.forward(self.true_machine, &true_lengths, &start, &opts)?;
-            (true_lengths, solved.pose)
+            (true_lengths, self.true_pose(&true_lengths, &start)?)
         };
         self.plant
             .reset(self.true_machine, &true_start, &true_lengths);
@@ -342,6 +333,22 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
     pub fn set_true_machine(&mut self, true_machine: &'m Machine) -> Result<()> {
         self.true_machine = true_machine;
         self.reset()
+    }
+
+    /// The built machine's pose at its true leg lengths `lengths`, solved
+    /// by the truth model (default: the simulator's) from `guess`.
+    fn true_pose(&self, lengths: &LegLengths, guess: &Pose) -> Result<Pose> {
+        let opts = ForwardOptions {
+            check_stroke: false,
+            ..ForwardOptions::default()
+        };
+        let truth: &dyn KinematicModel = match &self.truth {
+            Some(t) => t,
+            None => &self.model,
+        };
+        Ok(truth
+            .forward(self.true_machine, lengths, guess, &opts)?
+            .pose)
     }
 
     /// The model that turns the plant's true lengths into the true pose
@@ -442,14 +449,6 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
         if self.options.path_metrics {
             // The independent measure: the plant's true lengths through the
             // truth model, warm-started; a failed solve keeps the last pose.
-            let opts = ForwardOptions {
-                check_stroke: false,
-                ..ForwardOptions::default()
-            };
-            let truth: &dyn KinematicModel = match &self.truth {
-                Some(t) => t,
-                None => &self.model,
-            };
             // Started from the last two poses' extrapolation (one Newton
             // step fewer at a servo rate), else from the last pose.
             let guess = match self.pose_true_before {
@@ -458,18 +457,16 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
                 }
                 None => self.pose_true,
             };
-            let solved = truth
-                .forward(self.true_machine, &lengths_true, &guess, &opts)
-                .or_else(|e| match self.pose_true_before {
-                    // Retry from the last pose only if that is not where it started.
-                    Some(_) => {
-                        truth.forward(self.true_machine, &lengths_true, &self.pose_true, &opts)
-                    }
-                    None => Err(e),
-                });
-            if let Ok(s) = solved {
+            let solved =
+                self.true_pose(&lengths_true, &guess)
+                    .or_else(|e| match self.pose_true_before {
+                        // Retry from the last pose only if that is not where it started.
+                        Some(_) => self.true_pose(&lengths_true, &self.pose_true),
+                        None => Err(e),
+                    });
+            if let Ok(pose) = solved {
                 self.pose_true_before = Some(self.pose_true);
-                self.pose_true = s.pose;
+                self.pose_true = pose;
                 pose_true_valid = true;
             } else {
                 self.pose_true_before = None;
