@@ -287,9 +287,9 @@ class _Study:
                        "programmed — starting from and stopping at rest — whatever the blocks' length: the "
                        "look-ahead carries the feed across the junctions. Limit-bound, it takes "
                        f"{fast_row['planned'] / fast_row['toppra']:.3f}× TOPP-RA's time (each move and blend uses "
-                       "75 % of the acceleration limits, keeping the rest for the legs' curvature term). Speeds and "
-                       "accelerations stay within their limits on every sample; jerk is not limited (the legs' "
-                       "column: many times the machine file's `leg_jerk`).\n")
+                       "75 % of the legs' acceleration limit, keeping the rest for their curvature term, and the "
+                       "pose limits whole). Speeds and accelerations stay within their limits on every sample; "
+                       "jerk is not limited (the legs' column: many times the machine file's `leg_jerk`).\n")
         self.tables["planner"] = rows
 
     def gcode(self) -> None:

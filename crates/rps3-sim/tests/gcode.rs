@@ -339,9 +339,10 @@ fn a_thesis_trajectory_written_and_planned_back_follows_the_original() {
 
 #[test]
 fn a_chain_of_collinear_blocks_is_one_move() {
-    // 200 blocks of 0.1 mm in Z at 600 mm/min: with look-ahead the chain is
-    // one trapezoid at the programmed feed, T = L/v + v/a with a the planner's
-    // share of the z acceleration, whatever the blocks' length.
+    // Blocks of 0.1 mm in Z at 600 mm/min: with look-ahead the chain runs at
+    // the programmed feed between its ends (200 more blocks take their 2 s
+    // more, to the little the legs' limits differ at the farther end) and no slower than the one 20 mm move it makes (each
+    // block's own limits are at least that move's).
     let m = Machine::thesis();
     let mut text = std::string::String::from("G21 G91 G64\nG1 Z0.1 F600\n");
     for _ in 1..200 {
@@ -349,15 +350,19 @@ fn a_chain_of_collinear_blocks_is_one_move() {
     }
     let opts = PlanOptions::default();
     let p = PlannedTrajectory::from_gcode(&text, &m, &ThesisModel, &opts).unwrap();
-    // G64 without P or Q merges nothing: 200 moves, one profile.
+    // G64 without P or Q merges nothing.
     assert_eq!(p.moves().len(), 200);
-    let (l, v) = (0.02, 0.01);
-    let a = 0.75 * m.motion.z_acceleration;
+    let longer = std::format!("{text}{}", "G1 Z0.1\n".repeat(200));
+    let q = PlannedTrajectory::from_gcode(&longer, &m, &ThesisModel, &opts).unwrap();
     assert!(
-        (p.duration() - (l / v + v / a)).abs() < 1e-9,
-        "{}",
+        (q.duration() - p.duration() - 2.0).abs() < 1e-4,
+        "{} {}",
+        q.duration(),
         p.duration()
     );
+    let one =
+        PlannedTrajectory::from_gcode("G21 G91\nG1 Z20 F600\n", &m, &ThesisModel, &opts).unwrap();
+    assert!(p.duration() <= one.duration() + 1e-9 && p.duration() > 2.0);
     // The same chain under G61 stops at every block: slower by far.
     let stopped =
         PlannedTrajectory::from_gcode(&text.replace("G64", "G61"), &m, &ThesisModel, &opts)

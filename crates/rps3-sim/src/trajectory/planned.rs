@@ -9,8 +9,8 @@
 //! the smallest of the programmed feed (`1/T_nominal`), each pose
 //! coordinate's speed limit and each leg's through the exact Jacobian
 //! (`|J(q(u))·Δq|·u̇ ≤ v_leg` on 17 points of the move); its acceleration the
-//! smallest of a share of the pose and leg acceleration limits, the rest
-//! kept for the curvature term `l''(u)·u̇²`. Rapids (`G0`) go as fast as
+//! smallest of the pose acceleration limits and a share of the legs', the
+//! rest kept for their curvature term `l''(u)·u̇²`. Rapids (`G0`) go as fast as
 //! these limits allow.
 //!
 //! **Look-ahead.** Under `G64` consecutive moves meet at a junction speed
@@ -229,10 +229,11 @@ struct Segment {
     blend_allowed: bool,
 }
 
-/// Share of the acceleration limits a move's tangential acceleration, or a
-/// blend's change of velocity, may use (at any time one of them acts: a
-/// move's own acceleration never overlaps a blend); the rest is kept for
-/// the curvature term of the legs.
+/// Share of the legs' acceleration limit a move's tangential acceleration,
+/// or a blend's change of velocity, may use (at any time one of them acts:
+/// a move's own acceleration never overlaps a blend); the rest is kept for
+/// the curvature term `l''(u)·u̇²`. The pose coordinates are linear in `u`
+/// on a move and in a blend, so their limits are used whole.
 const ACCEL_SHARE: f64 = 0.75;
 const CURVATURE_SHARE: f64 = 0.1;
 const SPEED_MARGIN: f64 = 0.98;
@@ -268,7 +269,7 @@ fn move_limits<K: KinematicModel + ?Sized>(
         let d = dq[i].abs();
         if d > 0.0 {
             rate = rate.min(SPEED_MARGIN * vmax[i] / d);
-            accel = accel.min(share * amax[i] / d);
+            accel = accel.min(amax[i] / d);
         }
     }
     let start = mv.start.to_vector();
@@ -442,7 +443,7 @@ impl PlannedTrajectory {
             let le = j * e;
             let mut ck: f64 = 0.0;
             for i in 0..3 {
-                ck = ck.max(e[i].abs() / (ACCEL_SHARE * amax[i]));
+                ck = ck.max(e[i].abs() / amax[i]);
                 ck = ck.max(le[i].abs() / (ACCEL_SHARE * lim.leg_acceleration));
             }
             let mut vj = v_max[k - 1].min(v_max[k]);
