@@ -299,6 +299,10 @@ pub fn line_column(src: &str, offset: usize) -> (u32, u32) {
 
 struct Interpreter<'s, F> {
     src: &'s str,
+    /// Where the last move was located (offset, its line, that line's
+    /// start): moves come in order, so each is found from the last one's
+    /// place, not from the program's start.
+    cursor: (usize, u32, usize),
     modal: Modal,
     block: BlockWords,
     chain: Option<Chain>,
@@ -307,6 +311,26 @@ struct Interpreter<'s, F> {
 }
 
 impl<F> Interpreter<'_, F> {
+    /// Line and column (1-based, in characters) of byte `offset`, as
+    /// [`line_column`] gives them, counted on from the last one located.
+    fn locate(&mut self, offset: usize) -> (u32, u32) {
+        let offset = offset.min(self.src.len());
+        if offset < self.cursor.0 || !self.src.is_char_boundary(offset) {
+            return line_column(self.src, offset);
+        }
+        let (from, mut line, mut start) = self.cursor;
+        let span = self.src.get(from..offset).unwrap_or("");
+        for (i, b) in span.bytes().enumerate() {
+            if b == b'\n' {
+                line += 1;
+                start = from + i + 1;
+            }
+        }
+        self.cursor = (offset, line, start);
+        let column = self.src.get(start..offset).map_or(0, |s| s.chars().count()) + 1;
+        (line, column as u32)
+    }
+
     fn fail_at(&mut self, offset: usize, kind: GcodeErrorKind) {
         if self.error.is_none() {
             let (line, column) = line_column(self.src, offset);
@@ -804,7 +828,7 @@ fn emit<F: FnMut(&GcodeMove) -> Result<(), GcodeErrorKind>>(
     mut mv: GcodeMove,
     offset: usize,
 ) -> Result<(), (usize, GcodeErrorKind)> {
-    let (line, column) = line_column(it.src, offset);
+    let (line, column) = it.locate(offset);
     mv.line = line;
     mv.column = column;
     it.modal.moves += 1;
@@ -850,6 +874,7 @@ pub fn interpret<F: FnMut(&GcodeMove) -> Result<(), GcodeErrorKind>>(
 ) -> Result<usize, GcodeError> {
     let mut it = Interpreter {
         src,
+        cursor: (0, 1, 0),
         modal: Modal {
             units: Units::Millimetre,
             incremental: false,

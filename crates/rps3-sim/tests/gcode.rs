@@ -369,3 +369,33 @@ fn a_chain_of_collinear_blocks_is_one_move() {
             .unwrap();
     assert!(stopped.duration() > 2.0 * p.duration());
 }
+
+#[test]
+fn every_move_of_a_long_program_names_its_own_line() {
+    // Moves are located from the last one's place (linear in the program);
+    // each still names its own line, after comments with multi-byte text.
+    let m = Machine::thesis();
+    let t2 = ThesisTrajectory::Trajectory2;
+    let text = to_gcode(&t2, &ThesisModel, &m, 0.01, 0.01, "trajectory2 (α, β)").unwrap();
+    let text = text.replacen("G93\n", "G93 (inverse time: α, β in °)\n", 1);
+    let expected: Vec<u32> = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| l.starts_with("G0 ") || l.starts_with("G1 "))
+        .map(|(i, _)| i as u32 + 1)
+        .collect();
+    let start = ProgramStart {
+        pose: t2.sample(0.0).q,
+        path: PathMode::ExactStop,
+    };
+    let mut lines = Vec::new();
+    interpret(&text, &start, |mv| {
+        lines.push((mv.line, mv.column));
+        Ok(())
+    })
+    .unwrap();
+    assert_eq!(lines.len(), expected.len());
+    for ((line, column), want) in lines.iter().zip(&expected) {
+        assert_eq!((*line, *column), (*want, 1));
+    }
+}
