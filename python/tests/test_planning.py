@@ -5,6 +5,8 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import rps3
 from rps3 import planning
@@ -67,3 +69,41 @@ def test_rps3_plan_measures_a_program_against_its_limits_and_the_bound(tmp_path,
     for name in ("limits.png", "summary.md"):
         assert (tmp_path / "plan" / name).stat().st_size > 0
     assert "TOPP-RA" in capsys.readouterr().out
+
+
+# Random programs: G1 moves in Z (mm), A and B (degrees) inside the
+# workspace, random feeds, G61 or G64 with a random P.
+_moves = st.lists(st.tuples(st.floats(262.0, 292.0), st.floats(-6.0, 6.0), st.floats(-6.0, 6.0),
+                            st.floats(300.0, 3000.0)), min_size=2, max_size=6)
+_mode = st.one_of(st.just(None), st.floats(0.002, 0.5))
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(moves=_moves, tolerance=_mode)
+def test_random_programs_keep_every_limit_the_tolerance_and_the_time_bound(moves, tolerance):
+    exact = rps3.Machine.thesis(model="exact")
+    mode = "G61" if tolerance is None else f"G64 P{tolerance:.4f}"
+    moves = [tuple(round(x, 4) for x in mv) for mv in moves]  # as the program prints them
+    lines = ["G21 G90 G94 " + mode] + [f"G1 Z{z:.4f} A{a:.4f} B{b:.4f} F{f:.4f}" for z, a, b, f in moves] + ["M2"]
+    try:
+        traj = rps3.Trajectory.from_gcode("\n".join(lines) + "\n", machine=exact)
+    except rps3.GcodeError as exc:
+        # Only a move outside the stroke (the legs' reach near the TOW's edge) may be refused.
+        assert "stroke" in str(exc) or "outside" in str(exc), str(exc)
+        return
+    # Speed and acceleration within the limits on every 1 ms sample,
+    # measured from the samples alone (pose and legs).
+    measured = planning.sampled_limits(traj, exact)
+    for key in ("pose_speed", "pose_acceleration", "legs_speed", "legs_acceleration"):
+        assert measured["ratio"][key] <= 1.0 + 1e-6, (key, measured["ratio"][key])
+    # The tool point 0.1 m below the platform stays within P of the
+    # programmed polyline (the planner's small-tilt metric, (z, d·α, d·β)).
+    w = np.array([1.0, 0.1, 0.1])
+    corners = np.array([[0.270, 0.0, 0.0]] + [[z * 1e-3, np.radians(a), np.radians(b)] for z, a, b, _ in moves])
+    from rps3.simulation import _distance_to_polyline
+
+    deviation = _distance_to_polyline(measured["q"] * w, corners * w)
+    allowed = 0.0 if tolerance is None else tolerance * 1e-3
+    assert deviation.max() <= allowed + 1e-9, (deviation.max(), allowed)
+    # No plan beats the time-optimal time along its own path.
+    assert traj.duration >= planning.toppra_time(traj, exact) * (1.0 - 2e-3)
