@@ -525,9 +525,10 @@ class _Study:
             "while as an added pulse rate the same gain would move 0.025 mm per point — too weak to halve the "
             "open-loop error as Table 4.6 shows. CCPM's precompensated leg reference `L_f` (3.22) enters through "
             "the position error `L_f − L` (3.23)–(3.24) only; step 2 sends the planned trajectory, not `L_f`. "
-            "Session 5's model also fed `L_f` to the card directly (scenario option `feed_precompensation=True`), "
-            "which gives the precompensation the full K_v = 25/s through the card's 0.1 s hold — an integrator "
-            "loop with K_v·0.1 s = 2.5 > π/2, which oscillates (its CCPM contour estimates were 4–5× the rig's).\n")
+            "Feeding `L_f` to the card directly as well (scenario option `feed_precompensation=True`, the first "
+            "structure below) gives the precompensation the full K_v = 25/s through the card's 0.1 s hold — an "
+            "integrator loop with K_v·0.1 s = 2.5 > π/2, which oscillates (its CCPM contour estimates are 4–5× "
+            "the rig's).\n")
         self.md.append(
             f"**The rig's CCPM row is predicted by the thesis's CCPM** (`{rig.RIG_CCPM}`: leg-space Euler sums, "
             "Jacobian (2.20), no normal projection): that is the algorithm that ran on the rig. This project's "
@@ -575,10 +576,10 @@ class _Study:
             self.md.append(f"| {label} | {r['within_1_5']:.0%} | {r['within_2']:.0%} | {_fmt(r['median_ratio'])} | "
                            f"{_fmt(r['worst_ratio'])} | {d[name]} of {d['pairs']} | {clear[name]} of {clear['pairs']} |")
         self.md.append("\n**Every structure scored so far**, in the order tried (`rps3.rig.STRUCTURES`; each scored "
-                       "again here). Session 5 scored the first two; this session chose the third on the grounds "
+                       "again here). The first two were scored first; the third was chosen on the grounds "
                        "above — the thesis's steps and the algorithm the rig ran — before its score was known, but "
                        "after seeing, while diagnosing the first, how `ccpm_thesis` ran under the 10 ms reading on "
-                       "three trajectories; its sibling (fourth) was scored in the same run. Five structures have "
+                       "three trajectories; its sibling (fourth) was scored with it. Five structures have "
                        "been scored against the same 54 cells: read the chosen one's margin (one cell over the 70 % "
                        "line) with that in mind.\n")
         # The fits below need scipy (a test dependency, `.[test]`): without it

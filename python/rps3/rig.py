@@ -17,8 +17,8 @@ an offset on the next commanded position (the gains are per mm of error:
 would move 0.025 mm per point, far too weak to halve the open-loop error as
 Table 4.6 shows). CCPM's precompensated leg reference ``L_f`` (3.22) enters
 through the position error ``L_f − L`` (3.23)–(3.24) only, not the card's
-feed (``feed_precompensation=False``; session 5's model fed it to the card
-as well).
+feed (``feed_precompensation=False``; the first structure of
+:data:`STRUCTURES` feeds it to the card as well).
 
 The rig's CCPM row is predicted by the thesis's CCPM as written
 (``ccpm_thesis``, :data:`RIG_CCPM`): that is the algorithm that ran on the
@@ -337,7 +337,7 @@ def predict(m: Optional[Machine] = None, ccpm_row: str = RIG_CCPM, feed_precompe
     (default: the identified one), beside the rig and the pure 0.1 s lag.
     The rig's CCPM row is predicted by ``ccpm_row`` ("ccpm_thesis": what ran
     on the rig; "ccpm": this project's); ``feed_precompensation``: CCPM's
-    precompensated target fed to the card too (session 5's model);
+    precompensated target fed to the card too (the first structure);
     ``closed_loop``: effects on the closed-loop runs only (PID, CCS, CCPM;
     the open-loop cells keep the identified model) — run options such as
     ``delay`` or ``noise_std``, and ``command_period`` (s, the card's; see
@@ -413,11 +413,11 @@ def predict(m: Optional[Machine] = None, ccpm_row: str = RIG_CCPM, feed_precompe
 
 #: Every structure scored against the held-out cells, in the order tried:
 #: (label, reading, the CCPM row's controller, CCPM's target fed to the card).
-#: Session 5 scored the first two; this session the rest, choosing the third
-#: before scoring it, on the grounds in the module docs.
+#: The first two were scored first; the third was chosen before it was
+#: scored, on the grounds in the module docs.
 STRUCTURES: Tuple[Tuple[str, str, str, bool], ...] = (
-    ("session 5: card, CCPM row by this project's ccpm, its target fed to the card", "card", "ccpm", True),
-    ("session 5, second: 10 ms corrections to the card, points every 0.1 s (as the plant now runs the point "
+    ("first: card, CCPM row by this project's ccpm, its target fed to the card", "card", "ccpm", True),
+    ("second: 10 ms corrections to the card, points every 0.1 s (as the plant now runs the point "
      "feed, one point period late at the legs, and fitted from three starts)", "points", "ccpm", True),
     ("chosen: card, thesis's steps (target not fed), CCPM row by ccpm_thesis", "card", "ccpm_thesis", False),
     ("the same with this project's ccpm in the CCPM row", "card", "ccpm", False),

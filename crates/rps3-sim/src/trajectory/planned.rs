@@ -256,7 +256,6 @@ fn move_limits<K: KinematicModel + ?Sized>(
     machine: &Machine,
     mv: &GcodeMove,
     dq: &Vector3<f64>,
-    share: f64,
 ) -> Result<(f64, f64), Error> {
     let lim = &machine.motion;
     let (vmax, amax) = limit_of(lim);
@@ -288,7 +287,7 @@ fn move_limits<K: KinematicModel + ?Sized>(
         for i in 0..3 {
             if l1[i].abs() > 0.0 {
                 rate = rate.min(SPEED_MARGIN * lim.leg_speed / l1[i].abs());
-                accel = accel.min(share * lim.leg_acceleration / l1[i].abs());
+                accel = accel.min(ACCEL_SHARE * lim.leg_acceleration / l1[i].abs());
             }
             if l2[i].abs() > 0.0 {
                 rate = rate.min(libm::sqrt(
@@ -404,7 +403,7 @@ impl PlannedTrajectory {
             if matches!(s.mv.kind, MoveKind::Dwell { .. }) || s.dq.iter().all(|x| *x == 0.0) {
                 continue;
             }
-            let (rate, accel) = move_limits(model, machine, &s.mv, &s.dq, ACCEL_SHARE)
+            let (rate, accel) = move_limits(model, machine, &s.mv, &s.dq)
                 .map_err(|e| fail(&s.mv, GcodeErrorKind::Limit(e)))?;
             if !(rate.is_finite() && accel.is_finite() && rate > 0.0 && accel > 0.0) {
                 return Err(fail(&s.mv, GcodeErrorKind::Unplannable));
