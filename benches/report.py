@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import os
 import platform
+import re
 import subprocess
 import sys
 from typing import Dict, List, Tuple
@@ -235,6 +236,17 @@ def main() -> int:
                   "computes each cycle"
                   + (f" (at 1 kHz a run with it takes {metrics[0] / bare[0]:.2f}× one without: run_7s_1khz "
                      "ccpm_arx_metrics against ccpm_arx)." if metrics and bare else ".")]
+    plan = sorted((int(m.group(1)), m.group(2), v[0]) for k, v in data.items()
+                  if (m := re.fullmatch(r"plan/blocks_(\d+)_(\w+)", k)))
+    if plan:
+        lines += ["", "## The planner's cost per block (`benches/planner.rs`)", "",
+                  "`PlannedTrajectory::from_gcode` on trajectory 2 as G93 blocks of 0.01 s and on a program of "
+                  "100 000 such blocks (1 000 s of motion, 1 ms samples: about a million, within the default "
+                  "`max_samples` of 5 000 000): interpreting, look-ahead, sampling and every sample's checks; "
+                  "jerk-limited, the search over the smoothing time (each rung a whole plan) too.", "",
+                  "| program | plan | whole plan | per block |", "|---|---|---|---|"]
+        for blocks, label, ns in plan:
+            lines.append(f"| {blocks} blocks | {label.replace('_', '-')} | {fmt(ns)} | {fmt(ns / blocks)} |")
     sweep = os.path.join(ROOT, "target", "sweep.md")  # written by benches/sweep.py (make bench)
     if os.path.exists(sweep):
         with open(sweep, encoding="utf-8") as f:

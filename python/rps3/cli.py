@@ -80,11 +80,13 @@ def _simulate(args: argparse.Namespace) -> int:
 
 
 def _plan(args: argparse.Namespace) -> int:
-    from .planning import plan_report
+    from .planning import _exact, plan_report
     from .trajectory import Trajectory
 
-    machine = Machine.from_file(args.machine) if args.machine else None
-    traj = Trajectory.from_gcode_file(args.program, machine=machine, sample_period=args.sample_period)
+    # Planned and measured through the exact model: the limits the plan keeps are the ones measured.
+    machine = _exact(Machine.from_file(args.machine) if args.machine else Machine.thesis())
+    traj = Trajectory.from_gcode_file(args.program, machine=machine, sample_period=args.sample_period,
+                                      jerk_limit=not args.trapezoids)
     summary = plan_report(traj, args.out, machine=machine, dt=args.sample_period)
     print(f"{traj.name}: planned {summary['duration']:.4f} s, TOPP-RA's time-optimal {summary['toppra_time']:.4f} s "
           f"({summary['ratio_to_toppra']:.3f}x); worst share of each limit: "
@@ -228,6 +230,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     pl.add_argument("--out", required=True, help="output folder: limits.png, summary.json, summary.md")
     pl.add_argument("--machine", metavar="FILE", help="a machine description file (default: the thesis machine)")
     pl.add_argument("--sample-period", type=float, default=1e-3, help="sample period, s (default 0.001)")
+    pl.add_argument("--trapezoids", action="store_true",
+                    help="plan without the jerk limit (trapezoidal profiles, unbounded jerk)")
     pl.set_defaults(func=_plan)
     g = sub.add_parser("gcode", help="write a built-in trajectory as a G93 G-code program to stdout")
     g.add_argument("name", choices=TRAJECTORIES)

@@ -7,7 +7,7 @@ exact model's inverse kinematics of each sampled pose), against the
 machine's motion limits. :func:`toppra_time` is the time-optimal time along
 the same geometric path under the same speed and acceleration limits (pose
 coordinates and legs; TOPP-RA, ``pip install rps3[plan]``): a lower bound no
-planner without jerk limits can beat. :func:`ruckig_time` is the
+planner can beat (a jerk limit only adds to it). :func:`ruckig_time` is the
 time-optimal time of one rest-to-rest move in pose space under speed,
 acceleration and jerk limits (ruckig, phase-synchronized: the same straight
 line). :func:`plan_report` writes both for a G-code program (``rps3 plan``).
@@ -190,7 +190,7 @@ def plan_report(trajectory: Trajectory, directory: "os.PathLike[str] | str", mac
              f"same speed and acceleration limits (pose and legs) {optimal:.4f} s: "
              f"{summary['ratio_to_toppra']:.3f}×.\n",
              f"Worst share of each limit over the samples (every {dt * 1e3:g} ms; differences of the samples, "
-             "legs through the exact inverse kinematics; the machine file sets no pose jerk limit):\n",
+             "legs through the exact inverse kinematics):\n",
              "| quantity | pose (z, α, β) | legs |", "|---|---|---|"]
     for qty in QUANTITIES:
         p, legs = measured["ratio"][f"pose_{qty}"], measured["ratio"][f"legs_{qty}"]

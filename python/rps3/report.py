@@ -238,59 +238,111 @@ class _Study:
 
     def planner(self, fast: float = 50.0) -> None:
         """The planner on short G93 blocks: the programmed time against the
-        planned one, and, with the feed beyond the limits, the planned time
-        against the time-optimal bound; the limits measured from the samples."""
+        planned one (jerk-limited), with the feed beyond the limits the
+        planned time against the time-optimal bound (jerk-limited and
+        trapezoids), single moves against ruckig's jerk-limited optimum, and
+        the limits measured from the samples."""
         import re
 
+        import numpy as np
+
         from . import plots
-        from .planning import sampled_limits, toppra_time
+        from .planning import ruckig_time, sampled_limits, toppra_time
         from .trajectory import Trajectory
 
-        self.progress("Planner: trajectory 2 as short G93 blocks")
+        self.progress("Planner: trajectories as short G93 blocks")
         ref = trajectory("trajectory2")
+        machine = Machine.thesis()
         exact = Machine.thesis(model="exact")
-        self.md.append("\n## The planner — trajectory 2 as short G-code blocks\n")
+        mo = machine.motion
+        self.md.append("\n## The planner — trajectories as short G-code blocks\n")
+        # The jerk-limited start from rest to the feed and the stop: 2·√(v/j)
+        # per end at the fastest tilt rate of the programmed trajectory.
+        rate = float(np.abs(ref.sample(ref.times(1e-3)).qd[:, 1:]).max())
+        allowance = 2 * 2 * np.sqrt(rate / mo["tilt_jerk"])
         self.md.append(
             f"`rps3 gcode trajectory2` writes trajectory 2 ({ref.duration:g} s) as G93 inverse-time blocks with "
-            "`G64 P0.01`, planned back from its start (the G1 chain alone) with the thesis machine's limits; "
-            f"the last row runs every block at {fast:g}× its feed, beyond what the limits allow, so the limits "
-            "alone set the time. TOPP-RA is the time-optimal time along the planned path under the same speed and "
-            "acceleration limits of the pose coordinates and the legs (`rps3.planning.toppra_time`, its grid "
-            "doubled until the time moves under 0.1 %). The shares are the worst |value| / limit over the 1 ms "
-            "samples, from their differences alone (legs through the exact inverse kinematics; `rps3 plan` "
-            "measures any program so). Figure: `figures/planner_limits.png` (the fast program).\n")
-        self.md.append("| block (s) | feed | blocks | planned (s) | programmed (s) | TOPP-RA (s) | pose accel | "
+            "`G64 P0.01`, planned back from its start with the thesis machine's limits (`[motion]`: speed, "
+            "acceleration and jerk of the legs and the pose coordinates) and its jerk limit (the default), through "
+            "the exact model (as everything in this section). "
+            "The shares are the worst |value| / limit over the 1 ms samples, from their differences alone (legs "
+            "through the exact inverse kinematics; `rps3 plan` measures any program so). The allowance is "
+            f"1 % of the programmed time plus what a jerk-limited start and stop cost, 2·√(v/j) per end at the "
+            f"trajectory's fastest tilt rate v = {rate:.3f} rad/s and the tilt jerk limit j = "
+            f"{mo['tilt_jerk']:g} rad/s³.\n")
+        self.md.append("| block (s) | blocks | planned (s) | programmed (s) | allowed (s) | pose accel | pose jerk | "
                        "leg accel | leg jerk |")
         self.md.append("|---|---|---|---|---|---|---|---|---|")
         rows: Dict[str, Any] = {}
-        for step, scale in ((0.1, 1.0), (0.05, 1.0), (0.01, 1.0), (0.05, fast)):
+        start = tuple(ref.sample(0.0).q)
+        for step in (0.1, 0.05, 0.01):
             text = ref.to_gcode(step=step)
-            if scale != 1.0:
-                text = re.sub(r"F([0-9.]+)", lambda m: f"F{float(m.group(1)) * scale:.6f}", text)
-            planned = Trajectory.from_gcode(text, start=tuple(ref.sample(0.0).q), name=f"trajectory2 {step} s")
-            measured = sampled_limits(planned, exact)
-            optimal = toppra_time(planned, exact) if scale != 1.0 else None
-            w = measured["ratio"]
-            key = f"{step:g}" if scale == 1.0 else f"{step:g}x{scale:g}"
-            rows[key] = {"blocks": text.count("G1 "), "planned": planned.duration, "programmed": ref.duration / scale,
-                         "toppra": optimal, **w}
-            self.md.append(f"| {step:g} | {scale:g}× | {text.count('G1 ')} | {planned.duration:.3f} | "
-                           f"{ref.duration / scale:.3f} | {'—' if optimal is None else f'{optimal:.3f}'} | "
-                           f"{w['pose_acceleration']:.2f} | {w['legs_acceleration']:.2f} | {w['legs_jerk']:.1f} |")
-            if optimal is not None:
-                fig = os.path.join(self.out, "figures", "planner_limits.png")
-                plots.plot_plan_limits(measured, fig)
-                self.files.append(fig)
-        over = [100 * (r["planned"] / r["programmed"] - 1) for k, r in rows.items() if "x" not in k]
-        fast_row = rows[f"0.05x{fast:g}"]
+            planned = Trajectory.from_gcode(text, machine=exact, start=start, name=f"trajectory2 {step} s")
+            w = sampled_limits(planned, exact)["ratio"]
+            allowed = 1.01 * ref.duration + allowance
+            rows[f"{step:g}"] = {"blocks": text.count("G1 "), "planned": planned.duration,
+                                 "programmed": ref.duration, "allowed": allowed, **w}
+            self.md.append(f"| {step:g} | {text.count('G1 ')} | {planned.duration:.3f} | {ref.duration:.3f} | "
+                           f"{allowed:.3f} | {w['pose_acceleration']:.2f} | {w['pose_jerk']:.2f} | "
+                           f"{w['legs_acceleration']:.2f} | {w['legs_jerk']:.2f} |")
+        over = [100 * (r["planned"] / r["programmed"] - 1) for r in rows.values()]
         self.md.append(f"\nAt the programmed feed the chain takes {min(over):.2f}–{max(over):.2f} % more than "
-                       "programmed — starting from and stopping at rest — whatever the blocks' length: the "
-                       "look-ahead carries the feed across the junctions. Limit-bound, it takes "
-                       f"{fast_row['planned'] / fast_row['toppra']:.3f}× TOPP-RA's time (each move and blend uses "
-                       "75 % of the legs' acceleration limit, keeping the rest for their curvature term, and the "
-                       "pose limits whole). Speeds and accelerations stay within their limits on every sample; "
-                       "jerk is not limited (the legs' column: many times the machine file's `leg_jerk`).\n")
-        self.tables["planner"] = rows
+                       "programmed, starting from and stopping at rest, within the allowance whatever the blocks' "
+                       "length: the look-ahead carries the feed across the junctions.\n")
+        self.md.append(
+            f"Limit-bound: the 0.05 s blocks of trajectories 2 and 4 and the corner, every block at {fast:g}× its "
+            "feed, beyond what the limits allow, so the limits alone set the time. TOPP-RA is the time-optimal "
+            "time along each plan's own path under the same speed and acceleration limits of the pose "
+            "coordinates and the legs, without a jerk limit (`rps3.planning.toppra_time`, its grid doubled until "
+            "the time moves under 0.1 %): a bound no plan beats. Figure: `figures/planner_limits.png` "
+            "(trajectory 2, jerk-limited).\n")
+        self.md.append("| trajectory | plan | planned (s) | TOPP-RA (s) | ratio | pose jerk | leg jerk |")
+        self.md.append("|---|---|---|---|---|---|---|")
+        fast_rows: Dict[str, Any] = {}
+        for name in ("trajectory2", "trajectory4", "corner"):
+            base = trajectory(name)
+            text = re.sub(r"F([0-9.]+)", lambda m: f"F{float(m.group(1)) * fast:.6f}", base.to_gcode(step=0.05))
+            for jerk in (True, False):
+                planned = Trajectory.from_gcode(text, machine=exact, start=tuple(base.sample(0.0).q),
+                                                jerk_limit=jerk, name=f"{name} x{fast:g}")
+                measured = sampled_limits(planned, exact)
+                optimal = toppra_time(planned, exact)
+                w = measured["ratio"]
+                label = "jerk-limited" if jerk else "trapezoids"
+                fast_rows[f"{name} {label}"] = {"planned": planned.duration, "toppra": optimal,
+                                                "ratio": planned.duration / optimal, **w}
+                self.md.append(f"| {name} | {label} | {planned.duration:.3f} | {optimal:.3f} | "
+                               f"{planned.duration / optimal:.3f} | {w['pose_jerk']:.2f} | {w['legs_jerk']:.1f} |")
+                if jerk and name == "trajectory2":
+                    fig = os.path.join(self.out, "figures", "planner_limits.png")
+                    plots.plot_plan_limits(measured, fig)
+                    self.files.append(fig)
+        trap = [r["ratio"] for k, r in fast_rows.items() if k.endswith("trapezoids")]
+        jerky = [r["ratio"] for k, r in fast_rows.items() if k.endswith("jerk-limited")]
+        self.md.append(f"\nWithout the jerk limit (`jerk_limit=False`: trapezoids) the look-ahead takes "
+                       f"{min(trap):.3f}–{max(trap):.3f}× TOPP-RA's time, with jerk far beyond the limits (the "
+                       f"last column). Jerk-limited it takes {min(jerky):.2f}–{max(jerky):.2f}× the jerk-free "
+                       "bound: every reversal of acceleration is spread over the smoothing time instead of "
+                       "taken at once, which the bound does not pay.\n")
+        self.md.append("Single rest-to-rest moves where the pose limits bind, against ruckig's time-optimal "
+                       "jerk-limited profile on the same straight line under the same speed, acceleration and jerk "
+                       "limits (`rps3.planning.ruckig_time`, phase-synchronized):\n")
+        self.md.append("| move | planned (s) | ruckig (s) | ratio |")
+        self.md.append("|---|---|---|---|")
+        single: Dict[str, Any] = {}
+        for z_mm, b_deg in ((275, 0), (290, 0), (270, 2), (270, 5)):
+            planned = Trajectory.from_gcode(f"G21 G90 G94 G61\nG1 Z{z_mm} B{b_deg} F100000\nM2\n", machine=exact)
+            optimal = ruckig_time([0.27, 0.0, 0.0], [z_mm * 1e-3, 0.0, np.radians(b_deg)], exact,
+                                  jerk=[mo["z_jerk"], mo["tilt_jerk"], mo["tilt_jerk"]])
+            label = f"Z{z_mm} B{b_deg}"
+            single[label] = {"planned": planned.duration, "ruckig": optimal, "ratio": planned.duration / optimal}
+            self.md.append(f"| `G1 {label}` from Z270 | {planned.duration:.3f} | {optimal:.3f} | "
+                           f"{planned.duration / optimal:.3f} |")
+        ratios = [r["ratio"] for r in single.values()]
+        self.md.append(f"\nThe planner's moves take {min(ratios):.3f}–{max(ratios):.3f}× ruckig's time (on the 1 ms "
+                       "grid; its S-curve is a trapezoid smoothed over the acceleration-over-jerk time, which is "
+                       "the same profile).\n")
+        self.tables["planner"] = {**rows, "limit_bound": fast_rows, "single_moves": single}
 
     def gcode(self) -> None:
         """A small engraving-like program in A/B with Z moves, planned under

@@ -149,6 +149,7 @@ class Trajectory:
         sample_period: float = 1e-3,
         exact_stop: bool = False,
         name: str = "gcode",
+        jerk_limit: bool = True,
     ) -> "Trajectory":
         """Plan a G-code program (text) into a trajectory for ``machine``.
 
@@ -157,12 +158,15 @@ class Trajectory:
         M30; comments and ``%``; LinuxCNC's meaning (see ``rps3_sim::gcode``:
         under G93 every G1 needs its own F, a P or Q no code of its line uses
         is refused, ``G64 Q`` merges collinear Z moves as LinuxCNC's naive CAM
-        does). Moves run on trapezoidal profiles under the
-        machine's motion limits in pose space and in leg space (exact
-        Jacobian); ``G64 P`` blends corners within P at the tool point
-        ``tool_length`` m below the platform centre. ``start`` is the pose the
-        program starts from (m, rad); ``exact_stop`` starts in G61 rather than
-        LinuxCNC's default G64. Samples every ``sample_period`` s.
+        does). Moves run with look-ahead under the machine's motion limits in
+        pose space and in leg space (exact Jacobian); ``G64 P`` blends corners
+        within P at the tool point ``tool_length`` m below the platform
+        centre. With ``jerk_limit`` (default) the plan is smoothed so that
+        every pose coordinate's and every leg's jerk, too, stays within the
+        machine's limits on every sample; ``jerk_limit=False`` plans
+        trapezoids (unbounded jerk). ``start`` is the pose the program starts
+        from (m, rad); ``exact_stop`` starts in G61 rather than LinuxCNC's
+        default G64. Samples every ``sample_period`` s.
 
         Raises :class:`rps3.GcodeError` (``.line``, ``.column``) for a bad
         program, a move outside the stroke or TOW, or limits it cannot meet.
@@ -176,7 +180,7 @@ class Trajectory:
         return cls(_rps3.Trajectory._from_gcode(text, m, (float(q0[0]), float(q0[1]), float(q0[2])),
                                                 number(tool_length, "tool_length"),
                                                 positive(sample_period, "sample_period"), bool(exact_stop), str(name),
-                                                limits.max_samples))
+                                                limits.max_samples, bool(jerk_limit)))
 
     @classmethod
     def from_gcode_file(cls, path: Any, **kwargs: Any) -> "Trajectory":

@@ -54,6 +54,33 @@ def test_two_time_optimal_anchors_agree_and_bound_the_planner(exact):
         [0.27, 0.0, 0.0], [0.28, np.radians(3), np.radians(-2)], exact)
 
 
+@pytest.mark.parametrize("z_mm, b_deg", [(275, 0), (280, 0), (290, 0), (270, 2), (270, 5)])
+def test_a_single_move_takes_ruckigs_jerk_limited_time(exact, z_mm, b_deg):
+    # Rest-to-rest moves where the pose limits bind (Z alone, B alone: the
+    # legs have room): the jerk-limited plan against ruckig's time-optimal
+    # profile on the same straight line under the same speed, acceleration
+    # and jerk limits. (The plan lies on the 1 ms grid and its jerk is
+    # measured by third differences over it, so it may undercut ruckig's
+    # continuous optimum by a sample.)
+    mo = exact.motion
+    traj = rps3.Trajectory.from_gcode(f"G21 G90 G94 G61\nG1 Z{z_mm} B{b_deg} F100000\nM2\n", machine=exact)
+    optimal = planning.ruckig_time([0.27, 0.0, 0.0], [z_mm * 1e-3, 0.0, np.radians(b_deg)], exact,
+                                   jerk=[mo["z_jerk"], mo["tilt_jerk"], mo["tilt_jerk"]])
+    assert optimal - 1e-3 <= traj.duration <= 1.05 * optimal
+    measured = planning.sampled_limits(traj, exact)["ratio"]
+    assert max(measured.values()) <= 1.0 + 1e-6, measured
+    # The pose limits are the ones that bind: the plan uses its jerk and acceleration.
+    assert measured["pose_jerk"] > 0.9 and measured["pose_acceleration"] > 0.8, measured
+    # Without its jerk limit the same plan is a trapezoid: no faster than
+    # ruckig's jerk-free optimum (whose jerk, 10⁶ × the acceleration limit
+    # per s, costs it a µs), and its jerk far beyond the limit.
+    trapezoid = rps3.Trajectory.from_gcode(f"G21 G90 G94 G61\nG1 Z{z_mm} B{b_deg} F100000\nM2\n", machine=exact,
+                                           jerk_limit=False)
+    assert trapezoid.duration >= planning.ruckig_time([0.27, 0.0, 0.0], [z_mm * 1e-3, 0.0, np.radians(b_deg)],
+                                                      exact) - 1e-5
+    assert planning.sampled_limits(trapezoid, exact)["ratio"]["pose_jerk"] > 10
+
+
 def test_rps3_plan_measures_a_program_against_its_limits_and_the_bound(tmp_path, capsys):
     main(["gcode", "trajectory2"])
     program = tmp_path / "t2.ngc"
@@ -64,11 +91,16 @@ def test_rps3_plan_measures_a_program_against_its_limits_and_the_bound(tmp_path,
     assert summary["duration"] >= summary["toppra_time"] > 0
     # The planner promises speed and acceleration on every sample; measured independently, they hold.
     worst = summary["worst_share_of_limit"]
-    for key in ("pose_speed", "pose_acceleration", "legs_speed", "legs_acceleration"):
+    for key in ("pose_speed", "pose_acceleration", "pose_jerk", "legs_speed", "legs_acceleration", "legs_jerk"):
         assert worst[key] <= 1.0 + 1e-6, key
     for name in ("limits.png", "summary.md"):
         assert (tmp_path / "plan" / name).stat().st_size > 0
     assert "TOPP-RA" in capsys.readouterr().out
+    # --trapezoids: the plan without its jerk limit, faster and far beyond the jerk limits.
+    assert main(["plan", str(program), "--out", str(tmp_path / "trap"), "--trapezoids"]) == 0
+    trap = json.loads((tmp_path / "trap" / "summary.json").read_text())
+    assert trap["duration"] < summary["duration"]
+    assert trap["worst_share_of_limit"]["legs_jerk"] > 10
 
 
 # Random programs: G1 moves in Z (mm), A and B (degrees) inside the
@@ -91,10 +123,10 @@ def test_random_programs_keep_every_limit_the_tolerance_and_the_time_bound(moves
         # Only a move outside the stroke (the legs' reach near the TOW's edge) may be refused.
         assert "stroke" in str(exc) or "outside" in str(exc), str(exc)
         return
-    # Speed and acceleration within the limits on every 1 ms sample,
+    # Speed, acceleration and jerk within the limits on every 1 ms sample,
     # measured from the samples alone (pose and legs).
     measured = planning.sampled_limits(traj, exact)
-    for key in ("pose_speed", "pose_acceleration", "legs_speed", "legs_acceleration"):
+    for key in ("pose_speed", "pose_acceleration", "pose_jerk", "legs_speed", "legs_acceleration", "legs_jerk"):
         assert measured["ratio"][key] <= 1.0 + 1e-6, (key, measured["ratio"][key])
     # The tool point 0.1 m below the platform stays within P of the
     # programmed polyline (the planner's small-tilt metric, (z, d·α, d·β)).

@@ -66,15 +66,24 @@ def test_report_writes_every_promised_file(tmp_path):
     assert f"| calibrated, planned poses | {med('planned_rms') * 1e6:.2f}" in text
     assert med("planned_rms") < med("nominal_rms") / 10 and max(cal["planned_failed"]) == 0.0
     # The planner: short blocks at the programmed feed take the programmed
-    # time within 1 %; limit-bound, no faster than the time-optimal bound.
+    # time within the allowance (1 % and a jerk-limited start and stop) and
+    # keep every limit, jerk included; limit-bound, no faster than the
+    # time-optimal bound; single moves within 5 % of ruckig's optimum.
     plan = data["planner"]
     assert "planner_limits.png" in figures
     for key in ("0.1", "0.05", "0.01"):
-        assert plan[key]["programmed"] <= plan[key]["planned"] <= 1.01 * plan[key]["programmed"]
-        assert max(plan[key]["pose_acceleration"], plan[key]["legs_acceleration"]) <= 1.0 + 1e-6
-    fast = plan["0.05x50"]
-    assert fast["planned"] >= fast["toppra"] > fast["programmed"]
-    assert f"| 0.05 | 50× | 140 | {fast['planned']:.3f} |" in text
+        assert plan[key]["programmed"] <= plan[key]["planned"] <= plan[key]["allowed"]
+        assert max(v for k, v in plan[key].items() if k.startswith(("pose_", "legs_"))) <= 1.0 + 1e-6
+        assert f"| {key} | {plan[key]['blocks']} | {plan[key]['planned']:.3f} |" in text
+    for key, row in plan["limit_bound"].items():
+        assert row["planned"] >= row["toppra"] * (1 - 2e-3), key
+        if key.endswith("jerk-limited"):
+            assert max(row["pose_jerk"], row["legs_jerk"]) <= 1.0 + 1e-6, key
+        else:
+            # A regression guard: trapezoids near the jerk-free bound (the
+            # report states each ratio).
+            assert row["ratio"] <= 1.15, key
+    assert all(0.99 <= r["ratio"] <= 1.05 for r in plan["single_moves"].values())
     # In the loop: the table's cells are the closed-loop study's, and the
     # calibrated controller cuts the built machine's contour near its own model's.
     loop = data["calibration_closed_loop"]

@@ -138,8 +138,8 @@ pub const SCREW_LEAD: f64 = 0.637e-3;
 /// acceleration limit; tested in rps3-sim's `tests/machine_file.rs`). The
 /// pose jerks give every acceleration the legs' own rise time, `a / j` =
 /// 50 ms, so that a pose-bound move and a leg-bound one ramp alike. The
-/// G-code planner holds the speeds and accelerations on every sample; the
-/// jerks it does not limit yet (`rps3 plan` measures them).
+/// G-code planner holds all of them on every sample (`rps3 plan` measures
+/// them).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MotionLimits {
     /// Largest leg speed, m/s.

@@ -101,7 +101,7 @@ impl PyTrajectory {
     /// result is a samples trajectory. The GIL is released while planning.
     #[staticmethod]
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (text, machine, start, tool_length, sample_period, exact_stop, name, max_samples))]
+    #[pyo3(signature = (text, machine, start, tool_length, sample_period, exact_stop, name, max_samples, jerk_limit))]
     fn _from_gcode(
         py: Python<'_>,
         text: &str,
@@ -112,6 +112,7 @@ impl PyTrajectory {
         exact_stop: bool,
         name: String,
         max_samples: usize,
+        jerk_limit: bool,
     ) -> PyResult<Self> {
         use rps3_core::kinematics::Pose;
         use rps3_sim::gcode::PathMode;
@@ -126,6 +127,7 @@ impl PyTrajectory {
             tool_length,
             sample_period,
             max_samples,
+            jerk_limit,
         };
         let (m, model) = (machine.inner, machine.model);
         let planned = py

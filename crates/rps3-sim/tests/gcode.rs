@@ -238,12 +238,20 @@ fn planned_moves_meet_leg_limits_and_feeds() {
         .fold(0.0, f64::max);
     assert!((peak - 1e-4).abs() < 1e-12, "{peak}");
     assert!(p.duration() >= 10.0 && p.duration() < 10.01);
-    // A fast tilt program: the legs, not the feed, set the speed.
+    // A fast tilt program: the legs, not the feed, set the speed (on
+    // trapezoids they reach it; jerk-limited, the moves are too short to).
     let src = "G0 Z280\nG1 A10 F100000\nB10\nA-10\nB-10\n";
-    let p = PlannedTrajectory::from_gcode(src, &m, &ThesisModel, &opts).unwrap();
+    let trapezoids = PlanOptions {
+        jerk_limit: false,
+        ..opts
+    };
+    let p = PlannedTrajectory::from_gcode(src, &m, &ThesisModel, &trapezoids).unwrap();
     let worst = leg_rates(&p, &m);
     assert!(worst <= m.motion.leg_speed * (1.0 + 1e-9), "{worst}");
     assert!(worst > 0.5 * m.motion.leg_speed, "{worst}");
+    let p = PlannedTrajectory::from_gcode(src, &m, &ThesisModel, &opts).unwrap();
+    let worst = leg_rates(&p, &m);
+    assert!(worst <= m.motion.leg_speed * (1.0 + 1e-9), "{worst}");
     // Out of the stroke: refused naming the line.
     let e = PlannedTrajectory::from_gcode("G1 A5 F100\nG1 Z400\n", &m, &ThesisModel, &opts)
         .unwrap_err();
@@ -317,13 +325,27 @@ fn a_thesis_trajectory_written_and_planned_back_follows_the_original() {
     );
     // With look-ahead the chain of short blocks runs at the programmed feed:
     // never faster, and within 1 % (from rest and back to rest), whatever
-    // the blocks' length.
-    for step in [0.1, 0.05, 0.01] {
-        let text = to_gcode(&t2, &ThesisModel, &m, step, 0.01, "trajectory2").unwrap();
-        let p = PlannedTrajectory::from_gcode(&text, &m, &ThesisModel, &opts).unwrap();
-        let (planned, programmed) = (p.duration(), t2.duration());
-        assert!(planned >= programmed - 1e-9, "{step}: {planned}");
-        assert!(planned <= 1.01 * programmed, "{step}: {planned}");
+    // the blocks' length; jerk-limited, within 1 % plus what a jerk-limited
+    // start from rest to the feed and stop cost, 2·√(v/j) per end (v the
+    // fastest tilt rate of the programmed trajectory, j the tilt jerk limit).
+    let v = (0..=7000)
+        .map(|k| t2.sample(k as f64 * 1e-3).qd)
+        .map(|qd| qd.y.abs().max(qd.z.abs()))
+        .fold(0.0, f64::max);
+    let allowance = 2.0 * 2.0 * (v / m.motion.tilt_jerk).sqrt();
+    for jerk_limit in [false, true] {
+        let opts = PlanOptions { jerk_limit, ..opts };
+        for step in [0.1, 0.05, 0.01] {
+            let text = to_gcode(&t2, &ThesisModel, &m, step, 0.01, "trajectory2").unwrap();
+            let p = PlannedTrajectory::from_gcode(&text, &m, &ThesisModel, &opts).unwrap();
+            let (planned, programmed) = (p.duration(), t2.duration());
+            let allowed = 1.01 * programmed + if jerk_limit { allowance } else { 0.0 };
+            assert!(planned >= programmed - 1e-9, "{step}: {planned}");
+            assert!(
+                planned <= allowed,
+                "{step} {jerk_limit}: {planned} > {allowed}"
+            );
+        }
     }
     // Trajectory 3 leaves the stroke: refused with its violation.
     assert!(to_gcode(

@@ -8,9 +8,10 @@
 //! the tool point's displacement for small tilts). A move's speed limit is
 //! the smallest of the programmed feed (`1/T_nominal`), each pose
 //! coordinate's speed limit and each leg's through the exact Jacobian
-//! (`|J(q(u))·Δq|·u̇ ≤ v_leg` on 17 points of the move); its acceleration the
-//! smallest of the pose acceleration limits and a share of the legs', the
-//! rest kept for their curvature term `l''(u)·u̇²`. Rapids (`G0`) go as fast as
+//! (`|J(q(u))·Δq|·u̇ ≤ v_leg` on 17 points of the move, and `u̇²·|l''(u)|`
+//! within a tenth of the leg acceleration limit); its acceleration the
+//! smallest of the pose acceleration limits and what each leg's leaves
+//! beside its curvature term `l''(u)·u̇²`. Rapids (`G0`) go as fast as
 //! these limits allow.
 //!
 //! **Look-ahead.** Under `G64` consecutive moves meet at a junction speed
@@ -21,9 +22,10 @@
 //! parabola that leaves the corner by at most `τ·v·|W e|/8`, `e = ê₂ − ê₁`
 //! (pose rate per unit path speed). The least τ that keeps the change of
 //! velocity `v·e/τ` within every pose coordinate's acceleration limit and,
-//! through the exact Jacobian at the corner, every leg's, is `τ = c·v`; the
-//! tolerance `P` then bounds `v² ≤ 8P / (c·|W e|)`, and each ramp (`c·v²/2`
-//! of path) takes at most a quarter of its move. Collinear moves (`e = 0`)
+//! through the exact Jacobian at the corner, a share of every leg's, is
+//! `τ = c·v`; the tolerance `P` then bounds `v (c·v + T) |W e| ≤ 8P` (`T`
+//! the smoothing time below, 0 without it), and each ramp (`c·v²/2` of
+//! path) takes at most a quarter of its move. Collinear moves (`e = 0`)
 //! need no blend: they meet at the smaller of their speed limits. Then one
 //! backward and one forward pass over the whole program (the look-ahead
 //! window is the program: a move's entry speed is whatever its own length
@@ -31,14 +33,40 @@
 //! junction by what the move between can reach, in closed form:
 //! `v² (1 + a·c) ≤ v_other² + 2a (L − r_other)` with `r` the other end's ramp.
 //! Each move then runs the fastest profile from its entry to its exit speed:
-//! ramp, trapezoid, ramp. `G61`, dwells (`G4`) and the
-//! program's ends stop.
+//! ramp, trapezoid, ramp. `G61`, dwells (`G4`) and the program's ends stop.
 //!
-//! Every sample is then checked against the stroke and TOW (a failure names
-//! the line of the move) and against the speed and acceleration limits; a
-//! blend that breaks a limit falls back to an exact stop, a move that still
-//! breaks one is slowed, and planning fails naming the line if that does not
-//! converge. Jerk is not limited (trapezoids; S-curves are future work).
+//! **Jerk** ([`PlanOptions::jerk_limit`], default on). The trapezoids'
+//! acceleration jumps, so their jerk is unbounded. The plan is therefore laid
+//! out as above with every acceleration limit capped at `jerk · T` and then
+//! smoothed by a centred moving average of its samples over `T = m·dt`
+//! (`m` odd; the start and end poses held before and after). A moving
+//! average is linear, so in pose space it keeps every speed and acceleration
+//! bound (each smoothed value is a mean of values within it), and its third
+//! difference telescopes: the smoothed jerk at a sample is exactly
+//! `(a(k + m) − a(k)) / T`, the change of the unsmoothed acceleration over
+//! `T`, at most `jerk · T / T` wherever the acceleration does not flip sign
+//! within `T` — so each profile that speeds up and slows down again
+//! cruises at least `T` between, and a move that stops waits `T` before the
+//! next motion (the average then never mixes two moves across a stop: `G61`
+//! corners stay exact and dwells keep their length). This is the S-curve
+//! of a jerk-limited move (for one rest-to-rest move, the time-optimal
+//! profile when `T` is its acceleration-over-jerk time), reached for any
+//! program in one pass. `T` itself is chosen per program: the fastest plan
+//! over a geometric ladder of `T` from one sample to the longest
+//! acceleration-over-jerk time of the limits, refined around its best rung
+//! (a short `T` caps the accelerations low, a long one rounds the blends
+//! and, through `P`, slows them).
+//!
+//! Every sample is then checked (and this, not the argument above, is the
+//! guarantee, since the legs are nonlinear in the pose): the stroke and TOW
+//! (a failure names the line of the move); each pose coordinate's and each
+//! leg's speed, acceleration and jerk as the first, second and third
+//! differences of the samples over the sample period (the legs through the
+//! model's inverse kinematics of each sample), and the pose rates the
+//! samples carry; and the tool point within `P` of the programmed moves.
+//! A blend that breaks a limit falls back to an exact stop, a move that
+//! still breaks one is slowed, and planning fails naming the line if that
+//! does not converge.
 
 use super::{SampledTrajectory, Trajectory, TrajectorySample};
 use crate::gcode::{
@@ -68,6 +96,11 @@ pub struct PlanOptions {
     /// Most samples the plan may hold (default 5 000 000, ≈ 0.5 GB); a longer
     /// program at this sample period is refused before any is stored.
     pub max_samples: usize,
+    /// Keep every pose coordinate's and every leg's jerk within the
+    /// machine's limits (default true): the jerk-free plan is smoothed by a
+    /// moving average of the smoothing time (see the module docs); false
+    /// plans trapezoids, whose jerk is unbounded.
+    pub jerk_limit: bool,
 }
 
 impl Default for PlanOptions {
@@ -78,6 +111,7 @@ impl Default for PlanOptions {
             tool_length: 0.1,
             sample_period: 1e-3,
             max_samples: 5_000_000,
+            jerk_limit: true,
         }
     }
 }
@@ -108,6 +142,7 @@ pub struct PlannedTrajectory {
     qdd: Vec<Vector3<f64>>,
     line: Vec<u32>,
     moves: Vec<PlannedMove>,
+    smoothing: f64,
 }
 
 /// Profile of one move's path parameter `u` from 0 to 1: its rate ramps
@@ -135,9 +170,30 @@ impl Profile {
     /// per s²). The ramps must leave room (`w_in·ramp_in + w_out·ramp_out ≤ 2`)
     /// and the ends be reachable from each other in what is left; the
     /// look-ahead guarantees both, and rounding is absorbed here.
-    fn new(ramp_in: f64, w_in: f64, w_out: f64, ramp_out: f64, w_max: f64, accel: f64) -> Self {
+    ///
+    /// A profile that speeds up and slows down again cruises at least
+    /// `min_cruise` s between (the smoothing time: its moving average then
+    /// never sees the acceleration flip sign at once, which would double
+    /// the jerk).
+    fn new(
+        ramp_in: f64,
+        w_in: f64,
+        w_out: f64,
+        ramp_out: f64,
+        w_max: f64,
+        accel: f64,
+        min_cruise: f64,
+    ) -> Self {
         let middle = (1.0 - 0.5 * (w_in * ramp_in + w_out * ramp_out)).max(0.0);
-        let mut w_peak = libm::sqrt(accel * middle + 0.5 * (w_in * w_in + w_out * w_out));
+        // The peak rate w with w²/a − (w_in² + w_out²)/(2a) + w·τ = middle.
+        let (at, c) = (
+            accel * min_cruise,
+            accel * middle + 0.5 * (w_in * w_in + w_out * w_out),
+        );
+        let mut w_peak = 2.0 * c / (at + libm::sqrt(at * at + 4.0 * c));
+        if !w_peak.is_finite() {
+            w_peak = 0.0;
+        }
         w_peak = w_peak.min(w_max).max(w_in).max(w_out);
         let t_up = (w_peak - w_in) / accel;
         let t_down = (w_peak - w_out) / accel;
@@ -229,15 +285,22 @@ struct Segment {
     blend_allowed: bool,
 }
 
-/// Share of the legs' acceleration limit a move's tangential acceleration,
-/// or a blend's change of velocity, may use (at any time one of them acts:
-/// a move's own acceleration never overlaps a blend); the rest is kept for
-/// the curvature term `l''(u)·u̇²`. The pose coordinates are linear in `u`
-/// on a move and in a blend, so their limits are used whole.
+/// Share of the legs' acceleration limit a blend's change of velocity may
+/// use; the rest is kept for the curvature term `l''(u)·u̇²` (a move's own
+/// acceleration gets what its curvature term leaves, computed per move; a
+/// move's own acceleration never overlaps a blend). The pose coordinates
+/// are linear in `u` on a move and in a blend, so their limits are used whole.
 const ACCEL_SHARE: f64 = 0.75;
 const CURVATURE_SHARE: f64 = 0.1;
 const SPEED_MARGIN: f64 = 0.98;
 const POINTS: usize = 17;
+/// Attempts of one plan (each slows the moves whose samples broke a limit).
+const ATTEMPTS: usize = 24;
+/// Rungs of the smoothing time's ladder, and refinements around its best.
+const LADDER: usize = 6;
+const REFINEMENTS: usize = 2;
+/// Largest half-width of the smoothing window, samples.
+const MAX_HALF_WIDTH: usize = 100_000;
 
 fn limit_of(lim: &MotionLimits) -> ([f64; 3], [f64; 3]) {
     (
@@ -250,15 +313,64 @@ fn limit_of(lim: &MotionLimits) -> ([f64; 3], [f64; 3]) {
     )
 }
 
-/// Largest path rate and acceleration of a straight move under the limits.
+fn jerk_of(lim: &MotionLimits) -> [f64; 3] {
+    [lim.z_jerk, lim.tilt_jerk, lim.tilt_jerk]
+}
+
+/// Share of `jerk · T` the jerk-free plan's accelerations may use under a
+/// smoothing time `T`, so that rounding cannot push the smoothed jerk
+/// (acceleration change over `T`, divided by `T`) past its limit.
+const JERK_MARGIN: f64 = 1.0 - 1e-5;
+
+/// The acceleration limits the jerk-free plan is laid out under: the
+/// machine's, capped at `jerk · T` for a smoothing time `T > 0` (one
+/// acceleration phase's change, spread over `T` by the moving average, is
+/// then within the jerk limit).
+#[derive(Clone, Copy, Debug)]
+struct Caps {
+    pose_accel: [f64; 3],
+    leg_accel: f64,
+    /// The smoothing time `T`, s (0: no smoothing).
+    smoothing: f64,
+}
+
+impl Caps {
+    fn new(lim: &MotionLimits, smoothing: f64) -> Self {
+        let (_, amax) = limit_of(lim);
+        if smoothing <= 0.0 {
+            return Self {
+                pose_accel: amax,
+                leg_accel: lim.leg_acceleration,
+                smoothing: 0.0,
+            };
+        }
+        let jerk = jerk_of(lim);
+        let mut pose_accel = amax;
+        for i in 0..3 {
+            pose_accel[i] = amax[i].min(JERK_MARGIN * jerk[i] * smoothing);
+        }
+        Self {
+            pose_accel,
+            leg_accel: lim
+                .leg_acceleration
+                .min(JERK_MARGIN * lim.leg_jerk * smoothing),
+            smoothing,
+        }
+    }
+}
+
+/// Largest path rate and acceleration of a straight move under the limits
+/// (accelerations as `caps` allow).
 fn move_limits<K: KinematicModel + ?Sized>(
     model: &K,
     machine: &Machine,
     mv: &GcodeMove,
     dq: &Vector3<f64>,
+    caps: &Caps,
 ) -> Result<(f64, f64), Error> {
     let lim = &machine.motion;
-    let (vmax, amax) = limit_of(lim);
+    let (vmax, _) = limit_of(lim);
+    let amax = caps.pose_accel;
     let mut rate = match mv.kind {
         MoveKind::Feed { duration } if duration > 0.0 => 1.0 / duration,
         _ => f64::INFINITY,
@@ -280,23 +392,123 @@ fn move_limits<K: KinematicModel + ?Sized>(
         *slot = j * dq;
     }
     let h = 1.0 / (POINTS - 1) as f64;
+    let mut second: [Vector3<f64>; POINTS] = [Vector3::zeros(); POINTS];
     for k in 0..POINTS {
         let l1 = first[k];
         let (a, b) = (k.saturating_sub(1), (k + 1).min(POINTS - 1));
         let l2 = (first[b] - first[a]) / (h * (b - a) as f64);
+        second[k] = l2;
         for i in 0..3 {
             if l1[i].abs() > 0.0 {
                 rate = rate.min(SPEED_MARGIN * lim.leg_speed / l1[i].abs());
-                accel = accel.min(ACCEL_SHARE * lim.leg_acceleration / l1[i].abs());
             }
             if l2[i].abs() > 0.0 {
-                rate = rate.min(libm::sqrt(
-                    CURVATURE_SHARE * lim.leg_acceleration / l2[i].abs(),
-                ));
+                rate = rate.min(libm::sqrt(CURVATURE_SHARE * caps.leg_accel / l2[i].abs()));
+            }
+        }
+    }
+    // A leg's acceleration is l'(u)·ü + l''(u)·u̇²: the tangential term gets
+    // what the curvature term leaves at the move's top rate.
+    for k in 0..POINTS {
+        for i in 0..3 {
+            let (l1, l2) = (first[k][i].abs(), second[k][i].abs());
+            if l1 > 0.0 {
+                let room = SPEED_MARGIN * caps.leg_accel - l2 * rate * rate;
+                accel = accel.min(room.max(0.0) / l1);
             }
         }
     }
     Ok((rate, accel))
+}
+
+/// Moves to slow before the next attempt (and whether the failed sample was
+/// in a blend, which then becomes a stop).
+type Offenders = Vec<(usize, bool)>;
+
+/// The jerk-free plan's samples, with the first active move of each.
+struct Raw {
+    t: Vec<f64>,
+    q: Vec<Vector3<f64>>,
+    qd: Vec<Vector3<f64>>,
+    qdd: Vec<Vector3<f64>>,
+    active: Vec<u32>,
+}
+
+/// A sliding window's sums of `(q − q₀, q̇, q̈)`, compensated (Neumaier) so
+/// that a million slides leave no drift the third differences would see.
+#[derive(Default)]
+struct Window {
+    sum: [f64; 9],
+    carry: [f64; 9],
+}
+
+impl Window {
+    fn slide(&mut self, x: [f64; 9]) {
+        for (i, v) in x.into_iter().enumerate() {
+            let s = self.sum[i] + v;
+            self.carry[i] += if self.sum[i].abs() >= v.abs() {
+                (self.sum[i] - s) + v
+            } else {
+                (v - s) + self.sum[i]
+            };
+            self.sum[i] = s;
+        }
+    }
+
+    fn pack(q: &Vector3<f64>, qd: &Vector3<f64>, qdd: &Vector3<f64>, sign: f64) -> [f64; 9] {
+        [
+            sign * q.x,
+            sign * q.y,
+            sign * q.z,
+            sign * qd.x,
+            sign * qd.y,
+            sign * qd.z,
+            sign * qdd.x,
+            sign * qdd.y,
+            sign * qdd.z,
+        ]
+    }
+
+    fn add(&mut self, q: &Vector3<f64>, qd: &Vector3<f64>, qdd: &Vector3<f64>) {
+        self.slide(Self::pack(q, qd, qdd, 1.0));
+    }
+
+    fn remove(&mut self, q: &Vector3<f64>, qd: &Vector3<f64>, qdd: &Vector3<f64>) {
+        self.slide(Self::pack(q, qd, qdd, -1.0));
+    }
+
+    fn mean(&self, width: usize) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+        let w = width as f64;
+        let v = |i: usize| (self.sum[i] + self.carry[i]) / w;
+        (
+            Vector3::new(v(0), v(1), v(2)),
+            Vector3::new(v(3), v(4), v(5)),
+            Vector3::new(v(6), v(7), v(8)),
+        )
+    }
+}
+
+/// The `order`-th backward difference of the newest entries (`x[0]` newest).
+fn difference(x: &[Vector3<f64>; 4], order: usize) -> Vector3<f64> {
+    match order {
+        1 => x[0] - x[1],
+        2 => x[0] - x[1] * 2.0 + x[2],
+        _ => x[0] - x[1] * 3.0 + x[2] * 3.0 - x[3],
+    }
+}
+
+/// Distance from `q` to the segment `a`–`b` at the tool point's metric
+/// `W = diag(1, d, d)`.
+fn segment_distance(q: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>, tool: f64) -> f64 {
+    let p = weighted(&(q - a), tool);
+    let d = weighted(&(b - a), tool);
+    let dd = d.dot(&d);
+    let u = if dd > 0.0 {
+        (p.dot(&d) / dd).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - d * u).norm()
 }
 
 fn weighted(v: &Vector3<f64>, tool: f64) -> Vector3<f64> {
@@ -364,21 +576,121 @@ impl PlannedTrajectory {
                 blend_allowed: next_blends,
             });
         }
+        let unplannable = || fail(&moves[0], GcodeErrorKind::Unplannable);
+        if !options.jerk_limit {
+            return Self::plan(&segments, machine, model, options, 0, f64::INFINITY)?
+                .ok_or_else(unplannable);
+        }
+        // The smoothing time: the fastest plan over half-widths from one
+        // sample to the longest acceleration-over-jerk time (beyond which
+        // the acceleration limits bind whatever T is), a geometric ladder
+        // refined around its best rung.
+        let lim = &machine.motion;
+        let (_, amax) = limit_of(lim);
+        let jerk = jerk_of(lim);
+        let mut longest = lim.leg_acceleration / lim.leg_jerk;
+        for i in 0..3 {
+            longest = longest.max(amax[i] / jerk[i]);
+        }
+        let dt = options.sample_period;
+        let top = ((longest / dt - 1.0) / 2.0).ceil();
+        let h_hi = if top.is_finite() && top >= 1.0 {
+            (top as usize).min(MAX_HALF_WIDTH)
+        } else {
+            1
+        };
+        let mut tried: Vec<(usize, f64)> = Vec::new();
+        let mut best: Option<Self> = None;
+        let mut attempt = |h: usize, tried: &mut Vec<(usize, f64)>| -> Result<(), GcodeError> {
+            if tried.iter().any(|&(x, _)| x == h) {
+                return Ok(());
+            }
+            let bound = best.as_ref().map_or(f64::INFINITY, |b| b.duration());
+            let plan = Self::plan(&segments, machine, model, options, h, bound)?;
+            let time = plan.as_ref().map_or(f64::INFINITY, |p| p.duration());
+            tried.push((h, time));
+            if best.as_ref().is_none_or(|b| time < b.duration()) {
+                if let Some(p) = plan {
+                    best = Some(p);
+                }
+            }
+            Ok(())
+        };
+        let rungs = LADDER.min(h_hi);
+        // From the longest down: a good plan early prunes the slow ones.
+        for r in (0..rungs).rev() {
+            let x = if rungs > 1 {
+                r as f64 / (rungs - 1) as f64
+            } else {
+                0.0
+            };
+            attempt(libm::round(libm::pow(h_hi as f64, x)) as usize, &mut tried)?;
+        }
+        for _ in 0..REFINEMENTS {
+            tried.sort_by_key(|a| a.0);
+            let Some(i) = tried
+                .iter()
+                .enumerate()
+                .min_by(|a, b| a.1 .1.total_cmp(&b.1 .1))
+                .map(|(i, _)| i)
+            else {
+                break;
+            };
+            let h = tried[i].0;
+            let below = i.checked_sub(1).map(|j| tried[j].0);
+            let above = tried.get(i + 1).map(|x| x.0);
+            for other in [below, above].into_iter().flatten() {
+                let mid = libm::round(libm::sqrt((h * other) as f64)) as usize;
+                attempt(mid, &mut tried)?;
+            }
+        }
+        best.ok_or_else(unplannable)
+    }
+
+    /// Lay out, sample and check (smoothed over `2h + 1` samples, none for
+    /// `h = 0`), slowing the moves whose samples break a limit, until every
+    /// sample holds; `None` if that does not converge, or once the plan
+    /// cannot end before `bound` s (slowing only lengthens it).
+    fn plan<K: KinematicModel + ?Sized>(
+        template: &[Segment],
+        machine: &Machine,
+        model: &K,
+        options: &PlanOptions,
+        h: usize,
+        bound: f64,
+    ) -> Result<Option<Self>, GcodeError> {
+        let mut segments = template.to_vec();
         let mut slow = vec![1.0_f64; segments.len()];
-        for _attempt in 0..24 {
-            Self::lay_out(&mut segments, &slow, machine, model, options)?;
-            match Self::sample(&segments, machine, model, options)? {
-                Ok(planned) => return Ok(planned),
-                Err((k, in_blend)) => {
-                    if in_blend && segments[k].blend_allowed {
-                        segments[k].blend_allowed = false;
-                    } else {
-                        slow[k] *= 0.8;
-                    }
+        let smoothing = if h > 0 {
+            (2 * h + 1) as f64 * options.sample_period
+        } else {
+            0.0
+        };
+        let caps = Caps::new(&machine.motion, smoothing);
+        for _attempt in 0..ATTEMPTS {
+            Self::lay_out(&mut segments, &slow, machine, model, options, &caps)?;
+            let last = segments
+                .last()
+                .map_or(0.0, |s| s.start + s.profile.duration);
+            if last + 2.0 * h as f64 * options.sample_period >= bound {
+                return Ok(None);
+            }
+            let offenders = match Self::sample_raw(&segments, machine, model, options, h)? {
+                Ok(raw) => match Self::smooth(raw, &segments, machine, model, options, h)? {
+                    Ok(planned) => return Ok(Some(planned)),
+                    Err(o) => o,
+                },
+                Err(o) => o,
+            };
+            for (k, in_blend) in offenders {
+                if in_blend && segments[k].blend_allowed {
+                    segments[k].blend_allowed = false;
+                } else {
+                    slow[k] *= 0.8;
                 }
             }
         }
-        Err(fail(&moves[0], GcodeErrorKind::Unplannable))
+        Ok(None)
     }
 
     /// The look-ahead: each junction's path speed (at the tool point's
@@ -389,6 +701,7 @@ impl PlannedTrajectory {
         machine: &Machine,
         model: &K,
         options: &PlanOptions,
+        caps: &Caps,
     ) -> Result<(), GcodeError> {
         let n = segments.len();
         let tool = options.tool_length;
@@ -403,7 +716,7 @@ impl PlannedTrajectory {
             if matches!(s.mv.kind, MoveKind::Dwell { .. }) || s.dq.iter().all(|x| *x == 0.0) {
                 continue;
             }
-            let (rate, accel) = move_limits(model, machine, &s.mv, &s.dq)
+            let (rate, accel) = move_limits(model, machine, &s.mv, &s.dq, caps)
                 .map_err(|e| fail(&s.mv, GcodeErrorKind::Limit(e)))?;
             if !(rate.is_finite() && accel.is_finite() && rate > 0.0 && accel > 0.0) {
                 return Err(fail(&s.mv, GcodeErrorKind::Unplannable));
@@ -426,8 +739,8 @@ impl PlannedTrajectory {
         // that keeps the change of velocity within the acceleration limits
         // of every pose coordinate and, through the exact Jacobian at the
         // corner, of every leg.
-        let (_, amax) = limit_of(&machine.motion);
-        let lim = &machine.motion;
+        let amax = caps.pose_accel;
+        let smoothing = caps.smoothing;
         let mut v = vec![0.0_f64; n + 1];
         let mut c = vec![0.0_f64; n + 1];
         for k in 1..n {
@@ -443,21 +756,27 @@ impl PlannedTrajectory {
             let mut ck: f64 = 0.0;
             for i in 0..3 {
                 ck = ck.max(e[i].abs() / amax[i]);
-                ck = ck.max(le[i].abs() / (ACCEL_SHARE * lim.leg_acceleration));
+                ck = ck.max(le[i].abs() / (ACCEL_SHARE * caps.leg_accel));
             }
             let mut vj = v_max[k - 1].min(v_max[k]);
             if ck > 0.0 {
                 // The blend is a parabola: over time τ at speed v it leaves
                 // the corner by at most τ·|W e|·v / 8 (W: the tool point's
-                // metric), so the tolerance P bounds v² c |W e| / 8; and each
-                // ramp, v² c / 2 of path, takes at most a quarter of its move.
+                // metric); the smoothing's moving average over T spreads the
+                // turn over τ + T, so the tolerance P bounds
+                // v (c v + T) |W e| / 8 (v² c |W e| / 8 without smoothing);
+                // and each ramp, v² c / 2 of path, takes at most a quarter
+                // of its move.
                 let tol = match a.mv.path {
                     PathMode::Blend(p) => p,
                     PathMode::ExactStop => 0.0,
                 };
                 let we = weighted(&e, tool).norm();
                 if we > 0.0 && tol.is_finite() {
-                    vj = vj.min(libm::sqrt(8.0 * tol / (we * ck)));
+                    // The positive root of c·we·v² + T·we·v − 8P = 0.
+                    let (qa, qb) = (ck * we, smoothing * we);
+                    let root = 2.0 * 8.0 * tol / (qb + libm::sqrt(qb * qb + 4.0 * qa * 8.0 * tol));
+                    vj = vj.min(root);
                 }
                 vj = vj.min(libm::sqrt(0.5 * length[k - 1].min(length[k]) / ck));
             }
@@ -488,6 +807,14 @@ impl PlannedTrajectory {
                 / (1.0 + a_max[k] * c[k + 1]);
             v[k + 1] = v[k + 1].min(libm::sqrt(reach));
         }
+        // Under smoothing a move that stops waits T before the next motion
+        // (so the moving average never mixes the two moves: the corner
+        // stays exact, a dwell keeps its length, and the machine stands
+        // still at the stop).
+        let mut motion_after = vec![false; n + 1];
+        for k in (0..n).rev() {
+            motion_after[k] = motion_after[k + 1] || length[k] > 0.0;
+        }
         let mut t = 0.0;
         for k in 0..n {
             let s = &mut segments[k];
@@ -505,6 +832,7 @@ impl PlannedTrajectory {
                     v[k + 1] * c[k + 1],
                     s.rate,
                     s.accel,
+                    smoothing,
                 )
             };
             s.blend = if length[k] == 0.0 {
@@ -513,32 +841,40 @@ impl PlannedTrajectory {
                 s.profile.ramp_out
             };
             t += s.profile.duration - s.blend;
+            if smoothing > 0.0 && length[k] > 0.0 && v[k + 1] == 0.0 && motion_after[k + 1] {
+                t += smoothing;
+            }
         }
         Ok(())
     }
 
-    /// Sample the laid-out moves and check every sample; `Ok(Err((k, in
-    /// blend)))` names the move whose sample broke a speed or acceleration
-    /// limit.
+    /// Sample the laid-out (jerk-free) moves every sample period and check
+    /// every sample against the stroke, the TOW and the speed and
+    /// acceleration limits; `Ok(Err(offenders))` names the moves whose
+    /// samples broke a speed or acceleration limit (and whether in a blend).
+    /// `smoothing`: the grid runs on uniformly past the end (for the moving
+    /// average, which needs `h` more samples of the end pose each side).
     #[allow(clippy::type_complexity)]
-    fn sample<K: KinematicModel + ?Sized>(
+    fn sample_raw<K: KinematicModel + ?Sized>(
         segments: &[Segment],
         machine: &Machine,
         model: &K,
         options: &PlanOptions,
-    ) -> Result<Result<Self, (usize, bool)>, GcodeError> {
+        h: usize,
+    ) -> Result<Result<Raw, Offenders>, GcodeError> {
         let n = segments.len();
         let last = &segments[n - 1];
         let end = last.start + last.profile.duration;
         let dt = options.sample_period;
         let steps = (end / dt).ceil().max(1.0);
-        if steps.is_nan() || steps >= options.max_samples as f64 {
+        let total = steps + 2.0 * h as f64;
+        if total.is_nan() || total >= options.max_samples as f64 {
             return Err(fail(
                 &last.mv,
                 GcodeErrorKind::Limit(Error::BufferTooSmall {
                     buffer: "planned samples (PlanOptions::max_samples)",
-                    needed: if steps < usize::MAX as f64 {
-                        steps as usize + 1
+                    needed: if total < usize::MAX as f64 {
+                        total as usize + 1
                     } else {
                         usize::MAX
                     },
@@ -550,20 +886,24 @@ impl PlannedTrajectory {
         let (vmax, amax) = limit_of(&machine.motion);
         let lim = &machine.motion;
         let tol = 1.0 + 1e-9;
-        let mut out = Self {
+        let mut raw = Raw {
             t: Vec::with_capacity(steps + 1),
             q: Vec::with_capacity(steps + 1),
             qd: Vec::with_capacity(steps + 1),
             qdd: Vec::with_capacity(steps + 1),
-            line: Vec::with_capacity(steps + 1),
-            moves: Vec::with_capacity(n),
+            active: Vec::with_capacity(steps + 1),
         };
+        let mut offenders: Offenders = Vec::new();
         let mut first = 0usize;
         // Σ Δq of the moves before `first`, which have finished.
         let mut done = origin;
         let mut prev_leg_rate: Option<Vector3<f64>> = None;
         for step in 0..=steps {
-            let t = (step as f64 * dt).min(end);
+            let t = if h > 0 {
+                step as f64 * dt
+            } else {
+                (step as f64 * dt).min(end)
+            };
             while first + 1 < n && segments[first].start + segments[first].profile.duration < t {
                 done += segments[first].dq;
                 first += 1;
@@ -571,7 +911,6 @@ impl PlannedTrajectory {
             let mut q = done;
             let (mut qd, mut qdd) = (Vector3::zeros(), Vector3::zeros());
             let mut active = first;
-            let mut in_blend = false;
             let mut count = 0;
             for (k, s) in segments.iter().enumerate().skip(first) {
                 if s.start > t {
@@ -588,16 +927,15 @@ impl PlannedTrajectory {
                     count += 1;
                 }
             }
-            if count > 1 {
-                in_blend = true;
-            }
+            let in_blend = count > 1;
             let pose = Pose::from_vector(q);
             let mv = &segments[active].mv;
             checked_lengths(model, machine, &pose)
                 .map_err(|e| fail(mv, GcodeErrorKind::Limit(e)))?;
+            let mut bad = false;
             for i in 0..3 {
                 if qd[i].abs() > vmax[i] * tol || qdd[i].abs() > amax[i] * tol {
-                    return Ok(Err((active, in_blend)));
+                    bad = true;
                 }
             }
             let j = model
@@ -605,48 +943,194 @@ impl PlannedTrajectory {
                 .map_err(|e| fail(mv, GcodeErrorKind::Limit(e)))?;
             let leg_rate = j * qd;
             if leg_rate.amax() > lim.leg_speed * tol {
-                return Ok(Err((active, in_blend)));
+                bad = true;
             }
             if let Some(prev) = prev_leg_rate {
                 // Leg acceleration over one sample (a mean: the profile's
                 // acceleration is piecewise constant).
                 if step > 0 && ((leg_rate - prev) / dt).amax() > lim.leg_acceleration * tol {
-                    return Ok(Err((active, in_blend)));
+                    bad = true;
                 }
             }
+            if bad && offenders.last().map(|o| o.0) != Some(active) {
+                offenders.push((active, in_blend));
+            }
             prev_leg_rate = Some(leg_rate);
-            if out.t.last().is_some_and(|last| t <= *last) {
+            if raw.t.last().is_some_and(|last| t <= *last) {
                 continue;
             }
-            out.t.push(t);
+            raw.t.push(t);
+            raw.q.push(q);
+            raw.qd.push(qd);
+            raw.qdd.push(qdd);
+            raw.active.push(active as u32);
+        }
+        if !offenders.is_empty() {
+            return Ok(Err(offenders));
+        }
+        if raw.t.len() < 2 {
+            // A program of zero-length moves: stand still for one sample.
+            let (q, a) = (raw.q.first().copied().unwrap_or(origin), n as u32 - 1);
+            raw.t = vec![0.0, dt];
+            raw.q = vec![q, q];
+            raw.qd = vec![Vector3::zeros(); 2];
+            raw.qdd = vec![Vector3::zeros(); 2];
+            raw.active = vec![a, a];
+        }
+        Ok(Ok(raw))
+    }
+
+    /// The trajectory from the jerk-free samples: as they are (`h = 0`), or
+    /// their centred moving average over `m = 2h + 1` samples (the start and
+    /// end poses held before and after), checked sample by sample — the
+    /// stroke and TOW; each pose coordinate's and each leg's speed,
+    /// acceleration and jerk as first, second and third differences over
+    /// the sample period (the legs by inverse kinematics of each sample);
+    /// and the tool point within `P` of the programmed moves.
+    /// `Ok(Err(offenders))` names the moves a failed sample's window holds.
+    #[allow(clippy::type_complexity)]
+    fn smooth<K: KinematicModel + ?Sized>(
+        raw: Raw,
+        segments: &[Segment],
+        machine: &Machine,
+        model: &K,
+        options: &PlanOptions,
+        h: usize,
+    ) -> Result<Result<Self, Offenders>, GcodeError> {
+        let dt = options.sample_period;
+        let n = segments.len();
+        let last_raw = raw.t.len() - 1;
+        let width = 2 * h + 1;
+        let samples = last_raw + 1 + 2 * h;
+        let origin = raw.q[0];
+        let mut out = Self {
+            t: Vec::with_capacity(samples),
+            q: Vec::with_capacity(samples),
+            qd: Vec::with_capacity(samples),
+            qdd: Vec::with_capacity(samples),
+            line: Vec::with_capacity(samples),
+            moves: Vec::with_capacity(n),
+            smoothing: if h > 0 { width as f64 * dt } else { 0.0 },
+        };
+        // The window of output k: raw samples k − 2h ..= k, held at the ends.
+        let at = |j: isize| -> usize { j.clamp(0, last_raw as isize) as usize };
+        let mut window = Window::default();
+        for j in -(2 * h as isize)..=0 {
+            let r = at(j);
+            window.add(&(raw.q[r] - origin), &raw.qd[r], &raw.qdd[r]);
+        }
+        let (vmax, amax) = limit_of(&machine.motion);
+        let jmax = jerk_of(&machine.motion);
+        let lim = &machine.motion;
+        let tol = 1.0 + 1e-9;
+        let tool = options.tool_length;
+        let mut offenders: Offenders = Vec::new();
+        // The last three poses and leg lengths, for the differences.
+        let mut poses: [Vector3<f64>; 4] = [Vector3::zeros(); 4];
+        let mut legs: [Vector3<f64>; 4] = [Vector3::zeros(); 4];
+        for k in 0..samples {
+            if k > 0 {
+                let (enter, leave) = (at(k as isize), at(k as isize - 2 * h as isize - 1));
+                window.add(&(raw.q[enter] - origin), &raw.qd[enter], &raw.qdd[enter]);
+                window.remove(&(raw.q[leave] - origin), &raw.qd[leave], &raw.qdd[leave]);
+            }
+            let (q, qd, qdd) = if h == 0 {
+                let r = at(k as isize);
+                (raw.q[r], raw.qd[r], raw.qdd[r])
+            } else {
+                let (dq, qd, qdd) = window.mean(width);
+                (origin + dq, qd, qdd)
+            };
+            let centre = at(k as isize - h as isize);
+            let active = raw.active[centre] as usize;
+            let mv = &segments[active.min(n - 1)].mv;
+            let pose = Pose::from_vector(q);
+            let l = checked_lengths(model, machine, &pose)
+                .map_err(|e| fail(mv, GcodeErrorKind::Limit(e)))?;
+            poses.rotate_right(1);
+            legs.rotate_right(1);
+            poses[0] = q;
+            legs[0] = l.to_vector();
+            // The moves this sample's window (and its differences') hold.
+            let lo = raw.active[at(k as isize - 2 * h as isize - 3)] as usize;
+            let hi = (raw.active[at(k as isize)] as usize + 1).min(n - 1);
+            let mut bad = false;
+            if h > 0 {
+                for i in 0..3 {
+                    if qd[i].abs() > vmax[i] * tol || qdd[i].abs() > amax[i] * tol {
+                        bad = true;
+                    }
+                }
+                let d = k.min(3);
+                let scale = [1.0, 1.0 / dt, 1.0 / (dt * dt), 1.0 / (dt * dt * dt)];
+                let pose_limits = [vmax, amax, jmax];
+                let leg_limits = [lim.leg_speed, lim.leg_acceleration, lim.leg_jerk];
+                for order in 1..=d {
+                    let (p, g) = (difference(&poses, order), difference(&legs, order));
+                    let slack = if order == 3 { 1.0 } else { tol };
+                    for i in 0..3 {
+                        if (p[i] * scale[order]).abs() > pose_limits[order - 1][i] * slack
+                            || (g[i] * scale[order]).abs() > leg_limits[order - 1] * slack
+                        {
+                            bad = true;
+                        }
+                    }
+                }
+            }
+            // Within P of the programmed moves (at the planner's tool-point
+            // metric): of the junctions the window spans, the largest P.
+            let mut allowed: f64 = 0.0;
+            for s in segments.get(lo..hi).into_iter().flatten() {
+                if s.blend > 0.0 {
+                    if let PathMode::Blend(p) = s.mv.path {
+                        allowed = allowed.max(p);
+                    }
+                }
+            }
+            if allowed.is_finite() {
+                let mut nearest = f64::INFINITY;
+                for s in segments.get(lo..=hi).into_iter().flatten() {
+                    let (a, b) = (s.mv.start.to_vector(), s.mv.end.to_vector());
+                    nearest = nearest.min(segment_distance(&q, &a, &b, tool));
+                }
+                if nearest > allowed * tol + 1e-12 {
+                    bad = true;
+                }
+            }
+            if bad {
+                for a in lo..=hi {
+                    if offenders.last().map(|o| o.0) < Some(a) {
+                        offenders.push((a, false));
+                    }
+                }
+            }
+            out.t.push(if h == 0 { raw.t[k] } else { k as f64 * dt });
             out.q.push(pose);
             out.qd.push(qd);
             out.qdd.push(qdd);
             out.line.push(mv.line);
         }
-        if out.t.len() < 2 {
-            // A program of zero-length moves: stand still for one sample.
-            let (q, l) = (
-                out.q.first().copied().unwrap_or(Pose::from_vector(origin)),
-                last.mv.line,
-            );
-            out.t = vec![0.0, dt];
-            out.q = vec![q, q];
-            out.qd = vec![Vector3::zeros(); 2];
-            out.qdd = vec![Vector3::zeros(); 2];
-            out.line = vec![l, l];
+        if !offenders.is_empty() {
+            return Ok(Err(offenders));
         }
+        let spread = 2.0 * h as f64 * dt;
         out.moves = segments
             .iter()
             .map(|s| PlannedMove {
                 source: s.mv,
                 start_time: s.start,
-                duration: s.profile.duration,
+                duration: s.profile.duration + spread,
                 peak_rate: s.profile.w_peak,
-                blend: s.blend,
+                blend: if s.blend > 0.0 { s.blend + spread } else { 0.0 },
             })
             .collect();
         Ok(Ok(out))
+    }
+
+    /// The smoothing time the plan was smoothed over, s (0: not smoothed,
+    /// [`PlanOptions::jerk_limit`] false).
+    pub fn smoothing_time(&self) -> f64 {
+        self.smoothing
     }
 
     /// The moves, in program order, with their times.
