@@ -80,9 +80,8 @@ def test_report_writes_every_promised_file(tmp_path):
         if key.endswith("jerk-limited"):
             assert max(row["pose_jerk"], row["legs_jerk"]) <= 1.0 + 1e-6, key
         else:
-            # A regression guard: trapezoids near the jerk-free bound (the
-            # report states each ratio).
-            assert row["ratio"] <= 1.15, key
+            # Without the jerk limit the look-ahead is within 10 % of the jerk-free bound.
+            assert row["ratio"] <= 1.10, key
     assert all(0.99 <= r["ratio"] <= 1.05 for r in plan["single_moves"].values())
     # In the loop: the table's cells are the closed-loop study's, and the
     # calibrated controller cuts the built machine's contour near its own model's.

@@ -10,12 +10,11 @@ use rps3_sim::trajectory::{
     to_gcode, PlanOptions, PlannedTrajectory, ThesisTrajectory, Trajectory,
 };
 
-/// Worst |difference| / limit: rows pose, legs; columns speed, acceleration, jerk.
+/// Worst |difference| / limit: rows pose, legs; columns speed, acceleration,
+/// jerk (over samples one period apart: a trapezoid plan's last sample sits
+/// at its end).
 fn worst_shares(p: &PlannedTrajectory, m: &Machine, dt: f64) -> [[f64; 3]; 2] {
     let (t, q, _, _) = p.clone().into_samples();
-    for w in t.windows(2) {
-        assert!((w[1] - w[0] - dt).abs() < 1e-9, "uniform samples");
-    }
     let pose: Vec<Vector3<f64>> = q.iter().map(|q| q.to_vector()).collect();
     let legs: Vec<Vector3<f64>> = q.iter().map(|q| leg_lengths(m, q).to_vector()).collect();
     let lim = &m.motion;
@@ -34,7 +33,11 @@ fn worst_shares(p: &PlannedTrajectory, m: &Machine, dt: f64) -> [[f64; 3]; 2] {
         let mut d: Vec<Vector3<f64>> = x.clone();
         for order in 0..3 {
             d = d.windows(2).map(|w| (w[1] - w[0]) / dt).collect();
-            for v in &d {
+            for (k, v) in d.iter().enumerate() {
+                // The difference spans samples k ..= k + order + 1.
+                if (t[k + order + 1] - t[k] - (order + 1) as f64 * dt).abs() > 1e-9 {
+                    continue;
+                }
                 for i in 0..3 {
                     let limit = if row == 0 {
                         pose_limits[order][i]
@@ -94,13 +97,20 @@ fn jerk_limited_plans_keep_every_limit_on_every_sample() {
                 ..PlanOptions::default()
             };
             let p = PlannedTrajectory::from_gcode(&text, &m, &ThesisModel, &opts).unwrap();
+            let shares = worst_shares(&p, &m, opts.sample_period);
             if !jerk_limit {
-                // Trapezoids: unbounded jerk (what the smoothing removes).
-                trapezoid_jerk = trapezoid_jerk.max(third_difference_share(&p, &m));
+                // Trapezoids: speeds and accelerations kept, jerk unbounded
+                // (what the smoothing removes).
+                for row in &shares {
+                    assert!(
+                        row[0] <= 1.0 + 1e-6 && row[1] <= 1.0 + 1e-6,
+                        "{name}: {shares:?}"
+                    );
+                }
+                trapezoid_jerk = trapezoid_jerk.max(shares[1][2]);
                 continue;
             }
             assert!(p.smoothing_time() > 0.0, "{name}");
-            let shares = worst_shares(&p, &m, opts.sample_period);
             for (row, what) in ["pose", "legs"].iter().enumerate() {
                 for (col, q) in ["speed", "acceleration", "jerk"].iter().enumerate() {
                     assert!(
@@ -119,23 +129,6 @@ fn jerk_limited_plans_keep_every_limit_on_every_sample() {
         }
     }
     assert!(trapezoid_jerk > 10.0, "{trapezoid_jerk}");
-}
-
-/// Worst leg jerk / limit from third differences, on the samples that are
-/// one sample period apart (a trapezoid plan's last sample sits at its end).
-fn third_difference_share(p: &PlannedTrajectory, m: &Machine) -> f64 {
-    let (t, q, _, _) = p.clone().into_samples();
-    let l: Vec<Vector3<f64>> = q.iter().map(|q| leg_lengths(m, q).to_vector()).collect();
-    let dt = t[1] - t[0];
-    let mut worst: f64 = 0.0;
-    for k in 3..t.len() {
-        if (t[k] - t[k - 3] - 3.0 * dt).abs() > 1e-9 {
-            continue;
-        }
-        let j = (l[k] - l[k - 1] * 3.0 + l[k - 2] * 3.0 - l[k - 3]) / (dt * dt * dt);
-        worst = worst.max(j.amax() / m.motion.leg_jerk);
-    }
-    worst
 }
 
 #[test]

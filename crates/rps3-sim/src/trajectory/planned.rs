@@ -286,11 +286,15 @@ struct Segment {
 }
 
 /// Share of the legs' acceleration limit a blend's change of velocity may
-/// use; the rest is kept for the curvature term `l''(u)·u̇²` (a move's own
-/// acceleration gets what its curvature term leaves, computed per move; a
-/// move's own acceleration never overlaps a blend). The pose coordinates
-/// are linear in `u` on a move and in a blend, so their limits are used whole.
-const ACCEL_SHARE: f64 = 0.75;
+/// use; the rest is kept for the curvature term `l''(u)·u̇²`, which each
+/// move's top rate holds within [`CURVATURE_SHARE`] of the limit (a move's
+/// own acceleration gets what its curvature term leaves, computed per move;
+/// a move's own acceleration never overlaps a blend). The pose coordinates
+/// are linear in `u` on a move and in a blend, so their limits are used
+/// whole. Smoothed, a blend's acceleration also meets its neighbours' in the
+/// moving average, so it keeps more room.
+const ACCEL_SHARE: f64 = (1.0 - CURVATURE_SHARE) * SPEED_MARGIN;
+const SMOOTHED_ACCEL_SHARE: f64 = 0.75;
 const CURVATURE_SHARE: f64 = 0.1;
 const SPEED_MARGIN: f64 = 0.98;
 const POINTS: usize = 17;
@@ -330,6 +334,8 @@ const JERK_MARGIN: f64 = 1.0 - 1e-5;
 struct Caps {
     pose_accel: [f64; 3],
     leg_accel: f64,
+    /// The share of `leg_accel` a blend may use.
+    blend_share: f64,
     /// The smoothing time `T`, s (0: no smoothing).
     smoothing: f64,
 }
@@ -341,6 +347,7 @@ impl Caps {
             return Self {
                 pose_accel: amax,
                 leg_accel: lim.leg_acceleration,
+                blend_share: ACCEL_SHARE,
                 smoothing: 0.0,
             };
         }
@@ -354,6 +361,7 @@ impl Caps {
             leg_accel: lim
                 .leg_acceleration
                 .min(JERK_MARGIN * lim.leg_jerk * smoothing),
+            blend_share: SMOOTHED_ACCEL_SHARE,
             smoothing,
         }
     }
@@ -756,7 +764,7 @@ impl PlannedTrajectory {
             let mut ck: f64 = 0.0;
             for i in 0..3 {
                 ck = ck.max(e[i].abs() / amax[i]);
-                ck = ck.max(le[i].abs() / (ACCEL_SHARE * caps.leg_accel));
+                ck = ck.max(le[i].abs() / (caps.blend_share * caps.leg_accel));
             }
             let mut vj = v_max[k - 1].min(v_max[k]);
             if ck > 0.0 {
