@@ -1,5 +1,6 @@
 # The README's two quick-start commands (study, test) and the checks CI runs.
-.PHONY: study test install test-rust test-python lint baremetal firmware bench bench-report linuxcnc
+.PHONY: study test install test-rust test-python lint baremetal firmware bench bench-report linuxcnc \
+	wheel wheel-env sdist-check pydoc c-host publish-check
 
 PYTHON ?= python3
 OUT ?= out
@@ -19,21 +20,67 @@ endif
 study: install
 	$(PY) -m rps3 report --out $(OUT)
 
-install:
+install: venv
+	$(PY) -m pip install --quiet ".[test,scale]"
+
+venv:
 ifeq ($(MANAGED),1)
 	@test -x $(PY) || $(PYTHON) -m venv .venv || { echo "make: could not create .venv; on Debian: apt-get install python3-venv" >&2; exit 1; }
 endif
-	$(PY) -m pip install --quiet ".[test,scale]"
 
-# The whole test suite: Rust (unit, integration, doc) and Python.
-test: install test-rust test-python
+# The wheel users install: abi3 (CPython ≥ 3.11), manylinux2014 through zig's
+# linker (maturin --zig: glibc 2.17 symbols, no docker image needed), built
+# with the wheel profile (LTO, stripped).
+WHEELS := target/wheels
+WHEEL_VENV := target/wheel-venv
+wheel: venv
+	$(PY) -m pip install --quiet "maturin>=1.7,<2" "ziglang>=0.13"
+	rm -rf $(WHEELS)
+	$(PY) -m maturin build --quiet --profile wheel --zig --compatibility manylinux2014 --out $(WHEELS)
+	@ls -l $(WHEELS)
+
+# A fresh virtual environment with the wheel installed (what a user gets from pip).
+wheel-env: wheel
+	rm -rf $(WHEEL_VENV)
+	$(PYTHON) -m venv $(WHEEL_VENV)
+	$(WHEEL_VENV)/bin/python -m pip install --quiet "$$(ls $(WHEELS)/rps3-*.whl)[test,scale]"
+
+# The source distribution builds and installs in a fresh environment too
+# (with Rust: it compiles the core), and runs.
+SDIST_VENV := target/sdist-venv
+sdist-check: venv
+	$(PY) -m pip install --quiet "maturin>=1.7,<2"
+	rm -rf target/sdist $(SDIST_VENV)
+	$(PY) -m maturin sdist --out target/sdist
+	$(PYTHON) -m venv $(SDIST_VENV)
+	$(SDIST_VENV)/bin/python -m pip install --quiet "$$(ls target/sdist/rps3-*.tar.gz)"
+	cd target && $(abspath $(SDIST_VENV))/bin/python -c "import rps3; r = rps3.simulate('trajectory2', 'ccpm'); assert r.iae()['path_distance_ab'] > 0; print('sdist', rps3.__version__, 'ok')"
+
+# The Python API reference from the docstrings and stubs (pdoc), any warning an error.
+pydoc: wheel-env
+	$(WHEEL_VENV)/bin/python -m pip install --quiet "pdoc>=14"
+	rm -rf target/pydoc
+	cd target && $(abspath $(WHEEL_VENV))/bin/python -W error -m pdoc rps3 -o pydoc
+	@echo "API reference: target/pydoc/rps3.html"
+
+# The C ABI's static library (the C host test and the LinuxCNC modules link it).
+c-host:
+	cargo build -p rps3-ffi --release --features c-host --config 'profile.release.panic="abort"' --target-dir target/c-host
+
+# The whole test suite: Rust (unit, integration, doc) and Python — the
+# Python suite against the installed wheel, with no Rust toolchain on PATH.
+test: wheel-env c-host test-rust test-python
 
 test-rust:
 	cargo test --release --workspace --exclude rps3-py
 
 # -rs: every skipped test says why (the LinuxCNC tests skip, loudly, without LinuxCNC).
 test-python:
-	$(PY) -m pytest python/tests -q -rs
+	env PATH="$(abspath $(WHEEL_VENV))/bin:/usr/local/bin:/usr/bin:/bin" $(WHEEL_VENV)/bin/python -m pytest python/tests -q -rs
+
+# Every crate meant for crates.io packages and builds from its package alone.
+publish-check:
+	cargo publish --workspace --dry-run --allow-dirty --quiet
 
 lint:
 	cargo fmt --all --check
@@ -60,6 +107,7 @@ bench: install
 	-$(PYTHON) firmware/run.py
 	cargo bench -p rps3-benches
 	-benches/instructions.sh > target/instructions.md
+	-benches/profile.sh > target/profile.md
 	$(PY) benches/sweep.py > target/sweep.md
 	-$(PY) benches/linuxcnc.py > target/linuxcnc.md
 	$(PY) benches/report.py
@@ -70,6 +118,5 @@ bench-report:
 # LinuxCNC modules (rps3kins, rps3ccpm, rps3leg): the no_std static library
 # for a C host, then LinuxCNC's Makefile.modinc builds and installs them (root;
 # needs: apt-get install --no-install-recommends linuxcnc-uspace-dev).
-linuxcnc:
-	cargo build -p rps3-ffi --release --features c-host --config 'profile.release.panic="abort"' --target-dir target/c-host
+linuxcnc: c-host
 	$(MAKE) -C crates/rps3-ffi/linuxcnc install

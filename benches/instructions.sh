@@ -2,7 +2,7 @@
 # Instructions per control cycle of every law (and per dynamics call), counted by callgrind: repeatable
 # whatever else the machine runs (criterion's times are not, on a shared box).
 # Usage: benches/instructions.sh [BIN [BASELINE_BIN]]
-#   BIN defaults to this tree's examples/cycle_count (built here); with
+#   BIN defaults to this tree's rps3-sim example cycle_count (built here); with
 #   BASELINE_BIN (the same example built on another commit) the table compares.
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -247,6 +247,10 @@ def main() -> int:
                   "| program | plan | whole plan | per block |", "|---|---|---|---|"]
         for blocks, label, ns in plan:
             lines.append(f"| {blocks} blocks | {label.replace('_', '-')} | {fmt(ns)} | {fmt(ns / blocks)} |")
+    profile = os.path.join(ROOT, "target", "profile.md")  # written by benches/profile.sh (make bench)
+    if os.path.exists(profile):
+        with open(profile, encoding="utf-8") as f:
+            lines += [""] + f.read().rstrip("\n").split("\n")
     sweep = os.path.join(ROOT, "target", "sweep.md")  # written by benches/sweep.py (make bench)
     if os.path.exists(sweep):
         with open(sweep, encoding="utf-8") as f:
@@ -296,7 +300,7 @@ def main() -> int:
                   "runs. The cycle is the second one after a reset (the estimator has no rate yet, so the "
                   "constant-velocity warm start cannot act here; in a 1 kHz run it saves one Newton step in "
                   "98.7 % of cycles). With a baseline column: `benches/instructions.sh BIN BASELINE_BIN`, "
-                  "the baseline built from the commit named in the closing note.", "", table]
+                  "the baseline built from another commit.", "", table]
     lines += firmware_section()
     with open(OUT, "w", encoding="utf-8") as f:
         f.write("\n".join(lines) + "\n")

@@ -48,7 +48,7 @@ pub enum Call {
     ForwardWarm,
     /// Forward kinematics at its iteration cap (cold start, zero tolerance): the worst case.
     ForwardAtCap,
-    /// CCPM: the second cycle after a reset (`examples/cycle_count.rs`).
+    /// CCPM: the second cycle after a reset (`crates/rps3-sim/examples/cycle_count.rs`).
     CcpmSecondCycle,
     /// CCPM in the steady state of a 1 kHz servo (`cycle_steady_1khz`).
     CcpmSteady1kHz,
@@ -189,7 +189,7 @@ impl<T: Real> Scalar<T> {
         let t = ThesisTrajectory::Trajectory2;
         let sensor = |q: &Pose| Measurement::lengths(leg_lengths(&m64, q).cast());
 
-        // The second cycle after a reset (examples/cycle_count.rs).
+        // The second cycle after a reset (crates/rps3-sim/examples/cycle_count.rs).
         let mut ccpm_second = ccpm::<T>(None)?;
         let (r0, r1) = (t.sample(0.5), t.sample(0.51));
         let l0 = sensor(&r0.q);

@@ -36,7 +36,7 @@ from .trajectory import TRAJECTORIES, Trajectory, TrajectorySample, Violation, t
 from . import calibration
 from .calibration import Calibration, calibrate
 
-__version__ = "0.1.0"
+from ._rps3 import __version__
 
 __all__ = [
     "ArgumentError",

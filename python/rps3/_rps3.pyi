@@ -6,6 +6,8 @@ from typing import Any, Dict, List, Optional, Tuple
 import numpy as np
 import numpy.typing as npt
 
+__version__: str
+
 F64 = npt.NDArray[np.float64]
 
 CONTROLLERS: List[str]

@@ -9,7 +9,7 @@ import os
 import sys
 from typing import Any, Dict, List, Optional
 
-from . import CONTROLLERS, TRAJECTORIES, Machine, Rps3Error, simulate
+from . import CONTROLLERS, TRAJECTORIES, Machine, Rps3Error, __version__, simulate
 from .linuxcnc import LinuxCNCError
 
 
@@ -199,6 +199,7 @@ def _calibrate(args: argparse.Namespace) -> int:
 def main(argv: Optional[List[str]] = None) -> int:
     """Entry point of the ``rps3`` console script."""
     p = argparse.ArgumentParser(prog="rps3", description="3RPS contour control: the thesis's study and single runs.")
+    p.add_argument("--version", action="version", version=f"rps3 {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("report", help="run the reproduced study into a folder")
     r.add_argument("--out", required=True, help="output folder (created)")

@@ -468,7 +468,7 @@ class _Study:
         self.md.append("\nThe gain ratios are what the tuner chose on the tuning plants; the held-out columns say "
                        "whether the choice carries over to plants and a path it never saw. Figures "
                        "`figures/tune_*.png`. These legs are the identified ARX model (3.26): whether higher gains "
-                       "survive the real drives is the rig model's question (issue 15).\n")
+                       "survive the real drives is the rig model's question (`rps3.rig`).\n")
         self.tables["tuning"] = entry
 
     def robustness(self, samples: int = 100, grid: int = 9) -> None:

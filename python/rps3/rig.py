@@ -1,5 +1,5 @@
 """The rig as it was: a drive model identified from the thesis's own
-measurements, and chapter 4 predicted with it (issue 15).
+measurements, and chapter 4 predicted with it.
 
 The model (``rps3_sim::sim::RigPlant``, ``plant="rig"``): every command
 period (0.1 s: the thesis sent a point every 0.1 s) the PC hands the card one

@@ -213,7 +213,8 @@ def simulate(
     the core's (``rps3.Scenario.names()``): the same in a scenario file
     (:meth:`Scenario.to_file`) and on the command line (``--set``).
 
-    Options: ``quantization`` (m, e.g. 1e-6 for the optical scale),
+    Options: ``quantization`` (m, e.g. 1e-6 for the optical scale; 0 or
+    None: an ideal sensor),
     ``noise_std`` (m), ``seed``, ``read_period`` (s, a multiple of ``dt``),
     ``plant`` (position laws: 'arx', the identified legs, default; 'rig', the
     machine's identified drive chain, commands in pulses; 'velocity', its

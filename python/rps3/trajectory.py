@@ -18,12 +18,11 @@ __all__ = ["Trajectory", "TrajectorySample", "Violation", "trajectory", "TRAJECT
 TRAJECTORIES = tuple(_rps3.TRAJECTORIES)
 
 
-class TrajectorySample(NamedTuple):
-    """Desired pose, rate and acceleration: each (3,) or (N, 3)."""
-
-    q: np.ndarray
-    qd: np.ndarray
-    qdd: np.ndarray
+# The functional form: its field types are objects, not strings a reader
+# (pdoc, typing.get_type_hints) would have to resolve in namedtuple's namespace.
+TrajectorySample = NamedTuple("TrajectorySample", [("q", np.ndarray), ("qd", np.ndarray), ("qdd", np.ndarray)])
+TrajectorySample.__doc__ = """Desired pose, rate and acceleration: each (3,) or (N, 3) (m, rad; per s; per s²)."""
+TrajectorySample.__module__ = __name__
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,5 @@
 import shutil
+import signal
 import subprocess
 from pathlib import Path
 
@@ -17,12 +18,15 @@ def c_host(tmp_path_factory):
     """A C host program of the ABI (crates/rps3-ffi/tests/abi_check.c), built
     against the header and the c-host static library: a function of the
     lines it is fed to its answer rows (after its ABI check)."""
-    if shutil.which("gcc") is None or shutil.which("cargo") is None:
-        pytest.skip("gcc or cargo not found: the C ABI test needs both")
-    # The same build `make linuxcnc` runs (cargo is incremental: quick when built).
-    subprocess.run(["cargo", "build", "-p", "rps3-ffi", "--release", "--features", "c-host",
-                    "--config", 'profile.release.panic="abort"', "--target-dir", str(ROOT / "target" / "c-host")],
-                   cwd=ROOT, check=True, capture_output=True)
+    if shutil.which("gcc") is None:
+        pytest.skip("gcc not found: the C ABI test needs it")
+    if shutil.which("cargo") is not None:
+        # The same build `make c-host` runs (cargo is incremental: quick when built).
+        subprocess.run(["cargo", "build", "-p", "rps3-ffi", "--release", "--features", "c-host",
+                        "--config", 'profile.release.panic="abort"', "--target-dir", str(ROOT / "target" / "c-host")],
+                       cwd=ROOT, check=True, capture_output=True)
+    elif not LIB.exists():
+        pytest.skip(f"{LIB} not built and no cargo to build it: run make c-host")
     exe = tmp_path_factory.mktemp("abi") / "abi_check"
     subprocess.run(["gcc", "-std=c99", "-O2", "-Wall", "-Werror", f"-I{FFI / 'include'}",
                     str(FFI / "tests" / "abi_check.c"), str(LIB), "-lm", "-o", str(exe)], check=True)
@@ -35,6 +39,16 @@ def c_host(tmp_path_factory):
         return rows[1:]
 
     return ask
+
+
+@pytest.fixture(autouse=True)
+def interruptible():
+    """Ctrl-C raises KeyboardInterrupt in every test, as in an interactive
+    session, even when the suite was started with SIGINT ignored (a
+    background job, nohup), where Python would otherwise never raise it."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
 
 
 @pytest.fixture(scope="session")

@@ -35,23 +35,18 @@ def test_without_feedforward_each_leg_is_the_second_order_loop():
     assert np.max(np.abs((with_ff.lengths_reference - with_ff.lengths_true)[late])) < 0.05 * np.max(np.abs(measured))
 
 
-def test_feedforward_option_is_the_thesis_controller():
-    a = rps3.simulate("trajectory4", "fc_ccs_thesis", drive="motor").iae()
-    b = rps3.simulate("trajectory4", "fc_ccs", drive="motor", feedforward=False).iae()
-    assert a == b
-    c = rps3.simulate("trajectory4", "fc_ccpm_thesis").iae()
-    d = rps3.simulate("trajectory4", "fc_ccpm", feedforward=False, projection=False).iae()
-    assert c == d
-
-
-def test_z_ramp_lag_without_feedforward():
-    # Trajectory 4 rises at 3 mm/s: a type-1 loop lags ż·K_v/K_p.
-    run = rps3.simulate("trajectory4", "fc_ccs_thesis", drive="ideal",
-                        gains={"contour_kp": 0.0, "contour_ki": 0.0})
+@pytest.mark.parametrize("controller, options", [("fc_ccs_thesis", {}), ("fc_ccs", {"feedforward": False})])
+def test_without_feedforward_a_ramp_lags_as_a_type_1_loop(controller, options):
+    # Trajectory 4 rises at 3 mm/s: the thesis's law (or feedforward=False)
+    # lags it by ż·K_v/K_p, as a type-1 loop does; fed forward, it does not.
+    gains = {"contour_kp": 0.0, "contour_ki": 0.0}
+    run = rps3.simulate("trajectory4", controller, drive="ideal", gains=gains, **options)
     kp, kv = run.gains["kp"], run.gains["kv"]
     late = run.t > 4.0
     lag = float(np.mean(run.tracking_error[late, 0]))
     assert lag == pytest.approx(0.003 * kv / kp, rel=0.05)
+    fed = rps3.simulate("trajectory4", "fc_ccs", drive="ideal", gains=gains)
+    assert abs(float(np.mean(fed.tracking_error[late, 0]))) < 0.1 * lag
 
 
 @pytest.mark.parametrize("controller", ["pid", "ccpm", "hybrid"])

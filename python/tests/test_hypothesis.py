@@ -10,7 +10,9 @@ from hypothesis.extra import numpy as hnp
 
 import rps3
 
-DOCUMENTED = (rps3.Rps3Error, ValueError, TypeError)
+# rps3's own errors (ValueErrors) and TypeError for a wrong type: a bare
+# ValueError or OverflowError from deeper down is a bug the test reports.
+DOCUMENTED = (rps3.Rps3Error, TypeError)
 floats = st.floats(allow_nan=True, allow_infinity=True, width=64)
 arrays = hnp.arrays(np.float64, hnp.array_shapes(min_dims=0, max_dims=3, max_side=5), elements=floats)
 near = hnp.arrays(np.float64, st.sampled_from([(3,), (4, 3)]),
@@ -71,7 +73,7 @@ def test_trajectory_sampling(t, name):
 def test_simulate(controller, dt, kp, delay):
     try:
         run = rps3.simulate("fast_circle", controller, dt=dt, gains={"kp": kp}, delay=delay)
-    except (DOCUMENTED + (OverflowError,)):
+    except DOCUMENTED:
         return
     for name, arr in run.arrays().items():
         assert np.isfinite(np.asarray(arr, dtype=float)).all(), name

@@ -28,6 +28,10 @@ def test_report_writes_every_promised_file(tmp_path):
     for key in ("3.8", "3.10"):
         assert {"fc_ccs", "fc_ccpm"} <= set(data[key])
     text = (out / "report.md").read_text()
+    # The report speaks of the machine and the runs, not of how rps3 was made.
+    from test_release import development_words
+
+    assert not development_words(text), development_words(text)
     for key in ("2.2", "3.2", "3.4", "3.6", "3.8", "3.10", "4.6", "4.13", "Fig. 2.22", "Hybrid"):
         assert key in text
     assert "infeasible" in text

@@ -156,3 +156,17 @@ def test_path_metrics_off_leaves_the_run_as_it_was_without_its_truth_metric(tmp_
     rows = rps3.sweep([dict(trajectory="trajectory4", controller="ccpm", dt=0.005, path_metrics=flag)
                        for flag in (True, False)])
     assert "path_distance_ab" in rows[0].iae and "path_distance_ab" not in rows[1].iae
+
+
+def test_zero_quantization_is_the_ideal_sensor_and_a_negative_one_is_refused():
+    ideal = rps3.simulate("trajectory2", "ccpm", dt=0.01)
+    for q in (0, 0.0, None):
+        run = rps3.simulate("trajectory2", "ccpm", dt=0.01, quantization=q)
+        np.testing.assert_array_equal(run.lengths, ideal.lengths)
+        np.testing.assert_array_equal(run.command, ideal.command)
+    quantized = rps3.simulate("trajectory2", "ccpm", dt=0.01, quantization=1e-5)
+    assert np.abs(quantized.lengths - ideal.lengths).max() > 1e-7  # the scale's steps are visible
+    rows = rps3.sweep([dict(trajectory="trajectory2", controller="ccpm", quantization=q) for q in (0, 1e-6)])
+    assert all(r.error is None for r in rows)
+    with pytest.raises(rps3.ArgumentError, match="quantization"):
+        rps3.simulate("trajectory2", "ccpm", quantization=-1e-6)

@@ -1,6 +1,8 @@
 import os
+import re
 import signal
 import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -35,12 +37,28 @@ def test_every_controller_runs(controller):
         assert run.forces is None
 
 
-def test_ccpm_beats_ccs_on_orientation_contour_error():
-    for traj in ("trajectory2", "trajectory4", "corner"):
+def test_the_readmes_true_distance_ratios_are_what_the_runs_give():
+    # The headline claim (README, "Contour error"): CCPM/CCS ratios of the
+    # true orientation contour IAE (the true pose's distance from the path,
+    # not the controller's estimate) at T = 10 ms, for this project's CCPM
+    # and the thesis's as written. Each stated value is what the runs give,
+    # to its last digit: the test fails when the code or the README moves.
+    text = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    found = re.search(r"trajectory 2 — ccpm ([0-9.]+), ccpm_thesis ([0-9.]+) \(thesis [0-9.]+\);\s+"
+                      r"trajectory 4 — ([0-9.]+) and ([0-9.]+) \(thesis [0-9.]+\); corner — ([0-9.]+) and ([0-9.]+)",
+                      text)
+    assert found, "the README's ratio sentence"
+    stated = found.groups()
+    for k, traj in enumerate(("trajectory2", "trajectory4", "corner")):
         ccs = rps3.simulate(traj, "ccs").iae()
-        ccpm = rps3.simulate(traj, "ccpm").iae()
-        assert ccpm["contour_ab"] < 0.8 * ccs["contour_ab"], traj
-        assert ccpm["tracking_ab"] <= 1.05 * ccs["tracking_ab"], traj
+        for j, controller in enumerate(("ccpm", "ccpm_thesis")):
+            run = rps3.simulate(traj, controller).iae()
+            ratio = run["path_distance_ab"] / ccs["path_distance_ab"]
+            value = stated[2 * k + j]
+            half_digit = 0.5 * 10.0 ** -len(value.split(".")[1])
+            assert abs(ratio - float(value)) <= half_digit + 1e-12, (traj, controller, ratio, value)
+            if controller == "ccpm":
+                assert run["tracking_ab"] <= 1.05 * ccs["tracking_ab"], traj
 
 
 def test_gains_presets_and_overrides():

@@ -101,6 +101,7 @@ def test_dask_by_address_and_an_unreachable_scheduler(cluster):
 def test_a_worker_dying_mid_sweep_loses_no_finished_results(cluster):
     items = [dict(trajectory="trajectory2", controller="ccpm", quantization=q * 1e-7) for q in range(60)]
     expected = rps3.sweep(items, workers=2)
+    assert all(r.error is None for r in expected)  # quantization 0 is the ideal sensor
     pids = cluster.run(os.getpid)  # worker address -> process id
     killed = []
 

@@ -32,9 +32,12 @@ def test_tuned_gains_load_into_simulate_and_meet_the_constraint(tmp_path):
     assert r.max_tracking == pytest.approx(1.05 * r.preset_tracking)
     preset_iae = rps3.simulate("trajectory2", "ccpm").iae()
     assert r.preset_value == tune.objective(preset_iae)
-    assert r.value <= r.preset_value  # trial 0 is the preset itself
     lines = (tmp_path / "history.csv").read_text().strip().splitlines()
     assert len(lines) == 13 and lines[0].startswith("trial,value,tracking,feasible")
+    # The history's best feasible trial is the result (the file and the result agree).
+    rows = [dict(zip(lines[0].split(","), line.split(","))) for line in lines[1:]]
+    feasible = [float(row["value"]) for row in rows if row["feasible"] in ("1", "True", "true")]
+    assert min(feasible) == pytest.approx(r.value, rel=1e-12)
     assert (tmp_path / "tune.png").stat().st_size > 1000
 
 

@@ -1,16 +1,4 @@
-//! # rps3-core
-//!
-//! Motion-control core for the 3RPS parallel machine tool of the thesis *The
-//! Development and Experiments of Continuous Path Contour Control on a 3RPS
-//! Parallel Machine Tool*: kinematics, Newton-Raphson forward kinematics,
-//! Newton-Euler and virtual-work dynamics and the contour-control laws,
-//! written to run on a servo controller — `no_std`, no heap, no `unsafe`, no
-//! panics, generic over the scalar ([`Real`]: `f32` or `f64`).
-//!
-//! This crate is what a servo MCU runs and nothing else: no plant model, no
-//! thesis gain table, no recorder, no option names. The plants, the
-//! simulator, scenarios, the G-code planner, the machine file, the thesis's
-//! gain presets and its study are in `rps3-sim`.
+#![doc = include_str!("../README.md")]
 //!
 //! ## Units and conventions
 //!
@@ -45,19 +33,6 @@
 //! | (3.1)–(3.14) | [`control::contour`] |
 //! | Fig. 3.3, 3.4, 4.16, (3.15)–(3.24) | [`control::position`] |
 //! | §2.2, §3.4, §4.2–4.4 trajectories | [`trajectory`] |
-//!
-//! ## Example
-//!
-//! ```
-//! use rps3_core::{Machine, kinematics::{self, KinematicModel, Pose, ThesisModel, ForwardOptions}};
-//!
-//! let machine = Machine::thesis();
-//! let q = Pose::new(0.270, 0.10, -0.05); // z = 270 mm, α = 0.1 rad, β = −0.05 rad
-//! let legs = kinematics::inverse_kinematics(&machine, &q)?;
-//! let fk = ThesisModel.forward(&machine, &legs.length, &machine.home_pose(), &ForwardOptions::default())?;
-//! assert!((fk.pose - q).norm() < 1e-12);
-//! # Ok::<(), rps3_core::Error>(())
-//! ```
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]

@@ -377,6 +377,7 @@ int rtapi_app_main(void) {
     int codes[MAX_INSTANCES], worlds[MAX_INSTANCES], modes[MAX_INSTANCES], laws, references, outputs, k;
     char generated[HAL_NAME_LEN + 1];
     int named = given(names);
+    if (rps3_check_abi("rps3ccpm") < 0) return -EINVAL;
     if (named && count) {
         rtapi_print_msg(RTAPI_MSG_ERR, "rps3ccpm: give count= or names=, not both\n");
         return -EINVAL;

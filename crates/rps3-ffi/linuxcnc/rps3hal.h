@@ -1,5 +1,5 @@
-/* rps3hal.h — what rps3's LinuxCNC modules share: reading numbers from
- * module parameters. RTAPI has no floating-point module parameters, so
+/* rps3hal.h — what rps3's LinuxCNC modules share: the ABI check at load
+ * and reading numbers from module parameters. RTAPI has no floating-point module parameters, so
  * numbers travel as strings (loadrt rps3kins base=0.1,0.2,...), written by
  * `rps3 linuxcnc` from the machine description file with Python's repr
  * (shortest round-trip) and read back here exactly with strtod. */
@@ -11,6 +11,18 @@
 #include <stdlib.h> /* strtod: uspace modules run in a userspace process */
 #include <math.h>
 #include <string.h>
+
+/* The library linked in must implement the ABI this module was compiled
+ * against (rps3.h's RPS3_ABI_VERSION): 0, or -1 after a message naming both. */
+static inline int rps3_check_abi(const char *module) {
+    uint32_t library = rps3_abi_version();
+    if (library != RPS3_ABI_VERSION) {
+        rtapi_print_msg(RTAPI_MSG_ERR, "%s: librps3_ffi implements C ABI %u, this module was built for %u\n",
+                        module, (unsigned)library, (unsigned)RPS3_ABI_VERSION);
+        return -1;
+    }
+    return 0;
+}
 
 /* Parse `n` numbers from `strings` (NULL entries: parameter not given).
  * Returns 1 when none was given (keep the default), 0 when all n were

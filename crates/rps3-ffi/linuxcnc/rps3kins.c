@@ -113,6 +113,7 @@ EXPORT_SYMBOL(kinematicsHome);
 
 int rtapi_app_main(void) {
     int res;
+    if (rps3_check_abi("rps3kins") < 0) return -EINVAL;
     handle = rps3_open_machine("rps3kins", model, base, platform, stroke, workspace, axes, offsets);
     if (handle < 0) return -EINVAL;
     last = rps3_kinematics_home(handle);

@@ -112,6 +112,7 @@ static void update(void *arg, long thread_period) {
 
 int rtapi_app_main(void) {
     int r, i;
+    if (rps3_check_abi("rps3leg") < 0) return -EINVAL;
     r = rps3_parse_numbers("rps3leg", "start", start, 3, start_legs.length);
     if (r < 0) return -EINVAL;
     if (r == 1) {

@@ -1,25 +1,4 @@
-//! # rps3-ffi — the C ABI of rps3-core (and of rps3-sim's identified leg model)
-//!
-//! What a C host (LinuxCNC's kinematics module `rps3kins`, the HAL components
-//! `rps3ccpm` and `rps3leg`, or any servo firmware) calls: inverse and
-//! forward kinematics and the exact Jacobian, the position controller's cycle
-//! (PID, CCS, CCPM) fed with joint commands, and the identified leg model
-//! (3.26). The header is `include/rps3.h`; units are SI (m, rad, s) like the
-//! core's: the LinuxCNC modules convert from mm and degrees at their edge.
-//!
-//! **Total functions.** Every exported function returns a status
-//! ([`RPS3_OK`] or a negative `RPS3_E_*` code) and never panics across the
-//! boundary: arguments travel by value (plain `#[repr(C)]` structs), results
-//! come back by value, so no pointer from C is dereferenced anywhere — the
-//! only unsafe items are the `#[no_mangle]` attributes themselves (allowed
-//! locally, the crate otherwise denies unsafe code). State lives in small
-//! fixed pools ([`pool`]) addressed by integer handles, locked with
-//! `try_lock`: a call never allocates (the `c-host` build has no allocator at
-//! all) and never blocks; a handle in use by another thread gives
-//! [`RPS3_E_BUSY`].
-//!
-//! **Singular or divergent forward kinematics is an error**, never a pose
-//! reported as a success (LinuxCNC's genhexkins returns its last iterate).
+#![doc = include_str!("../README.md")]
 #![cfg_attr(not(test), no_std)]
 #![deny(unsafe_code)]
 #![warn(missing_docs)]

@@ -18,6 +18,8 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _rps3(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
+    // The one version: the workspace's (Cargo.toml), which the wheel carries too.
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("Rps3Error", py.get_type::<errors::Rps3Error>())?;
     m.add("LimitError", py.get_type::<errors::LimitError>())?;
     m.add("SingularError", py.get_type::<errors::SingularError>())?;

@@ -1,14 +1,4 @@
-//! # rps3-sim
-//!
-//! Everything around the firmware core `rps3-core` that a servo MCU does not
-//! run: the plants the controllers are simulated against, the closed-loop
-//! simulator and its metrics, one run described completely (a [`Scenario`]),
-//! the thesis's gain presets and study, the G-code planner and user
-//! trajectories, the machine description file and the run recorders.
-//!
-//! The plants and the simulator loop are `no_std` and allocation-free (the
-//! C ABI's ARX leg links them); the recorders, the machine file, the planner
-//! and owned trajectories need `std` (default feature).
+#![doc = include_str!("../README.md")]
 //!
 //! ## Thesis map
 //!
@@ -21,19 +11,6 @@
 //! | §3.4 IAE, closed loop | [`sim`] |
 //! | one run, described completely | [`scenario`] |
 //! | Tables 2.2, 3.2–3.10, 4.6–4.13 (runs and printed values) | [`study`] |
-//!
-//! ## Example
-//!
-//! ```
-//! use rps3_sim::{scenario::LawKind, sim::IaeAccumulator, trajectory::ThesisTrajectory, Scenario};
-//!
-//! // Trajectory 2 under CCPM with Table 3.1's gains on the identified legs.
-//! let s = Scenario::thesis_run(ThesisTrajectory::Trajectory2, LawKind::Ccpm);
-//! let mut iae = IaeAccumulator::new();
-//! let summary = s.run(&mut iae)?;
-//! assert!(summary.fault.is_none() && iae.summary().iae.contour_ab.is_finite());
-//! # Ok::<(), rps3_core::Error>(())
-//! ```
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]

@@ -583,7 +583,9 @@ impl<T: Trajectory> Scenario<T> {
             self.precision = p;
         }
         if let Some(x) = s.quantization {
-            self.sensor.resolution = Some(positive("quantization", x)?);
+            // 0 is the ideal sensor (no quantization), as None is.
+            let x = non_negative("quantization", x)?;
+            self.sensor.resolution = (x > 0.0).then_some(x);
         }
         if let Some(x) = s.noise_std {
             self.sensor.noise_std = non_negative("noise_std", x)?;

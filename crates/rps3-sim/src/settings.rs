@@ -286,7 +286,7 @@ pub struct RunSettings {
     /// The controller's arithmetic: 'f64' or 'f32' (plant and metrics stay f64).
     #[serde(default, with = "by_name")]
     pub precision: Option<Precision>,
-    /// Sensor resolution, m (e.g. 1e-6).
+    /// Sensor resolution, m (e.g. 1e-6; 0: an ideal sensor, as unset).
     pub quantization: Option<f64>,
     /// Sensor noise, m.
     pub noise_std: Option<f64>,

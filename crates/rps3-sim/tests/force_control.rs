@@ -144,7 +144,8 @@ fn plant_integrator_conserves_energy_to_fourth_order() {
         coarse / fine
     );
     assert!(fine < 1e-6);
-    assert!(coarse / fine > 8.0, "order below 3: {}", coarse / fine);
+    // Halving the step divides a fourth-order error by 16 (12: order ≥ 3.6).
+    assert!(coarse / fine > 12.0, "order below 4: {}", coarse / fine);
 }
 
 fn hybrid_run(stiffness: f64, force: f64, contour: bool) -> Vec<CycleRecord> {

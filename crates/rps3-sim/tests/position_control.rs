@@ -36,25 +36,28 @@ fn run(
     acc.summary()
 }
 
-/// The thesis's claim: with its gains, CCPM cuts the orientation contour IAE
-/// well below CCS without materially worsening tracking.
+/// The thesis's claim, measured on the true distance of the true pose from
+/// the path (not on the controller's own contour estimate, which a law can
+/// drive to zero off the path): with its gains, CCPM cuts the orientation
+/// contour IAE to under a quarter of CCS's without materially worsening
+/// tracking.
 #[test]
 fn ccpm_cuts_orientation_contour_error_below_ccs() {
+    let options = SimulationOptions {
+        path_metrics: true,
+        ..SimulationOptions::default()
+    };
     for traj in [
         ThesisTrajectory::Trajectory2,
         ThesisTrajectory::Trajectory4,
         ThesisTrajectory::Corner,
     ] {
-        let ccs = run(traj, PositionLaw::Ccs, |_| {}, SimulationOptions::default());
-        let ccpm = run(
-            traj,
-            PositionLaw::Ccpm,
-            |_| {},
-            SimulationOptions::default(),
-        );
-        let ratio = ccpm.iae.contour_ab / ccs.iae.contour_ab;
-        println!("{traj:?}: CCPM/CCS orientation contour IAE = {ratio:.3}");
-        assert!(ratio < 0.8, "{traj:?}: ratio {ratio}");
+        let ccs = run(traj, PositionLaw::Ccs, |_| {}, options);
+        let ccpm = run(traj, PositionLaw::Ccpm, |_| {}, options);
+        assert!(ccs.path_samples > 0 && ccs.iae.path_distance_ab > 0.0);
+        let ratio = ccpm.iae.path_distance_ab / ccs.iae.path_distance_ab;
+        println!("{traj:?}: CCPM/CCS true orientation contour IAE = {ratio:.3}");
+        assert!(ratio < 0.25, "{traj:?}: ratio {ratio}");
         assert!(
             ccpm.iae.tracking_ab <= 1.05 * ccs.iae.tracking_ab,
             "{traj:?}"

@@ -97,7 +97,7 @@ fn main() -> Result<(), Error> {
         }
         // The dynamics, one call each, at the state the dynamics benchmarks use.
         "virtual_work" | "newton_euler" | "forward_dynamics" => dynamics(law, n),
-        // (InvalidParameter, so that this file also builds on commits before #10.)
+        // (InvalidParameter: an error every version of the core has.)
         _ => {
             return Err(Error::InvalidParameter {
                 name: "law (open_loop, pid, ccs, ccpm, fc_ccs, fc_ccpm, hybrid)",
