@@ -56,8 +56,10 @@ sdist-check: venv
 	$(SDIST_VENV)/bin/python -m pip install --quiet "$$(ls target/sdist/rps3-*.tar.gz)"
 	cd target && $(abspath $(SDIST_VENV))/bin/python -c "import rps3; r = rps3.simulate('trajectory2', 'ccpm'); assert r.iae()['path_distance_ab'] > 0; print('sdist', rps3.__version__, 'ok')"
 
-# The Python API reference from the docstrings and stubs (pdoc), any warning an error.
-pydoc: wheel-env
+# The Python API reference from the docstrings and stubs (pdoc), any warning an
+# error; in the wheel's venv (make test's, or a new one).
+pydoc:
+	@test -x $(WHEEL_VENV)/bin/python || $(MAKE) wheel-env
 	$(WHEEL_VENV)/bin/python -m pip install --quiet "pdoc>=14"
 	rm -rf target/pydoc
 	cd target && $(abspath $(WHEEL_VENV))/bin/python -W error -m pdoc rps3 -o pydoc

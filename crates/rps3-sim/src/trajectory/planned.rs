@@ -1021,59 +1021,62 @@ impl PlannedTrajectory {
             smoothing: if h > 0 { width as f64 * dt } else { 0.0 },
         };
         // The window of output k: raw samples k − 2h ..= k, held at the ends.
+        // Unsmoothed (h = 0) the samples are the raw ones, whose stroke, TOW
+        // and limits the raw pass has checked: only the tolerance is left.
+        let smoothed = h > 0;
         let at = |j: isize| -> usize { j.clamp(0, last_raw as isize) as usize };
         let mut window = Window::default();
-        for j in -(2 * h as isize)..=0 {
-            let r = at(j);
-            window.add(&(raw.q[r] - origin), &raw.qd[r], &raw.qdd[r]);
+        if smoothed {
+            for j in -(2 * h as isize)..=0 {
+                let r = at(j);
+                window.add(&(raw.q[r] - origin), &raw.qd[r], &raw.qdd[r]);
+            }
         }
         let (vmax, amax) = limit_of(&machine.motion);
-        let jmax = jerk_of(&machine.motion);
         let lim = &machine.motion;
         let tol = 1.0 + 1e-9;
+        let scale = [1.0, 1.0 / dt, 1.0 / (dt * dt), 1.0 / (dt * dt * dt)];
+        let pose_limits = [vmax, amax, jerk_of(lim)];
+        let leg_limits = [lim.leg_speed, lim.leg_acceleration, lim.leg_jerk];
         let tool = options.tool_length;
         let mut offenders: Offenders = Vec::new();
         // The last three poses and leg lengths, for the differences.
         let mut poses: [Vector3<f64>; 4] = [Vector3::zeros(); 4];
         let mut legs: [Vector3<f64>; 4] = [Vector3::zeros(); 4];
         for k in 0..samples {
-            if k > 0 {
+            if smoothed && k > 0 {
                 let (enter, leave) = (at(k as isize), at(k as isize - 2 * h as isize - 1));
                 window.add(&(raw.q[enter] - origin), &raw.qd[enter], &raw.qdd[enter]);
                 window.remove(&(raw.q[leave] - origin), &raw.qd[leave], &raw.qdd[leave]);
             }
-            let (q, qd, qdd) = if h == 0 {
-                let r = at(k as isize);
-                (raw.q[r], raw.qd[r], raw.qdd[r])
-            } else {
+            let (q, qd, qdd) = if smoothed {
                 let (dq, qd, qdd) = window.mean(width);
                 (origin + dq, qd, qdd)
+            } else {
+                let r = at(k as isize);
+                (raw.q[r], raw.qd[r], raw.qdd[r])
             };
             let centre = at(k as isize - h as isize);
             let active = raw.active[centre] as usize;
             let mv = &segments[active.min(n - 1)].mv;
             let pose = Pose::from_vector(q);
-            let l = checked_lengths(model, machine, &pose)
-                .map_err(|e| fail(mv, GcodeErrorKind::Limit(e)))?;
-            poses.rotate_right(1);
-            legs.rotate_right(1);
-            poses[0] = q;
-            legs[0] = l.to_vector();
             // The moves this sample's window (and its differences') hold.
             let lo = raw.active[at(k as isize - 2 * h as isize - 3)] as usize;
             let hi = (raw.active[at(k as isize)] as usize + 1).min(n - 1);
             let mut bad = false;
-            if h > 0 {
+            if smoothed {
+                let l = checked_lengths(model, machine, &pose)
+                    .map_err(|e| fail(mv, GcodeErrorKind::Limit(e)))?;
+                poses.rotate_right(1);
+                legs.rotate_right(1);
+                poses[0] = q;
+                legs[0] = l.to_vector();
                 for i in 0..3 {
                     if qd[i].abs() > vmax[i] * tol || qdd[i].abs() > amax[i] * tol {
                         bad = true;
                     }
                 }
-                let d = k.min(3);
-                let scale = [1.0, 1.0 / dt, 1.0 / (dt * dt), 1.0 / (dt * dt * dt)];
-                let pose_limits = [vmax, amax, jmax];
-                let leg_limits = [lim.leg_speed, lim.leg_acceleration, lim.leg_jerk];
-                for order in 1..=d {
+                for order in 1..=k.min(3) {
                     let (p, g) = (difference(&poses, order), difference(&legs, order));
                     let slack = if order == 3 { 1.0 } else { tol };
                     for i in 0..3 {
@@ -1112,7 +1115,7 @@ impl PlannedTrajectory {
                     }
                 }
             }
-            out.t.push(if h == 0 { raw.t[k] } else { k as f64 * dt });
+            out.t.push(if smoothed { k as f64 * dt } else { raw.t[k] });
             out.q.push(pose);
             out.qd.push(qd);
             out.qdd.push(qdd);
