@@ -372,4 +372,11 @@ impl<T: Real> KinematicModel<T> for AnyModel {
             AnyModel::Exact(m) => m.lengths_then_jacobian(machine, q, wanted),
         }
     }
+
+    fn step_remainder(&self, machine: &Machine<T>, lengths: &LegLengths<T>, step: T) -> Option<T> {
+        match self {
+            AnyModel::Thesis(m) => m.step_remainder(machine, lengths, step),
+            AnyModel::Exact(m) => m.step_remainder(machine, lengths, step),
+        }
+    }
 }

@@ -265,3 +265,75 @@ pub fn forward_kinematics<T: Real, K: KinematicModel<T> + ?Sized>(
         }
     }
 }
+
+/// One Newton step of [`forward_kinematics`] from `guess`, accepted without
+/// evaluating the lengths after it when the step's remainder proves the
+/// residual there within half of `tolerance`: `Ok(Some(solution))` (one
+/// iteration; its `residual` the proven bound), or `Ok(None)` when the
+/// model gives no [`KinematicModel::step_remainder`] or the step is too long
+/// for the proof (then call [`forward_kinematics`]). A guess within ~1e-8
+/// of the solution (a quadratic extrapolation of the last poses at a servo
+/// rate) passes: one evaluation instead of two. The pose is the one
+/// [`forward_kinematics`] returns from that guess after one step.
+///
+/// After the step, `l(q − Δ) − L = (r − J·Δ) + remainder`: the first term is
+/// the linear solve's error, computed (with its own rounding,
+/// `4ε·(|r| + |J|·|Δ|)`, Frobenius norms), the second the model's remainder;
+/// and the stored iterate differs from `q − Δ` by rounding (`2ε·|J|·(|q| +
+/// |Δ|)` in lengths). Half the tolerance leaves room for the rounding of the
+/// evaluation this replaces, so the pose is the one that evaluation would
+/// have accepted. (In f32 the iterate's own rounding exceeds that: the
+/// answer is always `None`.)
+///
+/// Errors: those of the model's evaluation at `guess`.
+pub fn forward_step_certified<T: Real, K: KinematicModel<T> + ?Sized>(
+    model: &K,
+    machine: &Machine<T>,
+    lengths: &LegLengths<T>,
+    guess: &Pose<T>,
+    tolerance: T,
+) -> Result<Option<ForwardSolution<T>>> {
+    if !(tolerance > T::zero() && tolerance.is_finite()) {
+        return Ok(None);
+    }
+    let q = Pose::new(
+        guess.z(),
+        wrap_angle(guess.alpha()),
+        wrap_angle(guess.beta()),
+    );
+    let (current, j) = model.lengths_then_jacobian(machine, &q, &mut |_| true)?;
+    let Some(j) = j else {
+        return Ok(None);
+    };
+    let r: Vector3<T> = current - lengths;
+    let Some(inverse) = j.try_inverse() else {
+        return Ok(None);
+    };
+    let step = inverse * r;
+    // A remainder is at least `½·step²/lᵢ` on every leg (its `|vᵢ'|²/lᵢ`
+    // term): a longer step cannot be certified.
+    let size2 = step.norm_squared();
+    if size2.is_nan() || size2 > tolerance * current.amax() {
+        return Ok(None);
+    }
+    let size = size2.sqrt();
+    let Some(remainder) = model.step_remainder(machine, &current, size) else {
+        return Ok(None);
+    };
+    let scale = j.norm();
+    let linear = (r - j * step).norm();
+    let rounding = linear
+        + T::epsilon()
+            * (T::of(4.0) * (r.norm() + scale * size)
+                + T::of(2.0) * scale * (q.to_vector().norm() + size));
+    let bound = remainder + rounding;
+    let mut pose = q;
+    pose -= step;
+    Ok(
+        (bound <= T::of(0.5) * tolerance && plausible(&pose)).then_some(ForwardSolution {
+            pose,
+            iterations: 1,
+            residual: bound,
+        }),
+    )
+}

@@ -28,7 +28,7 @@ pub mod motion;
 pub mod types;
 pub mod workspace;
 
-pub use forward::{forward_kinematics, ForwardOptions, ForwardSolution};
+pub use forward::{forward_kinematics, forward_step_certified, ForwardOptions, ForwardSolution};
 pub use inverse::{check_lengths, check_pose, inverse_kinematics, leg_lengths, LegGeometry};
 pub use jacobian::{
     angular_velocity_map, condition_number, length_jacobian, link_jacobians,
@@ -92,6 +92,18 @@ pub trait KinematicModel<T: Real = f64> {
         } else {
             Ok((l, None))
         }
+    }
+
+    /// A bound of the lengths' second-order remainder along a step from
+    /// `q`: `|l(q + Δ) − l(q) − J(q)·Δ|` (Euclidean over the legs) for every
+    /// `Δ` with `|Δ| ≤ step` (one Euclidean norm over z in m and the angles
+    /// in rad), given `lengths = l(q)`; `None` where the model knows none
+    /// (the default). [`forward_step_certified`] accepts a Newton step whose
+    /// remainder alone proves convergence without evaluating the lengths
+    /// there once more.
+    fn step_remainder(&self, machine: &Machine<T>, lengths: &LegLengths<T>, step: T) -> Option<T> {
+        let _ = (machine, lengths, step);
+        None
     }
 
     /// Forward kinematics: the pose with leg lengths `lengths`, by
@@ -184,5 +196,24 @@ impl<T: Real> KinematicModel<T> for ThesisModel {
             let j = wanted(&g.length).then(|| jacobian_of(g));
             (g.length, j)
         })
+    }
+
+    /// Along a unit direction `d` of `(z, α, β)` the leg vector
+    /// `vᵢ = R(α, β)·aᵢ + z·e_z − bᵢ` (2.6) has `|vᵢ'| ≤ |d_z| + a(|d_α| + |d_β|)
+    /// ≤ g = √(1 + 2a²)` and `|vᵢ''| ≤ a(|d_α| + |d_β|)² ≤ 2a`, `a` the largest
+    /// `|aᵢ|` (each factor of `R = R_y(β)·R_x(α)` and of its derivatives has
+    /// operator norm 1), so `lᵢ = |vᵢ|` has `lᵢ'' ≤ |vᵢ''| + |vᵢ'|²/lᵢ`, with
+    /// `lᵢ ≥ min l(q) − g·step` along the step; Taylor's remainder is
+    /// `½·lᵢ''·step²` per leg, `√3` times that over the three.
+    fn step_remainder(&self, machine: &Machine<T>, lengths: &LegLengths<T>, step: T) -> Option<T> {
+        let [a1, a2, a3] = machine.platform_joint.map(|a| a.norm_squared());
+        let a2max = a1.max(a2).max(a3);
+        let g2 = T::one() + T::of(2.0) * a2max;
+        let shortest = lengths.amin() - g2.sqrt() * step;
+        if shortest.is_nan() || shortest <= T::zero() {
+            return None;
+        }
+        let m = g2 / shortest + T::of(2.0) * a2max.sqrt();
+        Some(T::of(0.5 * 1.732_050_807_568_877_2) * m * step * step)
     }
 }

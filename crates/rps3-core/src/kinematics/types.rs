@@ -139,6 +139,12 @@ macro_rules! vector_newtype {
                 self.0.amax()
             }
 
+            /// Smallest absolute component.
+            #[inline]
+            pub fn amin(&self) -> T {
+                self.0.amin()
+            }
+
             /// The components as an array.
             #[inline]
             pub fn as_array(&self) -> [T; 3] {

@@ -22,7 +22,9 @@ use nalgebra::Vector3;
 use rps3_core::control::{Controller, Fault, FaultCause, Measurement};
 use rps3_core::error::{Error, Result};
 use rps3_core::kinematics::exact::AnyModel;
-use rps3_core::kinematics::{checked_lengths, ForwardOptions, KinematicModel, LegLengths, Pose};
+use rps3_core::kinematics::{
+    checked_lengths, forward_step_certified, ForwardOptions, KinematicModel, LegLengths, Pose,
+};
 use rps3_core::machine::Machine;
 
 /// Longest command delay, in control periods.
@@ -230,9 +232,13 @@ pub struct Simulator<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajecto
     applied: Vector3<f64>,
     truth: Option<AnyModel>,
     pose_true: Pose,
-    /// The true pose a cycle before `pose_true` (None after a failed solve):
-    /// with it the next solve starts from the linear extrapolation.
+    /// The true poses one and two cycles before `pose_true` (None after a
+    /// failed solve): with them the next solve starts from the quadratic
+    /// extrapolation, close enough at a servo rate that its one Newton step
+    /// proves itself converged
+    /// ([`forward_step_certified`]).
     pose_true_before: Option<Pose>,
+    pose_true_earlier: Option<Pose>,
     path_index: Option<PathIndex<'m>>,
     /// What the path metric's search carries from one cycle to the next.
     path_track: PathTrack,
@@ -286,6 +292,7 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
             truth: None,
             pose_true: Pose::default(),
             pose_true_before: None,
+            pose_true_earlier: None,
             path_index: None,
             path_track: PathTrack::new(),
         };
@@ -319,6 +326,7 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
         self.applied = Vector3::zeros();
         self.pose_true = true_start;
         self.pose_true_before = None;
+        self.pose_true_earlier = None;
         self.path_track = PathTrack::new();
         Ok(())
     }
@@ -346,6 +354,12 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
             Some(t) => t,
             None => &self.model,
         };
+        // One evaluation where the guess is close enough for the proof.
+        let certified =
+            forward_step_certified(truth, self.true_machine, lengths, guess, opts.tolerance);
+        if let Ok(Some(solution)) = certified {
+            return Ok(solution.pose);
+        }
         Ok(truth
             .forward(self.true_machine, lengths, guess, &opts)?
             .pose)
@@ -449,13 +463,15 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
         if self.options.path_metrics {
             // The independent measure: the plant's true lengths through the
             // truth model, warm-started; a failed solve keeps the last pose.
-            // Started from the last two poses' extrapolation (one Newton
-            // step fewer at a servo rate), else from the last pose.
-            let guess = match self.pose_true_before {
-                Some(before) => {
-                    Pose::from_vector(self.pose_true.to_vector() * 2.0 - before.to_vector())
+            // Started from the last three poses' quadratic extrapolation (or
+            // the last two's linear one), else from the last pose.
+            let now = self.pose_true.to_vector();
+            let guess = match (self.pose_true_before, self.pose_true_earlier) {
+                (Some(before), Some(earlier)) => {
+                    Pose::from_vector((now - before.to_vector()) * 3.0 + earlier.to_vector())
                 }
-                None => self.pose_true,
+                (Some(before), None) => Pose::from_vector(now * 2.0 - before.to_vector()),
+                _ => self.pose_true,
             };
             let solved =
                 self.true_pose(&lengths_true, &guess)
@@ -465,11 +481,13 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
                         None => Err(e),
                     });
             if let Ok(pose) = solved {
+                self.pose_true_earlier = self.pose_true_before;
                 self.pose_true_before = Some(self.pose_true);
                 self.pose_true = pose;
                 pose_true_valid = true;
             } else {
                 self.pose_true_before = None;
+                self.pose_true_earlier = None;
             }
             let d = match &self.path_index {
                 Some(index) => {
