@@ -1,6 +1,6 @@
 # The README's two quick-start commands (study, test) and the checks CI runs.
 .PHONY: study test install test-rust test-python lint baremetal firmware bench bench-report linuxcnc \
-	wheel wheel-env sdist-check pydoc c-host publish-check
+	wheel wheel-aarch64 wheel-env sdist-check pydoc c-host publish-check
 
 PYTHON ?= python3
 OUT ?= out
@@ -38,6 +38,17 @@ wheel: venv
 	rm -rf $(WHEELS)
 	$(PY) -m maturin build --quiet --profile wheel --zig --compatibility manylinux2014 --out $(WHEELS)
 	@ls -l $(WHEELS)
+
+# The same wheel for 64-bit Arm Linux, cross-compiled by zig (built and
+# checked for its architecture and glibc symbols; no Arm machine runs it here).
+WHEELS_AARCH64 := target/wheels-aarch64
+wheel-aarch64: venv
+	$(PY) -m pip install --quiet "maturin>=1.7,<2" "ziglang>=0.13"
+	rustup target list --installed | grep -q aarch64-unknown-linux-gnu || rustup target add aarch64-unknown-linux-gnu
+	rm -rf $(WHEELS_AARCH64)
+	$(PY) -m maturin build --quiet --profile wheel --zig --compatibility manylinux2014 \
+		--target aarch64-unknown-linux-gnu --out $(WHEELS_AARCH64)
+	@ls -l $(WHEELS_AARCH64)
 
 # A fresh virtual environment with the wheel installed (what a user gets from pip).
 wheel-env: wheel

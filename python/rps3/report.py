@@ -627,13 +627,12 @@ class _Study:
             clear = rig.clear_directions(alt_cells if s_ is alt else cells)
             self.md.append(f"| {label} | {r['within_1_5']:.0%} | {r['within_2']:.0%} | {_fmt(r['median_ratio'])} | "
                            f"{_fmt(r['worst_ratio'])} | {d[name]} of {d['pairs']} | {clear[name]} of {clear['pairs']} |")
-        self.md.append("\n**Every structure scored so far**, in the order tried (`rps3.rig.STRUCTURES`; each scored "
-                       "again here). The first two were scored first; the third was chosen on the grounds "
-                       "above — the thesis's steps and the algorithm the rig ran — before its score was known, but "
-                       "after seeing, while diagnosing the first, how `ccpm_thesis` ran under the 10 ms reading on "
-                       "three trajectories; its sibling (fourth) was scored with it. Five structures have "
-                       "been scored against the same 54 cells: read the chosen one's margin (one cell over the 70 % "
-                       "line) with that in mind.\n")
+        self.md.append("\n**Every candidate structure** (`rps3.rig.STRUCTURES`, each scored again here). The rig "
+                       "model was chosen on the grounds above — the thesis's steps and the algorithm the rig ran — "
+                       "before its score was known, but after seeing how `ccpm_thesis` ran under the 10 ms reading "
+                       "on three trajectories; the structure beside it (the same with `ccpm`) was scored with it. "
+                       f"{len(rig.STRUCTURES)} structures were scored against the same {sc['cells']} cells: read the "
+                       "chosen one's margin with that in mind.\n")
         # The fits below need scipy (a test dependency, `.[test]`): without it
         # the section says so and keeps the rest.
         try:

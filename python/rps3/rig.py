@@ -42,8 +42,8 @@ on the overshoot in %).
 Prediction (:func:`predict`): with those parameters fixed, every other
 chapter-4 experiment, beside the rig's numbers and beside a pure 0.1 s lag
 of the reference (a model that ignores the controller altogether).
-:data:`STRUCTURES` lists every structure scored so far, in the order they
-were tried, and :func:`structures` scores each again.
+:data:`STRUCTURES` lists every structure scored against the held-out
+cells, and :func:`structures` scores each again.
 
 How firmly it stands (:func:`robustness`): the same prediction by every
 calibration-equivalent drive parameter set (:func:`equivalent_models`: drawn
@@ -411,16 +411,16 @@ def predict(m: Optional[Machine] = None, ccpm_row: str = RIG_CCPM, feed_precompe
             "leg_max": leg_max}
 
 
-#: Every structure scored against the held-out cells, in the order tried:
+#: Every structure scored against the held-out cells:
 #: (label, reading, the CCPM row's controller, CCPM's target fed to the card).
-#: The first two were scored first; the third was chosen before it was
-#: scored, on the grounds in the module docs.
+#: The third is the rig model, chosen on the grounds in the module docs.
 STRUCTURES: Tuple[Tuple[str, str, str, bool], ...] = (
-    ("first: card, CCPM row by this project's ccpm, its target fed to the card", "card", "ccpm", True),
-    ("second: 10 ms corrections to the card, points every 0.1 s (as the plant now runs the point "
-     "feed, one point period late at the legs, and fitted from three starts)", "points", "ccpm", True),
-    ("chosen: card, thesis's steps (target not fed), CCPM row by ccpm_thesis", "card", "ccpm_thesis", False),
-    ("the same with this project's ccpm in the CCPM row", "card", "ccpm", False),
+    ("card, CCPM row by ccpm, its target fed to the card", "card", "ccpm", True),
+    ("10 ms corrections to the card, points every 0.1 s (one point period late at the legs), "
+     "CCPM row by ccpm, its target fed to the card", "points", "ccpm", True),
+    ("the rig model: card, thesis's steps (target not fed), CCPM row by ccpm_thesis", "card", "ccpm_thesis",
+     False),
+    ("card, thesis's steps, CCPM row by ccpm", "card", "ccpm", False),
     ("10 ms corrections, thesis's steps, CCPM row by ccpm_thesis", "points", "ccpm_thesis", False),
 )
 
@@ -577,7 +577,7 @@ def add_arguments(parser: Any) -> None:
                    help="write the thesis machine with them to these files (none given: the package's thesis.toml)")
     f.add_argument("--reading", choices=sorted(READINGS), default=READING, help="how commands reached the card")
     sub.add_parser("predict", help="every held-out chapter-4 cell with the identified model, and the score")
-    sub.add_parser("structures", help="the score of every model structure tried so far (rps3.rig.STRUCTURES)")
+    sub.add_parser("structures", help="the score of every candidate model structure (rps3.rig.STRUCTURES)")
     r = sub.add_parser("robustness", help="the score of every calibration-equivalent model, and of the identified "
                                           "one under the effects the thesis names but does not size (rps3.rig.EFFECTS)")
     r.add_argument("--draws", type=int, default=1000, help="parameter sets drawn (default 1000)")

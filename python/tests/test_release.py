@@ -110,3 +110,64 @@ def test_the_readme_names_the_built_wheel_and_its_size():
     assert float(found.group(2)) == round(wheel.stat().st_size / 1e6, 1)
     assert "-abi3-" in wheel.name and "manylinux2014_x86_64" in wheel.name
     assert wheel.stat().st_size <= 3e6
+
+
+def _elf_machine_and_glibc(data: bytes) -> tuple[int, set[str]]:
+    """An ELF64 little-endian shared object's `e_machine` and the GLIBC_x.y
+    version names it needs (its `.gnu.version_r` entries, through the
+    section headers and the string table they link to)."""
+    import struct
+
+    assert data[:4] == b"\x7fELF" and data[4] == 2 and data[5] == 1, "ELF64, little-endian"
+    machine = struct.unpack_from("<H", data, 18)[0]
+    shoff, = struct.unpack_from("<Q", data, 40)
+    shentsize, shnum = struct.unpack_from("<HH", data, 58)
+    sections = [struct.unpack_from("<IIQQQQIIQQ", data, shoff + i * shentsize) for i in range(shnum)]
+    needs = set()
+    for _name, kind, _flags, _addr, offset, _size, link, info, _align, _entsize in sections:
+        if kind != 0x6FFFFFFE:  # SHT_GNU_verneed
+            continue
+        strtab = sections[link][4]
+        at = offset
+        for _ in range(info):
+            _version, count, _file, aux, nxt = struct.unpack_from("<HHIII", data, at)
+            a = at + aux
+            for _ in range(count):
+                _hash, _flags2, _other, name, anext = struct.unpack_from("<IHHII", data, a)
+                end = data.index(b"\0", strtab + name)
+                needs.add(data[strtab + name:end].decode())
+                a += anext
+            at += nxt
+    return machine, {n for n in needs if n.startswith("GLIBC_")}
+
+
+def test_the_arm_wheel_is_aarch64_code_needing_at_most_glibc_2_17():
+    # make wheel-aarch64 cross-compiles it (CI does, before the tests); the
+    # README names it and its size. Its extension is read, not run.
+    import zipfile
+
+    wheels = sorted((ROOT / "target" / "wheels-aarch64").glob("rps3-*.whl"))
+    if not wheels:
+        pytest.skip("no Arm wheel built (make wheel-aarch64)")
+    wheel = wheels[-1]
+    assert "-abi3-" in wheel.name and "manylinux2014_aarch64" in wheel.name
+    with zipfile.ZipFile(wheel) as z:
+        (so,) = [n for n in z.namelist() if n.endswith(".so")]
+        machine, glibc = _elf_machine_and_glibc(z.read(so))
+    assert machine == 183, f"e_machine {machine} (183 is AArch64)"
+    newest = max(tuple(int(x) for x in g.removeprefix("GLIBC_").split(".")) for g in glibc)
+    assert newest <= (2, 17), sorted(glibc)
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    found = re.search(r"The Arm wheel:\s+`(rps3-[^`]+\.whl)`, ([0-9.]+) MB\.", text)
+    assert found, "the README's Arm wheel sentence"
+    assert found.group(1) == wheel.name
+    assert float(found.group(2)) == round(wheel.stat().st_size / 1e6, 1)
+
+
+def test_the_elf_reader_finds_the_host_extensions_architecture_and_glibc_needs():
+    # The same reader on the installed x86-64 extension: EM_X86_64 (62), and
+    # it does list GLIBC versions (so an empty set above would be a misread).
+    so = Path(rps3._rps3.__file__)
+    machine, glibc = _elf_machine_and_glibc(so.read_bytes())
+    assert machine == 62
+    assert glibc and all(g.startswith("GLIBC_2.") for g in glibc)
