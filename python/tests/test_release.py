@@ -171,3 +171,53 @@ def test_the_elf_reader_finds_the_host_extensions_architecture_and_glibc_needs()
     machine, glibc = _elf_machine_and_glibc(so.read_bytes())
     assert machine == 62
     assert glibc and all(g.startswith("GLIBC_2.") for g in glibc)
+
+
+def _public_modules(crate: str):
+    """(path, file) of every `pub mod` of a crate, recursively from lib.rs."""
+    src = ROOT / "crates" / crate / "src"
+    out = []
+
+    def walk(file: Path, prefix: str, directory: Path):
+        for m in re.finditer(r"^\s*pub mod (\w+);", file.read_text(encoding="utf-8"), re.M):
+            name = m.group(1)
+            child = directory / f"{name}.rs"
+            if not child.exists():
+                child = directory / name / "mod.rs"
+            out.append((prefix + name, child))
+            walk(child, f"{prefix}{name}::", child.parent if child.name == "mod.rs" else child.parent / name)
+
+    walk(src / "lib.rs", f"{crate}::", src)
+    return out
+
+
+def _runs_an_example(file: Path) -> bool:
+    """Whether the module docs (`//!`) open a code block rustdoc compiles and
+    runs (untagged or `rust`, not `ignore`, `no_run`, `text`, `compile_fail`)."""
+    inside = False
+    for line in file.read_text(encoding="utf-8").splitlines():
+        if not line.startswith("//!"):
+            continue
+        text = line[3:].strip()
+        if not text.startswith("```"):
+            continue
+        if not inside:  # an opening fence: its tags say what rustdoc does
+            tags = {t.strip() for t in text[3:].split(",") if t.strip()}
+            if tags <= {"rust"}:
+                return True
+        inside = not inside
+    return False
+
+
+def test_every_public_module_of_the_published_crates_has_an_example_that_runs(tmp_path):
+    # `cargo test` runs each as a doctest (make test-rust).
+    modules = [m for crate in PUBLISHED for m in _public_modules(crate)]
+    assert len(modules) > 60, "the module walk found the crates' modules"
+    missing = [name for name, file in modules if not _runs_an_example(file)]
+    assert missing == [], missing
+    # The check tells an example that runs from one that does not.
+    for block, runs in (("```", True), ("```rust", True), ("```ignore", False), ("```rust,no_run", False),
+                        ("```text", False)):
+        f = tmp_path / "m.rs"
+        f.write_text(f"//! Docs.\n//!\n//! {block}\n//! let x = 1;\n//! ```\n/// ```\nfn f() {{}}\n")
+        assert _runs_an_example(f) is runs, block

@@ -7,6 +7,17 @@
 //! and meaningful or an [`Error::OutOfScale`] naming the input. The bounds are
 //! generous (a machine tool is metres, not kilometres) and chosen so that
 //! products the models form — `m·v²`, `I·ω²`, `F·l` — stay far inside `f64`.
+//!
+//! A pose a machine tool can have passes; one a kilometre up is refused, by name:
+//!
+//! ```
+//! use rps3_core::{bounds, kinematics::Pose, Error, Machine};
+//! bounds::pose(&Pose::new(0.27, 0.1, -0.05), "pose")?;
+//! let far = bounds::pose(&Pose::new(2e3, 0.0, 0.0), "pose");
+//! assert!(matches!(far, Err(Error::OutOfScale { input: "pose", .. })));
+//! Machine::thesis().validate()?;
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use crate::error::{ensure_finite, Error, Result};
 use crate::kinematics::{LegLengths, Pose};

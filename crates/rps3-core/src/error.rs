@@ -1,6 +1,18 @@
 //! Typed errors shared by every module. Each variant names what is at fault
 //! (the leg, the limit, the pose coordinate or the input) so that a caller,
 //! or the Python layer, can report it without guessing.
+//!
+//! An error names what is at fault: here the leg whose length is not positive.
+//!
+//! ```
+//! use rps3_core::kinematics::{forward_kinematics, ForwardOptions, LegLengths, ThesisModel};
+//! use rps3_core::{Error, Machine};
+//! let m = Machine::thesis();
+//! let bad = LegLengths::new(0.28, -0.1, 0.28);
+//! let e = forward_kinematics(&ThesisModel, &m, &bad, &m.home_pose(), &ForwardOptions::default());
+//! assert!(matches!(e, Err(Error::NonPositiveLength { leg: 2, .. })));
+//! assert!(e.unwrap_err().to_string().contains("leg 2"));
+//! ```
 
 use core::fmt;
 

@@ -10,6 +10,18 @@
 //! `m_iu`, `I_u` → upper link, `m_id`, `I_d` → lower link,
 //! `r_id` (universal joint → lower-link centre of mass), `r_iu` (ball joint →
 //! upper-link centre of mass), `G` → [`Machine::gravity`].
+//!
+//! The thesis's machine in SI units, and a copy in f32 for a single-precision MCU:
+//!
+//! ```
+//! use rps3_core::Machine;
+//! let m = Machine::thesis();
+//! assert!((m.base_joint[0].norm() - 0.150).abs() < 1e-12);     // base joint radius 150 mm
+//! assert!((m.platform_joint[0].norm() - 0.105).abs() < 1e-12); // platform joint radius 105 mm
+//! assert!(m.limits.stroke.min < m.limits.stroke.max);
+//! let m32: Machine<f32> = m.cast();
+//! assert!((m32.platform_joint[0].norm() - 0.105).abs() < 1e-6);
+//! ```
 
 use crate::scalar::Real;
 use nalgebra::{Matrix3, Vector3};

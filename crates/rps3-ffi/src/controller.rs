@@ -10,6 +10,24 @@
 //! from the last `q_d`, `q̇_d` and `q̈_d` by backward differences over the
 //! period. (A study that replays the same poses through `rps3.simulate` with
 //! the same differences sees the same reference, sample for sample.)
+//!
+//! A CCPM controller with the thesis's Table 3.1 gains, one cycle on the legs it was reset to:
+//!
+//! ```
+//! use rps3_ffi::controller::*;
+//! use rps3_ffi::kinematics::*;
+//! use rps3_ffi::status::RPS3_OK;
+//! let k = rps3_kinematics_open(rps3_thesis_geometry(), RPS3_MODEL_THESIS);
+//! let config = Rps3ControllerConfig { law: RPS3_LAW_CCPM, period: 1e-3, max_command: 1.0, gains: rps3_thesis_gains(RPS3_LAW_CCPM) };
+//! let c = rps3_controller_open(k, config);
+//! assert!(c >= 0);
+//! let legs = rps3_inverse(k, Rps3Pose { z: 0.27, alpha: 0.0, beta: 0.0 }).legs;
+//! assert_eq!(rps3_controller_reset(c, legs, legs), RPS3_OK);
+//! let cycle = rps3_controller_cycle(c, legs, legs);
+//! assert_eq!((cycle.status, cycle.fault), (RPS3_OK, 0));
+//! assert!(cycle.command.iter().all(|u| u.abs() < 1e-9)); // on target: nothing to correct
+//! assert_eq!(rps3_controller_close(c), RPS3_OK);
+//! ```
 
 use crate::kinematics::{with_kinematics, Rps3Legs, Rps3Pose};
 use crate::pool::Pool;

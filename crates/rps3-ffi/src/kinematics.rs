@@ -2,6 +2,23 @@
 //! ([`rps3_kinematics_open`]), then inverse kinematics (2.5)–(2.6), forward
 //! kinematics by Newton-Raphson (2.21)–(2.26) from a caller's warm start,
 //! and the exact length Jacobian ∂l/∂q.
+//!
+//! Inverse kinematics through the C ABI, and forward kinematics back, by handle:
+//!
+//! ```
+//! use rps3_ffi::kinematics::*;
+//! use rps3_ffi::status::RPS3_OK;
+//! let k = rps3_kinematics_open(rps3_thesis_geometry(), RPS3_MODEL_THESIS);
+//! assert!(k >= 0);
+//! let q = Rps3Pose { z: 0.27, alpha: 0.1, beta: -0.05 };
+//! let inv = rps3_inverse(k, q);
+//! assert_eq!(inv.status, RPS3_OK);
+//! let options = Rps3ForwardOptions { tolerance: 1e-14, max_iterations: 120, check_stroke: 1 };
+//! let fk = rps3_forward(k, inv.legs, rps3_kinematics_home(k), options);
+//! assert_eq!(fk.status, RPS3_OK);
+//! assert!((fk.pose.alpha - 0.1).abs() < 1e-12);
+//! assert_eq!(rps3_kinematics_close(k), RPS3_OK);
+//! ```
 
 use crate::pool::Pool;
 use crate::status::{code, RPS3_E_INVALID, RPS3_OK};

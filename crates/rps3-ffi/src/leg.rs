@@ -7,6 +7,24 @@
 //! position-mode drives fed a step count, its [`RigPlant`]'s drives (delay
 //! and second-order position loop) behind a pulse train that spreads each
 //! period's steps evenly over it (the card at the host's period).
+//!
+//! The identified legs as a C-callable plant, stepped with a command:
+//!
+//! ```
+//! use rps3_ffi::kinematics::{Rps3Legs, Rps3Vector};
+//! use rps3_ffi::leg::*;
+//! use rps3_ffi::status::RPS3_OK;
+//! let start = Rps3Legs { length: [0.28; 3] };
+//! let legs = rps3_legs_open(1e-3, start, Rps3Vector { v: [1.0; 3] });
+//! assert!(legs >= 0);
+//! let mut state = rps3_legs_step(legs, Rps3Vector { v: [100.0, 0.0, 0.0] });
+//! for _ in 0..99 {
+//!     state = rps3_legs_step(legs, Rps3Vector { v: [100.0, 0.0, 0.0] });
+//! }
+//! assert_eq!(state.status, RPS3_OK);
+//! assert!(state.legs.length[0] > 0.28 && state.legs.length[1] == 0.28);
+//! assert_eq!(rps3_legs_close(legs), RPS3_OK);
+//! ```
 
 use crate::kinematics::{Rps3Legs, Rps3Vector};
 use crate::pool::Pool;

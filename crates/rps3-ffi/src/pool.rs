@@ -7,6 +7,20 @@
 //! for, each handle belongs to one thread and the lock is never contended.
 //! Opening claims a free slot by its flag first and never locks a slot in
 //! use: another thread's open would otherwise make its owner's call busy.
+//!
+//! A fixed pool of slots handed out by integer handle; a closed handle is refused:
+//!
+//! ```
+//! use rps3_ffi::pool::Pool;
+//! use rps3_ffi::status::{RPS3_E_FULL, RPS3_E_HANDLE, RPS3_OK};
+//! static POOL: Pool<u32, 2> = Pool::new();
+//! let (a, b) = (POOL.open(7), POOL.open(8));
+//! assert_eq!(POOL.open(9), RPS3_E_FULL);
+//! assert_eq!(POOL.with(a, |x| *x + 1), Ok(8));
+//! assert_eq!(POOL.close(a), RPS3_OK);
+//! assert_eq!(POOL.with(a, |x| *x), Err(RPS3_E_HANDLE));
+//! # let _ = b;
+//! ```
 
 use crate::status::{RPS3_E_BUSY, RPS3_E_FULL, RPS3_E_HANDLE};
 use core::sync::atomic::{AtomicBool, Ordering};

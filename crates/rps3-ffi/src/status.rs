@@ -1,5 +1,13 @@
 //! Status codes: one per class of [`rps3_core::Error`], negative, stable (the
 //! header repeats them), and a short message for each.
+//!
+//! Every status code has a message, as a NUL-terminated C string:
+//!
+//! ```
+//! use rps3_ffi::status::{message, RPS3_E_SINGULAR, RPS3_OK};
+//! assert_eq!(message(RPS3_OK), b"ok\0");
+//! assert_eq!(message(RPS3_E_SINGULAR), b"singular Jacobian\0");
+//! ```
 
 use rps3_core::Error;
 

@@ -32,6 +32,21 @@
 //!
 //! The interpreter hands each move to a callback; the planner
 //! (`trajectory::planned`, `std`) turns moves into a trajectory.
+//!
+//! A program's moves in SI units, one at a time (10 mm at 60 mm/min takes 10 s):
+//!
+//! ```
+//! use rps3_core::kinematics::Pose;
+//! use rps3_sim::gcode::{interpret, MoveKind, PathMode, ProgramStart};
+//! let start = ProgramStart { pose: Pose::new(0.27, 0.0, 0.0), path: PathMode::ExactStop };
+//! let mut moves = Vec::new();
+//! let n = interpret("G21 G94\nG1 Z280 F60\nG4 P0.5\n", &start, |m| Ok(moves.push(*m)))?;
+//! assert_eq!(n, moves.len());
+//! assert!((moves[0].end.z() - 0.280).abs() < 1e-12);
+//! assert!(matches!(moves[0].kind, MoveKind::Feed { duration } if (duration - 10.0).abs() < 1e-9));
+//! assert!(matches!(moves[1].kind, MoveKind::Dwell { seconds } if seconds == 0.5));
+//! # Ok::<(), rps3_sim::gcode::GcodeError>(())
+//! ```
 
 use core::fmt;
 use gcode::core::{

@@ -16,6 +16,17 @@
 //! unknown key (a typo is an error, not a silently ignored line), or a value
 //! the machine cannot have. The no_std core never parses this: consumers
 //! without `std` (a controller, the LinuxCNC module) get the numbers.
+//!
+//! A machine description written out and read back is the same machine:
+//!
+//! ```
+//! use rps3_core::Machine;
+//! use rps3_sim::machine_file::{from_toml, to_toml, MachineDescription};
+//! let d = MachineDescription::from(Machine::thesis());
+//! let again = from_toml(&to_toml(&d)).unwrap();
+//! assert_eq!(again.machine, d.machine);
+//! assert!(from_toml("not a [machine").is_err());
+//! ```
 
 use crate::actuator::{RigCard, RigLeg, RigParameters, VelocityDriveParameters};
 use nalgebra::{Matrix3, Vector3};

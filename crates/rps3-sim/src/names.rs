@@ -4,6 +4,17 @@
 //! their own — trajectories, precisions, precompensations, stop targets,
 //! contour directions and Jacobians, all through [`Named`]. The settings
 //! ([`crate::settings`]) read and write values by these names.
+//!
+//! Every name a user types maps to one value and back:
+//!
+//! ```
+//! use rps3_sim::names::{LawKind, Named};
+//! for law in LawKind::ALL {
+//!     assert_eq!(LawKind::from_name(law.name()), Some(law));
+//! }
+//! assert_eq!(LawKind::from_name("ccpm"), Some(LawKind::Ccpm));
+//! assert_eq!(LawKind::from_name("cpm"), None);
+//! ```
 
 use core::fmt;
 use core::marker::PhantomData;

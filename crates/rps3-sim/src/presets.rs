@@ -8,6 +8,15 @@
 //! map a contour error to a velocity (1/s, 1/s²) and carry over unchanged.
 //! The PID tables of chapter 4 (4.4, 4.5) were tuned on the rig for the
 //! uncoupled loop.
+//!
+//! The thesis's tables of gains, as the laws take them (per m: the printed per-mm gains × 1000):
+//!
+//! ```
+//! use rps3_sim::presets::{PER_MM, TABLE_3_1_CCPM, TABLE_3_1_CCS};
+//! assert_eq!(TABLE_3_1_CCPM.position.kp, 80.0 * PER_MM);
+//! assert_eq!(TABLE_3_1_CCS.precompensation_p, 0.0); // CCS has no precompensation
+//! assert!(TABLE_3_1_CCPM.precompensation_p > 0.0);
+//! ```
 
 use crate::actuator::metres_per_control_unit;
 use crate::trajectory::ThesisTrajectory;

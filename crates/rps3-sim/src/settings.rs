@@ -17,6 +17,17 @@
 //! `deny_unknown_fields` is on every struct and nothing is flattened (serde
 //! does not refuse unknown fields of flattened structs), so the gains are a
 //! nested group, `gains = { kp = … }` or a `[gains]` table.
+//!
+//! A scenario's settings merged over another's: what the second gives wins, the rest stays:
+//!
+//! ```
+//! use rps3_sim::names::LawKind;
+//! use rps3_sim::settings::RunSettings;
+//! let base = RunSettings { controller: Some(LawKind::Ccs), dt: Some(0.01), ..RunSettings::NONE };
+//! let over = RunSettings { dt: Some(1e-3), ..RunSettings::NONE };
+//! let merged = base.merged(&over);
+//! assert_eq!((merged.controller, merged.dt), (Some(LawKind::Ccs), Some(1e-3)));
+//! ```
 
 use crate::names::{DriveKind, LawKind, ModelKind, NameList};
 pub use crate::names::{Named, PlantKind};

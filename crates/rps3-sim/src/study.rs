@@ -7,6 +7,16 @@
 //! leg contour; force tables stop after contour α+β; Tables 4.6–4.7 give the
 //! three legs' IAE, mm). They are what the study compares with, never what a
 //! test asserts about this library's output.
+//!
+//! Each of the thesis's tables by its key, with the trajectory its runs follow:
+//!
+//! ```
+//! use rps3_sim::study::Table;
+//! use rps3_sim::trajectory::ThesisTrajectory;
+//! let t = Table::from_key("3.2").unwrap();
+//! assert_eq!(t.trajectory(), ThesisTrajectory::Trajectory2);
+//! assert!(Table::from_key("9.9").is_none());
+//! ```
 
 use crate::scenario::{DriveKind, LawKind, Scenario};
 use crate::settings::{PerAxis, RunSettings};

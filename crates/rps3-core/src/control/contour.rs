@@ -19,6 +19,20 @@
 //!
 //! Leg contour error by vector synthesis (3.14): `E_rL = IK(P_a + E_r) − L`,
 //! the leg lengths that would put the platform on the path minus the measured.
+//!
+//! With the reference moving along z, an error along z is all tracking and no contour error; an error across it is contour error:
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use rps3_core::control::{contour_error, ContourOptions};
+//! use rps3_core::kinematics::Pose;
+//! let (desired, rate) = (Pose::new(0.27, 0.0, 0.0), Vector3::new(0.01, 0.0, 0.0));
+//! let options: ContourOptions = ContourOptions::default();
+//! let along = contour_error(&desired, &rate, &Pose::new(0.2699, 0.0, 0.0), &rate, &options);
+//! assert!(along.tracking.x > 0.0 && along.contour.x.abs() < 1e-15);
+//! let across = contour_error(&desired, &rate, &Pose::new(0.27, 1e-3, 0.0), &rate, &options);
+//! assert!((across.contour.y + 1e-3).abs() < 1e-15);
+//! ```
 
 use crate::kinematics::{KinematicModel, LegLengths, Pose};
 use crate::machine::Machine;

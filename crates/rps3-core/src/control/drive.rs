@@ -19,6 +19,18 @@
 //! control units), clamped to `±max_output` (0: no clamp, as `pid`'s
 //! `maxoutput`). The law's own clamp and its anti-windup act on `u` before
 //! the feed-forward, so an integrator never winds up on the drive's clamp.
+//!
+//! A position-mode drive gets the planned leg plus the law's correction:
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use rps3_core::control::{DriveMode, DriveOutput, DriveSettings};
+//! use rps3_core::kinematics::LegLengths;
+//! let mut drive: DriveOutput = DriveOutput::new(DriveSettings::new(DriveMode::Position));
+//! let planned = LegLengths::new(0.281, 0.280, 0.279);
+//! let p = drive.command(&Vector3::new(1e-6, 0.0, -1e-6), &planned, 1e-3);
+//! assert!((p - Vector3::new(0.281001, 0.280, 0.278999)).norm() < 1e-15);
+//! ```
 
 use crate::kinematics::LegLengths;
 use crate::scalar::Real;

@@ -4,6 +4,23 @@
 //! is the acceleration's `a·T²`, so Newton-Raphson usually needs one step
 //! where the last pose alone needed two), pose rate by backward difference. A failure comes back as the [`Fault`]
 //! the controller must enter.
+//!
+//! The estimator's forward kinematics of the readings, warm-started, and the pose rate by differences:
+//!
+//! ```
+//! use rps3_core::control::estimator::PoseEstimator;
+//! use rps3_core::kinematics::{leg_lengths, ForwardOptions, Pose, ThesisModel};
+//! use rps3_core::Machine;
+//! let m = Machine::thesis();
+//! let (q0, q1) = (Pose::new(0.27, 0.0, 0.0), Pose::new(0.27, 1e-4, 0.0));
+//! let mut est = PoseEstimator::new(q0, leg_lengths(&m, &q0));
+//! let options = ForwardOptions::default();
+//! let first = est.update(&ThesisModel, &m, &leg_lengths(&m, &q0), &options, 1e-3).unwrap();
+//! assert_eq!(first.pose_rate, nalgebra::Vector3::zeros()); // no difference yet
+//! let e = est.update(&ThesisModel, &m, &leg_lengths(&m, &q1), &options, 1e-3).unwrap();
+//! assert!((e.pose - q1).norm() < 1e-12);
+//! assert!((e.pose_rate.y - 0.1).abs() < 1e-6); // 1e-4 rad in 1 ms
+//! ```
 
 use super::contour::{contour_error, leg_contour_error, ContourError, ContourOptions};
 use super::fault::{Fault, FaultCause};

@@ -3,6 +3,15 @@
 //! or a non-finite intermediate result enters its fault state in the same
 //! cycle, reports the [`Fault`], and runs its law's safe stop (see
 //! [`super::servo`]) until it is explicitly reset.
+//!
+//! A controller's fault says where it arose and carries the typed error:
+//!
+//! ```
+//! use rps3_core::control::{Fault, FaultCause};
+//! use rps3_core::Error;
+//! let f = Fault { cause: FaultCause::Measurement, error: Error::NonFinite { input: "lengths" } };
+//! assert_eq!(f.cause.name(), "measurement");
+//! ```
 
 use crate::error::Error;
 

@@ -29,6 +29,19 @@
 //! forces in N, limited to `±max_force` (saturation is reported; the clamp
 //! excess is taken back out of the contour integral, [`super::servo`]).
 //! After a fault the law ramps to the gravity-holding forces (or zero).
+//!
+//! The FC-CCPM computed-torque law, built and checked (its gains in the laws' own units, 1/s² and 1/s):
+//!
+//! ```
+//! use rps3_core::control::{ComputedTorqueController, ForceConfig, ForceGains, ForceLaw};
+//! use rps3_core::kinematics::ThesisModel;
+//! let gains = ForceGains { kp: 400.0, kv: 40.0, contour_p: 400.0, contour_i: 100.0, precompensation_p: 20.0, precompensation_i: 10.0 };
+//! let config = ForceConfig::new(ForceLaw::FcCcpm, gains);
+//! config.validate()?;
+//! let ctrl = ComputedTorqueController::new(ThesisModel, config)?;
+//! # let _ = ctrl;
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use super::contour::ContourOptions;
 use super::fault::{Fault, FaultCause};

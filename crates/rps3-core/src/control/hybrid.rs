@@ -22,6 +22,19 @@
 //! but no measured force) is reported, not a fault. After a fault the law
 //! drops its force loop and withdraws along the normal under its position PD
 //! ([`super::servo`]).
+//!
+//! A hybrid controller pressing 10 N along the pose's z axis; the force profile is a function of time:
+//!
+//! ```
+//! use rps3_core::control::{ForceProfile, HybridConfig, HybridController, HybridGains};
+//! use rps3_core::kinematics::{pose_z_axis, ThesisModel};
+//! let ramp = ForceProfile::Ramp { force: 10.0, duration: 0.5 };
+//! assert_eq!(ramp.at(0.25), 5.0);
+//! let config = HybridConfig::new(HybridGains::default(), pose_z_axis(), ForceProfile::Constant(10.0));
+//! let ctrl = HybridController::new(ThesisModel, config)?;
+//! # let _ = ctrl;
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use super::contour::ContourOptions;
 use super::fault::{Fault, FaultCause};

@@ -21,6 +21,26 @@
 //! difference of a planner's piecewise-polynomial position is its exact mean
 //! rate over the last period — the rate half a period late, where the joint
 //! commands' pose is two periods late in position itself.
+//!
+//! Fed joint commands (as LinuxCNC's motion gives them), the controller recovers the reference pose by forward kinematics:
+//!
+//! ```
+//! use rps3_core::control::{ContourGains, JointFed, PidGains, PositionConfig, PositionController, PositionLaw, ServoConfig};
+//! use rps3_core::kinematics::{leg_lengths, ForwardOptions, Pose, ThesisModel};
+//! use rps3_core::Machine;
+//! let m = Machine::thesis();
+//! let pid = PidGains::new(80.0, 0.0, 0.0);
+//! let gains = ContourGains { position: pid, contour: pid, precompensation_p: 0.0, precompensation_i: 0.0 };
+//! let config = PositionConfig::new(PositionLaw::Uncoupled, gains, ServoConfig::new(1e-3, 1.0));
+//! let ctrl = PositionController::new(ThesisModel, config)?;
+//! let mut fed = JointFed::new(m, ThesisModel, ctrl, 1e-3, ForwardOptions::servo());
+//! let q = Pose::new(0.27, 0.02, -0.01);
+//! let l = leg_lengths(&m, &q);
+//! fed.reset(&l, &l)?;
+//! let out = fed.cycle(&l, &l);
+//! assert!(out.fault.is_none() && (fed.reference() - q).norm() < 1e-12);
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use super::{Controller, Measurement, StepOutput};
 use crate::error::Result;

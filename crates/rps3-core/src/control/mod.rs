@@ -20,6 +20,27 @@
 //! [`Controller::step`] is a fixed-size, allocation-free function of the
 //! reference and the measured leg lengths that always returns a finite,
 //! bounded command.
+//!
+//! A PID position controller, one cycle: reset at the start pose, then a measurement 1 µm short on every leg asks the legs to extend.
+//!
+//! ```
+//! use rps3_core::control::{Controller, ContourGains, Measurement, PidGains, PositionConfig, PositionController, PositionLaw, ServoConfig};
+//! use rps3_core::kinematics::{leg_lengths, LegLengths, ThesisModel};
+//! use rps3_core::trajectory::{ThesisTrajectory, Trajectory};
+//! use rps3_core::Machine;
+//! let m = Machine::thesis();
+//! let pid = PidGains::new(80.0, 0.0, 0.0);
+//! let gains = ContourGains { position: pid, contour: pid, precompensation_p: 0.0, precompensation_i: 0.0 };
+//! let config = PositionConfig::new(PositionLaw::Uncoupled, gains, ServoConfig::new(1e-3, 1.0));
+//! let mut ctrl = PositionController::new(ThesisModel, config)?;
+//! let reference = ThesisTrajectory::Trajectory2.sample(0.0);
+//! let start = leg_lengths(&m, &reference.q);
+//! ctrl.reset(&m, &reference.q, &start);
+//! let short = LegLengths::from_vector(start.to_vector().add_scalar(-1e-6));
+//! let out = ctrl.step(&m, &reference, &Measurement { lengths: short, contact_force: None });
+//! assert!(out.fault.is_none() && out.command.iter().all(|&u| u > 0.0));
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 pub mod contour;
 pub mod drive;

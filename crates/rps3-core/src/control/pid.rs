@@ -18,6 +18,18 @@
 //! the output to the other side.
 //!
 //! State is three numbers and two flags; the struct is `Copy`.
+//!
+//! The incremental PID: a constant error grows the output by `k_i·e·dt` a cycle once the proportional part is in:
+//!
+//! ```
+//! use rps3_core::control::{IncrementalPid, PidGains};
+//! let gains = PidGains::new(2.0, 10.0, 0.0);
+//! let mut pid = IncrementalPid::new();
+//! let dt = 1e-3;
+//! let u1 = pid.step(&gains, 0.5, 0.0, dt);
+//! let u2 = pid.step(&gains, 0.5, 0.0, dt);
+//! assert!((u2 - u1 - 10.0 * 0.5 * dt).abs() < 1e-12);
+//! ```
 
 use crate::scalar::{impl_cast, Real};
 

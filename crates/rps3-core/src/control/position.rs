@@ -71,6 +71,20 @@
 //! settles to), the rig's card pulses, `u / pulse`. Gains written in such
 //! a unit (the thesis's tables are in control units per mm) convert with
 //! [`ContourGains::with_output_scale`].
+//!
+//! The three position laws share one configuration; CCPM adds the precompensation gains:
+//!
+//! ```
+//! use rps3_core::control::{ContourGains, PidGains, PositionConfig, PositionController, PositionLaw, ServoConfig};
+//! use rps3_core::kinematics::ThesisModel;
+//! let pid = PidGains::new(80.0, 60.0, 0.5);
+//! let gains = ContourGains { position: pid, contour: pid, precompensation_p: 25.0, precompensation_i: 15.0 };
+//! for law in [PositionLaw::Uncoupled, PositionLaw::Ccs, PositionLaw::Ccpm] {
+//!     let config = PositionConfig::new(law, gains, ServoConfig::new(1e-3, 1.0));
+//!     PositionController::new(ThesisModel, config)?;
+//! }
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use super::contour::ContourOptions;
 use super::fault::{Fault, FaultCause};

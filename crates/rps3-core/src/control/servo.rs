@@ -38,6 +38,17 @@
 //! eight Newton steps (each a lengths + Jacobian evaluation and a 3×3
 //! inverse, ~0.1 µs for the thesis model on the benchmark machine: ≲ 1 µs of FK
 //! on top of the law; see `benches/REPORT.md`).
+//!
+//! The skeleton's settings: the period and the one clamp of the command; a nonsensical period is refused when the controller is built.
+//!
+//! ```
+//! use rps3_core::control::{ContourGains, PidGains, PositionConfig, PositionController, PositionLaw, ServoConfig};
+//! use rps3_core::kinematics::ThesisModel;
+//! let pid = PidGains::new(80.0, 0.0, 0.0);
+//! let gains = ContourGains { position: pid, contour: pid, precompensation_p: 0.0, precompensation_i: 0.0 };
+//! let bad = PositionConfig::new(PositionLaw::Uncoupled, gains, ServoConfig::new(-1e-3, 1.0));
+//! assert!(PositionController::new(ThesisModel, bad).is_err());
+//! ```
 
 use super::contour::{ContourDirection, ContourOptions};
 use super::estimator::{CycleFront, Estimate, PoseEstimator};

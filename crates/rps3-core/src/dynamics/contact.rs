@@ -7,6 +7,19 @@
 //! feels `−f`. Away from the surface (`δ ≤ 0`) there is no force: contact is
 //! one-sided. As in the thesis, `r = (z, α, β)`, so for a normal with α or β
 //! components the force has N·m parts; the common case is `n_c = e_z`.
+//!
+//! A stiff surface under the platform pushes back in proportion to the penetration:
+//!
+//! ```
+//! use rps3_core::dynamics::ContactSurface;
+//! use rps3_core::kinematics::{pose_z_axis, Pose};
+//! let surface: ContactSurface = ContactSurface::new(pose_z_axis(), Pose::new(0.27, 0.0, 0.0), 2e4)?;
+//! let away = Pose::new(0.26, 0.0, 0.0);
+//! assert!(surface.penetration(&away) < 0.0 && surface.force(&away).norm() == 0.0);
+//! let f = surface.force(&Pose::new(0.2701, 0.0, 0.0));
+//! assert!((f.norm() - 2e4 * 1e-4).abs() < 1e-6);
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use crate::error::{Error, Result};
 use crate::kinematics::Pose;

@@ -3,6 +3,20 @@
 //! Used to check the dynamics (`Σ fᵢ l̇ᵢ + external power = dE/dt`) and to
 //! monitor the simulator's integrator. Link centre-of-mass velocities:
 //! `v_id = r_id ṅᵢ`, `v_iu = l̇ᵢ nᵢ + (lᵢ − r_iu) ṅᵢ`, `ṅᵢ = wᵢ × nᵢ`.
+//!
+//! At rest only the potential energy is left, and raising the platform raises it:
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use rps3_core::dynamics::total_energy;
+//! use rps3_core::kinematics::Pose;
+//! use rps3_core::Machine;
+//! let m = Machine::thesis();
+//! let low = total_energy(&m, &Pose::new(0.26, 0.0, 0.0), &Vector3::zeros());
+//! let high = total_energy(&m, &Pose::new(0.28, 0.0, 0.0), &Vector3::zeros());
+//! assert_eq!(low.kinetic, 0.0);
+//! assert!(high.potential > low.potential);
+//! ```
 
 use crate::kinematics::{leg_motion, Pose};
 use crate::machine::Machine;

@@ -23,6 +23,20 @@
 //! force `fᵢ` (N) acts along `nᵢ`, positive extending the leg.
 //!
 //! Units: forces N, moments N·m, workspace forces (N, N·m, N·m).
+//!
+//! Newton-Euler and virtual work, two separate derivations, give the same leg forces:
+//!
+//! ```
+//! use rps3_core::dynamics::{newton_euler, virtual_work, Wrench};
+//! use rps3_core::trajectory::{ThesisTrajectory, Trajectory};
+//! use rps3_core::Machine;
+//! let m = Machine::thesis();
+//! let s = ThesisTrajectory::Trajectory2.sample(0.5);
+//! let ne = newton_euler::inverse_dynamics(&m, &s.q, &s.qd, &s.qdd, &Wrench::zero())?;
+//! let vw = virtual_work::inverse_dynamics(&m, &s.q, &s.qd, &s.qdd, &Wrench::zero())?;
+//! assert!((ne.leg - vw.leg).norm() < 1e-9 * ne.leg.norm());
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 pub mod contact;
 pub mod energy;

@@ -11,6 +11,21 @@
 //! All are built from the virtual-work formulation (one source of truth):
 //! [`super::virtual_work::model_terms`] splits its sum (2.68) by linearity
 //! into the mass matrix `C`, the velocity term `D` and the gravity term `E`.
+//!
+//! Forward dynamics inverts inverse dynamics: the forces that hold an acceleration produce it.
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use rps3_core::dynamics::{forward_dynamics, newton_euler::inverse_dynamics, Wrench};
+//! use rps3_core::kinematics::Pose;
+//! use rps3_core::Machine;
+//! let (m, q) = (Machine::thesis(), Pose::new(0.27, 0.05, -0.02));
+//! let (qd, qdd) = (Vector3::new(0.01, 0.1, 0.0), Vector3::new(0.0, 0.5, -0.3));
+//! let f = inverse_dynamics(&m, &q, &qd, &qdd, &Wrench::zero())?;
+//! let back = forward_dynamics(&m, &q, &qd, &f.leg, &Wrench::zero())?;
+//! assert!((back - qdd).norm() < 1e-9);
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use super::virtual_work::model_terms;
 use super::Wrench;

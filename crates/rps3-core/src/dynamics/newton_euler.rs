@@ -20,6 +20,20 @@
 //! `(∂l/∂q)ᵀ s = J_Pᵀ C` ((2.38) with the exact Jacobian), and the axial
 //! balance of the upper link gives the actuator force
 //! `fᵢ = m_iu(a_iu − G)·nᵢ − sᵢ` (2.40)–(2.41).
+//!
+//! Holding the platform still takes positive (extending) leg forces against gravity:
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use rps3_core::dynamics::{newton_euler::inverse_dynamics, Wrench};
+//! use rps3_core::kinematics::Pose;
+//! use rps3_core::Machine;
+//! let m = Machine::thesis();
+//! let still = Vector3::zeros();
+//! let f = inverse_dynamics(&m, &Pose::new(0.27, 0.0, 0.0), &still, &still, &Wrench::zero())?;
+//! assert!(f.leg.iter().all(|&x| x > 0.0));
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use super::{ActuatorForces, Wrench};
 use crate::error::{ensure_finite, Error, Result};

@@ -24,6 +24,21 @@
 //! scalars `c` — the same sum (2.68), 9 products per leg instead of 36. And
 //! the links' gyroscopic terms `w × (I w)` vanish: their inertia is
 //! transverse-isotropic and `ⁱw` has no axial part, so `I w ∥ w`.
+//!
+//! A downward push on the platform adds to the leg forces by the transposed Jacobian's solve:
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use rps3_core::dynamics::{virtual_work::inverse_dynamics, Wrench};
+//! use rps3_core::kinematics::Pose;
+//! use rps3_core::Machine;
+//! let (m, q, still) = (Machine::thesis(), Pose::new(0.27, 0.0, 0.0), Vector3::zeros());
+//! let free = inverse_dynamics(&m, &q, &still, &still, &Wrench::zero())?;
+//! let push = Wrench { force: Vector3::new(0.0, 0.0, -30.0), moment: Vector3::zeros() };
+//! let loaded = inverse_dynamics(&m, &q, &still, &still, &push)?;
+//! assert!(((loaded.workspace - free.workspace).x - 30.0).abs() < 1e-9); // f_z carries the push
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use super::{ActuatorForces, Wrench};
 use crate::error::{ensure_finite, Error, Result};

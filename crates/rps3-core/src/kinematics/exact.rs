@@ -23,6 +23,20 @@
 //!
 //! A convention-free check: for tangent axes the parasitic displacement has
 //! magnitude `|(x, y)| = (h/2)(1 − cos α cos β)`, h the platform joint radius.
+//!
+//! The parasitic motion: the platform centre moves sideways by `(h/2)(1 − cos α cos β)` (tangent axes):
+//!
+//! ```
+//! use rps3_core::kinematics::{exact::ExactModel, Pose};
+//! use rps3_core::Machine;
+//! let m = Machine::thesis();
+//! let (a, b) = (0.1, -0.05);
+//! let full = ExactModel::default().solve(&m, &Pose::new(0.27, a, b))?;
+//! let h = m.platform_joint[0].norm();
+//! let sideways = full.position.xy().norm();
+//! assert!((sideways - 0.5 * h * (1.0 - f64::cos(a) * f64::cos(b))).abs() < 1e-12);
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use super::{KinematicModel, LegLengths, Pose};
 use crate::error::{ensure_finite, Error, Result};

@@ -17,6 +17,18 @@
 //! at the floor a further step only reshuffles rounding, and faulting there
 //! would fault a sound measurement. A zero tolerance asks for an exact zero
 //! and gets no floor rule (the iteration then runs to the cap).
+//!
+//! Warm-started from the last pose, a servo cycle's solve takes one or two iterations:
+//!
+//! ```
+//! use rps3_core::kinematics::{forward_kinematics, leg_lengths, ForwardOptions, Pose, ThesisModel};
+//! use rps3_core::Machine;
+//! let m = Machine::thesis();
+//! let (last, now) = (Pose::new(0.27, 0.1, -0.05), Pose::new(0.27, 0.1002, -0.0501));
+//! let sol = forward_kinematics(&ThesisModel, &m, &leg_lengths(&m, &now), &last, &ForwardOptions::servo())?;
+//! assert!(sol.iterations <= 2 && (sol.pose - now).norm() < 1e-12);
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use super::{KinematicModel, LegLengths, Pose};
 use crate::error::{ensure_finite, Error, Result};

@@ -5,6 +5,20 @@
 //! [`inverse_kinematics`] is the checked form (stroke and TOW limits, typed
 //! error naming the leg or coordinate); [`LegGeometry::at`] and
 //! [`leg_lengths`] are pure geometry.
+//!
+//! The thesis's §2.3 pose: its legs, checked against the stroke and TOW:
+//!
+//! ```
+//! use core::f64::consts::PI;
+//! use rps3_core::kinematics::{inverse_kinematics, Pose};
+//! use rps3_core::Machine;
+//! let m = Machine::thesis();
+//! let g = inverse_kinematics(&m, &Pose::new(0.270, PI / 18.0, PI / 20.0))?;
+//! let mm = g.length.to_vector() * 1e3;
+//! assert!((mm.x - 256.28).abs() < 0.005 && (mm.y - 268.60).abs() < 0.005 && (mm.z - 297.07).abs() < 0.005);
+//! assert!(inverse_kinematics(&m, &Pose::new(0.5, 0.0, 0.0)).is_err()); // beyond the stroke
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use super::{LegLengths, Pose};
 use crate::error::{ensure_finite, Bound, Error, PoseCoordinate, Result};

@@ -16,6 +16,23 @@
 //! The link Jacobians of (2.55)–(2.62) are given in each leg's own frame
 //! (z along the leg, (2.44)); they map `q̇` to the link twists used by the
 //! virtual-work dynamics.
+//!
+//! The exact Jacobian against a central difference of the lengths:
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use rps3_core::kinematics::{leg_lengths, length_jacobian, Pose};
+//! use rps3_core::Machine;
+//! let (m, q) = (Machine::thesis(), Pose::new(0.27, 0.1, -0.05));
+//! let j = length_jacobian(&m, &q);
+//! let h = 1e-6;
+//! for c in 0..3 {
+//!     let d = Vector3::ith(c, h);
+//!     let plus = leg_lengths(&m, &Pose::from_vector(q.to_vector() + d)).to_vector();
+//!     let minus = leg_lengths(&m, &Pose::from_vector(q.to_vector() - d)).to_vector();
+//!     assert!(((plus - minus) / (2.0 * h) - j.column(c)).norm() < 1e-8);
+//! }
+//! ```
 
 use super::inverse::LegGeometry;
 use super::Pose;

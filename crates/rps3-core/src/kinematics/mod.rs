@@ -19,6 +19,21 @@
 //! Pose `q = (z, α, β)`: z in m, α and β in rad; the platform centre is at
 //! `t = (0, 0, z)` and its orientation is `R = R_y(β)·R_x(α)` (thesis (2.5)
 //! with the z-rotation θ = 0).
+//!
+//! Inverse kinematics, and forward kinematics back from the lengths, for either model:
+//!
+//! ```
+//! use rps3_core::kinematics::{exact::{AnyModel, ExactModel}, ForwardOptions, KinematicModel, Pose};
+//! use rps3_core::Machine;
+//! let m = Machine::thesis();
+//! let q = Pose::new(0.27, 0.1, -0.05);
+//! for model in [AnyModel::default(), AnyModel::Exact(ExactModel::default())] {
+//!     let l = model.lengths(&m, &q)?;
+//!     let back = model.forward(&m, &l, &m.home_pose(), &ForwardOptions::default())?;
+//!     assert!((back.pose - q).norm() < 1e-12);
+//! }
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 pub mod exact;
 pub mod forward;

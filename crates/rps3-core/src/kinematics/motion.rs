@@ -6,6 +6,18 @@
 //! Legs: `l̇ᵢ = nᵢ·Ṡᵢ` (2.10), `wᵢ = nᵢ×Ṡᵢ/lᵢ` (2.11),
 //! `l̈ᵢ = nᵢ·S̈ᵢ + (|Ṡᵢ|² − l̇ᵢ²)/lᵢ` (2.12, with `ṅᵢ = wᵢ×nᵢ`),
 //! `αᵢ = (nᵢ×S̈ᵢ − 2 l̇ᵢ wᵢ)/lᵢ` (2.13). Legs do not spin: `wᵢ·nᵢ = αᵢ·nᵢ = 0`.
+//!
+//! Leg rates from the pose rates are the Jacobian times them:
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use rps3_core::kinematics::{leg_motion, length_jacobian, Pose};
+//! use rps3_core::Machine;
+//! let (m, q) = (Machine::thesis(), Pose::new(0.27, 0.1, -0.05));
+//! let qd = Vector3::new(0.01, 0.2, -0.1);
+//! let motion = leg_motion(&m, &q, &qd, &Vector3::zeros());
+//! assert!((motion.length_rate - length_jacobian(&m, &q) * qd).norm() < 1e-12);
+//! ```
 
 use super::inverse::LegGeometry;
 use super::jacobian::angular_velocity_map_of;

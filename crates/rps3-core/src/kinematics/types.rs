@@ -22,6 +22,18 @@
 //! use rps3_core::{Machine, kinematics::leg_lengths};
 //! let _ = leg_lengths(&Machine::thesis(), &nalgebra::Vector3::new(0.27, 0.0, 0.0));
 //! ```
+//!
+//! A pose minus a pose is a difference in pose space, and the accessors name the coordinates:
+//!
+//! ```
+//! use rps3_core::kinematics::{LegLengths, Pose};
+//! let (a, b): (Pose, Pose) = (Pose::new(0.28, 0.1, 0.0), Pose::new(0.27, 0.1, -0.05));
+//! let d = a - b;                       // nalgebra::Vector3<f64>, z first
+//! assert!((d.x - 0.01).abs() < 1e-15 && (d.z - 0.05).abs() < 1e-15);
+//! assert_eq!((a.z(), a.alpha(), a.beta()), (0.28, 0.1, 0.0));
+//! let l = LegLengths::new(0.28, 0.27, 0.29);
+//! assert_eq!((l.amin(), l.amax()), (0.27, 0.29));
+//! ```
 
 use crate::scalar::Real;
 use core::ops::{Add, AddAssign, Index, Sub, SubAssign};

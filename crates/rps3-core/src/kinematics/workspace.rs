@@ -5,6 +5,18 @@
 //! `ρᵢ` its horizontal length, so each stroke limit gives z in closed form
 //! (platform above the base, `z + c_{i,z} > 0`). The answer is exact, not a
 //! grid search.
+//!
+//! The reachable z range narrows as the platform tilts:
+//!
+//! ```
+//! use rps3_core::kinematics::z_range;
+//! use rps3_core::Machine;
+//! let m = Machine::thesis();
+//! let level = z_range(&m, 0.0, 0.0).unwrap();
+//! let tilted = z_range(&m, 0.2, 0.0).unwrap();
+//! assert!(level.min < level.max && tilted.max - tilted.min < level.max - level.min);
+//! assert!(z_range(&m, 1.5, 0.0).is_none()); // beyond the tilt range
+//! ```
 
 use super::inverse::rotation;
 use crate::machine::Machine;

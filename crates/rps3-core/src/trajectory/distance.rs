@@ -65,6 +65,19 @@
 //!
 //! Never NaN: a non-finite pose gives an infinite distance. Allocation-free,
 //! recursion depth at most [`MAX_DEPTH`].
+//!
+//! A pose 1 mrad off the circle of trajectory 2 is 1 mrad from its path, wherever along it the reference is:
+//!
+//! ```
+//! use rps3_core::kinematics::Pose;
+//! use rps3_core::trajectory::{path_distance, ThesisTrajectory, Trajectory};
+//! let t = ThesisTrajectory::Trajectory2;
+//! let on = t.sample(3.0).q;
+//! let radial = nalgebra::Vector2::new(on.alpha(), on.beta()).normalize() * 1e-3;
+//! let off = Pose::new(on.z(), on.alpha() + radial.x, on.beta() + radial.y);
+//! let d = path_distance(&t, 3.1, &off); // the reference 0.1 s ahead
+//! assert!((d.ab - 1e-3).abs() < 1e-6 && d.z == 0.0);
+//! ```
 
 use super::{RateBounds, Trajectory, TrajectorySample};
 use crate::kinematics::Pose;

@@ -9,6 +9,18 @@
 //! feasibility checks live in the simulation crate, `rps3-sim`.
 //!
 //! Every trajectory is sampled on `[0, duration]`; a time outside is clamped.
+//!
+//! A trajectory is sampled for its pose and its rates, which are the pose's
+//! derivatives:
+//!
+//! ```
+//! use rps3_core::trajectory::{ThesisTrajectory, Trajectory};
+//! let t = ThesisTrajectory::Trajectory2;
+//! assert_eq!(t.duration(), 7.0);
+//! let h = 1e-6;
+//! let difference = (t.sample(3.5 + h).q - t.sample(3.5 - h).q) / (2.0 * h);
+//! assert!((difference - t.sample(3.5).qd).norm() < 1e-8);
+//! ```
 
 pub mod distance;
 pub mod thesis;

@@ -17,6 +17,15 @@
 //! text; the row above is this project's definition (constant velocity per
 //! segment, the velocity jumps at the corner). Trajectory 3 starts outside the
 //! stroke (see `rps3_sim::trajectory::feasibility`).
+//!
+//! Every thesis trajectory by name, with its duration:
+//!
+//! ```
+//! use rps3_core::trajectory::{ThesisTrajectory, Trajectory};
+//! for t in ThesisTrajectory::ALL {
+//!     assert!(t.duration() > 0.0 && t.sample(t.duration()).q.z() > 0.0, "{t:?}");
+//! }
+//! ```
 
 use super::{clamp_time, RateBounds, Trajectory, TrajectorySample};
 use core::f64::consts::PI;

@@ -4,6 +4,16 @@
 //!
 //! The matrix is scaled by 2⁻ˢ so that its ∞-norm is at most 1/2, where the
 //! Padé(6,6) error is below 1e-16 relative, and the result squared s times.
+//!
+//! The matrix exponential of a rotation generator is the rotation:
+//!
+//! ```
+//! use nalgebra::Matrix2;
+//! use rps3_sim::actuator::expm;
+//! let t = 0.3;
+//! let e = expm(&Matrix2::new(0.0, -t, t, 0.0)).unwrap();
+//! assert!((e - Matrix2::new(t.cos(), -t.sin(), t.sin(), t.cos())).norm() < 1e-14);
+//! ```
 
 use nalgebra::{Const, DimMin, SMatrix};
 

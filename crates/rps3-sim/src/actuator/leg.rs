@@ -11,6 +11,15 @@
 //! `ẋ = A x + B u`, `y = C x` with `x = (x₁, ẋ₁, ẍ₁)`; discretization:
 //! `exp([[A, B], [0, 0]]·T) = [[A_d, B_d], [0, 1]]` (Van Loan), exact for a
 //! piecewise-constant input.
+//!
+//! The thesis's leg transfer function, its DC gain in m per control unit:
+//!
+//! ```
+//! use rps3_sim::actuator::{metres_per_control_unit, LegTransferFunction};
+//! let leg = LegTransferFunction::thesis();
+//! assert!((leg.dc_gain() - metres_per_control_unit()).abs() < 1e-15);
+//! assert!((metres_per_control_unit() - 297.8 / 651.2 * 1e-3).abs() < 1e-15);
+//! ```
 
 use super::expm::expm;
 use nalgebra::{Matrix3, Matrix4, RowVector3, Vector3};

@@ -7,6 +7,21 @@
 //! * [`motor`]: the motor and ball-screw model (3.27)–(3.43) for force control.
 //! * [`rig`]: the rig's card and position-mode drives (§4.1), as parameters.
 //! * [`velocity`]: velocity-mode drives (a first-order velocity loop), as parameters.
+//!
+//! The identified leg (3.26) settles at its DC gain per control unit:
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use rps3_sim::actuator::{metres_per_control_unit, LegTransferFunction};
+//! let leg = LegTransferFunction::thesis().discretize(1e-3)?;
+//! let mut x = Vector3::zeros();
+//! for _ in 0..50_000 {
+//!     x = leg.step(&x, 1.0); // one control unit, 50 s
+//! }
+//! let gain = metres_per_control_unit();
+//! assert!((leg.output(&x) - gain).abs() < 1e-9 * gain);
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 pub mod expm;
 pub mod leg;

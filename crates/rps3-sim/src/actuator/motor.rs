@@ -13,6 +13,17 @@
 //! `e_a = R_a i* + K_m θ̇` (back-EMF feed-forward), limited to `±max_voltage`.
 //! The armature and rotor dynamics and the screw compliance then stand
 //! between the command and the force the leg feels.
+//!
+//! The holding state balances a static axial force: no current or rate changes there.
+//!
+//! ```
+//! use rps3_sim::actuator::MotorScrewParams;
+//! let p = MotorScrewParams::default();
+//! let hold = p.holding(50.0);
+//! let voltage = p.resistance * hold.current; // no back-EMF at rest
+//! let d = p.derivative(&hold, voltage, 50.0);
+//! assert!(d.current.abs() < 1e-9 && d.rate.abs() < 1e-9);
+//! ```
 
 use nalgebra::Vector3;
 

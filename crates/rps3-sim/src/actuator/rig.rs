@@ -3,6 +3,14 @@
 //! description file's `[rig]` group holds and [`crate::sim::RigPlant`] runs.
 //! Identified from the thesis's own measurements (Table 4.1, the open-loop
 //! row of Tables 4.2/4.3) by `python/rps3/rig.py`.
+//!
+//! The rig's card as the thesis describes it: a target every 0.1 s, in 1 µm pulses:
+//!
+//! ```
+//! use rps3_sim::actuator::RigCard;
+//! let card = RigCard::thesis();
+//! assert_eq!((card.command_period, card.pulse), (0.1, 1e-6));
+//! ```
 
 use nalgebra::{Matrix2, Vector2};
 use rps3_core::error::{Error, Result};

@@ -3,6 +3,17 @@
 //! saturated at the drive's limit — the model of a servo amplifier in
 //! velocity mode fed ±10 V (through LinuxCNC's `pwmgen` or an analog card),
 //! whose own loop is much faster than the position loop around it.
+//!
+//! Velocity-mode drives are checked before a plant runs them:
+//!
+//! ```
+//! use rps3_sim::actuator::VelocityDriveParameters;
+//! let good = VelocityDriveParameters { time_constant: [0.01; 3], max_velocity: 0.05 };
+//! good.validate()?;
+//! let bad = VelocityDriveParameters { time_constant: [0.01, -1.0, 0.01], max_velocity: 0.05 };
+//! assert!(bad.validate().is_err());
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use rps3_core::error::{Error, Result};
 

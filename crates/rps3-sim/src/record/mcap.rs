@@ -8,6 +8,13 @@
 //! [`McapRecorder::finish`]; the sink asks the simulator to stop at the first
 //! one. A run that stops on a controller fault is finished normally, so the
 //! file is complete and valid up to the fault.
+//!
+//! A file that is not MCAP is refused by the reader:
+//!
+//! ```
+//! use rps3_sim::record::mcap::validate;
+//! assert!(validate(b"not an mcap file").is_err());
+//! ```
 
 use super::json;
 use crate::sim::{CycleRecord, Sink};

@@ -10,6 +10,23 @@
 //! This is the card's business, not the controller's: [`CardFeed`] wraps
 //! any f64 position controller ([`super::feed::Fed`]), and a law that
 //! faulted is left to its safe stop (the feed stops with it).
+//!
+//! A position controller fed to the rig's card, the card taking the planned trajectory plus its correction:
+//!
+//! ```
+//! use rps3_core::control::{PositionController, PositionLaw};
+//! use rps3_core::kinematics::ThesisModel;
+//! use rps3_core::Machine;
+//! use rps3_sim::presets;
+//! let m = Machine::thesis();
+//! let ctrl = PositionController::new(ThesisModel, presets::position_config(PositionLaw::Ccpm, presets::TABLE_3_1_CCPM))?;
+//! use rps3_sim::sim::{CardFeed, CardFeedOptions};
+//! use rps3_core::control::Controller;
+//! let options = CardFeedOptions { point_period: 0.0, lead: 0.0, precompensation: false, open_loop: false };
+//! let fed = CardFeed::new(ctrl, options, 0.01);
+//! assert_eq!(fed.period(), 0.01);
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use super::feed::{Fed, Feed};
 use rps3_core::control::{Controller, StepOutput};

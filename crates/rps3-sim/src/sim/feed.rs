@@ -2,6 +2,22 @@
 //! feed's business, not the controller's ([`Fed`] wraps any f64 position
 //! controller). [`super::CardFeed`] adds the planned points the thesis's
 //! card took; [`super::VelocityFeed`] turns the command into a leg velocity.
+//!
+//! A fed controller is a controller: the same period, its output passed through the feed:
+//!
+//! ```
+//! use rps3_core::control::{PositionController, PositionLaw};
+//! use rps3_core::kinematics::ThesisModel;
+//! use rps3_core::Machine;
+//! use rps3_sim::presets;
+//! let m = Machine::thesis();
+//! let ctrl = PositionController::new(ThesisModel, presets::position_config(PositionLaw::Ccpm, presets::TABLE_3_1_CCPM))?;
+//! use rps3_core::control::Controller;
+//! use rps3_sim::sim::VelocityFeed;
+//! let fed = VelocityFeed::new(ctrl);
+//! assert_eq!(fed.period(), 0.01);
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use crate::trajectory::{Trajectory, TrajectorySample};
 use rps3_core::control::{Controller, Fault, Measurement, StepOutput};

@@ -12,6 +12,27 @@
 //! over the cycles whose true pose was solved (`CycleRecord::pose_true_valid`;
 //! a failed solve holds the last pose, which is not a measurement of that
 //! cycle): [`IaeSummary::path_samples`] counts them.
+//!
+//! The IAE of a run, with the true distance to the path (`path_metrics`):
+//!
+//! ```
+//! use rps3_core::control::{PositionController, PositionLaw};
+//! use rps3_core::kinematics::ThesisModel;
+//! use rps3_core::Machine;
+//! use rps3_sim::presets;
+//! use rps3_sim::sim::{ArxPlant, IaeAccumulator, SimulationOptions, Simulator};
+//! use rps3_sim::trajectory::ThesisTrajectory;
+//! let m = Machine::thesis();
+//! let ctrl = PositionController::new(ThesisModel, presets::position_config(PositionLaw::Ccpm, presets::TABLE_3_1_CCPM))?;
+//! let options = SimulationOptions { dt: 0.01, path_metrics: true, ..Default::default() };
+//! let mut sim = Simulator::new(&m, ThesisModel, ctrl, ArxPlant::thesis(0.01)?, ThesisTrajectory::Trajectory2, options)?;
+//! let mut iae = IaeAccumulator::new();
+//! sim.run(&mut iae);
+//! let s = iae.summary();
+//! assert_eq!((s.samples, s.path_samples), (701, 701));
+//! assert!(s.iae.path_distance_ab > 0.0 && s.iae.path_distance_ab <= s.iae.tracking_ab);
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use super::simulator::CycleRecord;
 use super::sink::Sink;

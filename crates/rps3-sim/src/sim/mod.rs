@@ -15,6 +15,25 @@
 //! * [`sensor`]: optical-scale quantization and seeded measurement noise.
 //! * [`simulator`]: the loop.
 //! * [`metrics`]: IAE as the thesis defines it, plus max and RMS.
+//!
+//! Trajectory 2 under CCPM at the thesis's 10 ms on the identified legs (Table 3.1's gains):
+//!
+//! ```
+//! use rps3_core::control::{PositionController, PositionLaw};
+//! use rps3_core::kinematics::ThesisModel;
+//! use rps3_core::Machine;
+//! use rps3_sim::presets;
+//! use rps3_sim::sim::{ArxPlant, SimulationOptions, Simulator};
+//! use rps3_sim::trajectory::ThesisTrajectory;
+//! let m = Machine::thesis();
+//! let ctrl = PositionController::new(ThesisModel, presets::position_config(PositionLaw::Ccpm, presets::TABLE_3_1_CCPM))?;
+//! let options = SimulationOptions { dt: 0.01, ..Default::default() };
+//! let mut sim = Simulator::new(&m, ThesisModel, ctrl, ArxPlant::thesis(0.01)?, ThesisTrajectory::Trajectory2, options)?;
+//! let summary = sim.run(&mut rps3_sim::sim::NullSink);
+//! assert_eq!(summary.cycles, 701);
+//! assert!(summary.fault.is_none());
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 pub mod card;
 pub mod feed;

@@ -5,6 +5,25 @@
 //! at the control period, per leg, in deviation coordinates: each leg's output
 //! is its displacement from the start length. The rigid-body plant of force
 //! control (and a real drive) implement the same trait.
+//!
+//! The identified legs extend under a positive command:
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use rps3_core::kinematics::{leg_lengths, Pose};
+//! use rps3_core::Machine;
+//! use rps3_sim::sim::{ArxPlant, Plant};
+//! let m = Machine::thesis();
+//! let q = Pose::new(0.27, 0.0, 0.0);
+//! let mut plant = ArxPlant::thesis(1e-3)?;
+//! plant.reset(&m, &q, &leg_lengths(&m, &q));
+//! for _ in 0..100 {
+//!     plant.step(&m, &Vector3::new(1e-3, 0.0, -1e-3), 1e-3)?;
+//! }
+//! let moved = plant.lengths().to_vector() - leg_lengths(&m, &q).to_vector();
+//! assert!(moved.x > 0.0 && moved.y.abs() < 1e-15 && moved.z < 0.0);
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use crate::actuator::{metres_per_control_unit, DiscreteLeg, LegTransferFunction};
 use nalgebra::Vector3;

@@ -7,6 +7,22 @@
 //! [`Controller::reset`] (the run's machine); the machine a later `step` is
 //! handed is that one and is not converted again. The period is the f64 one the controller was built for, so the
 //! simulator's period check compares like with like.
+//!
+//! The controller in f32 inside the f64 simulation, as an MCU would run it:
+//!
+//! ```
+//! use rps3_core::control::{Controller, PositionController, PositionLaw};
+//! use rps3_core::kinematics::ThesisModel;
+//! use rps3_core::Machine;
+//! use rps3_sim::presets;
+//! use rps3_sim::sim::InPrecision;
+//! let m = Machine::thesis();
+//! let config = presets::position_config(PositionLaw::Ccpm, presets::TABLE_3_1_CCPM).cast::<f32>();
+//! let ctrl = PositionController::new(ThesisModel, config)?;
+//! let f32_ctrl = InPrecision::<_, f32>::new(ctrl, &m, 0.01)?;
+//! assert_eq!(f32_ctrl.period(), 0.01);
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use crate::trajectory::{Trajectory, TrajectorySample};
 use rps3_core::control::{Controller, Fault, Measurement, StepOutput};

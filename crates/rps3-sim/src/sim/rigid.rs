@@ -8,6 +8,20 @@
 //! friction the controller does not know. Between command and leg force sits
 //! either an ideal drive (force = command) or the motor and ball-screw model
 //! of (3.27)–(3.43). An optional [`ContactSurface`] adds the environment.
+//!
+//! The rigid-body plant starts at rest where it is put:
+//!
+//! ```
+//! use rps3_core::kinematics::{leg_lengths, Pose};
+//! use rps3_core::Machine;
+//! use rps3_sim::sim::{Plant, RigidBodyPlant, RigidPlantOptions};
+//! let m = Machine::thesis();
+//! let q = Pose::new(0.27, 0.05, 0.0);
+//! let mut plant = RigidBodyPlant::new(RigidPlantOptions::ideal(m))?;
+//! plant.reset(&m, &q, &leg_lengths(&m, &q));
+//! assert!((plant.lengths().to_vector() - leg_lengths(&m, &q).to_vector()).norm() < 1e-12);
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use super::plant::Plant;
 use crate::actuator::{MotorScrewParams, MotorState};

@@ -1,6 +1,19 @@
 //! The leg-length sensor: the optical scale (thesis §4.1, RENISHAW, 1 µm
 //! resolution) as quantization, plus optional Gaussian noise from a seeded
 //! generator so runs are repeatable.
+//!
+//! A 1 µm scale reads whole micrometres:
+//!
+//! ```
+//! use rps3_core::kinematics::LegLengths;
+//! use rps3_sim::sim::Sensor;
+//! let mut scale = Sensor::new(Some(1e-6), 0.0, 1);
+//! let r = scale.measure(&LegLengths::new(0.2800004, 0.2800006, 0.28));
+//! for x in r.iter() {
+//!     assert!((x * 1e6 - (x * 1e6).round()).abs() < 1e-6);
+//! }
+//! assert_eq!(Sensor::ideal().measure(&LegLengths::new(0.2800004, 0.28, 0.28)).to_vector().x, 0.2800004);
+//! ```
 
 use rps3_core::kinematics::LegLengths;
 

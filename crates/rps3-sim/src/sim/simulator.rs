@@ -13,6 +13,26 @@
 //! [`SimulationOptions::update_every`] periods (the last one is held: a
 //! zero-order hold), as on a rig whose card read positions every 10 ms and
 //! took points every 0.1 s. A controller built for another period is refused.
+//!
+//! One cycle at a time: each record holds the reference, the measurement and the command of its cycle.
+//!
+//! ```
+//! use rps3_core::control::{PositionController, PositionLaw};
+//! use rps3_core::kinematics::ThesisModel;
+//! use rps3_core::Machine;
+//! use rps3_sim::presets;
+//! use rps3_sim::sim::{ArxPlant, SimulationOptions, Simulator};
+//! use rps3_sim::trajectory::ThesisTrajectory;
+//! let m = Machine::thesis();
+//! let ctrl = PositionController::new(ThesisModel, presets::position_config(PositionLaw::Ccpm, presets::TABLE_3_1_CCPM))?;
+//! let options = SimulationOptions { dt: 0.01, ..Default::default() };
+//! let mut sim = Simulator::new(&m, ThesisModel, ctrl, ArxPlant::thesis(0.01)?, ThesisTrajectory::Trajectory2, options)?;
+//! let first = sim.step().unwrap();
+//! assert_eq!((first.index, first.t), (0, 0.0));
+//! let second = sim.step().unwrap();
+//! assert!((second.t - 0.01).abs() < 1e-15);
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use super::plant::Plant;
 use super::sensor::Sensor;

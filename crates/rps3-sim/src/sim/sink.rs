@@ -1,6 +1,28 @@
 //! Where cycle records go. The core ships a no-op sink and a sink over a
 //! caller-provided slice; `std` users add recorders, the Python crate fills
 //! numpy arrays, and [`super::IaeAccumulator`] computes metrics on the fly.
+//!
+//! A run into a caller's buffer, which bounds what it keeps:
+//!
+//! ```
+//! use rps3_core::control::{PositionController, PositionLaw};
+//! use rps3_core::kinematics::ThesisModel;
+//! use rps3_core::Machine;
+//! use rps3_sim::presets;
+//! use rps3_sim::sim::{ArxPlant, SimulationOptions, Simulator};
+//! use rps3_sim::trajectory::ThesisTrajectory;
+//! let m = Machine::thesis();
+//! let ctrl = PositionController::new(ThesisModel, presets::position_config(PositionLaw::Ccpm, presets::TABLE_3_1_CCPM))?;
+//! let options = SimulationOptions { dt: 0.01, ..Default::default() };
+//! let mut sim = Simulator::new(&m, ThesisModel, ctrl, ArxPlant::thesis(0.01)?, ThesisTrajectory::Trajectory2, options)?;
+//! use rps3_sim::sim::{CycleRecord, SliceSink};
+//! let mut buffer = vec![CycleRecord::default(); 100];
+//! let mut sink = SliceSink::new(&mut buffer);
+//! let summary = sim.run(&mut sink);
+//! assert_eq!(sink.len(), 100);
+//! assert!(summary.stopped_by_sink);
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use super::simulator::CycleRecord;
 

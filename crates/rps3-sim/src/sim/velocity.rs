@@ -8,6 +8,26 @@
 //! The loop is integrated exactly over each period for the held command
 //! (zero-order hold): with `a = e^{−T/τ}`, `v ← v_c + (v − v_c)·a` and
 //! `x ← x + v_c·T + (v − v_c)·τ·(1 − a)`.
+//!
+//! Velocity-mode drives follow a velocity command, never faster than their limit:
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use rps3_core::kinematics::{leg_lengths, Pose};
+//! use rps3_core::Machine;
+//! use rps3_sim::actuator::VelocityDriveParameters;
+//! use rps3_sim::sim::{Plant, VelocityPlant};
+//! let m = Machine::thesis();
+//! let q = Pose::new(0.27, 0.0, 0.0);
+//! let mut plant = VelocityPlant::new(VelocityDriveParameters { time_constant: [0.01; 3], max_velocity: 0.05 })?;
+//! plant.reset(&m, &q, &leg_lengths(&m, &q));
+//! for _ in 0..200 {
+//!     plant.step(&m, &Vector3::new(0.01, 1.0, 0.0), 1e-3)?;
+//! }
+//! let v = plant.velocity();
+//! assert!((v.x - 0.01).abs() < 1e-6 && v.y <= 0.05 + 1e-12);
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use super::feed::{Fed, Feed};
 use crate::actuator::VelocityDriveParameters;

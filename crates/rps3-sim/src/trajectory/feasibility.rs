@@ -1,5 +1,14 @@
 //! Feasibility of a whole trajectory against the stroke and TOW limits: the
 //! first violation, with its time and the leg or coordinate at fault.
+//!
+//! Checking a trajectory samples it every `dt` up to and including its end:
+//!
+//! ```
+//! use rps3_sim::trajectory::{check_steps, ThesisTrajectory};
+//! assert_eq!(check_steps(&ThesisTrajectory::Trajectory2, 0.01)?, 701);
+//! assert!(check_steps(&ThesisTrajectory::Trajectory2, 0.0).is_err());
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use super::Trajectory;
 use rps3_core::error::{Error, Result};

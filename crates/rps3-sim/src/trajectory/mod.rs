@@ -12,6 +12,19 @@
 //! * `polyline` (std): the distance to a recorded polyline ([`PolylineIndex`]).
 //! * `owned` (std): [`OwnedTrajectory`], any of the above owning its data
 //!   (what a [`crate::scenario::Scenario`] carries across threads).
+//!
+//! The thesis's trajectory 3 leaves the stroke near its start; trajectory 2 stays inside:
+//!
+//! ```
+//! use rps3_core::kinematics::ThesisModel;
+//! use rps3_core::Machine;
+//! use rps3_sim::trajectory::{first_violation, ThesisTrajectory};
+//! let m = Machine::thesis();
+//! assert!(first_violation(&ThesisTrajectory::Trajectory2, &ThesisModel, &m, 0.01)?.is_none());
+//! let v = first_violation(&ThesisTrajectory::Trajectory3, &ThesisModel, &m, 0.01)?.unwrap();
+//! assert!(v.time < 1.0);
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 pub use rps3_core::trajectory::*;
 

@@ -2,6 +2,20 @@
 //! waypoints behind one `Send + Clone` type, validated once when built and
 //! sampled through the borrowing views of [`super::samples`] and
 //! [`super::waypoints`] without re-validation.
+//!
+//! A trajectory that owns its data, from waypoints at a feed per coordinate:
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use rps3_core::kinematics::Pose;
+//! use rps3_sim::trajectory::{OwnedTrajectory, Trajectory};
+//! let points = vec![Pose::new(0.27, 0.0, 0.0), Pose::new(0.28, 0.0, 0.0)];
+//! let t = OwnedTrajectory::waypoints(points, Vector3::new(0.01, 0.1, 0.1))?;
+//! assert!(t.duration() >= 1.0); // 10 mm at 10 mm/s
+//! assert!((t.sample(t.duration()).q.z() - 0.28).abs() < 1e-12);
+//! assert!(t.thesis().is_none());
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use super::{
     RateBounds, SampledTrajectory, ThesisTrajectory, Trajectory, TrajectorySample,

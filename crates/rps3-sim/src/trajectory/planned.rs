@@ -67,6 +67,21 @@
 //! A blend that breaks a limit falls back to an exact stop, a move that
 //! still breaks one is slowed, and planning fails naming the line if that
 //! does not converge.
+//!
+//! A G-code program planned for the machine, and the plan written back out as G-code:
+//!
+//! ```
+//! use rps3_core::kinematics::ThesisModel;
+//! use rps3_core::Machine;
+//! use rps3_sim::trajectory::{to_gcode, PlanOptions, PlannedTrajectory, Trajectory};
+//! let m = Machine::thesis();
+//! let plan = PlannedTrajectory::from_gcode("G21 G1 Z280 F300\nA5\n", &m, &ThesisModel, &PlanOptions::default())?;
+//! let end = plan.sample(plan.duration()).q;
+//! assert!((end.z() - 0.280).abs() < 1e-9 && (end.alpha() - 5f64.to_radians()).abs() < 1e-9);
+//! let text = to_gcode(&plan, &ThesisModel, &m, 0.05, 0.01, "plan").unwrap();
+//! assert!(text.contains("G93"));
+//! # Ok::<(), rps3_sim::gcode::GcodeError>(())
+//! ```
 
 use super::{SampledTrajectory, Trajectory, TrajectorySample};
 use crate::gcode::{

@@ -3,6 +3,17 @@
 //! per block of segments. A metric over recorded data, so it lives here and
 //! not in the firmware core, whose [`path_distance`](super::path_distance)
 //! searches an analytic trajectory allocation-free.
+//!
+//! The distance from a point to a polyline's segments:
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use rps3_sim::trajectory::PolylineIndex;
+//! let path = [Vector3::new(0.0, 0.0, 0.0), Vector3::new(1.0, 0.0, 0.0), Vector3::new(1.0, 1.0, 0.0)];
+//! let index = PolylineIndex::new(&path);
+//! assert!((index.distance(&Vector3::new(0.5, 0.2, 0.0), 0, 2) - 0.2).abs() < 1e-12);
+//! assert!((index.distance(&Vector3::new(1.3, 0.5, 0.0), 0, 2) - 0.3).abs() < 1e-12);
+//! ```
 
 use nalgebra::Vector3;
 use std::vec::Vec;

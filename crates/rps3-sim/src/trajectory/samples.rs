@@ -3,6 +3,22 @@
 //! derivative and continuous), linear interpolation of the acceleration.
 //!
 //! The samples are borrowed, so building one allocates nothing.
+//!
+//! A trajectory from samples, interpolated between them:
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use rps3_core::kinematics::Pose;
+//! use rps3_sim::trajectory::{SampledTrajectory, Trajectory};
+//! let t = [0.0, 1.0];
+//! let q = [Pose::new(0.27, 0.0, 0.0), Pose::new(0.28, 0.0, 0.0)];
+//! let qd = [Vector3::new(0.01, 0.0, 0.0); 2];
+//! let qdd = [Vector3::zeros(); 2];
+//! let s = SampledTrajectory::new(&t, &q, &qd, &qdd)?;
+//! assert_eq!(s.duration(), 1.0);
+//! assert!((s.sample(0.5).q.z() - 0.275).abs() < 1e-12);
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use super::{clamp_time, RateBounds, Trajectory, TrajectorySample};
 use nalgebra::Vector3;

@@ -5,6 +5,23 @@
 //! (`v = (0, 0.1, 0.1)`). Each segment takes the time its slowest coordinate
 //! needs, `max_k |Δq_k| / feed_k`, and is run at constant velocity (the
 //! velocity jumps at a waypoint, as at a sharp corner).
+//!
+//! Straight moves between waypoints, each coordinate at most at its feed:
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use rps3_core::kinematics::Pose;
+//! use rps3_sim::trajectory::{Trajectory, WaypointTrajectory};
+//! let points = [Pose::new(0.27, 0.0, 0.0), Pose::new(0.27, 0.1, 0.0), Pose::new(0.28, 0.1, 0.0)];
+//! let t = WaypointTrajectory::new(&points, Vector3::new(0.01, 0.1, 0.1))?;
+//! assert!(t.total_time() >= 2.0);
+//! for k in 0..=100 {
+//!     let s = t.sample(t.duration() * f64::from(k) / 100.0);
+//!     assert!(s.qd.x.abs() <= 0.01 + 1e-12 && s.qd.y.abs() <= 0.1 + 1e-12);
+//! }
+//! assert!(WaypointTrajectory::new(&points[..1], Vector3::new(0.01, 0.1, 0.1)).is_err());
+//! # Ok::<(), rps3_core::Error>(())
+//! ```
 
 use super::{clamp_time, RateBounds, Trajectory, TrajectorySample};
 use nalgebra::Vector3;
