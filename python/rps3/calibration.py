@@ -509,7 +509,8 @@ class Calibration:
     parameters: Dict[str, Tuple[float, float]] = field(default_factory=dict)
 
     def rms(self, nominal: bool = False) -> float:
-        """RMS of the residuals, m (``nominal=True``: before calibration)."""
+        """RMS of the residuals, m (``nominal=True``: before calibration); a
+        float. Never raises."""
         r = self.residuals_nominal if nominal else self.residuals
         return float(np.sqrt(np.mean(r**2)))
 

@@ -92,6 +92,7 @@ class Machine(_rps3.Machine):
         revolute base joints keep each ball joint in its leg's plane, which
         adds parasitic x, y and gamma (see :meth:`full_pose`). Kinematics and
         controllers follow the model; the dynamics are the thesis model's.
+        Raises :class:`rps3.ArgumentError` for another ``model``.
         """
         return cls(model=model)
 
@@ -107,7 +108,8 @@ class Machine(_rps3.Machine):
 
     def to_file(self, path: "os.PathLike[str] | str") -> None:
         """Write this machine's description file (read back exactly by
-        :meth:`from_file`)."""
+        :meth:`from_file`). Raises OSError when ``path`` cannot be written (a
+        directory, a missing directory)."""
         self._to_file(os.fspath(path))
 
     def __reduce__(self) -> Any:
@@ -120,7 +122,9 @@ class Machine(_rps3.Machine):
         the keys of ``parameters()["rig"]``; keys left out keep this
         machine's values, and a machine without one needs them all) — or
         without one (``rig=None``). Checked as a description file's ``[rig]``
-        group is."""
+        group is: raises TypeError for a ``rig`` that is neither a dict nor
+        None, :class:`rps3.ArgumentError` naming the key for a missing or bad
+        value."""
         if rig is not None and not isinstance(rig, dict):
             raise TypeError(f"rig must be a dict or None, got {type(rig).__name__}")
         return _from_description(self._with_rig(rig)._to_toml(), self.model)
@@ -134,7 +138,9 @@ class Machine(_rps3.Machine):
         reading plus its offset). ``None`` keeps a value; axes that were
         tangent to the base circle stay tangent to new base joints. What a
         calibration identifies (:func:`rps3.calibrate`); checked as a
-        description file is."""
+        description file is: raises :class:`rps3.ArgumentError` for a wrong
+        shape, a non-finite value or geometry a description file would refuse
+        (axes that are not unit vectors, say), naming it."""
         def rows(x: Any, name: str) -> Any:
             if x is None:
                 return None
@@ -157,6 +163,9 @@ class Machine(_rps3.Machine):
 
         The exact model solves the parasitic x, y (m) and gamma (rad), with
         ``R = R_z(gamma) R_y(beta) R_x(alpha)``; the thesis model's are zero.
+        Raises :class:`rps3.ArgumentError` for a wrong shape or a non-finite
+        pose, :class:`rps3.ConvergenceError` where the exact model's constraint
+        solve fails.
         """
         arr, single = as_rows(q, "q")
         out = self._full_pose(arr)
@@ -166,7 +175,8 @@ class Machine(_rps3.Machine):
     def platform_points(full_pose: Any, offset: Any) -> np.ndarray:
         """Base-frame positions (N, 3) of a point fixed to the platform at
         ``offset`` (platform axes, m) — e.g. a tool tip ``(0, 0, -L)`` — for
-        full poses (6,) or (N, 6)."""
+        full poses (6,) or (N, 6) (m, rad: :meth:`full_pose`'s). Raises
+        :class:`rps3.ArgumentError` for a wrong shape or a non-finite value."""
         arr, single = as_rows(full_pose, "full_pose", width=6)
         out = _rps3.Machine._platform_points(arr, as_vector(offset, "offset", 3))
         return out[0] if single else out
@@ -220,6 +230,8 @@ class Machine(_rps3.Machine):
         """Exact ``dl/dq`` (rows legs, columns z, alpha, beta): (3, 3) or (N, 3, 3).
 
         Includes the Euler-rate map; the thesis's (2.20) is its beta = 0 case.
+        Units: m per m in the z column, m per rad in the angle columns. Raises
+        :class:`rps3.ArgumentError` for a wrong shape or a non-finite pose.
         """
         arr, single = as_rows(q, "q")
         out = self._jacobian(arr)
@@ -266,7 +278,10 @@ class Machine(_rps3.Machine):
 
         Returns ``(z_min, z_max)`` of shape (len(alphas), len(betas)) in m, under
         the stroke and TOW limits; NaN where no z is reachable (tilt outside
-        the TOW or legs too short/long for every z).
+        the TOW or legs too short/long for every z). ``alphas`` and ``betas``
+        are 1-D, rad. Raises :class:`rps3.ArgumentError` for a non-finite
+        tilt, :class:`rps3.ResourceLimitError` past
+        ``rps3.limits.max_grid_points``.
         """
         a, _ = as_1d(alphas, "alphas")
         b, _ = as_1d(betas, "betas")
@@ -288,7 +303,9 @@ class Machine(_rps3.Machine):
         ``method`` is ``"virtual_work"`` (2.44–2.74) or ``"newton_euler"``
         (2.27–2.43), two independent formulations. ``wrench`` is an external
         load on the platform (force N, moment N·m about the platform centre, base
-        axes) of shape (6,) or (N, 6).
+        axes) of shape (6,) or (N, 6). Returns (3,) or (N, 3). Raises
+        :class:`rps3.ArgumentError` for another ``method``, shapes that differ
+        or a non-finite value, :class:`rps3.SingularError` at a singular pose.
         """
         if method not in ("virtual_work", "newton_euler"):
             raise ArgumentError(f"method must be 'virtual_work' or 'newton_euler', got {method!r}")
@@ -308,7 +325,11 @@ class Machine(_rps3.Machine):
         return legs[0] if single else legs
 
     def forward_dynamics(self, q: Any, qd: Any, forces: Any) -> np.ndarray:
-        """Pose accelerations (3,) or (N, 3) produced by leg forces (N)."""
+        """Pose accelerations (3,) or (N, 3) (m/s², rad/s²) that leg forces
+        ``forces`` (N, positive extending) produce at poses ``q`` moving at
+        ``qd``, all of one shape (3,) or (N, 3). Raises
+        :class:`rps3.ArgumentError` for shapes that differ or a non-finite
+        value, :class:`rps3.SingularError` at a singular pose."""
         q2, single = as_rows(q, "q")
         qd2, _ = as_rows(qd, "qd")
         f2, _ = as_rows(forces, "forces")
@@ -319,12 +340,18 @@ class Machine(_rps3.Machine):
 
     def dynamic_model(self, q: Any, qd: Any) -> Dict[str, np.ndarray]:
         """Joint-space ``f = A l̈ + B + G`` (3.44) and task-space
-        ``F = C q̈ + D + E`` (3.46) at one state: dict with A, B, G, C, D, E and
-        the Jacobian."""
+        ``F = C q̈ + D + E`` (3.46) at one state ``q``, ``qd`` (3,) each: dict
+        with A (3, 3), B, G (3,) in leg space (kg, N), C (3, 3), D, E (3,) in
+        pose space (N and N·m per coordinate) and the Jacobian (3, 3). Raises
+        :class:`rps3.ArgumentError` for a wrong shape or a non-finite value,
+        :class:`rps3.SingularError` at a singular pose."""
         return self._dynamic_model(as_vector(q, "q", 3), as_vector(qd, "qd", 3))
 
     def energy(self, q: Any, qd: Any) -> np.ndarray:
-        """(kinetic, potential) energy in J, shape (2,) or (N, 2)."""
+        """(kinetic, potential) energy in J, shape (2,) or (N, 2), at poses
+        ``q`` moving at ``qd`` (both (3,) or (N, 3)). Raises
+        :class:`rps3.ArgumentError` for shapes that differ or a non-finite
+        value."""
         q2, single = as_rows(q, "q")
         qd2, _ = as_rows(qd, "qd")
         if q2.shape != qd2.shape:

@@ -10,6 +10,7 @@ import numpy as np
 
 from . import _rps3
 from ._rps3 import ArgumentError, Rps3Error
+from ._io import output_path, write_text
 from ._validate import number
 from ._limits import BYTES_PER_CYCLE, limits
 from .machine import Machine
@@ -148,7 +149,9 @@ class Run:
     def tool_points(self, tool_length: float = 0.1) -> Dict[str, np.ndarray]:
         """Tool tip ``tool_length`` m below the platform centre (platform axes):
         ``desired`` — where the thesis's pose (z, alpha, beta) puts it —, ``actual``
-        — where the true pose puts it —, and their difference ``error``; (N, 3) m."""
+        — where the true pose puts it —, and their difference ``error``; (N, 3) m.
+        Raises :class:`rps3.Rps3Error` for a run without its true pose
+        (``path_metrics=False``)."""
         from .machine import Machine
 
         if self.pose_true is None:
@@ -165,7 +168,9 @@ class Run:
         (the polyline of desired tool points): the contour error a workpiece
         sees. Each sample is matched to the path within ±1 s of its own time
         (the window of :attr:`path_distance`), so the cost is O(N / dt) and a
-        path crossing itself is not matched to its other pass."""
+        path crossing itself is not matched to its other pass. Raises
+        :class:`rps3.Rps3Error` for a run without cycles or without its true
+        pose, :class:`rps3.ArgumentError` for a non-finite ``tool_length``."""
         self._require_cycles("tool_contour_error")
         tool_length = number(tool_length, "tool_length")
         pts = self.tool_points(tool_length)
@@ -173,7 +178,9 @@ class Run:
         return _distance_to_polyline(pts["actual"], pts["desired"], window)
 
     def arrays(self) -> Dict[str, np.ndarray]:
-        """Every array of the run by name (:data:`ARRAYS`; those it has)."""
+        """Every array of the run by name (:data:`ARRAYS`; those it has), each
+        with the run's cycles along its first axis and the unit of the
+        attribute of that name. Never raises."""
         return {n: getattr(self, n) for n in ARRAYS if getattr(self, n) is not None}
 
 
@@ -356,21 +363,26 @@ class Scenario:
     @staticmethod
     def names() -> Tuple[str, ...]:
         """Every setting's name, as the core defines it (scenario files and
-        ``--set`` take the same; ``gains`` is a dict of :meth:`gain_names`)."""
+        ``--set`` take the same; ``gains`` is a dict of :meth:`gain_names`).
+        Never raises."""
         return tuple(_rps3.Settings.names())
 
     @staticmethod
     def gain_names() -> Tuple[str, ...]:
-        """Every gain's name (each law's family takes some of them)."""
+        """Every gain's name (each law's family takes some of them). Never
+        raises."""
         return tuple(_rps3.Settings.gain_names())
 
     def settings(self) -> Dict[str, Any]:
-        """The settings given (as the core parsed them), by name."""
+        """The settings given (as the core parsed them), by name, in SI units.
+        Never raises."""
         return dict(self._settings.to_dict())
 
     def replace(self, **changes: Any) -> "Scenario":
         """A copy with ``changes`` (any argument of the constructor; an
-        option set to None goes back to its default)."""
+        option set to None goes back to its default). Raises what the
+        constructor raises for the changed arguments
+        (:class:`rps3.UnknownOptionError` for a name that is no option)."""
         kw: Dict[str, Any] = dict(trajectory=self.trajectory, controller=self.controller, gains=self.gains,
                                   dt=self.dt, machine=self.machine, preset=self.preset,
                                   true_machine=self.true_machine, **self.options)
@@ -381,19 +393,24 @@ class Scenario:
     def to_file(self, path: Union[str, "os.PathLike[str]"]) -> None:
         """Write the settings as a scenario file (TOML, ``format = 1``). A
         thesis trajectory is written by name; a user trajectory and the
-        machine are not part of the file (give them to :meth:`from_file`)."""
+        machine are not part of the file (give them to :meth:`from_file`).
+        Written atomically; raises :class:`rps3.ArgumentError` for a path that
+        is a directory or in a missing directory."""
+        target = output_path(path, "scenario file")
         settings = self._settings
         if _is_thesis(self.trajectory):
             settings = settings.merged(_rps3.Settings({"trajectory": self.trajectory.name}))
-        text = settings.to_toml()
-        with open(os.fspath(path), "w", encoding="utf-8") as f:
-            f.write(text)
+        write_text(target, settings.to_toml())
 
     @classmethod
     def from_file(cls, path: Union[str, "os.PathLike[str]"], trajectory: Union[str, Trajectory, None] = None,
                   machine: Optional[Machine] = None, **changes: Any) -> "Scenario":
         """The scenario a scenario file describes (``trajectory`` given here
-        replaces the file's; ``changes`` as in :meth:`replace`)."""
+        replaces the file's; ``changes`` as in :meth:`replace`). Raises
+        FileNotFoundError for a missing file, TypeError or
+        :class:`rps3.ArgumentError` naming the key at fault for a bad file,
+        :class:`rps3.ArgumentError` when neither the file nor ``trajectory``
+        names a trajectory."""
         with open(os.fspath(path), encoding="utf-8") as f:
             settings = _rps3.Settings.from_toml(f.read()).to_dict()
         return cls._from_settings(settings, trajectory, machine, changes)

@@ -84,7 +84,9 @@ class Trajectory:
 
     @classmethod
     def thesis(cls, name: str) -> "Trajectory":
-        """One of the thesis's trajectories by name (see ``rps3.TRAJECTORIES``)."""
+        """One of the thesis's trajectories by name (see ``rps3.TRAJECTORIES``).
+        Raises TypeError for a name that is not a str,
+        :class:`rps3.ArgumentError` for an unknown one (listing the known)."""
         if not isinstance(name, str):
             raise TypeError(f"trajectory name must be a str, got {type(name).__name__}")
         return cls(_rps3.Trajectory._thesis(name))
@@ -183,7 +185,10 @@ class Trajectory:
 
     @classmethod
     def from_gcode_file(cls, path: Any, **kwargs: Any) -> "Trajectory":
-        """:meth:`from_gcode` on the text of the file at ``path`` (UTF-8)."""
+        """:meth:`from_gcode` on the text of the file at ``path`` (UTF-8).
+        Raises FileNotFoundError for a missing file, and what
+        :meth:`from_gcode` raises (:class:`rps3.GcodeError` with ``.line`` and
+        ``.column``)."""
         import os
 
         with open(os.fspath(path), encoding="utf-8") as f:
@@ -201,7 +206,9 @@ class Trajectory:
 
     def sample(self, t: Any) -> TrajectorySample:
         """Pose, rate and acceleration at time(s) ``t`` (s): (3,) each for a
-        scalar, (N, 3) for an array."""
+        scalar, (N, 3) for an array (m, rad; per s; per s²). Raises
+        :class:`rps3.ArgumentError` for a non-finite time,
+        :class:`rps3.ResourceLimitError` past ``rps3.limits.max_samples``."""
         tt, single = as_1d(t, "t")
         limits.check("max_samples", len(tt), 3 * 24, "trajectory samples")
         q, qd, qdd = self._native._sample(tt)
@@ -211,14 +218,19 @@ class Trajectory:
 
     def times(self, dt: float = 0.01) -> np.ndarray:
         """Sample times 0, dt, … up to the duration, s (at most
-        ``rps3.limits.max_samples`` of them)."""
+        ``rps3.limits.max_samples`` of them), shape (N,). Raises
+        :class:`rps3.ArgumentError` for a ``dt`` that is not positive and
+        finite, :class:`rps3.ResourceLimitError` past the limit."""
         dt = positive(dt, "dt")
         n = limits.check("max_samples", np.floor(self.duration / dt + 1e-9) + 1, 8, "sample times")
         return np.arange(n) * dt
 
     def check(self, machine: Optional[Machine] = None, dt: float = 1e-3) -> Optional[Violation]:
         """The first stroke or TOW violation (sampled every ``dt`` s), or None.
-        At most ``rps3.limits.max_samples`` samples; Ctrl-C stops a long check."""
+        At most ``rps3.limits.max_samples`` samples; Ctrl-C stops a long check
+        (KeyboardInterrupt). Raises :class:`rps3.ArgumentError` for a ``dt``
+        that is not positive and finite, :class:`rps3.ResourceLimitError`
+        past the limit."""
         m = machine if machine is not None else Machine.thesis()
         dt = positive(dt, "dt")
         limits.check("max_samples", np.ceil(self.duration / dt) + 1, 0, "check samples")
@@ -242,5 +254,5 @@ def _from_state(state: tuple) -> Trajectory:
 def trajectory(name: str) -> Trajectory:
     """The thesis trajectory ``name``: one of ``rps3.TRAJECTORIES``
     (workspace_sample, trajectory1 … trajectory4, fast_circle, line, spiral,
-    corner, validation)."""
+    corner, validation). Raises as :meth:`Trajectory.thesis` does."""
     return Trajectory.thesis(name)

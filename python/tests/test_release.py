@@ -221,3 +221,34 @@ def test_every_public_module_of_the_published_crates_has_an_example_that_runs(tm
         f = tmp_path / "m.rs"
         f.write_text(f"//! Docs.\n//!\n//! {block}\n//! let x = 1;\n//! ```\n/// ```\nfn f() {{}}\n")
         assert _runs_an_example(f) is runs, block
+
+
+def _public_callables():
+    """(name, object) of every function and public method the package's
+    top-level API (``rps3.__all__``) exposes; exceptions excluded."""
+    import inspect
+
+    out = []
+    for name in rps3.__all__:
+        obj = getattr(rps3, name)
+        if inspect.isclass(obj):
+            if issubclass(obj, BaseException):
+                continue
+            for attr, value in vars(obj).items():
+                if not attr.startswith("_") and (callable(value) or isinstance(value, (staticmethod, classmethod))):
+                    out.append((f"{name}.{attr}", getattr(obj, attr)))
+        elif callable(obj):
+            out.append((name, obj))
+    return out
+
+
+def test_every_public_function_of_the_top_level_api_says_what_it_raises():
+    # Each docstring names its exceptions (or says it never raises): a caller
+    # learns them from help() and the API reference, not from the source.
+    import inspect
+
+    callables = _public_callables()
+    assert len(callables) > 30
+    silent = [name for name, f in callables
+              if not re.search(r"[Rr]aises?\b|Never raises|Error\b", inspect.getdoc(f) or "")]
+    assert silent == [], silent
