@@ -26,7 +26,9 @@ def judge(value: float, fault: Optional[str], clean: float, tolerance: float) ->
     """One run's verdict from its mean true contour error ``value`` (rad) and
     fault message (None if it ran clean), against the clean run's: bounded,
     ratio, and within ``tolerance``. Shared by the margins, the robustness
-    maps and the sweeps built on them."""
+    maps and the sweeps built on them.
+    Never raises.
+    """
     bounded = fault is None and math.isfinite(value)
     ratio = value / clean if clean > 0 and math.isfinite(value) else math.inf
     return {"bounded": bounded, "path_distance_ab": value, "ratio": ratio,
@@ -59,7 +61,10 @@ def margins(controller: str, trajectory: str = "trajectory2", delays: Sequence[i
     run's. Returns ``{"clean": …, "delay": {d: result}, "noise": {σ: result},
     "max_delay": d or None, "max_noise": σ or None}`` where ``max_*`` is the
     largest level up to which every level passed. ``options`` go to
-    :func:`rps3.simulate` (e.g. ``dt``, ``drive``)."""
+    :func:`rps3.simulate` (e.g. ``dt``, ``drive``).
+    Raises what :func:`rps3.simulate` raises for the options (:class:`rps3.ArgumentError`,
+    :class:`rps3.UnknownOptionError`); a run that faults is a verdict, not an error.
+    """
     clean_run = simulate(trajectory, controller, **options)
     clean = clean_run.iae()["path_distance_ab"]
     delay = {d: _judge(simulate(trajectory, controller, delay=d, **options), clean, tolerance) for d in delays}

@@ -66,7 +66,10 @@ def sampled_limits(trajectory: Trajectory, machine: Optional[Machine] = None,
     Returns ``t`` and ``q`` (the samples), ``pose`` and ``legs`` (dicts of
     (N−k, 3) arrays per quantity), ``ratio`` (the worst |value| / limit per
     ``pose_…``/``legs_…`` quantity; NaN where the machine sets no limit) and
-    ``limits`` (the limits used)."""
+    ``limits`` (the limits used).
+    Raises :class:`rps3.ArgumentError` for a ``dt`` that is not positive,
+    :class:`rps3.ResourceLimitError` past ``rps3.limits.max_samples``.
+    """
     m = _exact(machine)
     if not (isinstance(dt, (int, float)) and dt > 0):
         raise ArgumentError(f"dt must be positive, got {dt!r}")
@@ -100,7 +103,10 @@ def toppra_time(trajectory: Trajectory, machine: Optional[Machine] = None, dt: f
     acceleration limits of the pose coordinates and of the legs (the path
     carried in leg space too, so the legs' limits are joint limits there), by
     TOPP-RA with its grid doubled until the time moves less than
-    ``tolerance``. Dwells add nothing: a lower bound on any plan's motion."""
+    ``tolerance``. Dwells add nothing: a lower bound on any plan's motion.
+    Raises :class:`rps3.ArgumentError` without TOPP-RA (``pip install rps3[plan]``) or for a bad
+    ``dt``.
+    """
     try:
         import toppra
         import toppra.algorithm as algorithm
@@ -143,7 +149,10 @@ def ruckig_time(start: Sequence[float], end: Sequence[float], machine: Optional[
     ``start`` to ``end`` (z, α, β) under ``machine``'s pose speed and
     acceleration limits and ``jerk`` ((3,), m/s³ and rad/s³; default so
     large that the profile is a trapezoid), phase-synchronized so the path is
-    the straight line (ruckig, ``pip install rps3[plan]``)."""
+    the straight line (ruckig, ``pip install rps3[plan]``).
+    Raises :class:`rps3.ArgumentError` without ruckig (``pip install rps3[plan]``) or when ruckig finds
+    no profile for the move.
+    """
     try:
         from ruckig import InputParameter, Result, Ruckig, Synchronization
         from ruckig import Trajectory as Profile
@@ -172,7 +181,10 @@ def plan_report(trajectory: Trajectory, directory: "os.PathLike[str] | str", mac
     speed, acceleration and jerk from the samples, over its limit),
     ``summary.json`` and ``summary.md`` (the planned time, TOPP-RA's
     time-optimal time on the same path and their ratio, the worst share of
-    each limit). Returns the summary."""
+    each limit). Returns the summary.
+    Raises as :func:`sampled_limits` and :func:`toppra_time` do, and OSError when ``directory``
+    cannot be written.
+    """
     from . import plots
 
     os.makedirs(os.fspath(directory), exist_ok=True)

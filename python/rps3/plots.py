@@ -47,7 +47,10 @@ def _finish(fig: Any, path: Optional[str]) -> Any:
 
 
 def plot_path(run: Any, path: Optional[str] = None, title: Optional[str] = None) -> Any:
-    """Desired and actual path: (alpha, beta) plane and z over time."""
+    """Desired and actual path: (alpha, beta) plane and z over time.
+    Raises ImportError without matplotlib, :class:`rps3.ArgumentError` for a ``path`` that is a
+    directory, in a missing directory or not a figure format's (.png, …).
+    """
     plt = _plt()
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4.2))
     a.plot(run.pose_desired[:, 1], run.pose_desired[:, 2], "k--", lw=1.2, label="desired")
@@ -68,7 +71,10 @@ def plot_path(run: Any, path: Optional[str] = None, title: Optional[str] = None)
 
 
 def plot_errors(run: Any, path: Optional[str] = None, title: Optional[str] = None) -> Any:
-    """Workspace tracking and contour errors over time (z in mm, α, β in rad)."""
+    """Workspace tracking and contour errors over time (z in mm, α, β in rad).
+    Raises ImportError without matplotlib, :class:`rps3.ArgumentError` for a ``path`` that is a
+    directory, in a missing directory or not a figure format's (.png, …).
+    """
     plt = _plt()
     fig, axes = plt.subplots(2, 2, figsize=(10, 6), sharex=True)
     for row, (arr, name) in enumerate([(run.tracking_error, "tracking"), (run.contour_error, "contour")]):
@@ -87,7 +93,10 @@ def plot_errors(run: Any, path: Optional[str] = None, title: Optional[str] = Non
 
 
 def plot_legs(run: Any, path: Optional[str] = None, title: Optional[str] = None) -> Any:
-    """Leg position and contour errors (mm), and leg forces (N) where the run has them."""
+    """Leg position and contour errors (mm), and leg forces (N) where the run has them.
+    Raises ImportError without matplotlib, :class:`rps3.ArgumentError` for a ``path`` that is a
+    directory, in a missing directory or not a figure format's (.png, …).
+    """
     plt = _plt()
     rows = 3 if run.forces is not None else 2
     fig, axes = plt.subplots(rows, 1, figsize=(9, 2.6 * rows), sharex=True)
@@ -127,7 +136,10 @@ def plot_leg_speeds(t: Any, leg_rates: Any, limit: float, path: Optional[str] = 
 
 
 def plot_force(run: Any, path: Optional[str] = None, title: Optional[str] = None) -> Any:
-    """Contact force vs desired and the z penetration (hybrid runs)."""
+    """Contact force vs desired and the z penetration (hybrid runs).
+    Raises :class:`rps3.ArgumentError` for a run without contact force, and as :func:`plot_path`
+    does.
+    """
     if run.contact_force is None:
         raise ArgumentError("this run has no contact force (use a hybrid controller)")
     plt = _plt()
@@ -171,7 +183,11 @@ def plot_workspace(
     betas: Optional[Sequence[float]] = None,
     path: Optional[str] = None,
 ) -> Any:
-    """Thesis Fig. 2.22: the z_min and z_max surfaces over the tilt grid."""
+    """Thesis Fig. 2.22: the z_min and z_max surfaces over the tilt grid.
+    Raises ImportError without matplotlib, :class:`rps3.ArgumentError` for a ``path`` that is a
+    directory, in a missing directory or not a figure format's (.png, …). The grid's arrays are :meth:`rps3.Machine.workspace`'s
+    (rad, m).
+    """
     plt = _plt()
     a = np.linspace(*machine.alpha_range, 61) if alphas is None else np.asarray(alphas, dtype=float)
     b = np.linspace(*machine.beta_range, 61) if betas is None else np.asarray(betas, dtype=float)
@@ -197,7 +213,11 @@ def plot_workspace(
 
 def plot_parasitic(t: Any, full_pose: Any, tool_error: Any, title: str = "", path: Optional[str] = None) -> Any:
     """Parasitic motion of the exact 3-RPS (x, y in mm, γ in rad) and the
-    tool-point error of the thesis's model (mm) over time."""
+    tool-point error of the thesis's model (mm) over time.
+    ``t`` (N,) s, ``full_pose`` (N, 6) m and rad, ``tool_error`` (N,) m. Raises ImportError without
+    matplotlib, :class:`rps3.ArgumentError` for a ``path`` that is a directory or in a missing
+    directory.
+    """
     plt = _plt()
     full = np.asarray(full_pose)
     fig, (a, b) = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True)
@@ -220,7 +240,10 @@ def plot_parasitic(t: Any, full_pose: Any, tool_error: Any, title: str = "", pat
 
 def plot_tuning(result: Any, path: Optional[str] = None) -> Any:
     """Objective of every tuning trial (feasible, infeasible), the best so
-    far, and the preset's, in µm."""
+    far, and the preset's, in µm.
+    Raises ImportError without matplotlib, :class:`rps3.ArgumentError` for a ``path`` that is a
+    directory, in a missing directory or not a figure format's (.png, …).
+    """
     plt = _plt()
     h = result.history
     fig, ax = plt.subplots(figsize=(8, 4.2))
@@ -247,7 +270,10 @@ def plot_tuning(result: Any, path: Optional[str] = None) -> Any:
 def plot_robustness(draws: Sequence[Any], gain_map: Any, title: str = "", path: Optional[str] = None) -> Any:
     """Monte Carlo draws (true contour error over the clean run's against
     the noise, by delay or payload) and the stability/performance map over
-    the two gains (log colour of the ratio; blank where the run faults)."""
+    the two gains (log colour of the ratio; blank where the run faults).
+    Raises ImportError without matplotlib, :class:`rps3.ArgumentError` for a ``path`` that is a
+    directory, in a missing directory or not a figure format's (.png, …).
+    """
     plt = _plt()
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.4))
     noise = np.array([d["noise_std"] for d in draws]) * 1e6
@@ -316,7 +342,10 @@ def plot_rig_prediction(cells: Sequence[Any], path: Optional[str] = None, title:
 
 def plot_calibration(calibration: Any, path: Optional[str] = None) -> Any:
     """Each measurement's residual (norm, µm) with the drawing and with the
-    calibrated machine: what :func:`rps3.calibration.calibrate` removed."""
+    calibrated machine: what :func:`rps3.calibration.calibrate` removed.
+    Raises ImportError without matplotlib, :class:`rps3.ArgumentError` for a ``path`` that is a
+    directory, in a missing directory or not a figure format's (.png, …).
+    """
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 3.5))
     before = np.linalg.norm(calibration.residuals_nominal, axis=1) * 1e6
@@ -333,7 +362,10 @@ def plot_calibration(calibration: Any, path: Optional[str] = None) -> Any:
 
 def plot_calibration_study(study: Any, path: Optional[str] = None) -> Any:
     """Per drawn machine of :func:`rps3.calibration.validation_study`: the
-    tool-point RMS error (µm, log scale) of each model driving it."""
+    tool-point RMS error (µm, log scale) of each model driving it.
+    Raises ImportError without matplotlib, :class:`rps3.ArgumentError` for a ``path`` that is a
+    directory, in a missing directory or not a figure format's (.png, …).
+    """
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 3.5))
     keys = [("nominal", "drawing"), ("thesis", "thesis's model, calibrated"), ("random", "random poses"),

@@ -1035,7 +1035,10 @@ def run_report(out: str, progress: Callable[[str], None] = print, mcap: bool = T
                calibration_draws: int = 10) -> Dict[str, Any]:
     """Run the whole study into folder ``out``; returns the tables dict.
     ``calibration_draws``: the built machines the calibration study draws
-    (about 6 s each)."""
+    (about 6 s each).
+    Raises OSError when ``out`` cannot be written; a missing optional dependency leaves its section
+    saying so instead.
+    """
     t0 = time.perf_counter()
     s = _Study(out, progress, mcap)
     s.md.append("# rps3 — the thesis's simulation study, reproduced\n")

@@ -35,7 +35,9 @@ TOLERANCE = 2.0
 
 
 def gain_pair(controller: str) -> Tuple[str, str]:
-    """The two gains the map spans for ``controller``."""
+    """The two gains the map spans for ``controller``.
+    Raises :class:`rps3.ArgumentError` for an unknown controller.
+    """
     law = _rps3._law(controller)
     if law["family"] == "force":
         return ("kv", "kp")
@@ -64,7 +66,10 @@ def monte_carlo(trajectory: str, controller: str, samples: int = 100, dt: float 
     """``samples`` random draws: delay 0–3 periods, noise 0–5 µm (std), each
     leg's time constant ×0.7–1.3 (position laws), payload 0–0.5 kg and leg
     friction 0–10 N·s/m (force laws). One dict per draw: the draw and its
-    judgement."""
+    judgement.
+    Raises what :func:`rps3.simulate` raises for bad options; runs that fault are judged, not
+    raised.
+    """
     rng = random.Random(seed)
     force = _rps3._law(controller)["family"] != "position"
     draws = []
@@ -84,7 +89,9 @@ def gain_map(trajectory: str, controller: str, n: int = 9, span: float = 100.0, 
              client: Any = None) -> Dict[str, Any]:
     """The two gains of :func:`gain_pair` on an ``n`` × ``n`` log grid over
     ``preset / sqrt(span)`` … ``preset · sqrt(span)``: ``ratio`` (n, n) of the
-    true contour error to the preset's (inf where the run faults)."""
+    true contour error to the preset's (inf where the run faults).
+    Raises :class:`rps3.ArgumentError` where the preset's two gains are not positive (no log grid).
+    """
     a, b = gain_pair(controller)
     p = preset(trajectory, controller)
     pa, pb = float(p[a]), float(p[b])
@@ -112,7 +119,10 @@ def summary(draws: Sequence[Dict[str, Any]]) -> Dict[str, Any]:
 def run(trajectory: str, controller: str, out: str, samples: int = 100, grid: int = 9, dt: float = 0.01,
         seed: int = 0, client: Any = None) -> Dict[str, Any]:
     """Both studies into ``out``: ``monte_carlo.csv``, ``gain_map.json``,
-    ``summary.json`` and the figure ``robustness.png``. Returns the summary."""
+    ``summary.json`` and the figure ``robustness.png``. Returns the summary.
+    Raises as :func:`monte_carlo` and :func:`gain_map` do, and OSError when ``out`` cannot be
+    written.
+    """
     os.makedirs(out, exist_ok=True)
     with cluster(client) as c:  # one client for every sweep below
         draws = monte_carlo(trajectory, controller, samples, dt, seed, c)

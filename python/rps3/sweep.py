@@ -94,7 +94,10 @@ def _run_batch(batch: Sequence[Union[Scenario, str]]) -> List[SweepResult]:
 @contextlib.contextmanager
 def cluster(client: Any) -> Iterator[Any]:
     """The Dask client for ``client`` (None, a Client, or an address) for the
-    length of a block; one made here from an address is closed after it."""
+    length of a block; one made here from an address is closed after it.
+    Raises ImportError without Dask (``pip install rps3[scale]``), TypeError for a ``client`` that is
+    none of these, ConnectionError when no scheduler answers at the address.
+    """
     if client is None:
         yield None
         return

@@ -40,7 +40,9 @@ TOOL = 0.1
 
 
 def objective(iae: Dict[str, float]) -> float:
-    """The true contour IAE at the tool point, m."""
+    """The true contour IAE at the tool point, m.
+    Raises KeyError for a dict without the true-distance keys (a run with ``path_metrics=False``).
+    """
     return iae["path_distance_z"] + TOOL * iae["path_distance_ab"]
 
 
@@ -51,7 +53,9 @@ def tracking(iae: Dict[str, float]) -> float:
 
 def plants(controller: str, n: int, seed: int) -> List[Dict[str, Any]]:
     """``n`` perturbed plants (simulate options) around the thesis's; the
-    nominal plant (no options) when ``n`` is 0."""
+    nominal plant (no options) when ``n`` is 0.
+    Never raises (``n`` ≤ 0 gives the nominal plant).
+    """
     if n <= 0:
         return [{}]
     rng = random.Random(seed)
@@ -120,7 +124,10 @@ def tune(trajectory: str = "trajectory2", controller: str = "ccpm", trials: int 
     (TPE) trials; see the module docs for the objective and constraint.
     ``client`` (a Dask client or scheduler address) runs the trials on the
     cluster and keeps the study in a ``DaskStorage``. ``out`` writes
-    ``best_gains.json``, ``history.csv`` and ``tune.png`` there."""
+    ``best_gains.json``, ``history.csv`` and ``tune.png`` there.
+    Raises ImportError without Optuna, :class:`rps3.ArgumentError` for a ``trials`` that is not a
+    positive int and for bad options.
+    """
     try:
         import optuna
     except ImportError:  # pragma: no cover - the optional extra

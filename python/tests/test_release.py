@@ -242,13 +242,24 @@ def _public_callables():
     return out
 
 
+#: Modules whose every public function (``__all__``, or what does not start
+#: with an underscore) is held to the same rule as the top-level API.
+DOCUMENTED_MODULES = ("plots", "margins", "planning", "tune", "robustness", "report")
+
+
 def test_every_public_function_of_the_top_level_api_says_what_it_raises():
     # Each docstring names its exceptions (or says it never raises): a caller
     # learns them from help() and the API reference, not from the source.
+    import importlib
     import inspect
 
     callables = _public_callables()
     assert len(callables) > 30
+    for name in DOCUMENTED_MODULES:
+        mod = importlib.import_module(f"rps3.{name}")
+        public = getattr(mod, "__all__", None) or [n for n in vars(mod) if not n.startswith("_")]
+        callables += [(f"{name}.{n}", getattr(mod, n)) for n in public
+                      if inspect.isfunction(getattr(mod, n)) and getattr(mod, n).__module__ == mod.__name__]
     silent = [name for name, f in callables
               if not re.search(r"[Rr]aises?\b|Never raises|Error\b", inspect.getdoc(f) or "")]
     assert silent == [], silent
