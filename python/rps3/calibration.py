@@ -68,6 +68,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from ._rps3 import ArgumentError, Rps3Error
+from ._validate import as_rows, as_vector, integer, number, positive
 from .machine import Machine, _from_description
 
 __all__ = [
@@ -203,7 +204,9 @@ def read_measurements(path: "os.PathLike[str] | str") -> Measurements:
 
 def write_measurements(path: "os.PathLike[str] | str", measurements: Measurements) -> None:
     """Write measurements as :func:`read_measurements` reads them (exactly:
-    shortest round-trip floats)."""
+    shortest round-trip floats).
+    Raises OSError when ``path`` cannot be written.
+    """
     header = list(_LEGS) + (["x", "y", "z"] if measurements.kind == "point" else ["x", "y", "z", "rx", "ry", "rz"])
     with open(os.fspath(path), "w", newline="") as f:
         w = csv.writer(f)
@@ -212,9 +215,26 @@ def write_measurements(path: "os.PathLike[str] | str", measurements: Measurement
             w.writerow([repr(float(x)) for x in (*legs, *values)])
 
 
+def _kind(kind: Any) -> str:
+    """``kind`` checked: "point" (a tracker's target) or "pose" (a probe's)."""
+    if kind not in ("point", "pose"):
+        raise ArgumentError(f"kind must be 'point' or 'pose', got {kind!r}")
+    return kind
+
+
+def _amplitude(x: Any, name: str) -> float:
+    """A non-negative, finite amplitude (a noise or a perturbation)."""
+    v = number(x, name)
+    if v < 0:
+        raise ArgumentError(f"{name} must be non-negative, got {v}")
+    return v
+
+
 def parameter_names(kind: str) -> List[str]:
     """The identified parameters' names, in the order of
-    :attr:`Calibration.values`."""
+    :attr:`Calibration.values`. Raises :class:`rps3.ArgumentError` for a
+    ``kind`` other than "point" or "pose"."""
+    kind = _kind(kind)
     names = [f"b{i}.{c}" for i in (1, 2, 3) for c in "xyz"]
     names += [f"u{i}.t{k}" for i in (1, 2, 3) for k in (1, 2)]
     names += [f"a{i}.{c}" for i in (1, 2, 3) for c in "xyz"]
@@ -258,7 +278,14 @@ def _rotation_vector(r: np.ndarray) -> np.ndarray:
 
 def rigid_fit(source: np.ndarray, target: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     """The rotation ``r`` and translation ``d`` minimizing
-    ``Σ |r source_k + d − target_k|²`` (Kabsch): the best rigid alignment."""
+    ``Σ |r source_k + d − target_k|²`` (Kabsch): the best rigid alignment,
+    for ``source`` and ``target`` of one shape (N, 3), N ≥ 3. Raises
+    :class:`rps3.ArgumentError` for other shapes or a non-finite value."""
+    source, _ = as_rows(source, "source")
+    target, _ = as_rows(target, "target")
+    if source.shape != target.shape or len(source) < 3:
+        raise ArgumentError(f"source and target must have one shape (N, 3), N >= 3, got {source.shape}, "
+                            f"{target.shape}")
     cs, ct = source.mean(axis=0), target.mean(axis=0)
     h = (source - cs).T @ (target - ct)
     u, _, vt = np.linalg.svd(h)
@@ -462,7 +489,9 @@ def observability(poses: Any, machine: Optional[Machine] = None, kind: str = "po
     """How well measurements at ``poses`` ((N, 3) of (z, α, β)) would
     identify ``machine``'s geometry (the nominal machine: the Jacobian at
     the drawing), for tracker points or probe poses: the quantity a pose plan
-    maximizes."""
+    maximizes.
+    Raises :class:`rps3.ArgumentError` for another ``kind`` or poses that are not (N, 3) and finite.
+    """
     exact = _exact(machine or Machine.thesis())
     poses = np.asarray(poses, dtype=float)
     legs = exact.inverse_kinematics(poses, check=False) - np.array(exact.leg_offsets)
@@ -653,7 +682,11 @@ def perturbed(machine: Machine, rng: np.random.Generator, joints: float = 5e-4, 
     """A built machine drawn from ``machine``'s drawing: every joint
     coordinate off by up to ``joints`` (m, uniform), each revolute axis
     tilted by up to ``axes`` (rad) about its two perpendiculars, each leg
-    offset up to ``offsets`` (m): what :func:`calibrate` identifies."""
+    offset up to ``offsets`` (m): what :func:`calibrate` identifies. Raises
+    :class:`rps3.ArgumentError` for a negative or non-finite amplitude, or a
+    drawn geometry the machine file would refuse."""
+    joints, axes, offsets = (_amplitude(joints, "joints"), _amplitude(axes, "axes"),
+                             _amplitude(offsets, "offsets"))
     exact = _exact(machine)
     u = np.array(exact.revolute_axes)
     tilted = []
@@ -678,10 +711,16 @@ def simulate_measurements(machine: Machine, poses: Any, kind: str = "point", tar
     (rotation, translation) of the tracker frame in the base frame: base =
     rotation · tracker + translation; default the base frame) or the full
     pose, with Gaussian ``point_noise`` (m; rad times nothing for the
-    probe's angles: the same number)."""
+    probe's angles: the same number). Returns readings (N, 3) m and values
+    (N, 3) m or (N, 6) m and rad. Raises :class:`rps3.ArgumentError` for
+    another ``kind``, poses that are not (3,) or (N, 3) and finite, or a
+    negative noise; :class:`rps3.ConvergenceError` where the exact model's
+    constraint solve fails."""
+    kind = _kind(kind)
+    leg_noise, point_noise = _amplitude(leg_noise, "leg_noise"), _amplitude(point_noise, "point_noise")
     exact = _exact(machine)
     rng = rng if rng is not None else np.random.default_rng(0)
-    poses = np.atleast_2d(np.asarray(poses, dtype=float))
+    poses, _ = as_rows(poses, "poses")
     full = exact.full_pose(poses)
     legs = exact.inverse_kinematics(poses, check=False) - np.array(exact.leg_offsets)
     legs = legs + rng.normal(0.0, leg_noise, legs.shape) if leg_noise > 0 else legs
@@ -697,19 +736,31 @@ def simulate_measurements(machine: Machine, poses: Any, kind: str = "point", tar
 
 
 def random_poses(machine: Machine, n: int, rng: np.random.Generator, margin: float = 0.1) -> np.ndarray:
-    """``n`` poses drawn uniformly from the workspace, shrunk by ``margin``
-    of each range, whose legs lie inside the stroke."""
+    """``n`` poses (n, 3) drawn uniformly from the workspace, shrunk by
+    ``margin`` of each range, whose legs lie inside the stroke. Raises
+    TypeError for an ``n`` that is not an int, :class:`rps3.ArgumentError`
+    for a negative one or a ``margin`` outside [0, 0.5), and when 1000
+    rounds of draws find too few such poses (a stroke the shrunk workspace
+    hardly reaches)."""
+    n = integer(n, "n", 0, 10_000_000)
+    margin = number(margin, "margin")
+    if not 0.0 <= margin < 0.5:
+        raise ArgumentError(f"margin must lie in [0, 0.5), got {margin}")
     lo = np.array([machine.z_range[0], machine.alpha_range[0], machine.beta_range[0]])
     hi = np.array([machine.z_range[1], machine.alpha_range[1], machine.beta_range[1]])
     pad = margin * (hi - lo)
     out: List[np.ndarray] = []
     stroke = machine.stroke
-    while len(out) < n:
+    for _ in range(1000):
+        if len(out) >= n:
+            break
         q = rng.uniform(lo + pad, hi - pad, (4 * n, 3))
         l = machine.inverse_kinematics(q, check=False) - np.array(machine.leg_offsets)  # readings
         ok = np.all((l > stroke[0] + 1e-3) & (l < stroke[1] - 1e-3), axis=1)
         out.extend(q[ok])
-    return np.array(out[:n])
+    if len(out) < n:
+        raise ArgumentError(f"only {len(out)} of {n} random poses keep the legs inside the stroke")
+    return np.array(out[:n]).reshape(n, 3)
 
 
 def tool_point_errors(true: Machine, model: Machine, poses: Any, target_true: Any = (0.0, 0.0, 0.0),
@@ -722,7 +773,10 @@ def tool_point_errors(true: Machine, model: Machine, poses: Any, target_true: An
     ``target_model`` (m, (N,); infinite where the machine cannot take the
     commanded legs). With ``align``, after the best rigid
     alignment of the two point sets (the base frame is a convention: what is
-    left once a part is probed)."""
+    left once a part is probed).
+    Raises :class:`rps3.ArgumentError` for poses that are not (3,) or (N, 3) and finite,
+    :class:`rps3.ConvergenceError` where a forward solve fails.
+    """
     true = _exact(true)
     poses = np.atleast_2d(np.asarray(poses, dtype=float))
     readings = model.inverse_kinematics(poses, check=False) - np.array(model.leg_offsets)
@@ -829,7 +883,11 @@ def plan_poses(n: int, machine: Optional[Machine] = None, kind: str = "point", c
 def plan_gcode(poses: np.ndarray, dwell: float = 2.0, feed: float = 600.0) -> str:
     """A G-code program that visits each pose (``Z`` mm, ``A``, ``B``
     degrees) at ``feed`` mm/min and dwells ``dwell`` s there for the
-    measurement."""
+    measurement. ``poses`` (N, 3) m and rad. Raises :class:`rps3.ArgumentError`
+    for poses that are not (3,) or (N, 3) and finite, a negative ``dwell``
+    or a ``feed`` that is not positive."""
+    poses, _ = as_rows(poses, "poses")
+    dwell, feed = _amplitude(dwell, "dwell"), positive(feed, "feed")
     lines = ["%", "(rps3 calibration poses: visit, dwell, measure the legs and the target)",
              "G21 G90 G94 G61"]
     for k, (z, a, b) in enumerate(poses, start=1):
@@ -844,7 +902,9 @@ def write_report(calibration: Calibration, directory: "os.PathLike[str] | str") 
     """Write ``parameters.csv`` (each parameter's change from the drawing
     and its standard deviation, SI), ``summary.md`` (residuals before and
     after, condition, the combinations fixed by convention) and
-    ``residuals.png`` into ``directory``."""
+    ``residuals.png`` into ``directory``.
+    Raises OSError when ``directory`` cannot be written.
+    """
     from .plots import plot_calibration
 
     out = os.fspath(directory)
@@ -884,7 +944,9 @@ def predicted_tool_point_errors(calibration: Calibration, nominal: Machine, pose
     true) takes it on that model's leg commands, ``sqrt(g Σ gᵀ)`` per
     coordinate summed, ``g = ∂e/∂θ`` and ``Σ`` the parameters' covariance
     (m, (N,)). What a calibration at its best leaves; :func:`tool_point_errors`
-    measures what it left."""
+    measures what it left.
+    Raises as :func:`tool_point_errors` does.
+    """
     poses = np.atleast_2d(np.asarray(poses, dtype=float))
     names = calibration.names
     scale = _scales(calibration.kind)
@@ -942,7 +1004,9 @@ def validation_study(draws: int = 100, poses: int = 30, validation: int = 200, s
     error the noise alone predicts (:func:`predicted_tool_point_errors`).
     Returns per-draw RMS and max errors, m, and the share of held-out poses
     the machine could not take: keys ``nominal``, ``planned``, ``random``,
-    ``thesis``, ``predicted`` (each ``_rms``, ``_max``, ``_failed``)."""
+    ``thesis``, ``predicted`` (each ``_rms``, ``_max``, ``_failed``).
+    Raises what :func:`calibrate` raises on a drawn machine (a rank deficiency, named).
+    """
     nominal = _exact(machine or Machine.thesis())
     rng = np.random.default_rng(seed)
     plan, _, _ = plan_poses(poses, nominal, rng=np.random.default_rng(seed + 1))

@@ -240,3 +240,24 @@ def test_calibration_in_the_loop_brings_the_contour_to_the_built_machines_own():
         assert np.all(calibrated < 1.5 * known)
     # CCPM's contour law shows once the geometry is right.
     assert np.all(r["ccpm_calibrated_tool"] < r["ccs_calibrated_tool"] / 5)
+
+
+@pytest.mark.parametrize("call,match", [
+    (lambda c, m, rng: c.parameter_names("probe"), "kind"),
+    (lambda c, m, rng: c.plan_gcode(np.array([[0.27, 0.0, 0.0]]), dwell=-1.0), "dwell"),
+    (lambda c, m, rng: c.plan_gcode(np.array([0.27, 0.0])), "poses"),
+    (lambda c, m, rng: c.plan_gcode(np.array([[0.27, 0.0, 0.0]]), feed=0.0), "feed"),
+    (lambda c, m, rng: c.perturbed(m, rng, joints=-1e-3), "joints"),
+    (lambda c, m, rng: c.perturbed(m, rng, axes=float("nan")), "axes"),
+    (lambda c, m, rng: c.simulate_measurements(m, [[0.27, 0.0, 0.0]], kind="probe"), "kind"),
+    (lambda c, m, rng: c.simulate_measurements(m, [[0.27, 0.0, 0.0]], leg_noise=-1.0), "leg_noise"),
+    (lambda c, m, rng: c.random_poses(m, -1, rng), "n"),
+    (lambda c, m, rng: c.random_poses(m, 3, rng, margin=0.5), "margin"),
+    (lambda c, m, rng: c.random_poses(rps3.Machine(stroke=(0.10, 0.1001)), 3, rng), "random poses"),
+    (lambda c, m, rng: c.rigid_fit(np.zeros((2, 3)), np.zeros((2, 3))), "source and target"),
+])
+def test_the_calibration_helpers_refuse_bad_input_by_name(call, match):
+    import rps3.calibration as c
+
+    with pytest.raises(rps3.ArgumentError, match=match):
+        call(c, rps3.Machine.thesis(), np.random.default_rng(0))
