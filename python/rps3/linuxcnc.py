@@ -550,8 +550,11 @@ def _user() -> Optional[pwd.struct_passwd]:
     try:
         return pwd.getpwnam(USER)
     except KeyError:
+        # useradd lives in the administrator's /usr/sbin, which a user's (or
+        # a virtual environment's) PATH need not hold.
+        path = os.pathsep.join([os.environ.get("PATH", ""), "/usr/sbin", "/sbin"])
         subprocess.run(["useradd", "--create-home", "--shell", "/bin/sh", USER], check=True,
-                       capture_output=True)
+                       capture_output=True, env={**os.environ, "PATH": path})
         return pwd.getpwnam(USER)
 
 
