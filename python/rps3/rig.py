@@ -62,6 +62,8 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from . import _rps3
+from ._rps3 import ArgumentError
+from ._validate import as_vector
 from .machine import THESIS_MACHINE_FILE, Machine
 from .simulation import preset, simulate
 from .trajectory import Trajectory, trajectory
@@ -111,8 +113,12 @@ def rig_parameters(delay: Sequence[float], frequency: Sequence[float], damping: 
                    reading: str = READING, card: Optional[Dict[str, float]] = None) -> Dict[str, Any]:
     """A machine's identified drive chain (``Machine.with_rig``): the three
     legs' delay, frequency and damping on the card of ``reading`` (see
-    :data:`READINGS`), or on ``card`` if given."""
-    card = card or READINGS[reading]
+    :data:`READINGS`), or on ``card`` if given. Raises
+    :class:`rps3.ArgumentError` for an unknown ``reading``."""
+    if card is None:
+        if reading not in READINGS:
+            raise ArgumentError(f"reading must be one of {', '.join(sorted(READINGS))}, got {reading!r}")
+        card = READINGS[reading]
     return dict(card, delay=[float(x) for x in delay], frequency=[float(x) for x in frequency],
                 damping=[float(x) for x in damping], substep=SUBSTEP)
 
@@ -120,23 +126,27 @@ def rig_parameters(delay: Sequence[float], frequency: Sequence[float], damping: 
 def machine(params: Optional[np.ndarray] = None, reading: str = READING) -> Machine:
     """The thesis machine with rig parameters ``params`` (τ₁₋₃, ω₁₋₃, ζ₁₋₃)
     under ``reading``; None: the identified ones, from the shipped machine
-    description file."""
+    description file. Raises :class:`rps3.ArgumentError` for ``params``
+    that are not nine finite numbers, a parameter the machine file refuses
+    (a negative delay, say) or an unknown ``reading``."""
     shipped = Machine.from_file(THESIS_MACHINE_FILE)
     if params is None:
         return shipped
-    p = np.asarray(params, dtype=float)
+    p = as_vector(params, "params", 9)
     return shipped.with_rig(rig_parameters(p[0:3], p[3:6], p[6:9], reading))
 
 
 def with_card(m: Machine, **card: float) -> Machine:
     """``m`` with some of its card's settings (``command_period``,
     ``point_period``, ``pulse``, ``max_pulse_rate``) changed, its drives and
-    everything else kept."""
+    everything else kept. Raises :class:`rps3.ArgumentError` for a machine
+    without a rig, a setting the card does not have, or a value the machine
+    file refuses."""
     if m.rig is None:
-        raise ValueError("with_card: the machine has no [rig] group")
+        raise ArgumentError("with_card: the machine has no [rig] group")
     unknown = set(card) - set(READINGS[READING])
     if unknown:
-        raise ValueError(f"with_card: no card setting {sorted(unknown)[0]!r}")
+        raise ArgumentError(f"with_card: no card setting {sorted(unknown)[0]!r}")
     return m.with_rig({k: float(v) for k, v in card.items()})
 
 
@@ -146,7 +156,10 @@ def with_card(m: Machine, **card: float) -> Machine:
 def step_metrics(t: np.ndarray, y: np.ndarray, final: float) -> Tuple[float, float, float, float]:
     """Overshoot (%), delay time (to 50 %), rise time (10 → 90 %) and settling
     time (last exit from ±2 %) of a step response ``y`` (from 0 to ``final``)
-    sampled at ``t`` from the command."""
+    sampled at ``t`` from the command.
+    ``t``, ``y`` (N,) of one length, s and the response's unit. Never raises: a response that never
+    reaches a level gives that level's time as the last sample's.
+    """
     r = y / final
     over = max(0.0, float(r.max()) - 1.0) * 100.0
     cross = lambda level: float(np.interp(level, np.maximum.accumulate(r), t))  # noqa: E731
@@ -160,7 +173,10 @@ def step_metrics(t: np.ndarray, y: np.ndarray, final: float) -> Tuple[float, flo
 def step_response(m: Machine, amplitude: float = 2e-3, dt: float = 0.01) -> np.ndarray:
     """Table 4.1's measures of the model, per leg: an open-loop step of the
     platform height by ``amplitude`` (every leg about as much), commanded at a
-    card period boundary and read by the 1 µm scale every ``dt``."""
+    card period boundary and read by the 1 µm scale every ``dt``.
+    Raises :class:`rps3.ArgumentError` for a machine without a rig or a bad ``amplitude`` or ``dt``
+    (as :func:`rps3.simulate` checks them).
+    """
     q0 = m.home_pose()
     q1 = q0 + np.array([amplitude, 0.0, 0.0])
     t_step, t_end = 0.1, 6.0
@@ -228,7 +244,9 @@ def _lagged(traj: Trajectory, m: Machine, dt: float = DT, lag: float = PURE_LAG)
 
 
 def open_loop(m: Machine, name: str) -> Dict[str, Any]:
-    """An open-loop rig run of trajectory ``name``: leg IAE (mm), tracking z (mm), α+β (rad)."""
+    """An open-loop rig run of trajectory ``name``: leg IAE (mm), tracking z (mm), α+β (rad).
+    Raises :class:`rps3.ArgumentError` for an unknown trajectory or a machine without a rig.
+    """
     run = simulate(name, "open_loop", dt=DT, machine=m, **OPTIONS)
     iae = run.iae("thesis")
     return {"legs": _legs_mm(run), "tracking_z": iae["tracking_z"], "tracking_ab": iae["tracking_ab"],
@@ -241,7 +259,10 @@ def open_loop(m: Machine, name: str) -> Dict[str, Any]:
 def residuals(params: np.ndarray, reading: str = READING) -> np.ndarray:
     """The fit's weighted residuals: log ratios model/rig of the trajectory-2
     open-loop leg IAEs and workspace IAEs (weight 1), Table 4.1's delay and
-    rise (0.1) and its overshoot difference in % (1)."""
+    rise (0.1) and its overshoot difference in % (1).
+    Raises :class:`rps3.ArgumentError` for an unknown ``reading`` or ``params`` that are not nine
+    finite numbers the machine file accepts.
+    """
     m = machine(params, reading)
     ol = open_loop(m, "trajectory2")
     legs = np.log(ol["legs"] / np.array(TABLE_4_2["trajectory2"]))
@@ -277,7 +298,10 @@ class Fit:
 
 
 def calibration_table(params: np.ndarray, reading: str = READING) -> List[Tuple[str, float, float]]:
-    """Every number the fit used: (what, rig, model)."""
+    """Every number the fit used: (what, rig, model).
+    Raises :class:`rps3.ArgumentError` for an unknown ``reading`` or ``params`` that are not nine
+    finite numbers the machine file accepts.
+    """
     m = machine(params, reading)
     ol = open_loop(m, "trajectory2")
     step = step_response(m)
@@ -299,13 +323,17 @@ def fit(start: Optional[Sequence[float]] = None, reading: str = READING) -> Fit:
     ``reading`` (see :data:`READINGS`): from ``start``, or from each of
     :data:`STARTS`, keeping the lowest cost (the cost surface has several
     nearly equal minima: the data pin the total lag, not how the drives
-    share it)."""
+    share it).
+    Raises ImportError without scipy (``pip install rps3[test]``), and as :func:`residuals` does.
+    """
     fits = [fit_from(x0, reading) for x0 in ([start] if start is not None else STARTS)]
     return min(fits, key=lambda f: f.cost)
 
 
 def fit_from(start: Sequence[float], reading: str = READING) -> Fit:
-    """One least-squares fit from ``start`` (see :func:`fit`)."""
+    """One least-squares fit from ``start`` (see :func:`fit`).
+    Raises as :func:`fit` does.
+    """
     from scipy.optimize import least_squares
 
     x0 = np.array(start, dtype=float)
@@ -316,7 +344,9 @@ def fit_from(start: Sequence[float], reading: str = READING) -> Fit:
 
 def write(params: np.ndarray, paths: Sequence[str], reading: str = READING) -> None:
     """Write the thesis machine with these rig parameters to ``paths``
-    (the repository's machines/thesis.toml and the package's copy)."""
+    (the repository's machines/thesis.toml and the package's copy).
+    Raises as :func:`machine` does, and OSError when a path cannot be written.
+    """
     m = machine(params, reading)
     for p in paths:
         m.to_file(p)
@@ -346,7 +376,12 @@ def predict(m: Optional[Machine] = None, ccpm_row: str = RIG_CCPM, feed_precompe
     cells by the other CCPM, not scored with ``cells``), ``runs`` (per table
     and controller, the IAE dict of the run plus ``legs``), ``faults``,
     ``offsets`` and ``leg_max`` (per table, the largest |L_f − IK(q_d)| and
-    |IK(q_d) − L| of the CCPM row's run, m)."""
+    |IK(q_d) − L| of the CCPM row's run, m).
+    Raises :class:`rps3.ArgumentError` for a machine without a rig or a ``ccpm_row`` other than
+    "ccpm" and "ccpm_thesis".
+    """
+    if ccpm_row not in ("ccpm", "ccpm_thesis"):
+        raise ArgumentError(f"ccpm_row must be 'ccpm' or 'ccpm_thesis', got {ccpm_row!r}")
     m = m or machine()
     effects = dict(closed_loop or {})
     period = effects.pop("command_period", None)
@@ -429,7 +464,9 @@ def structures(fit_missing: bool = True) -> List[Dict[str, Any]]:
     """Score every entry of :data:`STRUCTURES` (each other reading fitted
     once; the card reading's fit is the shipped one; with ``fit_missing``
     false the other readings are left out — fitting needs scipy). Returns,
-    per structure, its label, score and the faulted runs."""
+    per structure, its label, score and the faulted runs.
+    Raises ImportError without scipy when ``fit_missing`` asks for a fit.
+    """
     fits: Dict[str, Fit] = {}
     out = []
     for label, reading, ccpm_row, fed in STRUCTURES:
@@ -450,7 +487,11 @@ def structures(fit_missing: bool = True) -> List[Dict[str, Any]]:
 def score(cells: Sequence[Cell]) -> Dict[str, Any]:
     """Shares within 1.5× and 2×, median and worst ratio (by |log|), and the
     CCPM-vs-CCS direction count over Tables 4.8–4.13, for the model and the
-    pure lag."""
+    pure lag.
+    Raises :class:`rps3.ArgumentError` for no cells.
+    """
+    if not cells:
+        raise ArgumentError("score: no cells")
     out: Dict[str, Any] = {"cells": len(cells)}
     for name, get in (("model", lambda c: c.ratio), ("pure_lag", lambda c: c.lag_ratio)):
         r = np.array([get(c) for c in cells])
@@ -480,7 +521,10 @@ def _right(ccs: Cell, ccpm: Cell, attr: str) -> bool:
 def clear_directions(cells: Sequence[Cell], threshold: float = 0.1) -> Dict[str, int]:
     """The CCPM-vs-CCS direction count over the pairs the rig tells apart:
     those whose two measured values differ by more than ``threshold``
-    (relative to CCS); 0: every pair (:func:`score`'s count)."""
+    (relative to CCS); 0: every pair (:func:`score`'s count).
+    ``cells``: :func:`predict`'s, every held-out cell. Raises KeyError naming a
+    cell the direction pairs need that ``cells`` lacks.
+    """
     pairs = right = right_lag = 0
     for _, ccs, ccpm in _direction_pairs(cells):
         if threshold > 0 and abs(ccpm.measured - ccs.measured) <= threshold * abs(ccs.measured):
@@ -493,7 +537,10 @@ def clear_directions(cells: Sequence[Cell], threshold: float = 0.1) -> Dict[str,
 
 def missed_pairs(cells: Sequence[Cell]) -> List[str]:
     """The pairs ("table/column") whose CCPM-vs-CCS direction the model gets
-    wrong."""
+    wrong.
+    ``cells``: :func:`predict`'s, every held-out cell. Raises KeyError naming a
+    cell the direction pairs need that ``cells`` lacks.
+    """
     return [name for name, ccs, ccpm in _direction_pairs(cells) if not _right(ccs, ccpm, "predicted")]
 
 
@@ -524,7 +571,10 @@ EFFECTS: Tuple[Tuple[str, str, Tuple[float, ...]], ...] = (
 
 def calibration_equivalent(params: np.ndarray, reading: str = READING) -> bool:
     """Whether the calibration data cannot reject ``params`` (see
-    :data:`EQUIVALENT_TOLERANCE`, :data:`EQUIVALENT_OVERSHOOT`)."""
+    :data:`EQUIVALENT_TOLERANCE`, :data:`EQUIVALENT_OVERSHOOT`).
+    Raises :class:`rps3.ArgumentError` for an unknown ``reading`` or ``params`` that are not nine
+    finite numbers the machine file accepts.
+    """
     r = residuals(np.asarray(params, dtype=float), reading)
     # residuals(): five trajectory-2 log ratios, then three overshoot differences (weight 1).
     return bool(np.max(np.abs(r[:5])) <= EQUIVALENT_TOLERANCE and np.max(np.abs(r[5:8])) <= EQUIVALENT_OVERSHOOT)
@@ -532,7 +582,9 @@ def calibration_equivalent(params: np.ndarray, reading: str = READING) -> bool:
 
 def equivalent_models(n: int = 1000, seed: int = 1, reading: str = READING) -> List[np.ndarray]:
     """The calibration-equivalent parameter sets among ``n`` drawn at random
-    (``seed``) from :data:`EQUIVALENT_BOX`."""
+    (``seed``) from :data:`EQUIVALENT_BOX`.
+    Raises :class:`rps3.ArgumentError` for an unknown ``reading``.
+    """
     rng = np.random.default_rng(seed)
     (t0, t1), (w0, w1), (z0, z1) = (EQUIVALENT_BOX[k] for k in ("delay", "frequency", "damping"))
     out = []
@@ -550,7 +602,9 @@ def robustness(n: int = 1000, seed: int = 1) -> Dict[str, Any]:
     missed direction pairs of every calibration-equivalent model
     (:func:`equivalent_models`) and of the identified model under each of
     :data:`EFFECTS`. ``missed_always``: the pairs missed by the identified
-    model and by every variant."""
+    model and by every variant.
+    Raises as :func:`equivalent_models` and :func:`predict` do.
+    """
     missed = missed_pairs(predict()["cells"])
     models = []
     for p in equivalent_models(n, seed):
@@ -570,7 +624,9 @@ def robustness(n: int = 1000, seed: int = 1) -> Dict[str, Any]:
 
 
 def add_arguments(parser: Any) -> None:
-    """``rps3 rig fit [--write [FILE ...]]``, ``predict``, ``structures``, ``robustness``."""
+    """``rps3 rig fit [--write [FILE ...]]``, ``predict``, ``structures``, ``robustness``.
+    Never raises.
+    """
     sub = parser.add_subparsers(dest="rig_command", required=True)
     f = sub.add_parser("fit", help="identify the drive parameters (scipy) from Table 4.1 and the trajectory-2 open loop")
     f.add_argument("--write", nargs="*", metavar="FILE",
@@ -585,7 +641,9 @@ def add_arguments(parser: Any) -> None:
 
 
 def command(args: Any) -> int:
-    """Run an ``rps3 rig`` subcommand from parsed arguments."""
+    """Run an ``rps3 rig`` subcommand from parsed arguments.
+    Raises what the subcommand's function raises; returns the exit status.
+    """
     import json
 
     if args.rig_command == "fit":

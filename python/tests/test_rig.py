@@ -184,3 +184,14 @@ def test_cli_robustness_prints_the_variants_and_the_pairs_they_all_miss(capsys):
     out = capsys.readouterr().out
     assert "of 40 drawn parameter sets are calibration-equivalent" in out
     assert "command_period = 0.11" in out and "missed by every variant" in out
+
+
+def test_a_bad_reading_parameter_set_or_ccpm_row_is_refused_by_name():
+    with pytest.raises(rps3.ArgumentError, match="reading"):
+        rig.machine(np.ones(9), reading="pulses")
+    with pytest.raises(rps3.ArgumentError, match="params"):
+        rig.machine(np.ones(8))
+    with pytest.raises(rps3.ArgumentError, match="ccpm_row"):
+        rig.predict(ccpm_row="pid")
+    with pytest.raises(rps3.ArgumentError, match="no cells"):
+        rig.score([])
