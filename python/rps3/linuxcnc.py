@@ -32,6 +32,7 @@ from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
+from ._rps3 import ArgumentError
 from .machine import THESIS_MACHINE_FILE, Machine
 
 MODULES = ("rps3kins", "rps3ccpm", "rps3leg")
@@ -99,12 +100,16 @@ class LinuxCNCError(RuntimeError):
 
 def config_source() -> Path:
     """The directory with the static parts of the configuration (HAL file,
-    driver), shipped in the package; examples/linuxcnc links to them."""
+    driver), shipped in the package; examples/linuxcnc links to them.
+    Never raises.
+    """
     return _HERE / "linuxcnc_config"
 
 
 def unavailable() -> Optional[str]:
-    """Why a LinuxCNC run cannot happen here, or None when it can."""
+    """Why a LinuxCNC run cannot happen here, or None when it can.
+    Never raises: it reports.
+    """
     for tool in ("linuxcnc", "halcmd", "halsampler"):
         if shutil.which(tool) is None:
             return f"{tool} not found (apt-get install --no-install-recommends linuxcnc-uspace-dev)"
@@ -129,7 +134,9 @@ def _numbers(values: Sequence[float]) -> str:
 
 def module_parameters(machine: Optional[Machine] = None) -> Dict[str, str]:
     """The machine as the modules' parameters (model, base, platform,
-    stroke, workspace, axes, offsets), values as loadrt takes them."""
+    stroke, workspace, axes, offsets), values as loadrt takes them.
+    Never raises (a Machine is checked when it is built).
+    """
     machine = machine or Machine.thesis()
     lim = _limits(machine)
     params = {
@@ -245,10 +252,10 @@ def _machine_for(drive: str, machine: Optional[Machine]) -> Machine:
     if machine is None:
         machine = Machine.from_file(THESIS_MACHINE_FILE) if drive != "control" else Machine.thesis()
     if drive == "velocity" and machine.velocity_drive is None:
-        raise ValueError("drive='velocity' needs a machine with a [velocity_drive] group in its description "
+        raise ArgumentError("drive='velocity' needs a machine with a [velocity_drive] group in its description "
                          "file (the package's thesis.toml has one)")
     if drive == "stepgen" and machine.rig is None:
-        raise ValueError("drive='stepgen' needs a machine with a [rig] group (its position-mode drives) in its "
+        raise ArgumentError("drive='stepgen' needs a machine with a [rig] group (its position-mode drives) in its "
                          "description file (the package's thesis.toml has one)")
     return machine
 
@@ -259,7 +266,9 @@ def stepgen_speed_factor(machine: Machine, grid: int = 17) -> float:
     (:data:`STEP_RATE` steps of the [rig] ``pulse``): LinuxCNC's planner in
     world mode limits the axes only, so the axes' limits must keep the legs
     within it. The worst leg speed with every axis at its limit,
-    ``max Σⱼ |∂lᵢ/∂qⱼ| vⱼ``, over a grid of the reachable workspace; at most 1."""
+    ``max Σⱼ |∂lᵢ/∂qⱼ| vⱼ``, over a grid of the reachable workspace; at most 1.
+    Raises TypeError for a machine without a [rig] group (no step size).
+    """
     m = machine
     z, a, b = (np.linspace(*r, grid) for r in (m.z_range, m.alpha_range, m.beta_range))
     poses = np.array(np.meshgrid(z, a, b)).reshape(3, -1).T
@@ -286,7 +295,9 @@ def stepgen_timing() -> List[List[str]]:
     the base period to be 50 µs: when the servo thread comes first (a
     machine without realtime scheduling, under load), one step becomes 50 µs
     long and stays so, and the step rate falls to 10 000 steps/s. Set again
-    after the start, the timing is rounded to the real base period."""
+    after the start, the timing is rounded to the real base period.
+    Never raises.
+    """
     return [["setp", f"stepgen.{i}.{name}", "1"] for i in range(3) for name in _STEP_TIMING]
 
 
@@ -335,14 +346,16 @@ def _drives_hal(drive: str, home_mm: np.ndarray, step_mm: float) -> str:
 
 def _check(controller: str, reference: str) -> None:
     if controller not in CONTROLLERS:
-        raise ValueError(f"controller must be one of {', '.join(CONTROLLERS)}, not {controller!r}")
+        raise ArgumentError(f"controller must be one of {', '.join(CONTROLLERS)}, not {controller!r}")
     if reference not in REFERENCES:
-        raise ValueError(f"reference must be one of {', '.join(REFERENCES)}, not {reference!r}")
+        raise ArgumentError(f"reference must be one of {', '.join(REFERENCES)}, not {reference!r}")
 
 
 def home_lengths_mm(machine: Machine) -> np.ndarray:
     """Joint positions (leg readings: the lengths less the machine's leg
-    offsets) at the machine's home pose, mm (the simulated legs start there)."""
+    offsets) at the machine's home pose, mm (the simulated legs start there).
+    Shape (3,). Never raises (the home pose is inside every checked machine's workspace).
+    """
     lengths = np.asarray(machine.inverse_kinematics(machine.home_pose(), check=False))
     return (lengths - machine.leg_offsets) * 1000.0
 
@@ -361,13 +374,16 @@ def write_config(directory: "os.PathLike[str] | str", machine: Optional[Machine]
     ``[velocity_drive]`` group (default: the package's thesis.toml) and
     runs :data:`VELOCITY_GAINS`; ``"stepgen"`` one with a ``[rig]`` group
     (the same default), a base thread of :data:`BASE_PERIOD_NS` and
-    :data:`POSITION_GAINS`."""
+    :data:`POSITION_GAINS`. Raises :class:`rps3.ArgumentError` (a ValueError)
+    for an unknown controller, reference or drive, a drive the machine has no
+    drives for, or an ``ferror`` that is not a positive number; OSError when
+    ``directory`` cannot be written."""
     _check(controller, reference)
     if drive not in DRIVES:
-        raise ValueError(f"drive must be one of {', '.join(DRIVES)}, not {drive!r}")
+        raise ArgumentError(f"drive must be one of {', '.join(DRIVES)}, not {drive!r}")
     machine = _machine_for(drive, machine)
     if not (np.isfinite(ferror) and ferror > 0):
-        raise ValueError(f"ferror must be a positive number of mm, not {ferror!r}")
+        raise ArgumentError(f"ferror must be a positive number of mm, not {ferror!r}")
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     lim = _limits(machine)
@@ -659,7 +675,11 @@ def visit_poses(poses: Any, machine: Optional[Machine] = None, controller: str =
                 timeout: float = 300.0) -> LinuxCNCRun:
     """Move LinuxCNC through ``poses`` (N×3: z mm, a, b deg) by MDI and read
     back, at each, the world command, the joint commands (rps3kins' inverse),
-    the joint feedback and LinuxCNC's world position of it (rps3kins' forward)."""
+    the joint feedback and LinuxCNC's world position of it (rps3kins' forward).
+    Raises :class:`rps3.ArgumentError` for an unknown controller,
+    :class:`rps3.linuxcnc.LinuxCNCError` when LinuxCNC is missing (:func:`unavailable` says why),
+    does not start or does not finish.
+    """
     p = np.asarray(poses, dtype=float).reshape(-1, 3)
     return _linuxcnc({"mode": "poses", "poses": p.tolist()}, machine, controller, None, timeout)
 
@@ -670,7 +690,10 @@ def reference(samples: np.ndarray, machine: Optional[Machine] = None, interpolat
     period. ``interpolated=True``: the pose of the joint commands after
     motion's cubic interpolator (forward kinematics of ``drive_cmd``) — what
     rps3ccpm follows, sample for sample; ``False``: the world commands
-    (``axis.L.pos-cmd``) themselves, ~2 periods earlier."""
+    (``axis.L.pos-cmd``) themselves, ~2 periods earlier.
+    ``samples``: the (N, 14) rows a run records. Raises :class:`rps3.ArgumentError` for fewer than
+    two samples, :class:`rps3.ConvergenceError` where the joint commands' forward kinematics fails.
+    """
     from .trajectory import Trajectory
 
     t = samples[:, 0]
@@ -692,7 +715,10 @@ def contour_metrics(t: np.ndarray, reference_q: np.ndarray, actual_q: np.ndarray
     and leg lengths (SI): leg IAE per leg (mean |IK(q_d) − L|, mm), the true
     contour error in pose space (distance of z and of (α, β) to the
     reference's polylines, matched within ±1 s: mm and rad) and at the tool
-    tip ``tool_length`` below the platform (mm)."""
+    tip ``tool_length`` below the platform (mm).
+    All arrays have the run's N rows. Raises :class:`rps3.ArgumentError` for pose arrays
+    that are not (N, 3).
+    """
     from .simulation import _distance_to_polyline
 
     dt = float(t[1] - t[0])
@@ -726,7 +752,10 @@ def simulated_loop(drive: str, machine: Optional[Machine] = None) -> "tuple[Mach
     period, in 1 pulse = 1 step, at most :data:`STEP_RATE` steps/s: the step
     generator as the card models it, the steps of a period spread evenly
     over it; LinuxCNC's stepgen aims one and a half periods behind its
-    command instead, matching the command's rate)."""
+    command instead, matching the command's rate).
+    Raises :class:`rps3.ArgumentError` (a ValueError) for a ``drive`` the machine has no drives for
+    (velocity without [velocity_drive], stepgen without [rig]).
+    """
     m = _machine_for(drive, machine)
     if drive == "velocity":
         return m, {"plant": "velocity"}
@@ -744,7 +773,11 @@ def gains(controller: str, drive: str = "control", machine: Optional[Machine] = 
     ``pid`` its leg PID alone, so that the three laws differ only in their
     coupling; with velocity drives :data:`VELOCITY_GAINS`; with the stepgen
     wiring :data:`POSITION_GAINS` in ``plant='rig'``'s unit (the output-side
-    gains per step, not per m: ``machine``'s [rig] ``pulse``)."""
+    gains per step, not per m: ``machine``'s [rig] ``pulse``).
+    Raises :class:`rps3.ArgumentError` (a ValueError) for a ``drive`` the machine has no drives for
+    (velocity without [velocity_drive], stepgen without [rig]). :class:`rps3.ArgumentError` for an
+    unknown controller.
+    """
     from .simulation import preset
 
     if drive == "velocity":
@@ -767,7 +800,9 @@ def compare_with_simulate(result: LinuxCNCRun, controller: str, machine: Optiona
     rps3ccpm runs (:func:`gains`). Both runs are measured by
     :func:`contour_metrics`: LinuxCNC's true pose is rps3's forward
     kinematics of the legs' feedback; ``leg_error_mm`` holds each period's
-    leg errors (N×3, command − feedback, mm)."""
+    leg errors (N×3, command − feedback, mm).
+    Raises as :func:`simulated_loop` and :func:`rps3.simulate` do.
+    """
     from .simulation import simulate
 
     machine = _machine_for(result.drive, machine)
@@ -791,7 +826,9 @@ def compare_with_simulate(result: LinuxCNCRun, controller: str, machine: Optiona
 
 
 def add_arguments(parser: Any) -> None:
-    """The ``rps3 linuxcnc {config,run}`` arguments, on an argparse parser."""
+    """The ``rps3 linuxcnc {config,run}`` arguments, on an argparse parser.
+    Never raises.
+    """
     sub = parser.add_subparsers(dest="linuxcnc_command", required=True)
     c = sub.add_parser("config", help="write the sim configuration into a folder")
     r = sub.add_parser("run", help="run a G-code program headless, one CSV row per servo period")
@@ -813,7 +850,10 @@ def add_arguments(parser: Any) -> None:
 
 
 def command(args: Any) -> int:
-    """Run ``rps3 linuxcnc config`` or ``rps3 linuxcnc run`` from parsed arguments."""
+    """Run ``rps3 linuxcnc config`` or ``rps3 linuxcnc run`` from parsed arguments.
+    Raises what the subcommand raises (:class:`rps3.linuxcnc.LinuxCNCError` when LinuxCNC is missing
+    (:func:`unavailable` says why), does not start or does not finish); returns the exit status.
+    """
     # The velocity and position drives' parameters are in the package's thesis.toml.
     default = THESIS_MACHINE_FILE if args.drive != "control" else None
     path = args.machine or default

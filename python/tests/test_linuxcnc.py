@@ -175,7 +175,7 @@ def test_a_following_error_past_ferror_stops_the_machine_with_linuxcncs_error(tm
     assert r.failure is None
     assert any("following error" in e.lower() for e in r.errors), r.errors
     assert r.machine_on is False
-    with pytest.raises(ValueError, match="ferror must be a positive"):
+    with pytest.raises(rps3.ArgumentError, match="ferror must be a positive"):
         linuxcnc.write_config(tmp_path / "cfg", ferror=0.0)
 
 

@@ -58,7 +58,7 @@ def test_module_parameters_read_back_exactly(tmp_path):
 
 
 def test_bad_arguments_are_refused(tmp_path):
-    with pytest.raises(ValueError, match="controller"):
+    with pytest.raises(rps3.ArgumentError, match="controller"):
         linuxcnc.write_config(tmp_path, controller="fc")
     with pytest.raises(FileNotFoundError):
         linuxcnc.run(tmp_path / "missing.ngc")
@@ -79,9 +79,9 @@ def test_the_velocity_wiring_loads_velocity_output_and_drives(tmp_path):
     # The law's gains, as HAL parameters per mm in (mm/s) per mm: the SI numbers.
     for name, value in linuxcnc.VELOCITY_GAINS["ccs"].items():
         assert f"setp rps3ccpm.0.{linuxcnc._HAL_GAIN[name]} {value!r}" in hal
-    with pytest.raises(ValueError, match="velocity_drive"):
+    with pytest.raises(rps3.ArgumentError, match="velocity_drive"):
         linuxcnc.write_config(tmp_path / "w", rps3.Machine.thesis(), drive="velocity")
-    with pytest.raises(ValueError, match="drive must be one of"):
+    with pytest.raises(rps3.ArgumentError, match="drive must be one of"):
         linuxcnc.write_config(tmp_path / "w", drive="torque")
 
 

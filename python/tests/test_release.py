@@ -244,7 +244,8 @@ def _public_callables():
 
 #: Modules whose every public function (``__all__``, or what does not start
 #: with an underscore) is held to the same rule as the top-level API.
-DOCUMENTED_MODULES = ("plots", "margins", "planning", "tune", "robustness", "report", "calibration", "rig")
+DOCUMENTED_MODULES = ("plots", "margins", "planning", "tune", "robustness", "report", "calibration", "rig",
+                      "linuxcnc")
 
 
 def test_every_public_function_of_the_top_level_api_says_what_it_raises():
