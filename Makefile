@@ -39,16 +39,18 @@ wheel: venv
 	$(PY) -m maturin build --quiet --profile wheel --zig --compatibility manylinux2014 --out $(WHEELS)
 	@ls -l $(WHEELS)
 
-# The same wheel for 64-bit Arm Linux, cross-compiled by zig (built and
-# checked for its architecture and glibc symbols; no Arm machine runs it here).
+# The same wheel for 64-bit Arm Linux, cross-compiled by zig, then checked
+# for its architecture and glibc symbols (test_release.py; no Arm machine runs
+# it here). Not part of make test or CI, whose time it would add to.
 WHEELS_AARCH64 := target/wheels-aarch64
-wheel-aarch64: venv
+wheel-aarch64: wheel-env
 	$(PY) -m pip install --quiet "maturin>=1.7,<2" "ziglang>=0.13"
 	rustup target list --installed | grep -q aarch64-unknown-linux-gnu || rustup target add aarch64-unknown-linux-gnu
 	rm -rf $(WHEELS_AARCH64)
 	$(PY) -m maturin build --quiet --profile wheel --zig --compatibility manylinux2014 \
 		--target aarch64-unknown-linux-gnu --out $(WHEELS_AARCH64)
 	@ls -l $(WHEELS_AARCH64)
+	$(WHEEL_VENV)/bin/python -m pytest -q python/tests/test_release.py -k "arm_wheel or elf_reader"
 
 # A fresh virtual environment with the wheel installed (what a user gets from pip).
 wheel-env: wheel
@@ -88,8 +90,10 @@ test-rust:
 	cargo test --release --workspace --exclude rps3-py
 
 # -rs: every skipped test says why (the LinuxCNC tests skip, loudly, without LinuxCNC).
+# The Arm wheel's check runs in make wheel-aarch64, which builds that wheel.
 test-python:
-	env PATH="$(abspath $(WHEEL_VENV))/bin:/usr/local/bin:/usr/bin:/bin" $(WHEEL_VENV)/bin/python -m pytest python/tests -q -rs
+	env PATH="$(abspath $(WHEEL_VENV))/bin:/usr/local/bin:/usr/bin:/bin" $(WHEEL_VENV)/bin/python -m pytest python/tests -q -rs \
+		--deselect python/tests/test_release.py::test_the_arm_wheel_is_aarch64_code_needing_at_most_glibc_2_17
 
 # Every crate meant for crates.io packages and builds from its package alone.
 publish-check:

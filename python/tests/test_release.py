@@ -142,8 +142,9 @@ def _elf_machine_and_glibc(data: bytes) -> tuple[int, set[str]]:
 
 
 def test_the_arm_wheel_is_aarch64_code_needing_at_most_glibc_2_17():
-    # make wheel-aarch64 cross-compiles it (CI does, before the tests); the
-    # README names it and its size. Its extension is read, not run.
+    # make wheel-aarch64 cross-compiles it and runs this test (make test
+    # deselects it); the README names it and its size. Its extension is
+    # read, not run.
     import zipfile
 
     wheels = sorted((ROOT / "target" / "wheels-aarch64").glob("rps3-*.whl"))
