@@ -95,6 +95,14 @@ def as_1d(x: Any, name: str) -> Tuple[np.ndarray, bool]:
     return arr, single
 
 
+def non_negative(x: Any, name: str) -> float:
+    """A non-negative finite float."""
+    v = number(x, name)
+    if v < 0:
+        raise ArgumentError(f"{name} must be non-negative, got {v}")
+    return v
+
+
 def positive(x: Any, name: str) -> float:
     """A positive finite float."""
     v = number(x, name)

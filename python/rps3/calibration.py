@@ -68,7 +68,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from ._rps3 import ArgumentError, Rps3Error
-from ._validate import as_rows, as_vector, integer, number, positive
+from ._validate import as_rows, as_vector, integer, non_negative, number, positive
 from .machine import Machine, _from_description
 
 __all__ = [
@@ -138,9 +138,7 @@ class Measurements:
     def __post_init__(self) -> None:
         legs = np.asarray(self.legs, dtype=float)
         values = np.asarray(self.values, dtype=float)
-        width = {"point": 3, "pose": 6}.get(self.kind)
-        if width is None:
-            raise ArgumentError(f"kind must be 'point' or 'pose', got {self.kind!r}")
+        width = {"point": 3, "pose": 6}[_kind(self.kind)]
         if legs.ndim != 2 or legs.shape[1] != 3 or values.shape != (len(legs), width):
             raise ArgumentError(f"legs must be (N, 3) and values (N, {width}), got {legs.shape} and {values.shape}")
         if not (np.all(np.isfinite(legs)) and np.all(np.isfinite(values))):
@@ -220,14 +218,6 @@ def _kind(kind: Any) -> str:
     if kind not in ("point", "pose"):
         raise ArgumentError(f"kind must be 'point' or 'pose', got {kind!r}")
     return kind
-
-
-def _amplitude(x: Any, name: str) -> float:
-    """A non-negative, finite amplitude (a noise or a perturbation)."""
-    v = number(x, name)
-    if v < 0:
-        raise ArgumentError(f"{name} must be non-negative, got {v}")
-    return v
 
 
 def parameter_names(kind: str) -> List[str]:
@@ -685,8 +675,8 @@ def perturbed(machine: Machine, rng: np.random.Generator, joints: float = 5e-4, 
     offset up to ``offsets`` (m): what :func:`calibrate` identifies. Raises
     :class:`rps3.ArgumentError` for a negative or non-finite amplitude, or a
     drawn geometry the machine file would refuse."""
-    joints, axes, offsets = (_amplitude(joints, "joints"), _amplitude(axes, "axes"),
-                             _amplitude(offsets, "offsets"))
+    joints, axes, offsets = (non_negative(joints, "joints"), non_negative(axes, "axes"),
+                             non_negative(offsets, "offsets"))
     exact = _exact(machine)
     u = np.array(exact.revolute_axes)
     tilted = []
@@ -717,7 +707,7 @@ def simulate_measurements(machine: Machine, poses: Any, kind: str = "point", tar
     negative noise; :class:`rps3.ConvergenceError` where the exact model's
     constraint solve fails."""
     kind = _kind(kind)
-    leg_noise, point_noise = _amplitude(leg_noise, "leg_noise"), _amplitude(point_noise, "point_noise")
+    leg_noise, point_noise = non_negative(leg_noise, "leg_noise"), non_negative(point_noise, "point_noise")
     exact = _exact(machine)
     rng = rng if rng is not None else np.random.default_rng(0)
     poses, _ = as_rows(poses, "poses")
@@ -887,7 +877,7 @@ def plan_gcode(poses: np.ndarray, dwell: float = 2.0, feed: float = 600.0) -> st
     for poses that are not (3,) or (N, 3) and finite, a negative ``dwell``
     or a ``feed`` that is not positive."""
     poses, _ = as_rows(poses, "poses")
-    dwell, feed = _amplitude(dwell, "dwell"), positive(feed, "feed")
+    dwell, feed = non_negative(dwell, "dwell"), positive(feed, "feed")
     lines = ["%", "(rps3 calibration poses: visit, dwell, measure the legs and the target)",
              "G21 G90 G94 G61"]
     for k, (z, a, b) in enumerate(poses, start=1):

@@ -255,8 +255,7 @@ pub struct Simulator<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajecto
     /// The true poses one and two cycles before `pose_true` (None after a
     /// failed solve): with them the next solve starts from the quadratic
     /// extrapolation, close enough at a servo rate that its one Newton step
-    /// proves itself converged
-    /// ([`forward_step_certified`]).
+    /// proves itself converged ([`forward_step_certified`]).
     pose_true_before: Option<Pose>,
     pose_true_earlier: Option<Pose>,
     path_index: Option<PathIndex<'m>>,
