@@ -150,7 +150,9 @@ class Measurements:
         return len(self.legs)
 
     def subset(self, index: Any) -> "Measurements":
-        """The measurements at ``index`` (an index array or a boolean mask)."""
+        """The measurements at ``index`` (an index array or a boolean mask).
+        Raises IndexError for an index outside the rows (numpy's).
+        """
         return Measurements(self.legs[index], self.kind, self.values[index])
 
 

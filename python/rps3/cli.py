@@ -197,7 +197,12 @@ def _calibrate(args: argparse.Namespace) -> int:
 
 
 def main(argv: Optional[List[str]] = None) -> int:
-    """Entry point of the ``rps3`` console script."""
+    """Entry point of the ``rps3`` console script: runs the command in
+    ``argv`` (default ``sys.argv[1:]``) and returns its exit status: 0, 2
+    for a refused input or an unwritable path (its message on stderr), 130
+    on Ctrl-C. Raises SystemExit (argparse's) for ``--help``, ``--version``
+    and a malformed command line.
+    """
     p = argparse.ArgumentParser(prog="rps3", description="3RPS contour control: the thesis's study and single runs.")
     p.add_argument("--version", action="version", version=f"rps3 {__version__}")
     sub = p.add_subparsers(dest="command", required=True)

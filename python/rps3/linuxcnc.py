@@ -267,9 +267,12 @@ def stepgen_speed_factor(machine: Machine, grid: int = 17) -> float:
     world mode limits the axes only, so the axes' limits must keep the legs
     within it. The worst leg speed with every axis at its limit,
     ``max Σⱼ |∂lᵢ/∂qⱼ| vⱼ``, over a grid of the reachable workspace; at most 1.
-    Raises TypeError for a machine without a [rig] group (no step size).
+    Raises :class:`rps3.ArgumentError` (a ValueError) for a machine without a
+    [rig] group (no step size).
     """
     m = machine
+    if m.rig is None:
+        raise ArgumentError("stepgen_speed_factor needs a machine with a [rig] group (its step size, pulse)")
     z, a, b = (np.linspace(*r, grid) for r in (m.z_range, m.alpha_range, m.beta_range))
     poses = np.array(np.meshgrid(z, a, b)).reshape(3, -1).T
     # The poses whose legs are within the stroke (the grid is within the TOW).
@@ -504,7 +507,11 @@ class LinuxCNCRun:
         return self.samples[:, 13]
 
     def write_csv(self, path: "os.PathLike[str] | str") -> None:
-        """The samples as CSV with the header ``t,z,a,b,j0_cmd,…,j2_fb``."""
+        """The samples as CSV with the header ``t,z,a,b,j0_cmd,…,j2_fb``,
+        written atomically. Raises TypeError for a ``path`` that is not a path,
+        :class:`rps3.ArgumentError` for a directory or a missing parent
+        directory, OSError when the file cannot be written.
+        """
         from ._io import output_path, write_text
 
         lines = [CSV_HEADER] + [",".join(repr(float(x)) for x in row) for row in self.samples[:, :10]]

@@ -37,10 +37,6 @@ _TABLES: Dict[str, Dict[str, Any]] = {t["key"]: t for t in _rps3._thesis_tables(
 #: from ``rps3_sim::study``.
 THESIS: Dict[str, Dict[str, Any]] = {k: dict(t["thesis"]) for k, t in _TABLES.items()}
 
-#: Chapter 4's run settings, the core's (``rps3_sim::study::RIG_PLANT``): the
-#: rig plant with the machine's identified drive chain, the 1 µm scale read every 10 ms.
-RIG: Dict[str, Any] = dict(_TABLES["4.8"]["options"])
-
 
 def _options(key: str) -> Dict[str, Any]:
     """The options of a table's runs, as ``simulate`` keyword arguments."""
@@ -529,7 +525,7 @@ class _Study:
         from . import rig
 
         m = rig.machine()
-        opts = dict(dt=rig.DT, machine=m, **RIG)
+        opts = dict(dt=rig.DT, machine=m, **rig.OPTIONS)
         note = ("Chapter 4 **predicted** by the rig model identified from the thesis's own measurements "
                 "(section “The rig model” below: `plant='rig'`, the card's 0.1 s targets in 1 µm pulses, "
                 "position-mode drives, the 1 µm scale read every 10 ms, T = 10 ms; parameters from "

@@ -112,7 +112,9 @@ def cluster(client: Any) -> Iterator[Any]:
 def connect(scheduler: Any, timeout: float = CONNECT_TIMEOUT) -> Any:
     """A ``dask.distributed.Client`` for ``scheduler`` (a Client, or an address
     such as ``"tcp://host:8786"``). An unreachable address raises
-    ConnectionError within ``timeout`` s."""
+    ConnectionError within ``timeout`` s; ImportError without Dask
+    (``pip install rps3[scale]``), TypeError for a ``scheduler`` that is
+    neither."""
     try:
         from dask.distributed import Client
     except ImportError:  # pragma: no cover - the optional extra
@@ -164,6 +166,10 @@ def sweep(
     outside the limits, too many cycles) has its message in ``error`` and
     does not stop the others. ``progress(done, total)`` is called as rows
     finish (per batch).
+
+    Raises :class:`rps3.ArgumentError` for ``workers`` or ``batch_size``
+    other than a positive int, KeyboardInterrupt on Ctrl-C, and for a
+    ``client`` what :func:`connect` raises.
     """
     items = list(scenarios)
     prepared: List[Union[Scenario, str]] = []

@@ -10,9 +10,13 @@ missing piece fails instead."""
 
 import csv
 import os
+import re
+import shutil
 import subprocess
 import sys
+import tempfile
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -299,6 +303,54 @@ def test_simulated_legs_open_at_load_and_hold_in_a_thread_of_another_period():
 def test_simulated_leg_settings_are_refused_at_load_with_the_reason(args, message):
     with pytest.raises(linuxcnc.LinuxCNCError, match=message):
         linuxcnc.halrun(f"loadrt rps3leg {args}\n")
+
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_a_module_built_for_another_c_abi_refuses_to_load_naming_both():
+    # rps3hal.h's check at load: rps3leg's source compiled against an rps3.h whose
+    # RPS3_ABI_VERSION is one past the library's, linked with the library
+    # the installed modules link, is refused by loadrt with both versions;
+    # the same source against the true header loads.
+    lib = ROOT / "target" / "c-host" / "release" / "librps3_ffi.a"
+    if os.geteuid() != 0:
+        pytest.skip("LINUXCNC ABI TEST SKIPPED: installing a module needs root")
+    if not lib.exists():
+        if os.environ.get("RPS3_REQUIRE_LINUXCNC") == "1":
+            pytest.fail(f"{lib} is missing (make linuxcnc builds it)")
+        pytest.skip(f"LINUXCNC ABI TEST SKIPPED: {lib} is missing (make linuxcnc builds it)")
+    src = ROOT / "crates" / "rps3-ffi"
+    header = (src / "include" / "rps3.h").read_text()
+    version = int(re.search(r"#define RPS3_ABI_VERSION (\d+)", header).group(1))
+    probes = {"rps3abinext": version + 1, "rps3abisame": version}
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        for name, v in probes.items():
+            build = tmp / name
+            (build / "include").mkdir(parents=True)
+            (build / "include" / "rps3.h").write_text(
+                header.replace(f"#define RPS3_ABI_VERSION {version}", f"#define RPS3_ABI_VERSION {v}"))
+            shutil.copy(src / "linuxcnc" / "rps3hal.h", build)
+            # Renamed so that halcmd waits for the component it loads.
+            (build / f"{name}.c").write_text((src / "linuxcnc" / "rps3leg.c").read_text().replace('"rps3leg', f'"{name}'))
+            shutil.copy(lib, build)
+            (build / "Makefile").write_text(
+                f"obj-m += {name}.o\n{name}-objs := {name}.o librps3_ffi.a\n"
+                f"include /usr/share/linuxcnc/Makefile.modinc\nEXTRA_CFLAGS += -I{build / 'include'} -Wall -Werror\n")
+            subprocess.run(["make", "-C", str(build)], check=True, capture_output=True)
+        installed = [linuxcnc.MODULE_DIR / f"{name}.so" for name in probes]
+        try:
+            for name, path in zip(probes, installed):
+                shutil.copy(tmp / name / f"{name}.so", path)
+            with pytest.raises(linuxcnc.LinuxCNCError,
+                               match=f"rps3abinext: librps3_ffi implements C ABI {version}, "
+                                     f"this module was built for {version + 1}"):
+                linuxcnc.halrun("loadrt rps3abinext\n")
+            assert "rps3abisame.0.pos-fb" in linuxcnc.halrun("loadrt rps3abisame\nshow pin rps3abisame\n")
+        finally:
+            for path in installed:
+                path.unlink(missing_ok=True)
 
 
 def _show(text):

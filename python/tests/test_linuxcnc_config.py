@@ -83,6 +83,10 @@ def test_the_velocity_wiring_loads_velocity_output_and_drives(tmp_path):
         linuxcnc.write_config(tmp_path / "w", rps3.Machine.thesis(), drive="velocity")
     with pytest.raises(rps3.ArgumentError, match="drive must be one of"):
         linuxcnc.write_config(tmp_path / "w", drive="torque")
+    with pytest.raises(rps3.ArgumentError, match="rig"):
+        linuxcnc.write_config(tmp_path / "w", rps3.Machine.thesis(), drive="stepgen")
+    with pytest.raises(rps3.ArgumentError, match="rig"):
+        linuxcnc.stepgen_speed_factor(rps3.Machine.thesis())
 
 
 def test_readme_states_the_stepgen_wirings_numbers_as_the_module_has_them():

@@ -243,10 +243,11 @@ def _public_callables():
     return out
 
 
-#: Modules whose every public function (``__all__``, or what does not start
-#: with an underscore) is held to the same rule as the top-level API.
-DOCUMENTED_MODULES = ("plots", "margins", "planning", "tune", "robustness", "report", "calibration", "rig",
-                      "linuxcnc")
+#: Modules whose every public function and public class's method (``__all__``,
+#: or what does not start with an underscore) is held to the same rule as the
+#: top-level API: every public module of the package.
+DOCUMENTED_MODULES = ("cli", "machine", "simulation", "trajectory", "sweep", "plots", "margins", "planning", "tune",
+                      "robustness", "report", "calibration", "rig", "linuxcnc")
 
 
 def test_every_public_function_of_the_top_level_api_says_what_it_raises():
@@ -260,8 +261,10 @@ def test_every_public_function_of_the_top_level_api_says_what_it_raises():
     for name in DOCUMENTED_MODULES:
         mod = importlib.import_module(f"rps3.{name}")
         public = getattr(mod, "__all__", None) or [n for n in vars(mod) if not n.startswith("_")]
-        callables += [(f"{name}.{n}", getattr(mod, n)) for n in public
-                      if inspect.isfunction(getattr(mod, n)) and getattr(mod, n).__module__ == mod.__name__]
+        own = [(n, getattr(mod, n)) for n in public if getattr(getattr(mod, n), "__module__", None) == mod.__name__]
+        callables += [(f"{name}.{n}", f) for n, f in own if inspect.isfunction(f)]
+        callables += [(f"{name}.{n}.{m}", f) for n, c in own if inspect.isclass(c) and not issubclass(c, BaseException)
+                      for m, f in vars(c).items() if not m.startswith("_") and inspect.isfunction(f)]
     silent = [name for name, f in callables
               if not re.search(r"[Rr]aises?\b|Never raises|Error\b", inspect.getdoc(f) or "")]
     assert silent == [], silent

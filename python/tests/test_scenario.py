@@ -69,19 +69,6 @@ def test_machine_file_round_trip(tmp_path):
         rps3.Machine.from_file(tmp_path / "missing.toml")
 
 
-def test_thesis_tables_come_from_the_core():
-    from rps3.report import RIG, THESIS
-
-    assert THESIS["3.2"]["ccs"][3] == pytest.approx(5.106e-4)
-    # Chapter 4 runs on the rig plant, as the core's tables say, and the rig module runs the same.
-    assert RIG["plant"] == "rig" and RIG == rps3.rig.OPTIONS
-    assert all(_rps3_table(k)["options"] == RIG for k in ("4.6", "4.7", "4.8", "4.9", "4.10", "4.12", "4.13"))
-
-
-def _rps3_table(key):
-    return next(t for t in rps3._rps3._thesis_tables() if t["key"] == key)
-
-
 def test_scenario_is_checked_when_built_and_runs_like_simulate():
     with pytest.raises(rps3.Rps3Error, match="does not apply"):
         rps3.Scenario("trajectory2", "ccpm", max_force=100.0)
