@@ -109,6 +109,9 @@ EXPECTED_GAUGE = {"point": 12, "pose": 0}
 #: then fit to nanometres with the leg's joint and axis far off (its smallest
 #: singular values fall to ~1e-6 of the largest), so such data are refused.
 MIN_LEG_SPAN = 1e-3
+#: Where :func:`validation_study` puts the tracker's target on the platform
+#: as drawn (platform frame, m): above the centre.
+TRACKER_TARGET = (0.0, 0.0, 0.05)
 
 _LEGS = ("l1", "l2", "l3")
 _HEADERS = {
@@ -1002,7 +1005,7 @@ def validation_study(draws: int = 100, poses: int = 30, validation: int = 200, s
     nominal = _exact(machine or Machine.thesis())
     rng = np.random.default_rng(seed)
     plan, _, _ = plan_poses(poses, nominal, rng=np.random.default_rng(seed + 1))
-    nominal_target = np.array([0.0, 0.0, 0.05])
+    nominal_target = np.array(TRACKER_TARGET)
     out: Dict[str, List[float]] = {}
 
     def keep(name: str, e: np.ndarray) -> None:

@@ -14,12 +14,15 @@ from typing import Any, Dict, Iterable, Optional, Sequence
 
 from .simulation import Run, simulate
 
-__all__ = ["margins", "judge", "DELAYS", "NOISES"]
+__all__ = ["margins", "judge", "DELAYS", "NOISES", "TOLERANCE"]
 
 #: Command delays tried, whole control periods.
 DELAYS: Sequence[int] = (0, 1, 2, 3, 4, 5)
 #: Measurement noise levels tried (standard deviation, m).
 NOISES: Sequence[float] = (0.0, 1e-6, 2e-6, 5e-6, 1e-5)
+#: A perturbed run passes when its true contour error is at most this many
+#: times the clean run's (the margins and the robustness draws alike).
+TOLERANCE = 2.0
 
 
 def judge(value: float, fault: Optional[str], clean: float, tolerance: float) -> Dict[str, Any]:
@@ -51,7 +54,7 @@ def _largest(levels: Iterable[Any], results: Dict[Any, Dict[str, Any]]) -> Optio
 
 
 def margins(controller: str, trajectory: str = "trajectory2", delays: Sequence[int] = DELAYS,
-            noises: Sequence[float] = NOISES, tolerance: float = 2.0, seed: int = 7,
+            noises: Sequence[float] = NOISES, tolerance: float = TOLERANCE, seed: int = 7,
             **options: Any) -> Dict[str, Any]:
     """Delay and noise margins of ``controller`` on ``trajectory``.
 

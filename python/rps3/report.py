@@ -8,6 +8,7 @@ alpha and beta.
 
 from __future__ import annotations
 
+import inspect
 import json
 import os
 import time
@@ -27,6 +28,8 @@ COLUMNS = ["tracking_z", "tracking_ab", "contour_z", "contour_ab", "leg_position
 HEADERS = ["track z (mm)", "track α+β (rad)", "contour z (mm)", "contour α+β (rad)", "legs (mm)", "leg contour (mm)"]
 #: The true contour error beside the thesis's estimate: distance of the true
 #: pose from the reference path (not a thesis column).
+#: The study's control period T, s: ``rps3.simulate``'s default.
+_DT: float = inspect.signature(simulate).parameters["dt"].default
 PATH_COLUMNS = ["path_distance_z", "path_distance_ab"]
 PATH_HEADERS = ["**path z (mm)**", "**path α+β (rad)**"]
 
@@ -120,6 +123,10 @@ class _Study:
                 th = [_ratio(x, y) for x, y in zip(thesis[a], thesis[b])]
                 self.md.append(f"| {a}/{b} | thesis | " + " | ".join(_fmt(r) for r in th) + " | — | — |")
                 entry[f"{a}/{b} (thesis)"] = dict(zip(cols, th))
+        faulted = {c: run.fault for c, run in runs.items() if run.fault is not None}
+        if faulted:
+            self.md.append("\nRuns that faulted (metrics over the cycles before): " + "; ".join(
+                f"{c}: {f['message']} at {f['time']:.2f} s" for c, f in faulted.items()) + ".")
         self.tables[key] = entry
         return runs
 
@@ -134,25 +141,32 @@ class _Study:
             ("(3.45) as written, motor drive (`fc_ccs`)", {}, {}),
             ("(3.45), ideal drive (force = command)", {"drive": "ideal"}, {}),
             ("(3.45), one integrator step per period", {"max_step": 0.01}, {}),
-            ("(3.45), K_p, K_v read per mm (×10⁻³ in SI)", {}, {"pd": 1e-3}),
-            ("(3.45), K_p, K_v ×0.1", {}, {"pd": 0.1}),
-            ("(3.45), contour PI read per mm (×10³ in SI)", {}, {"contour": 1e3}),
+            (f"(3.45), K_p, K_v read per mm (×{1e-3:g} in SI)", {}, {"pd": 1e-3}),
+            (f"(3.45), K_p, K_v ×{0.1:g}", {}, {"pd": 0.1}),
+            (f"(3.45), contour PI read per mm (×{1e3:g} in SI)", {}, {"contour": 1e3}),
             ("no l̇_d, l̈_d feed-forward, motor drive (`fc_ccs_thesis`)", {"feedforward": False}, {}),
             ("no l̇_d, l̈_d feed-forward, ideal drive", {"feedforward": False, "drive": "ideal"}, {}),
         ]
         cols = ["tracking_z", "tracking_ab", "contour_ab"]
         self.md.append("\n## Tables 3.8/3.10 — which reading of the force-control chapter reproduces them\n")
+        # The no-feed-forward loop K_p/(s² + K_v s + K_p): its phase lag on
+        # trajectory 2's tilt circle, and its ramp lag ż·K_v/K_p on trajectory 4's z.
+        circle = trajectory("trajectory2").sample(trajectory("trajectory2").times(1e-3))
+        omega = float(np.abs(circle.qd[:, 1]).max() / np.abs(circle.q[:, 1]).max())
+        phase = float(np.arctan2(g38["kv"] * omega, g38["kp"] - omega ** 2))
+        ramp = trajectory("trajectory4").sample(trajectory("trajectory4").times(1e-3))
+        ramp_lag = float(np.abs(ramp.qd[:, 0]).max()) * g310["kv"] / g310["kp"]
+        printed_z = {k: dict(zip(COLUMNS, THESIS[k]["fc_ccs"]))["tracking_z"] for k in ("3.8", "3.10")}
         self.md.append("FC+CCS, each candidate one change to the law as (3.45) writes it (Table 3.7/3.9 gains, "
-                       "the tables' plant otherwise). Cells: ours / thesis, the IAE ratio — 1 is a reproduction. "
+                       "the tables' plant otherwise). Cells: ours / thesis, the IAE ratio — one is a reproduction. "
                        "The α, β columns come out when the PD acts on the measured leg rate alone (neither "
-                       "l̇_d nor l̈_d fed forward: the loop is then K_p/(s² + K_v s + K_p), about 0.38 rad of "
-                       "lag on trajectory 2); `fc_ccs_thesis`/`fc_ccpm_thesis` keep that reading. No candidate "
+                       "l̇_d nor l̈_d fed forward: the loop is then K_p/(s² + K_v s + K_p), "
+                       f"{phase:.2f} rad of phase lag on trajectory 2's tilt circle at ω = {omega:.3f} rad/s); "
+                       "`fc_ccs_thesis`/`fc_ccpm_thesis` keep that reading. No candidate "
                        "gives the z columns: on trajectory 2 z stands still and every reading leaves a fraction of "
-                       "the thesis's 0.53 mm; on trajectory 4 the no-feed-forward reading's ramp lag is "
-                       "ż·K_v/K_p ≈ 1 mm (thesis 0.48 mm). A faulted run (the leg force limit, or an unstable "
-                       "loop) shows “fault”. Also tried and not kept: a "
-                       "voltage-mode drive with 0–95 % back-EMF feed-forward and RK4 steps — none came within 2× "
-                       "on all columns.\n")
+                       f"the thesis's {printed_z['3.8']:g} mm; on trajectory 4 the no-feed-forward reading's ramp lag "
+                       f"is ż·K_v/K_p = {ramp_lag * 1e3:.2f} mm (thesis {printed_z['3.10']:g} mm). A faulted run (the "
+                       "leg force limit, or an unstable loop) shows “fault”.\n")
         self.md.append("| reading | " + " | ".join(f"{t} {c}" for t in ("3.8", "3.10") for c in ("track z", "track α+β", "contour α+β")) + " |")
         self.md.append("|---|" + "---|" * 6)
         entry: Dict[str, Any] = {}
@@ -183,7 +197,7 @@ class _Study:
             ("+ normal projection (= ccpm)", "ccpm", {}),
             ("ccpm_thesis + normal projection only", "ccpm", dict(precompensation="leg_euler", jacobian="thesis",
                                                                   projection=True)),
-            ("ccpm, V̄ from the reference rate alone (tried beyond the thesis)", "ccpm",
+            ("ccpm, V̄ from the reference rate alone (beyond the thesis)", "ccpm",
              dict(contour_direction="reference")),
             ("ccs, V̄ from the reference rate alone (vs ccs with the thesis's)", "ccs",
              dict(contour_direction="reference")),
@@ -213,10 +227,13 @@ class _Study:
             entry[label] = row
             self.md.append(f"| {label} | " + " | ".join(cells) + " |")
         th = [_ratio(THESIS[k]["ccpm"][3], THESIS[k]["ccs"][3]) for _, k in trajs]
-        self.md.append("| thesis (its estimate (3.13), T = 10 ms) | " + " | ".join(_fmt(x) for x in th)
+        self.md.append(f"| thesis (its estimate (3.13), T = {dts[0] * 1e3:g} ms) | " + " | ".join(_fmt(x) for x in th)
                        + " | — | — | — |")
+        # How far the first two switches move the ratios (relative, every cell).
+        steps = [label for label, _, _ in variants[:3]]
+        moved = max(abs(entry[b][k] / entry[a][k] - 1) for a, b in zip(steps, steps[1:]) for k in entry[a])
         self.md.append("\nThe projection is what buys CCPM its gain on curved paths; the exact Jacobian and the "
-                       "pose-space integration change the ratios by under 1%. Taking V̄ from the reference rate "
+                       f"pose-space integration each change the ratios by at most {moved:.1%}. Taking V̄ from the reference rate "
                        "alone (no lag, no noise) makes things worse, not better: the actual point lags the "
                        "reference along the path, and the thesis's average (Ṗ_a + Ṗ_d) points along the chord "
                        "between them — the direction of that lag — while the reference tangent reads part of the "
@@ -225,11 +242,11 @@ class _Study:
         b = entry["+ normal projection (= ccpm)"]
         self.md.append("The geometric contour error (the controller's estimated pose measured against the path, "
                        "`contour_direction='geometric'`) removes the half-period lag of the backward-difference "
-                       "estimate: at T = 10 ms CCPM/CCS goes from "
-                       + ", ".join(f"{_fmt(b[f'{t}@0.01'])} to {_fmt(g[f'{t}@0.01'])} ({t})" for t, _ in trajs)
-                       + "; at T = 1 ms, where estimate and geometry agree, from "
-                       + ", ".join(f"{_fmt(b[f'{t}@0.001'])} to {_fmt(g[f'{t}@0.001'])}" for t, _ in trajs)
-                       + ". It costs a path search per cycle (~20 µs).\n")
+                       f"estimate: at T = {dts[0] * 1e3:g} ms CCPM/CCS goes from "
+                       + ", ".join(f"{_fmt(b[f'{t}@{dts[0]:g}'])} to {_fmt(g[f'{t}@{dts[0]:g}'])} ({t})" for t, _ in trajs)
+                       + f"; at T = {dts[1] * 1e3:g} ms, where estimate and geometry agree, from "
+                       + ", ".join(f"{_fmt(b[f'{t}@{dts[1]:g}'])} to {_fmt(g[f'{t}@{dts[1]:g}'])}" for t, _ in trajs)
+                       + ". It costs a nearest-point search of the path each cycle.\n")
         self.tables["ablation"] = entry
 
     def planner(self, fast: float = 50.0) -> None:
@@ -243,7 +260,7 @@ class _Study:
         import numpy as np
 
         from . import plots
-        from .planning import ruckig_time, sampled_limits, toppra_time
+        from .planning import TOPPRA_TOLERANCE, ruckig_time, sampled_limits, toppra_time
         from .trajectory import Trajectory
 
         self.progress("Planner: trajectories as short G93 blocks")
@@ -254,16 +271,17 @@ class _Study:
         self.md.append("\n## The planner — trajectories as short G-code blocks\n")
         # The jerk-limited start from rest to the feed and the stop: 2·√(v/j)
         # per end at the fastest tilt rate of the programmed trajectory.
-        rate = float(np.abs(ref.sample(ref.times(1e-3)).qd[:, 1:]).max())
+        sample, slack, block = 1e-3, 0.01, 0.05  # s; the allowance's share of the programmed time; s
+        rate = float(np.abs(ref.sample(ref.times(sample)).qd[:, 1:]).max())
         allowance = 2 * 2 * np.sqrt(rate / mo["tilt_jerk"])
         self.md.append(
             f"`rps3 gcode trajectory2` writes trajectory 2 ({ref.duration:g} s) as G93 inverse-time blocks with "
             "`G64 P0.01`, planned back from its start with the thesis machine's limits (`[motion]`: speed, "
             "acceleration and jerk of the legs and the pose coordinates) and its jerk limit (the default), through "
             "the exact model (as everything in this section). "
-            "The shares are the worst |value| / limit over the 1 ms samples, from their differences alone (legs "
-            "through the exact inverse kinematics; `rps3 plan` measures any program so). The allowance is "
-            f"1 % of the programmed time plus what a jerk-limited start and stop cost, 2·√(v/j) per end at the "
+            f"The shares are the worst |value| / limit over the {sample * 1e3:g} ms samples, from their differences "
+            "alone (legs through the exact inverse kinematics; `rps3 plan` measures any program so). The allowance "
+            f"is {slack:.0%} of the programmed time plus what a jerk-limited start and stop cost, `2·√(v/j)` per end at the "
             f"trajectory's fastest tilt rate v = {rate:.3f} rad/s and the tilt jerk limit j = "
             f"{mo['tilt_jerk']:g} rad/s³.\n")
         self.md.append("| block (s) | blocks | planned (s) | programmed (s) | allowed (s) | pose accel | pose jerk | "
@@ -274,8 +292,8 @@ class _Study:
         for step in (0.1, 0.05, 0.01):
             text = ref.to_gcode(step=step)
             planned = Trajectory.from_gcode(text, machine=exact, start=start, name=f"trajectory2 {step} s")
-            w = sampled_limits(planned, exact)["ratio"]
-            allowed = 1.01 * ref.duration + allowance
+            w = sampled_limits(planned, exact, dt=sample)["ratio"]
+            allowed = (1 + slack) * ref.duration + allowance
             rows[f"{step:g}"] = {"blocks": text.count("G1 "), "planned": planned.duration,
                                  "programmed": ref.duration, "allowed": allowed, **w}
             self.md.append(f"| {step:g} | {text.count('G1 ')} | {planned.duration:.3f} | {ref.duration:.3f} | "
@@ -286,23 +304,23 @@ class _Study:
                        "programmed, starting from and stopping at rest, within the allowance whatever the blocks' "
                        "length: the look-ahead carries the feed across the junctions.\n")
         self.md.append(
-            f"Limit-bound: the 0.05 s blocks of trajectories 2 and 4 and the corner, every block at {fast:g}× its "
+            f"Limit-bound: the {block:g} s blocks of trajectories 2 and 4 and the corner, every block at {fast:g}× its "
             "feed, beyond what the limits allow, so the limits alone set the time. TOPP-RA is the time-optimal "
             "time along each plan's own path under the same speed and acceleration limits of the pose "
             "coordinates and the legs, without a jerk limit (`rps3.planning.toppra_time`, its grid doubled until "
-            "the time moves under 0.1 %): a bound no plan beats. Figure: `figures/planner_limits.png` "
+            f"the time moves under {TOPPRA_TOLERANCE:.1%}): a bound no plan beats. Figure: `figures/planner_limits.png` "
             "(trajectory 2, jerk-limited).\n")
         self.md.append("| trajectory | plan | planned (s) | TOPP-RA (s) | ratio | pose jerk | leg jerk |")
         self.md.append("|---|---|---|---|---|---|---|")
         fast_rows: Dict[str, Any] = {}
         for name in ("trajectory2", "trajectory4", "corner"):
             base = trajectory(name)
-            text = re.sub(r"F([0-9.]+)", lambda m: f"F{float(m.group(1)) * fast:.6f}", base.to_gcode(step=0.05))
+            text = re.sub(r"F([0-9.]+)", lambda m: f"F{float(m.group(1)) * fast:.6f}", base.to_gcode(step=block))
             for jerk in (True, False):
                 planned = Trajectory.from_gcode(text, machine=exact, start=tuple(base.sample(0.0).q),
                                                 jerk_limit=jerk, name=f"{name} x{fast:g}")
-                measured = sampled_limits(planned, exact)
-                optimal = toppra_time(planned, exact)
+                measured = sampled_limits(planned, exact, dt=sample)
+                optimal = toppra_time(planned, exact, dt=sample)
                 w = measured["ratio"]
                 label = "jerk-limited" if jerk else "trapezoids"
                 fast_rows[f"{name} {label}"] = {"planned": planned.duration, "toppra": optimal,
@@ -335,8 +353,8 @@ class _Study:
             self.md.append(f"| `G1 {label}` from Z270 | {planned.duration:.3f} | {optimal:.3f} | "
                            f"{planned.duration / optimal:.3f} |")
         ratios = [r["ratio"] for r in single.values()]
-        self.md.append(f"\nThe planner's moves take {min(ratios):.3f}–{max(ratios):.3f}× ruckig's time (on the 1 ms "
-                       "grid; its S-curve is a trapezoid smoothed over the acceleration-over-jerk time, which is "
+        self.md.append(f"\nThe planner's moves take {min(ratios):.3f}–{max(ratios):.3f}× ruckig's time (on its "
+                       "sample grid; its S-curve is a trapezoid smoothed over the acceleration-over-jerk time, which is "
                        "the same profile).\n")
         self.tables["planner"] = {**rows, "limit_bound": fast_rows, "single_moves": single}
 
@@ -367,12 +385,15 @@ class _Study:
         run = self.sim("gcode", traj, "ccpm", figures=False, preset="trajectory2")
         iae = run.iae("thesis")
         self.md.append("\n## G-code — an engraving-like program through CCPM\n")
-        self.md.append("`engraving.ngc` (in this folder): Z plunges at 120 mm/min, A/B strokes at 6000 °/min (faster than the tilt and leg limits allow: the planner slows them) "
-                       "blended within `G64 P0.02` (mm at the tool point 0.1 m below the platform), one `G61` "
+        tool = inspect.signature(Trajectory.from_gcode).parameters["tool_length"].default
+        self.md.append("`engraving.ngc` (in this folder): Z plunges, and A/B strokes at a feed faster than the tilt and "
+                       "leg limits allow (the planner slows them), blended within the program's `G64 P` tolerance "
+                       f"(mm at the tool point {tool:g} m below the platform), one `G61` "
                        "corner, a dwell. Planned by `rps3.Trajectory.from_gcode` under the machine's limits; "
                        "figure `figures/gcode_leg_speeds.png` shows the planned leg speeds against the drive "
                        "limit (speeds from the exact Jacobian on the planned samples, not from the planner). These "
-                       "strokes are short: the acceleration limits (a share of the leg's 0.5 m/s², kept so two "
+                       "strokes are short: the acceleration limits (a share of the leg's "
+                       f"{self.machine.motion['leg_acceleration']:g} m/s², kept so two "
                        "blended moves add up within it) bound them as triangles well below the speed limit. "
                        "A program has no thesis table of gains: CCPM runs with trajectory 2's "
                        "(`preset=\"trajectory2\"`).\n")
@@ -384,9 +405,10 @@ class _Study:
                                 "leg_speed_limit": limit, **iae}
 
     def margins(self) -> None:
-        """Delay and noise margins of each law (true contour error within 2× the clean run)."""
+        """Delay and noise margins of each law (true contour error within
+        :data:`rps3.margins.TOLERANCE` of the clean run)."""
         from . import plots
-        from .margins import DELAYS, NOISES, margins
+        from .margins import DELAYS, NOISES, TOLERANCE, margins
 
         self.progress("Margins: command delay and measurement noise")
         laws = ["pid", "ccs", "ccpm_thesis", "ccpm", "fc_ccs", "fc_ccpm"]
@@ -395,11 +417,11 @@ class _Study:
         told["controller"] = "ccpm (told the delay)"
         results.insert(4, told)
         self.md.append("\n## Margins — command delay and measurement noise\n")
-        self.md.append("Trajectory 2, T = 10 ms, thesis gains; the controller is not told the delay. A run passes "
-                       "when it ends without a fault and its true contour error (mean path α+β) is at most 2× the "
-                       "clean run's. Cells: that ratio (∞: faulted or unbounded). `rps3.margins.margins` is the "
-                       "reusable code. Figure: `figures/margins.png`. “told the delay”: `tell_delay=True`, the "
-                       "precompensation keeps its bandwidth below 1/(10(d+1)T) "
+        self.md.append(f"Trajectory 2, T = {_DT * 1e3:g} ms, thesis gains; the controller is not told the delay. A run "
+                       "passes when it ends without a fault and its true contour error (mean path α+β) is at most "
+                       f"{TOLERANCE:g}× the clean run's. Cells: that ratio (∞: faulted or unbounded). "
+                       "`rps3.margins.margins` is the reusable code. Figure: `figures/margins.png`. “told the delay”: "
+                       "`tell_delay=True`, the precompensation keeps its bandwidth below `1/(10(d+1)T)` "
                        "(`rps3_core::control::PositionConfig::told_delay`).\n")
         head = " | ".join(f"delay {d}" for d in DELAYS[1:]) + " | " + " | ".join(f"σ {s * 1e6:g} µm" for s in NOISES[1:])
         self.md.append(f"| law | max delay | max noise (µm) | {head} |")
@@ -414,9 +436,10 @@ class _Study:
             entry[r["controller"]] = {"max_delay": r["max_delay"], "max_noise": r["max_noise"], "clean": r["clean"],
                                       "delay": {str(k): v["ratio"] for k, v in r["delay"].items()},
                                       "noise": {f"{k:g}": v["ratio"] for k, v in r["noise"].items()}}
-        at2 = ", ".join(f"{r['controller']} {_fmt(r['delay'][2]['path_distance_ab']) if r['delay'][2]['bounded'] else '∞'}"
-                        for r in results if 2 in r["delay"])
-        self.md.append(f"\nTrue contour error (mean path α+β, rad) at 2 periods of delay: {at2}. The ratios are to each "
+        d2 = DELAYS[2]
+        at2 = ", ".join(f"{r['controller']} {_fmt(r['delay'][d2]['path_distance_ab']) if r['delay'][d2]['bounded'] else '∞'}"
+                        for r in results if d2 in r["delay"])
+        self.md.append(f"\nTrue contour error (mean path α+β, rad) at {d2} periods of delay: {at2}. The ratios are to each "
                        "law's own clean run, so a law whose clean error is tiny (ccpm) shows large ratios where its "
                        "absolute error is still below another's.\n")
         p = os.path.join(self.out, "figures", "margins.png")
@@ -427,7 +450,7 @@ class _Study:
     def tuning(self, trials: int = 200) -> None:
         """Optuna-tuned gains against the thesis's presets, judged on held-out plants and a held-out trajectory."""
         from . import plots
-        from .tune import _evaluate as evaluate, plants, tune
+        from .tune import TOOL, _evaluate as evaluate, plants, tune
 
         self.md.append("\n## Gain tuning — where tuned gains land against the thesis's presets\n")
         try:
@@ -437,21 +460,24 @@ class _Study:
             self.md.append("Skipped: Optuna is not installed here (`pip install '.[scale]'`).\n")
             return
         self.progress(f"Tuning: {trials} Optuna trials per law on trajectory 2")
-        self.md.append(f"`rps3 tune` ({trials} TPE trials, seed 0, T = 10 ms, trajectory 2, over 4 perturbed plants: "
-                       "`--robust 4`): objective the true contour IAE at the tool point "
-                       "(mean path distance z + 0.1 m × α+β), constraint tracking IAE ≤ 1.05 × the preset's "
-                       "(worst plant). The tuned gains are then judged on data held out of the tuning: 8 other "
-                       "perturbed plants (seed 1) on trajectory 2, and the nominal plant on trajectory 4 against "
-                       "trajectory 4's own preset. Cells in µm (true contour IAE at the tool).\n")
+        robust, seed, held_out, held_seed = 4, 0, 8, 1
+        bound = inspect.signature(tune).parameters["max_tracking_ratio"].default
+        self.md.append(f"`rps3 tune` ({trials} TPE trials, seed {seed}, T = {_DT * 1e3:g} ms, trajectory 2, over "
+                       f"{robust} perturbed plants: `--robust {robust}`): objective the true contour IAE at the tool "
+                       f"point (mean path distance z + {TOOL:g} m × α+β), constraint tracking IAE ≤ {bound:g} × the "
+                       "preset's (worst plant). The tuned gains are then judged on data held out of the tuning: "
+                       f"{held_out} other perturbed plants (seed {held_seed}) on trajectory 2, and the nominal plant on "
+                       "trajectory 4 against trajectory 4's own preset. Cells in µm (true contour IAE at the tool).\n")
         self.md.append("| law | preset → tuned gains (× preset) | tuning plants | held-out plants | trajectory 4 |")
         self.md.append("|---|---|---|---|---|")
         entry: Dict[str, Any] = {}
         for law in ("ccs", "ccpm"):
-            r = tune("trajectory2", law, trials, robust=4, seed=0)
+            r = tune("trajectory2", law, trials, robust=robust, seed=seed, dt=_DT)
             # The tuner's own judgement (mean objective, inf on a fault) on data it never saw;
             # gains None is each trajectory's preset.
-            hp, ht = (x["value"] for x in evaluate("trajectory2", law, 0.01, [None, r.gains], plants(law, 8, 1)))
-            t4p, t4t = (x["value"] for x in evaluate("trajectory4", law, 0.01, [None, r.gains], [{}]))
+            hp, ht = (x["value"] for x in evaluate("trajectory2", law, _DT, [None, r.gains],
+                                                   plants(law, held_out, held_seed)))
+            t4p, t4t = (x["value"] for x in evaluate("trajectory4", law, _DT, [None, r.gains], [{}]))
             changes = ", ".join(f"{k} ×{r.gains[k] / r.preset[k]:.2g}" for k in r.gains if r.preset[k])
             self.md.append(f"| {law} | {changes} | {r.preset_value * 1e6:.3g} → {r.value * 1e6:.3g} | "
                            f"{hp * 1e6:.3g} → {ht * 1e6:.3g} | {t4p * 1e6:.3g} → {t4t * 1e6:.3g} |")
@@ -470,22 +496,26 @@ class _Study:
     def robustness(self, samples: int = 100, grid: int = 9) -> None:
         """Monte Carlo robustness and the (K_v, K_i) stability/performance map."""
         from . import plots
-        from .robustness import gain_map, monte_carlo, summary
+        from .margins import TOLERANCE
+        from .robustness import DRAWS, QUANTILE, gain_map, monte_carlo, summary
 
         self.progress("Robustness: Monte Carlo and gain maps")
         self.md.append("\n## Robustness — Monte Carlo and (K_v, K_i) maps\n")
-        self.md.append(f"`rps3 robustness`: {samples} draws per law on trajectory 2 (T = 10 ms) of command delay 0–3 "
-                       "periods, measurement noise 0–5 µm, each leg's time constant ×0.7–1.3 (position laws), "
-                       "payload 0–0.5 kg and leg friction 0–10 N·s/m (force laws); a draw passes when it runs "
-                       "without a fault and its true contour error is within 2× the clean run's (the margins' "
-                       f"judgement). Maps: {grid}×{grid} log grid over ×0.1…×10 of the pair (CCPM: the "
-                       "precompensation K_v, K_i of (3.17); FC laws: K_v, K_p of (3.45)).\n")
-        self.md.append("| law | bounded | within 2× | median ratio | 90 % ratio | map: stable cells |")
+        span = 100.0  # the map's gains from preset/√span to preset·√span
+        rng = {k: f"{lo * f:g}–{hi * f:g}" for (k, (lo, hi)), f in zip(DRAWS.items(), (1, 1e6, 1, 1, 1))}
+        self.md.append(f"`rps3 robustness`: {samples} draws per law on trajectory 2 (T = {_DT * 1e3:g} ms) of command "
+                       f"delay {rng['delay']} periods, measurement noise {rng['noise_std']} µm, each leg's time "
+                       f"constant ×{rng['leg_slowdown']} (position laws), payload {rng['payload_mass']} kg and leg "
+                       f"friction {rng['leg_friction']} N·s/m (force laws); a draw passes when it runs without a fault "
+                       f"and its true contour error is within {TOLERANCE:g}× the clean run's (the margins' "
+                       f"judgement). Maps: {grid}×{grid} log grid over ×{span ** -0.5:g}…×{span ** 0.5:g} of the pair "
+                       "(CCPM: the precompensation K_v, K_i of (3.17); FC laws: K_v, K_p of (3.45)).\n")
+        self.md.append(f"| law | bounded | within {TOLERANCE:g}× | median ratio | {QUANTILE:.0%} ratio | map: stable cells |")
         self.md.append("|---|---|---|---|---|---|")
         entry: Dict[str, Any] = {}
         for law in ("ccs", "ccpm", "fc_ccpm"):
-            draws = monte_carlo("trajectory2", law, samples)
-            gm = gain_map("trajectory2", law, grid)
+            draws = monte_carlo("trajectory2", law, samples, dt=_DT)
+            gm = gain_map("trajectory2", law, grid, span=span, dt=_DT)
             sm = summary(draws)
             stable = float(np.mean(np.isfinite(gm["ratio"])))
             self.md.append(f"| {law} | {sm['bounded']:.0%} | {sm['within_tolerance']:.0%} | "
@@ -496,27 +526,18 @@ class _Study:
             self.files.append(p)
         self.tables["robustness"] = entry
 
-    def leg_table(self, key: str, title: str, traj: str, note: str, kd_variant: bool = True, **options: Any) -> None:
+    def leg_table(self, key: str, title: str, traj: str, note: str, **options: Any) -> None:
         self.progress(f"Table {key}: {title}")
         self.md.append(f"\n## Table {key} — {title}\n\n{note}\n")
         self.md.append("| controller | source | leg 1 (mm) | leg 2 (mm) | leg 3 (mm) |")
         self.md.append("|---|---|---|---|---|")
         entry: Dict[str, Any] = {}
-        variants = [("open_loop", "open_loop", None), ("pid", "pid", None)]
-        kd = preset(traj, "pid")["kd"] if kd_variant else 0.0
-        if kd > 1e3:
-            variants.append(("pid (k_d = 0.5/mm)", "pid", {"kd": 0.5e3}))
-        for label, c, gains in variants:
-            run = self.sim(key, traj, c, figures=(label == "pid"), gains=gains, **options)
+        for c in ("open_loop", "pid"):
+            run = self.sim(key, traj, c, figures=(c == "pid"), **options)
             legs = np.mean(np.abs(run.leg_position_error), axis=0) * 1e3
-            entry[label] = {"leg1": legs[0], "leg2": legs[1], "leg3": legs[2], **run.iae("thesis")}
-            self.md.append(f"| {label} | ours | " + " | ".join(_fmt(x) for x in legs) + " |")
-            if gains is None:
-                self.md.append(f"| {c} | thesis (rig) | " + " | ".join(_fmt(x) for x in THESIS[key][c]) + " |")
-        if kd > 1e3:
-            self.md.append(f"\nTable {key}'s k_d = {kd / 1e3:g}/mm was tuned on the rig, whose drives take pulse-train "
-                           "commands; on the identified model (3.26) at T = 10 ms that derivative gain makes the loop "
-                           "sluggish. The extra row keeps its P and I gains with chapter 3's k_d = 0.5/mm.\n")
+            entry[c] = {"leg1": legs[0], "leg2": legs[1], "leg3": legs[2], **run.iae("thesis")}
+            self.md.append(f"| {c} | ours | " + " | ".join(_fmt(x) for x in legs) + " |")
+            self.md.append(f"| {c} | thesis (rig) | " + " | ".join(_fmt(x) for x in THESIS[key][c]) + " |")
         self.tables[key] = entry
 
     def chapter4(self) -> None:
@@ -526,23 +547,25 @@ class _Study:
 
         m = rig.machine()
         opts = dict(dt=rig.DT, machine=m, **rig.OPTIONS)
+        card, sensor = m.rig, rig.OPTIONS
         note = ("Chapter 4 **predicted** by the rig model identified from the thesis's own measurements "
-                "(section “The rig model” below: `plant='rig'`, the card's 0.1 s targets in 1 µm pulses, "
-                "position-mode drives, the 1 µm scale read every 10 ms, T = 10 ms; parameters from "
+                f"(section “The rig model” below: `plant='rig'`, the card's {card['command_period']:g} s targets in "
+                f"{card['pulse'] * 1e6:g} µm pulses, position-mode drives, the {sensor['quantization'] * 1e6:g} µm "
+                f"scale read every {sensor['read_period'] * 1e3:g} ms, T = {rig.DT * 1e3:g} ms; parameters from "
                 "`machines/thesis.toml` `[rig]`, fitted to Table 4.1 and the open-loop row of Tables 4.2/4.3 "
                 "only). The thesis's rows are measurements on the rig. The contour α+β column is the "
                 "controller's estimate (3.13) from its measurements, as the rig's is; the bold columns are the "
                 "true distance. The rig ran the thesis's CCPM: compare its CCPM row with our `ccpm_thesis` "
                 "row (this project's `ccpm` beside it never ran there). The card gets the planned trajectory "
                 "and the control signal (§4.4's steps). These are the Rust study's chapter-4 runs "
-                "(`rps3_sim::study::Table::T4_*`, `RIG_PLANT`); the old rig-like stand-in on the ARX legs "
-                "(`rps3_sim::study::RIG`: 1 µm noise, a period of delay, leg 2 slowed) stays available as settings.")
+                "(`rps3_sim::study::Table::T4_*`, `RIG_PLANT`); a rig-like setting on the ARX legs "
+                "(`rps3_sim::study::RIG`: scale noise, a period of delay, one leg slowed) is available too.")
         # The runs are the core's chapter-4 tables (rps3_sim::study::Table::T4_*): trajectory,
         # controllers and options from there.
         self.leg_table("4.6", "uncoupled PID vs open loop, trajectory 2 (Table 4.4 gains), rig model",
-                       _TABLES["4.6"]["trajectory"], note, kd_variant=False, **opts)
+                       _TABLES["4.6"]["trajectory"], note, **opts)
         self.leg_table("4.7", "uncoupled PID vs open loop, straight line (Table 4.5 gains), rig model",
-                       _TABLES["4.7"]["trajectory"], note, kd_variant=False, **opts)
+                       _TABLES["4.7"]["trajectory"], note, **opts)
         for key, title in (("4.8", "trajectory 2"), ("4.9", "trajectory 4"), ("4.10", "sharp corner"),
                            ("4.12", "spiral (Table 4.11 gains)"), ("4.13", "validation, two laps")):
             self.contour_table(key, f"{title}, CCS vs CCPM, rig model", _TABLES[key]["trajectory"],
@@ -555,41 +578,64 @@ class _Study:
         self.progress("The rig model: identification and prediction")
         p = m.rig
         self.md.append("\n## The rig model — identified from Table 4.1 and the open loop, chapter 4 predicted\n")
+        card, pulse, sensor = p["command_period"], p["pulse"], rig.OPTIONS
+        # Why a card period: the open-loop leg IAE (Tables 4.2 and 4.7, the rig's) over
+        # each leg's mean speed along the planned path is one time on every leg and path.
+        lags = {}
+        for name, iae_mm in (("trajectory2", rig.TABLE_4_2["trajectory2"]), ("fast_circle", rig.TABLE_4_2["fast_circle"]),
+                             (_TABLES["4.7"]["trajectory"], THESIS["4.7"]["open_loop"])):
+            traj = trajectory(name)
+            t = traj.times(rig.DT)
+            legs = np.asarray(m.inverse_kinematics(traj.sample(t).q, check=False))
+            speed = np.mean(np.abs(np.diff(legs, axis=0)), axis=0) / np.diff(t).mean()
+            lags[name] = (np.array(iae_mm) * 1e-3 / speed, iae_mm[0], speed[0] * 1e3)
+        all_lags = np.concatenate([x[0] for x in lags.values()])
         self.md.append(
-            "What a command went through on the rig (§4.1, §4.4), as `rps3_sim::sim::RigPlant`: every 0.1 s the "
-            "card takes the latest command as each leg's target in whole 1 µm pulses and emits the difference as "
-            "a pulse train over the next 0.1 s (at most 2.4 Mpps, else the run's `saturated` flag); each "
-            "position-mode drive follows its pulse count through a delay τ and a second-order loop (ω, ζ); the "
-            "scale reads 1 µm every 10 ms and the controller runs on each reading (T = 10 ms). Why this structure: "
-            "the open-loop leg IAE over the mean leg speed is 0.100 s on all three legs and all three trajectories "
-            "(trajectory 2: 1.1717 mm at 11.74 mm/s; fast circle 2.6845 at 27.4; line 0.343 at 3.45), the period "
-            "at which the thesis sent points; a drive of its own adds little (the thesis: “the servo motors "
-            "respond very fast”).\n")
+            "What a command went through on the rig (§4.1, §4.4), as `rps3_sim::sim::RigPlant`: every "
+            f"{card:g} s the card takes the latest command as each leg's target in whole {pulse * 1e6:g} µm pulses "
+            f"and emits the difference as a pulse train over the next {card:g} s (at most "
+            f"{p['max_pulse_rate'] / 1e6:g} Mpps, else the run's `saturated` flag); each position-mode drive follows "
+            "its pulse count through a delay τ and a second-order loop (ω, ζ); the scale reads "
+            f"{sensor['quantization'] * 1e6:g} µm every {sensor['read_period'] * 1e3:g} ms and the controller runs "
+            f"on each reading (T = {rig.DT * 1e3:g} ms). Why this structure: the rig's open-loop leg IAE over the "
+            f"leg's mean speed is {all_lags.min():.3f}–{all_lags.max():.3f} s on all three legs and all three "
+            "trajectories (leg 1: " + "; ".join(f"{n} {x[1]:g} mm at {x[2]:.3g} mm/s" for n, x in lags.items())
+            + "), the period at which the thesis sent points; a drive of its own adds little (the thesis: “the "
+            "servo motors respond very fast”).\n")
+        kv = preset("trajectory2", "ccpm")["precomp_kp"]
         self.md.append(
             "**What the card gets** follows the thesis's own list of experiment steps (§4.4): the planned "
             "trajectory through inverse kinematics, in pulses (step 2), plus the control signal the PID "
-            "computes from the errors (steps 5, 7 and, for CCPM, 10). The law's output is therefore an offset on "
-            "the next commanded position: the gains are per mm, so 250/mm corrects a 1 mm error by 0.25 mm, "
-            "while as an added pulse rate the same gain would move 0.025 mm per point — too weak to halve the "
-            "open-loop error as Table 4.6 shows. CCPM's precompensated leg reference `L_f` (3.22) enters through "
-            "the position error `L_f − L` (3.23)–(3.24) only; step 2 sends the planned trajectory, not `L_f`. "
-            "Feeding `L_f` to the card directly as well (scenario option `feed_precompensation=True`, the first "
-            "structure below) gives the precompensation the full K_v = 25/s through the card's 0.1 s hold — an "
-            "integrator loop with K_v·0.1 s = 2.5 > π/2, which oscillates (its CCPM contour estimates are 4–5× "
-            "the rig's).\n")
+            "computes from the errors (steps 5, 7 and, for CCPM, step 10). The law's output is therefore an offset "
+            "on the next commanded position; added as a pulse rate instead, the same gains would move a leg "
+            f"{rig.DT / card:g}× as far per point (one control period's rate for each {card:g} s point) — too weak "
+            "to halve the open-loop error as Table 4.6 shows. CCPM's precompensated leg reference `L_f` (3.22) "
+            "enters through the position error `L_f − L` (3.23)–(3.24) only; step 2 sends the planned trajectory, "
+            "not `L_f`. Feeding `L_f` to the card directly as well (scenario option `feed_precompensation=True`, "
+            f"the first structure below) gives the precompensation the full K_v = {kv:g}/s through the card's "
+            f"{card:g} s hold — an integrator loop with K_v·{card:g} s = {kv * card:g} against the π/2 = "
+            f"{np.pi / 2:.2f} it stays stable below, so it oscillates (its score is the first row of the structures "
+            "table below).\n")
         self.md.append(
             f"**The rig's CCPM row is predicted by the thesis's CCPM** (`{rig.RIG_CCPM}`: leg-space Euler sums, "
             "Jacobian (2.20), no normal projection): that is the algorithm that ran on the rig. This project's "
             "`ccpm` (pose-space integration, accumulators kept normal to the path) never ran there; its numbers "
             "on the rig model are shown beside and scored apart.\n")
+        step = {f"leg{i}": dict(zip(("overshoot", "delay", "rise", "settling"), row))
+                for i, row in zip((1, 2, 3), rig.TABLE_4_1)}
+        w = dict(zip(("overshoot", "delay", "rise", "settling"), rig.STEP_WEIGHTS))
+        slower = (step["leg3"]["delay"] + step["leg3"]["rise"]) / (step["leg1"]["delay"] + step["leg1"]["rise"])
+        same = abs(rig.TABLE_4_2["trajectory2"][2] / rig.TABLE_4_2["trajectory2"][0] - 1)
         self.md.append(
-            "**Table 4.1 is weighted low** (×0.1 on delay and rise, 0 on settling; the overshoot kept at weight "
-            "1): leg 3's step (delay 0.25 s, rise 0.5 s) would make it lag about three times leg 1 on a "
-            "trajectory, yet its open-loop IAE equals leg 1's to 0.1 %; leg 1's settling time (0.1 s) is "
-            "shorter than its own rise time (0.2 s); the step's size and sampling are not given. The steps "
-            "cannot describe the drives as they move on trajectories, so they may not pull the fit there.\n")
-        self.md.append("Fitted (`rps3 rig fit --write`, scipy least squares, 9 parameters, from three starts — slow, "
-                       "medium and fast drives — the lowest cost kept):\n")
+            f"**Table 4.1 is weighted low** (×{w['delay']:g} on delay, ×{w['rise']:g} on rise, ×{w['settling']:g} on "
+            f"settling; the overshoot kept at weight {w['overshoot']:g}): leg 3's step (delay {step['leg3']['delay']:g} s, "
+            f"rise {step['leg3']['rise']:g} s) would make it lag about {slower:.1f} times as long as leg 1 on a "
+            f"trajectory, yet its open-loop IAE on trajectory 2 equals leg 1's to {same:.1%}; leg 1's settling time "
+            f"({step['leg1']['settling']:g} s) is shorter than its own rise time ({step['leg1']['rise']:g} s); the "
+            "step's size and sampling are not given. The steps cannot describe the drives as they move on "
+            "trajectories, so they may not pull the fit there.\n")
+        self.md.append(f"Fitted (`rps3 rig fit --write`, scipy least squares, {len(rig.STARTS[0])} parameters, from "
+                       f"{len(rig.STARTS)} starts — slow, medium and fast drives — the lowest cost kept):\n")
         self.md.append("| leg | delay τ (ms) | ω (rad/s) | ζ |")
         self.md.append("|---|---|---|---|")
         for i in range(3):
@@ -604,28 +650,31 @@ class _Study:
             self.md.append(f"| {what} | {_fmt(measured)} | {_fmt(model)} | {ratio} |")
         pred = rig.predict(m)
         cells, sc = pred["cells"], rig.score(pred["cells"])
+        b1, b2 = rig.BANDS
         own = {(c.table, c.row, c.column): c for c in pred["other_ccpm"]}
         alt_cells = [own.get((c.table, c.row, c.column), c) for c in cells]
         alt = rig.score(alt_cells)
         self.md.append(f"\n**Prediction** — {sc['cells']} held-out cells: the fast circle (Tables 4.2/4.3, second "
                        "row), Table 4.6's PID row, Table 4.7's two rows, and Tables 4.8–4.10, 4.12, 4.13, rows CCS "
                        "and CCPM, columns tracking z, tracking α+β, contour α+β (the estimate, like the rig's) and "
-                       "legs (contour z left out: ~1e-9 mm). Beside the model, a pure 0.1 s lag of the reference "
-                       "(the controller ignored: the same numbers for every law; its contour and z errors on a "
-                       "still z are zero). Targets: 70 % within 1.5×, 14 of 20 directions.\n")
-        self.md.append("| | within 1.5× | within 2× | median ratio | worst ratio | CCPM-vs-CCS direction right | "
-                       "of the pairs the rig tells apart (> 10 %) |")
+                       "legs (contour z left out: it is zero whenever z moves, see the note at the top). Beside the "
+                       f"model, a pure {rig.PURE_LAG:g} s lag of the reference (the controller ignored: the same "
+                       "numbers for every law; its contour and z errors on a still z are zero). The criterion: "
+                       f"{rig.TARGET_SHARE:.0%} of the cells within {b1:g}×, {rig.TARGET_DIRECTIONS} of the "
+                       f"{sc['direction']['pairs']} directions.\n")
+        self.md.append(f"| | within {b1:g}× | within {b2:g}× | median ratio | worst ratio | CCPM-vs-CCS direction right | "
+                       f"of the pairs the rig tells apart (> {rig.CLEAR:.0%}) |")
         self.md.append("|---|---|---|---|---|---|---|")
         for label, s_, name in ((f"rig model, CCPM row by `{rig.RIG_CCPM}`", sc, "model"),
                                 ("rig model, CCPM row by this project's `ccpm`", alt, "model"),
-                                ("pure 0.1 s lag", sc, "pure_lag")):
+                                (f"pure {rig.PURE_LAG:g} s lag", sc, "pure_lag")):
             r, d = s_[name], s_["direction"]
             clear = rig.clear_directions(alt_cells if s_ is alt else cells)
             self.md.append(f"| {label} | {r['within_1_5']:.0%} | {r['within_2']:.0%} | {_fmt(r['median_ratio'])} | "
                            f"{_fmt(r['worst_ratio'])} | {d[name]} of {d['pairs']} | {clear[name]} of {clear['pairs']} |")
         self.md.append("\n**Every candidate structure** (`rps3.rig.STRUCTURES`, each scored again here). The rig "
                        "model was chosen on the grounds above — the thesis's steps and the algorithm the rig ran — "
-                       "before its score was known, but after seeing how `ccpm_thesis` ran under the 10 ms reading "
+                       f"before its score was known, but after seeing how `ccpm_thesis` ran under the {rig.DT * 1e3:g} ms reading "
                        "on three trajectories; the structure beside it (the same with `ccpm`) was scored with it. "
                        f"{len(rig.STRUCTURES)} structures were scored against the same {sc['cells']} cells: read the "
                        "chosen one's margin with that in mind.\n")
@@ -639,7 +688,7 @@ class _Study:
             history, fits_ok = rig.structures(fit_missing=False), False
             self.md.append("(scipy is not installed: the structures whose reading needs its own fit are left out, "
                            "and so is the fit-start table; `pip install .[test]` adds them.)\n")
-        self.md.append("| structure | within 1.5× | within 2× | median | worst | directions | runs that faulted |")
+        self.md.append(f"| structure | within {b1:g}× | within {b2:g}× | median | worst | directions | runs that faulted |")
         self.md.append("|---|---|---|---|---|---|---|")
         for h in history:
             r, d = h["score"]["model"], h["score"]["direction"]
@@ -649,7 +698,7 @@ class _Study:
         if fits_ok:
             self.md.append("\n**Robustness to the fit**: the cost has several nearly equal minima (the data pin the total "
                            "lag, not how the drive shares it). The chosen structure from each start:\n")
-            self.md.append("| start (τ, ω, ζ) | cost | τ (ms) | ω (rad/s) | within 1.5× | within 2× | directions |")
+            self.md.append(f"| start (τ, ω, ζ) | cost | τ (ms) | ω (rad/s) | within {b1:g}× | within {b2:g}× | directions |")
             self.md.append("|---|---|---|---|---|---|---|")
             for x0 in rig.STARTS:
                 f = rig.fit_from(x0)
@@ -659,7 +708,7 @@ class _Study:
                                + ", ".join(f"{v * 1e3:.2g}" for v in f.delay) + " | "
                                + ", ".join(f"{v:.0f}" for v in f.frequency)
                                + f" | {s_['model']['within_1_5']:.0%} | {s_['model']['within_2']:.0%} | "
-                               f"{s_['direction']['model']} of 20 |")
+                               f"{s_['direction']['model']} of {s_['direction']['pairs']} |")
         firm = self.rig_robustness(sc, cells)
         from . import plots
 
@@ -667,7 +716,7 @@ class _Study:
         plots.plot_rig_prediction(cells, path=fig)
         self.files.append(fig)
         self.md.append("\nEvery cell (figure `figures/rig_prediction.png`: model/rig per cell, pure lag beside, the "
-                       "1.5× and 2× bands):\n")
+                       f"{b1:g}× and {b2:g}× bands):\n")
         self.md.append("| table | row | column | rig | model | by | model/rig | true distance | this project's "
                        "ccpm | its ratio | pure lag | lag/rig |")
         self.md.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
@@ -683,30 +732,55 @@ class _Study:
         offsets = ", ".join(
             f"{pred['offsets'][k] * 1e3:.3g} mm (Table {k}; legs within {pred['leg_max'][k] * 1e3:.2g} mm)"
             for k in rig.CONTOUR_TABLES)
+        by_cell = {(c.table, c.row, c.column): c for c in cells}
+
+        def fold(cs: Sequence[Any]) -> float:
+            """The worst factor, either way, between model and rig over ``cs``."""
+            return max(max(c.ratio, 1 / c.ratio) for c in cs)
+
+        def pick(tables: Sequence[str], rows: Sequence[str], columns: Sequence[str]) -> List[Any]:
+            return [c for c in cells if c.table in tables and c.row in rows and c.column in columns]
+
+        lag_fit = fold([c for c in cells if c.controller == "open_loop" or c.table == "4.7"])
+        ccs_fit = fold(pick(("4.8", "4.9", "4.12", "4.13"), ("ccs",), ("tracking_ab", "leg_position")))
+        ccpm_fit = fold(pick(("4.8", "4.9"), ("ccpm",), ("tracking_ab", "contour_ab", "leg_position")))
+        corner_fit = fold(pick(("4.10",), ("ccpm",), ("tracking_ab", "leg_position")))
+        lap2_z, lap2_contour = by_cell[("4.13", "ccpm", "tracking_z")], by_cell[("4.13", "ccpm", "contour_ab")]
+        ccs_contour = {k: by_cell[(k, "ccs", "contour_ab")].ratio for k in ("4.8", "4.13", "4.12")}
+        pid_traj = _TABLES["4.6"]["trajectory"]
+        pid_legs = [by_cell[("4.6", "pid", f"leg{i}")].ratio for i in (2, 3)]
+        pid_fault = pred["faults"].get("4.6/pid")
+        spiral_z = by_cell[("4.12", "ccs", "tracking_z")].measured
+        z_apart = {k: abs(by_cell[(k, "ccpm", "tracking_z")].measured / by_cell[(k, "ccs", "tracking_z")].measured - 1)
+                   for k in ("4.9", "4.10")}
         self.md.append(
             "\n**Where it predicts the rig and where not.** The open loop and the straight line are the card's "
-            "0.1 s lag and are predicted to within ~10 % (fast circle, Table 4.7); CCS on the smooth paths "
-            "lands its tracking and leg columns within ~1.3×; the thesis's CCPM on one lap of trajectory 2, on "
-            "trajectory 4 and on the corner lands its tracking α+β, contour estimate and leg columns within "
-            "~1.25× (corner legs and tracking ~1.9×). It misses: (1) **the second lap of the validation circle**: "
-            "the thesis's CCPM keeps no projection, so its leg-space offset drifts along the path — by tens of mm "
-            "in `L_f` by the second lap in the model, the platform's z error growing to ~2 mm (z 14× the rig's, "
-            "contour 10×) — while the rig ran both laps with a bounded, periodic error (§4.4 (5)). So the model "
-            "does not reproduce how the rig's CCPM stayed bounded, and its agreement on one lap may owe part "
-            "to that drift. Inside the model the thesis's precompensated reference `L_f` wanders far from the "
-            "planned one even on one lap — up to " + offsets + ": where it strays far, the legs stay much "
-            "closer to the reference, because the offset reaches them only through the PID's small gains. The thesis logs "
-            "errors only, so whether the rig's `L_f` did the same cannot be checked; if its CCPM leg column is "
-            "the feed error `L_f − L` (3.23) rather than `IK(q_d) − L`, it did not; (2) the CCS contour estimate comes out about half the rig's on the circles (0.09× "
-            "on the spiral), while the thesis's CCPM row lands near the rig's. Late reads, a longer card period "
-            "and scale noise — the thesis names the first two without a size — raise both rows together (see "
-            "“How firmly the prediction stands”), so no floor under the estimate explains it: most wrong "
-            "directions are in the contour column because in the model the thesis's CCPM through this card "
-            "does not beat CCS at the contour on most paths, where on the rig it did on every one; (3) the uncoupled PID of Table 4.4 (k_d = 45/mm at T = 10 ms) rings on "
-            "legs 2 and 3 (1.3–1.9×; the run leaves the stroke at 2.4 s); (4) the spiral's z tracking (rig "
-            "0.18 mm with z commanded still) is a per-leg hardware error the model has only through the three "
-            "drives; (5) the z directions are coin flips where the rig's two rows differ by 0.5 % (4.9) or 9 % "
-            "(4.10).\n")
+            f"{card:g} s lag and are predicted within {lag_fit:.2f}× (fast circle, Table 4.7); CCS on the smooth "
+            f"paths lands its tracking α+β and leg columns within {ccs_fit:.2f}×; the thesis's CCPM on one lap of "
+            f"trajectory 2 and on trajectory 4 lands its tracking α+β, contour estimate and leg columns within "
+            f"{ccpm_fit:.2f}× (on the corner its tracking and legs within {corner_fit:.2f}×). It misses: (1) **the "
+            "second lap of the validation circle**: the thesis's CCPM keeps no projection, so its leg-space offset "
+            f"drifts along the path — by {pred['offsets']['4.13'] * 1e3:.3g} mm in `L_f` over the two laps in the "
+            f"model, the platform's z error {lap2_z.predicted:.3g} mm ({lap2_z.ratio:.3g}× the rig's; contour "
+            f"{lap2_contour.ratio:.3g}×) — while the rig ran both laps with a bounded, periodic error (§4.4, "
+            "remark 5). So the model does not reproduce how the rig's CCPM stayed bounded, and its agreement on "
+            "one lap may owe part to that drift. Inside the model the thesis's precompensated reference `L_f` "
+            "wanders far from the planned one even on one lap — up to " + offsets + ": where it strays far, the "
+            "legs stay much closer to the reference, because the offset reaches them only through the PID's small "
+            "gains. The thesis logs errors only, so whether the rig's `L_f` did the same cannot be checked; if its "
+            "CCPM leg column is the feed error `L_f − L` (3.23) rather than `IK(q_d) − L`, it did not; (2) the CCS "
+            f"contour estimate comes out {ccs_contour['4.8']:.2g}× and {ccs_contour['4.13']:.2g}× the rig's on the "
+            f"circles (Tables 4.8, 4.13) and {ccs_contour['4.12']:.2g}× on the spiral, while the thesis's CCPM row "
+            "lands nearer the rig's. Late reads, a longer card period and scale noise — the thesis names the first "
+            "two without a size — raise both rows together (see “How firmly the prediction stands”), so no floor "
+            "under the estimate explains it: most wrong directions are in the contour column because in the model "
+            "the thesis's CCPM through this card does not beat CCS at the contour on most paths, where on the rig "
+            f"it did on every one; (3) the uncoupled PID of Table 4.4 (k_d = {preset(pid_traj, 'pid')['kd'] * 1e-3:g}/mm "
+            f"at T = {rig.DT * 1e3:g} ms) rings on legs 2 and 3 ({min(pid_legs):.2g}–{max(pid_legs):.2g}×"
+            + (f"; the run faults at {pid_fault['time']:.2f} s: {pid_fault['message']}" if pid_fault else "")
+            + f"); (4) the spiral's z tracking (rig {spiral_z:.3g} mm with z commanded still) is a per-leg hardware "
+            "error the model has only through the three drives; (5) the z directions are coin flips where the rig's "
+            f"two rows differ by {z_apart['4.9']:.1%} (Table 4.9) or {z_apart['4.10']:.1%} (Table 4.10).\n")
         self.tables["rig_model"] = {
             "parameters": p, "calibration": [{"what": w, "rig": a, "model": b} for w, a, b in table],
             "ccpm_row": rig.RIG_CCPM,
@@ -737,8 +811,10 @@ class _Study:
             f"{box['damping'][1]:g}; seed {h['seed']}), {len(models)} are *calibration-equivalent*: every "
             f"trajectory-2 open-loop number within {rig.EQUIVALENT_TOLERANCE:g} in |log ratio| of the rig's and every "
             f"overshoot within {rig.EQUIVALENT_OVERSHOOT:g} %-point of Table 4.1's, as the identified model is — the "
-            "calibration data cannot tell them apart. Each predicts the same 54 cells:\n")
-        self.md.append("| models | within 1.5× (min / median / max) | within 2× | directions (of 20) |")
+            f"calibration data cannot tell them apart. Each predicts the same {identified['cells']} cells:\n")
+        b1, b2 = rig.BANDS
+        pairs = identified["direction"]["pairs"]
+        self.md.append(f"| models | within {b1:g}× (min / median / max) | within {b2:g}× | directions (of {pairs}) |")
         self.md.append("|---|---|---|---|")
         if models:
             get = lambda k: np.array([x["score"]["model"][k] for x in models])  # noqa: E731
@@ -747,18 +823,18 @@ class _Study:
             pct = lambda v: f"{v:.0%}"  # noqa: E731
             self.md.append(f"| {len(models)} calibration-equivalent | {span(get('within_1_5'), pct)} | "
                            f"{span(get('within_2'), pct)} | {span(dirs, lambda v: f'{v:g}')} |")
-            met = int(np.sum(get("within_1_5") >= 0.7 - 1e-12))
+            met = int(np.sum(get("within_1_5") >= rig.TARGET_SHARE - 1e-12))
         self.md.append(f"| identified | {identified['model']['within_1_5']:.0%} | {identified['model']['within_2']:.0%} | "
                        f"{identified['direction']['model']} |")
         if models:
-            self.md.append(f"\n{met} of the {len(models)} calibration-equivalent models put 70 % or more of the cells "
-                           f"within 1.5×: the identified model's {identified['model']['within_1_5']:.0%} is within "
+            self.md.append(f"\n{met} of the {len(models)} calibration-equivalent models put {rig.TARGET_SHARE:.0%} or more "
+                           f"of the cells within {b1:g}×: the identified model's {identified['model']['within_1_5']:.0%} is within "
                            "what the calibration data leave open, not a firm margin over the target.")
         self.md.append(
             "\nThe effects the thesis names but does not size (§4.4, closing remarks), each on the closed-loop runs "
-            "only — the open-loop runs pin the 0.1 s lag — with the identified drives:\n")
-        self.md.append("| effect | value | within 1.5× | within 2× | directions | pairs missed beyond the identified "
-                       "model's | faulted |")
+            f"only — the open-loop runs pin the {rig.PURE_LAG:g} s lag — with the identified drives:\n")
+        self.md.append(f"| effect | value | within {b1:g}× | within {b2:g}× | directions | pairs missed beyond the "
+                       "identified model's | faulted |")
         self.md.append("|---|---|---|---|---|---|---|")
         shown = set()
         for x in h["effects"]:
@@ -767,7 +843,7 @@ class _Study:
             label = "″" if x["key"] in shown else x["effect"]
             shown.add(x["key"])
             self.md.append(f"| {label} | {x['value']:g} | {s_['model']['within_1_5']:.0%} | "
-                           f"{s_['model']['within_2']:.0%} | {s_['direction']['model']} of 20 | "
+                           f"{s_['model']['within_2']:.0%} | {s_['direction']['model']} of {s_['direction']['pairs']} | "
                            f"{', '.join(extra) or '—'} | {', '.join(x['faults']) or '—'} |")
         counts = [x["score"]["direction"]["model"] for x in models + h["effects"]]
         by = {(c.table, c.row): c.measured for c in cells if c.column == "contour_ab"}
@@ -776,7 +852,7 @@ class _Study:
         self.md.append(
             f"\nThe identified model misses {', '.join(h['missed'])}; every variant above misses "
             f"{', '.join(h['missed_always']) or 'none of them'} too, and no variant gets more than "
-            f"{max(counts + [identified['direction']['model']])} of the 20 directions right. So the direction "
+            f"{max(counts + [identified['direction']['model']])} of the {pairs} directions right. So the direction "
             "shortfall is not a matter of the parameters the data leave free, nor of these effects: "
             f"{len(contour)} of the pairs every variant misses are contour estimates, where in the model the "
             f"thesis's CCPM through this card lands above CCS's estimate, while on the rig it was below on "
@@ -806,22 +882,24 @@ class _Study:
         from . import plots
 
         self.progress("Fig. 2.22: workspace")
-        a = np.linspace(*self.machine.alpha_range, 61)
+        n = 61  # odd: the grid holds zero tilt
+        a = np.linspace(*self.machine.alpha_range, n)
         zmin, zmax = self.machine.workspace(a, a)
         p = os.path.join(self.out, "figures", "fig_2_22_workspace.png")
         plots.plot_workspace(self.machine, a, a, path=p)
         self.files.append(p)
         reach = np.isfinite(zmin)
         self.md.append("\n## Fig. 2.22 — workspace\n")
-        self.md.append(f"Reachable z range over a 61×61 (α, β) grid in ±{self.machine.alpha_range[1]:g} rad under the stroke and TOW limits "
+        c = n // 2
+        self.md.append(f"Reachable z range over a {n}×{n} (α, β) grid in ±{self.machine.alpha_range[1]:g} rad under the stroke and TOW limits "
                        f"(closed form per tilt): {reach.mean() * 100:.1f}% of the tilts are reachable; at zero tilt "
-                       f"z ∈ [{zmin[30, 30] * 1e3:.1f}, {zmax[30, 30] * 1e3:.1f}] mm; the largest z span is "
+                       f"z ∈ [{zmin[c, c] * 1e3:.1f}, {zmax[c, c] * 1e3:.1f}] mm; the largest z span is "
                        f"{np.nanmax(zmax - zmin) * 1e3:.1f} mm. Figure: `figures/fig_2_22_workspace.png`.\n")
         v = trajectory("trajectory3").check(self.machine)
         self.md.append(f"Feasibility: trajectory 3 is **infeasible** — {v.message} at t = {v.time:.3f} s; "
                        "the study uses trajectories 2, 4 and the corner.\n" if v else "Trajectory 3: feasible.\n")
         self.tables["2.22"] = {"reachable_fraction": float(reach.mean()),
-                               "zero_tilt": [float(zmin[30, 30]), float(zmax[30, 30])],
+                               "zero_tilt": [float(zmin[c, c]), float(zmax[c, c])],
                                "trajectory3_violation": None if v is None else v.message}
 
     def _over_draws(self, study: Dict[str, np.ndarray], plot: Callable[..., Any],
@@ -843,12 +921,15 @@ class _Study:
         r = calibration.validation_study(draws=draws, seed=0)
         med, worst = self._over_draws(r, plots.plot_calibration_study, "calibration.png")
         self.md.append("\n## Kinematic calibration — a built machine's geometry from measurements\n")
+        d = {k: v.default for k, v in inspect.signature(calibration.validation_study).parameters.items()}
         self.md.append(
-            f"{draws} built machines drawn from the drawing (joint coordinates within ±0.5 mm, revolute axes "
-            "within ±0.5°, leg offsets within ±0.2 mm, the tracker's target within ±1 mm of 50 mm above the "
-            "platform centre, the tracker frame anywhere), measured with 1 µm leg and 5 µm tracker noise at 30 "
-            "poses — planned (`rps3 calibrate --plan`, D-optimal) or random — and calibrated "
-            "(`rps3.calibrate`, exact model, soft-L1 loss). Tool-point error on 200 held-out random poses "
+            f"{draws} built machines drawn from the drawing (joint coordinates within ±{d['joints'] * 1e3:g} mm, "
+            f"revolute axes within ±{np.degrees(d['axes']):g}°, leg offsets within ±{d['offsets'] * 1e3:g} mm, the "
+            f"tracker's target within ±{d['target'] * 1e3:g} mm of {calibration.TRACKER_TARGET[2] * 1e3:g} mm above "
+            f"the platform centre, the tracker frame anywhere), measured with {d['leg_noise'] * 1e6:g} µm leg and "
+            f"{d['point_noise'] * 1e6:g} µm tracker noise at {d['poses']} poses — planned (`rps3 calibrate --plan`, "
+            "D-optimal) or random — and calibrated (`rps3.calibrate`, exact model, soft-L1 loss). Tool-point error "
+            f"on {d['validation']} held-out random poses "
             "after the best rigid alignment of frames (the base frame is a convention), µm, median over the "
             "draws (worst draw); the noise-predicted row is what the measurement noise alone leaves, through the fit's "
             "covariance. Figure: `figures/calibration.png`; the study: "
@@ -879,13 +960,16 @@ class _Study:
         r = calibration.closed_loop_study(draws=draws, seed=1)
         med, worst = self._over_draws(r, plots.plot_closed_loop_study, "calibration_closed_loop.png")
         self.md.append("\n### The contour the built machine cuts\n")
+        d = {k: v.default for k, v in inspect.signature(calibration.closed_loop_study).parameters.items()}
         self.md.append(
-            f"{draws} more built machines drawn as above, calibrated from a 6-D probe's poses (30 planned poses, "
-            "5 µm and 5 µrad probe noise, 1 µm leg noise: a probe measures in the machine's own frames, so the "
-            "reference and the true pose share them and no alignment enters), then trajectory 2 (T = 10 ms, "
-            "the thesis's gains) run on the built machine with the drawing, the calibrated machine or the built "
-            "machine itself as the controller's model (`rps3.simulate(..., true_machine=)`). True path "
-            "distance of the built machine's pose (z in µm, (α, β) in µrad) and of its tool tip 0.1 m below "
+            f"{draws} more built machines drawn as above, calibrated from a 6-D probe's poses ({d['poses']} planned "
+            f"poses, {d['probe_noise'] * 1e6:g} µm and {d['probe_noise'] * 1e6:g} µrad probe noise, "
+            f"{d['leg_noise'] * 1e6:g} µm leg noise: a probe measures in the machine's own frames, so the "
+            f"reference and the true pose share them and no alignment enters), then {d['trajectory']} "
+            f"(T = {d['dt'] * 1e3:g} ms, the thesis's gains) run on the built machine with the drawing, the calibrated "
+            "machine or the built machine itself as the controller's model (`rps3.simulate(..., true_machine=)`). "
+            "True path distance of the built machine's pose (z in µm, (α, β) in µrad) and of its tool tip "
+            f"{d['tool_length']:g} m below "
             "the platform from the path the built machine's tip traces at the reference poses (µm), RMS over "
             "the run; median over the draws (worst draw). Figure: `figures/calibration_closed_loop.png`; the "
             "study: `rps3.calibration.closed_loop_study`.\n")
@@ -917,15 +1001,16 @@ class _Study:
                        f"base joints keep each ball joint in its leg's plane, which adds parasitic x, y and γ "
                        f"(`rps3.Machine.thesis(model='exact')`). Tool tip {tool_length * 1e3:g} mm below the platform "
                        "centre.\n")
-        a = np.linspace(*self.machine.alpha_range, 39)
+        n, z = 39, 0.28
+        a = np.linspace(*self.machine.alpha_range, n)
         A, B = np.meshgrid(a, a, indexing="ij")
-        q = np.column_stack([np.full(A.size, 0.28), A.ravel(), B.ravel()])
+        q = np.column_stack([np.full(A.size, z), A.ravel(), B.ravel()])
         full = exact.full_pose(q)
         xy = np.hypot(full[:, 0], full[:, 1])
         closed_form = h / 2 * (1 - np.cos(q[:, 1]) * np.cos(q[:, 2]))
-        self.md.append(f"Over the TOW tilts (39×39 grid, z = 280 mm): parasitic |(x, y)| up to "
+        self.md.append(f"Over the TOW tilts ({n}×{n} grid, z = {z * 1e3:g} mm): parasitic |(x, y)| up to "
                        f"{xy.max() * 1e3:.3f} mm, |γ| up to {np.abs(full[:, 5]).max():.4f} rad; the closed form "
-                       f"(h/2)(1 − cos α cos β) matches to {np.abs(xy - closed_form).max():.1e} m.\n")
+                       f"`(h/2)(1 − cos α cos β)` matches to {np.abs(xy - closed_form).max():.1e} m.\n")
         self.md.append("Along the thesis's trajectories, legs set by the thesis's inverse kinematics, pose from the "
                        "exact forward kinematics (what a thesis-model controller gets even with perfect legs):\n")
         self.md.append("| trajectory | max \\|(x, y)\\| (mm) | RMS \\|(x, y)\\| (mm) | max \\|γ\\| (rad) | max tool error (mm) | RMS tool error (mm) |")
@@ -1002,12 +1087,13 @@ class _Study:
 
         self.progress("Hybrid position/force control (§3.7)")
         self.md.append("\n## Hybrid position/force control (§3.7, Fig. 3.32)\n")
-        self.md.append("Trajectory 2's tilt circle while pressing along +z on a surface at the start height "
-                       "(ramp to 20 N in 0.5 s); rigid-body plant, ideal drive. The thesis prints no hybrid table; "
-                       "gains are this project's (`rps3.preset('trajectory2', 'hybrid')`).\n")
-        self.md.append("| controller | k_f (N/m) | final force error (N) | force settling, 2% (s) | max |α|,|β| error after 1 s (rad) | contour α+β IAE (rad) |")
+        intro = len(self.md)  # the paragraph goes here once a run has told the force target
+        band, after = 0.02, 1.0  # settling band (share of the force target); tilt errors counted after, s
+        self.md.append(f"| controller | k_f (N/m) | final force error (N) | force settling, {band:.0%} (s) | "
+                       f"max |α|,|β| error after {after:g} s (rad) | contour α+β IAE (rad) |")
         self.md.append("|---|---|---|---|---|---|")
         entry: Dict[str, Any] = {}
+        target = ramp = 0.0
         for c in ("hybrid", "hybrid_ccs"):
             for kf in (2e4, 1e5):
                 run = self.sim("hybrid", "trajectory2", c, figures=False, contact_stiffness=kf)
@@ -1015,15 +1101,21 @@ class _Study:
                     p = os.path.join(self.out, "figures", f"hybrid_{c}_force.png")
                     plots.plot_force(run, path=p)
                     self.files.append(p)
-                ef = run.contact_force_desired[:, 0] - run.contact_force[:, 0]
-                outside = np.nonzero(np.abs(ef) > 0.02 * 20.0)[0]
+                desired = run.contact_force_desired[:, 0]
+                target = float(desired.max())
+                ramp = float(run.t[np.argmax(desired >= target)])
+                ef = desired - run.contact_force[:, 0]
+                outside = np.nonzero(np.abs(ef) > band * target)[0]
                 settle = float(run.t[outside[-1]]) if len(outside) else 0.0
-                late = run.t >= 1.0
+                late = run.t >= after
                 ab = float(np.max(np.abs(run.tracking_error[late, 1:])))
                 iae = run.iae("thesis")
                 entry[f"{c}@{kf:g}"] = {"final_force_error": float(ef[-1]), "settling_s": settle,
                                         "max_ab_error": ab, **iae}
                 self.md.append(f"| {c} | {kf:g} | {ef[-1]:.2e} | {settle:.2f} | {ab:.2e} | {_fmt(iae['contour_ab'])} |")
+        self.md.insert(intro, "Trajectory 2's tilt circle while pressing along +z on a surface at the start height "
+                              f"(ramp to {target:g} N in {ramp:g} s); rigid-body plant, ideal drive. The thesis prints "
+                              "no hybrid table; gains are this project's (`rps3.preset('trajectory2', 'hybrid')`).\n")
         self.tables["hybrid"] = entry
 
 
@@ -1040,7 +1132,7 @@ def run_report(out: str, progress: Callable[[str], None] = print, mcap: bool = T
     s.md.append("# rps3 — the thesis's simulation study, reproduced\n")
     s.md.append("IAE as the thesis defines it (mean absolute error; α and β summed; the leg columns sum the "
                 "three legs), in its units: mm for z and legs, rad for α, β. Position laws run on the identified "
-                "ARX legs (3.26), ZOH at T = 10 ms; force laws on the rigid-body model. “ours” is this library, "
+                f"ARX legs (3.26), ZOH at T = {_DT * 1e3:g} ms; force laws on the rigid-body model. “ours” is this library, "
                 "“thesis” the printed value. Ratios compare CCPM with CCS in the same run set.\n")
     s.md.append("Note on the z contour column: the thesis model's path is the z axis itself, so whenever z moves "
                 "the z contour error is exactly zero (all of the z error lies along the path); it is nonzero only "
@@ -1054,24 +1146,29 @@ def run_report(out: str, progress: Callable[[str], None] = print, mcap: bool = T
             "the true pose from the reference path; the thesis's contour columns are its estimate (3.13).")
     s.contour_table("3.2", "trajectory 2, CCS vs CCPM", "trajectory2", _TABLES["3.2"]["controllers"], note.format(g="3.1"))
     s.contour_table("3.4", "trajectory 4, CCS vs CCPM", "trajectory4", _TABLES["3.4"]["controllers"], note.format(g="3.3"))
+    corner = trajectory("corner")
+    ends = [corner.sample(t).q[1:] for t in (0.0, corner.duration / 2, corner.duration)]
     s.contour_table("3.6", "sharp corner, CCS vs CCPM", "corner", _TABLES["3.6"]["controllers"],
-                    note.format(g="3.5") + " The corner's geometry is this project's definition "
-                    "((−0.2, 0) → (0, 0.2) → (0.2, 0) rad, 3.5 s per leg); the thesis's figure is not recoverable.")
+                    note.format(g="3.5") + " The corner's geometry is this project's definition ("
+                    + " → ".join(f"({a:g}, {b:g})" for a, b in ends)
+                    + f" rad, {corner.duration / 2:g} s per leg); the thesis's figure is not recoverable.")
     s.ablation()
     fc_note = ("Gains from Table {g}. Plant: rigid-body model driven through the motor and ball-screw model "
-               "(3.27)–(3.43) (K_R = 0.637 mm/rad, η = 0.9, rotor inertia unknown to the controller); the "
-               "controller's computed torque uses the rigid-body model only. `fc_ccs_thesis` and "
-               "`fc_ccpm_thesis` are the reading that comes closest to the thesis's numbers (no reference "
-               "rate or acceleration feed-forward; `fc_ccpm_thesis` also without the projection — on "
-               "trajectory 2 its precompensation drifts until leg 3 reaches the stroke minimum at ≈ 6.1 s "
-               "and the fault latch ends the run): see the readings table below.")
+               "(3.27)–(3.43) (the thesis's screw lead K_R and efficiency η, `rps3_sim::actuator::motor`; rotor "
+               "inertia unknown to the controller); the controller's computed torque uses the rigid-body model "
+               "only. `fc_ccs_thesis` and `fc_ccpm_thesis` are the reading that comes closest to the thesis's "
+               "numbers (no reference rate or acceleration feed-forward; `fc_ccpm_thesis` also without the "
+               "projection — on trajectory 2 its precompensation drifts until a leg reaches its stroke and the "
+               "fault latch ends the run, as listed under the table): see the readings table below.")
     s.contour_table("3.8", "trajectory 2, FC+CCS vs FC+CCPM", "trajectory2", _TABLES["3.8"]["controllers"],
                     fc_note.format(g="3.7"), **_options("3.8"))
     s.contour_table("3.10", "trajectory 4, FC+CCS vs FC+CCPM", "trajectory4", _TABLES["3.10"]["controllers"],
                     fc_note.format(g="3.9"), **_options("3.10"))
     s.force_readings()
-    ideal_note = ("Same laws with an ideal drive and a plant heavier than the model (+0.1 kg payload, 5 N·s/m "
-                  "leg friction): what remains when the actuator dynamics are removed.")
+    mismatch = _options("3.8-ideal")
+    ideal_note = ("Same laws with an ideal drive and a plant heavier than the model "
+                  f"(+{mismatch['payload_mass']:g} kg payload, {mismatch['leg_friction']:g} N·s/m leg friction): "
+                  "what remains when the actuator dynamics are removed.")
     s.contour_table("3.8-ideal", "trajectory 2, force control, ideal drive with model mismatch", "trajectory2",
                     _TABLES["3.8-ideal"]["controllers"], ideal_note, figures=False, **_options("3.8-ideal"))
     s.chapter4()

@@ -449,14 +449,16 @@ def predict(m: Optional[Machine] = None, ccpm_row: str = RIG_CCPM, feed_precompe
 #: Every structure scored against the held-out cells:
 #: (label, reading, the CCPM row's controller, CCPM's target fed to the card).
 #: The third is the rig model, chosen on the grounds in the module docs.
+_POINTS = READINGS["points"]
 STRUCTURES: Tuple[Tuple[str, str, str, bool], ...] = (
     ("card, CCPM row by ccpm, its target fed to the card", "card", "ccpm", True),
-    ("10 ms corrections to the card, points every 0.1 s (one point period late at the legs), "
-     "CCPM row by ccpm, its target fed to the card", "points", "ccpm", True),
+    (f"{_POINTS['command_period'] * 1e3:g} ms corrections to the card, points every {_POINTS['point_period']:g} s "
+     "(one point period late at the legs), CCPM row by ccpm, its target fed to the card", "points", "ccpm", True),
     ("the rig model: card, thesis's steps (target not fed), CCPM row by ccpm_thesis", "card", "ccpm_thesis",
      False),
     ("card, thesis's steps, CCPM row by ccpm", "card", "ccpm", False),
-    ("10 ms corrections, thesis's steps, CCPM row by ccpm_thesis", "points", "ccpm_thesis", False),
+    (f"{_POINTS['command_period'] * 1e3:g} ms corrections, thesis's steps, CCPM row by ccpm_thesis", "points",
+     "ccpm_thesis", False),
 )
 
 
@@ -484,8 +486,19 @@ def structures(fit_missing: bool = True) -> List[Dict[str, Any]]:
     return out
 
 
+#: The score's bands: a cell is within a band when model/rig lies in
+#: ×1/b … ×b (``within_1_5``, ``within_2``).
+BANDS = (1.5, 2.0)
+#: What the rig model is judged against: this share of the cells within the
+#: first band, and this many CCPM-vs-CCS directions right.
+TARGET_SHARE, TARGET_DIRECTIONS = 0.7, 14
+#: A direction pair the rig tells apart: its two measured values differ by
+#: more than this, relative to CCS (:func:`clear_directions`' default).
+CLEAR = 0.1
+
+
 def score(cells: Sequence[Cell]) -> Dict[str, Any]:
-    """Shares within 1.5× and 2×, median and worst ratio (by |log|), and the
+    """Shares within :data:`BANDS` (1.5× and 2×), median and worst ratio (by |log|), and the
     CCPM-vs-CCS direction count over Tables 4.8–4.13, for the model and the
     pure lag.
     Raises :class:`rps3.ArgumentError` for no cells.
@@ -498,7 +511,7 @@ def score(cells: Sequence[Cell]) -> Dict[str, Any]:
         with np.errstate(divide="ignore"):
             fold = np.where(r > 0, np.maximum(r, 1.0 / np.where(r > 0, r, 1.0)), np.inf)
         worst = r[int(np.argmax(fold))]
-        out[name] = {"within_1_5": float(np.mean(fold <= 1.5)), "within_2": float(np.mean(fold <= 2.0)),
+        out[name] = {"within_1_5": float(np.mean(fold <= BANDS[0])), "within_2": float(np.mean(fold <= BANDS[1])),
                      "median_ratio": float(np.median(r)), "worst_ratio": float(worst)}
     out["direction"] = clear_directions(cells, 0.0)
     return out
@@ -518,7 +531,7 @@ def _right(ccs: Cell, ccpm: Cell, attr: str) -> bool:
     return bool(rig != 0 and np.sign(getattr(ccpm, attr) - getattr(ccs, attr)) == rig)
 
 
-def clear_directions(cells: Sequence[Cell], threshold: float = 0.1) -> Dict[str, int]:
+def clear_directions(cells: Sequence[Cell], threshold: float = CLEAR) -> Dict[str, int]:
     """The CCPM-vs-CCS direction count over the pairs the rig tells apart:
     those whose two measured values differ by more than ``threshold``
     (relative to CCS); 0: every pair (:func:`score`'s count).
@@ -562,9 +575,9 @@ EQUIVALENT_BOX = {"delay": (0.0, 0.005), "frequency": (50.0, 1000.0), "damping":
 #: (label, :func:`predict` ``closed_loop`` key, values tried).
 EFFECTS: Tuple[Tuple[str, str, Tuple[float, ...]], ...] = (
     ("card period of the closed-loop runs, s (§4.4: computing, reading the scales and calling subroutines made "
-     "the next point go out after more than 0.1 s)", "command_period", (0.11, 0.12, 0.13)),
-    ("late reads, whole 10 ms periods (§4.4: the timer's sampling time is not the actual read time, later by a "
-     "trajectory-dependent amount)", "delay", (1, 2)),
+     f"the next point go out after more than {PURE_LAG:g} s)", "command_period", (0.11, 0.12, 0.13)),
+    (f"late reads, whole {DT * 1e3:g} ms periods (§4.4: the timer's sampling time is not the actual read time, "
+     "later by a trajectory-dependent amount)", "delay", (1, 2)),
     ("scale noise, m (std; not in the thesis: a floor under the contour estimate)", "noise_std", (1e-6, 2e-6, 4e-6)),
 )
 
@@ -636,7 +649,7 @@ def add_arguments(parser: Any) -> None:
     sub.add_parser("structures", help="the score of every candidate model structure (rps3.rig.STRUCTURES)")
     r = sub.add_parser("robustness", help="the score of every calibration-equivalent model, and of the identified "
                                           "one under the effects the thesis names but does not size (rps3.rig.EFFECTS)")
-    r.add_argument("--draws", type=int, default=1000, help="parameter sets drawn (default 1000)")
+    r.add_argument("--draws", type=int, default=1000, help="parameter sets drawn (default %(default)s)")
     r.add_argument("--seed", type=int, default=1)
 
 
@@ -660,13 +673,14 @@ def command(args: Any) -> int:
     if args.rig_command == "structures":
         for h in structures():
             r, d = h["score"]["model"], h["score"]["direction"]
-            print(f"{h['label']}: within 1.5x {r['within_1_5']:.1%}, within 2x {r['within_2']:.1%}, "
+            print(f"{h['label']}: within {BANDS[0]:g}x {r['within_1_5']:.1%}, within {BANDS[1]:g}x {r['within_2']:.1%}, "
                   f"median {r['median_ratio']:.3g}, worst {r['worst_ratio']:.3g}, directions {d['model']} of "
                   f"{d['pairs']}, faulted {', '.join(h['faults']) or '-'}")
         return 0
     if args.rig_command == "robustness":
         h = robustness(args.draws, args.seed)
-        line = lambda s: (f"within 1.5x {s['model']['within_1_5']:.1%}, within 2x {s['model']['within_2']:.1%}, "  # noqa: E731
+        line = lambda s: (f"within {BANDS[0]:g}x {s['model']['within_1_5']:.1%}, "  # noqa: E731
+                          f"within {BANDS[1]:g}x {s['model']['within_2']:.1%}, "
                           f"directions {s['direction']['model']} of {s['direction']['pairs']}")
         print(f"{len(h['models'])} of {h['drawn']} drawn parameter sets are calibration-equivalent")
         for x in h["models"]:

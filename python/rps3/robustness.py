@@ -24,14 +24,19 @@ import numpy as np
 from . import _rps3
 from ._io import atomic, write_text
 from ._rps3 import ArgumentError
-from .margins import judge
+from .margins import TOLERANCE, judge
 from .simulation import preset
 from .sweep import cluster, sweep
 
 __all__ = ["monte_carlo", "gain_map", "gain_pair", "run"]
 
-#: Ratio of the clean run's true contour error beyond which a run fails.
-TOLERANCE = 2.0
+#: The upper quantile of the ratios :func:`summary` reports (``ratio_p90``).
+QUANTILE = 0.9
+#: What each Monte Carlo draw spans (uniform): command delay (whole
+#: periods), measurement noise (m, std), each leg's time constant (× the
+#: model's; position laws), payload (kg) and leg friction (N·s/m; force laws).
+DRAWS: Dict[str, Tuple[float, float]] = {"delay": (0, 3), "noise_std": (0.0, 5e-6), "leg_slowdown": (0.7, 1.3),
+                                         "payload_mass": (0.0, 0.5), "leg_friction": (0.0, 10.0)}
 
 
 def gain_pair(controller: str) -> Tuple[str, str]:
@@ -74,11 +79,13 @@ def monte_carlo(trajectory: str, controller: str, samples: int = 100, dt: float 
     force = _rps3._law(controller)["family"] != "position"
     draws = []
     for i in range(samples):
-        d: Dict[str, Any] = {"noise_std": rng.uniform(0, 5e-6), "seed": i}
+        d: Dict[str, Any] = {"noise_std": rng.uniform(*DRAWS["noise_std"]), "seed": i}
         if force:
-            d.update(payload_mass=rng.uniform(0, 0.5), leg_friction=rng.uniform(0, 10.0))
+            d.update(payload_mass=rng.uniform(*DRAWS["payload_mass"]), leg_friction=rng.uniform(*DRAWS["leg_friction"]))
         else:
-            d.update(delay=rng.randint(0, 3), leg_slowdown=[rng.uniform(0.7, 1.3) for _ in range(3)])
+            lo, hi = DRAWS["delay"]
+            d.update(delay=rng.randint(int(lo), int(hi)),
+                     leg_slowdown=[rng.uniform(*DRAWS["leg_slowdown"]) for _ in range(3)])
         draws.append(d)
     clean = _clean(trajectory, controller, dt, client)
     rows = sweep([dict(trajectory=trajectory, controller=controller, dt=dt, **d) for d in draws], client=client)
@@ -108,9 +115,11 @@ def gain_map(trajectory: str, controller: str, n: int = 9, span: float = 100.0, 
 
 
 def summary(draws: Sequence[Dict[str, Any]]) -> Dict[str, Any]:
-    """Share bounded, share within the tolerance, ratio quantiles of the bounded draws."""
+    """Share bounded, share within the tolerance, the median, :data:`QUANTILE`
+    quantile (``ratio_p90``) and largest ratio of the bounded draws.
+    Never raises (no bounded draw: infinite ratios)."""
     r = np.array([d["ratio"] for d in draws if d["bounded"]])
-    q = np.quantile(r, [0.5, 0.9, 1.0]).tolist() if len(r) else [math.inf] * 3
+    q = np.quantile(r, [0.5, QUANTILE, 1.0]).tolist() if len(r) else [math.inf] * 3
     return {"samples": len(draws), "bounded": float(np.mean([d["bounded"] for d in draws])),
             "within_tolerance": float(np.mean([d["ok"] for d in draws])), "tolerance": TOLERANCE,
             "ratio_median": q[0], "ratio_p90": q[1], "ratio_max": q[2]}

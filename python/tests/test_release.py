@@ -2,6 +2,7 @@
 version is the package's, the CLI's and the changelog's newest release; the
 license files are at the root and in every published crate."""
 
+import ast
 import importlib.metadata
 import re
 import subprocess
@@ -94,6 +95,63 @@ def test_nothing_shipped_speaks_of_how_it_was_developed():
     assert not found, found
     # The check finds what it looks for.
     assert development_words("as tried in an earlier session (issue 15)") == ["earlier session", "issue 15"]
+
+
+def literal_numbers(source):
+    """(line, number, context) of every number written into a string literal
+    of ``source`` that is not a reference (Table, §, Fig., an equation), a
+    trajectory's name, an enumeration or code (a `span`), nor a docstring or
+    a format spec: what prose would state without computing it."""
+    tree = ast.parse(source)
+    skip = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.FormattedValue) and node.format_spec is not None:
+            skip |= {id(c) for c in ast.walk(node.format_spec)}
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef, ast.Module)) and node.body:
+            first = node.body[0]
+            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant):
+                skip.add(id(first.value))
+        if isinstance(node, ast.Subscript):  # x["3.8"], the tables' keys
+            skip |= {id(c) for c in ast.walk(node.slice)}
+    reference = re.compile(
+        r"`[^`]*`"                                        # code
+        r"|(?:Tables?|Figs?\.|[Cc]hapters?|[Tt]rajector(?:y|ies)|legs?|steps?|laps?|remarks?)[\s-]+(?=\d)"
+        r"\d+(?:\.\d+)?(?:(?:\s*[–,/]\s*|,? and |\s+or\s+)\d+(?:\.\d+)?)*"
+        r"|§\d+(?:\.\d+)?(?:,\s*§\d+(?:\.\d+)?)*"
+        r"|\(\d+\.\d+\)(?:[–-]\(\d+\.\d+\))?"               # (3.13), (3.21)–(3.22)
+        r"|\(\d\)"                                        # (1) … enumerations
+        r"|\b\d-(?:RPS|D|DOF)\b"                          # 3-RPS, 6-D
+        r"|^\s*\d+(?:\.\d+)?(?:-ideal)?\s*$"              # a table's key
+        r"|\d+\.\d+/\w+"                                  # a run's key: 4.6/pid
+        r"|π/\d"
+    )
+    gcode = re.compile(r"(?:\s*(?:%|\([^)]*\)|[A-Z]-?\d+(?:\.\d+)?))+\s*")
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in skip:
+            if all(gcode.fullmatch(line) for line in node.value.splitlines() or [""]) or "[0-9" in node.value:
+                continue  # a G-code block or a pattern, not prose
+            text = reference.sub(" ", node.value)
+            for m in re.finditer(r"(?<![\w.])\d+(?:\.\d+)?(?:e[−-]?\d+)?", text):
+                out.append((node.lineno, m.group(), " ".join(text[max(0, m.start() - 40):m.end() + 20].split())))
+    return out
+
+
+#: The modules that write the report's prose and the labels it prints.
+REPORT_SOURCES = ("report.py", "rig.py")
+
+
+def test_the_reports_prose_states_only_numbers_its_run_computes_or_uses():
+    # Every number in the report's text is formatted from a value of the run
+    # (a result, a setting the run uses, a printed thesis value): none is
+    # written into a string, where it would outlive a change to the code.
+    found = {name: literal_numbers((ROOT / "python" / "rps3" / name).read_text(encoding="utf-8"))
+             for name in REPORT_SOURCES}
+    assert found == {name: [] for name in REPORT_SOURCES}, found
+    # The check finds what it looks for, and lets references and formatted values pass.
+    probe = ('''md.append("CCS rings on legs 2 and 3 (Table 4.4, (3.13), §4.4); the run leaves the stroke at 2.4 s, "'''
+             '''f"~{x:.3g}× the rig's ({t:g} s) on trajectory 2, `G64 P0.01`")''')
+    assert [n for _, n, _ in literal_numbers(probe)] == ["2.4"]
 
 
 def test_the_readme_names_the_built_wheel_and_its_size():

@@ -51,6 +51,20 @@ def test_report_writes_every_promised_file(tmp_path):
             for col in ("tracking_z", "tracking_ab", "contour_ab", "leg_position", "path_distance_ab"):
                 scale = 1e3 if col.startswith(thesis_units) else 1.0
                 assert data[key][c][col] == pytest.approx(rust[col] * scale, rel=1e-12), (key, c, col)
+    # The rig model's open loop is a lag, independently of the code: the card
+    # spreads each target over the next command period (a ramp then lags by
+    # one period), each drive adds its delay τ and, as a second-order loop
+    # on a ramp, 2ζ/ω. The open-loop leg IAE over the leg's mean speed is
+    # that sum on the straight line and on trajectory 2, leg by leg.
+    card = shipped.rig
+    expected = card["command_period"] + np.array(card["delay"]) + 2 * np.array(card["damping"]) / np.array(card["frequency"])
+    for key in ("4.6", "4.7"):
+        traj = rps3.trajectory(next(t for t in rps3._rps3._thesis_tables() if t["key"] == key)["trajectory"])
+        t = traj.times(rps3.rig.DT)
+        legs = np.asarray(shipped.inverse_kinematics(traj.sample(t).q))
+        speed = np.mean(np.abs(np.diff(legs, axis=0)), axis=0) / rps3.rig.DT
+        lag = np.array([data[key]["open_loop"][f"leg{i}"] for i in (1, 2, 3)]) * 1e-3 / speed
+        np.testing.assert_allclose(lag, expected, rtol=0.05, err_msg=key)
     rig = data["rig_model"]
     assert len(rig["cells"]) == 54 and rig["score"]["direction"]["pairs"] == 20
     cell = next(c for c in rig["cells"] if (c["table"], c["row"], c["column"]) == ("4.8", "ccs", "tracking_ab"))
