@@ -746,6 +746,7 @@ class _Study:
         ccpm_fit = fold(pick(("4.8", "4.9"), ("ccpm",), ("tracking_ab", "contour_ab", "leg_position")))
         corner_fit = fold(pick(("4.10",), ("ccpm",), ("tracking_ab", "leg_position")))
         lap2_z, lap2_contour = by_cell[("4.13", "ccpm", "tracking_z")], by_cell[("4.13", "ccpm", "contour_ab")]
+        lap2_max = pred["runs"]["4.13"][lap2_z.controller]["tracking_z_max"]  # mm, as the thesis's columns
         ccs_contour = {k: by_cell[(k, "ccs", "contour_ab")].ratio for k in ("4.8", "4.13", "4.12")}
         pid_traj = _TABLES["4.6"]["trajectory"]
         pid_legs = [by_cell[("4.6", "pid", f"leg{i}")].ratio for i in (2, 3)]
@@ -761,8 +762,8 @@ class _Study:
             f"{ccpm_fit:.2f}× (on the corner its tracking and legs within {corner_fit:.2f}×). It misses: (1) **the "
             "second lap of the validation circle**: the thesis's CCPM keeps no projection, so its leg-space offset "
             f"drifts along the path — by {pred['offsets']['4.13'] * 1e3:.3g} mm in `L_f` over the two laps in the "
-            f"model, the platform's z error {lap2_z.predicted:.3g} mm ({lap2_z.ratio:.3g}× the rig's; contour "
-            f"{lap2_contour.ratio:.3g}×) — while the rig ran both laps with a bounded, periodic error (§4.4, "
+            f"model, the platform's z error growing to {lap2_max:.2g} mm (z IAE {lap2_z.ratio:.3g}× the rig's; "
+            f"contour {lap2_contour.ratio:.3g}×) — while the rig ran both laps with a bounded, periodic error (§4.4, "
             "remark 5). So the model does not reproduce how the rig's CCPM stayed bounded, and its agreement on "
             "one lap may owe part to that drift. Inside the model the thesis's precompensated reference `L_f` "
             "wanders far from the planned one even on one lap — up to " + offsets + ": where it strays far, the "
