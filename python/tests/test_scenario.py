@@ -110,12 +110,29 @@ def test_true_path_distance_matches_the_circle_closed_form():
     assert iae["path_distance_ab"] > 0 and np.isfinite(iae["path_distance_ab_max"])
 
 
-def test_ccpm_thesis_is_ccpm_with_the_thesis_switches():
-    a = rps3.simulate("trajectory4", "ccpm_thesis").iae()
-    b = rps3.simulate("trajectory4", "ccpm", precompensation="leg_euler", projection=False, jacobian="thesis").iae()
-    assert a == b
-    c = rps3.simulate("trajectory4", "ccpm").iae()
-    assert c["path_distance_ab"] != a["path_distance_ab"]
+def test_ccpm_keeps_its_precompensation_normal_to_the_path_and_the_thesiss_lets_it_drift_along():
+    # The precompensated reference's pose, FK(L_f), against the reference
+    # pose on trajectory 2's circle, split along the reference's (α, β)
+    # tangent and across it: measured from the records, not from the law.
+    # This project's CCPM projects its accumulators normal to the path, so
+    # its offset along the path stays a small fraction of the offset across;
+    # the thesis's CCPM as written (no projection) drifts along the path and
+    # keeps drifting — the effect its switches name.
+    m = rps3.Machine.thesis()
+    parts = {}
+    for c in ("ccpm", "ccpm_thesis"):
+        run = rps3.simulate("trajectory2", c)
+        offset = (np.asarray(m.forward_kinematics(run.lengths_target).pose) - run.pose_desired)[:, 1:]
+        tangent = run.velocity_desired[:, 1:] / np.linalg.norm(run.velocity_desired[:, 1:], axis=1, keepdims=True)
+        along = np.abs(np.sum(offset * tangent, axis=1))
+        across = np.linalg.norm(offset - np.sum(offset * tangent, axis=1)[:, None] * tangent, axis=1)
+        parts[c] = along, across
+    n = len(parts["ccpm"][0])
+    along, across = parts["ccpm"]
+    assert along[n // 2:].max() < 0.05 * across[n // 2:].mean()
+    along, across = parts["ccpm_thesis"]
+    assert along[n // 2:].mean() > 5 * across[n // 2:].mean()
+    assert along[n // 2:].mean() > 4 * along[n // 4:n // 2].mean() > 4 * along[1:n // 4].mean()
     with pytest.raises(rps3.Rps3Error, match="projection does not apply"):
         rps3.simulate("trajectory4", "ccs", projection=False)
 
