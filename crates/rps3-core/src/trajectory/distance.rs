@@ -60,8 +60,10 @@
 //! proves (a lower bound of the distance from that cycle's pose to the cells
 //! away from the nearest point) carries to later cycles through the triangle
 //! inequality, so most cycles bound a handful of cells and sample the path
-//! two or three times. The answer is the same windowed minimum — each discard
-//! still a proof.
+//! once: from a start extrapolated from the last two nearest times, Newton's
+//! first step ends within the tolerance of the minimum, which a local bound
+//! of `g''` proves without sampling there (`Nearest::certified_step`). The
+//! answer is the same windowed minimum — each discard still a proof.
 //!
 //! Never NaN: a non-finite pose gives an infinite distance. Allocation-free,
 //! recursion depth at most [`MAX_DEPTH`].
@@ -226,7 +228,7 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
                 libm::sqrt(sample.qd.y * sample.qd.y + sample.qd.z * sample.qd.z) - acc * reach;
             let curvature = speed * speed - (dx + v * reach) * acc;
             if speed > 0.0 && curvature > 0.0 {
-                self.newton(t0, t1, x, (sample, e), curvature);
+                self.newton(t0, t1, x, (sample, e), curvature, (v, acc));
                 return;
             }
         }
@@ -259,7 +261,11 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
     /// is `g''` somewhere between, so never below `curvature`), and a bracket
     /// that fails to shrink is halved. Rates are taken just inside the ends
     /// (at a kink the sample at the end itself is the other piece's); an end
-    /// the iteration reaches with `g'` pointing out is the minimum.
+    /// the iteration reaches with `g'` pointing out is the minimum. A step
+    /// whose end [`Nearest::certified_step`] proves within the tolerance of
+    /// the minimum ends it without sampling there. `(v, acc)`: the interval's
+    /// speed and acceleration bounds.
+    #[allow(clippy::too_many_arguments)]
     fn newton(
         &mut self,
         t0: f64,
@@ -267,6 +273,7 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
         start: f64,
         first: (TrajectorySample, Vector2<f64>),
         curvature: f64,
+        (v, acc): (f64, f64),
     ) {
         let mid = 0.5 * (t0 + t1);
         let (in0, in1) = (
@@ -319,6 +326,16 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
             };
             previous = Some((x, g1));
             let step = g1 / slope.max(curvature);
+            let end = x - step;
+            if end > in0 && end < in1 {
+                let reach = libm::fabs(g1) / curvature;
+                if x - reach > in0
+                    && x + reach < in1
+                    && self.certified_step(end, e, rate, g1, step, reach, (v, acc))
+                {
+                    return;
+                }
+            }
             // A step this small leaves (superlinear convergence) an error of
             // its square's order: the distance moves by V·1e-18 s at most.
             // (Checked before the bracket: near the root g' is rounding,
@@ -352,6 +369,53 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
             }
             x = next;
         }
+    }
+
+    /// Whether the Newton step `step` from `x` (`e = p(x) − a`, `rate =
+    /// ṗ(x)`, `g1 = g'(x)`) ends within the tolerance of the minimum of a
+    /// `g` proven convex on an interval holding `x ± reach` (`reach =
+    /// |g'(x)|/g''_min`, so the minimum `x*` lies within it); if so, the
+    /// step's end is kept as the nearest point, unsampled.
+    ///
+    /// With `ρ = max(reach, |step|)`, on `[x − ρ, x + ρ]` `g'' ≥ m = (|ṗ(x)|
+    /// − A·ρ)² − (|e| + V·ρ)·A`, so `g(x*) ≥ g(x) − g'(x)²/(2m)`: the minimum
+    /// distance is at least `d_lo = √(|e|² − g'(x)²/m)`. The end's point is
+    /// `p(x) − ṗ(x)·step` to within `½A·step²` (Taylor), so its distance is
+    /// at most `d_up = |e − ṗ(x)·step| + ½A·step²`, which is kept. Accepted
+    /// when `d_up − d_lo` is within half the tolerance: a step from a servo
+    /// cycle's extrapolated start (~1e-7 s off) passes, and the sample
+    /// Newton would take there is saved.
+    #[allow(clippy::too_many_arguments)]
+    fn certified_step(
+        &mut self,
+        end: f64,
+        e: Vector2<f64>,
+        rate: Vector2<f64>,
+        g1: f64,
+        step: f64,
+        reach: f64,
+        (v, acc): (f64, f64),
+    ) -> bool {
+        let rho = reach.max(libm::fabs(step));
+        let dx = e.norm();
+        let speed = rate.norm() - acc * rho;
+        let m = speed * speed - (dx + v * rho) * acc;
+        if !(speed > 0.0 && m > 0.0) {
+            return false;
+        }
+        let low = libm::sqrt((dx * dx - g1 * g1 / m).max(0.0));
+        let moved = e - rate * step;
+        let high = moved.norm() + 0.5 * acc * step * step;
+        let gap = high - low;
+        if gap.is_nan() || gap > 0.5 * TOLERANCE {
+            return false;
+        }
+        if high < self.best {
+            self.best = high;
+            self.time = end;
+            self.point = self.actual + moved;
+        }
+        true
     }
 
     /// Dense scan of `[t0, t1]` with every local minimum refined.
@@ -877,12 +941,22 @@ impl<'a> PathIndex<'a> {
             && track.cover.1 >= last
             && near.beaten(track.bound - drift);
         if kept {
-            // Only the cells the bound leaves out.
+            // Only the cells the bound leaves out — and not those either
+            // while their own bound, from the cycle that last visited the
+            // same set, still proves them beaten (triangle inequality).
             let (h0, h1) = (track.hole.0.max(first), track.hole.1.min(last));
-            let before = self.cells.get(h0..b0.max(h0).min(h1 + 1));
-            let after = self.cells.get((b1 + 1).max(h0)..h1 + 1);
-            for cell in before.into_iter().chain(after).flatten() {
-                visit(&mut near, cell);
+            let key = (h0, h1, b0, b1);
+            let carried = track.near_cells == key
+                && near.beaten(track.near_bound - (a - track.near_reference).norm());
+            if !carried {
+                let before = self.cells.get(h0..b0.max(h0).min(h1 + 1));
+                let after = self.cells.get((b1 + 1).max(h0)..h1 + 1);
+                let mut bound = f64::INFINITY;
+                for cell in before.into_iter().chain(after).flatten() {
+                    visit(&mut near, cell);
+                    bound = bound.min(cell.lower_bound(a));
+                }
+                (track.near_cells, track.near_reference, track.near_bound) = (key, a, bound);
             }
         } else {
             let hole = (b0.saturating_sub(HOLE), b1 + HOLE);
@@ -1045,6 +1119,13 @@ pub struct PathTrack {
     /// The basin's cells and clipped span, and their rate bounds.
     basin: (usize, usize, f64, f64),
     basin_bounds: RateBounds,
+    /// The hole's cells bounded one by one (window-clipped hole, basin), the
+    /// pose they were bounded from, and no point of them nearer to it than
+    /// `near_bound`, rad: while the same cells are left out and the pose has
+    /// moved less than the margin, they need no visit.
+    near_cells: (usize, usize, usize, usize),
+    near_reference: Vector2<f64>,
+    near_bound: f64,
 }
 
 impl PathTrack {
@@ -1064,6 +1145,9 @@ impl PathTrack {
             z_at: (0, 0),
             basin: (usize::MAX, usize::MAX, f64::NAN, f64::NAN),
             basin_bounds: RateBounds::UNKNOWN,
+            near_cells: (usize::MAX, usize::MAX, usize::MAX, usize::MAX),
+            near_reference: Vector2::zeros(),
+            near_bound: f64::NEG_INFINITY,
         }
     }
 }
