@@ -764,6 +764,17 @@ impl PathCell {
         e - self.tangent * u
     }
 
+    /// `min(cap, lower_bound(a))`, without square roots where the centre's
+    /// squared distance already shows `lower_bound(a) ≥ cap` (a full pass
+    /// keeps only the least bound, which most cells cannot lower).
+    pub fn bound_within(&self, a: Vector2<f64>, cap: f64) -> f64 {
+        let reach = cap + self.radius;
+        if reach > 0.0 && (a - self.centre).norm_squared() >= reach * reach {
+            return cap;
+        }
+        cap.min(self.lower_bound(a))
+    }
+
     /// A lower bound of the distance from `a` to every point of the cell:
     /// the better of the centre's (`|centre − a| − radius`) and the tangent
     /// segment's (its distance to `a` less `bend`), rad.
@@ -954,7 +965,7 @@ impl<'a> PathIndex<'a> {
                 let mut bound = f64::INFINITY;
                 for cell in before.into_iter().chain(after).flatten() {
                     visit(&mut near, cell);
-                    bound = bound.min(cell.lower_bound(a));
+                    bound = cell.bound_within(a, bound);
                 }
                 (track.near_cells, track.near_reference, track.near_bound) = (key, a, bound);
             }
@@ -970,7 +981,7 @@ impl<'a> PathIndex<'a> {
                     visit(&mut near, cell);
                 }
                 if k < hole.0 || k > hole.1 {
-                    bound = bound.min(cell.lower_bound(a));
+                    bound = cell.bound_within(a, bound);
                 }
             }
             *track = PathTrack {
