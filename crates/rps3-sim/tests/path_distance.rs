@@ -498,8 +498,9 @@ fn rate_bounds_bound_the_sampled_rates() {
 }
 
 /// The incremental search is incremental: along a run's poses a full pass
-/// over the window's cells is rare (the kept bound serves the rest), and
-/// its answers are the fresh search's.
+/// over the window's cells is rare (the kept bound serves the rest), the
+/// path is sampled about once a cycle, and its answers are the fresh
+/// search's.
 #[test]
 fn a_run_mostly_keeps_its_bound() {
     use rps3_sim::trajectory::PathTrack;
@@ -520,7 +521,18 @@ fn a_run_mostly_keeps_its_bound() {
             let fresh = path_distance(&traj, t, &pose);
             assert!((kept.ab - fresh.ab).abs() <= 1e-12 && (kept.z - fresh.z).abs() <= 1e-12);
         }
-        println!("{traj:?}: {} full passes in {} cycles", track.passes, n + 1);
+        println!(
+            "{traj:?}: {} full passes, {} samples in {} cycles",
+            track.passes,
+            track.samples,
+            n + 1
+        );
         assert!(track.passes * 20 < n, "{traj:?}: {} passes", track.passes);
+        // Newton's first step certified unsampled: about one sample a cycle.
+        assert!(
+            track.samples * 10 < 12 * n,
+            "{traj:?}: {} samples",
+            track.samples
+        );
     }
 }

@@ -996,6 +996,7 @@ impl<'a> PathIndex<'a> {
         }
         track.previous_hint = last_time;
         track.hint = near.time;
+        track.samples += u64::from(near.samples);
         let (zmin, zmax) = self.z_window(trajectory, actual.z(), lo, hi, first, last, track);
         assemble(actual, near.point, near.time, zmin, zmax)
     }
@@ -1114,6 +1115,9 @@ pub struct PathTrack {
     /// Full passes over the window's cells so far (the rest of the cycles
     /// kept the bound).
     pub passes: u64,
+    /// Trajectory samples the (α, β) searches have taken so far (the z
+    /// interval's aside).
+    pub samples: u64,
     /// The (α, β) pose of the last full pass.
     reference: Vector2<f64>,
     /// No point of the cells `cover` outside `hole` is nearer to
@@ -1146,6 +1150,7 @@ impl PathTrack {
             hint: 0.0,
             previous_hint: 0.0,
             passes: 0,
+            samples: 0,
             reference: Vector2::zeros(),
             bound: f64::NEG_INFINITY,
             cover: (0, 0),
