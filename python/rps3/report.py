@@ -26,10 +26,10 @@ __all__ = ["run_report", "THESIS"]
 
 COLUMNS = ["tracking_z", "tracking_ab", "contour_z", "contour_ab", "leg_position", "leg_contour"]
 HEADERS = ["track z (mm)", "track α+β (rad)", "contour z (mm)", "contour α+β (rad)", "legs (mm)", "leg contour (mm)"]
-#: The true contour error beside the thesis's estimate: distance of the true
-#: pose from the reference path (not a thesis column).
 #: The study's control period T, s: ``rps3.simulate``'s default.
 _DT: float = inspect.signature(simulate).parameters["dt"].default
+#: The true contour error beside the thesis's estimate: distance of the true
+#: pose from the reference path (not a thesis column).
 PATH_COLUMNS = ["path_distance_z", "path_distance_ab"]
 PATH_HEADERS = ["**path z (mm)**", "**path α+β (rad)**"]
 
@@ -151,10 +151,10 @@ class _Study:
         self.md.append("\n## Tables 3.8/3.10 — which reading of the force-control chapter reproduces them\n")
         # The no-feed-forward loop K_p/(s² + K_v s + K_p): its phase lag on
         # trajectory 2's tilt circle, and its ramp lag ż·K_v/K_p on trajectory 4's z.
-        circle = trajectory("trajectory2").sample(trajectory("trajectory2").times(1e-3))
+        t2, t4 = trajectory("trajectory2"), trajectory("trajectory4")
+        circle, ramp = t2.sample(t2.times(1e-3)), t4.sample(t4.times(1e-3))
         omega = float(np.abs(circle.qd[:, 1]).max() / np.abs(circle.q[:, 1]).max())
         phase = float(np.arctan2(g38["kv"] * omega, g38["kp"] - omega ** 2))
-        ramp = trajectory("trajectory4").sample(trajectory("trajectory4").times(1e-3))
         ramp_lag = float(np.abs(ramp.qd[:, 0]).max()) * g310["kv"] / g310["kp"]
         printed_z = {k: dict(zip(COLUMNS, THESIS[k]["fc_ccs"]))["tracking_z"] for k in ("3.8", "3.10")}
         self.md.append("FC+CCS, each candidate one change to the law as (3.45) writes it (Table 3.7/3.9 gains, "
@@ -502,7 +502,8 @@ class _Study:
         self.progress("Robustness: Monte Carlo and gain maps")
         self.md.append("\n## Robustness — Monte Carlo and (K_v, K_i) maps\n")
         span = 100.0  # the map's gains from preset/√span to preset·√span
-        rng = {k: f"{lo * f:g}–{hi * f:g}" for (k, (lo, hi)), f in zip(DRAWS.items(), (1, 1e6, 1, 1, 1))}
+        shown = {"noise_std": 1e6}  # the noise in µm, the rest in their own units
+        rng = {k: f"{lo * shown.get(k, 1):g}–{hi * shown.get(k, 1):g}" for k, (lo, hi) in DRAWS.items()}
         self.md.append(f"`rps3 robustness`: {samples} draws per law on trajectory 2 (T = {_DT * 1e3:g} ms) of command "
                        f"delay {rng['delay']} periods, measurement noise {rng['noise_std']} µm, each leg's time "
                        f"constant ×{rng['leg_slowdown']} (position laws), payload {rng['payload_mass']} kg and leg "
