@@ -290,7 +290,7 @@ pub fn forward_kinematics<T: Real, K: KinematicModel<T> + ?Sized>(
 ///
 /// After the step, `l(q − Δ) − L = (r − J·Δ) + remainder`: the first term is
 /// the linear solve's error, computed (with its own rounding,
-/// `4ε·(|r| + |J|·|Δ|)`, Frobenius norms), the second the model's remainder;
+/// `4ε·(|r| + |J|·|Δ|)`, entrywise 1-norms), the second the model's remainder;
 /// and the stored iterate differs from `q − Δ` by rounding (`2ε·|J|·(|q| +
 /// |Δ|)` in lengths). Half the tolerance leaves room for the rounding of the
 /// evaluation this replaces, so the pose is the one that evaluation would
@@ -328,16 +328,19 @@ pub fn forward_step_certified<T: Real, K: KinematicModel<T> + ?Sized>(
     if size2.is_nan() || size2 > tolerance * current.amax() {
         return Ok(None);
     }
-    let size = size2.sqrt();
+    // Entrywise 1-norms: upper bounds of the Euclidean (and Frobenius)
+    // norms, with no square root in the step's chain of operations.
+    let one = |v: &Vector3<T>| v.x.abs() + v.y.abs() + v.z.abs();
+    let size = one(&step);
     let Some(remainder) = model.step_remainder(machine, &current, size) else {
         return Ok(None);
     };
-    let scale = j.norm();
-    let linear = (r - j * step).norm();
+    let scale = j.iter().fold(T::zero(), |s, x| s + x.abs());
+    let linear = one(&(r - j * step));
     let rounding = linear
         + T::epsilon()
-            * (T::of(4.0) * (r.norm() + scale * size)
-                + T::of(2.0) * scale * (q.to_vector().norm() + size));
+            * (T::of(4.0) * (one(&r) + scale * size)
+                + T::of(2.0) * scale * (one(&q.to_vector()) + size));
     let bound = remainder + rounding;
     let mut pose = q;
     pose -= step;

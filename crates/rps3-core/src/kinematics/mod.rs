@@ -219,16 +219,20 @@ impl<T: Real> KinematicModel<T> for ThesisModel {
     /// `|aᵢ|` (each factor of `R = R_y(β)·R_x(α)` and of its derivatives has
     /// operator norm 1), so `lᵢ = |vᵢ|` has `lᵢ'' ≤ |vᵢ''| + |vᵢ'|²/lᵢ`, with
     /// `lᵢ ≥ min l(q) − g·step` along the step; Taylor's remainder is
-    /// `½·lᵢ''·step²` per leg, `√3` times that over the three.
+    /// `½·lᵢ''·step²` per leg, `√3` times that over the three. With `x =
+    /// g·step/min l ≤ ½` (else `None`), `1/(min l − g·step) ≤ (1 + 2x)/min l`:
+    /// the one division is of the lengths alone, which a caller has before
+    /// the step (it then leaves the step's chain of dependent operations).
     fn step_remainder(&self, machine: &Machine<T>, lengths: &LegLengths<T>, step: T) -> Option<T> {
         let [a1, a2, a3] = machine.platform_joint.map(|a| a.norm_squared());
         let a2max = a1.max(a2).max(a3);
         let g2 = T::one() + T::of(2.0) * a2max;
-        let shortest = lengths.amin() - g2.sqrt() * step;
-        if shortest.is_nan() || shortest <= T::zero() {
+        let inverse = T::one() / lengths.amin();
+        let x = g2.sqrt() * step * inverse;
+        if !(inverse > T::zero() && x <= T::of(0.5)) {
             return None;
         }
-        let m = g2 / shortest + T::of(2.0) * a2max.sqrt();
+        let m = g2 * inverse * (T::one() + T::of(2.0) * x) + T::of(2.0) * a2max.sqrt();
         Some(T::of(0.5 * 1.732_050_807_568_877_2) * m * step * step)
     }
 }

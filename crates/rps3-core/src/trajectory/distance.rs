@@ -134,6 +134,10 @@ fn ab(sample: &TrajectorySample) -> Vector2<f64> {
     Vector2::new(sample.q.alpha(), sample.q.beta())
 }
 
+/// What a Newton step needs of its start `x`: `p(x) − a` and its norm,
+/// `ṗ(x)` and its norm, `g'(x)`.
+type Probe = ((Vector2<f64>, f64), (Vector2<f64>, f64), f64);
+
 /// The nearest (α, β) point search: its best point so far and its spending.
 struct Nearest<'a, T: ?Sized> {
     traj: &'a T,
@@ -156,8 +160,9 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
         }
     }
 
-    /// Sample at `s` and keep it if nearer; the sample and `p(s) − a`.
-    fn eval(&mut self, s: f64) -> (TrajectorySample, Vector2<f64>) {
+    /// Sample at `s` and keep it if nearer; the sample, `p(s) − a` and
+    /// its norm.
+    fn eval(&mut self, s: f64) -> (TrajectorySample, Vector2<f64>, f64) {
         self.samples = self.samples.saturating_add(1);
         let sample = self.traj.sample(s);
         let p = ab(&sample);
@@ -168,13 +173,20 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
             self.time = s;
             self.point = p;
         }
-        (sample, e)
+        (sample, e, d)
     }
 
     /// Whether an interval whose points are all at least `bound` away can
     /// be discarded.
     fn beaten(&self, bound: f64) -> bool {
         bound >= self.best - TOLERANCE
+    }
+
+    /// [`Nearest::beaten`] for `bound − |moved|` (a bound proven from a
+    /// pose `moved` away, by the triangle inequality), without the square root.
+    fn beaten_after(&self, bound: f64, moved: Vector2<f64>) -> bool {
+        let slack = bound - (self.best - TOLERANCE);
+        slack >= 0.0 && moved.norm_squared() <= slack * slack
     }
 
     /// Search `[t0, t1]` (bounds `rb` valid there), nearest `hint` first.
@@ -209,9 +221,8 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
             c
         };
         let reach = (x - t0).max(t1 - x);
-        let (sample, e) = self.eval(x);
+        let (sample, e, dx) = self.eval(x);
         let (v, acc) = (rb.speed_ab * MARGIN, rb.accel_ab * MARGIN);
-        let dx = e.norm();
         if self.beaten(dx - v * reach) {
             return;
         }
@@ -224,11 +235,9 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
                 return;
             }
             // (Rates are finite and far from overflow: no need for hypot.)
-            let speed =
-                libm::sqrt(sample.qd.y * sample.qd.y + sample.qd.z * sample.qd.z) - acc * reach;
-            let curvature = speed * speed - (dx + v * reach) * acc;
-            if speed > 0.0 && curvature > 0.0 {
-                self.newton(t0, t1, x, (sample, e), curvature, (v, acc));
+            let rate = libm::sqrt(sample.qd.y * sample.qd.y + sample.qd.z * sample.qd.z);
+            if let Some(curvature) = convexity(dx, rate, reach, (v, acc)) {
+                self.newton(t0, t1, x, (sample, e, dx, rate), curvature, (v, acc));
                 return;
             }
         }
@@ -263,15 +272,16 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
     /// (at a kink the sample at the end itself is the other piece's); an end
     /// the iteration reaches with `g'` pointing out is the minimum. A step
     /// whose end [`Nearest::certified_step`] proves within the tolerance of
-    /// the minimum ends it without sampling there. `(v, acc)`: the interval's
-    /// speed and acceleration bounds.
+    /// the minimum ends it without sampling there. `first`: the sample at
+    /// `start`, `p − a`, its norm and the speed `|ṗ|` there; `(v, acc)`: the
+    /// interval's speed and acceleration bounds.
     #[allow(clippy::too_many_arguments)]
     fn newton(
         &mut self,
         t0: f64,
         t1: f64,
         start: f64,
-        first: (TrajectorySample, Vector2<f64>),
+        first: (TrajectorySample, Vector2<f64>, f64, f64),
         curvature: f64,
         (v, acc): (f64, f64),
     ) {
@@ -288,9 +298,12 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
         let mut previous: Option<(f64, f64)> = None;
         let mut checked_width = hi - lo;
         for iteration in 0..160u32 {
-            let (sample, e) = match given.take() {
+            let (sample, e, d, speed) = match given.take() {
                 Some(f) => f,
-                None => self.eval(x),
+                None => {
+                    let (sample, e, d) = self.eval(x);
+                    (sample, e, d, f64::NAN)
+                }
             };
             let rate = Vector2::new(sample.qd.y, sample.qd.z);
             let g1 = e.dot(&rate);
@@ -326,15 +339,10 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
             };
             previous = Some((x, g1));
             let step = g1 / slope.max(curvature);
-            let end = x - step;
-            if end > in0 && end < in1 {
-                let reach = libm::fabs(g1) / curvature;
-                if x - reach > in0
-                    && x + reach < in1
-                    && self.certified_step(end, e, rate, g1, step, reach, (v, acc))
-                {
-                    return;
-                }
+            let speed = if speed.is_nan() { rate.norm() } else { speed };
+            let probe = ((e, d), (rate, speed), g1);
+            if self.step_certified(x, step, (in0, in1), probe, curvature, (v, acc)) {
+                return;
             }
             // A step this small leaves (superlinear convergence) an error of
             // its square's order: the distance moves by V·1e-18 s at most.
@@ -346,7 +354,7 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
                 // there is not needed.
                 let gain = 0.5 * slope.max(curvature) * step * step;
                 let last = (x - step).max(in0).min(in1);
-                if last != x && gain > 0.1 * TOLERANCE * e.norm() {
+                if last != x && gain > 0.1 * TOLERANCE * d {
                     self.eval(last);
                 }
                 return;
@@ -371,8 +379,71 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
         }
     }
 
-    /// Whether the Newton step `step` from `x` (`e = p(x) − a`, `rate =
-    /// ṗ(x)`, `g1 = g'(x)`) ends within the tolerance of the minimum of a
+    /// The first Newton step from `x`, where most servo cycles end: when
+    /// the bounds `rb` of `[t0, t1]` prove `g` convex there and
+    /// [`Nearest::step_certified`] proves the step's end within the
+    /// tolerance of its minimum, that minimum is kept and `true` returned —
+    /// what [`Nearest::search`] finds on the interval from the same start
+    /// (its discards cannot fire on the first sample), without its
+    /// bookkeeping. `false`: not proven; `x`'s sample is kept, and
+    /// [`Nearest::search`] of the interval finds its minimum.
+    fn first_step(&mut self, t0: f64, t1: f64, rb: RateBounds, x: f64) -> bool {
+        if rb.kink.is_some() || !rb.known_ab() {
+            return false;
+        }
+        let mid = 0.5 * (t0 + t1);
+        let (in0, in1) = (
+            (t0 + 2.0 * TIME_TOLERANCE).min(mid),
+            (t1 - 2.0 * TIME_TOLERANCE).max(mid),
+        );
+        if !(x > in0 && x < in1) {
+            return false;
+        }
+        let (sample, e, dx) = self.eval(x);
+        let bounds = (rb.speed_ab * MARGIN, rb.accel_ab * MARGIN);
+        let rate = Vector2::new(sample.qd.y, sample.qd.z);
+        let speed = rate.norm();
+        let Some(curvature) = convexity(dx, speed, (x - t0).max(t1 - x), bounds) else {
+            return false;
+        };
+        let g1 = e.dot(&rate);
+        if g1 == 0.0 {
+            // Convex with g' = 0: `x` is the minimum.
+            return true;
+        }
+        let slope = rate.dot(&rate) + e.dot(&Vector2::new(sample.qdd.y, sample.qdd.z));
+        let step = g1 / slope.max(curvature);
+        let probe = ((e, dx), (rate, speed), g1);
+        self.step_certified(x, step, (in0, in1), probe, curvature, bounds)
+    }
+
+    /// Whether Newton's step `step` from `x` inside `(in0, in1)` (`probe`:
+    /// `p(x) − a` and its norm, `ṗ(x)` and its norm, `g'(x)`) is proven to
+    /// end within the tolerance of the minimum of a `g` convex on the
+    /// interval (`g'' ≥ curvature`): its end and the root's reach
+    /// `|g'(x)|/curvature` inside the interval, and
+    /// [`Nearest::certified_step`]'s bound; if so the end is kept.
+    fn step_certified(
+        &mut self,
+        x: f64,
+        step: f64,
+        (in0, in1): (f64, f64),
+        (e, rate, g1): Probe,
+        curvature: f64,
+        bounds: (f64, f64),
+    ) -> bool {
+        let end = x - step;
+        if !(end > in0 && end < in1) {
+            return false;
+        }
+        let reach = libm::fabs(g1) / curvature;
+        x - reach > in0
+            && x + reach < in1
+            && self.certified_step(end, e, rate, g1, step, reach, bounds)
+    }
+
+    /// Whether the Newton step `step` from `x` (`e = p(x) − a` and `|e|`,
+    /// `rate = ṗ(x)` and `|ṗ(x)|`, `g1 = g'(x)`) ends within the tolerance of the minimum of a
     /// `g` proven convex on an interval holding `x ± reach` (`reach =
     /// |g'(x)|/g''_min`, so the minimum `x*` lies within it); if so, the
     /// step's end is kept as the nearest point, unsampled.
@@ -384,30 +455,31 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
     /// at most `d_up = |e − ṗ(x)·step| + ½A·step²`, which is kept. Accepted
     /// when `d_up − d_lo` is within half the tolerance: a step from a servo
     /// cycle's extrapolated start (~1e-7 s off) passes, and the sample
-    /// Newton would take there is saved.
+    /// Newton would take there is saved. (Squared: `d_lo ≥ d_up − ½tol`
+    /// is `m·(|e|² − (d_up − ½tol)²) ≥ g'(x)²` where `d_up > ½tol`, without
+    /// `d_lo`'s square root and division.)
     #[allow(clippy::too_many_arguments)]
     fn certified_step(
         &mut self,
         end: f64,
-        e: Vector2<f64>,
-        rate: Vector2<f64>,
+        (e, dx): (Vector2<f64>, f64),
+        (rate, rate_norm): (Vector2<f64>, f64),
         g1: f64,
         step: f64,
         reach: f64,
         (v, acc): (f64, f64),
     ) -> bool {
         let rho = reach.max(libm::fabs(step));
-        let dx = e.norm();
-        let speed = rate.norm() - acc * rho;
+        let speed = rate_norm - acc * rho;
         let m = speed * speed - (dx + v * rho) * acc;
         if !(speed > 0.0 && m > 0.0) {
             return false;
         }
-        let low = libm::sqrt((dx * dx - g1 * g1 / m).max(0.0));
         let moved = e - rate * step;
         let high = moved.norm() + 0.5 * acc * step * step;
-        let gap = high - low;
-        if gap.is_nan() || gap > 0.5 * TOLERANCE {
+        let floor = high - 0.5 * TOLERANCE;
+        // NaN anywhere fails both comparisons.
+        if !(floor <= 0.0 || m * (dx * dx - floor * floor) >= g1 * g1) {
             return false;
         }
         if high < self.best {
@@ -422,8 +494,19 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
     fn scan(&mut self, t0: f64, t1: f64) {
         let (traj, actual) = (self.traj, self.actual);
         let value = move |s: f64| (ab(&traj.sample(s)) - actual).norm();
-        dense_scan(t0, t1, &mut |s| self.eval(s).1.norm(), &value);
+        dense_scan(t0, t1, &mut |s| self.eval(s).2, &value);
     }
+}
+
+/// The least `g''` on an interval whose points are all within `reach` of a
+/// sample at distance `dx` from the pose and speed `rate` (`|ṗ|`) there,
+/// under speed and acceleration bounds `(v, acc)`, if it is positive (`g`
+/// then convex there): `(|ṗ| − A·reach)² − (|e| + V·reach)·A`, since
+/// `|ṗ(s)| ≥ |ṗ| − A·reach` and `|p(s) − a| ≤ |e| + V·reach`.
+fn convexity(dx: f64, rate: f64, reach: f64, (v, acc): (f64, f64)) -> Option<f64> {
+    let speed = rate - acc * reach;
+    let curvature = speed * speed - (dx + v * reach) * acc;
+    (speed > 0.0 && curvature > 0.0).then_some(curvature)
 }
 
 /// `rb`, bounds of an interval holding `[t0, t1]`, for `[t0, t1]` itself:
@@ -794,12 +877,18 @@ impl PathCell {
 pub struct PathIndex<'a> {
     cells: &'a [PathCell],
     width: f64,
+    /// Cells per second, `1/width`.
+    rate: f64,
 }
 
 impl<'a> PathIndex<'a> {
     /// An index over `cells`, filled by [`PathIndex::fill`] with `width`.
     pub fn new(cells: &'a [PathCell], width: f64) -> Self {
-        Self { cells, width }
+        Self {
+            cells,
+            width,
+            rate: 1.0 / width,
+        }
     }
 
     /// How many cells of `width` a trajectory of `duration` needs.
@@ -835,14 +924,24 @@ impl<'a> PathIndex<'a> {
         }
     }
 
+    /// The cell holding time `s` (the first or last for a time outside).
     fn cell_of(&self, s: f64) -> usize {
-        // Truncation is the floor for s ≥ 0 (and saturates).
-        let k = if s > 0.0 {
-            (s / self.width) as usize
+        // Truncation is the floor for s ≥ 0 (and saturates); a product
+        // rounded across a boundary is moved to the cell whose span, as
+        // [`PathIndex::fill`] computes it, holds `s`: a multiplication, not
+        // a division, no load of the cell, and i64 conversions (one
+        // instruction each, where usize's take several).
+        let last = self.cells.len().saturating_sub(1) as i64;
+        let k = if s > 0.0 { (s * self.rate) as i64 } else { 0 }.min(last);
+        let start = k as f64 * self.width;
+        let k = if k > 0 && s < start {
+            k - 1
+        } else if k < last && s > start + self.width && s > (k + 1) as f64 * self.width {
+            k + 1
         } else {
-            0
+            k
         };
-        k.min(self.cells.len().saturating_sub(1))
+        usize::try_from(k).unwrap_or(0)
     }
 
     /// Bounds over cells `first..=last` clipped to `[c0, c1]`: the cells'
@@ -938,7 +1037,9 @@ impl<'a> PathIndex<'a> {
                 track.basin = key;
                 track.basin_bounds = self.union_bounds(trajectory, b0, b1, c0, c1);
             }
-            near.search(c0, c1, track.basin_bounds, hint, 0);
+            if !near.first_step(c0, c1, track.basin_bounds, hint) {
+                near.search(c0, c1, track.basin_bounds, hint, 0);
+            }
         }
         let visit = |near: &mut Nearest<'_, T>, cell: &PathCell| {
             if !cell.beyond(a, near.best - TOLERANCE) {
@@ -946,11 +1047,10 @@ impl<'a> PathIndex<'a> {
                 near.search(c0, c1, cell.bounds, hint, 0);
             }
         };
-        let drift = (a - track.reference).norm();
         let kept = track.valid
             && track.cover.0 <= first
             && track.cover.1 >= last
-            && near.beaten(track.bound - drift);
+            && near.beaten_after(track.bound, a - track.reference);
         if kept {
             // Only the cells the bound leaves out — and not those either
             // while their own bound, from the cycle that last visited the
@@ -958,7 +1058,7 @@ impl<'a> PathIndex<'a> {
             let (h0, h1) = (track.hole.0.max(first), track.hole.1.min(last));
             let key = (h0, h1, b0, b1);
             let carried = track.near_cells == key
-                && near.beaten(track.near_bound - (a - track.near_reference).norm());
+                && near.beaten_after(track.near_bound, a - track.near_reference);
             if !carried {
                 let before = self.cells.get(h0..b0.max(h0).min(h1 + 1));
                 let after = self.cells.get((b1 + 1).max(h0)..h1 + 1);
@@ -973,10 +1073,16 @@ impl<'a> PathIndex<'a> {
             let hole = (b0.saturating_sub(HOLE), b1 + HOLE);
             let end = (last + AHEAD).min(self.cells.len() - 1);
             let mut bound = f64::INFINITY;
-            for (k, cell) in self.cells.iter().enumerate().take(end + 1).skip(first) {
-                if k >= b0 && k <= b1 {
-                    continue;
-                }
+            // Outward from the basin: the cells nearest it in time are
+            // usually the nearest in (α, β), so the least bound and `d*` come
+            // first and most cells after them are discarded by their centre
+            // alone (in time order half of them lowered the bound in turn,
+            // each with its square roots, in one chain). The least bound is
+            // the same in any order.
+            let before = self.cells.get(first..b0).unwrap_or_default();
+            let after = self.cells.get(b1 + 1..end + 1).unwrap_or_default();
+            let outward = (first..b0).zip(before).rev().chain((b1 + 1..).zip(after));
+            for (k, cell) in outward {
                 if k <= last {
                     visit(&mut near, cell);
                 }
@@ -1033,11 +1139,13 @@ impl<'a> PathIndex<'a> {
                 ((f64::INFINITY, f64::NEG_INFINITY), (0, 0), first + 1)
             };
             if let Some(cells) = self.cells.get(from..last.max(from)) {
+                // Ties go to the later cell, which stays inside longest: a
+                // path standing still in z slides without a rescan.
                 for (k, cell) in (from..).zip(cells) {
-                    if cell.zmin.0 < inner.0 {
+                    if cell.zmin.0 <= inner.0 {
                         (inner.0, at.0) = (cell.zmin.0, k);
                     }
-                    if cell.zmax.0 > inner.1 {
+                    if cell.zmax.0 >= inner.1 {
                         (inner.1, at.1) = (cell.zmax.0, k);
                     }
                 }

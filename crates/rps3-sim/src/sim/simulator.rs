@@ -369,19 +369,30 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
             check_stroke: false,
             ..ForwardOptions::default()
         };
-        let truth: &dyn KinematicModel = match &self.truth {
-            Some(t) => t,
-            None => &self.model,
-        };
+        // The thesis model by its own type: its kinematics inline here.
+        match &self.truth {
+            Some(AnyModel::Thesis(t)) => self.solve_true_pose(t, lengths, guess, &opts),
+            Some(t) => self.solve_true_pose(t, lengths, guess, &opts),
+            None => self.solve_true_pose(&self.model, lengths, guess, &opts),
+        }
+    }
+
+    /// [`Simulator::true_pose`] by `truth`.
+    #[inline]
+    fn solve_true_pose<M: KinematicModel + ?Sized>(
+        &self,
+        truth: &M,
+        lengths: &LegLengths,
+        guess: &Pose,
+        opts: &ForwardOptions,
+    ) -> Result<Pose> {
         // One evaluation where the guess is close enough for the proof.
         let certified =
             forward_step_certified(truth, self.true_machine, lengths, guess, opts.tolerance);
         if let Ok(Some(solution)) = certified {
             return Ok(solution.pose);
         }
-        Ok(truth
-            .forward(self.true_machine, lengths, guess, &opts)?
-            .pose)
+        Ok(truth.forward(self.true_machine, lengths, guess, opts)?.pose)
     }
 
     /// The model that turns the plant's true lengths into the true pose
