@@ -16,7 +16,8 @@ A refused call raises :class:`rps3.ResourceLimitError` naming the limit.
 from __future__ import annotations
 
 import os
-from typing import Optional
+import time
+from typing import Optional, Tuple
 
 from ._rps3 import ResourceLimitError
 
@@ -83,8 +84,24 @@ def _count(x: float) -> str:
     return f"{x:.3g}" if x == x and abs(x) != float("inf") else str(x)
 
 
+#: How long a reading of the available memory stands, s: a loop of short
+#: runs reads ``/proc/meminfo`` once, not before every run.
+MEMORY_READING_LIFETIME = 0.5
+_reading: Tuple[float, Optional[int]] = (-float("inf"), None)
+
+
 def available_memory() -> Optional[int]:
-    """Bytes of memory available now (Linux ``MemAvailable``), or None if unknown."""
+    """Bytes of memory available now (Linux ``MemAvailable``, read at most
+    every :data:`MEMORY_READING_LIFETIME` s), or None if unknown."""
+    global _reading
+    now = time.monotonic()
+    if now - _reading[0] < MEMORY_READING_LIFETIME:
+        return _reading[1]
+    _reading = (now, _read_available_memory())
+    return _reading[1]
+
+
+def _read_available_memory() -> Optional[int]:
     try:
         with open("/proc/meminfo", encoding="ascii") as f:
             for line in f:

@@ -15,6 +15,13 @@ mod trajectory;
 
 use pyo3::prelude::*;
 
+/// The extension's Rust allocations (a run's arrays are megabytes, moved
+/// into numpy) from mimalloc: a run reuses the pages the last run's freed
+/// arrays held, where the system allocator gives them back to the kernel
+/// and faults fresh ones in (a third of a 7 s run's time at 1 kHz).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 #[pymodule]
 fn _rps3(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();

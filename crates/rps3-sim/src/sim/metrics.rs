@@ -124,29 +124,52 @@ impl IaeAccumulator {
         if r.fault.is_some() {
             return;
         }
-        let v = [
-            r.tracking_error,
-            r.contour_error,
-            r.leg_position_error,
-            r.leg_contour_error,
-        ];
-        for (g, vec) in v.iter().enumerate() {
-            for k in 0..3 {
-                let c = 3 * g + k;
-                let a = vec[k].abs();
-                self.sum_abs[c] += a;
-                self.sum_sq[c] += a * a;
-                self.max[c] = self.max[c].max(a);
+        let (t, c, l, k) = (
+            &r.tracking_error,
+            &r.contour_error,
+            &r.leg_position_error,
+            &r.leg_contour_error,
+        );
+        // An unsolved cycle's distances, and a non-finite one, add nothing
+        // (as a zero does: the sums and the max stay).
+        let path = |d: f64| {
+            if r.pose_true_valid && d.is_finite() {
+                d
+            } else {
+                0.0
             }
+        };
+        let a = [
+            t.x.abs(),
+            t.y.abs(),
+            t.z.abs(),
+            c.x.abs(),
+            c.y.abs(),
+            c.z.abs(),
+            l.x.abs(),
+            l.y.abs(),
+            l.z.abs(),
+            k.x.abs(),
+            k.y.abs(),
+            k.z.abs(),
+            path(r.path_distance_z),
+            path(r.path_distance_ab),
+        ];
+        // Column by column, `max` as a comparison (a NaN error leaves the max
+        // as `f64::max` does): one index over four arrays of one constant
+        // length compiles to fewer instructions than a zip of four iterators
+        // or `f64::max`.
+        #[allow(clippy::needless_range_loop)]
+        for i in 0..COLUMNS {
+            self.sum_abs[i] += a[i];
+            self.sum_sq[i] += a[i] * a[i];
+            self.max[i] = if a[i] > self.max[i] {
+                a[i]
+            } else {
+                self.max[i]
+            };
         }
         if r.pose_true_valid {
-            for (c, a) in [(12, r.path_distance_z), (13, r.path_distance_ab)] {
-                if a.is_finite() {
-                    self.sum_abs[c] += a;
-                    self.sum_sq[c] += a * a;
-                    self.max[c] = self.max[c].max(a);
-                }
-            }
             self.path_n += 1;
         }
         self.n += 1;
