@@ -122,7 +122,8 @@ impl Tally {
 /// (the columns of [`COLUMNS`] a run has), keeps the IAE metrics and the
 /// fault's cycle, and checks for Ctrl-C.
 pub struct Recorder {
-    columns: Vec<(&'static str, Column, Buffer)>,
+    /// The buffer of each of [`COLUMNS`] the run has, by its index there.
+    columns: [Option<Buffer>; COLUMNS.len()],
     full_poses: Option<FullPoses>,
     tally: Tally,
     rows: usize,
@@ -133,29 +134,26 @@ impl Recorder {
     /// The columns a run of `s` has, each with room for its most cycles.
     pub fn new<T: rps3_sim::trajectory::Trajectory>(s: &Scenario<T>) -> Self {
         let cycles = usize::try_from(s.cycles()).unwrap_or(0).saturating_add(1);
-        let columns = COLUMNS
-            .iter()
-            .filter(|(_, _, has, _)| match has {
+        let columns = COLUMNS.map(|(_, _, has, column)| {
+            let present = match has {
                 Has::All => true,
                 Has::Forces => s.has_forces(),
                 Has::Path => s.path_metrics,
-            })
-            .filter_map(|(name, _, _, column)| {
-                let float = |width: usize| Buffer::Float {
-                    data: Vec::with_capacity(cycles * width),
-                    width,
-                };
-                let buffer = match column {
-                    Column::Scalar(_) => float(1),
-                    Column::Pair(_) => float(2),
-                    Column::Vector(_) => float(3),
-                    Column::Flag(_) => Buffer::Flag(Vec::with_capacity(cycles)),
-                    Column::Count(_) => Buffer::Count(Vec::with_capacity(cycles)),
-                    Column::Derived => return None,
-                };
-                Some((*name, *column, buffer))
-            })
-            .collect();
+            };
+            let float = |width: usize| Buffer::Float {
+                data: Vec::with_capacity(cycles * width),
+                width,
+            };
+            match column {
+                _ if !present => None,
+                Column::Scalar => Some(float(1)),
+                Column::Pair => Some(float(2)),
+                Column::Vector => Some(float(3)),
+                Column::Flag => Some(Buffer::Flag(Vec::with_capacity(cycles))),
+                Column::Count => Some(Buffer::Count(Vec::with_capacity(cycles))),
+                Column::Derived => None,
+            }
+        });
         let full_poses = s.path_metrics.then(|| FullPoses {
             machine: s.true_machine.unwrap_or(s.machine),
             truth: s.truth,
@@ -177,18 +175,7 @@ impl Recorder {
 
 impl Sink for Recorder {
     fn record(&mut self, record: &CycleRecord) -> bool {
-        for (_, column, buffer) in &mut self.columns {
-            match (column, buffer) {
-                (Column::Scalar(f), Buffer::Float { data, .. }) => data.push(f(record)),
-                (Column::Pair(f), Buffer::Float { data, .. }) => data.extend_from_slice(&f(record)),
-                (Column::Vector(f), Buffer::Float { data, .. }) => {
-                    data.extend_from_slice(f(record).as_slice())
-                }
-                (Column::Flag(f), Buffer::Flag(v)) => v.push(f(record)),
-                (Column::Count(f), Buffer::Count(v)) => v.push(f(record)),
-                _ => {}
-            }
-        }
+        write_columns(record, &mut self.columns);
         if let Some(p) = &mut self.full_poses {
             p.push(record);
         }
@@ -574,19 +561,19 @@ pub fn _simulate<'py>(
     Ok(d)
 }
 
-/// How one array of a run comes from its records.
-#[derive(Clone, Copy)]
+/// The shape of one array of a run.
+#[derive(Clone, Copy, PartialEq)]
 enum Column {
     /// (N,) floats.
-    Scalar(fn(&CycleRecord) -> f64),
+    Scalar,
     /// (N, 3) floats.
-    Vector(fn(&CycleRecord) -> Vector3<f64>),
+    Vector,
     /// (N, 2) floats.
-    Pair(fn(&CycleRecord) -> [f64; 2]),
+    Pair,
     /// (N,) bools.
-    Flag(fn(&CycleRecord) -> bool),
+    Flag,
     /// (N,) counts.
-    Count(fn(&CycleRecord) -> u32),
+    Count,
     /// Computed from the records as a whole (the true full pose).
     Derived,
 }
@@ -602,19 +589,96 @@ enum Has {
     Path,
 }
 
-/// Every array of a run: name, what it holds (SI), which runs have it, and
-/// how it comes from the records. The one list: `rps3.Run` takes its
-/// arrays from it (`rps3._rps3.RUN_ARRAYS`).
-const COLUMNS: [(&str, &str, Has, Column); 23] = {
-    use Column::*;
-    use Has::{All, Forces, Path};
-    [
+/// One cycle's value of an array, appended to its buffer.
+trait Value {
+    fn append(self, buffer: &mut Buffer);
+}
+
+impl Value for f64 {
+    #[inline]
+    fn append(self, buffer: &mut Buffer) {
+        if let Buffer::Float { data, .. } = buffer {
+            data.push(self);
+        }
+    }
+}
+
+impl Value for [f64; 2] {
+    #[inline]
+    fn append(self, buffer: &mut Buffer) {
+        if let Buffer::Float { data, .. } = buffer {
+            data.extend_from_slice(&self);
+        }
+    }
+}
+
+impl Value for Vector3<f64> {
+    #[inline]
+    fn append(self, buffer: &mut Buffer) {
+        if let Buffer::Float { data, .. } = buffer {
+            data.extend_from_slice(self.as_slice());
+        }
+    }
+}
+
+impl Value for bool {
+    #[inline]
+    fn append(self, buffer: &mut Buffer) {
+        if let Buffer::Flag(v) = buffer {
+            v.push(self);
+        }
+    }
+}
+
+impl Value for u32 {
+    #[inline]
+    fn append(self, buffer: &mut Buffer) {
+        if let Buffer::Count(v) = buffer {
+            v.push(self);
+        }
+    }
+}
+
+impl Value for () {
+    #[inline]
+    fn append(self, _: &mut Buffer) {}
+}
+
+/// The one list of a run's arrays, written once: [`COLUMNS`] (name, what it
+/// holds, which runs have it, its shape) and `write_columns`, which appends
+/// a record's value of each array the run has. Each value's expression is
+/// compiled in place, where a table of function pointers made every array
+/// of every cycle an indirect call.
+macro_rules! run_columns {
+    ($( ($name:literal, $doc:literal, $has:ident, $shape:ident(|$x:ident| $value:expr)), )*) => {
+        /// Every array of a run: name, what it holds (SI), which runs have
+        /// it, and its shape. `rps3.Run` takes its arrays from it
+        /// (`rps3._rps3.RUN_ARRAYS`).
+        const COLUMNS: [(&str, &str, Has, Column); [$($name),*].len()] =
+            [$(($name, $doc, Has::$has, Column::$shape)),*];
+
+        /// Append `record`'s values to the buffers (by [`COLUMNS`]' index;
+        /// `None`: an array this run has not).
+        #[inline]
+        fn write_columns(record: &CycleRecord, buffers: &mut [Option<Buffer>; COLUMNS.len()]) {
+            let mut slots = buffers.iter_mut();
+            $(
+                if let Some(Some(buffer)) = slots.next() {
+                    let $x = record;
+                    Value::append($value, buffer);
+                }
+            )*
+        }
+    };
+}
+
+run_columns! {
         ("t", "time, s (N,)", All, Scalar(|x| x.t)),
         ("pose_desired", "desired pose q_d (z, α, β)", All, Vector(|x| x.pose_desired.to_vector())),
         ("velocity_desired", "desired rate q̇_d", All, Vector(|x| x.velocity_desired)),
         ("pose_actual", "pose from forward kinematics of the measured lengths", All, Vector(|x| x.pose_actual.to_vector())),
-        ("pose_true", "true full pose (x, y, z, α, β, γ) of the plant's lengths under the truth model (N, 6)", Path, Derived),
-        ("pose_true_valid", "whether pose_true is its cycle's: false where forward kinematics of the true lengths failed (the row repeats the last valid pose) (N,)", Path, Derived),
+        ("pose_true", "true full pose (x, y, z, α, β, γ) of the plant's lengths under the truth model (N, 6)", Path, Derived(|_x| ())),
+        ("pose_true_valid", "whether pose_true is its cycle's: false where forward kinematics of the true lengths failed (the row repeats the last valid pose) (N,)", Path, Derived(|_x| ())),
         ("lengths_reference", "IK(q_d), m", All, Vector(|x| x.lengths_reference.to_vector())),
         ("lengths_target", "lengths the loop follows (CCPM: precompensated), m", All, Vector(|x| x.lengths_target.to_vector())),
         ("lengths", "measured lengths, m", All, Vector(|x| x.lengths.to_vector())),
@@ -632,8 +696,7 @@ const COLUMNS: [(&str, &str, Has, Column); 23] = {
         ("forces", "leg forces, N", Forces, Vector(|x| x.forces)),
         ("contact_force", "contact force in pose coordinates, N", Forces, Vector(|x| x.contact_force)),
         ("contact_force_desired", "desired contact force, N", Forces, Vector(|x| x.contact_force_desired)),
-    ]
-};
+}
 
 /// The names and descriptions of a run's arrays, in order.
 pub fn run_arrays() -> Vec<(&'static str, &'static str)> {
@@ -650,8 +713,10 @@ fn run_dict<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let rows = rec.rows;
-    for (name, _, buffer) in rec.columns {
-        d.set_item(name, buffer.into_py(py, rows)?)?;
+    for ((name, ..), buffer) in COLUMNS.iter().zip(rec.columns) {
+        if let Some(buffer) = buffer {
+            d.set_item(name, buffer.into_py(py, rows)?)?;
+        }
     }
     if let Some(p) = rec.full_poses {
         let rows6 = Buffer::Float {
