@@ -420,6 +420,9 @@ impl<'m, K: KinematicModel, C: Controller, P: Plant, T: Trajectory> Simulator<'m
     }
 
     /// One control period; `None` once finished.
+    // Inlined into `run`: a sink that reads little of the record (the
+    // benchmarks' null sink) then leaves most of it unbuilt.
+    #[inline(always)]
     pub fn step(&mut self) -> Option<CycleRecord> {
         if self.finished() {
             return None;
