@@ -1281,3 +1281,43 @@ impl Default for PathTrack {
         Self::new()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trajectory::ThesisTrajectory;
+
+    /// `cell_of` multiplies by the cell rate, whose rounding can put a time
+    /// at a boundary in the neighbouring cell: the cell it returns always
+    /// holds the time (as `fill` computes the spans), for widths whose
+    /// reciprocal is not exact, at every boundary and one ulp either side.
+    #[test]
+    fn the_cell_of_a_time_holds_it() {
+        let t = ThesisTrajectory::Trajectory2;
+        let blank = PathCell::new(&t, 0.0, 0.0);
+        let mut storage = [blank; 1500];
+        for width in [0.02, 0.03, 0.007, 0.1 / 3.0] {
+            let n = PathIndex::cell_count(t.duration(), width);
+            let Some(cells) = storage.get_mut(..n) else {
+                panic!("{n} cells");
+            };
+            PathIndex::fill(&t, width, cells);
+            let index = PathIndex::new(cells, width);
+            for k in 0..=n {
+                let boundary = k as f64 * width;
+                for s in [boundary.next_down(), boundary, boundary.next_up()] {
+                    let cell = &cells[index.cell_of(s)];
+                    let inside = s >= cell.t0 && s <= cell.t1;
+                    let outside = (s < 0.0 && cell.t0 == 0.0)
+                        || (s > t.duration() && cell.t1 == t.duration());
+                    assert!(
+                        inside || outside,
+                        "width {width}: {s} in [{}, {}]",
+                        cell.t0,
+                        cell.t1
+                    );
+                }
+            }
+        }
+    }
+}
