@@ -120,12 +120,14 @@ baremetal:
 firmware:
 	$(PYTHON) firmware/run.py
 
-bench: install
+# The Python-side timings (benches/sweep.py) run on the wheel users install
+# (the wheel profile), in its venv.
+bench: install wheel-env
 	-$(PYTHON) firmware/run.py
 	cargo bench -p rps3-benches
 	-benches/instructions.sh > target/instructions.md
 	-benches/profile.sh > target/profile.md
-	$(PY) benches/sweep.py > target/sweep.md
+	$(WHEEL_VENV)/bin/python benches/sweep.py > target/sweep.md
 	-$(PY) benches/linuxcnc.py > target/linuxcnc.md
 	$(PY) benches/report.py
 

@@ -5,7 +5,9 @@ throughput (the Rust-only run of a scenario, metrics only, against
 run recording every cycle, and vectorized inverse kinematics against a
 vectorized NumPy implementation of the same formula. Prints markdown
 sections (benches/report.py puts them into REPORT.md). Medians of several
-repeats; the machine is shared and noisy, so read ratios, not absolute times."""
+repeats; the machine is shared and noisy, so read ratios, not absolute times.
+`make bench` runs it on the installed manylinux wheel (its venv), the build a
+user of `pip install rps3` runs."""
 
 from __future__ import annotations
 
@@ -47,7 +49,7 @@ def main() -> int:
         f"`rps3.sweep` of {RUNS} copies of `simulate(\"trajectory2\", \"ccpm\", dt=1e-3)` (7 001 cycles each, "
         f"metrics with the true path distance), median of {REPEATS} sweeps, against the same scenario run in Rust "
         f"alone (`_rps3._time_run`, median of {RUNS} runs; the work of `run_7s_1khz/ccpm_arx_metrics`), the three "
-        f"interleaved in one process; {cores} cores.",
+        f"interleaved in one process; {cores} cores; rps3 from {_build()}.",
         "",
         "| measurement | per run | ratio |",
         "|---|---|---|",
@@ -59,6 +61,12 @@ def main() -> int:
     lines += overhead() + ik_vs_numpy()
     sys.stdout.write("\n".join(lines) + "\n")
     return 0
+
+
+def _build() -> str:
+    """Which rps3 is measured: the wheel's venv or another install."""
+    here = os.path.abspath(rps3.__file__)
+    return "the manylinux wheel (target/wheel-venv)" if "wheel-venv" in here else f"`{os.path.dirname(here)}`"
 
 
 def _median(f, n: int = 9) -> float:
