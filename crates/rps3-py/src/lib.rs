@@ -18,7 +18,7 @@ use pyo3::prelude::*;
 /// The extension's Rust allocations (a run's arrays are megabytes, moved
 /// into numpy) from mimalloc: a run reuses the pages the last run's freed
 /// arrays held, where the system allocator gives them back to the kernel
-/// and faults fresh ones in (a third of a 7 s run's time at 1 kHz).
+/// and faults fresh ones in, page by page, on the next run.
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 

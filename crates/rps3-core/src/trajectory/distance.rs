@@ -285,11 +285,7 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
         curvature: f64,
         (v, acc): (f64, f64),
     ) {
-        let mid = 0.5 * (t0 + t1);
-        let (in0, in1) = (
-            (t0 + 2.0 * TIME_TOLERANCE).min(mid),
-            (t1 - 2.0 * TIME_TOLERANCE).max(mid),
-        );
+        let (in0, in1) = interior(t0, t1);
         let (mut lo, mut hi) = (in0, in1);
         let (mut lo_known, mut hi_known) = (false, false);
         let mut x = start.clamp(in0, in1);
@@ -323,7 +319,7 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
                 }
                 (lo, lo_known) = (x, true);
             }
-            let analytic = rate.dot(&rate) + e.dot(&Vector2::new(sample.qdd.y, sample.qdd.z));
+            let analytic = second_derivative(e, rate, &sample);
             let slope = match previous {
                 // The sample's acceleration while the secant confirms it
                 // (quadratic convergence); the secant where it does not.
@@ -391,11 +387,7 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
         if rb.kink.is_some() || !rb.known_ab() {
             return false;
         }
-        let mid = 0.5 * (t0 + t1);
-        let (in0, in1) = (
-            (t0 + 2.0 * TIME_TOLERANCE).min(mid),
-            (t1 - 2.0 * TIME_TOLERANCE).max(mid),
-        );
+        let (in0, in1) = interior(t0, t1);
         if !(x > in0 && x < in1) {
             return false;
         }
@@ -411,7 +403,7 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
             // Convex with g' = 0: `x` is the minimum.
             return true;
         }
-        let slope = rate.dot(&rate) + e.dot(&Vector2::new(sample.qdd.y, sample.qdd.z));
+        let slope = second_derivative(e, rate, &sample);
         let step = g1 / slope.max(curvature);
         let probe = ((e, dx), (rate, speed), g1);
         self.step_certified(x, step, (in0, in1), probe, curvature, bounds)
@@ -496,6 +488,23 @@ impl<'a, T: Trajectory + ?Sized> Nearest<'a, T> {
         let value = move |s: f64| (ab(&traj.sample(s)) - actual).norm();
         dense_scan(t0, t1, &mut |s| self.eval(s).2, &value);
     }
+}
+
+/// Where Newton's iterates on `[t0, t1]` stay: just inside the ends (at a
+/// kink the sample at the end itself is the other piece's).
+#[inline]
+fn interior(t0: f64, t1: f64) -> (f64, f64) {
+    let mid = 0.5 * (t0 + t1);
+    (
+        (t0 + 2.0 * TIME_TOLERANCE).min(mid),
+        (t1 - 2.0 * TIME_TOLERANCE).max(mid),
+    )
+}
+
+/// `g'' = ṗ·ṗ + (p − a)·p̈` at a sample (`e = p − a`, `rate = ṗ`).
+#[inline]
+fn second_derivative(e: Vector2<f64>, rate: Vector2<f64>, sample: &TrajectorySample) -> f64 {
+    rate.dot(&rate) + e.dot(&Vector2::new(sample.qdd.y, sample.qdd.z))
 }
 
 /// The least `g''` on an interval whose points are all within `reach` of a
@@ -936,7 +945,7 @@ impl<'a> PathIndex<'a> {
         let start = k as f64 * self.width;
         let k = if k > 0 && s < start {
             k - 1
-        } else if k < last && s > start + self.width && s > (k + 1) as f64 * self.width {
+        } else if k < last && s > (k + 1) as f64 * self.width {
             k + 1
         } else {
             k
