@@ -188,13 +188,7 @@ pub fn reference_lengths<T: Real, K: KinematicModel<T> + ?Sized>(
     machine: &Machine<T>,
     reference: &TrajectorySample<T>,
 ) -> CoreResult<LegLengths<T>> {
-    let finite = reference
-        .q
-        .iter()
-        .chain(reference.qd.iter())
-        .chain(reference.qdd.iter())
-        .all(|x| x.is_finite());
-    if !finite {
+    if !reference.is_finite() {
         return Err(Error::NonFinite { input: "reference" });
     }
     checked_lengths(model, machine, &reference.q)

@@ -52,6 +52,15 @@ impl<T: Real> TrajectorySample<T> {
             qdd: crate::scalar::cast_vector(&self.qdd),
         }
     }
+
+    /// Whether the pose, rate and acceleration are all finite.
+    #[inline]
+    pub fn is_finite(&self) -> bool {
+        // Each component tested on its own, without short cuts: nine tests
+        // of the bits, where a chain of iterators compiled to a loop.
+        let all = |v: &Vector3<T>| v.x.is_finite() & v.y.is_finite() & v.z.is_finite();
+        all(&self.q.to_vector()) & all(&self.qd) & all(&self.qdd)
+    }
 }
 
 /// A reference trajectory.
