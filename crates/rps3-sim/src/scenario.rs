@@ -1244,15 +1244,12 @@ impl<T: Trajectory> Scenario<T> {
         options: SimulationOptions,
         sink: &mut S,
     ) -> Result<RunSummary> {
-        in_precision!(
-            self,
-            PositionController::new,
-            self.model,
-            cfg,
-            plant,
-            options,
-            sink
-        )
+        match self.model {
+            AnyModel::Thesis(m) => {
+                in_precision!(self, PositionController::new, m, cfg, plant, options, sink)
+            }
+            m => in_precision!(self, PositionController::new, m, cfg, plant, options, sink),
+        }
     }
 
     /// A position law whose drives take its command through `feed` (the

@@ -350,6 +350,7 @@ impl AnyModel {
 }
 
 impl<T: Real> KinematicModel<T> for AnyModel {
+    #[inline]
     fn lengths(&self, machine: &Machine<T>, q: &Pose<T>) -> Result<LegLengths<T>> {
         match self {
             AnyModel::Thesis(m) => m.lengths(machine, q),
@@ -357,6 +358,7 @@ impl<T: Real> KinematicModel<T> for AnyModel {
         }
     }
 
+    #[inline]
     fn jacobian(&self, machine: &Machine<T>, q: &Pose<T>) -> Result<Matrix3<T>> {
         match self {
             AnyModel::Thesis(m) => m.jacobian(machine, q),
@@ -364,6 +366,7 @@ impl<T: Real> KinematicModel<T> for AnyModel {
         }
     }
 
+    #[inline]
     fn lengths_and_jacobian(
         &self,
         machine: &Machine<T>,
@@ -375,6 +378,7 @@ impl<T: Real> KinematicModel<T> for AnyModel {
         }
     }
 
+    #[inline]
     fn lengths_then_jacobian(
         &self,
         machine: &Machine<T>,
@@ -387,6 +391,7 @@ impl<T: Real> KinematicModel<T> for AnyModel {
         }
     }
 
+    #[inline]
     fn step_remainder(&self, machine: &Machine<T>, lengths: &LegLengths<T>, step: T) -> Option<T> {
         match self {
             AnyModel::Thesis(m) => m.step_remainder(machine, lengths, step),
