@@ -120,6 +120,7 @@ impl IaeAccumulator {
     }
 
     /// Add one record's errors.
+    #[inline(always)]
     pub fn add(&mut self, r: &CycleRecord) {
         if r.fault.is_some() {
             return;
@@ -208,6 +209,9 @@ impl IaeAccumulator {
 }
 
 impl Sink for IaeAccumulator {
+    // Inlined into the run loop: the record's fields the sums do not read
+    // are then never built.
+    #[inline(always)]
     fn record(&mut self, record: &CycleRecord) -> bool {
         self.add(record);
         true
