@@ -793,6 +793,14 @@ pub struct PathCell {
     /// Whether the velocity is continuous from the previous cell into this
     /// one (no kink at `t0`).
     pub joins_previous: bool,
+    /// In the first cell of each [`GROUP`] of cells (`k` a multiple of it,
+    /// the last group whole or not at all): no point of the group's cells
+    /// is farther than `group_radius` from `group_centre`, rad; elsewhere
+    /// infinite. A full pass discards a far group by it without loading
+    /// its other cells.
+    pub group_centre: Vector2<f64>,
+    /// See [`PathCell::group_centre`], rad.
+    pub group_radius: f64,
 }
 
 impl PathCell {
@@ -825,7 +833,20 @@ impl PathCell {
             zmax: z_extreme(trajectory, t0, t1, bounds, -1.0),
             bounds,
             joins_previous: false,
+            group_centre: ab(&middle),
+            group_radius: f64::INFINITY,
         }
+    }
+
+    /// Whether every point of this cell's group ([`PathCell::group_centre`])
+    /// is at least `d` from `a`: then each of its cells is
+    /// [`PathCell::beyond`] `d`, and bounds no lower than `d`
+    /// ([`PathCell::bound_within`] keeps a cap ≤ `d`), as `|a − cₖ| ≥
+    /// |a − c| − |cₖ − c| ≥ d + rₖ`.
+    #[inline]
+    fn group_beyond(&self, a: Vector2<f64>, d: f64) -> bool {
+        let first = d + self.group_radius;
+        first <= 0.0 || (a - self.group_centre).norm_squared() >= first * first
     }
 
     /// Whether every point of the cell is at least `d` from `a` — what
@@ -931,6 +952,20 @@ impl<'a> PathIndex<'a> {
             };
             previous = Some(middle);
         }
+        // Each whole group's centre (its middle cell's) and radius, with a
+        // relative margin for the rounding of the distances.
+        for group in cells.chunks_exact_mut(GROUP) {
+            let Some(centre) = group.get(GROUP / 2).map(|c| c.centre) else {
+                continue;
+            };
+            let radius = group.iter().fold(0.0, |r: f64, cell| {
+                r.max((cell.centre - centre).norm() + cell.radius)
+            });
+            if let Some(head) = group.first_mut() {
+                head.group_centre = centre;
+                head.group_radius = radius * MARGIN;
+            }
+        }
     }
 
     /// The cell holding time `s` (the first or last for a time outside).
@@ -951,6 +986,21 @@ impl<'a> PathIndex<'a> {
             k
         };
         usize::try_from(k).unwrap_or(0)
+    }
+
+    /// [`PathIndex::cell_of`] for a time that moves little from cycle to
+    /// cycle: `cached`, the last answer, while `s` lies strictly inside
+    /// that cell (the one cell holding it, so `cell_of`'s answer too), else
+    /// `cell_of`, kept in `cached`.
+    #[inline]
+    fn cell_near(&self, s: f64, cached: &mut usize) -> usize {
+        match self.cells.get(*cached) {
+            Some(cell) if s > cell.t0 && s < cell.t1 => *cached,
+            _ => {
+                *cached = self.cell_of(s);
+                *cached
+            }
+        }
     }
 
     /// Bounds over cells `first..=last` clipped to `[c0, c1]`: the cells'
@@ -1000,7 +1050,9 @@ impl<'a> PathIndex<'a> {
     /// searched as one interval first (usually one convex basin, so a few
     /// Newton steps), which gives `d*`. Every other cell of the window must
     /// then be discarded or searched. A full pass bounds each cell by its
-    /// centre and radius, `|centre − a| − radius`, and keeps the least
+    /// centre and radius, `|centre − a| − radius` (a whole [`GROUP`] of
+    /// cells at once by the group's, where that is no less than both `d*`
+    /// and the least bound so far: its cells would change neither), and keeps the least
     /// bound `L` of those more than [`HOLE`] cells from the basin, over the
     /// window and [`AHEAD`] cells past it, at the pose `a₀` of that pass.
     /// A later cycle's pose `a` is then at least `L − |a − a₀|` from all of
@@ -1034,8 +1086,9 @@ impl<'a> PathIndex<'a> {
             t
         };
         let mut near = Nearest::new(trajectory, a, hint);
-        let (first, last) = (self.cell_of(lo), self.cell_of(hi));
-        let start = self.cell_of(hint);
+        let first = self.cell_near(lo, &mut track.cells.0);
+        let last = self.cell_near(hi, &mut track.cells.1);
+        let start = self.cell_near(hint, &mut track.cells.2);
         let (b0, b1) = (start.saturating_sub(1).max(first), (start + 1).min(last));
         let clip = |cell: &PathCell| (cell.t0.max(lo), cell.t1.min(hi));
         if let (Some(p), Some(q)) = (self.cells.get(b0), self.cells.get(b1)) {
@@ -1088,15 +1141,40 @@ impl<'a> PathIndex<'a> {
             // alone (in time order half of them lowered the bound in turn,
             // each with its square roots, in one chain). The least bound is
             // the same in any order.
-            let before = self.cells.get(first..b0).unwrap_or_default();
-            let after = self.cells.get(b1 + 1..end + 1).unwrap_or_default();
-            let outward = (first..b0).zip(before).rev().chain((b1 + 1..).zip(after));
-            for (k, cell) in outward {
-                if k <= last {
-                    visit(&mut near, cell);
+            // A whole group at least as far as both the best point and the
+            // least bound so far changes neither: it is passed over by its
+            // head ([`PathCell::group_beyond`]).
+            let cell_at = |k: usize, near: &mut Nearest<'_, T>, bound: &mut f64| {
+                if let Some(cell) = self.cells.get(k) {
+                    if k <= last {
+                        visit(near, cell);
+                    }
+                    if k < hole.0 || k > hole.1 {
+                        *bound = cell.bound_within(a, *bound);
+                    }
                 }
-                if k < hole.0 || k > hole.1 {
-                    bound = cell.bound_within(a, bound);
+            };
+            let far = |head: usize, near: &Nearest<'_, T>, bound: f64| {
+                self.cells
+                    .get(head)
+                    .is_some_and(|g| g.group_beyond(a, bound.max(near.best - TOLERANCE)))
+            };
+            let mut k = b0;
+            while k > first {
+                if k % GROUP == 0 && k - GROUP >= first && far(k - GROUP, &near, bound) {
+                    k -= GROUP;
+                } else {
+                    k -= 1;
+                    cell_at(k, &mut near, &mut bound);
+                }
+            }
+            let mut k = b1 + 1;
+            while k <= end {
+                if k % GROUP == 0 && k + GROUP - 1 <= end && far(k, &near, bound) {
+                    k += GROUP;
+                } else {
+                    cell_at(k, &mut near, &mut bound);
+                    k += 1;
                 }
             }
             *track = PathTrack {
@@ -1215,6 +1293,9 @@ impl<'a> PathIndex<'a> {
     }
 }
 
+/// Cells of a group a full pass of [`PathIndex::track`] can pass over
+/// whole ([`PathCell::group_centre`]).
+pub const GROUP: usize = 8;
 /// Cells on each side of the basin that [`PathIndex::track`] bounds one by
 /// one rather than through its kept bound.
 pub const HOLE: usize = 2;
@@ -1235,6 +1316,9 @@ pub struct PathTrack {
     /// Trajectory samples the (α, β) searches have taken so far (the z
     /// interval's aside).
     pub samples: u64,
+    /// The last cells of the window's ends and of the hint
+    /// ([`PathIndex::cell_near`]).
+    cells: (usize, usize, usize),
     /// The (α, β) pose of the last full pass.
     reference: Vector2<f64>,
     /// No point of the cells `cover` outside `hole` is nearer to
@@ -1268,6 +1352,7 @@ impl PathTrack {
             previous_hint: 0.0,
             passes: 0,
             samples: 0,
+            cells: (usize::MAX, usize::MAX, usize::MAX),
             reference: Vector2::zeros(),
             bound: f64::NEG_INFINITY,
             cover: (0, 0),
@@ -1327,6 +1412,42 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    /// A group's radius bounds the distance from its centre of every point
+    /// of its cells (sampled densely), so a full pass may pass a far group
+    /// over; a group cut short at the end of the cells has none.
+    #[test]
+    fn a_group_holds_every_point_of_its_cells() {
+        let width = 0.02;
+        for t in ThesisTrajectory::ALL {
+            let blank = PathCell::new(&t, 0.0, 0.0);
+            let n = PathIndex::cell_count(t.duration(), width);
+            let mut cells = [blank; 1024];
+            let Some(cells) = cells.get_mut(..n) else {
+                panic!("{n} cells");
+            };
+            PathIndex::fill(&t, width, cells);
+            let mut groups = 0;
+            for (k, head) in cells.iter().enumerate() {
+                let whole = k % GROUP == 0 && k + GROUP <= n;
+                if !whole {
+                    assert!(head.group_radius.is_infinite(), "{t:?} cell {k}");
+                    continue;
+                }
+                // Finite where its cells' radii are.
+                let known = cells[k..k + GROUP].iter().all(|c| c.radius.is_finite());
+                assert_eq!(head.group_radius.is_finite(), known, "{t:?} group {k}");
+                groups += 1;
+                let (t0, t1) = (head.t0, cells[k + GROUP - 1].t1);
+                for i in 0..=400 {
+                    let s = t0 + (t1 - t0) * i as f64 / 400.0;
+                    let d = (ab(&t.sample(s)) - head.group_centre).norm();
+                    assert!(d <= head.group_radius, "{t:?} group {k} at {s}: {d}");
+                }
+            }
+            assert_eq!(groups, n / GROUP);
         }
     }
 }
