@@ -313,10 +313,7 @@ pub fn forward_step_certified<T: Real, K: KinematicModel<T> + ?Sized>(
         wrap_angle(guess.alpha()),
         wrap_angle(guess.beta()),
     );
-    let (current, j) = model.lengths_then_jacobian(machine, &q, &mut |_| true)?;
-    let Some(j) = j else {
-        return Ok(None);
-    };
+    let (current, j) = model.lengths_and_jacobian(machine, &q)?;
     let r: Vector3<T> = current - lengths;
     let Some(inverse) = j.try_inverse() else {
         return Ok(None);
