@@ -127,6 +127,7 @@ bench: install wheel-env
 	cargo bench -p rps3-benches
 	-benches/instructions.sh > target/instructions.md
 	-benches/profile.sh > target/profile.md
+	-benches/metric_profile.sh > target/metric_profile.md
 	$(WHEEL_VENV)/bin/python benches/sweep.py > target/sweep.md
 	-$(PY) benches/linuxcnc.py > target/linuxcnc.md
 	$(PY) benches/report.py

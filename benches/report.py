@@ -66,6 +66,10 @@ TARGETS = [  # (benchmark id, target in ns, label): issue 14's "at the limit" ta
     ("run_7s_1khz/fc_ccpm_rigid", 15e6, "FC+CCPM 7 s at 1 kHz with the rigid plant ≤ 15 ms"),
 ]
 
+#: A run with the true contour metric at most this many times one without
+#: (run_7s_1khz: ccpm_arx_metrics against ccpm_arx).
+METRIC_RATIO = 1.5
+
 
 def load(run: str = "new") -> Dict[str, Tuple[float, float, float, float]]:
     """full_id -> (median, lower, upper, MAD) in ns, of criterion's latest run
@@ -251,6 +255,10 @@ def main() -> int:
     if os.path.exists(profile):
         with open(profile, encoding="utf-8") as f:
             lines += [""] + f.read().rstrip("\n").split("\n")
+    metric = os.path.join(ROOT, "target", "metric_profile.md")  # by benches/metric_profile.sh (make bench)
+    if os.path.exists(metric):
+        with open(metric, encoding="utf-8") as f:
+            lines += [""] + f.read().rstrip("\n").split("\n")
     sweep = os.path.join(ROOT, "target", "sweep.md")  # written by benches/sweep.py (make bench)
     if os.path.exists(sweep):
         with open(sweep, encoding="utf-8") as f:
@@ -263,6 +271,10 @@ def main() -> int:
     for bid, target, label in TARGETS:
         if bid in data:
             lines.append(f"| {label} | {fmt(data[bid][0])} | {'yes' if data[bid][0] <= target else 'no'} |")
+    if metrics and bare:
+        ratio = metrics[0] / bare[0]
+        lines.append(f"| the true contour metric: run_7s_1khz ccpm_arx_metrics ≤ {METRIC_RATIO:g} × ccpm_arx "
+                     f"| {ratio:.3f} × | {'yes' if ratio <= METRIC_RATIO else 'no'} |")
     cyc = [(k, v[0]) for k, v in data.items() if k.startswith("cycle/")]
     if cyc:
         worst = max(cyc, key=lambda kv: kv[1])
