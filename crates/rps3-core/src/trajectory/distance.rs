@@ -822,6 +822,18 @@ impl PathCell {
             (f64::INFINITY, f64::INFINITY)
         };
         let middle = trajectory.sample(c);
+        // A z standing still (speed bound zero) is the middle's all over the
+        // cell: where the searches put both extremes, unless a kink splits
+        // the cell first.
+        let still = bounds.known_z() && bounds.speed_z == 0.0 && bounds.kink.is_none();
+        let (zmin, zmax) = if still {
+            ((middle.q.z(), c), (middle.q.z(), c))
+        } else {
+            (
+                z_extreme(trajectory, t0, t1, bounds, 1.0),
+                z_extreme(trajectory, t0, t1, bounds, -1.0),
+            )
+        };
         Self {
             t0,
             t1,
@@ -829,8 +841,8 @@ impl PathCell {
             radius,
             tangent: Vector2::new(middle.qd.y, middle.qd.z),
             bend,
-            zmin: z_extreme(trajectory, t0, t1, bounds, 1.0),
-            zmax: z_extreme(trajectory, t0, t1, bounds, -1.0),
+            zmin,
+            zmax,
             bounds,
             joins_previous: false,
             group_centre: ab(&middle),
@@ -1411,6 +1423,23 @@ mod tests {
                         cell.t1
                     );
                 }
+            }
+        }
+    }
+
+    /// A cell's z extremes are the searches' (a cell whose z stands still
+    /// takes them from its middle sample without searching).
+    #[test]
+    fn a_cells_z_extremes_are_the_searches() {
+        let width = 0.02;
+        for t in ThesisTrajectory::ALL {
+            let n = PathIndex::cell_count(t.duration(), width);
+            for k in 0..n {
+                let (t0, t1) = (k as f64 * width, ((k + 1) as f64 * width).min(t.duration()));
+                let cell = PathCell::new(&t, t0, t1);
+                let rb = t.rate_bounds(t0, t1);
+                assert_eq!(cell.zmin, z_extreme(&t, t0, t1, rb, 1.0), "{t:?} cell {k}");
+                assert_eq!(cell.zmax, z_extreme(&t, t0, t1, rb, -1.0), "{t:?} cell {k}");
             }
         }
     }
