@@ -1244,6 +1244,8 @@ impl<T: Trajectory> Scenario<T> {
         options: SimulationOptions,
         sink: &mut S,
     ) -> Result<RunSummary> {
+        // The thesis model by its own type, as the bare benchmark builds it:
+        // its kinematics inline into the law's cycle, not behind a match.
         match self.model {
             AnyModel::Thesis(m) => {
                 in_precision!(self, PositionController::new, m, cfg, plant, options, sink)
